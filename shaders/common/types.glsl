@@ -1,0 +1,122 @@
+// GPU data layouts. Every struct mirrors one #[repr(C)] type in src/gpu_types.rs
+// (same name, same field order, vec4-sized rows); a Rust test checks the sizes.
+#ifndef VKWAVE_TYPES_GLSL
+#define VKWAVE_TYPES_GLSL
+
+// Traversal stack depth; the BVH builder never makes a tree deeper than this
+// (src/accel/bvh.rs: BVH_STACK_SIZE, checked against this line by a test).
+#define BVH_STACK_SIZE 64
+
+#define NO_HIT 0xFFFFFFFFu
+#define PRIM_KIND_SHIFT 28u
+#define PRIM_INDEX_MASK 0x0FFFFFFFu
+#define PRIM_TRIANGLE 0u
+#define PRIM_SPHERE 1u
+
+#define LIGHT_POINT 0u
+#define LIGHT_SPOT 1u
+#define LIGHT_DIRECTIONAL 2u
+
+// Indices into the stats buffer (src/gpu_types.rs: GpuStats).
+#define STAT_STACK_OVERFLOW 0
+#define STAT_PRIMARY_RAYS 1
+#define STAT_SHADOW_RAYS 2
+#define STAT_NAN_SAMPLES 3
+
+// Rust: GpuBvhNode (64 bytes). Two child boxes per node. A child with count > 0
+// is a leaf holding prim_refs[child .. child + count]; count == 0 is an inner
+// node at nodes[child]. An empty child has a box at +infinity (never hit).
+struct GpuBvhNode {
+    vec3 l_min; uint l_child;
+    vec3 l_max; uint r_child;
+    vec3 r_min; uint l_count;
+    vec3 r_max; uint r_count;
+};
+
+// Rust: GpuTriangle (48 bytes). Edges precomputed for Moller-Trumbore.
+struct GpuTriangle {
+    vec3 v0; uint material;
+    vec4 e1;
+    vec4 e2;
+};
+
+// Rust: GpuTriNormals (48 bytes). Per-vertex shading normals (w unused).
+struct GpuTriNormals {
+    vec4 n0;
+    vec4 n1;
+    vec4 n2;
+};
+
+// Rust: GpuSphere (32 bytes).
+struct GpuSphere {
+    vec3 center; float radius;
+    uint material; uint pad0; uint pad1; uint pad2;
+};
+
+// Rust: GpuMaterial (64 bytes).
+struct GpuMaterial {
+    vec4 base_color;   // linear rgb, a = alpha
+    vec4 emission;     // linear rgb radiance (factor x strength), w unused
+    vec4 params;       // x metallic, y roughness, z ior, w transmission
+    uvec4 flags;       // x double_sided, yzw unused
+};
+
+// Rust: GpuLight (64 bytes).
+struct GpuLight {
+    vec4 position;     // xyz position (point, spot); w = range (0: unlimited)
+    vec4 direction;    // xyz unit direction the light travels (spot, directional); w = cos outer cone
+    vec4 intensity;    // rgb W/sr (point, spot) or W/m^2 (directional); w = cos inner cone
+    uvec4 kind;        // x LIGHT_*, yzw unused
+};
+
+// Rust: GpuEmitter (16 bytes). One emissive triangle; picked with probability pdf.
+struct GpuEmitter {
+    uint tri;
+    float cdf;         // inclusive prefix sum of pdf
+    float area;
+    float pdf;
+};
+
+// Rust: GpuFrame (128 bytes, std140 uniform).
+struct GpuFrame {
+    vec4 eye;          // w unused
+    vec4 towards;      // unit; w = tan(vertical half-angle)
+    vec4 right;        // unit; w = aspect (width / height)
+    vec4 up;           // unit; w unused
+    uvec4 film;        // width, height, spp (total), seed
+    uvec4 counts;      // lights, emitters, planes(0), flags
+    vec4 background;   // linear rgb radiance of rays that miss
+    vec4 reserved;
+};
+
+// Rust: GpuPush (16 bytes), push constants per dispatch.
+struct GpuPush {
+    uint sample_index;
+    uint first_row;
+    uint rows;
+    uint count;        // element count for 1-D passes
+};
+
+// Rust: GpuRay (32 bytes).
+struct GpuRay {
+    vec3 origin; float tmin;
+    vec3 dir; float tmax;
+};
+
+// Rust: GpuHit (16 bytes). prim = NO_HIT on a miss.
+struct GpuHit {
+    float t;
+    uint prim;
+    float u;
+    float v;
+};
+
+// Rust: GpuHitRecord (48 bytes): a camera ray and its closest hit, kept for the
+// benchmark's separate shadow pass, which rebuilds the surface from it.
+struct GpuHitRecord {
+    vec3 origin; uint prim;
+    vec3 dir; float t;
+    float u; float v; uint pixel; uint pad0;
+};
+
+#endif

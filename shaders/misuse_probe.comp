@@ -1,0 +1,13 @@
+#version 460
+// Writes the stats buffer. The validation test dispatches it twice with no
+// barrier between: synchronization validation must report the write-after-write
+// hazard, which proves the layers and the sink are live.
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 1, local_size_y = 1, local_size_z = 1) in;
+
+#include "bindings.glsl"
+
+void main() {
+    stats[0] = stats[0] + 1u;
+}
