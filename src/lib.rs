@@ -1,5 +1,12 @@
-//! vkwave: a ray tracer on plain Vulkan compute.
+//! vkwave: a ray tracer on plain Vulkan compute, with a megakernel and (later) a
+//! wavefront architecture over the same GLSL.
+
+pub mod error;
+pub mod vk;
+
 pub mod shaders {
     //! SPIR-V of every shader variant, compiled by `build.rs`.
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
+
+pub use error::{Error, Result};

@@ -1,0 +1,266 @@
+//! Physical device discovery and selection, the logical device, its compute
+//! queue and the gpu-allocator instance that every buffer comes from.
+
+use crate::error::{Error, Result, VkContext};
+use crate::vk::Instance;
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// What vkwave needs to know about a physical device: identity and the limits
+/// that shape batching and dispatches.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub handle: vk::PhysicalDevice,
+    pub name: String,
+    pub device_type: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+    pub queue_family: u32,
+    pub timestamp_valid_bits: u32,
+    pub timestamp_period_ns: f32,
+    pub max_storage_buffer_range: u64,
+    pub max_memory_allocation_size: u64,
+    pub max_compute_work_group_count: [u32; 3],
+    pub max_push_constants_size: u32,
+    pub max_per_stage_storage_buffers: u32,
+    pub subgroup_size: u32,
+    pub subgroup_arithmetic: bool,
+    pub device_local_bytes: u64,
+}
+
+impl DeviceInfo {
+    pub fn type_name(&self) -> &'static str {
+        match self.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+            vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+            vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+            vk::PhysicalDeviceType::CPU => "CPU",
+            _ => "other",
+        }
+    }
+
+    /// Preference order when nothing is asked for: discrete, integrated, virtual, CPU.
+    fn rank(&self) -> u32 {
+        match self.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        }
+    }
+
+    /// The largest buffer vkwave binds as one storage buffer on this device.
+    pub fn max_buffer_bytes(&self) -> u64 {
+        self.max_storage_buffer_range
+            .min(self.max_memory_allocation_size)
+    }
+}
+
+/// Lists every physical device that has a compute queue.
+pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
+    let raw = &instance.raw;
+    let handles =
+        unsafe { raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    let mut out = Vec::new();
+    for (index, &handle) in handles.iter().enumerate() {
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default()
+            .push_next(&mut subgroup)
+            .push_next(&mut driver);
+        unsafe { raw.get_physical_device_properties2(handle, &mut props2) };
+        let props = props2.properties;
+        let families = unsafe { raw.get_physical_device_queue_family_properties(handle) };
+        // Prefer a compute queue with timestamps; any compute queue will do.
+        let family = families
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+            .max_by_key(|(_, f)| f.timestamp_valid_bits > 0);
+        let Some((family_index, family)) = family else {
+            continue;
+        };
+        let memory = unsafe { raw.get_physical_device_memory_properties(handle) };
+        let device_local_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0);
+        let name = props
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_else(|_| "unnamed".into());
+        let driver_name = driver
+            .driver_info_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let l = &props.limits;
+        out.push(DeviceInfo {
+            index,
+            handle,
+            name,
+            device_type: props.device_type,
+            api_version: props.api_version,
+            driver: driver_name,
+            queue_family: family_index as u32,
+            timestamp_valid_bits: family.timestamp_valid_bits,
+            timestamp_period_ns: l.timestamp_period,
+            max_storage_buffer_range: l.max_storage_buffer_range as u64,
+            max_memory_allocation_size: {
+                let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
+                let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
+                unsafe { raw.get_physical_device_properties2(handle, &mut p2) };
+                m3.max_memory_allocation_size
+            },
+            max_compute_work_group_count: l.max_compute_work_group_count,
+            max_push_constants_size: l.max_push_constants_size,
+            max_per_stage_storage_buffers: l.max_per_stage_descriptor_storage_buffers,
+            subgroup_size: subgroup.subgroup_size,
+            subgroup_arithmetic: subgroup
+                .supported_operations
+                .contains(vk::SubgroupFeatureFlags::ARITHMETIC | vk::SubgroupFeatureFlags::BASIC)
+                && subgroup.supported_stages.contains(vk::ShaderStageFlags::COMPUTE),
+            device_local_bytes,
+        });
+    }
+    Ok(out)
+}
+
+/// Picks a device: `wanted` is an index or a case-insensitive part of the name;
+/// without it, the best kind (discrete GPU first, CPU last).
+pub fn select<'a>(devices: &'a [DeviceInfo], wanted: Option<&str>) -> Result<&'a DeviceInfo> {
+    if devices.is_empty() {
+        return Err(Error::NoDevice);
+    }
+    let Some(wanted) = wanted.map(str::trim).filter(|w| !w.is_empty()) else {
+        return Ok(devices.iter().min_by_key(|d| (d.rank(), d.index)).unwrap());
+    };
+    let found = match wanted.parse::<usize>() {
+        Ok(i) => devices.iter().find(|d| d.index == i),
+        Err(_) => {
+            let w = wanted.to_lowercase();
+            devices.iter().find(|d| d.name.to_lowercase().contains(&w))
+        }
+    };
+    found.ok_or_else(|| Error::DeviceNotFound {
+        wanted: wanted.to_string(),
+        available: devices
+            .iter()
+            .map(|d| format!("{}: {}", d.index, d.name))
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
+/// The logical device with one compute queue and the memory allocator.
+pub struct Device {
+    pub instance: Arc<Instance>,
+    pub info: DeviceInfo,
+    pub raw: ash::Device,
+    pub queue: vk::Queue,
+    pub debug_utils: Option<ash::ext::debug_utils::Device>,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+}
+
+impl Device {
+    /// Creates the logical device for `info`. Requires subgroup arithmetic in
+    /// compute shaders (used for aggregated counters).
+    pub fn new(instance: Arc<Instance>, info: &DeviceInfo) -> Result<Arc<Device>> {
+        if !info.subgroup_arithmetic {
+            return Err(Error::Unsupported {
+                device: info.name.clone(),
+                what: "subgroup arithmetic operations in compute shaders".into(),
+            });
+        }
+        if info.max_per_stage_storage_buffers < 16 {
+            return Err(Error::Unsupported {
+                device: info.name.clone(),
+                what: format!(
+                    "16 storage buffers per stage (it has {})",
+                    info.max_per_stage_storage_buffers
+                ),
+            });
+        }
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(info.queue_family)
+            .queue_priorities(&priorities)];
+        let features = vk::PhysicalDeviceFeatures::default();
+        let create_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&features);
+        let raw = unsafe { instance.raw.create_device(info.handle, &create_info, None) }
+            .vk("vkCreateDevice")?;
+        let queue = unsafe { raw.get_device_queue(info.queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: info.handle,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::Alloc {
+                    name: "allocator".into(),
+                    size: 0,
+                    detail: e.to_string(),
+                });
+            }
+        };
+        let debug_utils = instance
+            .has_debug_utils()
+            .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        Ok(Arc::new(Device {
+            instance,
+            info: info.clone(),
+            raw,
+            queue,
+            debug_utils,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+        }))
+    }
+
+    /// Opens the device chosen by `wanted` (or the `VKWAVE_DEVICE` variable).
+    pub fn open(instance: Arc<Instance>, wanted: Option<&str>) -> Result<Arc<Device>> {
+        let devices = enumerate(&instance)?;
+        let env = std::env::var("VKWAVE_DEVICE").ok();
+        let wanted = wanted.or(env.as_deref());
+        let info = select(&devices, wanted)?.clone();
+        Device::new(instance, &info)
+    }
+
+    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Names a Vulkan object for validation messages and capture tools.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let Some(du) = &self.debug_utils {
+            if let Ok(cname) = std::ffi::CString::new(name) {
+                let info = vk::DebugUtilsObjectNameInfoEXT::default()
+                    .object_handle(handle)
+                    .object_name(&cname);
+                let _ = unsafe { du.set_debug_utils_object_name(&info) };
+            }
+        }
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

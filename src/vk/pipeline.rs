@@ -1,0 +1,94 @@
+//! Compute pipelines from SPIR-V, with their pipeline layout (one descriptor
+//! set plus push constants). Creation time is kept: lavapipe compiles each
+//! pipeline through LLVM here, which is the dominant start-up cost.
+
+use crate::error::{Error, Result, VkContext};
+use crate::vk::Device;
+use ash::vk;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub struct ComputePipeline {
+    device: Arc<Device>,
+    pub name: String,
+    pub raw: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    /// Wall time of vkCreateComputePipelines (shader compilation in the driver).
+    pub create_time: Duration,
+}
+
+impl ComputePipeline {
+    pub fn new(
+        device: &Arc<Device>,
+        name: &str,
+        spirv: &[u8],
+        set_layout: vk::DescriptorSetLayout,
+        push_constant_bytes: u32,
+    ) -> Result<ComputePipeline> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+            .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}' is malformed: {e}")))?;
+        let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
+        let raw_dev = &device.raw;
+        let module = unsafe { raw_dev.create_shader_module(&module_info, None) }
+            .vk("vkCreateShaderModule")?;
+        let set_layouts = [set_layout];
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .offset(0)
+            .size(push_constant_bytes)];
+        let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        if push_constant_bytes > 0 {
+            layout_info = layout_info.push_constant_ranges(&ranges);
+        }
+        let layout = match unsafe { raw_dev.create_pipeline_layout(&layout_info, None) } {
+            Ok(l) => l,
+            Err(result) => {
+                unsafe { raw_dev.destroy_shader_module(module, None) };
+                return Err(Error::Vk {
+                    call: "vkCreatePipelineLayout",
+                    result,
+                });
+            }
+        };
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout)];
+        let start = Instant::now();
+        let created = unsafe {
+            raw_dev.create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+        };
+        let create_time = start.elapsed();
+        unsafe { raw_dev.destroy_shader_module(module, None) };
+        let raw = match created {
+            Ok(p) => p[0],
+            Err((_, result)) => {
+                unsafe { raw_dev.destroy_pipeline_layout(layout, None) };
+                return Err(Error::Vk {
+                    call: "vkCreateComputePipelines",
+                    result,
+                });
+            }
+        };
+        device.set_name(raw, name);
+        Ok(ComputePipeline {
+            device: Arc::clone(device),
+            name: name.to_string(),
+            raw,
+            layout,
+            create_time,
+        })
+    }
+}
+
+impl Drop for ComputePipeline {
+    fn drop(&mut self) {
+        unsafe {
+            self.device.raw.destroy_pipeline(self.raw, None);
+            self.device.raw.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}
