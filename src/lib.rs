@@ -1,7 +1,10 @@
 //! vkwave: a ray tracer on plain Vulkan compute, with a megakernel and (later) a
 //! wavefront architecture over the same GLSL.
 
+pub mod accel;
 pub mod error;
+pub mod gpu_types;
+pub mod scene;
 pub mod vk;
 
 pub mod shaders {

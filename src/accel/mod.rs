@@ -1,0 +1,102 @@
+//! Acceleration structures: the SAH BVH builder, the GPU geometry layout it
+//! flattens into, CPU twins of the GLSL intersection routines and a CPU
+//! reference traversal over the very same bytes the GPU reads.
+
+pub mod bvh;
+pub mod intersect;
+pub mod traverse;
+
+pub use bvh::{Bvh, BvhStats, BVH_STACK_SIZE};
+pub use traverse::{brute_force, trace};
+
+use crate::gpu_types::*;
+use crate::scene::{Aabb, Scene};
+use glam::Vec3;
+
+/// The scene's geometry in GPU layout, BVH built: what `render` uploads.
+#[derive(Clone, Debug, Default)]
+pub struct GpuGeometry {
+    pub nodes: Vec<GpuBvhNode>,
+    /// BVH leaf order: one primitive reference (kind << 28 | index) per slot.
+    pub prim_refs: Vec<u32>,
+    pub triangles: Vec<GpuTriangle>,
+    pub normals: Vec<GpuTriNormals>,
+    pub spheres: Vec<GpuSphere>,
+    pub stats: BvhStats,
+}
+
+fn v4(v: Vec3, w: f32) -> [f32; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+impl GpuGeometry {
+    /// Builds the BVH over every triangle and sphere of `scene` and lays the
+    /// result out for the GPU.
+    pub fn build(scene: &Scene) -> GpuGeometry {
+        let triangles: Vec<GpuTriangle> = scene
+            .triangles
+            .iter()
+            .map(|t| GpuTriangle {
+                v0: t.p[0].to_array(),
+                material: t.material,
+                e1: v4(t.p[1] - t.p[0], 0.0),
+                e2: v4(t.p[2] - t.p[0], 0.0),
+            })
+            .collect();
+        let normals = scene
+            .triangles
+            .iter()
+            .map(|t| GpuTriNormals {
+                n0: v4(t.n[0], 0.0),
+                n1: v4(t.n[1], 0.0),
+                n2: v4(t.n[2], 0.0),
+            })
+            .collect();
+        let spheres: Vec<GpuSphere> = scene
+            .spheres
+            .iter()
+            .map(|s| GpuSphere {
+                center: s.center.to_array(),
+                radius: s.radius,
+                material: s.material,
+                pad: [0; 3],
+            })
+            .collect();
+        let mut bounds = Vec::with_capacity(triangles.len() + spheres.len());
+        let mut refs = Vec::with_capacity(bounds.capacity());
+        for (i, t) in scene.triangles.iter().enumerate() {
+            let mut b = Aabb::EMPTY;
+            for p in t.p {
+                b.grow(p);
+            }
+            bounds.push(b);
+            refs.push(prim_ref(PRIM_TRIANGLE, i as u32));
+        }
+        for (i, s) in scene.spheres.iter().enumerate() {
+            bounds.push(Aabb {
+                min: s.center - Vec3::splat(s.radius),
+                max: s.center + Vec3::splat(s.radius),
+            });
+            refs.push(prim_ref(PRIM_SPHERE, i as u32));
+        }
+        let bvh = Bvh::build(&bounds);
+        let prim_refs = bvh.order.iter().map(|&i| refs[i as usize]).collect();
+        GpuGeometry {
+            nodes: bvh.nodes,
+            prim_refs,
+            triangles,
+            normals,
+            spheres,
+            stats: bvh.stats,
+        }
+    }
+
+    /// Total bytes of the geometry buffers.
+    pub fn bytes(&self) -> u64 {
+        (std::mem::size_of_val(&self.nodes[..])
+            + std::mem::size_of_val(&self.prim_refs[..])
+            + std::mem::size_of_val(&self.triangles[..])
+            + std::mem::size_of_val(&self.normals[..])
+            + std::mem::size_of_val(&self.spheres[..])) as u64
+    }
+}

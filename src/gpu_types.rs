@@ -1,0 +1,184 @@
+//! Every struct the GPU reads or writes. `#[repr(C)]`, `Pod`, vec4-sized rows,
+//! explicit padding, a size assert beside each; mirrored in
+//! `shaders/common/types.glsl` under the same names.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Primitive reference: kind in the top 4 bits, index into its array below.
+pub const PRIM_KIND_SHIFT: u32 = 28;
+pub const PRIM_INDEX_MASK: u32 = (1 << PRIM_KIND_SHIFT) - 1;
+pub const PRIM_TRIANGLE: u32 = 0;
+pub const PRIM_SPHERE: u32 = 1;
+/// `GpuHit::prim` of a ray that hit nothing.
+pub const NO_HIT: u32 = u32::MAX;
+
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_SPOT: u32 = 1;
+pub const LIGHT_DIRECTIONAL: u32 = 2;
+
+/// Builds a primitive reference.
+pub const fn prim_ref(kind: u32, index: u32) -> u32 {
+    (kind << PRIM_KIND_SHIFT) | (index & PRIM_INDEX_MASK)
+}
+
+/// BVH node with the boxes of its two children (64 bytes). A child with
+/// `count > 0` is a leaf over `prim_refs[child..child + count]`; `count == 0`
+/// is an inner node at `nodes[child]`. An empty child has its box at +inf.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuBvhNode {
+    pub l_min: [f32; 3],
+    pub l_child: u32,
+    pub l_max: [f32; 3],
+    pub r_child: u32,
+    pub r_min: [f32; 3],
+    pub l_count: u32,
+    pub r_max: [f32; 3],
+    pub r_count: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuBvhNode>() == 64);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriangle {
+    pub v0: [f32; 3],
+    pub material: u32,
+    pub e1: [f32; 4],
+    pub e2: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 48);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriNormals {
+    pub n0: [f32; 4],
+    pub n1: [f32; 4],
+    pub n2: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuTriNormals>() == 48);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuSphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub material: u32,
+    pub pad: [u32; 3],
+}
+const _: () = assert!(std::mem::size_of::<GpuSphere>() == 32);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuMaterial {
+    /// Linear rgb, a = alpha.
+    pub base_color: [f32; 4],
+    /// Linear rgb radiance (emissive factor x strength), w unused.
+    pub emission: [f32; 4],
+    /// metallic, roughness, ior, transmission.
+    pub params: [f32; 4],
+    /// x: double-sided (1) or not (0).
+    pub flags: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 64);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuLight {
+    /// xyz position; w = range (0: unlimited).
+    pub position: [f32; 4],
+    /// xyz unit direction the light travels; w = cos of the outer cone angle.
+    pub direction: [f32; 4],
+    /// rgb W/sr (point, spot) or W/m^2 (directional); w = cos of the inner cone angle.
+    pub intensity: [f32; 4],
+    /// x: LIGHT_*.
+    pub kind: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuEmitter {
+    /// Index into the triangle array.
+    pub tri: u32,
+    /// Inclusive prefix sum of `pdf` (the last one is 1).
+    pub cdf: f32,
+    pub area: f32,
+    /// Probability of picking this emitter (proportional to its power).
+    pub pdf: f32,
+}
+const _: () = assert!(std::mem::size_of::<GpuEmitter>() == 16);
+
+/// Per-frame constants (std140 uniform).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuFrame {
+    pub eye: [f32; 4],
+    /// w: tan of the vertical half-angle.
+    pub towards: [f32; 4],
+    /// w: aspect (width / height).
+    pub right: [f32; 4],
+    pub up: [f32; 4],
+    /// width, height, spp, seed.
+    pub film: [u32; 4],
+    /// lights, emitters, 0, flags.
+    pub counts: [u32; 4],
+    pub background: [f32; 4],
+    pub reserved: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
+
+/// Push constants of every pass.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuPush {
+    pub sample_index: u32,
+    pub first_row: u32,
+    pub rows: u32,
+    pub count: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuPush>() == 16);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuRay {
+    pub origin: [f32; 3],
+    pub tmin: f32,
+    pub dir: [f32; 3],
+    pub tmax: f32,
+}
+const _: () = assert!(std::mem::size_of::<GpuRay>() == 32);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuHit {
+    pub t: f32,
+    pub prim: u32,
+    pub u: f32,
+    pub v: f32,
+}
+const _: () = assert!(std::mem::size_of::<GpuHit>() == 16);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuHitRecord {
+    pub origin: [f32; 3],
+    pub prim: u32,
+    pub dir: [f32; 3],
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+    pub pixel: u32,
+    pub pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuHitRecord>() == 48);
+
+/// Slots of the stats buffer (`STAT_*` in types.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
+pub struct GpuStats {
+    pub stack_overflows: u32,
+    pub primary_rays: u32,
+    pub shadow_rays: u32,
+    pub nan_samples: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuStats>() == 16);

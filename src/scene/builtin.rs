@@ -1,0 +1,371 @@
+//! Built-in scenes, by name: `cornell`, `spheres`, `heavy`.
+
+use super::{Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
+use glam::Vec3;
+
+/// Names accepted by [`by_name`], with a line about each.
+pub const NAMES: &[&str] = &["cornell", "spheres", "heavy"];
+pub const DESCRIPTIONS: &[(&str, &str)] = &[
+    (
+        "cornell",
+        "the Cornell box (original dimensions, scaled to 0.01): area light under the ceiling, red left wall, green right wall, a short and a tall block",
+    ),
+    (
+        "spheres",
+        "spheres of several materials on a checkered floor under a point, a spot and a directional light",
+    ),
+    (
+        "heavy",
+        "a procedural terrain of 1,002,528 smooth-shaded triangles with spheres, sun and an area light",
+    ),
+];
+
+pub fn by_name(name: &str) -> Option<Scene> {
+    match name {
+        "cornell" => Some(cornell()),
+        "spheres" => Some(spheres()),
+        "heavy" => Some(heavy()),
+        _ => None,
+    }
+}
+
+/// Appends quad a-b-c-d (in order around its edge) as two flat triangles whose
+/// normal points towards `towards` (a point on the side the face should face).
+pub fn push_quad(out: &mut Vec<Triangle>, q: [Vec3; 4], material: u32, towards: Vec3) {
+    let n = (q[1] - q[0]).cross(q[2] - q[0]);
+    let centre = (q[0] + q[1] + q[2] + q[3]) * 0.25;
+    let q = if n.dot(towards - centre) < 0.0 {
+        [q[0], q[3], q[2], q[1]]
+    } else {
+        q
+    };
+    out.push(Triangle::flat([q[0], q[1], q[2]], material));
+    out.push(Triangle::flat([q[0], q[2], q[3]], material));
+}
+
+/// The Cornell box from the original measurements (Cornell University Program
+/// of Computer Graphics), millimetres scaled by 0.01. Camera at (278, 273, -800)
+/// looking down +z; x = 0 (green) is on the right of the image.
+pub fn cornell() -> Scene {
+    let s = 0.01;
+    let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * s;
+    let materials = vec![
+        Material::diffuse("white", Vec3::new(0.725, 0.71, 0.68)),
+        Material::diffuse("red", Vec3::new(0.63, 0.065, 0.05)),
+        Material::diffuse("green", Vec3::new(0.14, 0.45, 0.091)),
+        Material::emissive("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0)),
+    ];
+    let (white, red, green, light) = (0, 1, 2, 3);
+    let inside = v(278.0, 274.0, 280.0);
+    let mut t = Vec::new();
+    // floor, ceiling, back wall
+    push_quad(
+        &mut t,
+        [v(552.8, 0.0, 0.0), v(0.0, 0.0, 0.0), v(0.0, 0.0, 559.2), v(549.6, 0.0, 559.2)],
+        white,
+        inside,
+    );
+    push_quad(
+        &mut t,
+        [v(556.0, 548.8, 0.0), v(556.0, 548.8, 559.2), v(0.0, 548.8, 559.2), v(0.0, 548.8, 0.0)],
+        white,
+        inside,
+    );
+    push_quad(
+        &mut t,
+        [v(549.6, 0.0, 559.2), v(0.0, 0.0, 559.2), v(0.0, 548.8, 559.2), v(556.0, 548.8, 559.2)],
+        white,
+        inside,
+    );
+    // right wall (x = 0, green) and left wall (x ~ 552, red)
+    push_quad(
+        &mut t,
+        [v(0.0, 0.0, 559.2), v(0.0, 0.0, 0.0), v(0.0, 548.8, 0.0), v(0.0, 548.8, 559.2)],
+        green,
+        inside,
+    );
+    push_quad(
+        &mut t,
+        [v(552.8, 0.0, 0.0), v(549.6, 0.0, 559.2), v(556.0, 548.8, 559.2), v(556.0, 548.8, 0.0)],
+        red,
+        inside,
+    );
+    // the light, 0.8 mm under the ceiling, facing down
+    push_quad(
+        &mut t,
+        [v(343.0, 548.0, 227.0), v(343.0, 548.0, 332.0), v(213.0, 548.0, 332.0), v(213.0, 548.0, 227.0)],
+        light,
+        v(278.0, 0.0, 280.0),
+    );
+    // short block and tall block, from their top faces
+    push_block(
+        &mut t,
+        [v(130.0, 165.0, 65.0), v(82.0, 165.0, 225.0), v(240.0, 165.0, 272.0), v(290.0, 165.0, 114.0)],
+        white,
+    );
+    push_block(
+        &mut t,
+        [v(423.0, 330.0, 247.0), v(265.0, 330.0, 296.0), v(314.0, 330.0, 456.0), v(472.0, 330.0, 406.0)],
+        white,
+    );
+    Scene {
+        name: "cornell".into(),
+        camera: Some(Camera {
+            eye: v(278.0, 273.0, -800.0),
+            target: v(278.0, 273.0, 0.0),
+            up: Vec3::Y,
+            // 35 mm lens on a 25 mm film: 2 atan(12.5 / 35)
+            yfov: 2.0 * (12.5f32 / 35.0).atan(),
+            aspect: Some(1.0),
+        }),
+        triangles: t,
+        spheres: Vec::new(),
+        materials,
+        lights: Vec::new(),
+        background: Vec3::ZERO,
+        warnings: Vec::new(),
+    }
+}
+
+/// A block from its top quad, extruded down to y = 0 (top and four sides).
+fn push_block(out: &mut Vec<Triangle>, top: [Vec3; 4], material: u32) {
+    let centre = (top[0] + top[1] + top[2] + top[3]) * 0.25 * Vec3::new(1.0, 0.5, 1.0);
+    let up = centre + Vec3::Y * 10.0;
+    push_quad(out, top, material, up);
+    for i in 0..4 {
+        let a = top[i];
+        let b = top[(i + 1) % 4];
+        let a0 = Vec3::new(a.x, 0.0, a.z);
+        let b0 = Vec3::new(b.x, 0.0, b.z);
+        let mid = (a + b) * 0.5;
+        let outward = mid + (Vec3::new(mid.x, centre.y, mid.z) - centre) * 2.0;
+        push_quad(out, [a, b, b0, a0], material, outward);
+    }
+}
+
+/// Spheres of several materials on a checkered floor.
+pub fn spheres() -> Scene {
+    let mut materials = vec![
+        Material::diffuse("checker light", Vec3::splat(0.8)),
+        Material::diffuse("checker dark", Vec3::splat(0.1)),
+        Material::diffuse("red plastic", Vec3::new(0.7, 0.08, 0.06)),
+        Material {
+            metallic: 1.0,
+            roughness: 0.25,
+            ..Material::diffuse("gold", Vec3::new(1.0, 0.78, 0.34))
+        },
+        Material {
+            metallic: 1.0,
+            roughness: 0.0,
+            ..Material::diffuse("mirror", Vec3::splat(0.95))
+        },
+        Material {
+            transmission: 1.0,
+            roughness: 0.0,
+            ior: 1.5,
+            ..Material::diffuse("glass", Vec3::splat(1.0))
+        },
+        Material {
+            roughness: 0.35,
+            ..Material::diffuse("blue gloss", Vec3::new(0.1, 0.2, 0.7))
+        },
+    ];
+    materials[2].roughness = 0.5;
+    let mut t = Vec::new();
+    let n = 12;
+    let size = 1.0;
+    let half = n as f32 * size * 0.5;
+    for i in 0..n {
+        for j in 0..n {
+            let x0 = -half + i as f32 * size;
+            let z0 = -half + j as f32 * size;
+            let q = [
+                Vec3::new(x0, 0.0, z0),
+                Vec3::new(x0 + size, 0.0, z0),
+                Vec3::new(x0 + size, 0.0, z0 + size),
+                Vec3::new(x0, 0.0, z0 + size),
+            ];
+            push_quad(&mut t, q, ((i + j) % 2) as u32, Vec3::new(0.0, 10.0, 0.0));
+        }
+    }
+    let spheres = vec![
+        Sphere { center: Vec3::new(-2.4, 1.0, 0.0), radius: 1.0, material: 2 },
+        Sphere { center: Vec3::new(0.0, 1.0, -1.2), radius: 1.0, material: 4 },
+        Sphere { center: Vec3::new(2.4, 1.0, 0.0), radius: 1.0, material: 5 },
+        Sphere { center: Vec3::new(-0.9, 0.5, 1.8), radius: 0.5, material: 3 },
+        Sphere { center: Vec3::new(1.0, 0.4, 2.0), radius: 0.4, material: 6 },
+    ];
+    Scene {
+        name: "spheres".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 2.6, 8.5),
+            target: Vec3::new(0.0, 0.8, 0.0),
+            up: Vec3::Y,
+            yfov: 40f32.to_radians(),
+            aspect: Some(4.0 / 3.0),
+        }),
+        triangles: t,
+        spheres,
+        materials,
+        lights: vec![
+            Light {
+                kind: LightKind::Point,
+                position: Vec3::new(-4.0, 6.0, 4.0),
+                direction: Vec3::ZERO,
+                intensity: Vec3::new(30.0, 28.0, 25.0),
+                range: None,
+            },
+            Light {
+                kind: LightKind::Spot {
+                    inner: 15f32.to_radians(),
+                    outer: 25f32.to_radians(),
+                },
+                position: Vec3::new(3.0, 6.0, 3.0),
+                direction: (Vec3::new(1.2, 0.0, 0.5) - Vec3::new(3.0, 6.0, 3.0)).normalize(),
+                intensity: Vec3::new(40.0, 40.0, 60.0),
+                range: None,
+            },
+            Light {
+                kind: LightKind::Directional,
+                position: Vec3::ZERO,
+                direction: Vec3::new(0.3, -1.0, -0.6).normalize(),
+                intensity: Vec3::splat(0.6),
+                range: None,
+            },
+        ],
+        background: Vec3::new(0.05, 0.06, 0.08),
+        warnings: Vec::new(),
+    }
+}
+
+/// Height of the heavy scene's terrain at (x, z).
+fn terrain_height(x: f32, z: f32) -> f32 {
+    let mut h = 0.0;
+    let mut amp = 1.2;
+    let mut freq = 0.25;
+    for octave in 0..5 {
+        let o = octave as f32 * 1.7;
+        h += amp * ((x * freq + o).sin() * (z * freq * 1.3 - o).cos());
+        amp *= 0.45;
+        freq *= 2.1;
+    }
+    h + 0.02 * (x * x + z * z) * 0.1
+}
+
+/// A smooth-shaded procedural terrain of 708 x 708 quads (1,002,528 triangles).
+pub fn heavy() -> Scene {
+    const N: usize = 708;
+    let extent = 20.0f32;
+    let step = extent / N as f32;
+    let materials = vec![
+        Material {
+            roughness: 0.9,
+            ..Material::diffuse("grass", Vec3::new(0.18, 0.35, 0.08))
+        },
+        Material {
+            roughness: 0.7,
+            ..Material::diffuse("rock", Vec3::new(0.35, 0.3, 0.26))
+        },
+        Material {
+            roughness: 0.3,
+            ..Material::diffuse("snow", Vec3::splat(0.9))
+        },
+        Material {
+            metallic: 1.0,
+            roughness: 0.2,
+            ..Material::diffuse("chrome", Vec3::splat(0.9))
+        },
+        Material::emissive("panel", Vec3::splat(0.8), Vec3::new(6.0, 5.0, 4.0)),
+    ];
+    let coord = |i: usize| -extent * 0.5 + i as f32 * step;
+    let pos = |i: usize, j: usize| {
+        let (x, z) = (coord(i), coord(j));
+        Vec3::new(x, terrain_height(x, z), z)
+    };
+    let normal = |i: usize, j: usize| {
+        let (x, z) = (coord(i), coord(j));
+        let e = step;
+        let dx = terrain_height(x + e, z) - terrain_height(x - e, z);
+        let dz = terrain_height(x, z + e) - terrain_height(x, z - e);
+        Vec3::new(-dx, 2.0 * e, -dz).normalize()
+    };
+    let mut verts = Vec::with_capacity((N + 1) * (N + 1));
+    let mut norms = Vec::with_capacity((N + 1) * (N + 1));
+    for j in 0..=N {
+        for i in 0..=N {
+            verts.push(pos(i, j));
+            norms.push(normal(i, j));
+        }
+    }
+    let idx = |i: usize, j: usize| j * (N + 1) + i;
+    let mut t = Vec::with_capacity(N * N * 2 + 2);
+    for j in 0..N {
+        for i in 0..N {
+            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
+            let h = (verts[a].y + verts[c].y) * 0.5;
+            let slope = norms[a].y;
+            let material = if h > 1.3 {
+                2
+            } else if slope < 0.8 {
+                1
+            } else {
+                0
+            };
+            // counter-clockwise seen from above: normals point up
+            for tri in [[a, c, b], [a, d, c]] {
+                t.push(Triangle {
+                    p: tri.map(|k| verts[k]),
+                    n: tri.map(|k| norms[k]),
+                    material,
+                });
+            }
+        }
+    }
+    let mut panel = Vec::new();
+    push_quad(
+        &mut panel,
+        [
+            Vec3::new(-3.0, 6.0, -3.0),
+            Vec3::new(3.0, 6.0, -3.0),
+            Vec3::new(3.0, 6.0, 3.0),
+            Vec3::new(-3.0, 6.0, 3.0),
+        ],
+        4,
+        Vec3::ZERO,
+    );
+    t.extend(panel);
+    let spheres = (0..5)
+        .map(|k| {
+            let x = -6.0 + 3.0 * k as f32;
+            let z = 2.0 - (k % 2) as f32 * 3.0;
+            Sphere {
+                center: Vec3::new(x, terrain_height(x, z) + 0.8, z),
+                radius: 0.8,
+                material: 3,
+            }
+        })
+        .collect();
+    Scene {
+        name: "heavy".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 7.0, 13.0),
+            target: Vec3::new(0.0, 0.0, 0.0),
+            up: Vec3::Y,
+            yfov: 50f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        triangles: t,
+        spheres,
+        materials,
+        lights: vec![Light {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            direction: Vec3::new(-0.5, -0.6, -0.4).normalize(),
+            intensity: Vec3::new(2.4, 2.2, 1.9),
+            range: None,
+        }],
+        background: Vec3::new(0.35, 0.45, 0.6),
+        warnings: Vec::new(),
+    }
+}
+
