@@ -19,9 +19,7 @@ pub enum Error {
     DeviceNotFound { wanted: String, available: String },
     #[error("device '{device}' lacks {what}")]
     Unsupported { device: String, what: String },
-    #[error(
-        "the validation layer VK_LAYER_KHRONOS_validation is not installed; {INSTALL_HINT}"
-    )]
+    #[error("the validation layer VK_LAYER_KHRONOS_validation is not installed; {INSTALL_HINT}")]
     NoValidationLayer,
     #[error("{call} failed: {result:?}")]
     Vk {

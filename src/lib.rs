@@ -2,8 +2,11 @@
 //! wavefront architecture over the same GLSL.
 
 pub mod accel;
+pub mod bench;
 pub mod error;
+pub mod film;
 pub mod gpu_types;
+pub mod render;
 pub mod scene;
 pub mod vk;
 

@@ -1,1 +1,282 @@
-fn main() {}
+//! The `vkwave` command line: a thin layer over the library.
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use vkwave::render::{Arch, RenderOptions};
+use vkwave::scene::Scene;
+use vkwave::vk::instance::InstanceOptions;
+
+#[derive(Parser)]
+#[command(
+    name = "vkwave",
+    version,
+    about = "A ray tracer on plain Vulkan compute"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct DeviceArgs {
+    /// Device index or part of its name (see `vkwave info`); default: discrete
+    /// GPU, then integrated, then CPU.
+    #[arg(long, env = "VKWAVE_DEVICE")]
+    device: Option<String>,
+    /// Turn on the Vulkan validation layers (with synchronization validation).
+    #[arg(long)]
+    validate: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a built-in scene or a glTF file to PNG (sRGB) or EXR (linear).
+    Render {
+        /// Built-in scene name (see `vkwave scenes`) or a .gltf / .glb path.
+        scene: String,
+        /// Output file; `.png` or `.exr`. Default: <scene>.png
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[arg(long, default_value_t = 512)]
+        width: u32,
+        /// Default: from the width and the camera's aspect ratio.
+        #[arg(long)]
+        height: Option<u32>,
+        /// Samples per pixel (stratified over the pixel).
+        #[arg(long, default_value_t = 16)]
+        spp: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u32,
+        #[arg(long, value_enum, default_value_t = Arch::Megakernel)]
+        arch: Arch,
+        #[command(flatten)]
+        dev: DeviceArgs,
+    },
+    /// List the Vulkan devices and the limits that matter to vkwave.
+    Info {
+        #[command(flatten)]
+        dev: DeviceArgs,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Benchmark: frame time and ray throughput from GPU timestamps.
+    Bench {
+        /// Folder for bench.json and bench.md.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Scenes to run (comma separated).
+        #[arg(long, value_delimiter = ',', default_value = "cornell,heavy")]
+        scenes: Vec<String>,
+        #[arg(long, default_value_t = 1024)]
+        size: u32,
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        #[arg(long, default_value_t = 1)]
+        spp: u32,
+        #[command(flatten)]
+        dev: DeviceArgs,
+    },
+}
+
+fn instance_options(dev: &DeviceArgs) -> InstanceOptions {
+    InstanceOptions {
+        validation: dev.validate,
+        echo_messages: true,
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Scenes => {
+            for (name, what) in vkwave::scene::builtin::DESCRIPTIONS {
+                println!("{name:10} {what}");
+            }
+            Ok(())
+        }
+        Command::Info { dev } => info(&dev),
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            spp,
+            seed,
+            arch,
+            dev,
+        } => {
+            let t0 = Instant::now();
+            let loaded = Scene::load(&scene)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {w}");
+            }
+            let camera = loaded.camera_or_default();
+            let height = height.unwrap_or_else(|| {
+                let aspect = camera.aspect.unwrap_or(1.0).max(1e-3);
+                ((width as f32 / aspect).round() as u32).max(1)
+            });
+            let output = output.unwrap_or_else(|| {
+                let stem = std::path::Path::new(&scene)
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "render".into());
+                PathBuf::from(format!("{stem}.png"))
+            });
+            let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
+            eprintln!(
+                "device: {} ({})",
+                r.device.info.name,
+                r.device.info.type_name()
+            );
+            let gs = r.upload(&loaded)?;
+            eprintln!(
+                "scene '{}': {} triangles, {} spheres, {} lights, {} emissive triangles; BVH {} nodes, depth {}, SAH cost {:.1}, built in {:.0} ms",
+                gs.name,
+                gs.triangle_count,
+                gs.sphere_count,
+                gs.light_count,
+                gs.emitter_count,
+                gs.bvh.nodes,
+                gs.bvh.max_depth,
+                gs.bvh.sah_cost,
+                gs.bvh.build_ms
+            );
+            let opts = RenderOptions {
+                width,
+                height,
+                spp,
+                seed,
+                arch,
+                max_batch_rows: None,
+            };
+            let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} passes (eta {eta})",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            let started = Instant::now();
+            let mut shown = false;
+            let report = r.render(&gs, &opts, &mut |done, total| {
+                bar.set_length(total);
+                bar.set_position(done);
+                if !shown && started.elapsed() > Duration::from_millis(500) {
+                    bar.set_draw_target(ProgressDrawTarget::stderr());
+                    shown = true;
+                }
+            })?;
+            bar.finish_and_clear();
+            report
+                .film
+                .write(&output)
+                .with_context(|| format!("writing {}", output.display()))?;
+            let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
+            eprintln!(
+                "wrote {} ({}x{}, {} spp, {:?}): {} primary + {} shadow rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
+                output.display(),
+                width,
+                height,
+                spp,
+                arch,
+                report.primary_rays,
+                report.shadow_rays,
+                gpu_ms,
+                report.batches,
+                t0.elapsed().as_secs_f64()
+            );
+            if report.nan_samples > 0 {
+                eprintln!(
+                    "warning: {} NaN/inf samples were dropped",
+                    report.nan_samples
+                );
+            }
+            check_validation(&r)
+        }
+        Command::Bench {
+            output,
+            scenes,
+            size,
+            runs,
+            spp,
+            dev,
+        } => {
+            let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
+            let opts = vkwave::bench::BenchOptions {
+                scenes,
+                size,
+                runs,
+                spp,
+            };
+            let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
+            println!("{}", report.markdown());
+            if let Some(dir) = output {
+                report.write(&dir)?;
+                eprintln!("wrote {}/bench.json and bench.md", dir.display());
+            }
+            check_validation(&r)
+        }
+    }
+}
+
+fn check_validation(r: &vkwave::render::Renderer) -> anyhow::Result<()> {
+    let n = r.device.instance.sink().len();
+    if n > 0 {
+        anyhow::bail!("the validation layers reported {n} message(s) (printed above)");
+    }
+    Ok(())
+}
+
+fn info(dev: &DeviceArgs) -> anyhow::Result<()> {
+    let instance = vkwave::vk::Instance::new(instance_options(dev))?;
+    let devices = vkwave::vk::device::enumerate(&instance)?;
+    let chosen = vkwave::vk::device::select(&devices, dev.device.as_deref())?;
+    for d in &devices {
+        let mark = if d.index == chosen.index { "*" } else { " " };
+        println!(
+            "{mark} {}: {} ({}), Vulkan {}.{}.{}, driver {}",
+            d.index,
+            d.name,
+            d.type_name(),
+            ash::vk::api_version_major(d.api_version),
+            ash::vk::api_version_minor(d.api_version),
+            ash::vk::api_version_patch(d.api_version),
+            d.driver
+        );
+        println!(
+            "      maxStorageBufferRange {} MiB, maxMemoryAllocationSize {} MiB, device-local heap {} MiB",
+            d.max_storage_buffer_range >> 20,
+            d.max_memory_allocation_size >> 20,
+            d.device_local_bytes >> 20
+        );
+        println!(
+            "      subgroup size {}, subgroup arithmetic {}, timestamps {} bits at {} ns/tick, max workgroups {:?}",
+            d.subgroup_size,
+            d.subgroup_arithmetic,
+            d.timestamp_valid_bits,
+            d.timestamp_period_ns,
+            d.max_compute_work_group_count
+        );
+        println!(
+            "      largest triangle mesh per buffer: {} triangles; widest image batch row: {} px",
+            d.max_buffer_bytes() / 48,
+            d.max_buffer_bytes() / 16
+        );
+    }
+    println!("(* = the device `render` uses with these options)");
+    Ok(())
+}

@@ -182,8 +182,7 @@ fn choose_split(
                 continue;
             }
             let cost = C_TRAVERSAL
-                + C_INTERSECT
-                    * (acc.surface_area() * nl as f32 + right_area[i + 1] * nr as f32)
+                + C_INTERSECT * (acc.surface_area() * nl as f32 + right_area[i + 1] * nr as f32)
                     / parent_area;
             if best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, axis, i));
@@ -214,8 +213,7 @@ fn choose_split(
     (i > 0 && i < count).then_some(i)
 }
 
-const EMPTY_CHILD: ([f32; 3], [f32; 3], u32, u32) =
-    ([f32::INFINITY; 3], [f32::INFINITY; 3], 0, 0);
+const EMPTY_CHILD: ([f32; 3], [f32; 3], u32, u32) = ([f32::INFINITY; 3], [f32::INFINITY; 3], 0, 0);
 
 /// Lays the binary build tree out as two-box nodes, depth first; returns
 /// (nodes, leaf count, SAH cost).
@@ -241,8 +239,18 @@ fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32) {
     let child = |i: usize, gpu_index: u32| {
         let b = &build[i];
         match b.kind {
-            Kind::Leaf { first, count } => (b.bounds.min.to_array(), b.bounds.max.to_array(), first, count),
-            Kind::Inner { .. } => (b.bounds.min.to_array(), b.bounds.max.to_array(), gpu_index, 0),
+            Kind::Leaf { first, count } => (
+                b.bounds.min.to_array(),
+                b.bounds.max.to_array(),
+                first,
+                count,
+            ),
+            Kind::Inner { .. } => (
+                b.bounds.min.to_array(),
+                b.bounds.max.to_array(),
+                gpu_index,
+                0,
+            ),
         }
     };
     match build[0].kind {
@@ -276,10 +284,7 @@ fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32) {
     (nodes, leaves, sah)
 }
 
-fn make_node(
-    l: ([f32; 3], [f32; 3], u32, u32),
-    r: ([f32; 3], [f32; 3], u32, u32),
-) -> GpuBvhNode {
+fn make_node(l: ([f32; 3], [f32; 3], u32, u32), r: ([f32; 3], [f32; 3], u32, u32)) -> GpuBvhNode {
     GpuBvhNode {
         l_min: l.0,
         l_max: l.1,

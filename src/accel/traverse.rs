@@ -2,7 +2,9 @@
 //! `shaders/common/traverse.glsl`, step for step (same stack discipline, same
 //! leaf handling), used by tests to check the GPU and the builder.
 
-use super::intersect::{intersect_aabb, intersect_sphere, intersect_triangle, safe_inverse, SphereMethod};
+use super::intersect::{
+    intersect_aabb, intersect_sphere, intersect_triangle, safe_inverse, SphereMethod,
+};
 use super::{GpuGeometry, BVH_STACK_SIZE};
 use crate::gpu_types::*;
 use glam::Vec3;
@@ -43,8 +45,16 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
         intersect_triangle(Vec3::from(t.v0), v3(t.e1), v3(t.e2), o, d, tmin, hit.t)
     } else {
         let s = &g.spheres[index];
-        intersect_sphere(Vec3::from(s.center), s.radius, o, d, tmin, hit.t, SphereMethod::Algebraic)
-            .map(|t| (t, 0.0, 0.0))
+        intersect_sphere(
+            Vec3::from(s.center),
+            s.radius,
+            o,
+            d,
+            tmin,
+            hit.t,
+            SphereMethod::Algebraic,
+        )
+        .map(|t| (t, 0.0, 0.0))
     };
     if let Some((t, u, v)) = found {
         *hit = Hit { t, prim: r, u, v };
@@ -56,7 +66,14 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
 
 /// Closest hit in (tmin, tmax), or with `any_hit` the first hit found.
 /// Returns the hit and whether the stack overflowed (it must never).
-pub fn trace(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, tmax: f32, any_hit: bool) -> (Hit, bool) {
+pub fn trace(
+    g: &GpuGeometry,
+    o: Vec3,
+    d: Vec3,
+    tmin: f32,
+    tmax: f32,
+    any_hit: bool,
+) -> (Hit, bool) {
     let mut hit = Hit::miss(tmax);
     let inv_d = safe_inverse(d);
     let mut stack = [0u32; BVH_STACK_SIZE];

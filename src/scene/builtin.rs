@@ -61,51 +61,91 @@ pub fn cornell() -> Scene {
     // floor, ceiling, back wall
     push_quad(
         &mut t,
-        [v(552.8, 0.0, 0.0), v(0.0, 0.0, 0.0), v(0.0, 0.0, 559.2), v(549.6, 0.0, 559.2)],
+        [
+            v(552.8, 0.0, 0.0),
+            v(0.0, 0.0, 0.0),
+            v(0.0, 0.0, 559.2),
+            v(549.6, 0.0, 559.2),
+        ],
         white,
         inside,
     );
     push_quad(
         &mut t,
-        [v(556.0, 548.8, 0.0), v(556.0, 548.8, 559.2), v(0.0, 548.8, 559.2), v(0.0, 548.8, 0.0)],
+        [
+            v(556.0, 548.8, 0.0),
+            v(556.0, 548.8, 559.2),
+            v(0.0, 548.8, 559.2),
+            v(0.0, 548.8, 0.0),
+        ],
         white,
         inside,
     );
     push_quad(
         &mut t,
-        [v(549.6, 0.0, 559.2), v(0.0, 0.0, 559.2), v(0.0, 548.8, 559.2), v(556.0, 548.8, 559.2)],
+        [
+            v(549.6, 0.0, 559.2),
+            v(0.0, 0.0, 559.2),
+            v(0.0, 548.8, 559.2),
+            v(556.0, 548.8, 559.2),
+        ],
         white,
         inside,
     );
     // right wall (x = 0, green) and left wall (x ~ 552, red)
     push_quad(
         &mut t,
-        [v(0.0, 0.0, 559.2), v(0.0, 0.0, 0.0), v(0.0, 548.8, 0.0), v(0.0, 548.8, 559.2)],
+        [
+            v(0.0, 0.0, 559.2),
+            v(0.0, 0.0, 0.0),
+            v(0.0, 548.8, 0.0),
+            v(0.0, 548.8, 559.2),
+        ],
         green,
         inside,
     );
     push_quad(
         &mut t,
-        [v(552.8, 0.0, 0.0), v(549.6, 0.0, 559.2), v(556.0, 548.8, 559.2), v(556.0, 548.8, 0.0)],
+        [
+            v(552.8, 0.0, 0.0),
+            v(549.6, 0.0, 559.2),
+            v(556.0, 548.8, 559.2),
+            v(556.0, 548.8, 0.0),
+        ],
         red,
         inside,
     );
     // the light, 0.8 mm under the ceiling, facing down
     push_quad(
         &mut t,
-        [v(343.0, 548.0, 227.0), v(343.0, 548.0, 332.0), v(213.0, 548.0, 332.0), v(213.0, 548.0, 227.0)],
+        [
+            v(343.0, 548.0, 227.0),
+            v(343.0, 548.0, 332.0),
+            v(213.0, 548.0, 332.0),
+            v(213.0, 548.0, 227.0),
+        ],
         light,
         v(278.0, 0.0, 280.0),
     );
     // short block and tall block, from their top faces
     push_block(
         &mut t,
-        [v(130.0, 165.0, 65.0), v(82.0, 165.0, 225.0), v(240.0, 165.0, 272.0), v(290.0, 165.0, 114.0)],
+        [
+            v(130.0, 165.0, 65.0),
+            v(82.0, 165.0, 225.0),
+            v(240.0, 165.0, 272.0),
+            v(290.0, 165.0, 114.0),
+        ],
         white,
     );
     push_block(
         &mut t,
-        [v(423.0, 330.0, 247.0), v(265.0, 330.0, 296.0), v(314.0, 330.0, 456.0), v(472.0, 330.0, 406.0)],
+        [
+            v(423.0, 330.0, 247.0),
+            v(265.0, 330.0, 296.0),
+            v(314.0, 330.0, 456.0),
+            v(472.0, 330.0, 406.0),
+        ],
         white,
     );
     Scene {
@@ -189,11 +229,31 @@ pub fn spheres() -> Scene {
         }
     }
     let spheres = vec![
-        Sphere { center: Vec3::new(-2.4, 1.0, 0.0), radius: 1.0, material: 2 },
-        Sphere { center: Vec3::new(0.0, 1.0, -1.2), radius: 1.0, material: 4 },
-        Sphere { center: Vec3::new(2.4, 1.0, 0.0), radius: 1.0, material: 5 },
-        Sphere { center: Vec3::new(-0.9, 0.5, 1.8), radius: 0.5, material: 3 },
-        Sphere { center: Vec3::new(1.0, 0.4, 2.0), radius: 0.4, material: 6 },
+        Sphere {
+            center: Vec3::new(-2.4, 1.0, 0.0),
+            radius: 1.0,
+            material: 2,
+        },
+        Sphere {
+            center: Vec3::new(0.0, 1.0, -1.2),
+            radius: 1.0,
+            material: 4,
+        },
+        Sphere {
+            center: Vec3::new(2.4, 1.0, 0.0),
+            radius: 1.0,
+            material: 5,
+        },
+        Sphere {
+            center: Vec3::new(-0.9, 0.5, 1.8),
+            radius: 0.5,
+            material: 3,
+        },
+        Sphere {
+            center: Vec3::new(1.0, 0.4, 2.0),
+            radius: 0.4,
+            material: 6,
+        },
     ];
     Scene {
         name: "spheres".into(),
@@ -368,4 +428,3 @@ pub fn heavy() -> Scene {
         warnings: Vec::new(),
     }
 }
-

@@ -67,7 +67,12 @@ impl Camera {
         if towards.length_squared() < 1e-12 {
             return Err("camera eye and target coincide".into());
         }
-        if towards.normalize().cross(self.up.normalize_or_zero()).length_squared() < 1e-10 {
+        if towards
+            .normalize()
+            .cross(self.up.normalize_or_zero())
+            .length_squared()
+            < 1e-10
+        {
             return Err("camera up vector is parallel to the view direction".into());
         }
         Ok(())

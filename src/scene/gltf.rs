@@ -86,7 +86,10 @@ fn convert_material(m: &gltf::Material<'_>) -> Material {
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         ior: m.ior().unwrap_or(1.5),
-        transmission: m.transmission().map(|t| t.transmission_factor()).unwrap_or(0.0),
+        transmission: m
+            .transmission()
+            .map(|t| t.transmission_factor())
+            .unwrap_or(0.0),
         double_sided: m.double_sided(),
     }
 }
@@ -252,7 +255,10 @@ impl Loader<'_> {
         for (pi, prim) in mesh.primitives().enumerate() {
             let label = format!("mesh {} '{mesh_name}' primitive {pi}", mesh.index());
             let mode = prim.mode();
-            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
                 self.warnings
                     .push(format!("{label}: mode {mode:?} is not triangles; skipped"));
                 continue;
@@ -260,10 +266,20 @@ impl Loader<'_> {
             let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
                 return Err(self.err(format!("{label} has no POSITION attribute")));
             };
-            self.check_accessor(&pos_acc, &format!("POSITION of {label}"), &[DataType::F32], Dimensions::Vec3)?;
+            self.check_accessor(
+                &pos_acc,
+                &format!("POSITION of {label}"),
+                &[DataType::F32],
+                Dimensions::Vec3,
+            )?;
             let normal_acc = prim.get(&gltf::Semantic::Normals);
             if let Some(n) = &normal_acc {
-                self.check_accessor(n, &format!("NORMAL of {label}"), &[DataType::F32], Dimensions::Vec3)?;
+                self.check_accessor(
+                    n,
+                    &format!("NORMAL of {label}"),
+                    &[DataType::F32],
+                    Dimensions::Vec3,
+                )?;
             }
             if let Some(ix) = prim.indices() {
                 self.check_accessor(
@@ -318,7 +334,11 @@ impl Loader<'_> {
             let flip = det < 0.0;
             for [a, b, c] in tris {
                 let (b, c) = if flip { (c, b) } else { (b, c) };
-                let p = [positions[a as usize], positions[b as usize], positions[c as usize]];
+                let p = [
+                    positions[a as usize],
+                    positions[b as usize],
+                    positions[c as usize],
+                ];
                 let mut tri = Triangle::flat(p, material);
                 if tri.area() <= 0.0 {
                     continue; // degenerate: can never be hit

@@ -74,7 +74,9 @@ impl Triangle {
     }
 
     pub fn area(&self) -> f32 {
-        0.5 * (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).length()
+        0.5 * (self.p[1] - self.p[0])
+            .cross(self.p[2] - self.p[0])
+            .length()
     }
 }
 
@@ -227,7 +229,9 @@ impl Scene {
         let nmat = self.materials.len() as u32;
         for (i, t) in self.triangles.iter().enumerate() {
             if !t.p.iter().all(|&p| finite3(p)) || !t.n.iter().all(|&n| finite3(n)) {
-                return Err(err(format!("triangle {i} has a non-finite vertex or normal")));
+                return Err(err(format!(
+                    "triangle {i} has a non-finite vertex or normal"
+                )));
             }
             if t.material >= nmat {
                 return Err(err(format!(
@@ -244,7 +248,10 @@ impl Scene {
                 )));
             }
             if s.material >= nmat {
-                return Err(err(format!("sphere {i} uses material {} of {nmat}", s.material)));
+                return Err(err(format!(
+                    "sphere {i} uses material {} of {nmat}",
+                    s.material
+                )));
             }
         }
         for m in &self.materials {

@@ -33,8 +33,7 @@ impl Buffer {
     ) -> Result<Buffer> {
         let size = size.max(MIN_BUFFER_BYTES);
         let info = &device.info;
-        if usage.contains(vk::BufferUsageFlags::STORAGE_BUFFER) && size > info.max_buffer_bytes()
-        {
+        if usage.contains(vk::BufferUsageFlags::STORAGE_BUFFER) && size > info.max_buffer_bytes() {
             return Err(Error::OverLimits(format!(
                 "buffer '{name}' needs {size} bytes but {} binds at most {} bytes per storage buffer",
                 info.name,

@@ -216,12 +216,8 @@ impl Recorder<'_> {
             Some(ts) if self.timed < ts.capacity / 2 => {
                 let q = self.timed * 2;
                 unsafe {
-                    dev.raw.cmd_write_timestamp(
-                        cmd,
-                        vk::PipelineStageFlags::TOP_OF_PIPE,
-                        ts.raw,
-                        q,
-                    )
+                    dev.raw
+                        .cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, ts.raw, q)
                 };
                 Some((ts.raw, q))
             }
@@ -230,8 +226,12 @@ impl Recorder<'_> {
         f(&dev.raw, cmd);
         if let Some((pool, q)) = timed {
             unsafe {
-                dev.raw
-                    .cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, pool, q + 1)
+                dev.raw.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    pool,
+                    q + 1,
+                )
             };
             self.timed += 1;
         }
@@ -274,7 +274,18 @@ impl Recorder<'_> {
     }
 
     /// Zero-fills a buffer (a transfer write; put a barrier before its readers).
+    /// Earlier reads and writes of any buffer by compute or transfer work are
+    /// ordered before the fill.
     pub fn fill_zero(&mut self, buffer: &Buffer) {
+        self.barrier(
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::SHADER_READ
+                | vk::AccessFlags::SHADER_WRITE
+                | vk::AccessFlags::TRANSFER_READ
+                | vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
         let name = format!("clear {}", buffer.name);
         let raw = buffer.raw;
         self.pass(&name, |dev, cmd| unsafe {

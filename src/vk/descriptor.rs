@@ -64,7 +64,9 @@ impl DescriptorSet {
     ) -> Result<DescriptorSet> {
         for &(b, _) in &layout.bindings {
             if !buffers.iter().any(|&(x, _)| x == b) {
-                return Err(Error::Invalid(format!("descriptor binding {b} has no buffer")));
+                return Err(Error::Invalid(format!(
+                    "descriptor binding {b} has no buffer"
+                )));
             }
         }
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();

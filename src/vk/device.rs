@@ -63,8 +63,7 @@ impl DeviceInfo {
 /// Lists every physical device that has a compute queue.
 pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
     let raw = &instance.raw;
-    let handles =
-        unsafe { raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    let handles = unsafe { raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     let mut out = Vec::new();
     for (index, &handle) in handles.iter().enumerate() {
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
@@ -124,7 +123,9 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
             subgroup_arithmetic: subgroup
                 .supported_operations
                 .contains(vk::SubgroupFeatureFlags::ARITHMETIC | vk::SubgroupFeatureFlags::BASIC)
-                && subgroup.supported_stages.contains(vk::ShaderStageFlags::COMPUTE),
+                && subgroup
+                    .supported_stages
+                    .contains(vk::ShaderStageFlags::COMPUTE),
             device_local_bytes,
         });
     }

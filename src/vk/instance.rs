@@ -119,10 +119,10 @@ impl Instance {
         }
         let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
             .vk("vkEnumerateInstanceExtensionProperties")?;
-        let has_debug_utils = extensions
-            .iter()
-            .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == debug_utils::NAME))
-            || options.validation;
+        let has_debug_utils = extensions.iter().any(|e| {
+            e.extension_name_as_c_str()
+                .is_ok_and(|n| n == debug_utils::NAME)
+        }) || options.validation;
 
         let app = vk::ApplicationInfo::default()
             .application_name(c"vkwave")
@@ -145,18 +145,23 @@ impl Instance {
             messages: Mutex::new(Vec::new()),
             echo: options.echo_messages,
         });
-        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-            )
-            .message_type(
-                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-            )
-            .pfn_user_callback(Some(messenger_callback))
-            .user_data(Arc::as_ptr(&sink) as *mut c_void);
+        let messenger_info = || {
+            vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(messenger_callback))
+                .user_data(Arc::as_ptr(&sink) as *mut c_void)
+        };
+        // One copy chained into instance creation (covers vkCreateInstance and
+        // vkDestroyInstance), one for the messenger itself.
+        let mut chained_messenger = messenger_info();
         let mut create_info = vk::InstanceCreateInfo::default()
             .application_info(&app)
             .enabled_layer_names(&layer_ptrs)
@@ -165,7 +170,7 @@ impl Instance {
             // Chained so that instance creation and destruction are covered too.
             create_info = create_info
                 .push_next(&mut validation_features)
-                .push_next(&mut messenger_info);
+                .push_next(&mut chained_messenger);
         }
         let raw = unsafe { entry.create_instance(&create_info, None) }.map_err(|result| {
             if result == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
@@ -179,7 +184,7 @@ impl Instance {
         })?;
         let debug = if has_debug_utils && options.validation {
             let loader = debug_utils::Instance::new(&entry, &raw);
-            match unsafe { loader.create_debug_utils_messenger(&messenger_info, None) } {
+            match unsafe { loader.create_debug_utils_messenger(&messenger_info(), None) } {
                 Ok(m) => Some((loader, m)),
                 Err(result) => {
                     unsafe { raw.destroy_instance(None) };

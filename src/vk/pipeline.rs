@@ -58,9 +58,8 @@ impl ComputePipeline {
             .stage(stage)
             .layout(layout)];
         let start = Instant::now();
-        let created = unsafe {
-            raw_dev.create_compute_pipelines(vk::PipelineCache::null(), &info, None)
-        };
+        let created =
+            unsafe { raw_dev.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         let create_time = start.elapsed();
         unsafe { raw_dev.destroy_shader_module(module, None) };
         let raw = match created {

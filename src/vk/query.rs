@@ -24,9 +24,12 @@ impl TimestampPool {
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(capacity);
-        let raw =
-            unsafe { device.raw.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
-        let valid_mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
+        let raw = unsafe { device.raw.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
+        let valid_mask = if bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        };
         Ok(Some(TimestampPool {
             device: Arc::clone(device),
             raw,

@@ -1,0 +1,54 @@
+//! Descriptor set 0, shared by every kernel: the Rust side of
+//! `shaders/common/bindings.glsl`.
+
+use ash::vk::DescriptorType;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Binding {
+    Frame = 0,
+    Nodes = 1,
+    PrimRefs = 2,
+    Triangles = 3,
+    TriNormals = 4,
+    Spheres = 5,
+    Materials = 6,
+    Lights = 7,
+    Emitters = 8,
+    Accum = 9,
+    Stats = 10,
+    Rays = 11,
+    Hits = 12,
+    HitRecords = 13,
+}
+
+pub const ALL: [Binding; 14] = [
+    Binding::Frame,
+    Binding::Nodes,
+    Binding::PrimRefs,
+    Binding::Triangles,
+    Binding::TriNormals,
+    Binding::Spheres,
+    Binding::Materials,
+    Binding::Lights,
+    Binding::Emitters,
+    Binding::Accum,
+    Binding::Stats,
+    Binding::Rays,
+    Binding::Hits,
+    Binding::HitRecords,
+];
+
+/// (binding, type) for the descriptor set layout.
+pub fn layout() -> Vec<(u32, DescriptorType)> {
+    ALL.iter()
+        .map(|&b| {
+            let ty = if b == Binding::Frame {
+                DescriptorType::UNIFORM_BUFFER
+            } else {
+                DescriptorType::STORAGE_BUFFER
+            };
+            (b as u32, ty)
+        })
+        .collect()
+}

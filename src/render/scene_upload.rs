@@ -1,0 +1,207 @@
+//! A scene's GPU buffers: geometry in BVH order, materials, punctual lights and
+//! the power-sampled list of emissive triangles.
+
+use super::bindings::Binding;
+use crate::accel::{BvhStats, GpuGeometry};
+use crate::error::{Error, Result};
+use crate::gpu_types::*;
+use crate::scene::{Camera, LightKind, Scene};
+use crate::vk::{Buffer, CommandContext};
+use glam::Vec3;
+use std::time::Duration;
+
+pub struct GpuScene {
+    pub name: String,
+    pub camera: Camera,
+    pub background: Vec3,
+    pub bvh: BvhStats,
+    pub triangle_count: usize,
+    pub sphere_count: usize,
+    pub light_count: u32,
+    pub emitter_count: u32,
+    /// Bytes uploaded for this scene.
+    pub bytes: u64,
+    pub upload_time: Duration,
+    nodes: Buffer,
+    prim_refs: Buffer,
+    triangles: Buffer,
+    normals: Buffer,
+    spheres: Buffer,
+    materials: Buffer,
+    lights: Buffer,
+    emitters: Buffer,
+}
+
+fn luminance(c: Vec3) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// Emissive triangles, picked with probability proportional to their power.
+pub fn emitters(scene: &Scene) -> Vec<GpuEmitter> {
+    let mut list: Vec<GpuEmitter> = scene
+        .triangles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, t)| {
+            let m = &scene.materials[t.material as usize];
+            let area = t.area();
+            let sides = if m.double_sided { 2.0 } else { 1.0 };
+            let power = luminance(m.emission) * area * sides;
+            (power > 0.0 && area > 0.0).then_some(GpuEmitter {
+                tri: i as u32,
+                cdf: 0.0,
+                area,
+                pdf: power,
+            })
+        })
+        .collect();
+    let total: f32 = list.iter().map(|e| e.pdf).sum();
+    let mut acc = 0.0;
+    for e in &mut list {
+        e.pdf /= total;
+        acc += e.pdf;
+        e.cdf = acc;
+    }
+    if let Some(last) = list.last_mut() {
+        last.cdf = 1.0;
+    }
+    list
+}
+
+pub fn gpu_lights(scene: &Scene) -> Vec<GpuLight> {
+    scene
+        .lights
+        .iter()
+        .map(|l| {
+            let (kind, cos_outer, cos_inner) = match l.kind {
+                LightKind::Point => (LIGHT_POINT, -1.0, -1.0),
+                LightKind::Spot { inner, outer } => (LIGHT_SPOT, outer.cos(), inner.cos()),
+                LightKind::Directional => (LIGHT_DIRECTIONAL, -1.0, -1.0),
+            };
+            let d = l.direction.normalize_or_zero();
+            GpuLight {
+                position: [
+                    l.position.x,
+                    l.position.y,
+                    l.position.z,
+                    l.range.unwrap_or(0.0),
+                ],
+                direction: [d.x, d.y, d.z, cos_outer],
+                intensity: [l.intensity.x, l.intensity.y, l.intensity.z, cos_inner],
+                kind: [kind, 0, 0, 0],
+            }
+        })
+        .collect()
+}
+
+pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
+    scene
+        .materials
+        .iter()
+        .map(|m| GpuMaterial {
+            base_color: m.base_color.to_array(),
+            emission: m.emission.extend(0.0).to_array(),
+            params: [m.metallic, m.roughness, m.ior, m.transmission],
+            flags: [m.double_sided as u32, 0, 0, 0],
+        })
+        .collect()
+}
+
+impl GpuScene {
+    /// Builds the BVH and uploads everything. Over-limit scenes (too many
+    /// primitives, a buffer over maxStorageBufferRange, more than the device's
+    /// memory) are refused before anything is allocated.
+    pub fn new(ctx: &mut CommandContext, scene: &Scene) -> Result<GpuScene> {
+        scene.validate()?;
+        let prims = scene.triangles.len() + scene.spheres.len();
+        if prims as u64 > PRIM_INDEX_MASK as u64 {
+            return Err(Error::OverLimits(format!(
+                "{prims} primitives, more than the {} a primitive reference can name",
+                PRIM_INDEX_MASK
+            )));
+        }
+        let info = &ctx.device.info;
+        let max = info.max_buffer_bytes();
+        let tri_bytes = scene.triangles.len() as u64 * std::mem::size_of::<GpuTriangle>() as u64;
+        if tri_bytes > max {
+            return Err(Error::OverLimits(format!(
+                "{} triangles need {tri_bytes} bytes of triangle data, but {} binds at most {max} bytes per storage buffer (about {} triangles)",
+                scene.triangles.len(),
+                info.name,
+                max / std::mem::size_of::<GpuTriangle>() as u64
+            )));
+        }
+        let start = std::time::Instant::now();
+        let geometry = GpuGeometry::build(scene);
+        let materials = gpu_materials(scene);
+        let lights = gpu_lights(scene);
+        let emitters = emitters(scene);
+        let bytes = geometry.bytes()
+            + std::mem::size_of_val(&materials[..]) as u64
+            + std::mem::size_of_val(&lights[..]) as u64
+            + std::mem::size_of_val(&emitters[..]) as u64;
+        if info.device_local_bytes > 0 && bytes > info.device_local_bytes {
+            return Err(Error::OverLimits(format!(
+                "the scene needs {bytes} bytes of buffers, more than the {} bytes of device memory",
+                info.device_local_bytes
+            )));
+        }
+        let up = |ctx: &mut CommandContext, name: &str, b: &[u8]| ctx.upload(name, b);
+        let scene_gpu = GpuScene {
+            name: scene.name.clone(),
+            camera: scene.camera_or_default(),
+            background: scene.background,
+            bvh: geometry.stats.clone(),
+            triangle_count: scene.triangles.len(),
+            sphere_count: scene.spheres.len(),
+            light_count: lights.len() as u32,
+            emitter_count: emitters.len() as u32,
+            bytes,
+            nodes: up(ctx, "bvh nodes", bytemuck::cast_slice(&geometry.nodes))?,
+            prim_refs: up(ctx, "prim refs", bytemuck::cast_slice(&geometry.prim_refs))?,
+            triangles: up(ctx, "triangles", bytemuck::cast_slice(&geometry.triangles))?,
+            normals: up(
+                ctx,
+                "triangle normals",
+                bytemuck::cast_slice(&geometry.normals),
+            )?,
+            spheres: up(ctx, "spheres", bytemuck::cast_slice(&geometry.spheres))?,
+            materials: up(ctx, "materials", bytemuck::cast_slice(&materials))?,
+            lights: up(ctx, "lights", bytemuck::cast_slice(&lights))?,
+            emitters: up(ctx, "emitters", bytemuck::cast_slice(&emitters))?,
+            upload_time: start.elapsed(),
+        };
+        Ok(scene_gpu)
+    }
+
+    /// The scene's buffers by binding.
+    pub(super) fn bindings(&self) -> Vec<(u32, &Buffer)> {
+        vec![
+            (Binding::Nodes as u32, &self.nodes),
+            (Binding::PrimRefs as u32, &self.prim_refs),
+            (Binding::Triangles as u32, &self.triangles),
+            (Binding::TriNormals as u32, &self.normals),
+            (Binding::Spheres as u32, &self.spheres),
+            (Binding::Materials as u32, &self.materials),
+            (Binding::Lights as u32, &self.lights),
+            (Binding::Emitters as u32, &self.emitters),
+        ]
+    }
+
+    /// Per-frame constants for a `width` x `height` image.
+    pub fn frame(&self, width: u32, height: u32, spp: u32, seed: u32) -> GpuFrame {
+        let aspect = width as f32 / height as f32;
+        let f = self.camera.frame(aspect);
+        let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
+        GpuFrame {
+            eye: v4(f.eye, 0.0),
+            towards: v4(f.towards, f.tan_half_fov),
+            right: v4(f.right, f.aspect),
+            up: v4(f.up, 0.0),
+            film: [width, height, spp, seed],
+            counts: [self.light_count, self.emitter_count, 0, 0],
+            background: v4(self.background, 0.0),
+            reserved: [0.0; 4],
+        }
+    }
+}
