@@ -29,6 +29,15 @@ fn v4(v: Vec3, w: f32) -> [f32; 4] {
     [v.x, v.y, v.z, w]
 }
 
+/// Grows a box by a relative 2^-20 of its coordinates' magnitude.
+fn pad(b: Aabb) -> Aabb {
+    let m = b.min.abs().max(b.max.abs()).max_element().max(1e-30) * (1.0 / 1048576.0);
+    Aabb {
+        min: b.min - Vec3::splat(m),
+        max: b.max + Vec3::splat(m),
+    }
+}
+
 impl GpuGeometry {
     /// Builds the BVH over every triangle and sphere of `scene` and lays the
     /// result out for the GPU.
@@ -64,19 +73,26 @@ impl GpuGeometry {
             .collect();
         let mut bounds = Vec::with_capacity(triangles.len() + spheres.len());
         let mut refs = Vec::with_capacity(bounds.capacity());
-        for (i, t) in scene.triangles.iter().enumerate() {
+        // Boxes come from the GPU representation (v0, v0 + e1, v0 + e2), which
+        // is what gets intersected, padded by a few ulps against rounding.
+        for (i, t) in triangles.iter().enumerate() {
+            let v0 = Vec3::from(t.v0);
             let mut b = Aabb::EMPTY;
-            for p in t.p {
+            for p in [
+                v0,
+                v0 + Vec3::from_slice(&t.e1[..3]),
+                v0 + Vec3::from_slice(&t.e2[..3]),
+            ] {
                 b.grow(p);
             }
-            bounds.push(b);
+            bounds.push(pad(b));
             refs.push(prim_ref(PRIM_TRIANGLE, i as u32));
         }
         for (i, s) in scene.spheres.iter().enumerate() {
-            bounds.push(Aabb {
+            bounds.push(pad(Aabb {
                 min: s.center - Vec3::splat(s.radius),
                 max: s.center + Vec3::splat(s.radius),
-            });
+            }));
             refs.push(prim_ref(PRIM_SPHERE, i as u32));
         }
         let bvh = Bvh::build(&bounds);

@@ -1,0 +1,273 @@
+//! Tier 1: BVH invariants and the CPU traversal against brute force.
+
+mod common;
+
+use glam::Vec3;
+use rand::Rng;
+use vkwave::accel::{brute_force, trace, Bvh, GpuGeometry, BVH_STACK_SIZE};
+use vkwave::gpu_types::*;
+use vkwave::scene::{Aabb, Material, Scene, Sphere, Triangle};
+
+fn random_soup(seed: u64, tris: usize, spheres: usize) -> Scene {
+    let mut r = common::rng(seed);
+    let mut scene = Scene {
+        name: "soup".into(),
+        materials: vec![Material::diffuse("grey", Vec3::splat(0.5))],
+        ..Default::default()
+    };
+    for _ in 0..tris {
+        let c = Vec3::new(
+            r.random_range(-10.0..10.0),
+            r.random_range(-10.0..10.0),
+            r.random_range(-10.0..10.0),
+        );
+        let s = r.random_range(0.05..1.5);
+        let p = [0, 1, 2].map(|_| {
+            c + Vec3::new(
+                r.random_range(-s..s),
+                r.random_range(-s..s),
+                r.random_range(-s..s),
+            )
+        });
+        scene.triangles.push(Triangle::flat(p, 0));
+    }
+    for _ in 0..spheres {
+        scene.spheres.push(Sphere {
+            center: Vec3::new(
+                r.random_range(-10.0..10.0),
+                r.random_range(-10.0..10.0),
+                r.random_range(-10.0..10.0),
+            ),
+            radius: r.random_range(0.1..1.0),
+            material: 0,
+        });
+    }
+    scene
+}
+
+fn node_child(n: &GpuBvhNode, right: bool) -> (Aabb, u32, u32) {
+    if right {
+        (
+            Aabb {
+                min: n.r_min.into(),
+                max: n.r_max.into(),
+            },
+            n.r_child,
+            n.r_count,
+        )
+    } else {
+        (
+            Aabb {
+                min: n.l_min.into(),
+                max: n.l_max.into(),
+            },
+            n.l_child,
+            n.l_count,
+        )
+    }
+}
+
+fn prim_bounds(g: &GpuGeometry, r: u32) -> Aabb {
+    let i = (r & PRIM_INDEX_MASK) as usize;
+    let mut b = Aabb::EMPTY;
+    if r >> PRIM_KIND_SHIFT == PRIM_TRIANGLE {
+        let t = &g.triangles[i];
+        let v0 = Vec3::from(t.v0);
+        for p in [
+            v0,
+            v0 + Vec3::from_slice(&t.e1[..3]),
+            v0 + Vec3::from_slice(&t.e2[..3]),
+        ] {
+            b.grow(p);
+        }
+    } else {
+        let s = &g.spheres[i];
+        b.grow(Vec3::from(s.center) - s.radius);
+        b.grow(Vec3::from(s.center) + s.radius);
+    }
+    b
+}
+
+/// Walks the tree: every primitive reference in exactly one leaf, each child
+/// box inside its parent's box, each primitive inside its leaf's box, depth bounded.
+fn check_invariants(g: &GpuGeometry) {
+    let nprims = g.triangles.len() + g.spheres.len();
+    assert_eq!(g.prim_refs.len(), nprims);
+    let mut seen = vec![0u32; g.prim_refs.len()];
+    let mut stack = vec![(0usize, Option::<Aabb>::None, 1usize)];
+    let mut visited_nodes = 0;
+    while let Some((ni, parent, depth)) = stack.pop() {
+        visited_nodes += 1;
+        assert!(
+            depth <= BVH_STACK_SIZE,
+            "tree deeper than the traversal stack"
+        );
+        let n = &g.nodes[ni];
+        for right in [false, true] {
+            let (b, child, count) = node_child(n, right);
+            if b.min.x == f32::INFINITY {
+                continue; // the empty child of a one-leaf tree
+            }
+            if let Some(p) = parent {
+                assert!(p.contains(&b), "child box {b:?} outside parent {p:?}");
+            }
+            if count > 0 {
+                for slot in child..child + count {
+                    seen[slot as usize] += 1;
+                    let pb = prim_bounds(g, g.prim_refs[slot as usize]);
+                    assert!(b.contains(&pb), "primitive outside its leaf box");
+                }
+            } else {
+                stack.push((child as usize, Some(b), depth + 1));
+            }
+        }
+    }
+    assert_eq!(visited_nodes, g.nodes.len(), "unreachable nodes");
+    assert!(
+        seen.iter().all(|&c| c == 1),
+        "a leaf slot is referenced {} times",
+        seen.iter().max().unwrap()
+    );
+    let mut refs = g.prim_refs.clone();
+    refs.sort_unstable();
+    refs.dedup();
+    assert_eq!(
+        refs.len(),
+        nprims,
+        "a primitive appears in more than one slot"
+    );
+}
+
+#[test]
+fn bvh_invariants_on_random_soups() {
+    for (seed, n, s) in [
+        (1, 1, 0),
+        (2, 2, 0),
+        (3, 17, 3),
+        (4, 1000, 20),
+        (5, 20000, 0),
+        (6, 0, 50),
+    ] {
+        let scene = random_soup(seed, n, s);
+        let g = GpuGeometry::build(&scene);
+        check_invariants(&g);
+        assert_eq!(g.stats.prims, n + s);
+        assert!(g.stats.sah_cost > 0.0);
+    }
+}
+
+#[test]
+fn bvh_of_identical_primitives_stays_within_depth() {
+    // All centroids equal: SAH cannot split; the builder must still bound leaf
+    // sizes (object median) and depth.
+    let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
+    let scene = Scene {
+        materials: vec![Material::diffuse("m", Vec3::ONE)],
+        triangles: vec![Triangle::flat(p, 0); 5000],
+        ..Default::default()
+    };
+    let g = GpuGeometry::build(&scene);
+    check_invariants(&g);
+    assert!(g.stats.max_depth < BVH_STACK_SIZE);
+}
+
+#[test]
+fn bvh_of_nothing_is_a_root_that_misses() {
+    let b = Bvh::build(&[]);
+    assert_eq!(b.nodes.len(), 1);
+    let g = GpuGeometry {
+        nodes: b.nodes,
+        ..Default::default()
+    };
+    let (hit, overflow) = trace(&g, Vec3::ZERO, Vec3::X, 0.0, 1e30, false);
+    assert!(!hit.is_hit() && !overflow);
+}
+
+#[test]
+fn cpu_traversal_matches_brute_force() {
+    let scene = random_soup(7, 3000, 40);
+    let g = GpuGeometry::build(&scene);
+    let mut r = common::rng(8);
+    let mut hits = 0;
+    for _ in 0..4000 {
+        let o = Vec3::new(
+            r.random_range(-15.0..15.0),
+            r.random_range(-15.0..15.0),
+            r.random_range(-15.0..15.0),
+        );
+        let d = Vec3::new(
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+        );
+        if d.length_squared() < 1e-6 {
+            continue;
+        }
+        let (bvh, overflow) = trace(&g, o, d, 0.0, 1e30, false);
+        let brute = brute_force(&g, o, d, 0.0, 1e30);
+        assert!(!overflow);
+        assert_eq!(bvh.prim, brute.prim, "ray {o:?} {d:?}");
+        if brute.is_hit() {
+            hits += 1;
+            assert_eq!(bvh.t, brute.t);
+        }
+        // Any-hit agrees on occlusion.
+        let (any, _) = trace(&g, o, d, 0.0, 1e30, true);
+        assert_eq!(any.is_hit(), brute.is_hit());
+    }
+    assert!(hits > 500, "too few hits ({hits}) to mean anything");
+}
+
+#[test]
+fn traversal_respects_tmax_and_tmin() {
+    let scene = random_soup(9, 500, 10);
+    let g = GpuGeometry::build(&scene);
+    let mut r = common::rng(10);
+    for _ in 0..500 {
+        let o = Vec3::new(
+            r.random_range(-12.0..12.0),
+            r.random_range(-12.0..12.0),
+            -20.0,
+        );
+        let d = Vec3::Z;
+        let full = brute_force(&g, o, d, 0.0, 1e30);
+        if !full.is_hit() {
+            continue;
+        }
+        let (cut, _) = trace(&g, o, d, 0.0, full.t * 0.999, false);
+        assert!(!cut.is_hit() || cut.t < full.t);
+        let tmin = full.t * 1.0001;
+        let (past, _) = trace(&g, o, d, tmin, 1e30, false);
+        assert!(!past.is_hit() || past.t > tmin);
+        assert_eq!(past.prim, brute_force(&g, o, d, tmin, 1e30).prim);
+    }
+}
+
+#[test]
+fn stack_size_matches_the_shader() {
+    let glsl = include_str!("../shaders/common/types.glsl");
+    let line = glsl
+        .lines()
+        .find(|l| l.starts_with("#define BVH_STACK_SIZE"))
+        .expect("BVH_STACK_SIZE in types.glsl");
+    let value: usize = line.split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert_eq!(value, BVH_STACK_SIZE);
+}
+
+#[test]
+fn gpu_struct_sizes() {
+    use std::mem::size_of;
+    assert_eq!(size_of::<GpuBvhNode>(), 64);
+    assert_eq!(size_of::<GpuTriangle>(), 48);
+    assert_eq!(size_of::<GpuMaterial>(), 64);
+    assert_eq!(size_of::<GpuLight>(), 64);
+    assert_eq!(size_of::<GpuFrame>(), 128);
+    assert_eq!(size_of::<GpuHitRecord>(), 48);
+}
+
+#[test]
+fn heavy_scene_has_a_million_triangles_and_a_sane_bvh() {
+    let scene = vkwave::scene::builtin::heavy();
+    assert!(scene.triangles.len() >= 1_000_000);
+    scene.validate().unwrap();
+}
