@@ -15,8 +15,11 @@ use std::sync::{Arc, Mutex};
 // glslang / SPIRV-Tools archives that this build-script binary needs.
 use vkwave_shaderc_link as _;
 
+/// Preprocessor defines of one variant: (name, value).
+type Defines = &'static [(&'static str, &'static str)];
+
 /// (output constant name, entry file relative to `shaders/`, defines)
-const VARIANTS: &[(&str, &str, &[(&str, &str)])] = &[
+const VARIANTS: &[(&str, &str, Defines)] = &[
     ("MEGAKERNEL", "megakernel.comp", &[]),
     ("RAYCAST_PRIMARY", "raycast/primary.comp", &[]),
     ("RAYCAST_SHADOW", "raycast/shadow.comp", &[]),

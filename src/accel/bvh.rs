@@ -147,7 +147,7 @@ fn choose_split(
     let parent_area = node_bounds.surface_area().max(f32::MIN_POSITIVE);
     let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
     for axis in 0..3 {
-        if !(extent[axis] > 0.0) {
+        if extent[axis].is_nan() || extent[axis] <= 0.0 {
             continue;
         }
         let scale = BINS as f32 / extent[axis];

@@ -6,7 +6,7 @@
 pub mod bindings;
 mod scene_upload;
 
-pub use scene_upload::GpuScene;
+pub use scene_upload::{check_limits, GpuScene};
 
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -189,6 +189,11 @@ impl Renderer {
             self.pipelines[i] = Some(p);
         }
         Ok(self.pipelines[i].as_ref().unwrap())
+    }
+
+    /// How long one submission may run before it fails as stuck.
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.ctx.timeout = timeout;
     }
 
     /// Pipeline creation times so far, by kernel.
@@ -459,9 +464,9 @@ impl Renderer {
         Ok(out)
     }
 
-    /// For the validation test only: dispatches a kernel that writes a buffer
-    /// twice with no barrier between, a write-after-write hazard that
-    /// synchronization validation must report.
+    /// For the validation test only: clears a buffer with a transfer write and
+    /// then dispatches a kernel that reads it with no barrier between, a
+    /// read-after-write hazard that synchronization validation must report.
     #[doc(hidden)]
     pub fn misuse_unsynchronized_writes(&mut self, scene: &GpuScene) -> Result<()> {
         self.ensure(Kernel::MisuseProbe)?;
@@ -485,7 +490,9 @@ impl Renderer {
         let p = self.pipelines[Kernel::MisuseProbe.index()]
             .as_ref()
             .unwrap();
-        rec.dispatch("misuse probe", p, &set, &[0u8; 16], [1, 1, 1]);
+        rec.pass("misuse fill", |d, cmd| unsafe {
+            d.cmd_fill_buffer(cmd, stats.raw, 0, vk::WHOLE_SIZE, 0)
+        });
         // Deliberately no barrier here.
         rec.dispatch("misuse probe", p, &set, &[0u8; 16], [1, 1, 1]);
         rec.submit_and_wait()?;

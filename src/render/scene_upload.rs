@@ -6,7 +6,7 @@ use crate::accel::{BvhStats, GpuGeometry};
 use crate::error::{Error, Result};
 use crate::gpu_types::*;
 use crate::scene::{Camera, LightKind, Scene};
-use crate::vk::{Buffer, CommandContext};
+use crate::vk::{Buffer, CommandContext, DeviceInfo};
 use glam::Vec3;
 use std::time::Duration;
 
@@ -107,30 +107,37 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
         .collect()
 }
 
+/// Refuses a scene that cannot fit the device: more primitives than a primitive
+/// reference can name, or a triangle array over the per-buffer limit.
+pub fn check_limits(scene: &Scene, info: &DeviceInfo) -> Result<()> {
+    let prims = scene.triangles.len() + scene.spheres.len();
+    if prims as u64 > PRIM_INDEX_MASK as u64 {
+        return Err(Error::OverLimits(format!(
+            "{prims} primitives, more than the {PRIM_INDEX_MASK} a primitive reference can name"
+        )));
+    }
+    let max = info.max_buffer_bytes();
+    let per_tri = std::mem::size_of::<GpuTriangle>() as u64;
+    let tri_bytes = scene.triangles.len() as u64 * per_tri;
+    if tri_bytes > max {
+        return Err(Error::OverLimits(format!(
+            "{} triangles need {tri_bytes} bytes of triangle data, but {} binds at most {max} bytes per storage buffer (at most {} triangles)",
+            scene.triangles.len(),
+            info.name,
+            max / per_tri
+        )));
+    }
+    Ok(())
+}
+
 impl GpuScene {
     /// Builds the BVH and uploads everything. Over-limit scenes (too many
     /// primitives, a buffer over maxStorageBufferRange, more than the device's
     /// memory) are refused before anything is allocated.
     pub fn new(ctx: &mut CommandContext, scene: &Scene) -> Result<GpuScene> {
         scene.validate()?;
-        let prims = scene.triangles.len() + scene.spheres.len();
-        if prims as u64 > PRIM_INDEX_MASK as u64 {
-            return Err(Error::OverLimits(format!(
-                "{prims} primitives, more than the {} a primitive reference can name",
-                PRIM_INDEX_MASK
-            )));
-        }
         let info = &ctx.device.info;
-        let max = info.max_buffer_bytes();
-        let tri_bytes = scene.triangles.len() as u64 * std::mem::size_of::<GpuTriangle>() as u64;
-        if tri_bytes > max {
-            return Err(Error::OverLimits(format!(
-                "{} triangles need {tri_bytes} bytes of triangle data, but {} binds at most {max} bytes per storage buffer (about {} triangles)",
-                scene.triangles.len(),
-                info.name,
-                max / std::mem::size_of::<GpuTriangle>() as u64
-            )));
-        }
+        check_limits(scene, info)?;
         let start = std::time::Instant::now();
         let geometry = GpuGeometry::build(scene);
         let materials = gpu_materials(scene);

@@ -18,7 +18,11 @@ fn renderer() -> &'static Mutex<Renderer> {
             echo_messages: false,
         };
         match vkwave::render::open(None, options) {
-            Ok(r) => Mutex::new(r),
+            Ok(mut r) => {
+                // A shader stuck in a loop fails its test, naming the pass.
+                r.set_timeout(std::time::Duration::from_secs(120));
+                Mutex::new(r)
+            }
             Err(e) => panic!(
                 "GPU tests need a Vulkan device and the validation layers: {e}\n\
                  (hint: {})",

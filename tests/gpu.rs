@@ -1,0 +1,443 @@
+//! Tiers 2-4 on the Vulkan device, every test under the validation layers with
+//! synchronization validation (a message fails the test): GPU against the CPU
+//! reference, scenes with known answers, both kernel layouts agreeing, batches,
+//! and proof that the validation sink catches a deliberate misuse.
+
+mod common;
+
+use common::with_gpu;
+use glam::Vec3;
+use rand::Rng;
+use vkwave::accel::{trace, GpuGeometry};
+use vkwave::gpu_types::*;
+use vkwave::render::{Arch, RenderOptions};
+use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
+
+/// Tolerance on t between GPU and CPU: relative 1e-4 (the same float ops, but
+/// the GPU compiler may contract multiply-adds).
+const T_TOL: f32 = 1e-4;
+
+fn soup(seed: u64) -> Scene {
+    let mut r = common::rng(seed);
+    let mut s = Scene {
+        name: "soup".into(),
+        materials: vec![Material::diffuse("grey", Vec3::splat(0.5))],
+        ..Default::default()
+    };
+    for _ in 0..3000 {
+        let c = Vec3::new(
+            r.random_range(-5.0..5.0),
+            r.random_range(-5.0..5.0),
+            r.random_range(-5.0..5.0),
+        );
+        let p = [0, 1, 2].map(|_| {
+            c + Vec3::new(
+                r.random_range(-0.6..0.6),
+                r.random_range(-0.6..0.6),
+                r.random_range(-0.6..0.6),
+            )
+        });
+        s.triangles.push(Triangle::flat(p, 0));
+    }
+    for _ in 0..40 {
+        s.spheres.push(Sphere {
+            center: Vec3::new(
+                r.random_range(-5.0..5.0),
+                r.random_range(-5.0..5.0),
+                r.random_range(-5.0..5.0),
+            ),
+            radius: r.random_range(0.1..0.7),
+            material: 0,
+        });
+    }
+    s
+}
+
+fn random_rays(seed: u64, n: usize) -> Vec<GpuRay> {
+    let mut r = common::rng(seed);
+    (0..n)
+        .map(|_| {
+            let o = Vec3::new(
+                r.random_range(-8.0..8.0),
+                r.random_range(-8.0..8.0),
+                r.random_range(-8.0..8.0),
+            );
+            let target = Vec3::new(
+                r.random_range(-4.0..4.0),
+                r.random_range(-4.0..4.0),
+                r.random_range(-4.0..4.0),
+            );
+            GpuRay {
+                origin: o.to_array(),
+                tmin: 0.0,
+                dir: (target - o).normalize().to_array(),
+                tmax: 1e30,
+            }
+        })
+        .collect()
+}
+
+/// Compares GPU hits with the CPU reference traversal of the same bytes.
+fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
+    let g = GpuGeometry::build(scene);
+    let gpu_hits = with_gpu(|gpu| {
+        let gs = gpu.upload(scene).expect("upload");
+        gpu.trace_rays(&gs, rays, any_hit)
+            .expect("trace on the GPU")
+    });
+    assert_eq!(gpu_hits.len(), rays.len());
+    let mut same = 0;
+    let mut hits = 0;
+    for (ray, gh) in rays.iter().zip(&gpu_hits) {
+        let (ch, overflow) = trace(
+            &g,
+            ray.origin.into(),
+            ray.dir.into(),
+            ray.tmin,
+            ray.tmax,
+            any_hit,
+        );
+        assert!(!overflow);
+        if any_hit {
+            if (gh.prim != NO_HIT) == ch.is_hit() {
+                same += 1;
+            }
+            continue;
+        }
+        if gh.prim == ch.prim {
+            same += 1;
+            if ch.is_hit() {
+                hits += 1;
+                let rel = (gh.t - ch.t).abs() / ch.t.abs().max(1e-3);
+                assert!(
+                    rel <= T_TOL,
+                    "t differs: gpu {} cpu {} (prim {})",
+                    gh.t,
+                    ch.t,
+                    ch.prim
+                );
+            }
+        }
+    }
+    let frac = same as f64 / rays.len() as f64;
+    assert!(frac >= 0.999, "only {:.4}% of rays agree", frac * 100.0);
+    if !any_hit {
+        assert!(
+            hits > rays.len() / 10,
+            "too few hits ({hits}) for the comparison to mean anything"
+        );
+    }
+}
+
+#[test]
+fn gpu_closest_hits_match_cpu_on_random_rays() {
+    compare(&soup(1), &random_rays(2, 20000), false);
+}
+
+#[test]
+fn gpu_any_hit_matches_cpu_occlusion() {
+    compare(&soup(3), &random_rays(4, 20000), true);
+}
+
+#[test]
+fn gpu_primary_hits_match_cpu_camera_rays() {
+    let scene = builtin::cornell();
+    let cam = scene.camera_or_default().frame(1.0);
+    let (w, h) = (96, 96);
+    let rays: Vec<GpuRay> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let d = cam.ray_dir(x as f32 + 0.5, y as f32 + 0.5, w, h);
+            GpuRay {
+                origin: cam.eye.to_array(),
+                tmin: 0.0,
+                dir: d.to_array(),
+                tmax: 1e30,
+            }
+        })
+        .collect();
+    compare(&scene, &rays, false);
+}
+
+/// A Lambert plane under a point light: L = f I cos(theta) / d^2 at every pixel.
+#[test]
+fn lambert_plane_under_point_light_has_the_analytic_radiance() {
+    let albedo = 0.5f32;
+    let intensity = 10.0f32;
+    let light_pos = Vec3::new(0.0, 2.0, 0.0);
+    let mut triangles = Vec::new();
+    builtin::push_quad(
+        &mut triangles,
+        [
+            Vec3::new(-50.0, 0.0, -50.0),
+            Vec3::new(50.0, 0.0, -50.0),
+            Vec3::new(50.0, 0.0, 50.0),
+            Vec3::new(-50.0, 0.0, 50.0),
+        ],
+        0,
+        Vec3::Y,
+    );
+    let camera = Camera {
+        eye: Vec3::new(0.0, 3.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        yfov: 60f32.to_radians(),
+        aspect: Some(1.0),
+    };
+    let scene = Scene {
+        name: "lambert plane".into(),
+        camera: Some(camera.clone()),
+        triangles,
+        materials: vec![Material::diffuse("grey", Vec3::splat(albedo))],
+        lights: vec![Light {
+            kind: LightKind::Point,
+            position: light_pos,
+            direction: Vec3::ZERO,
+            intensity: Vec3::splat(intensity),
+            range: None,
+        }],
+        ..Default::default()
+    };
+    let (w, h, spp) = (32u32, 32u32, 16u32);
+    let report = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        gpu.render(
+            &gs,
+            &RenderOptions {
+                width: w,
+                height: h,
+                spp,
+                seed: 3,
+                arch: Arch::Megakernel,
+                max_batch_rows: None,
+            },
+            &mut |_, _| {},
+        )
+        .unwrap()
+    });
+    // Our BSDF at roughness 1: Lambert kd = 0.96 albedo plus a constant
+    // Blinn-Phong lobe (exponent 0) of F0 = 0.04: f = (0.96 albedo + 0.04) / pi.
+    let f = (0.96 * albedo + 0.04) / std::f32::consts::PI;
+    let frame = camera.frame(1.0);
+    let mut max_rel = 0.0f32;
+    let mut checked = 0;
+    for y in 0..h {
+        for x in 0..w {
+            // Expected value averaged over the 4x4 strata of the pixel.
+            let mut sum = 0.0;
+            let mut all_hit = true;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let d = frame.ray_dir(
+                        x as f32 + (sx as f32 + 0.5) / 4.0,
+                        y as f32 + (sy as f32 + 0.5) / 4.0,
+                        w,
+                        h,
+                    );
+                    if d.y >= -1e-3 {
+                        all_hit = false;
+                        continue;
+                    }
+                    let p = frame.eye + d * (-frame.eye.y / d.y);
+                    let to_l = light_pos - p;
+                    let cos = to_l.normalize().y;
+                    sum += f * intensity * cos / to_l.length_squared();
+                }
+            }
+            if !all_hit {
+                continue;
+            }
+            let expected = sum / 16.0;
+            let got = report.film.radiance(x, y);
+            let rel = ((got.x - expected) / expected).abs();
+            max_rel = max_rel.max(rel);
+            assert!(
+                (got.x - got.y).abs() < 1e-6 && (got.y - got.z).abs() < 1e-6,
+                "grey in, grey out"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 500, "only {checked} pixels see the plane");
+    assert!(max_rel < 0.02, "max relative error {max_rel}");
+}
+
+fn small_opts(arch: Arch) -> RenderOptions {
+    RenderOptions {
+        width: 48,
+        height: 40,
+        spp: 4,
+        seed: 11,
+        arch,
+        max_batch_rows: None,
+    }
+}
+
+#[test]
+fn two_pass_and_megakernel_make_the_same_image() {
+    for scene in [builtin::cornell(), builtin::spheres()] {
+        let (a, b) = with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            let a = gpu
+                .render(&gs, &small_opts(Arch::Megakernel), &mut |_, _| {})
+                .unwrap();
+            let b = gpu
+                .render(&gs, &small_opts(Arch::TwoPass), &mut |_, _| {})
+                .unwrap();
+            (a, b)
+        });
+        assert_eq!(a.primary_rays, b.primary_rays);
+        assert_eq!(
+            a.shadow_rays, b.shadow_rays,
+            "{}: same ray tree",
+            scene.name
+        );
+        for (pa, pb) in a.film.pixels.iter().zip(&b.film.pixels) {
+            for c in 0..3 {
+                assert!(
+                    (pa[c] - pb[c]).abs() <= 1e-4 * (1.0 + pa[c].abs()),
+                    "{}: {pa:?} vs {pb:?}",
+                    scene.name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn batches_split_rows_without_changing_the_image() {
+    let scene = builtin::spheres();
+    let (one, many) = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let one = gpu
+            .render(&gs, &small_opts(Arch::Megakernel), &mut |_, _| {})
+            .unwrap();
+        let mut o = small_opts(Arch::Megakernel);
+        o.max_batch_rows = Some(7); // 40 rows: 5 full batches and one of 5
+        let many = gpu.render(&gs, &o, &mut |_, _| {}).unwrap();
+        (one, many)
+    });
+    assert_eq!(one.batches, 1);
+    assert_eq!(many.batches, 6);
+    assert_eq!(one.primary_rays, many.primary_rays);
+    assert_eq!(one.primary_rays, 48 * 40 * 4);
+    assert_eq!(one.film.pixels, many.film.pixels);
+}
+
+#[test]
+fn cornell_box_is_lit_as_expected() {
+    let scene = builtin::cornell();
+    let report = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        gpu.render(
+            &gs,
+            &RenderOptions {
+                width: 64,
+                height: 64,
+                spp: 8,
+                seed: 1,
+                arch: Arch::Megakernel,
+                max_batch_rows: None,
+            },
+            &mut |_, _| {},
+        )
+        .unwrap()
+    });
+    let f = &report.film;
+    let region = |x0: u32, x1: u32, y0: u32, y1: u32| {
+        let mut s = Vec3::ZERO;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                s += f.radiance(x, y);
+            }
+        }
+        s / ((x1 - x0) * (y1 - y0)) as f32
+    };
+    let light = region(29, 35, 8, 9); // the light seen directly, top centre
+    assert!(light.x > 10.0 && light.y > 8.0, "light {light:?}");
+    let left = region(3, 8, 25, 40);
+    assert!(
+        left.x > 2.0 * left.y && left.x > 0.02,
+        "left wall should be red: {left:?}"
+    );
+    let right = region(56, 61, 25, 40);
+    assert!(
+        right.y > 1.5 * right.x && right.y > 0.02,
+        "right wall should be green: {right:?}"
+    );
+    let ceiling = region(5, 59, 1, 3);
+    assert!(
+        ceiling.max_element() < 0.05,
+        "direct light only: the ceiling is unlit, got {ceiling:?}"
+    );
+    let floor = region(10, 20, 60, 63);
+    assert!(floor.max_element() > 0.02, "floor lit {floor:?}");
+    assert_eq!(report.nan_samples, 0);
+    assert!(report.shadow_rays > 0);
+}
+
+#[test]
+fn validation_sink_catches_a_deliberate_misuse() {
+    let scene = builtin::cornell();
+    let messages = common::with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        gpu.misuse_unsynchronized_writes(&gs).unwrap();
+        gpu.device.instance.sink().take()
+    });
+    assert!(
+        messages.iter().any(|m| m.id_name.contains("SYNC-HAZARD")),
+        "expected a synchronization hazard, got: {messages:?}"
+    );
+}
+
+#[test]
+fn over_limit_scenes_are_refused_with_the_numbers() {
+    let mut info = with_gpu(|gpu| gpu.device.info.clone());
+    info.max_storage_buffer_range = 1 << 20;
+    let tri = Triangle::flat([Vec3::ZERO, Vec3::X, Vec3::Y], 0);
+    let scene = Scene {
+        name: "big".into(),
+        materials: vec![Material::diffuse("m", Vec3::ONE)],
+        triangles: vec![tri; 30000],
+        ..Default::default()
+    };
+    let e = vkwave::render::check_limits(&scene, &info)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("30000 triangles") && e.contains("1048576"),
+        "{e}"
+    );
+    let small = Scene {
+        triangles: vec![tri; 1000],
+        ..scene
+    };
+    vkwave::render::check_limits(&small, &info).unwrap();
+}
+
+#[test]
+fn bad_render_options_are_errors() {
+    let scene = builtin::cornell();
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let mut o = small_opts(Arch::Megakernel);
+        o.spp = 0;
+        assert!(gpu.render(&gs, &o, &mut |_, _| {}).is_err());
+        o.spp = 1;
+        o.width = 0;
+        assert!(gpu.render(&gs, &o, &mut |_, _| {}).is_err());
+    });
+}
+
+#[test]
+fn nan_in_a_scene_is_refused_before_upload() {
+    let mut scene = builtin::cornell();
+    scene.triangles[3].p[1].y = f32::NAN;
+    let e = with_gpu(|gpu| {
+        gpu.upload(&scene)
+            .err()
+            .expect("NaN must be refused")
+            .to_string()
+    });
+    assert!(e.contains("triangle 3"), "{e}");
+}
