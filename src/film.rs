@@ -59,18 +59,18 @@ impl Film {
             .collect()
     }
 
-    /// Writes `.png` (tonemapped sRGB) or `.exr` (linear float), chosen by the
-    /// extension.
-    pub fn write(&self, path: &Path) -> Result<()> {
+    /// Checks, before any work, that `path` names a `.png` or `.exr` file in an
+    /// existing folder.
+    pub fn check_output_path(path: &Path) -> Result<image::ImageFormat> {
+        let img_err = |detail: String| Error::Image {
+            path: path.to_path_buf(),
+            detail,
+        };
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_lowercase)
             .unwrap_or_default();
-        let img_err = |detail: String| Error::Image {
-            path: path.to_path_buf(),
-            detail,
-        };
         let format = match ext.as_str() {
             "png" => image::ImageFormat::Png,
             "exr" => image::ImageFormat::OpenExr,
@@ -87,6 +87,24 @@ impl Film {
         if !dir.is_dir() {
             return Err(img_err(format!("folder {} does not exist", dir.display())));
         }
+        if path.file_name().is_none() {
+            return Err(img_err("no file name".into()));
+        }
+        Ok(format)
+    }
+
+    /// Writes `.png` (tonemapped sRGB) or `.exr` (linear float), chosen by the
+    /// extension.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let format = Film::check_output_path(path)?;
+        let img_err = |detail: String| Error::Image {
+            path: path.to_path_buf(),
+            detail,
+        };
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         let file_name = path
             .file_name()
             .ok_or_else(|| img_err("no file name".into()))?

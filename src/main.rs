@@ -136,6 +136,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .unwrap_or_else(|| "render".into());
                 PathBuf::from(format!("{stem}.png"))
             });
+            vkwave::film::Film::check_output_path(&output)?;
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
             eprintln!(
                 "device: {} ({})",

@@ -1,0 +1,409 @@
+//! Tier 1: glTF loading from small files the tests write (external .bin,
+//! data URI, .glb), and every malformed-input error naming what is wrong.
+
+use base64::Engine as _;
+use glam::Vec3;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use vkwave::scene::{LightKind, Scene};
+
+/// Little-endian bytes of f32s / u32s.
+fn f32s(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+fn u32s(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// One buffer made of `parts`, each becoming a buffer view and an accessor.
+struct Parts {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Parts {
+    fn new() -> Parts {
+        Parts {
+            bin: Vec::new(),
+            views: Vec::new(),
+            accessors: Vec::new(),
+        }
+    }
+    /// Adds a part; returns the accessor index.
+    fn add(&mut self, bytes: &[u8], component: u32, ty: &str, count: usize) -> usize {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
+        self.bin.extend_from_slice(bytes);
+        self.accessors.push(json!({"bufferView": self.views.len() - 1, "componentType": component, "type": ty, "count": count}));
+        self.accessors.len() - 1
+    }
+    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+        let flat: Vec<f32> = v.iter().flatten().copied().collect();
+        let i = self.add(&f32s(&flat), 5126, "VEC3", v.len());
+        let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+        for p in v {
+            for c in 0..3 {
+                lo[c] = lo[c].min(p[c]);
+                hi[c] = hi[c].max(p[c]);
+            }
+        }
+        self.accessors[i]["min"] = json!(lo);
+        self.accessors[i]["max"] = json!(hi);
+        i
+    }
+    fn indices(&mut self, v: &[u32]) -> usize {
+        self.add(&u32s(v), 5125, "SCALAR", v.len())
+    }
+}
+
+fn doc(parts: &Parts, meshes: Value, nodes: Value, extra: Value) -> Value {
+    let mut d = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "buffers": [{"byteLength": parts.bin.len(), "uri": "data.bin"}],
+        "bufferViews": parts.views,
+        "accessors": parts.accessors,
+    });
+    if let Value::Object(m) = extra {
+        for (k, v) in m {
+            d[k] = v;
+        }
+    }
+    d
+}
+
+fn write(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> PathBuf {
+    std::fs::write(dir.join("data.bin"), bin).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_vec_pretty(d).unwrap()).unwrap();
+    p
+}
+
+const QUAD: [[f32; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 0.0],
+];
+
+#[test]
+fn indexed_triangles_with_node_hierarchy_and_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let nrm = p.vec3(&[[0.6, 0.0, 0.8]; 4]);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"name": "quad", "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "material": 0}]}]);
+    // Parent translates by (10, 0, 0); child scales x by 2.
+    let nodes = json!([{"translation": [10.0, 0.0, 0.0], "children": [1]}, {"scale": [2.0, 1.0, 1.0], "mesh": 0}]);
+    let extra = json!({"materials": [{"name": "warm", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.4, 0.2, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5},
+        "emissiveFactor": [1.0, 0.5, 0.25], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}],
+        "extensionsUsed": ["KHR_materials_emissive_strength"]});
+    let path = write(
+        dir.path(),
+        "quad.gltf",
+        &doc(&p, meshes, nodes, extra),
+        &p.bin,
+    );
+    let s = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.triangles.len(), 2);
+    let t = &s.triangles[0];
+    assert_eq!(t.p[1], Vec3::new(12.0, 0.0, 0.0));
+    // Inverse transpose of scale (2,1,1) applied to (0.6, 0, 0.8), normalised.
+    let expected = Vec3::new(0.3, 0.0, 0.8).normalize();
+    assert!((t.n[0] - expected).length() < 1e-5, "{:?}", t.n[0]);
+    let m = &s.materials[0];
+    assert_eq!(m.base_color.truncate(), Vec3::new(0.8, 0.4, 0.2));
+    assert_eq!(m.emission, Vec3::new(4.0, 2.0, 1.0));
+    assert_eq!(m.roughness, 0.5);
+    assert!(s.camera.is_none());
+    // The default camera frames the bounds.
+    let cam = s.camera_or_default();
+    assert!(cam.validate().is_ok());
+}
+
+#[test]
+fn strips_fans_flat_normals_and_skipped_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let strip = p.vec3(&[
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+    ]);
+    let fan = p.vec3(&[
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ]);
+    let meshes = json!([{"primitives": [
+        {"attributes": {"POSITION": strip}, "mode": 5},
+        {"attributes": {"POSITION": fan}, "mode": 6},
+        {"attributes": {"POSITION": strip}, "mode": 0}
+    ]}]);
+    let path = write(
+        dir.path(),
+        "modes.gltf",
+        &doc(&p, meshes, json!([{"mesh": 0}]), json!({})),
+        &p.bin,
+    );
+    let s = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.triangles.len(), 2 + 3);
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    assert!(s.warnings[0].contains("Points"));
+    // Strip winding alternates so both triangles face the same way.
+    for t in &s.triangles {
+        let n = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]);
+        assert!(n.z > 0.0, "consistent winding");
+        assert_eq!(t.n[0], Vec3::Z, "flat normal when the mesh has none");
+    }
+    // No material: the glTF default material (metallic 1, roughness 1).
+    assert_eq!(s.materials.len(), 1);
+    assert_eq!(s.materials[0].metallic, 1.0);
+}
+
+#[test]
+fn camera_and_punctual_lights_in_radiometric_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}}]}]);
+    let nodes = json!([
+        {"children": [1, 2, 3, 4], "mesh": 0},
+        {"camera": 0, "translation": [0.0, 0.0, 5.0]},
+        {"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [1.0, 2.0, 3.0]},
+        {"extensions": {"KHR_lights_punctual": {"light": 1}}, "rotation": [-std::f32::consts::FRAC_1_SQRT_2, 0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2]},
+        {"extensions": {"KHR_lights_punctual": {"light": 2}}}
+    ]);
+    let extra = json!({
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "aspectRatio": 1.5, "znear": 0.1}}],
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [
+            {"type": "point", "color": [1.0, 0.5, 0.0], "intensity": 683.0, "range": 10.0},
+            {"type": "directional", "intensity": 6.83},
+            {"type": "spot", "intensity": 68.3, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}
+        ]}}
+    });
+    let path = write(
+        dir.path(),
+        "lights.gltf",
+        &doc(&p, meshes, nodes, extra),
+        &p.bin,
+    );
+    let s = Scene::load(path.to_str().unwrap()).unwrap();
+    let cam = s.camera.unwrap();
+    assert_eq!(cam.eye, Vec3::new(0.0, 0.0, 5.0));
+    assert!((cam.target - Vec3::new(0.0, 0.0, 4.0)).length() < 1e-6);
+    assert_eq!(cam.yfov, 0.8);
+    assert_eq!(cam.aspect, Some(1.5));
+    assert_eq!(s.lights.len(), 3);
+    let point = &s.lights[0];
+    assert_eq!(point.kind, LightKind::Point);
+    assert_eq!(point.position, Vec3::new(1.0, 2.0, 3.0));
+    assert!(
+        (point.intensity - Vec3::new(1.0, 0.5, 0.0)).length() < 1e-6,
+        "683 cd -> 1 W/sr"
+    );
+    assert_eq!(point.range, Some(10.0));
+    let sun = &s.lights[1];
+    assert_eq!(sun.kind, LightKind::Directional);
+    assert!(
+        (sun.direction - Vec3::NEG_Y).length() < 1e-5,
+        "rotated -Z points down: {:?}",
+        sun.direction
+    );
+    assert!((sun.intensity.x - 0.01).abs() < 1e-6);
+    assert_eq!(
+        s.lights[2].kind,
+        LightKind::Spot {
+            inner: 0.2,
+            outer: 0.5
+        }
+    );
+}
+
+#[test]
+fn glb_and_data_uri_load_like_the_gltf() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]);
+    let mut d = doc(&p, meshes, json!([{"mesh": 0}]), json!({}));
+    let reference =
+        Scene::load(write(dir.path(), "ref.gltf", &d, &p.bin).to_str().unwrap()).unwrap();
+
+    // data URI
+    let mut du = d.clone();
+    du["buffers"][0]["uri"] = json!(format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&p.bin)
+    ));
+    let path = dir.path().join("embedded.gltf");
+    std::fs::write(&path, serde_json::to_vec(&du).unwrap()).unwrap();
+    let embedded = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(embedded.triangles, reference.triangles);
+
+    // .glb: header, JSON chunk, BIN chunk (each padded to 4 bytes)
+    d["buffers"][0].as_object_mut().unwrap().remove("uri");
+    let mut json_bytes = serde_json::to_vec(&d).unwrap();
+    while json_bytes.len() % 4 != 0 {
+        json_bytes.push(b' ');
+    }
+    let mut bin = p.bin.clone();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
+    let mut glb = Vec::new();
+    glb.extend_from_slice(b"glTF");
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&(total as u32).to_le_bytes());
+    glb.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&json_bytes);
+    glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&bin);
+    let path = dir.path().join("binary.glb");
+    std::fs::write(&path, glb).unwrap();
+    let binary = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(binary.triangles, reference.triangles);
+}
+
+fn load_err(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> String {
+    let path = write(dir, name, d, bin);
+    Scene::load(path.to_str().unwrap())
+        .expect_err("must be refused")
+        .to_string()
+}
+
+#[test]
+fn accessor_out_of_range_names_the_accessor() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    p.accessors[pos]["count"] = json!(400); // reads far past the view
+    p.accessors[pos]["name"] = json!("corners");
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}}]}]);
+    let e = load_err(
+        dir.path(),
+        "bad.gltf",
+        &doc(&p, meshes, json!([{"mesh": 0}]), json!({})),
+        &p.bin,
+    );
+    assert!(
+        e.contains("accessor 0 'corners'") && e.contains("POSITION"),
+        "{e}"
+    );
+    assert!(e.contains("bad.gltf"), "names the file: {e}");
+}
+
+#[test]
+fn buffer_view_past_the_buffer_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}}]}]);
+    let mut d = doc(&p, meshes, json!([{"mesh": 0}]), json!({}));
+    d["bufferViews"][0]["byteLength"] = json!(4096);
+    d["buffers"][0]["byteLength"] = json!(4096);
+    // The file on disk is shorter than the buffer claims.
+    let e = load_err(dir.path(), "short.gltf", &d, &p.bin);
+    assert!(e.contains("buffer"), "{e}");
+}
+
+#[test]
+fn index_out_of_range_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 7]);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]);
+    let e = load_err(
+        dir.path(),
+        "idx.gltf",
+        &doc(&p, meshes, json!([{"mesh": 0}]), json!({})),
+        &p.bin,
+    );
+    assert!(e.contains("index 7") && e.contains("accessor 1"), "{e}");
+}
+
+#[test]
+fn non_finite_transform_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}}]}]);
+    // 1e39 overflows f32 to infinity.
+    let nodes = json!([{"name": "broken", "translation": [1e39, 0.0, 0.0], "mesh": 0}]);
+    let e = load_err(
+        dir.path(),
+        "inf.gltf",
+        &doc(&p, meshes, nodes, json!({})),
+        &p.bin,
+    );
+    assert!(
+        e.contains("node 0 'broken'") && e.contains("non-finite"),
+        "{e}"
+    );
+}
+
+#[test]
+fn nan_vertex_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let nan = f32::NAN.to_le_bytes();
+    p.bin[12..16].copy_from_slice(&nan); // x of vertex 1
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}}]}]);
+    let d = doc(&p, meshes, json!([{"mesh": 0}]), json!({}));
+    let e = load_err(dir.path(), "nan.gltf", &d, &p.bin);
+    assert!(e.contains("vertex 1") && e.contains("not finite"), "{e}");
+}
+
+#[test]
+fn missing_and_garbage_files_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.gltf");
+    let e = Scene::load(missing.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope.gltf"), "{e}");
+    let garbage = dir.path().join("garbage.gltf");
+    std::fs::write(&garbage, b"{ this is not json").unwrap();
+    let e = Scene::load(garbage.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("garbage.gltf") && e.contains("parse"), "{e}");
+    let e = Scene::load("not-a-scene").unwrap_err().to_string();
+    assert!(e.contains("cornell"), "lists the built-ins: {e}");
+}
+
+#[test]
+fn mesh_without_position_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let nrm = p.vec3(&QUAD);
+    let meshes = json!([{"name": "blob", "primitives": [{"attributes": {"NORMAL": nrm}}]}]);
+    let e = load_err(
+        dir.path(),
+        "nopos.gltf",
+        &doc(&p, meshes, json!([{"mesh": 0}]), json!({})),
+        &p.bin,
+    );
+    assert!(
+        e.contains("POSITION") && e.contains("meshes[0].primitives[0]"),
+        "{e}"
+    );
+}
