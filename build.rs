@@ -21,8 +21,17 @@ type Defines = &'static [(&'static str, &'static str)];
 /// (output constant name, entry file relative to `shaders/`, defines)
 const VARIANTS: &[(&str, &str, Defines)] = &[
     ("MEGAKERNEL", "megakernel.comp", &[]),
-    ("RAYCAST_PRIMARY", "raycast/primary.comp", &[]),
-    ("RAYCAST_SHADOW", "raycast/shadow.comp", &[]),
+    ("WF_GENERATE", "wavefront/generate.comp", &[]),
+    ("WF_ARGS", "wavefront/args.comp", &[]),
+    ("WF_EXTEND", "wavefront/extend.comp", &[]),
+    ("WF_SHADE", "wavefront/shade.comp", &[]),
+    (
+        "WF_SHADE_NAIVE",
+        "wavefront/shade.comp",
+        &[("QUEUE_APPEND_NAIVE", "1")],
+    ),
+    ("WF_SHADOW", "wavefront/shadow.comp", &[]),
+    ("WF_ACCUMULATE", "wavefront/accumulate.comp", &[]),
     ("TRACE_CLOSEST", "trace_rays.comp", &[("ANY_HIT", "0")]),
     ("TRACE_ANY", "trace_rays.comp", &[("ANY_HIT", "1")]),
     ("MISUSE_PROBE", "misuse_probe.comp", &[]),

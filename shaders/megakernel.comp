@@ -1,36 +1,60 @@
 #version 460
 // Megakernel: one dispatch per sample pass over a batch of pixel rows. Each
-// invocation builds its camera ray, finds the closest hit and shades it with
-// direct light (shadow rays inline). All the work lives in shaders/common.
+// invocation walks its pixel's whole ray tree depth first with a small stack of
+// pending rays; shadow rays are traced the moment they are made. Everything but
+// this control flow lives in shaders/common (the wavefront includes the same).
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-#include "camera.glsl"
-#include "lights.glsl"
+#include "integrator.glsl"
 #include "film.glsl"
+
+vec3 g_radiance;
+RayWorkItem g_stack[MAX_DEPTH_LIMIT + 1];
+uint g_sp;
+uint g_shadow_rays;
+
+void on_radiance(uint pixel, vec3 value) {
+    g_radiance += value;
+}
+
+void on_shadow_ray(ShadowRayWorkItem item) {
+    g_shadow_rays += 1u;
+    if (trace(item.origin, item.dir, 0.0, item.tmax, true).prim == NO_HIT) {
+        g_radiance += item.contribution;
+    }
+}
+
+void on_secondary_ray(RayWorkItem item, uint kind) {
+    if (g_sp < uint(MAX_DEPTH_LIMIT + 1)) {
+        g_stack[g_sp++] = item;
+    } else {
+        atomicAdd(stats[STAT_RAY_STACK_OVERFLOW], 1u);
+    }
+}
 
 void main() {
     uvec2 gid = gl_GlobalInvocationID.xy;
     bool in_batch = gid.x < frame.film.x && gid.y < pc.rows;
-    uint primary_rays = 0u;
-    uint shadow_rays = 0u;
+    uint rays_by_kind[3] = uint[3](0u, 0u, 0u);
+    g_shadow_rays = 0u;
     if (in_batch) {
-        uint px_y = gid.y + pc.first_row;
-        uint pixel = px_y * frame.film.x + gid.x;
-        uint rng = rng_init(pixel, pc.sample_index, frame.film.w);
-        vec2 jitter = stratified_jitter(pc.sample_index, frame.film.z, rng);
-        vec3 o = frame.eye.xyz;
-        vec3 d = camera_ray_dir(vec2(gid.x, px_y) + jitter);
-        primary_rays = 1u;
-        Hit h = trace(o, d, 0.0, 1e30, false);
-        vec3 radiance = frame.background.rgb;
-        if (h.prim != NO_HIT) {
-            Surface s = surface_at(h, o, d);
-            radiance = shade_hit(s, -d, rng, shadow_rays);
+        uint batch_pixel = gid.y * frame.film.x + gid.x;
+        g_radiance = vec3(0.0);
+        g_sp = 0u;
+        RayWorkItem r = camera_ray(batch_pixel);
+        while (true) {
+            rays_by_kind[ray_kind(r.id)] += 1u;
+            Hit h = trace(r.origin, r.dir, 0.0, 1e30, false);
+            shade(r, h, pc.max_depth);
+            if (g_sp == 0u) break;
+            r = g_stack[--g_sp];
         }
-        film_add(gid.y * frame.film.x + gid.x, radiance);
+        film_add(batch_pixel, g_radiance);
     }
-    count_add(STAT_PRIMARY_RAYS, primary_rays);
-    count_add(STAT_SHADOW_RAYS, shadow_rays);
+    count_add(STAT_PRIMARY_RAYS, rays_by_kind[RAY_PRIMARY]);
+    count_add(STAT_REFLECT_RAYS, rays_by_kind[RAY_REFLECT]);
+    count_add(STAT_REFRACT_RAYS, rays_by_kind[RAY_REFRACT]);
+    count_add(STAT_SHADOW_RAYS, g_shadow_rays);
 }

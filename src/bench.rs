@@ -1,9 +1,11 @@
-//! `vkwave bench`: frame time and ray throughput from GPU timestamps, median of
-//! several runs after a warm-up, for every architecture in the same run.
+//! `vkwave bench`: a scene suite x {megakernel, wavefront, wavefront with
+//! naive appends} x ray-tree depth, timed with GPU timestamps (median of
+//! several runs after a warm-up), every architecture in the same run.
 
 use crate::error::{Error, Result};
-use crate::render::{Arch, RenderOptions, RenderReport, Renderer};
+use crate::render::{Arch, DepthOccupancy, GpuScene, RenderOptions, RenderReport, Renderer};
 use crate::scene::Scene;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -13,40 +15,62 @@ pub struct BenchOptions {
     pub size: u32,
     pub runs: usize,
     pub spp: u32,
+    pub depths: Vec<u32>,
+    /// Also time the wavefront with one global atomic per queued item.
+    pub naive: bool,
 }
 
 impl Default for BenchOptions {
     fn default() -> Self {
         BenchOptions {
-            scenes: vec!["cornell".into(), "heavy".into()],
+            scenes: ["cornell", "spheres", "materials", "heavy"]
+                .map(String::from)
+                .to_vec(),
             size: 1024,
             runs: 5,
             spp: 1,
+            depths: vec![1, 2, 4, 8],
+            naive: true,
         }
     }
 }
 
+/// One (scene, variant, depth) measurement: medians over the runs.
 #[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct SceneResult {
+pub struct Measurement {
+    pub scene: String,
+    pub variant: String,
+    pub max_depth: u32,
+    pub frame_ms: f64,
+    pub mrays_total: f64,
+    pub primary_rays: u64,
+    pub shadow_rays: u64,
+    pub reflect_rays: u64,
+    pub refract_rays: u64,
+    /// Rays of each type per second of the whole frame's GPU time.
+    pub mrays_primary: f64,
+    pub mrays_shadow: f64,
+    pub mrays_reflect: f64,
+    pub mrays_refract: f64,
+    /// Wavefront: GPU ms per pass name, summed over depths.
+    pub pass_ms: BTreeMap<String, f64>,
+    /// Wavefront: primary rays per second of the depth-0 extend pass alone,
+    /// shadow rays per second of the shadow passes alone.
+    pub isolated_primary_mrays: f64,
+    pub isolated_shadow_mrays: f64,
+    pub occupancy: Vec<DepthOccupancy>,
+    pub batches: u32,
+}
+
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SceneInfo {
     pub scene: String,
     pub triangles: usize,
     pub spheres: usize,
     pub bvh_build_ms: f64,
     pub bvh_nodes: usize,
-    pub bvh_leaves: usize,
     pub bvh_depth: usize,
     pub sah_cost: f32,
-    /// Median GPU ms of one megakernel frame.
-    pub frame_ms: f64,
-    /// Megakernel: all rays (primary + shadow) per second of GPU time.
-    pub mk_mrays: f64,
-    /// Two-pass: primary rays per second of the primary pass alone.
-    pub primary_mrays: f64,
-    /// Two-pass: shadow rays per second of the shadow pass alone.
-    pub shadow_mrays: f64,
-    pub twopass_frame_ms: f64,
-    pub primary_rays: u64,
-    pub shadow_rays: u64,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -57,7 +81,8 @@ pub struct BenchReport {
     pub spp: u32,
     pub runs: usize,
     pub pipeline_ms: Vec<(String, f64)>,
-    pub results: Vec<SceneResult>,
+    pub scenes: Vec<SceneInfo>,
+    pub results: Vec<Measurement>,
 }
 
 pub fn median(v: &mut [f64]) -> f64 {
@@ -73,72 +98,107 @@ pub fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn render(
+const VARIANTS: [(&str, Arch, bool); 3] = [
+    ("megakernel", Arch::Megakernel, false),
+    ("wavefront", Arch::Wavefront, false),
+    ("wavefront-naive", Arch::Wavefront, true),
+];
+
+fn measure(
     r: &mut Renderer,
-    s: &crate::render::GpuScene,
+    gs: &GpuScene,
     o: &BenchOptions,
+    name: &str,
     arch: Arch,
-) -> Result<RenderReport> {
-    r.render(
-        s,
-        &RenderOptions {
-            width: o.size,
-            height: o.size,
-            spp: o.spp,
-            seed: 1,
-            arch,
-            max_batch_rows: None,
+    naive: bool,
+    depth: u32,
+) -> Result<Measurement> {
+    let opts = RenderOptions {
+        width: o.size,
+        height: o.size,
+        spp: o.spp,
+        seed: 1,
+        arch,
+        max_depth: depth,
+        naive_appends: naive,
+        ..Default::default()
+    };
+    let run = |r: &mut Renderer| r.render(gs, &opts, &mut |_, _| {});
+    run(r)?; // warm-up
+    let reports: Vec<RenderReport> = (0..o.runs).map(|_| run(r)).collect::<Result<_>>()?;
+    let med =
+        |f: &dyn Fn(&RenderReport) -> f64| median(&mut reports.iter().map(f).collect::<Vec<_>>());
+    let frame_ms = med(&|x| x.gpu_ns_all() / 1e6);
+    let last = reports.last().unwrap();
+    let per_s = |n: u64| n as f64 / (frame_ms * 1e3);
+    let mut pass_ms = BTreeMap::new();
+    if arch == Arch::Wavefront {
+        for p in &last.pass_times {
+            pass_ms
+                .entry(p.name.clone())
+                .or_insert_with(|| med(&|x| x.gpu_ns(&[p.name.as_str()]) / 1e6));
+        }
+    }
+    let extend0 = med(&|x| x.gpu_ns_at("extend", 0));
+    let shadow_ns = med(&|x| x.gpu_ns(&["shadow"]));
+    Ok(Measurement {
+        scene: gs.name.clone(),
+        variant: name.into(),
+        max_depth: depth,
+        frame_ms,
+        mrays_total: per_s(last.total_rays()),
+        primary_rays: last.primary_rays,
+        shadow_rays: last.shadow_rays,
+        reflect_rays: last.reflect_rays,
+        refract_rays: last.refract_rays,
+        mrays_primary: per_s(last.primary_rays),
+        mrays_shadow: per_s(last.shadow_rays),
+        mrays_reflect: per_s(last.reflect_rays),
+        mrays_refract: per_s(last.refract_rays),
+        pass_ms,
+        isolated_primary_mrays: if extend0 > 0.0 {
+            last.primary_rays as f64 / extend0 * 1e3
+        } else {
+            0.0
         },
-        &mut |_, _| {},
-    )
+        isolated_shadow_mrays: if shadow_ns > 0.0 {
+            last.shadow_rays as f64 / shadow_ns * 1e3
+        } else {
+            0.0
+        },
+        occupancy: last.occupancy.clone(),
+        batches: last.batches,
+    })
 }
 
 pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     if o.runs == 0 {
         return Err(Error::Invalid("--runs must be at least 1".into()));
     }
+    let mut scenes = Vec::new();
     let mut results = Vec::new();
     for name in &o.scenes {
         log(&format!("{name}: loading and building the BVH"));
         let scene = Scene::load(name)?;
         let gs = r.upload(&scene)?;
-        let mut res = SceneResult {
-            scene: name.clone(),
+        scenes.push(SceneInfo {
+            scene: gs.name.clone(),
             triangles: gs.triangle_count,
             spheres: gs.sphere_count,
             bvh_build_ms: gs.bvh.build_ms,
             bvh_nodes: gs.bvh.nodes,
-            bvh_leaves: gs.bvh.leaves,
             bvh_depth: gs.bvh.max_depth,
             sah_cost: gs.bvh.sah_cost,
-            ..Default::default()
-        };
-        // Warm-up (also creates the pipelines).
-        render(r, &gs, o, Arch::Megakernel)?;
-        render(r, &gs, o, Arch::TwoPass)?;
-        let (mut frame, mut mk, mut prim, mut shad, mut tp) =
-            (vec![], vec![], vec![], vec![], vec![]);
-        for run in 0..o.runs {
-            log(&format!("{name}: run {}/{}", run + 1, o.runs));
-            let m = render(r, &gs, o, Arch::Megakernel)?;
-            let ns = m.gpu_ns(&["megakernel"]);
-            frame.push(ns / 1e6);
-            mk.push((m.primary_rays + m.shadow_rays) as f64 / ns * 1e3);
-            let t = render(r, &gs, o, Arch::TwoPass)?;
-            let pn = t.gpu_ns(&["raycast primary"]);
-            let sn = t.gpu_ns(&["raycast shadow"]);
-            prim.push(t.primary_rays as f64 / pn * 1e3);
-            shad.push(t.shadow_rays as f64 / sn * 1e3);
-            tp.push((pn + sn) / 1e6);
-            res.primary_rays = t.primary_rays;
-            res.shadow_rays = t.shadow_rays;
+        });
+        for &depth in &o.depths {
+            for (vname, arch, naive) in VARIANTS {
+                if naive && !o.naive {
+                    continue;
+                }
+                log(&format!("{name}: {vname}, max depth {depth}"));
+                results.push(measure(r, &gs, o, vname, arch, naive, depth)?);
+            }
         }
-        res.frame_ms = median(&mut frame);
-        res.mk_mrays = median(&mut mk);
-        res.primary_mrays = median(&mut prim);
-        res.shadow_mrays = median(&mut shad);
-        res.twopass_frame_ms = median(&mut tp);
-        results.push(res);
     }
     let info = &r.device.info;
     Ok(BenchReport {
@@ -152,12 +212,19 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             .into_iter()
             .map(|(n, d)| (n.to_string(), d.as_secs_f64() * 1e3))
             .collect(),
+        scenes,
         results,
     })
 }
 
 impl BenchReport {
-    /// The Markdown table the README shows.
+    fn find(&self, scene: &str, variant: &str, depth: u32) -> Option<&Measurement> {
+        self.results
+            .iter()
+            .find(|m| m.scene == scene && m.variant == variant && m.max_depth == depth)
+    }
+
+    /// The Markdown tables the README shows.
     pub fn markdown(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
@@ -165,23 +232,110 @@ impl BenchReport {
             "Device: {} — driver {}; {}x{}, {} spp per frame, median of {} runs after a warm-up; GPU timestamps.\n",
             self.device, self.driver, self.size, self.size, self.spp, self.runs
         );
-        let _ = writeln!(s, "| scene | triangles | BVH build ms | BVH nodes | SAH cost | megakernel ms/frame | megakernel Mrays/s (all) | primary Mrays/s | shadow Mrays/s | two-pass ms/frame |");
-        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-        for r in &self.results {
+        let _ = writeln!(
+            s,
+            "| scene | triangles | BVH build ms | BVH nodes | BVH depth | SAH cost |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+        for c in &self.scenes {
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.0} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
-                r.scene,
-                r.triangles,
-                r.bvh_build_ms,
-                r.bvh_nodes,
-                r.sah_cost,
-                r.frame_ms,
-                r.mk_mrays,
-                r.primary_mrays,
-                r.shadow_mrays,
-                r.twopass_frame_ms
+                "| {} | {} | {:.0} | {} | {} | {:.1} |",
+                c.scene, c.triangles, c.bvh_build_ms, c.bvh_nodes, c.bvh_depth, c.sah_cost
             );
+        }
+        let _ = writeln!(s, "\nFrame time and throughput (Mrays/s over the frame's GPU time, rays counted on the GPU):\n");
+        let _ = writeln!(s, "| scene | depth | megakernel ms | wavefront ms | naive-append ms | wf / mk | mk Mrays/s | wf Mrays/s | primary | shadow | reflect | refract |");
+        let _ = writeln!(
+            s,
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        for c in &self.scenes {
+            let mut depths: Vec<u32> = self
+                .results
+                .iter()
+                .filter(|m| m.scene == c.scene)
+                .map(|m| m.max_depth)
+                .collect();
+            depths.dedup();
+            for d in depths {
+                let (Some(mk), Some(wf)) = (
+                    self.find(&c.scene, "megakernel", d),
+                    self.find(&c.scene, "wavefront", d),
+                ) else {
+                    continue;
+                };
+                let naive = self
+                    .find(&c.scene, "wavefront-naive", d)
+                    .map(|n| format!("{:.1}", n.frame_ms))
+                    .unwrap_or_else(|| "-".into());
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.1} | {:.1} | {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} |",
+                    c.scene,
+                    d,
+                    mk.frame_ms,
+                    wf.frame_ms,
+                    naive,
+                    wf.frame_ms / mk.frame_ms,
+                    mk.mrays_total,
+                    wf.mrays_total,
+                    wf.primary_rays,
+                    wf.shadow_rays,
+                    wf.reflect_rays,
+                    wf.refract_rays
+                );
+            }
+        }
+        let _ = writeln!(s, "\nWavefront passes at the deepest depth (GPU ms, all depths summed) and isolated throughput:\n");
+        let _ = writeln!(s, "| scene | depth | generate | indirect args | extend | shade | shadow | accumulate | primary Mrays/s (extend d0) | shadow Mrays/s (shadow pass) |");
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for c in &self.scenes {
+            let Some(wf) = self
+                .results
+                .iter()
+                .filter(|m| m.scene == c.scene && m.variant == "wavefront")
+                .max_by_key(|m| m.max_depth)
+            else {
+                continue;
+            };
+            let p = |n: &str| wf.pass_ms.get(n).copied().unwrap_or(0.0);
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                c.scene,
+                wf.max_depth,
+                p("generate"),
+                p("indirect args"),
+                p("extend"),
+                p("shade"),
+                p("shadow"),
+                p("accumulate"),
+                wf.isolated_primary_mrays,
+                wf.isolated_shadow_mrays
+            );
+        }
+        let _ = writeln!(s, "\nQueue occupancy per depth (wavefront, deepest run: rays in / shadow / reflected out / refracted out):\n");
+        for c in &self.scenes {
+            if let Some(wf) = self
+                .results
+                .iter()
+                .filter(|m| m.scene == c.scene && m.variant == "wavefront")
+                .max_by_key(|m| m.max_depth)
+            {
+                let occ: Vec<String> = wf
+                    .occupancy
+                    .iter()
+                    .enumerate()
+                    .map(|(d, o)| {
+                        format!(
+                            "d{d}: {}/{}/{}/{}",
+                            o.rays_in, o.shadow, o.reflect_out, o.refract_out
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(s, "- {}: {}", c.scene, occ.join(", "));
+            }
         }
         let p: Vec<String> = self
             .pipeline_ms
@@ -200,13 +354,116 @@ impl BenchReport {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Writes bench.json and bench.md into `dir`.
+    /// Frame time by depth, one line per (scene, variant), as SVG.
+    pub fn chart_svg(&self) -> String {
+        let (w, h, ml, mr, mt, mb) = (760.0, 440.0, 70.0, 220.0, 40.0, 50.0);
+        let depths: Vec<u32> = {
+            let mut d: Vec<u32> = self.results.iter().map(|m| m.max_depth).collect();
+            d.sort_unstable();
+            d.dedup();
+            d
+        };
+        let max_ms = self.results.iter().map(|m| m.frame_ms).fold(1e-3, f64::max);
+        let log_max = max_ms.log10().ceil();
+        let log_min = self
+            .results
+            .iter()
+            .map(|m| m.frame_ms)
+            .fold(max_ms, f64::min)
+            .max(1e-3)
+            .log10()
+            .floor();
+        let span = (log_max - log_min).max(1.0);
+        let px = |i: usize| {
+            ml + (w - ml - mr)
+                * if depths.len() > 1 {
+                    i as f64 / (depths.len() - 1) as f64
+                } else {
+                    0.5
+                }
+        };
+        let py = |ms: f64| mt + (h - mt - mb) * (1.0 - (ms.max(1e-3).log10() - log_min) / span);
+        let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+        let _ = writeln!(
+            s,
+            "<text x=\"{ml}\" y=\"22\" font-size=\"15\">Frame time by max depth — {}</text>",
+            self.device
+        );
+        let _ = writeln!(
+            s,
+            "<line x1=\"{ml}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>",
+            h - mb,
+            w - mr,
+            h - mb
+        );
+        let _ = writeln!(
+            s,
+            "<line x1=\"{ml}\" y1=\"{mt}\" x2=\"{ml}\" y2=\"{}\" stroke=\"black\"/>",
+            h - mb
+        );
+        for (i, d) in depths.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{d}</text>",
+                px(i),
+                h - mb + 18.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">max depth</text>",
+            (ml + w - mr) / 2.0,
+            h - 8.0
+        );
+        let mut e = log_min;
+        while e <= log_max + 1e-9 {
+            let ms = 10f64.powf(e);
+            let _ = writeln!(s, "<line x1=\"{ml}\" y1=\"{y:.1}\" x2=\"{}\" y2=\"{y:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{ms} ms</text>", w - mr, ml - 6.0, py(ms) + 4.0, y = py(ms));
+            e += 1.0;
+        }
+        let colours = [
+            "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+        ];
+        let mut legend = 0;
+        for (ci, c) in self.scenes.iter().enumerate() {
+            for (vname, dash) in [
+                ("megakernel", ""),
+                ("wavefront", "6,3"),
+                ("wavefront-naive", "2,3"),
+            ] {
+                let pts: Vec<String> = depths
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, &d)| {
+                        self.find(&c.scene, vname, d)
+                            .map(|m| format!("{:.1},{:.1}", px(i), py(m.frame_ms)))
+                    })
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let col = colours[ci % colours.len()];
+                let _ = writeln!(s, "<polyline fill=\"none\" stroke=\"{col}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\" points=\"{}\"/>", pts.join(" "));
+                let ly = mt + 16.0 * legend as f64;
+                let _ = writeln!(s, "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{col}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\"/><text x=\"{}\" y=\"{}\">{} {vname}</text>", w - mr + 10.0, w - mr + 40.0, w - mr + 46.0, ly + 4.0, c.scene);
+                legend += 1;
+            }
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+
+    /// Writes bench.json, bench.md and bench.svg into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),
             source: e,
         })?;
-        for (name, text) in [("bench.json", self.json()), ("bench.md", self.markdown())] {
+        for (name, text) in [
+            ("bench.json", self.json()),
+            ("bench.md", self.markdown()),
+            ("bench.svg", self.chart_svg()),
+        ] {
             let p = dir.join(name);
             std::fs::write(&p, text).map_err(|e| Error::Io {
                 path: p.clone(),

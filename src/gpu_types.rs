@@ -76,7 +76,8 @@ pub struct GpuMaterial {
     pub emission: [f32; 4],
     /// metallic, roughness, ior, transmission.
     pub params: [f32; 4],
-    /// x: double-sided (1) or not (0).
+    /// x: double-sided (1) or not (0); y: procedural pattern (0 none, 1
+    /// marble); z: its noise octaves.
     pub flags: [u32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 64);
@@ -134,9 +135,53 @@ pub struct GpuPush {
     pub sample_index: u32,
     pub first_row: u32,
     pub rows: u32,
+    /// Element count of 1-D passes; the mode of the wavefront args pass.
     pub count: u32,
+    /// Wavefront: the depth being traced (its outputs go to pair depth % 2).
+    pub depth: u32,
+    /// Ray tree depth limit (1: camera rays only).
+    pub max_depth: u32,
+    /// Wavefront: items per ray queue.
+    pub capacity: u32,
+    /// Wavefront: items in the shadow queue.
+    pub shadow_capacity: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuPush>() == 16);
+const _: () = assert!(std::mem::size_of::<GpuPush>() == 32);
+
+/// Ray kinds of the ray tree (RAY_* in types.glsl).
+pub const RAY_PRIMARY: u32 = 0;
+pub const RAY_REFLECT: u32 = 1;
+pub const RAY_REFRACT: u32 = 2;
+/// Deepest ray tree either architecture traces.
+pub const MAX_DEPTH_LIMIT: u32 = 16;
+
+/// A ray of the ray tree in a wavefront queue (stored SoA, one vec4 row per
+/// line below). `id` is its path: 1 for the camera ray, 2 id + 0 / 1 for the
+/// reflected / refracted child.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RayWorkItem {
+    pub origin: [f32; 3],
+    pub pixel: u32,
+    pub dir: [f32; 3],
+    pub id: u32,
+    pub throughput: [f32; 3],
+    pub pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<RayWorkItem>() == 48);
+
+/// An occlusion test in the shadow queue and what it adds when unoccluded.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ShadowRayWorkItem {
+    pub origin: [f32; 3],
+    pub pixel: u32,
+    pub dir: [f32; 3],
+    pub tmax: f32,
+    pub contribution: [f32; 3],
+    pub pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<ShadowRayWorkItem>() == 48);
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
@@ -158,20 +203,6 @@ pub struct GpuHit {
 }
 const _: () = assert!(std::mem::size_of::<GpuHit>() == 16);
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuHitRecord {
-    pub origin: [f32; 3],
-    pub prim: u32,
-    pub dir: [f32; 3],
-    pub t: f32,
-    pub u: f32,
-    pub v: f32,
-    pub pixel: u32,
-    pub pad: u32,
-}
-const _: () = assert!(std::mem::size_of::<GpuHitRecord>() == 48);
-
 /// Slots of the stats buffer (`STAT_*` in types.glsl).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
@@ -180,5 +211,9 @@ pub struct GpuStats {
     pub primary_rays: u32,
     pub shadow_rays: u32,
     pub nan_samples: u32,
+    pub reflect_rays: u32,
+    pub refract_rays: u32,
+    pub queue_overflows: u32,
+    pub ray_stack_overflows: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuStats>() == 16);
+const _: () = assert!(std::mem::size_of::<GpuStats>() == 32);

@@ -32,6 +32,13 @@ struct DeviceArgs {
     validate: bool,
 }
 
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum Integrator {
+    /// Whitted ray tracing: direct light with shadow rays, perfect mirror
+    /// reflection, dielectric reflection and refraction.
+    Whitted,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Render a built-in scene or a glTF file to PNG (sRGB) or EXR (linear).
@@ -49,10 +56,23 @@ enum Command {
         /// Samples per pixel (stratified over the pixel).
         #[arg(long, default_value_t = 16)]
         spp: u32,
+        /// Seed of the random sequence; the same seed gives the same image on
+        /// both architectures.
         #[arg(long, default_value_t = 0)]
         seed: u32,
-        #[arg(long, value_enum, default_value_t = Arch::Megakernel)]
-        arch: Arch,
+        /// Render architecture. Default: the faster one on the device (see README).
+        #[arg(long, value_enum)]
+        arch: Option<Arch>,
+        /// Integrator (the path tracer joins later).
+        #[arg(long, value_enum, default_value_t = Integrator::Whitted)]
+        integrator: Integrator,
+        /// Ray tree depth: 1 is ray casting; each glass hit branches into a
+        /// reflected and a refracted ray.
+        #[arg(long, default_value_t = vkwave::render::DEFAULT_MAX_DEPTH)]
+        max_depth: u32,
+        /// Wavefront memory budget for queues and per-pixel buffers, MiB.
+        #[arg(long, default_value_t = vkwave::render::DEFAULT_WAVE_MIB)]
+        wave_size: u64,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -69,7 +89,11 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Scenes to run (comma separated).
-        #[arg(long, value_delimiter = ',', default_value = "cornell,heavy")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "cornell,spheres,materials,heavy"
+        )]
         scenes: Vec<String>,
         #[arg(long, default_value_t = 1024)]
         size: u32,
@@ -77,6 +101,12 @@ enum Command {
         runs: usize,
         #[arg(long, default_value_t = 1)]
         spp: u32,
+        /// Max depths to sweep (comma separated).
+        #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
+        depths: Vec<u32>,
+        /// Skip the wavefront variant with one global atomic per queued item.
+        #[arg(long)]
+        no_naive: bool,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -117,6 +147,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             spp,
             seed,
             arch,
+            integrator: _,
+            max_depth,
+            wave_size,
             dev,
         } => {
             let t0 = Instant::now();
@@ -156,13 +189,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 gs.bvh.sah_cost,
                 gs.bvh.build_ms
             );
+            let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info));
             let opts = RenderOptions {
                 width,
                 height,
                 spp,
                 seed,
                 arch,
+                max_depth,
                 max_batch_rows: None,
+                wave_bytes: wave_size << 20,
+                naive_appends: false,
+                shadow_queue_items: None,
             };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
             bar.set_style(
@@ -188,14 +226,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", output.display()))?;
             let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
             eprintln!(
-                "wrote {} ({}x{}, {} spp, {:?}): {} primary + {} shadow rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
+                "wrote {} ({}x{}, {} spp, {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
                 output.display(),
                 width,
                 height,
                 spp,
-                arch,
+                arch.name(),
+                max_depth,
                 report.primary_rays,
                 report.shadow_rays,
+                report.reflect_rays,
+                report.refract_rays,
                 gpu_ms,
                 report.batches,
                 t0.elapsed().as_secs_f64()
@@ -214,6 +255,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             size,
             runs,
             spp,
+            depths,
+            no_naive,
             dev,
         } => {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
@@ -222,12 +265,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 size,
                 runs,
                 spp,
+                depths,
+                naive: !no_naive,
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());
             if let Some(dir) = output {
                 report.write(&dir)?;
-                eprintln!("wrote {}/bench.json and bench.md", dir.display());
+                eprintln!("wrote {}/bench.json, bench.md and bench.svg", dir.display());
             }
             check_validation(&r)
         }
@@ -276,6 +321,20 @@ fn info(dev: &DeviceArgs) -> anyhow::Result<()> {
             "      largest triangle mesh per buffer: {} triangles; widest image batch row: {} px",
             d.max_buffer_bytes() / 48,
             d.max_buffer_bytes() / 16
+        );
+        let plan = vkwave::render::wavefront_plan(
+            d,
+            1024,
+            1024,
+            1,
+            vkwave::render::DEFAULT_WAVE_MIB << 20,
+        )?;
+        println!(
+            "      wavefront at 1024x1024 with --wave-size {} MiB: {} rows per batch, {} rays per queue, {} shadow rays",
+            vkwave::render::DEFAULT_WAVE_MIB,
+            plan.rows,
+            plan.capacity,
+            plan.shadow_capacity
         );
     }
     println!("(* = the device `render` uses with these options)");

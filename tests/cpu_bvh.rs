@@ -262,7 +262,10 @@ fn gpu_struct_sizes() {
     assert_eq!(size_of::<GpuMaterial>(), 64);
     assert_eq!(size_of::<GpuLight>(), 64);
     assert_eq!(size_of::<GpuFrame>(), 128);
-    assert_eq!(size_of::<GpuHitRecord>(), 48);
+    assert_eq!(size_of::<RayWorkItem>(), 48);
+    assert_eq!(size_of::<ShadowRayWorkItem>(), 48);
+    assert_eq!(size_of::<GpuPush>(), 32);
+    assert_eq!(size_of::<GpuStats>(), 32);
 }
 
 #[test]

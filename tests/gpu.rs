@@ -208,8 +208,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
                 height: h,
                 spp,
                 seed: 3,
-                arch: Arch::Megakernel,
-                max_batch_rows: None,
+                ..Default::default()
             },
             &mut |_, _| {},
         )
@@ -266,62 +265,404 @@ fn small_opts(arch: Arch) -> RenderOptions {
     RenderOptions {
         width: 48,
         height: 40,
-        spp: 4,
+        spp: 2,
         seed: 11,
         arch,
-        max_batch_rows: None,
+        ..Default::default()
     }
 }
 
+fn assert_same_image(
+    a: &vkwave::render::RenderReport,
+    b: &vkwave::render::RenderReport,
+    what: &str,
+) {
+    assert_eq!(a.primary_rays, b.primary_rays, "{what}: primary rays");
+    assert_eq!(
+        a.shadow_rays, b.shadow_rays,
+        "{what}: the same ray tree (shadow)"
+    );
+    assert_eq!(
+        a.reflect_rays, b.reflect_rays,
+        "{what}: the same ray tree (reflect)"
+    );
+    assert_eq!(
+        a.refract_rays, b.refract_rays,
+        "{what}: the same ray tree (refract)"
+    );
+    let mut worst = 0.0f32;
+    for (pa, pb) in a.film.pixels.iter().zip(&b.film.pixels) {
+        for c in 0..3 {
+            worst = worst.max((pa[c] - pb[c]).abs() / (1.0 + pa[c].abs()));
+        }
+    }
+    // Float rounding only: the wavefront sums a pixel's contributions with
+    // atomics in whatever order they arrive.
+    assert!(worst <= 1e-4, "{what}: images differ by {worst}");
+}
+
 #[test]
-fn two_pass_and_megakernel_make_the_same_image() {
-    for scene in [builtin::cornell(), builtin::spheres()] {
+fn architectures_make_the_same_image_on_every_builtin_scene() {
+    for name in builtin::NAMES {
+        let scene = builtin::by_name(name).unwrap();
+        let mut opts = small_opts(Arch::Megakernel);
+        if *name == "heavy" {
+            opts.width = 24;
+            opts.height = 24;
+        }
         let (a, b) = with_gpu(|gpu| {
             let gs = gpu.upload(&scene).unwrap();
-            let a = gpu
-                .render(&gs, &small_opts(Arch::Megakernel), &mut |_, _| {})
-                .unwrap();
+            let a = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
             let b = gpu
-                .render(&gs, &small_opts(Arch::TwoPass), &mut |_, _| {})
+                .render(
+                    &gs,
+                    &RenderOptions {
+                        arch: Arch::Wavefront,
+                        ..opts.clone()
+                    },
+                    &mut |_, _| {},
+                )
                 .unwrap();
             (a, b)
         });
-        assert_eq!(a.primary_rays, b.primary_rays);
-        assert_eq!(
-            a.shadow_rays, b.shadow_rays,
-            "{}: same ray tree",
-            scene.name
-        );
-        for (pa, pb) in a.film.pixels.iter().zip(&b.film.pixels) {
-            for c in 0..3 {
-                assert!(
-                    (pa[c] - pb[c]).abs() <= 1e-4 * (1.0 + pa[c].abs()),
-                    "{}: {pa:?} vs {pb:?}",
-                    scene.name
-                );
-            }
+        assert_same_image(&a, &b, name);
+        if *name == "spheres" || *name == "materials" {
+            assert!(
+                a.reflect_rays > 0 && a.refract_rays > 0,
+                "{name} has mirrors and glass"
+            );
         }
     }
 }
 
 #[test]
+fn naive_appends_make_the_same_image() {
+    let scene = builtin::spheres();
+    let (a, b) = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let a = gpu
+            .render(&gs, &small_opts(Arch::Wavefront), &mut |_, _| {})
+            .unwrap();
+        let b = gpu
+            .render(
+                &gs,
+                &RenderOptions {
+                    naive_appends: true,
+                    ..small_opts(Arch::Wavefront)
+                },
+                &mut |_, _| {},
+            )
+            .unwrap();
+        (a, b)
+    });
+    assert_same_image(&a, &b, "naive appends");
+}
+
+#[test]
 fn batches_split_rows_without_changing_the_image() {
     let scene = builtin::spheres();
-    let (one, many) = with_gpu(|gpu| {
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        let (one, many) = with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            let one = gpu.render(&gs, &small_opts(arch), &mut |_, _| {}).unwrap();
+            let mut o = small_opts(arch);
+            o.max_batch_rows = Some(7); // 40 rows: 5 full batches and one of 5
+            let many = gpu.render(&gs, &o, &mut |_, _| {}).unwrap();
+            (one, many)
+        });
+        assert_eq!(one.batches, 1);
+        assert_eq!(many.batches, 6);
+        assert_eq!(one.primary_rays, 48 * 40 * 2);
+        assert_same_image(&one, &many, "batched");
+    }
+}
+
+#[test]
+fn wavefront_batches_fit_the_memory_budget() {
+    let scene = builtin::spheres();
+    let (mk, wf) = with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
-        let one = gpu
-            .render(&gs, &small_opts(Arch::Megakernel), &mut |_, _| {})
+        let opts = RenderOptions {
+            width: 48,
+            height: 40,
+            spp: 2,
+            seed: 5,
+            ..Default::default()
+        };
+        let mk = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+        let plan = vkwave::render::wavefront_plan(&gpu.device.info, 48, 40, 3, 1 << 30).unwrap();
+        assert_eq!(
+            plan.rows, 40,
+            "a 1 GiB budget holds the whole image in one batch"
+        );
+        let small =
+            vkwave::render::wavefront_plan(&gpu.device.info, 48, 40, 3, 48 * 40 * 400).unwrap();
+        assert!(
+            small.rows < 40
+                && small.capacity as u64 == vkwave::render::QUEUE_FACTOR * 48 * small.rows as u64
+        );
+        let wf = gpu
+            .render(
+                &gs,
+                &RenderOptions {
+                    arch: Arch::Wavefront,
+                    wave_bytes: 48 * 40 * 400,
+                    ..opts
+                },
+                &mut |_, _| {},
+            )
             .unwrap();
-        let mut o = small_opts(Arch::Megakernel);
-        o.max_batch_rows = Some(7); // 40 rows: 5 full batches and one of 5
-        let many = gpu.render(&gs, &o, &mut |_, _| {}).unwrap();
-        (one, many)
+        (mk, wf)
     });
-    assert_eq!(one.batches, 1);
-    assert_eq!(many.batches, 6);
-    assert_eq!(one.primary_rays, many.primary_rays);
-    assert_eq!(one.primary_rays, 48 * 40 * 4);
-    assert_eq!(one.film.pixels, many.film.pixels);
+    assert!(wf.batches > 1, "the budget forces several batches");
+    assert_same_image(&mk, &wf, "budgeted batches");
+}
+
+#[test]
+fn overflowing_queues_split_the_batch_and_lose_nothing() {
+    // The shadow queue holds one item per pixel of the full batch, but the
+    // spheres scene makes up to three shadow rays per hit: the GPU reports the
+    // overflow and the batch is rendered again in halves until it fits.
+    let scene = builtin::spheres();
+    let (mk, wf) = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let opts = RenderOptions {
+            width: 48,
+            height: 40,
+            spp: 2,
+            seed: 5,
+            ..Default::default()
+        };
+        let mk = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+        let wf = gpu
+            .render(
+                &gs,
+                &RenderOptions {
+                    arch: Arch::Wavefront,
+                    shadow_queue_items: Some(48 * 40),
+                    ..opts
+                },
+                &mut |_, _| {},
+            )
+            .unwrap();
+        (mk, wf)
+    });
+    assert!(wf.splits > 0, "expected at least one split");
+    assert!(wf.batches > 1);
+    assert_same_image(&mk, &wf, "split after overflow");
+    for o in &wf.occupancy {
+        assert!(o.reflect_out <= o.rays_in && o.refract_out <= o.rays_in);
+    }
+}
+
+fn quad_facing(centre: Vec3, half: f32, normal: Vec3, material: u32) -> Vec<Triangle> {
+    let u = if normal.x.abs() < 0.9 {
+        Vec3::X
+    } else {
+        Vec3::Y
+    };
+    let a = normal.cross(u).normalize() * half;
+    let b = normal.cross(a).normalize() * half;
+    let mut t = Vec::new();
+    builtin::push_quad(
+        &mut t,
+        [
+            centre - a - b,
+            centre + a - b,
+            centre + a + b,
+            centre - a + b,
+        ],
+        material,
+        centre + normal,
+    );
+    t
+}
+
+/// A gold mirror facing an emitter: each pixel sees the emitter's radiance
+/// times the Fresnel term (Schlick, F0 = base colour) at its angle.
+#[test]
+fn mirror_returns_emitter_radiance_times_fresnel() {
+    let f0 = Vec3::new(0.9, 0.6, 0.3);
+    let le = Vec3::new(2.0, 3.0, 4.0);
+    let mut triangles = quad_facing(Vec3::new(0.0, 0.0, -5.0), 50.0, Vec3::Z, 0);
+    // The emitter behind the camera, facing the mirror.
+    triangles.extend(quad_facing(Vec3::new(0.0, 0.0, 5.0), 200.0, -Vec3::Z, 1));
+    let camera = Camera {
+        eye: Vec3::ZERO,
+        target: -Vec3::Z,
+        up: Vec3::Y,
+        yfov: 50f32.to_radians(),
+        aspect: Some(1.0),
+    };
+    let scene = Scene {
+        name: "mirror".into(),
+        camera: Some(camera.clone()),
+        triangles,
+        materials: vec![
+            Material {
+                metallic: 1.0,
+                roughness: 0.0,
+                ..Material::diffuse("mirror", f0)
+            },
+            Material::emissive("emitter", Vec3::ZERO, le),
+        ],
+        ..Default::default()
+    };
+    let (w, h) = (24u32, 24u32);
+    let report = with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        gpu.render(
+            &gs,
+            &RenderOptions {
+                width: w,
+                height: h,
+                spp: 1,
+                arch: Arch::Wavefront,
+                max_depth: 2,
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        )
+        .unwrap()
+    });
+    let frame = camera.frame(1.0);
+    let mut worst = 0.0f32;
+    for y in 0..h {
+        for x in 0..w {
+            // spp 1: the single stratum spans the pixel; compare against the
+            // pixel's mean Fresnel over its footprint (4x4 estimate).
+            let mut expected = Vec3::ZERO;
+            for k in 0..16 {
+                let d = frame.ray_dir(
+                    x as f32 + ((k % 4) as f32 + 0.5) / 4.0,
+                    y as f32 + ((k / 4) as f32 + 0.5) / 4.0,
+                    w,
+                    h,
+                );
+                let cos = -d.z;
+                let m = (1.0 - cos).clamp(0.0, 1.0);
+                expected += (f0 + (Vec3::ONE - f0) * m.powi(5)) * le / 16.0;
+            }
+            let got = report.film.radiance(x, y);
+            worst = worst.max(((got - expected) / expected).abs().max_element());
+        }
+    }
+    assert!(worst < 0.01, "worst relative error {worst}");
+    assert_eq!(report.reflect_rays, (w * h) as u64);
+}
+
+/// A clear glass slab in a uniform environment: reflected and transmitted
+/// weights sum to one at every angle, so every pixel sees the environment.
+#[test]
+fn glass_slab_conserves_energy() {
+    let bg = Vec3::new(0.5, 1.0, 2.0);
+    let mut triangles = quad_facing(Vec3::new(0.0, 0.0, -3.0), 100.0, Vec3::Z, 0);
+    triangles.extend(quad_facing(Vec3::new(0.0, 0.0, -3.5), 100.0, -Vec3::Z, 0));
+    let camera = Camera {
+        eye: Vec3::ZERO,
+        target: Vec3::new(0.3, 0.0, -1.0),
+        up: Vec3::Y,
+        yfov: 80f32.to_radians(),
+        aspect: Some(1.0),
+    };
+    let scene = Scene {
+        name: "slab".into(),
+        camera: Some(camera),
+        triangles,
+        materials: vec![Material {
+            transmission: 1.0,
+            ior: 1.5,
+            roughness: 0.0,
+            ..Material::diffuse("glass", Vec3::ONE)
+        }],
+        background: bg,
+        ..Default::default()
+    };
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        let report = with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            gpu.render(
+                &gs,
+                &RenderOptions {
+                    width: 16,
+                    height: 16,
+                    spp: 1,
+                    arch,
+                    max_depth: 12,
+                    ..Default::default()
+                },
+                &mut |_, _| {},
+            )
+            .unwrap()
+        });
+        for p in &report.film.pixels {
+            let got = Vec3::new(p[0], p[1], p[2]);
+            // What is lost is the light still bouncing inside after 12 segments.
+            assert!(
+                ((got - bg) / bg).abs().max_element() < 2e-3,
+                "{arch:?}: {got:?} vs {bg:?}"
+            );
+        }
+        assert!(report.refract_rays > 0 && report.reflect_rays > 0);
+    }
+}
+
+/// Inside glass, rays meeting the surface beyond the critical angle are totally
+/// reflected: no refracted ray at all; nearly head-on, every ray refracts.
+#[test]
+fn total_internal_reflection_at_grazing_angles() {
+    let mut triangles = quad_facing(Vec3::new(0.0, 1.0, 0.0), 1000.0, Vec3::Y, 0);
+    triangles.extend(quad_facing(Vec3::new(0.0, -1.0, 0.0), 1000.0, -Vec3::Y, 0));
+    let glass = Material {
+        transmission: 1.0,
+        ior: 1.5,
+        roughness: 0.0,
+        ..Material::diffuse("glass", Vec3::ONE)
+    };
+    let run = |target: Vec3, fov: f32| {
+        let scene = Scene {
+            name: "tir".into(),
+            camera: Some(Camera {
+                eye: Vec3::ZERO,
+                target,
+                up: Vec3::Z,
+                yfov: fov.to_radians(),
+                aspect: Some(1.0),
+            }),
+            triangles: triangles.clone(),
+            materials: vec![glass.clone()],
+            background: Vec3::ONE,
+            ..Default::default()
+        };
+        with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            gpu.render(
+                &gs,
+                &RenderOptions {
+                    width: 16,
+                    height: 16,
+                    spp: 1,
+                    arch: Arch::Wavefront,
+                    max_depth: 2,
+                    ..Default::default()
+                },
+                &mut |_, _| {},
+            )
+            .unwrap()
+        })
+    };
+    // The critical angle of n = 1.5 is 41.8 degrees from the normal. Looking
+    // along the slab and a little up (+x, +0.3 y) with a 20-degree field of
+    // view, every ray meets the top face at more than 60 degrees from its normal.
+    let grazing = run(Vec3::new(1.0, 0.3, 0.0), 20.0);
+    assert_eq!(
+        grazing.occupancy[0].refract_out, 0,
+        "TIR: no refraction at grazing angles"
+    );
+    assert_eq!(grazing.occupancy[0].reflect_out, 256);
+    let head_on = run(Vec3::new(0.0, 1.0, 0.001), 20.0);
+    assert_eq!(head_on.occupancy[0].refract_out, 256);
+    assert_eq!(head_on.occupancy[0].reflect_out, 256);
 }
 
 #[test]
@@ -336,8 +677,7 @@ fn cornell_box_is_lit_as_expected() {
                 height: 64,
                 spp: 8,
                 seed: 1,
-                arch: Arch::Megakernel,
-                max_batch_rows: None,
+                ..Default::default()
             },
             &mut |_, _| {},
         )
@@ -379,7 +719,7 @@ fn cornell_box_is_lit_as_expected() {
 #[test]
 fn validation_sink_catches_a_deliberate_misuse() {
     let scene = builtin::cornell();
-    let messages = common::with_gpu(|gpu| {
+    let messages = with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
         gpu.misuse_unsynchronized_writes(&gs).unwrap();
         gpu.device.instance.sink().take()

@@ -16,7 +16,18 @@ layout(set = 0, binding = 9, std430) buffer AccumBuf { vec4 accum[]; };
 layout(set = 0, binding = 10, std430) buffer StatsBuf { uint stats[]; };
 layout(set = 0, binding = 11, std430) readonly buffer RayBuf { GpuRay rays[]; };
 layout(set = 0, binding = 12, std430) buffer HitBuf { GpuHit hits[]; };
-layout(set = 0, binding = 13, std430) buffer HitRecordBuf { GpuHitRecord hit_records[]; };
+// Wavefront queues, SoA: row r of item i is at [r * capacity + i].
+layout(set = 0, binding = 13, std430) buffer QueueInA { vec4 queue_in_a[]; };
+layout(set = 0, binding = 14, std430) buffer QueueInB { vec4 queue_in_b[]; };
+layout(set = 0, binding = 15, std430) buffer ReflectQueue { vec4 reflect_queue[]; };
+layout(set = 0, binding = 16, std430) buffer RefractQueue { vec4 refract_queue[]; };
+layout(set = 0, binding = 17, std430) buffer ShadowRayQueue { vec4 shadow_queue[]; };
+layout(set = 0, binding = 18, std430) buffer CounterBuf { uint counters[]; };
+layout(set = 0, binding = 19, std430) buffer ArgsBuf { uint dispatch_args[]; };
+// Per-pixel radiance of the current sample pass, float bits (rgb, pad).
+layout(set = 0, binding = 20, std430) buffer RadianceBuf { uint radiance_bits[]; };
+// Queue occupancy per depth: rays in, shadow rays, reflected out, refracted out.
+layout(set = 0, binding = 21, std430) buffer DepthStatsBuf { uint depth_stats[]; };
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 

@@ -19,11 +19,6 @@ float range_window(float dist, float range) {
     return w * w;
 }
 
-bool unoccluded(vec3 o, vec3 d, float tmax, inout uint shadow_rays) {
-    shadow_rays += 1u;
-    return trace(o, d, 0.0, tmax, true).prim == NO_HIT;
-}
-
 // Picks an emitter with probability pdf (binary search over the inclusive CDF).
 uint pick_emitter(float u, uint count) {
     uint lo = 0u, hi = count - 1u;
@@ -34,11 +29,19 @@ uint pick_emitter(float u, uint count) {
     return lo;
 }
 
-// Direct light reflected towards wo at s: every punctual light, plus one
-// power-sampled point on the emissive triangles.
-vec3 direct_light(Surface s, GpuMaterial m, vec3 wo, inout uint rng, inout uint shadow_rays) {
-    vec3 result = vec3(0.0);
+// Called once per candidate light sample; defined by each entry file (the
+// megakernel traces it at once, the wavefront appends it to the shadow queue).
+void on_shadow_ray(ShadowRayWorkItem item);
+
+// Direct light reflected towards wo at s, weighted by `weight`: one shadow ray
+// per punctual light, plus one power-sampled point on the emissive triangles.
+// Each becomes a ShadowRayWorkItem carrying what it adds when unoccluded.
+void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, inout uint rng) {
     vec3 o = offset_ray(s.p, s.ng);
+    ShadowRayWorkItem item;
+    item.origin = o;
+    item.pixel = pixel;
+    item.pad0 = 0u;
     uint light_count = frame.counts.x;
     for (uint i = 0u; i < light_count; ++i) {
         GpuLight l = lights[i];
@@ -62,9 +65,10 @@ vec3 direct_light(Surface s, GpuMaterial m, vec3 wo, inout uint rng, inout uint 
         }
         float cos_s = dot(s.ns, wi);
         if (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0 || max(li.r, max(li.g, li.b)) <= 0.0) continue;
-        if (unoccluded(o, wi, tmax, shadow_rays)) {
-            result += bsdf_eval(m, s.ns, wo, wi) * li * cos_s;
-        }
+        item.dir = wi;
+        item.tmax = tmax;
+        item.contribution = weight * bsdf_eval(m, s.ns, wo, wi) * li * cos_s;
+        on_shadow_ray(item);
     }
     uint emitter_count = frame.counts.y;
     if (emitter_count > 0u) {
@@ -82,24 +86,19 @@ vec3 direct_light(Surface s, GpuMaterial m, vec3 wo, inout uint rng, inout uint 
         float cos_l = dot(nl, -wi);
         GpuMaterial lm = materials[tri.material];
         vec3 le = emitted(lm, cos_l > 0.0);
+        vec3 nl_facing = cos_l > 0.0 ? nl : -nl;
         cos_l = abs(cos_l);
         float cos_s = dot(s.ns, wi);
         if (cos_s > 0.0 && dot(s.ng, wi) > 0.0 && cos_l > 1e-7 && max(le.r, max(le.g, le.b)) > 0.0) {
             // Shadow ray to just short of the sampled point (parameter 1 - eps of lp - o).
-            vec3 lo = offset_ray(lp, dot(nl, -wi) > 0.0 ? nl : -nl);
-            if (unoccluded(o, lo - o, 1.0 - 1e-4, shadow_rays)) {
-                float pdf_solid = e.pdf / e.area * dist2 / cos_l;
-                result += bsdf_eval(m, s.ns, wo, wi) * le * cos_s / pdf_solid;
-            }
+            vec3 lo = offset_ray(lp, nl_facing);
+            float pdf_solid = e.pdf / e.area * dist2 / cos_l;
+            item.dir = lo - o;
+            item.tmax = 1.0 - 1e-4;
+            item.contribution = weight * bsdf_eval(m, s.ns, wo, wi) * le * cos_s / pdf_solid;
+            on_shadow_ray(item);
         }
     }
-    return result;
-}
-
-// Radiance from a surface hit towards wo: its emission plus the direct light.
-vec3 shade_hit(Surface s, vec3 wo, inout uint rng, inout uint shadow_rays) {
-    GpuMaterial m = materials[s.material];
-    return emitted(m, s.front) + direct_light(s, m, wo, rng, shadow_rays);
 }
 
 #endif

@@ -22,6 +22,32 @@
 #define STAT_PRIMARY_RAYS 1
 #define STAT_SHADOW_RAYS 2
 #define STAT_NAN_SAMPLES 3
+#define STAT_REFLECT_RAYS 4
+#define STAT_REFRACT_RAYS 5
+#define STAT_QUEUE_OVERFLOW 6
+#define STAT_RAY_STACK_OVERFLOW 7
+
+// Ray kinds of the ray tree (src/gpu_types.rs: RAY_*).
+#define RAY_PRIMARY 0u
+#define RAY_REFLECT 1u
+#define RAY_REFRACT 2u
+// Deepest ray tree either architecture traces (--max-depth); the megakernel's
+// per-invocation stack of pending rays holds MAX_DEPTH_LIMIT + 1 entries.
+#define MAX_DEPTH_LIMIT 16
+
+// Wavefront queue counters (src/render/wavefront.rs): append counters of the
+// two ping-pong pairs, the shadow queue, and the frozen counts passes read.
+#define CTR_REFLECT0 0
+#define CTR_REFRACT0 1
+#define CTR_REFLECT1 2
+#define CTR_REFRACT1 3
+#define CTR_SHADOW 4
+#define CTR_ACTIVE_IN_A 8
+#define CTR_ACTIVE_IN_B 9
+#define CTR_ACTIVE_SHADOW 10
+// Offsets (in uints) of the VkDispatchIndirectCommands in the args buffer.
+#define ARGS_EXTEND 0
+#define ARGS_SHADOW 4
 
 // Rust: GpuBvhNode (64 bytes). Two child boxes per node. A child with count > 0
 // is a leaf holding prim_refs[child .. child + count]; count == 0 is an inner
@@ -58,7 +84,7 @@ struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
     vec4 emission;     // linear rgb radiance (factor x strength), w unused
     vec4 params;       // x metallic, y roughness, z ior, w transmission
-    uvec4 flags;       // x double_sided, yzw unused
+    uvec4 flags;       // x double_sided, y procedural (0 none, 1 marble), z octaves
 };
 
 // Rust: GpuLight (64 bytes).
@@ -89,12 +115,33 @@ struct GpuFrame {
     vec4 reserved;
 };
 
-// Rust: GpuPush (16 bytes), push constants per dispatch.
+// Rust: GpuPush (32 bytes), push constants per dispatch.
 struct GpuPush {
     uint sample_index;
     uint first_row;
     uint rows;
     uint count;        // element count for 1-D passes
+    uint depth;        // wavefront: current depth (its outputs go to pair depth % 2)
+    uint max_depth;    // ray tree depth limit (1 = camera rays only)
+    uint capacity;     // wavefront: items per ray queue
+    uint shadow_capacity; // wavefront: items in the shadow queue
+};
+
+// Rust: RayWorkItem (48 bytes). A ray of the ray tree. `id` is its path in the
+// tree: 1 for the camera ray, 2 id for its reflected child, 2 id + 1 for the
+// refracted one, so depth = findMSB(id) and kind follows from the low bit.
+struct RayWorkItem {
+    vec3 origin; uint pixel;      // pixel index within the batch
+    vec3 dir; uint id;
+    vec3 throughput; uint pad0;
+};
+
+// Rust: ShadowRayWorkItem (48 bytes). An occlusion test and what it adds to
+// its pixel when nothing is in the way.
+struct ShadowRayWorkItem {
+    vec3 origin; uint pixel;
+    vec3 dir; float tmax;
+    vec3 contribution; uint pad0;
 };
 
 // Rust: GpuRay (32 bytes).
@@ -109,14 +156,6 @@ struct GpuHit {
     uint prim;
     float u;
     float v;
-};
-
-// Rust: GpuHitRecord (48 bytes): a camera ray and its closest hit, kept for the
-// benchmark's separate shadow pass, which rebuilds the surface from it.
-struct GpuHitRecord {
-    vec3 origin; uint prim;
-    vec3 dir; float t;
-    float u; float v; uint pixel; uint pad0;
 };
 
 #endif

@@ -19,10 +19,18 @@ pub enum Binding {
     Stats = 10,
     Rays = 11,
     Hits = 12,
-    HitRecords = 13,
+    QueueInA = 13,
+    QueueInB = 14,
+    ReflectQueue = 15,
+    RefractQueue = 16,
+    ShadowRayQueue = 17,
+    Counters = 18,
+    DispatchArgs = 19,
+    Radiance = 20,
+    DepthStats = 21,
 }
 
-pub const ALL: [Binding; 14] = [
+pub const ALL: [Binding; 22] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::PrimRefs,
@@ -36,7 +44,15 @@ pub const ALL: [Binding; 14] = [
     Binding::Stats,
     Binding::Rays,
     Binding::Hits,
-    Binding::HitRecords,
+    Binding::QueueInA,
+    Binding::QueueInB,
+    Binding::ReflectQueue,
+    Binding::RefractQueue,
+    Binding::ShadowRayQueue,
+    Binding::Counters,
+    Binding::DispatchArgs,
+    Binding::Radiance,
+    Binding::DepthStats,
 ];
 
 /// (binding, type) for the descriptor set layout.

@@ -5,8 +5,22 @@
 
 pub mod bindings;
 mod scene_upload;
+mod wavefront;
 
 pub use scene_upload::{check_limits, GpuScene};
+pub use wavefront::{Plan as WavefrontPlan, QUEUE_FACTOR};
+
+/// The wavefront batch and queue sizes for an image on a device (one shadow
+/// ray per hit), as `render` would choose them.
+pub fn wavefront_plan(
+    info: &crate::vk::DeviceInfo,
+    width: u32,
+    height: u32,
+    shadow_per_hit: u32,
+    budget: u64,
+) -> Result<WavefrontPlan> {
+    wavefront::plan(info, width, height, shadow_per_hit, budget, None)
+}
 
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -25,18 +39,28 @@ use std::time::{Duration, Instant};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernel {
     Megakernel,
-    RaycastPrimary,
-    RaycastShadow,
+    WfGenerate,
+    WfArgs,
+    WfExtend,
+    WfShade,
+    WfShadeNaive,
+    WfShadow,
+    WfAccumulate,
     TraceClosest,
     TraceAny,
     MisuseProbe,
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 6] = [
+    pub const ALL: [Kernel; 11] = [
         Kernel::Megakernel,
-        Kernel::RaycastPrimary,
-        Kernel::RaycastShadow,
+        Kernel::WfGenerate,
+        Kernel::WfArgs,
+        Kernel::WfExtend,
+        Kernel::WfShade,
+        Kernel::WfShadeNaive,
+        Kernel::WfShadow,
+        Kernel::WfAccumulate,
         Kernel::TraceClosest,
         Kernel::TraceAny,
         Kernel::MisuseProbe,
@@ -46,8 +70,13 @@ impl Kernel {
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Megakernel => "megakernel",
-            Kernel::RaycastPrimary => "raycast primary",
-            Kernel::RaycastShadow => "raycast shadow",
+            Kernel::WfGenerate => "generate",
+            Kernel::WfArgs => "indirect args",
+            Kernel::WfExtend => "extend",
+            Kernel::WfShade => "shade",
+            Kernel::WfShadeNaive => "shade (naive appends)",
+            Kernel::WfShadow => "shadow",
+            Kernel::WfAccumulate => "accumulate",
             Kernel::TraceClosest => "trace closest",
             Kernel::TraceAny => "trace any",
             Kernel::MisuseProbe => "misuse probe",
@@ -58,8 +87,13 @@ impl Kernel {
         use crate::shaders::*;
         match self {
             Kernel::Megakernel => MEGAKERNEL,
-            Kernel::RaycastPrimary => RAYCAST_PRIMARY,
-            Kernel::RaycastShadow => RAYCAST_SHADOW,
+            Kernel::WfGenerate => WF_GENERATE,
+            Kernel::WfArgs => WF_ARGS,
+            Kernel::WfExtend => WF_EXTEND,
+            Kernel::WfShade => WF_SHADE,
+            Kernel::WfShadeNaive => WF_SHADE_NAIVE,
+            Kernel::WfShadow => WF_SHADOW,
+            Kernel::WfAccumulate => WF_ACCUMULATE,
             Kernel::TraceClosest => TRACE_CLOSEST,
             Kernel::TraceAny => TRACE_ANY,
             Kernel::MisuseProbe => MISUSE_PROBE,
@@ -71,18 +105,38 @@ impl Kernel {
     }
 }
 
-/// How a frame's work is split into dispatches.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+/// How a frame's work is split into dispatches. Both run the same integrator
+/// from `shaders/common` and make the same image for the same seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Arch {
-    /// One dispatch per sample pass: camera ray, closest hit, shading with
-    /// inline shadow rays.
-    #[default]
+    /// One dispatch per sample pass: each invocation walks its pixel's ray
+    /// tree with a small stack, tracing shadow rays inline.
     Megakernel,
-    /// Two dispatches per sample pass over the same code: primary rays into a
-    /// hit-record buffer, then shading with shadow rays. The benchmark uses it
-    /// to time each ray type on its own.
-    TwoPass,
+    /// Passes per depth (generate, extend, shade, shadow) over GPU queues of
+    /// shadow, reflected and refracted rays, with indirect dispatches.
+    Wavefront,
 }
+
+impl Arch {
+    /// The faster architecture on this kind of device, by `vkwave bench`
+    /// (see the README): the megakernel on lavapipe, where each dispatch
+    /// costs a full thread-pool round trip.
+    pub fn default_for(info: &crate::vk::DeviceInfo) -> Arch {
+        let _ = info;
+        Arch::Megakernel
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Arch::Megakernel => "megakernel",
+            Arch::Wavefront => "wavefront",
+        }
+    }
+}
+
+/// The default ray tree depth limit.
+pub const DEFAULT_MAX_DEPTH: u32 = 8;
 
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
@@ -91,9 +145,20 @@ pub struct RenderOptions {
     pub spp: u32,
     pub seed: u32,
     pub arch: Arch,
+    /// Ray tree depth limit, 1..=MAX_DEPTH_LIMIT (1: camera rays only).
+    pub max_depth: u32,
     /// Caps the rows per batch (tests use it to force several batches).
     pub max_batch_rows: Option<u32>,
+    /// Wavefront memory budget for queues and per-pixel buffers, in bytes.
+    pub wave_bytes: u64,
+    /// Wavefront: one global atomic per queued item instead of one per subgroup.
+    pub naive_appends: bool,
+    /// Wavefront: caps the shadow queue (tests use it to force overflows).
+    pub shadow_queue_items: Option<u32>,
 }
+
+/// Default wavefront memory budget (`--wave-size`, MiB).
+pub const DEFAULT_WAVE_MIB: u64 = 256;
 
 impl Default for RenderOptions {
     fn default() -> Self {
@@ -103,17 +168,32 @@ impl Default for RenderOptions {
             spp: 16,
             seed: 0,
             arch: Arch::Megakernel,
+            max_depth: DEFAULT_MAX_DEPTH,
             max_batch_rows: None,
+            wave_bytes: DEFAULT_WAVE_MIB << 20,
+            naive_appends: false,
+            shadow_queue_items: None,
         }
     }
 }
 
-/// GPU time summed over every dispatch of one pass name.
-#[derive(Clone, Debug, PartialEq)]
+/// GPU time summed over every dispatch of one pass name (at one depth, for
+/// the wavefront's per-depth passes).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PassTotal {
     pub name: String,
+    pub depth: Option<u32>,
     pub ns: f64,
     pub dispatches: u32,
+}
+
+/// Wavefront queue occupancy at one depth, summed over batches and samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct DepthOccupancy {
+    pub rays_in: u64,
+    pub shadow: u64,
+    pub reflect_out: u64,
+    pub refract_out: u64,
 }
 
 #[derive(Clone, Debug)]
@@ -121,14 +201,37 @@ pub struct RenderReport {
     pub film: Film,
     pub primary_rays: u64,
     pub shadow_rays: u64,
+    pub reflect_rays: u64,
+    pub refract_rays: u64,
     pub nan_samples: u64,
     pub batches: u32,
     pub rows_per_batch: u32,
+    /// Wavefront: batches re-run at half the rows because a queue overflowed.
+    pub splits: u32,
+    pub occupancy: Vec<DepthOccupancy>,
     pub pass_times: Vec<PassTotal>,
     pub wall: Duration,
 }
 
 impl RenderReport {
+    pub fn total_rays(&self) -> u64 {
+        self.primary_rays + self.shadow_rays + self.reflect_rays + self.refract_rays
+    }
+
+    /// Total GPU ns of every pass.
+    pub fn gpu_ns_all(&self) -> f64 {
+        self.pass_times.iter().map(|p| p.ns).sum()
+    }
+
+    /// GPU ns of pass `name` at `depth`.
+    pub fn gpu_ns_at(&self, name: &str, depth: u32) -> f64 {
+        self.pass_times
+            .iter()
+            .filter(|p| p.name == name && p.depth == Some(depth))
+            .map(|p| p.ns)
+            .sum()
+    }
+
     /// Total GPU ns of the passes whose name is in `names`.
     pub fn gpu_ns(&self, names: &[&str]) -> f64 {
         self.pass_times
@@ -141,13 +244,17 @@ impl RenderReport {
 
 fn add_times(totals: &mut Vec<PassTotal>, times: Vec<PassTime>) {
     for t in times {
-        match totals.iter_mut().find(|p| p.name == t.name) {
+        match totals
+            .iter_mut()
+            .find(|p| p.name == t.name && p.depth == t.depth)
+        {
             Some(p) => {
                 p.ns += t.ns;
                 p.dispatches += 1;
             }
             None => totals.push(PassTotal {
                 name: t.name,
+                depth: t.depth,
                 ns: t.ns,
                 dispatches: 1,
             }),
@@ -160,22 +267,33 @@ pub struct Renderer {
     ctx: CommandContext,
     layout: DescriptorSetLayout,
     pipelines: Vec<Option<ComputePipeline>>,
+    /// Bound to every binding a kernel does not use.
+    dummy: Buffer,
+}
+
+/// Per-render buffers common to both architectures.
+struct Common {
+    frame: Buffer,
+    accum: Buffer,
+    stats: Buffer,
 }
 
 impl Renderer {
     pub fn new(device: &Arc<Device>) -> Result<Renderer> {
         let ctx = CommandContext::new(device)?;
         let layout = DescriptorSetLayout::new(device, &bindings::layout())?;
+        let dummy = Buffer::storage(device, "unused binding", 16)?;
         Ok(Renderer {
             device: Arc::clone(device),
             ctx,
             layout,
             pipelines: Kernel::ALL.iter().map(|_| None).collect(),
+            dummy,
         })
     }
 
     /// Creates the kernel's pipeline if this renderer has not yet (lavapipe
-    /// compiles it through LLVM here: seconds, so only once per process).
+    /// compiles it through LLVM here, so only once per process).
     pub fn ensure(&mut self, kernel: Kernel) -> Result<&ComputePipeline> {
         let i = kernel.index();
         if self.pipelines[i].is_none() {
@@ -225,6 +343,7 @@ impl Renderer {
         Ok(b)
     }
 
+    /// A set with the scene's buffers, `extra`, and the dummy everywhere else.
     fn descriptor_set(
         &self,
         scene: &GpuScene,
@@ -234,7 +353,46 @@ impl Renderer {
         for (b, buf) in extra {
             list.push((*b as u32, buf));
         }
+        for b in bindings::ALL {
+            if !list.iter().any(|(x, _)| *x == b as u32) {
+                list.push((b as u32, &self.dummy));
+            }
+        }
         DescriptorSet::new(&self.device, &self.layout, &list)
+    }
+
+    fn check_options(&self, opts: &RenderOptions) -> Result<()> {
+        if opts.width == 0 || opts.height == 0 || opts.width > 16384 || opts.height > 16384 {
+            return Err(Error::Invalid(format!(
+                "image size {}x{} (each side must be 1..=16384)",
+                opts.width, opts.height
+            )));
+        }
+        if opts.spp == 0 {
+            return Err(Error::Invalid("--spp must be at least 1".into()));
+        }
+        if opts.max_depth == 0 || opts.max_depth > MAX_DEPTH_LIMIT {
+            return Err(Error::Invalid(format!(
+                "--max-depth {} (must be 1..={MAX_DEPTH_LIMIT})",
+                opts.max_depth
+            )));
+        }
+        if opts.width.div_ceil(8) > self.device.info.max_compute_work_group_count[0] {
+            return Err(Error::OverLimits(format!(
+                "image width {} needs more workgroups than the device allows",
+                opts.width
+            )));
+        }
+        Ok(())
+    }
+
+    fn common(&self, scene: &GpuScene, opts: &RenderOptions, rows: u32) -> Result<Common> {
+        let frame = scene.frame(opts.width, opts.height, opts.spp, opts.seed);
+        Ok(Common {
+            frame: self.frame_buffer(&frame)?,
+            accum: self.storage("accum", rows as u64 * opts.width as u64 * 16)?,
+            stats: self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?,
+        })
     }
 
     /// Renders `scene` to a film. `progress(done, total)` is called after each
@@ -245,73 +403,39 @@ impl Renderer {
         opts: &RenderOptions,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RenderReport> {
+        self.check_options(opts)?;
+        match opts.arch {
+            Arch::Megakernel => self.render_megakernel(scene, opts, progress),
+            Arch::Wavefront => wavefront::render(self, scene, opts, progress),
+        }
+    }
+
+    fn render_megakernel(
+        &mut self,
+        scene: &GpuScene,
+        opts: &RenderOptions,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<RenderReport> {
         let start = Instant::now();
-        if opts.width == 0 || opts.height == 0 || opts.width > 16384 || opts.height > 16384 {
-            return Err(Error::Invalid(format!(
-                "image size {}x{} (each side must be 1..=16384)",
-                opts.width, opts.height
-            )));
-        }
-        if opts.spp == 0 {
-            return Err(Error::Invalid("--spp must be at least 1".into()));
-        }
-        let kernels: &[Kernel] = match opts.arch {
-            Arch::Megakernel => &[Kernel::Megakernel],
-            Arch::TwoPass => &[Kernel::RaycastPrimary, Kernel::RaycastShadow],
-        };
-        for &k in kernels {
-            self.ensure(k)?;
-        }
+        self.ensure(Kernel::Megakernel)?;
         let (w, h) = (opts.width, opts.height);
         let info = &self.device.info;
-        let per_pixel = if opts.arch == Arch::TwoPass {
-            std::mem::size_of::<GpuHitRecord>() as u64
-        } else {
-            16
-        };
-        let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * per_pixel);
-        if max_rows_by_buffer == 0 {
-            return Err(Error::OverLimits(format!(
-                "one row of {w} pixels needs {} bytes, over the device's {} byte buffer limit",
-                w as u64 * per_pixel,
-                info.max_buffer_bytes()
-            )));
-        }
+        let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * 16);
         let max_rows_by_groups = info.max_compute_work_group_count[1] as u64 * 8;
         let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_groups) as u32;
         if let Some(cap) = opts.max_batch_rows {
             rows = rows.min(cap.max(1));
         }
-        if w.div_ceil(8) > info.max_compute_work_group_count[0] {
-            return Err(Error::OverLimits(format!(
-                "image width {w} needs more workgroups than the device allows"
-            )));
-        }
-        let frame = scene.frame(w, h, opts.spp, opts.seed);
-        let frame_buf = self.frame_buffer(&frame)?;
-        let accum = self.storage("accum", rows as u64 * w as u64 * 16)?;
-        let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
-        let hit_records = if opts.arch == Arch::TwoPass {
-            self.storage("hit records", rows as u64 * w as u64 * per_pixel)?
-        } else {
-            self.storage("hit records (unused)", 16)?
-        };
-        let rays = self.storage("rays (unused)", 16)?;
-        let hits = self.storage("hits (unused)", 16)?;
+        let c = self.common(scene, opts, rows)?;
         let set = self.descriptor_set(
             scene,
             &[
-                (Binding::Frame, &frame_buf),
-                (Binding::Accum, &accum),
-                (Binding::Stats, &stats),
-                (Binding::Rays, &rays),
-                (Binding::Hits, &hits),
-                (Binding::HitRecords, &hit_records),
+                (Binding::Frame, &c.frame),
+                (Binding::Accum, &c.accum),
+                (Binding::Stats, &c.stats),
             ],
         )?;
-        let mut film = Film::new(w, h);
-        let mut totals = Vec::new();
-        let (mut primary, mut shadow, mut nans) = (0u64, 0u64, 0u64);
+        let mut report = RenderReport::new(w, h, rows);
         let batches = h.div_ceil(rows);
         let total_steps = batches as u64 * opts.spp as u64;
         let mut done = 0;
@@ -323,65 +447,63 @@ impl Renderer {
                     sample_index: s,
                     first_row,
                     rows: batch_rows,
-                    count: 0,
+                    max_depth: opts.max_depth,
+                    ..Default::default()
                 };
                 let groups = [w.div_ceil(8), batch_rows.div_ceil(8), 1];
                 let mut rec = self.ctx.record()?;
                 if s == 0 {
-                    rec.fill_zero(&accum);
-                    rec.fill_zero(&stats);
+                    rec.fill_zero(&c.accum);
+                    rec.fill_zero(&c.stats);
                     rec.compute_barrier();
                 }
-                for (i, &k) in kernels.iter().enumerate() {
-                    if i > 0 {
-                        rec.compute_barrier();
-                    }
-                    let p = self.pipelines[k.index()].as_ref().unwrap();
-                    rec.dispatch(k.name(), p, &set, bytemuck::bytes_of(&push), groups);
-                }
+                let p = self.pipelines[Kernel::Megakernel.index()].as_ref().unwrap();
+                rec.dispatch(
+                    Kernel::Megakernel.name(),
+                    p,
+                    &set,
+                    bytemuck::bytes_of(&push),
+                    groups,
+                );
                 rec.compute_barrier();
-                add_times(&mut totals, rec.submit_and_wait()?);
+                add_times(&mut report.pass_times, rec.submit_and_wait()?);
                 done += 1;
                 progress(done, total_steps);
             }
-            let bytes = self
-                .ctx
-                .download(&accum, batch_rows as u64 * w as u64 * 16)?;
-            let data: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-            for (i, px) in data.iter().enumerate() {
-                let n = px[3].max(1.0);
-                film.pixels[first_row as usize * w as usize + i] =
-                    [px[0] / n, px[1] / n, px[2] / n, px[3]];
-            }
-            let st = self.read_stats(&stats)?;
-            if st.stack_overflows > 0 {
-                return Err(Error::GpuFault {
-                    pass: kernels
-                        .iter()
-                        .map(|k| k.name())
-                        .collect::<Vec<_>>()
-                        .join(" + "),
-                    detail: format!(
-                        "the BVH traversal stack overflowed {} times (tree deeper than {})",
-                        st.stack_overflows,
-                        crate::accel::BVH_STACK_SIZE
-                    ),
-                });
-            }
-            primary += st.primary_rays as u64;
-            shadow += st.shadow_rays as u64;
-            nans += st.nan_samples as u64;
+            self.finish_batch(&c, &mut report, first_row, batch_rows, "megakernel")?;
         }
-        Ok(RenderReport {
-            film,
-            primary_rays: primary,
-            shadow_rays: shadow,
-            nan_samples: nans,
-            batches,
-            rows_per_batch: rows,
-            pass_times: totals,
-            wall: start.elapsed(),
-        })
+        report.batches = batches;
+        report.wall = start.elapsed();
+        Ok(report)
+    }
+
+    /// Reads a finished batch's film rows and counters into the report.
+    fn finish_batch(
+        &mut self,
+        c: &Common,
+        report: &mut RenderReport,
+        first_row: u32,
+        batch_rows: u32,
+        passes: &str,
+    ) -> Result<()> {
+        let w = report.film.width;
+        let bytes = self
+            .ctx
+            .download(&c.accum, batch_rows as u64 * w as u64 * 16)?;
+        let data: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+        for (i, px) in data.iter().enumerate() {
+            let n = px[3].max(1.0);
+            report.film.pixels[first_row as usize * w as usize + i] =
+                [px[0] / n, px[1] / n, px[2] / n, px[3]];
+        }
+        let st = self.read_stats(&c.stats)?;
+        check_faults(&st, passes)?;
+        report.primary_rays += st.primary_rays as u64;
+        report.shadow_rays += st.shadow_rays as u64;
+        report.reflect_rays += st.reflect_rays as u64;
+        report.refract_rays += st.refract_rays as u64;
+        report.nan_samples += st.nan_samples as u64;
+        Ok(())
     }
 
     fn read_stats(&mut self, stats: &Buffer) -> Result<GpuStats> {
@@ -408,25 +530,20 @@ impl Renderer {
         let per_batch = (info.max_buffer_bytes() / std::mem::size_of::<GpuRay>() as u64)
             .min(info.max_compute_work_group_count[0] as u64 * 64)
             .max(1) as usize;
-        let frame = scene.frame(1, 1, 1, 0);
-        let frame_buf = self.frame_buffer(&frame)?;
-        let stats = self.storage("stats", 16)?;
-        let accum = self.storage("accum (unused)", 16)?;
-        let records = self.storage("hit records (unused)", 16)?;
+        let frame_buf = self.frame_buffer(&scene.frame(1, 1, 1, 0))?;
+        let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
         let mut out = Vec::with_capacity(rays.len());
         for chunk in rays.chunks(per_batch) {
+            let hit_bytes = (chunk.len() * std::mem::size_of::<GpuHit>()) as u64;
             let ray_buf = self.ctx.upload("rays", bytemuck::cast_slice(chunk))?;
-            let hit_buf =
-                self.storage("hits", (chunk.len() * std::mem::size_of::<GpuHit>()) as u64)?;
+            let hit_buf = self.storage("hits", hit_bytes)?;
             let set = self.descriptor_set(
                 scene,
                 &[
                     (Binding::Frame, &frame_buf),
-                    (Binding::Accum, &accum),
                     (Binding::Stats, &stats),
                     (Binding::Rays, &ray_buf),
                     (Binding::Hits, &hit_buf),
-                    (Binding::HitRecords, &records),
                 ],
             )?;
             let push = GpuPush {
@@ -436,30 +553,17 @@ impl Renderer {
             let mut rec = self.ctx.record()?;
             rec.fill_zero(&stats);
             rec.compute_barrier();
-            let p = self.pipelines[kernel.index()].as_ref().unwrap();
             rec.dispatch(
                 kernel.name(),
-                p,
+                self.pipelines[kernel.index()].as_ref().unwrap(),
                 &set,
                 bytemuck::bytes_of(&push),
                 [(chunk.len() as u32).div_ceil(64), 1, 1],
             );
             rec.submit_and_wait()?;
-            let bytes = self.ctx.download(
-                &hit_buf,
-                (chunk.len() * std::mem::size_of::<GpuHit>()) as u64,
-            )?;
+            let bytes = self.ctx.download(&hit_buf, hit_bytes)?;
             out.extend_from_slice(bytemuck::cast_slice::<u8, GpuHit>(&bytes));
-            let st = self.read_stats(&stats)?;
-            if st.stack_overflows > 0 {
-                return Err(Error::GpuFault {
-                    pass: kernel.name().into(),
-                    detail: format!(
-                        "the BVH traversal stack overflowed {} times",
-                        st.stack_overflows
-                    ),
-                });
-            }
+            check_faults(&self.read_stats(&stats)?, kernel.name())?;
         }
         Ok(out)
     }
@@ -471,33 +575,72 @@ impl Renderer {
     pub fn misuse_unsynchronized_writes(&mut self, scene: &GpuScene) -> Result<()> {
         self.ensure(Kernel::MisuseProbe)?;
         let frame_buf = self.frame_buffer(&scene.frame(1, 1, 1, 0))?;
-        let stats = self.storage("stats", 16)?;
-        let unused: Vec<Buffer> = (0..4)
-            .map(|i| self.storage(&format!("unused {i}"), 16))
-            .collect::<Result<_>>()?;
+        let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
         let set = self.descriptor_set(
             scene,
-            &[
-                (Binding::Frame, &frame_buf),
-                (Binding::Stats, &stats),
-                (Binding::Accum, &unused[0]),
-                (Binding::Rays, &unused[1]),
-                (Binding::Hits, &unused[2]),
-                (Binding::HitRecords, &unused[3]),
-            ],
+            &[(Binding::Frame, &frame_buf), (Binding::Stats, &stats)],
         )?;
+        let raw = stats.raw;
         let mut rec = self.ctx.record()?;
-        let p = self.pipelines[Kernel::MisuseProbe.index()]
-            .as_ref()
-            .unwrap();
         rec.pass("misuse fill", |d, cmd| unsafe {
-            d.cmd_fill_buffer(cmd, stats.raw, 0, vk::WHOLE_SIZE, 0)
+            d.cmd_fill_buffer(cmd, raw, 0, vk::WHOLE_SIZE, 0)
         });
         // Deliberately no barrier here.
-        rec.dispatch("misuse probe", p, &set, &[0u8; 16], [1, 1, 1]);
+        rec.dispatch(
+            "misuse probe",
+            self.pipelines[Kernel::MisuseProbe.index()]
+                .as_ref()
+                .unwrap(),
+            &set,
+            &[0u8; 32],
+            [1, 1, 1],
+        );
         rec.submit_and_wait()?;
         Ok(())
     }
+}
+
+impl RenderReport {
+    fn new(width: u32, height: u32, rows: u32) -> RenderReport {
+        RenderReport {
+            film: Film::new(width, height),
+            primary_rays: 0,
+            shadow_rays: 0,
+            reflect_rays: 0,
+            refract_rays: 0,
+            nan_samples: 0,
+            batches: 0,
+            rows_per_batch: rows,
+            splits: 0,
+            occupancy: Vec::new(),
+            pass_times: Vec::new(),
+            wall: Duration::ZERO,
+        }
+    }
+}
+
+/// Turns GPU-side fault counters into an error naming the passes.
+fn check_faults(st: &GpuStats, passes: &str) -> Result<()> {
+    if st.stack_overflows > 0 {
+        return Err(Error::GpuFault {
+            pass: passes.into(),
+            detail: format!(
+                "the BVH traversal stack overflowed {} times (tree deeper than {})",
+                st.stack_overflows,
+                crate::accel::BVH_STACK_SIZE
+            ),
+        });
+    }
+    if st.ray_stack_overflows > 0 {
+        return Err(Error::GpuFault {
+            pass: passes.into(),
+            detail: format!(
+                "the pending-ray stack overflowed {} times",
+                st.ray_stack_overflows
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Opens Vulkan, picks a device (`wanted`, else `VKWAVE_DEVICE`, else the best

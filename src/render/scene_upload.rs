@@ -5,7 +5,7 @@ use super::bindings::Binding;
 use crate::accel::{BvhStats, GpuGeometry};
 use crate::error::{Error, Result};
 use crate::gpu_types::*;
-use crate::scene::{Camera, LightKind, Scene};
+use crate::scene::{Camera, LightKind, Procedural, Scene};
 use crate::vk::{Buffer, CommandContext, DeviceInfo};
 use glam::Vec3;
 use std::time::Duration;
@@ -102,7 +102,10 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
             base_color: m.base_color.to_array(),
             emission: m.emission.extend(0.0).to_array(),
             params: [m.metallic, m.roughness, m.ior, m.transmission],
-            flags: [m.double_sided as u32, 0, 0, 0],
+            flags: match m.procedural {
+                Procedural::None => [m.double_sided as u32, 0, 0, 0],
+                Procedural::Marble { octaves } => [m.double_sided as u32, 1, octaves.min(64), 0],
+            },
         })
         .collect()
 }

@@ -4,7 +4,7 @@ use super::{Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
 use glam::Vec3;
 
 /// Names accepted by [`by_name`], with a line about each.
-pub const NAMES: &[&str] = &["cornell", "spheres", "heavy"];
+pub const NAMES: &[&str] = &["cornell", "spheres", "materials", "heavy"];
 pub const DESCRIPTIONS: &[(&str, &str)] = &[
     (
         "cornell",
@@ -12,7 +12,11 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
     ),
     (
         "spheres",
-        "spheres of several materials on a checkered floor under a point, a spot and a directional light",
+        "the classic picture: a mirror, a glass and a gold-mirror sphere among diffuse ones on a checkered floor, under a point, a spot and a directional light",
+    ),
+    (
+        "materials",
+        "material-heavy: 64 spheres with 64 materials (procedural marble with up to 40 noise octaves, glossy, mirror, glass) under two point lights and an area light",
     ),
     (
         "heavy",
@@ -24,6 +28,7 @@ pub fn by_name(name: &str) -> Option<Scene> {
     match name {
         "cornell" => Some(cornell()),
         "spheres" => Some(spheres()),
+        "materials" => Some(materials()),
         "heavy" => Some(heavy()),
         _ => None,
     }
@@ -191,8 +196,8 @@ pub fn spheres() -> Scene {
         Material::diffuse("red plastic", Vec3::new(0.7, 0.08, 0.06)),
         Material {
             metallic: 1.0,
-            roughness: 0.25,
-            ..Material::diffuse("gold", Vec3::new(1.0, 0.78, 0.34))
+            roughness: 0.0,
+            ..Material::diffuse("gold mirror", Vec3::new(1.0, 0.78, 0.34))
         },
         Material {
             metallic: 1.0,
@@ -294,6 +299,102 @@ pub fn spheres() -> Scene {
             },
         ],
         background: Vec3::new(0.05, 0.06, 0.08),
+        warnings: Vec::new(),
+    }
+}
+
+/// 64 spheres, each with its own material; most are procedural marble whose
+/// noise octaves (and so shading cost) vary from sphere to sphere.
+pub fn materials() -> Scene {
+    let mut materials = vec![
+        Material::diffuse("floor", Vec3::splat(0.6)),
+        Material::emissive("panel", Vec3::splat(0.8), Vec3::new(8.0, 7.5, 7.0)),
+    ];
+    let mut spheres = Vec::new();
+    let n = 8;
+    for j in 0..n {
+        for i in 0..n {
+            let k = j * n + i;
+            let hue = k as f32 / (n * n) as f32 * std::f32::consts::TAU;
+            let colour = Vec3::new(
+                0.55 + 0.45 * hue.cos(),
+                0.55 + 0.45 * (hue + 2.1).cos(),
+                0.55 + 0.45 * (hue + 4.2).cos(),
+            );
+            let mut m = Material::diffuse(&format!("sphere {k}"), colour);
+            match k % 8 {
+                3 => {
+                    m.metallic = 1.0;
+                    m.roughness = 0.0;
+                }
+                6 => {
+                    m.transmission = 1.0;
+                    m.ior = 1.3 + 0.05 * (k % 5) as f32;
+                    m.roughness = 0.0;
+                }
+                5 => m.roughness = 0.3,
+                _ => {
+                    m.procedural = super::Procedural::Marble {
+                        octaves: 8 + (k as u32 * 7) % 33,
+                    };
+                    m.roughness = 0.6;
+                }
+            }
+            materials.push(m);
+            spheres.push(Sphere {
+                center: Vec3::new((i as f32 - 3.5) * 1.25, 0.5, (j as f32 - 3.5) * 1.25),
+                radius: 0.5,
+                material: (materials.len() - 1) as u32,
+            });
+        }
+    }
+    let mut t = Vec::new();
+    push_quad(
+        &mut t,
+        [
+            Vec3::new(-8.0, 0.0, -8.0),
+            Vec3::new(8.0, 0.0, -8.0),
+            Vec3::new(8.0, 0.0, 8.0),
+            Vec3::new(-8.0, 0.0, 8.0),
+        ],
+        0,
+        Vec3::Y,
+    );
+    push_quad(
+        &mut t,
+        [
+            Vec3::new(-2.0, 6.0, -2.0),
+            Vec3::new(2.0, 6.0, -2.0),
+            Vec3::new(2.0, 6.0, 2.0),
+            Vec3::new(-2.0, 6.0, 2.0),
+        ],
+        1,
+        Vec3::ZERO,
+    );
+    let point = |p: Vec3, i: Vec3| Light {
+        kind: LightKind::Point,
+        position: p,
+        direction: Vec3::ZERO,
+        intensity: i,
+        range: None,
+    };
+    Scene {
+        name: "materials".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 7.5, 9.5),
+            target: Vec3::new(0.0, 0.0, 0.3),
+            up: Vec3::Y,
+            yfov: 45f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        triangles: t,
+        spheres,
+        materials,
+        lights: vec![
+            point(Vec3::new(-6.0, 5.0, 6.0), Vec3::new(25.0, 20.0, 15.0)),
+            point(Vec3::new(6.0, 4.0, -2.0), Vec3::new(10.0, 14.0, 25.0)),
+        ],
+        background: Vec3::new(0.04, 0.04, 0.05),
         warnings: Vec::new(),
     }
 }

@@ -91,6 +91,7 @@ fn convert_material(m: &gltf::Material<'_>) -> Material {
             .map(|t| t.transmission_factor())
             .unwrap_or(0.0),
         double_sided: m.double_sided(),
+        procedural: Default::default(),
     }
 }
 

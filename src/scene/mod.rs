@@ -25,6 +25,17 @@ pub struct Material {
     pub transmission: f32,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
+    /// Procedural modulation of the base colour, evaluated per shading point.
+    pub procedural: Procedural,
+}
+
+/// Procedural patterns (the "material-heavy" case: costly per-hit evaluation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Procedural {
+    #[default]
+    None,
+    /// Marble veins from fractal value noise with this many octaves.
+    Marble { octaves: u32 },
 }
 
 impl Material {
@@ -38,6 +49,7 @@ impl Material {
             ior: 1.5,
             transmission: 0.0,
             double_sided: true,
+            procedural: Procedural::None,
         }
     }
 

@@ -95,7 +95,8 @@ impl Buffer {
         })
     }
 
-    /// A device-local storage buffer that can be copied to and from.
+    /// A device-local storage buffer that can be copied to and from and hold
+    /// indirect dispatch arguments.
     pub fn storage(device: &Arc<Device>, name: &str, size: u64) -> Result<Buffer> {
         Buffer::new(
             device,
@@ -103,7 +104,8 @@ impl Buffer {
             size,
             vk::BufferUsageFlags::STORAGE_BUFFER
                 | vk::BufferUsageFlags::TRANSFER_DST
-                | vk::BufferUsageFlags::TRANSFER_SRC,
+                | vk::BufferUsageFlags::TRANSFER_SRC
+                | vk::BufferUsageFlags::INDIRECT_BUFFER,
             MemoryLocation::GpuOnly,
         )
     }

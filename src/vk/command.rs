@@ -36,6 +36,8 @@ pub struct CommandContext {
 #[derive(Clone, Debug)]
 pub struct PassTime {
     pub name: String,
+    /// The depth the pass ran at, for per-depth passes (see `Recorder::set_depth`).
+    pub depth: Option<u32>,
     pub ns: f64,
 }
 
@@ -111,6 +113,7 @@ impl CommandContext {
             ctx: self,
             passes: Vec::new(),
             timed: 0,
+            depth: None,
         })
     }
 
@@ -193,8 +196,9 @@ impl Drop for CommandContext {
 /// Records one submission. Dropping it without submitting discards the work.
 pub struct Recorder<'a> {
     ctx: &'a mut CommandContext,
-    passes: Vec<String>,
+    passes: Vec<(String, Option<u32>)>,
     timed: u32,
+    depth: Option<u32>,
 }
 
 impl Recorder<'_> {
@@ -202,12 +206,21 @@ impl Recorder<'_> {
         &self.ctx.device
     }
 
+    /// Tags the passes recorded from now on with a depth (None: no depth).
+    pub fn set_depth(&mut self, depth: Option<u32>) {
+        self.depth = depth;
+    }
+
     /// Records `f` as the pass `name`: a debug label (seen by capture tools and
     /// validation messages) and a timestamp pair around it.
     pub fn pass(&mut self, name: &str, f: impl FnOnce(&ash::Device, vk::CommandBuffer)) {
         let cmd = self.ctx.cmd;
         let dev = &self.ctx.device;
-        let label = CString::new(name.replace('\0', " ")).unwrap_or_default();
+        let label_text = match self.depth {
+            Some(d) => format!("{name} (depth {d})"),
+            None => name.to_string(),
+        };
+        let label = CString::new(label_text.replace('\0', " ")).unwrap_or_default();
         if let Some(du) = &dev.debug_utils {
             let info = vk::DebugUtilsLabelEXT::default().label_name(&label);
             unsafe { du.cmd_begin_debug_utils_label(cmd, &info) };
@@ -238,7 +251,7 @@ impl Recorder<'_> {
         if let Some(du) = &dev.debug_utils {
             unsafe { du.cmd_end_debug_utils_label(cmd) };
         }
-        self.passes.push(name.to_string());
+        self.passes.push((name.to_string(), self.depth));
     }
 
     /// A compute dispatch as one named pass.
@@ -270,6 +283,40 @@ impl Recorder<'_> {
                 );
             }
             dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+        });
+    }
+
+    /// An indirect compute dispatch (VkDispatchIndirectCommand at `offset` of
+    /// `args`) as one named pass.
+    pub fn dispatch_indirect(
+        &mut self,
+        name: &str,
+        pipeline: &ComputePipeline,
+        set: &DescriptorSet,
+        push: &[u8],
+        args: &Buffer,
+        offset: u64,
+    ) {
+        self.pass(name, |dev, cmd| unsafe {
+            dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+            dev.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.layout,
+                0,
+                &[set.raw],
+                &[],
+            );
+            if !push.is_empty() {
+                dev.cmd_push_constants(
+                    cmd,
+                    pipeline.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push,
+                );
+            }
+            dev.cmd_dispatch_indirect(cmd, args.raw, offset);
         });
     }
 
@@ -317,13 +364,16 @@ impl Recorder<'_> {
         };
     }
 
-    /// Orders earlier compute and transfer writes before later compute work.
+    /// Orders earlier compute and transfer writes before later compute work
+    /// and before indirect-dispatch argument reads.
     pub fn compute_barrier(&mut self) {
         self.barrier(
             vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
             vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::DRAW_INDIRECT,
+            vk::AccessFlags::SHADER_READ
+                | vk::AccessFlags::SHADER_WRITE
+                | vk::AccessFlags::INDIRECT_COMMAND_READ,
         );
     }
 
@@ -332,7 +382,15 @@ impl Recorder<'_> {
         let ctx = self.ctx;
         let raw = &ctx.device.raw;
         let describe = || {
-            let mut s = self.passes.join(", ");
+            let names: Vec<String> = self
+                .passes
+                .iter()
+                .map(|(n, d)| match d {
+                    Some(d) => format!("{n} (depth {d})"),
+                    None => n.clone(),
+                })
+                .collect();
+            let mut s = names.join(", ");
             if s.len() > 300 {
                 s.truncate(300);
                 s.push_str(", ...");
@@ -360,9 +418,10 @@ impl Recorder<'_> {
         let mut times = Vec::new();
         if let Some(ts) = &ctx.timestamps {
             let ns = ts.read_ns(self.timed * 2)?;
-            for (i, name) in self.passes.iter().take(self.timed as usize).enumerate() {
+            for (i, (name, depth)) in self.passes.iter().take(self.timed as usize).enumerate() {
                 times.push(PassTime {
                     name: name.clone(),
+                    depth: *depth,
                     ns: (ns[2 * i + 1] - ns[2 * i]).max(0.0),
                 });
             }

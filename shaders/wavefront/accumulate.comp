@@ -1,0 +1,20 @@
+#version 460
+// Wavefront pass "accumulate": this sample pass's radiance into the film, and
+// the radiance buffer cleared for the next pass.
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+#include "film.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.rows * frame.film.x) return;
+    vec3 v = vec3(uintBitsToFloat(radiance_bits[4u * i]),
+                  uintBitsToFloat(radiance_bits[4u * i + 1u]),
+                  uintBitsToFloat(radiance_bits[4u * i + 2u]));
+    radiance_bits[4u * i] = 0u;
+    radiance_bits[4u * i + 1u] = 0u;
+    radiance_bits[4u * i + 2u] = 0u;
+    film_add(i, v);
+}

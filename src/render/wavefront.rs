@@ -1,0 +1,298 @@
+//! The wavefront architecture: per sample pass, `generate` fills the camera-ray
+//! queue, then per depth `indirect args` -> `extend` (closest hit) -> `shade`
+//! (radiance, and appends to the shadow / reflect / refract queues) ->
+//! `indirect args` -> `shadow` (any hit); the reflect and refract queues are the
+//! next depth's rays; `accumulate` ends the pass. Queue counts stay on the GPU:
+//! a one-thread kernel writes the VkDispatchIndirectCommands, and every depth
+//! of a sample pass is one submission.
+//!
+//! Queues are allocated once, at their largest size for the batch; a batch
+//! whose ray tree overflows a queue (the GPU counts it) is rendered again as
+//! two batches of half the rows.
+
+use super::*;
+use std::collections::VecDeque;
+
+/// Ray queue capacity per batch pixel (each of reflect and refract).
+pub const QUEUE_FACTOR: u64 = 2;
+const ROW_BYTES: u64 = 16;
+const WORKGROUP: u64 = 64;
+
+/// Batch and queue sizes for one render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    pub rows: u32,
+    /// Items per ray queue.
+    pub capacity: u32,
+    pub shadow_capacity: u32,
+}
+
+/// Sizes batches so every buffer stays under the device's storage-buffer range
+/// and indirect dispatch limits, and the total under `budget` bytes.
+pub fn plan(
+    info: &crate::vk::DeviceInfo,
+    width: u32,
+    height: u32,
+    shadow_per_hit: u32,
+    budget: u64,
+    max_rows: Option<u32>,
+) -> Result<Plan> {
+    let item = std::mem::size_of::<RayWorkItem>() as u64;
+    let s = shadow_per_hit.max(1) as u64;
+    let k = QUEUE_FACTOR;
+    let max_buf = info.max_buffer_bytes();
+    let max_items = info.max_compute_work_group_count[0] as u64 * WORKGROUP;
+    // accum + radiance + hits (2k) + four ray queues (k each) + shadow (2 k s)
+    let per_pixel = 2 * ROW_BYTES + 2 * k * ROW_BYTES + 4 * k * item + 2 * k * s * item;
+    let mut pixels = (budget / per_pixel)
+        .min(max_buf / (k * item))
+        .min(max_buf / (2 * k * ROW_BYTES))
+        .min(max_items / (2 * k));
+    pixels = pixels.max(width as u64);
+    let mut rows = (pixels / width as u64).clamp(1, height as u64) as u32;
+    if let Some(cap) = max_rows {
+        rows = rows.min(cap.max(1));
+    }
+    let batch = rows as u64 * width as u64;
+    let capacity = k * batch;
+    if capacity * item > max_buf || 2 * capacity > max_items {
+        return Err(Error::OverLimits(format!(
+            "a wavefront batch of one {width}-pixel row needs ray queues of {} bytes, over the device's {max_buf} byte buffer limit",
+            capacity * item
+        )));
+    }
+    let shadow_capacity = (2 * k * s * batch).min(max_buf / item).min(max_items);
+    Ok(Plan {
+        rows,
+        capacity: capacity as u32,
+        shadow_capacity: shadow_capacity as u32,
+    })
+}
+
+struct Queues {
+    radiance: Buffer,
+    hits: Buffer,
+    reflect: [Buffer; 2],
+    refract: [Buffer; 2],
+    shadow: Buffer,
+    counters: Buffer,
+    args: Buffer,
+    depth_stats: Buffer,
+}
+
+impl Queues {
+    fn new(r: &Renderer, plan: &Plan, width: u32) -> Result<Queues> {
+        let item = std::mem::size_of::<RayWorkItem>() as u64;
+        let cap = plan.capacity as u64;
+        let batch = plan.rows as u64 * width as u64;
+        let q = |name: &str| r.storage(name, cap * item);
+        Ok(Queues {
+            radiance: r.storage("radiance", batch * ROW_BYTES)?,
+            hits: r.storage(
+                "extend hits",
+                2 * cap * std::mem::size_of::<GpuHit>() as u64,
+            )?,
+            reflect: [q("ReflectQueue 0")?, q("ReflectQueue 1")?],
+            refract: [q("RefractQueue 0")?, q("RefractQueue 1")?],
+            shadow: r.storage("ShadowRayQueue", plan.shadow_capacity as u64 * item)?,
+            counters: r.storage("queue counters", 16 * 4)?,
+            args: r.storage("indirect args", 8 * 4)?,
+            depth_stats: r.storage("queue occupancy", MAX_DEPTH_LIMIT as u64 * 16)?,
+        })
+    }
+}
+
+pub(super) fn render(
+    r: &mut Renderer,
+    scene: &GpuScene,
+    opts: &RenderOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RenderReport> {
+    let start = Instant::now();
+    let shade = if opts.naive_appends {
+        Kernel::WfShadeNaive
+    } else {
+        Kernel::WfShade
+    };
+    for k in [
+        Kernel::WfGenerate,
+        Kernel::WfArgs,
+        Kernel::WfExtend,
+        shade,
+        Kernel::WfShadow,
+        Kernel::WfAccumulate,
+    ] {
+        r.ensure(k)?;
+    }
+    let (w, h) = (opts.width, opts.height);
+    let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32;
+    let mut plan = plan(
+        &r.device.info,
+        w,
+        h,
+        shadow_per_hit,
+        opts.wave_bytes,
+        opts.max_batch_rows,
+    )?;
+    if let Some(cap) = opts.shadow_queue_items {
+        plan.shadow_capacity = plan.shadow_capacity.min(cap.max(1));
+    }
+    let c = r.common(scene, opts, plan.rows)?;
+    let q = Queues::new(r, &plan, w)?;
+    let shared = [
+        (Binding::Frame, &c.frame),
+        (Binding::Accum, &c.accum),
+        (Binding::Stats, &c.stats),
+        (Binding::Hits, &q.hits),
+        (Binding::ShadowRayQueue, &q.shadow),
+        (Binding::Counters, &q.counters),
+        (Binding::DispatchArgs, &q.args),
+        (Binding::Radiance, &q.radiance),
+        (Binding::DepthStats, &q.depth_stats),
+    ];
+    // Depth d writes pair d % 2 and reads pair (d + 1) % 2.
+    let set_for = |out: usize| {
+        let mut b = shared.to_vec();
+        b.push((Binding::QueueInA, &q.reflect[1 - out]));
+        b.push((Binding::QueueInB, &q.refract[1 - out]));
+        b.push((Binding::ReflectQueue, &q.reflect[out]));
+        b.push((Binding::RefractQueue, &q.refract[out]));
+        r.descriptor_set(scene, &b)
+    };
+    let sets = [set_for(0)?, set_for(1)?];
+    let mut report = RenderReport::new(w, h, plan.rows);
+    report.occupancy = vec![DepthOccupancy::default(); opts.max_depth as usize];
+    let mut work: VecDeque<(u32, u32)> = (0..h.div_ceil(plan.rows))
+        .map(|b| (b * plan.rows, plan.rows.min(h - b * plan.rows)))
+        .collect();
+    let total_px = w as u64 * h as u64 * opts.spp as u64;
+    let mut done_px = 0u64;
+    while let Some((first_row, rows)) = work.pop_front() {
+        let mut times = Vec::new();
+        let mut overflowed = false;
+        for s in 0..opts.spp {
+            let mut push = GpuPush {
+                sample_index: s,
+                first_row,
+                rows,
+                count: 0,
+                depth: 0,
+                max_depth: opts.max_depth,
+                capacity: plan.capacity,
+                shadow_capacity: plan.shadow_capacity,
+            };
+            let pixels = rows * w;
+            let mut rec = r.ctx.record()?;
+            if s == 0 {
+                rec.fill_zero(&c.accum);
+                rec.fill_zero(&c.stats);
+                rec.fill_zero(&q.radiance);
+                rec.fill_zero(&q.depth_stats);
+            }
+            rec.fill_zero(&q.counters);
+            rec.compute_barrier();
+            let pipe = |k: Kernel| r.pipelines[k.index()].as_ref().unwrap();
+            rec.dispatch(
+                Kernel::WfGenerate.name(),
+                pipe(Kernel::WfGenerate),
+                &sets[0],
+                bytemuck::bytes_of(&push),
+                [pixels.div_ceil(WORKGROUP as u32), 1, 1],
+            );
+            for d in 0..opts.max_depth {
+                let set = &sets[(d % 2) as usize];
+                push.depth = d;
+                rec.set_depth(Some(d));
+                push.count = 0;
+                rec.compute_barrier();
+                rec.dispatch(
+                    Kernel::WfArgs.name(),
+                    pipe(Kernel::WfArgs),
+                    set,
+                    bytemuck::bytes_of(&push),
+                    [1, 1, 1],
+                );
+                rec.compute_barrier();
+                rec.dispatch_indirect(
+                    Kernel::WfExtend.name(),
+                    pipe(Kernel::WfExtend),
+                    set,
+                    bytemuck::bytes_of(&push),
+                    &q.args,
+                    0,
+                );
+                rec.compute_barrier();
+                rec.dispatch_indirect(
+                    shade.name(),
+                    pipe(shade),
+                    set,
+                    bytemuck::bytes_of(&push),
+                    &q.args,
+                    0,
+                );
+                rec.compute_barrier();
+                push.count = 1;
+                rec.dispatch(
+                    Kernel::WfArgs.name(),
+                    pipe(Kernel::WfArgs),
+                    set,
+                    bytemuck::bytes_of(&push),
+                    [1, 1, 1],
+                );
+                rec.compute_barrier();
+                rec.dispatch_indirect(
+                    Kernel::WfShadow.name(),
+                    pipe(Kernel::WfShadow),
+                    set,
+                    bytemuck::bytes_of(&push),
+                    &q.args,
+                    16,
+                );
+            }
+            rec.set_depth(None);
+            rec.compute_barrier();
+            rec.dispatch(
+                Kernel::WfAccumulate.name(),
+                pipe(Kernel::WfAccumulate),
+                &sets[0],
+                bytemuck::bytes_of(&push),
+                [pixels.div_ceil(WORKGROUP as u32), 1, 1],
+            );
+            rec.compute_barrier();
+            times.extend(rec.submit_and_wait()?);
+            // Counters are read between submissions only, never between passes.
+            if r.read_stats(&c.stats)?.queue_overflows > 0 {
+                overflowed = true;
+                break;
+            }
+            done_px += pixels as u64;
+            progress(done_px, total_px);
+        }
+        if overflowed {
+            if rows == 1 {
+                return Err(Error::OverLimits(format!(
+                    "the wavefront queues overflow even for one row of {w} pixels; raise --wave-size"
+                )));
+            }
+            report.splits += 1;
+            done_px = done_px.saturating_sub(rows as u64 * w as u64 * opts.spp as u64);
+            let half = rows / 2;
+            work.push_front((first_row + half, rows - half));
+            work.push_front((first_row, half));
+            continue;
+        }
+        add_times(&mut report.pass_times, times);
+        r.finish_batch(&c, &mut report, first_row, rows, "wavefront")?;
+        let bytes = r.ctx.download(&q.depth_stats, opts.max_depth as u64 * 16)?;
+        let occ: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
+        for (o, v) in report.occupancy.iter_mut().zip(occ) {
+            o.rays_in += v[0] as u64;
+            o.shadow += v[1] as u64;
+            o.reflect_out += v[2] as u64;
+            o.refract_out += v[3] as u64;
+        }
+        report.batches += 1;
+    }
+    report.wall = start.elapsed();
+    Ok(report)
+}
