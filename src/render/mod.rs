@@ -119,12 +119,12 @@ pub enum Arch {
 }
 
 impl Arch {
-    /// The faster architecture on this kind of device, by `vkwave bench`
-    /// (see the README): the megakernel on lavapipe, where each dispatch
-    /// costs a full thread-pool round trip.
+    /// The default architecture. `vkwave bench` on lavapipe (README) has the
+    /// wavefront faster or level in 14 of 16 scene x depth cases; no GPU has
+    /// been measured yet, so every device gets the measured winner.
     pub fn default_for(info: &crate::vk::DeviceInfo) -> Arch {
         let _ = info;
-        Arch::Megakernel
+        Arch::Wavefront
     }
 
     pub fn name(self) -> &'static str {
