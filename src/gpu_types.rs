@@ -9,6 +9,17 @@ pub const PRIM_KIND_SHIFT: u32 = 28;
 pub const PRIM_INDEX_MASK: u32 = (1 << PRIM_KIND_SHIFT) - 1;
 pub const PRIM_TRIANGLE: u32 = 0;
 pub const PRIM_SPHERE: u32 = 1;
+pub const PRIM_SHAPE: u32 = 2;
+/// Infinite planes: tested after the BVH, never inside it.
+pub const PRIM_PLANE: u32 = 3;
+
+/// Canonical analytic shapes (SHAPE_* in types.glsl; see shaders/common/shapes.glsl).
+pub const SHAPE_ELLIPSOID: u32 = 0;
+pub const SHAPE_BOX: u32 = 1;
+pub const SHAPE_CYLINDER: u32 = 2;
+pub const SHAPE_CONE: u32 = 3;
+pub const SHAPE_DISK: u32 = 4;
+pub const SHAPE_POLYGON: u32 = 5;
 /// `GpuHit::prim` of a ray that hit nothing.
 pub const NO_HIT: u32 = u32::MAX;
 
@@ -67,6 +78,29 @@ pub struct GpuSphere {
 }
 const _: () = assert!(std::mem::size_of::<GpuSphere>() == 32);
 
+/// An analytic primitive under an affine transform: the rows of its
+/// world-to-object matrix, then kind, material, polygon vertex range, params.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuShape {
+    pub w2o: [[f32; 4]; 3],
+    /// SHAPE_*, material, first polygon vertex, polygon vertex count.
+    pub info: [u32; 4],
+    /// Disk: x = inner radius; polygon: y = 1 when convex.
+    pub params: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuShape>() == 80);
+
+/// An infinite plane dot(n, p) = d.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuPlane {
+    pub normal_d: [f32; 4],
+    /// x: material.
+    pub info: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuPlane>() == 32);
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -99,8 +133,8 @@ const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuEmitter {
-    /// Index into the triangle array.
-    pub tri: u32,
+    /// Primitive reference of the emissive triangle or sphere.
+    pub prim: u32,
     /// Inclusive prefix sum of `pdf` (the last one is 1).
     pub cdf: f32,
     pub area: f32,
@@ -124,7 +158,8 @@ pub struct GpuFrame {
     /// lights, emitters, 0, flags.
     pub counts: [u32; 4],
     pub background: [f32; 4],
-    pub reserved: [f32; 4],
+    /// x: lens radius (0: pinhole); y: focus distance.
+    pub lens: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
 

@@ -29,6 +29,12 @@ layout(set = 0, binding = 20, std430) buffer RadianceBuf { uint radiance_bits[];
 // Queue occupancy per depth: rays in, shadow rays, reflected out, refracted out.
 layout(set = 0, binding = 21, std430) buffer DepthStatsBuf { uint depth_stats[]; };
 
+layout(set = 0, binding = 22, std430) readonly buffer ShapeBuf { GpuShape shapes[]; };
+layout(set = 0, binding = 23, std430) readonly buffer PlaneBuf { GpuPlane planes[]; };
+// Polygon vertices: (x, z) in the polygon's object plane, z = index of the
+// next vertex of its ring (uint bits).
+layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 polygon_verts[]; };
+
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
 #endif

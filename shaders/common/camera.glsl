@@ -16,6 +16,27 @@ vec3 camera_ray_dir(vec2 film_pos) {
     return normalize(frame.towards.xyz + sx * frame.right.xyz + sy * frame.up.xyz);
 }
 
+// Thin lens: moves the ray origin across the aperture and aims it at the
+// point on the focal plane that the pinhole ray reaches. Pinhole when the lens
+// radius is 0 (no random numbers drawn then).
+void thin_lens(inout vec3 origin, inout vec3 dir, inout uint rng) {
+    float radius = frame.lens.x;
+    if (radius <= 0.0) return;
+    float focus = frame.lens.y / max(dot(dir, frame.towards.xyz), 1e-6);
+    vec3 focal_point = origin + dir * focus;
+    // Concentric disk sample (Shirley-Chiu).
+    vec2 u = 2.0 * vec2(rng_next(rng), rng_next(rng)) - 1.0;
+    vec2 dxy = vec2(0.0);
+    if (u.x != 0.0 || u.y != 0.0) {
+        float r, theta;
+        if (abs(u.x) > abs(u.y)) { r = u.x; theta = 0.785398163 * (u.y / u.x); }
+        else { r = u.y; theta = 1.570796327 - 0.785398163 * (u.x / u.y); }
+        dxy = r * vec2(cos(theta), sin(theta));
+    }
+    origin += radius * (dxy.x * frame.right.xyz + dxy.y * frame.up.xyz);
+    dir = normalize(focal_point - origin);
+}
+
 // Stratified jitter: sample s of spp falls in cell s of a ceil(sqrt(spp))-wide grid.
 vec2 stratified_jitter(uint s, uint spp, inout uint rng) {
     uint nx = uint(ceil(sqrt(float(max(spp, 1u)))));

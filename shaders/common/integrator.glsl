@@ -34,6 +34,7 @@ RayWorkItem camera_ray(uint batch_pixel) {
     r.origin = frame.eye.xyz;
     r.pixel = batch_pixel;
     r.dir = camera_ray_dir(vec2(x, y) + jitter);
+    thin_lens(r.origin, r.dir, rng);
     r.id = 1u;
     r.throughput = vec3(1.0);
     r.pad0 = 0u;

@@ -76,15 +76,30 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
         float u1 = rng_next(rng);
         float u2 = rng_next(rng);
         GpuEmitter e = emitters[pick_emitter(u0, emitter_count)];
-        GpuTriangle tri = triangles[e.tri];
-        float su = sqrt(u1);
-        vec3 lp = tri.v0 + tri.e1.xyz * (su * (1.0 - u2)) + tri.e2.xyz * (su * u2);
-        vec3 nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
+        vec3 lp, nl;
+        uint light_material;
+        uint eindex = e.prim & PRIM_INDEX_MASK;
+        if ((e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
+            GpuTriangle tri = triangles[eindex];
+            float su = sqrt(u1);
+            lp = tri.v0 + tri.e1.xyz * (su * (1.0 - u2)) + tri.e2.xyz * (su * u2);
+            nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
+            light_material = tri.material;
+        } else {
+            // Uniform point on the sphere's surface (area measure).
+            GpuSphere sp = spheres[eindex];
+            float z = 1.0 - 2.0 * u1;
+            float rxy = sqrt(max(0.0, 1.0 - z * z));
+            float phi = 2.0 * PI * u2;
+            nl = vec3(rxy * cos(phi), rxy * sin(phi), z);
+            lp = sp.center + sp.radius * nl;
+            light_material = sp.material;
+        }
         vec3 to_light = lp - s.p;
         float dist2 = dot(to_light, to_light);
         vec3 wi = to_light * inversesqrt(dist2);
         float cos_l = dot(nl, -wi);
-        GpuMaterial lm = materials[tri.material];
+        GpuMaterial lm = materials[light_material];
         vec3 le = emitted(lm, cos_l > 0.0);
         vec3 nl_facing = cos_l > 0.0 ? nl : -nl;
         cos_l = abs(cos_l);

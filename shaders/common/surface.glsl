@@ -27,12 +27,23 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         s.material = tri.material;
         // Barycentric position is more accurate than o + t d far from the origin.
         s.p = tri.v0 + h.u * tri.e1.xyz + h.v * tri.e2.xyz;
-    } else {
+    } else if (kind == PRIM_SPHERE) {
         GpuSphere sp = spheres[index];
         s.ng = normalize(s.p - sp.center);
         s.ns = s.ng;
         s.material = sp.material;
         s.p = sp.center + s.ng * sp.radius;
+    } else if (kind == PRIM_SHAPE) {
+        GpuShape sh = shapes[index];
+        vec3 po = shape_point_to_object(sh, s.p);
+        s.ng = shape_normal_to_world(sh, shape_object_normal(sh, po));
+        s.ns = s.ng;
+        s.material = sh.info.y;
+    } else {
+        GpuPlane pl = planes[index];
+        s.ng = normalize(pl.normal_d.xyz);
+        s.ns = s.ng;
+        s.material = pl.info.x;
     }
     s.front = dot(s.ng, d) < 0.0;
     if (!s.front) {

@@ -5,6 +5,7 @@
 #define VKWAVE_TRAVERSE_GLSL
 #include "bindings.glsl"
 #include "intersect.glsl"
+#include "shapes.glsl"
 
 struct Hit {
     float t;
@@ -22,9 +23,11 @@ bool intersect_prim(uint ref, vec3 o, vec3 d, float tmin, inout Hit hit) {
     if (kind == PRIM_TRIANGLE) {
         GpuTriangle tri = triangles[index];
         found = intersect_triangle(tri.v0, tri.e1.xyz, tri.e2.xyz, o, d, tmin, hit.t, t, u, v);
-    } else {
+    } else if (kind == PRIM_SPHERE) {
         GpuSphere s = spheres[index];
         found = intersect_sphere(s.center, s.radius, o, d, tmin, hit.t, t);
+    } else {
+        found = intersect_shape(shapes[index], o, d, tmin, hit.t, t);
     }
     if (found) {
         hit.t = t;
@@ -89,6 +92,20 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
         } else {
             if (sp == 0u) break;
             node = stack[--sp];
+        }
+    }
+    // Infinite planes live outside the BVH.
+    for (uint i = 0u; i < frame.counts.z; ++i) {
+        GpuPlane pl = planes[i];
+        float dn = dot(pl.normal_d.xyz, d);
+        if (abs(dn) < 1e-30) continue;
+        float t = (pl.normal_d.w - dot(pl.normal_d.xyz, o)) / dn;
+        if (t > tmin && t < hit.t) {
+            hit.t = t;
+            hit.prim = (PRIM_PLANE << PRIM_KIND_SHIFT) | i;
+            hit.u = 0.0;
+            hit.v = 0.0;
+            if (any_hit) return hit;
         }
     }
     return hit;

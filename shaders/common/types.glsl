@@ -12,6 +12,15 @@
 #define PRIM_INDEX_MASK 0x0FFFFFFFu
 #define PRIM_TRIANGLE 0u
 #define PRIM_SPHERE 1u
+#define PRIM_SHAPE 2u
+#define PRIM_PLANE 3u
+
+#define SHAPE_ELLIPSOID 0u
+#define SHAPE_BOX 1u
+#define SHAPE_CYLINDER 2u
+#define SHAPE_CONE 3u
+#define SHAPE_DISK 4u
+#define SHAPE_POLYGON 5u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u
@@ -79,6 +88,22 @@ struct GpuSphere {
     uint material; uint pad0; uint pad1; uint pad2;
 };
 
+// Rust: GpuShape (80 bytes). An analytic primitive: rows of its world-to-object
+// affine transform, kind, material, polygon vertex range, kind parameters.
+struct GpuShape {
+    vec4 w2o0;
+    vec4 w2o1;
+    vec4 w2o2;
+    uvec4 info;        // x SHAPE_*, y material, z first polygon vertex, w vertex count
+    vec4 params;       // disk: x inner radius; polygon: y = 1 convex
+};
+
+// Rust: GpuPlane (32 bytes). An infinite plane dot(n, p) = d, outside the BVH.
+struct GpuPlane {
+    vec4 normal_d;
+    uvec4 info;        // x material
+};
+
 // Rust: GpuMaterial (64 bytes).
 struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
@@ -95,9 +120,10 @@ struct GpuLight {
     uvec4 kind;        // x LIGHT_*, yzw unused
 };
 
-// Rust: GpuEmitter (16 bytes). One emissive triangle; picked with probability pdf.
+// Rust: GpuEmitter (16 bytes). One emissive triangle or sphere (a primitive
+// reference); picked with probability pdf.
 struct GpuEmitter {
-    uint tri;
+    uint prim;
     float cdf;         // inclusive prefix sum of pdf
     float area;
     float pdf;
@@ -110,9 +136,9 @@ struct GpuFrame {
     vec4 right;        // unit; w = aspect (width / height)
     vec4 up;           // unit; w unused
     uvec4 film;        // width, height, spp (total), seed
-    uvec4 counts;      // lights, emitters, planes(0), flags
+    uvec4 counts;      // lights, emitters, planes, flags
     vec4 background;   // linear rgb radiance of rays that miss
-    vec4 reserved;
+    vec4 lens;         // x lens radius (0: pinhole), y focus distance
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

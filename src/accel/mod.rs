@@ -4,6 +4,7 @@
 
 pub mod bvh;
 pub mod intersect;
+pub mod shapes;
 pub mod traverse;
 
 pub use bvh::{Bvh, BvhStats, BVH_STACK_SIZE};
@@ -22,7 +23,52 @@ pub struct GpuGeometry {
     pub triangles: Vec<GpuTriangle>,
     pub normals: Vec<GpuTriNormals>,
     pub spheres: Vec<GpuSphere>,
+    pub shapes: Vec<GpuShape>,
+    /// Polygon vertices: (x, z, next vertex of the ring as u32 bits, 0).
+    pub polygon_verts: Vec<[f32; 4]>,
+    /// Infinite planes, tested after the BVH.
+    pub planes: Vec<GpuPlane>,
     pub stats: BvhStats,
+}
+
+/// GPU form of a shape; polygon vertices are appended to `verts`.
+pub fn gpu_shape(s: &crate::scene::Shape, verts: &mut Vec<[f32; 4]>) -> GpuShape {
+    use crate::scene::ShapeKind;
+    let w2o = s.object_to_world.inverse();
+    let row = |i: usize| {
+        let r = w2o.row(i);
+        [r.x, r.y, r.z, r.w]
+    };
+    let mut out = GpuShape {
+        w2o: [row(0), row(1), row(2)],
+        info: [0, s.material, 0, 0],
+        params: [0.0; 4],
+    };
+    out.info[0] = match &s.kind {
+        ShapeKind::Ellipsoid => SHAPE_ELLIPSOID,
+        ShapeKind::Box => SHAPE_BOX,
+        ShapeKind::Cylinder => SHAPE_CYLINDER,
+        ShapeKind::Cone => SHAPE_CONE,
+        ShapeKind::Disk { inner } => {
+            out.params[0] = *inner;
+            SHAPE_DISK
+        }
+        ShapeKind::Polygon { rings, convex } => {
+            let first = verts.len();
+            for ring in rings {
+                let start = verts.len() - first;
+                for (i, p) in ring.iter().enumerate() {
+                    let next = start + (i + 1) % ring.len();
+                    verts.push([p.x, p.y, f32::from_bits(next as u32), 0.0]);
+                }
+            }
+            out.info[2] = first as u32;
+            out.info[3] = (verts.len() - first) as u32;
+            out.params[1] = if *convex { 1.0 } else { 0.0 };
+            SHAPE_POLYGON
+        }
+    };
+    out
 }
 
 fn v4(v: Vec3, w: f32) -> [f32; 4] {
@@ -31,7 +77,7 @@ fn v4(v: Vec3, w: f32) -> [f32; 4] {
 
 /// Grows a box by a relative 2^-20 of its coordinates' magnitude.
 fn pad(b: Aabb) -> Aabb {
-    let m = b.min.abs().max(b.max.abs()).max_element().max(1e-30) * (1.0 / 1048576.0);
+    let m = b.min.abs().max(b.max.abs()).max_element().max(1e-6) * (1.0 / 1048576.0);
     Aabb {
         min: b.min - Vec3::splat(m),
         max: b.max + Vec3::splat(m),
@@ -71,6 +117,24 @@ impl GpuGeometry {
                 pad: [0; 3],
             })
             .collect();
+        let mut polygon_verts = Vec::new();
+        let shapes: Vec<GpuShape> = scene
+            .shapes
+            .iter()
+            .map(|s| gpu_shape(s, &mut polygon_verts))
+            .collect();
+        let planes = scene
+            .planes
+            .iter()
+            .map(|p| {
+                let n = p.normal.normalize();
+                let d = p.offset / p.normal.length();
+                GpuPlane {
+                    normal_d: [n.x, n.y, n.z, d],
+                    info: [p.material, 0, 0, 0],
+                }
+            })
+            .collect();
         let mut bounds = Vec::with_capacity(triangles.len() + spheres.len());
         let mut refs = Vec::with_capacity(bounds.capacity());
         // Boxes come from the GPU representation (v0, v0 + e1, v0 + e2), which
@@ -95,6 +159,10 @@ impl GpuGeometry {
             }));
             refs.push(prim_ref(PRIM_SPHERE, i as u32));
         }
+        for (i, s) in scene.shapes.iter().enumerate() {
+            bounds.push(pad(s.world_bounds()));
+            refs.push(prim_ref(PRIM_SHAPE, i as u32));
+        }
         let bvh = Bvh::build(&bounds);
         let prim_refs = bvh.order.iter().map(|&i| refs[i as usize]).collect();
         GpuGeometry {
@@ -103,6 +171,9 @@ impl GpuGeometry {
             triangles,
             normals,
             spheres,
+            shapes,
+            polygon_verts,
+            planes,
             stats: bvh.stats,
         }
     }
@@ -113,6 +184,9 @@ impl GpuGeometry {
             + std::mem::size_of_val(&self.prim_refs[..])
             + std::mem::size_of_val(&self.triangles[..])
             + std::mem::size_of_val(&self.normals[..])
-            + std::mem::size_of_val(&self.spheres[..])) as u64
+            + std::mem::size_of_val(&self.spheres[..])
+            + std::mem::size_of_val(&self.shapes[..])
+            + std::mem::size_of_val(&self.polygon_verts[..])
+            + std::mem::size_of_val(&self.planes[..])) as u64
     }
 }

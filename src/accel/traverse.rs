@@ -138,7 +138,36 @@ pub fn trace(
             node = stack[sp] as usize;
         }
     }
+    if planes_hit(g, o, d, tmin, any_hit, &mut hit) && any_hit {
+        return (hit, overflow);
+    }
     (hit, overflow)
+}
+
+/// The infinite planes, after the BVH (as traverse.glsl does).
+fn planes_hit(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, any_hit: bool, hit: &mut Hit) -> bool {
+    let mut found = false;
+    for (i, p) in g.planes.iter().enumerate() {
+        let n = v3(p.normal_d);
+        let dn = n.dot(d);
+        if dn.abs() < 1e-30 {
+            continue;
+        }
+        let t = (p.normal_d[3] - n.dot(o)) / dn;
+        if t > tmin && t < hit.t {
+            *hit = Hit {
+                t,
+                prim: prim_ref(PRIM_PLANE, i as u32),
+                u: 0.0,
+                v: 0.0,
+            };
+            found = true;
+            if any_hit {
+                return true;
+            }
+        }
+    }
+    found
 }
 
 /// Closest hit by testing every primitive (the reference for `trace`).
@@ -150,5 +179,9 @@ pub fn brute_force(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> H
     for i in 0..g.spheres.len() {
         intersect_prim(g, prim_ref(PRIM_SPHERE, i as u32), o, d, tmin, &mut hit);
     }
+    for i in 0..g.shapes.len() {
+        intersect_prim(g, prim_ref(PRIM_SHAPE, i as u32), o, d, tmin, &mut hit);
+    }
+    planes_hit(g, o, d, tmin, false, &mut hit);
     hit
 }

@@ -28,9 +28,12 @@ pub enum Binding {
     DispatchArgs = 19,
     Radiance = 20,
     DepthStats = 21,
+    Shapes = 22,
+    Planes = 23,
+    PolygonVerts = 24,
 }
 
-pub const ALL: [Binding; 22] = [
+pub const ALL: [Binding; 25] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::PrimRefs,
@@ -53,6 +56,9 @@ pub const ALL: [Binding; 22] = [
     Binding::DispatchArgs,
     Binding::Radiance,
     Binding::DepthStats,
+    Binding::Shapes,
+    Binding::Planes,
+    Binding::PolygonVerts,
 ];
 
 /// (binding, type) for the descriptor set layout.

@@ -30,31 +30,42 @@ pub struct GpuScene {
     materials: Buffer,
     lights: Buffer,
     emitters: Buffer,
+    shapes: Buffer,
+    planes: Buffer,
+    polygon_verts: Buffer,
+    pub plane_count: u32,
+    pub shape_count: usize,
+    lens: crate::scene::Lens,
 }
 
 fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// Emissive triangles, picked with probability proportional to their power.
+/// Emissive triangles and spheres, picked with probability proportional to
+/// their power.
 pub fn emitters(scene: &Scene) -> Vec<GpuEmitter> {
+    let emitter = |prim: u32, material: u32, area: f32| {
+        let m = &scene.materials[material as usize];
+        let sides = if m.double_sided { 2.0 } else { 1.0 };
+        let power = luminance(m.emission) * area * sides;
+        (power > 0.0 && area > 0.0).then_some(GpuEmitter {
+            prim,
+            cdf: 0.0,
+            area,
+            pdf: power,
+        })
+    };
     let mut list: Vec<GpuEmitter> = scene
         .triangles
         .iter()
         .enumerate()
-        .filter_map(|(i, t)| {
-            let m = &scene.materials[t.material as usize];
-            let area = t.area();
-            let sides = if m.double_sided { 2.0 } else { 1.0 };
-            let power = luminance(m.emission) * area * sides;
-            (power > 0.0 && area > 0.0).then_some(GpuEmitter {
-                tri: i as u32,
-                cdf: 0.0,
-                area,
-                pdf: power,
-            })
-        })
+        .filter_map(|(i, t)| emitter(prim_ref(PRIM_TRIANGLE, i as u32), t.material, t.area()))
         .collect();
+    list.extend(scene.spheres.iter().enumerate().filter_map(|(i, s)| {
+        let area = 4.0 * std::f32::consts::PI * s.radius * s.radius;
+        emitter(prim_ref(PRIM_SPHERE, i as u32), s.material, area)
+    }));
     let total: f32 = list.iter().map(|e| e.pdf).sum();
     let mut acc = 0.0;
     for e in &mut list {
@@ -113,7 +124,7 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
 /// Refuses a scene that cannot fit the device: more primitives than a primitive
 /// reference can name, or a triangle array over the per-buffer limit.
 pub fn check_limits(scene: &Scene, info: &DeviceInfo) -> Result<()> {
-    let prims = scene.triangles.len() + scene.spheres.len();
+    let prims = scene.triangles.len() + scene.spheres.len() + scene.shapes.len();
     if prims as u64 > PRIM_INDEX_MASK as u64 {
         return Err(Error::OverLimits(format!(
             "{prims} primitives, more than the {PRIM_INDEX_MASK} a primitive reference can name"
@@ -179,6 +190,16 @@ impl GpuScene {
             materials: up(ctx, "materials", bytemuck::cast_slice(&materials))?,
             lights: up(ctx, "lights", bytemuck::cast_slice(&lights))?,
             emitters: up(ctx, "emitters", bytemuck::cast_slice(&emitters))?,
+            shapes: up(ctx, "shapes", bytemuck::cast_slice(&geometry.shapes))?,
+            planes: up(ctx, "planes", bytemuck::cast_slice(&geometry.planes))?,
+            polygon_verts: up(
+                ctx,
+                "polygon vertices",
+                bytemuck::cast_slice(&geometry.polygon_verts),
+            )?,
+            plane_count: geometry.planes.len() as u32,
+            shape_count: geometry.shapes.len(),
+            lens: scene.lens,
             upload_time: start.elapsed(),
         };
         Ok(scene_gpu)
@@ -195,6 +216,9 @@ impl GpuScene {
             (Binding::Materials as u32, &self.materials),
             (Binding::Lights as u32, &self.lights),
             (Binding::Emitters as u32, &self.emitters),
+            (Binding::Shapes as u32, &self.shapes),
+            (Binding::Planes as u32, &self.planes),
+            (Binding::PolygonVerts as u32, &self.polygon_verts),
         ]
     }
 
@@ -209,9 +233,9 @@ impl GpuScene {
             right: v4(f.right, f.aspect),
             up: v4(f.up, 0.0),
             film: [width, height, spp, seed],
-            counts: [self.light_count, self.emitter_count, 0, 0],
+            counts: [self.light_count, self.emitter_count, self.plane_count, 0],
             background: v4(self.background, 0.0),
-            reserved: [0.0; 4],
+            lens: [self.lens.radius, self.lens.focus_distance, 0.0, 0.0],
         }
     }
 }

@@ -169,6 +169,7 @@ pub fn cornell() -> Scene {
         lights: Vec::new(),
         background: Vec3::ZERO,
         warnings: Vec::new(),
+        ..Default::default()
     }
 }
 
@@ -300,6 +301,7 @@ pub fn spheres() -> Scene {
         ],
         background: Vec3::new(0.05, 0.06, 0.08),
         warnings: Vec::new(),
+        ..Default::default()
     }
 }
 
@@ -396,6 +398,7 @@ pub fn materials() -> Scene {
         ],
         background: Vec3::new(0.04, 0.04, 0.05),
         warnings: Vec::new(),
+        ..Default::default()
     }
 }
 
@@ -527,5 +530,6 @@ pub fn heavy() -> Scene {
         }],
         background: Vec3::new(0.35, 0.45, 0.6),
         warnings: Vec::new(),
+        ..Default::default()
     }
 }

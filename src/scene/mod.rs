@@ -99,6 +99,59 @@ pub struct Sphere {
     pub material: u32,
 }
 
+/// Canonical analytic shapes in object space (see shaders/common/shapes.glsl).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeKind {
+    /// Unit sphere: an ellipsoid under a non-uniform scale.
+    Ellipsoid,
+    /// [-1, 1]^3.
+    Box,
+    /// Radius 1 about +y, y in [-1, 1], capped.
+    Cylinder,
+    /// Apex (0, 1, 0), base radius 1 at y = -1, capped.
+    Cone,
+    /// Unit disk in y = 0 with a hole of radius `inner`.
+    Disk { inner: f32 },
+    /// Polygon in y = 0: outer ring and holes, (x, z) per vertex; even-odd rule.
+    Polygon {
+        rings: Vec<Vec<glam::Vec2>>,
+        convex: bool,
+    },
+}
+
+/// An analytic primitive: a canonical shape under an affine transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    pub name: String,
+    pub kind: ShapeKind,
+    pub object_to_world: glam::Mat4,
+    pub material: u32,
+}
+
+/// An infinite plane dot(normal, p) = offset (not in the BVH).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    pub normal: Vec3,
+    pub offset: f32,
+    pub material: u32,
+}
+
+/// The camera's thin lens (radius 0: pinhole).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lens {
+    pub radius: f32,
+    pub focus_distance: f32,
+}
+
+impl Default for Lens {
+    fn default() -> Self {
+        Lens {
+            radius: 0.0,
+            focus_distance: 1.0,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
     Point,
@@ -128,6 +181,9 @@ pub struct Scene {
     pub camera: Option<Camera>,
     pub triangles: Vec<Triangle>,
     pub spheres: Vec<Sphere>,
+    pub shapes: Vec<Shape>,
+    pub planes: Vec<Plane>,
+    pub lens: Lens,
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     /// Radiance of rays that leave the scene.
@@ -220,6 +276,9 @@ impl Scene {
             b.grow(s.center - Vec3::splat(s.radius));
             b.grow(s.center + Vec3::splat(s.radius));
         }
+        for s in &self.shapes {
+            b = b.union(&s.world_bounds());
+        }
         b
     }
 
@@ -266,6 +325,35 @@ impl Scene {
                 )));
             }
         }
+        for (i, s) in self.shapes.iter().enumerate() {
+            s.validate()
+                .map_err(|d| err(format!("shape {i} '{}': {d}", s.name)))?;
+            if s.material >= nmat {
+                return Err(err(format!(
+                    "shape {i} '{}' uses material {} of {nmat}",
+                    s.name, s.material
+                )));
+            }
+        }
+        for (i, p) in self.planes.iter().enumerate() {
+            if !p.normal.is_finite() || !p.offset.is_finite() || p.normal.length_squared() < 1e-12 {
+                return Err(err(format!("plane {i} has an invalid normal or offset")));
+            }
+            if p.material >= nmat {
+                return Err(err(format!(
+                    "plane {i} uses material {} of {nmat}",
+                    p.material
+                )));
+            }
+        }
+        if !(self.lens.radius.is_finite() && self.lens.radius >= 0.0)
+            || !(self.lens.focus_distance.is_finite() && self.lens.focus_distance > 0.0)
+        {
+            return Err(err(format!(
+                "lens radius {} and focus distance {} (need radius >= 0, focus > 0)",
+                self.lens.radius, self.lens.focus_distance
+            )));
+        }
         for m in &self.materials {
             let nums = [m.metallic, m.roughness, m.ior, m.transmission];
             if !m.base_color.is_finite()
@@ -288,5 +376,76 @@ impl Scene {
             c.validate().map_err(err)?;
         }
         Ok(())
+    }
+}
+
+impl Shape {
+    /// Object-space bounds of the canonical shape.
+    pub fn object_bounds(&self) -> Aabb {
+        match &self.kind {
+            ShapeKind::Disk { .. } => Aabb {
+                min: Vec3::new(-1.0, 0.0, -1.0),
+                max: Vec3::new(1.0, 0.0, 1.0),
+            },
+            ShapeKind::Polygon { rings, .. } => {
+                let mut b = Aabb::EMPTY;
+                for p in rings.iter().flatten() {
+                    b.grow(Vec3::new(p.x, 0.0, p.y));
+                }
+                b
+            }
+            _ => Aabb {
+                min: Vec3::splat(-1.0),
+                max: Vec3::splat(1.0),
+            },
+        }
+    }
+
+    /// World bounds: the transformed corners of the object bounds.
+    pub fn world_bounds(&self) -> Aabb {
+        let o = self.object_bounds();
+        let mut b = Aabb::EMPTY;
+        for i in 0..8 {
+            let c = Vec3::new(
+                if i & 1 == 0 { o.min.x } else { o.max.x },
+                if i & 2 == 0 { o.min.y } else { o.max.y },
+                if i & 4 == 0 { o.min.z } else { o.max.z },
+            );
+            b.grow(self.object_to_world.transform_point3(c));
+        }
+        b
+    }
+
+    /// Rejects non-finite or singular transforms and degenerate shapes.
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.object_to_world.is_finite() {
+            return Err("non-finite transform".into());
+        }
+        let det = glam::Mat3::from_mat4(self.object_to_world).determinant();
+        let scale = self.object_to_world.x_axis.truncate().length()
+            + self.object_to_world.y_axis.truncate().length()
+            + self.object_to_world.z_axis.truncate().length();
+        let flat_ok = matches!(
+            self.kind,
+            ShapeKind::Disk { .. } | ShapeKind::Polygon { .. }
+        );
+        if !flat_ok && det.abs() <= 1e-12 * scale.powi(3).max(1e-30) {
+            return Err("singular transform (a zero scale?)".into());
+        }
+        match &self.kind {
+            ShapeKind::Disk { inner } if !(0.0..1.0).contains(inner) => Err(format!(
+                "disk inner radius fraction {inner} must be in [0, 1)"
+            )),
+            ShapeKind::Polygon { rings, .. } => {
+                if rings.is_empty() || rings.iter().any(|r| r.len() < 3) {
+                    return Err("a polygon ring needs at least 3 vertices".into());
+                }
+                if rings.iter().flatten().any(|p| !p.is_finite()) {
+                    return Err("non-finite polygon vertex".into());
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
     }
 }
