@@ -346,9 +346,11 @@ impl Scene {
                 )));
             }
         }
-        if !(self.lens.radius.is_finite() && self.lens.radius >= 0.0)
-            || !(self.lens.focus_distance.is_finite() && self.lens.focus_distance > 0.0)
-        {
+        let lens_ok = self.lens.radius.is_finite()
+            && self.lens.radius >= 0.0
+            && self.lens.focus_distance.is_finite()
+            && self.lens.focus_distance > 0.0;
+        if !lens_ok {
             return Err(err(format!(
                 "lens radius {} and focus distance {} (need radius >= 0, focus > 0)",
                 self.lens.radius, self.lens.focus_distance
