@@ -4,7 +4,7 @@ use super::{Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
 use glam::Vec3;
 
 /// Names accepted by [`by_name`], with a line about each.
-pub const NAMES: &[&str] = &["cornell", "spheres", "materials", "heavy"];
+pub const NAMES: &[&str] = &["cornell", "spheres", "materials", "primitives", "heavy"];
 pub const DESCRIPTIONS: &[(&str, &str)] = &[
     (
         "cornell",
@@ -19,6 +19,10 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
         "material-heavy: 64 spheres with 64 materials (procedural marble with up to 40 noise octaves, glossy, mirror, glass) under two point lights and an area light",
     ),
     (
+        "primitives",
+        "every primitive type (sphere, ellipsoid, box, cylinder, cone, disk with a hole, convex and concave polygons, infinite plane), some mirrored, some glass, under an area light",
+    ),
+    (
         "heavy",
         "a procedural terrain of 1,002,528 smooth-shaded triangles with spheres, sun and an area light",
     ),
@@ -29,9 +33,24 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "cornell" => Some(cornell()),
         "spheres" => Some(spheres()),
         "materials" => Some(materials()),
+        "primitives" => Some(primitives()),
         "heavy" => Some(heavy()),
         _ => None,
     }
+}
+
+/// Every primitive type, from the TOML in `src/scene/primitives.toml`.
+pub fn primitives() -> Scene {
+    let mut s = super::toml_scene::from_str(
+        include_str!("primitives.toml"),
+        std::path::Path::new("<built-in primitives>"),
+    )
+    .expect("the built-in primitives scene parses");
+    s.name = "primitives".into();
+    if let Some(c) = &mut s.camera {
+        c.aspect = Some(16.0 / 9.0);
+    }
+    s
 }
 
 /// Appends quad a-b-c-d (in order around its edge) as two flat triangles whose

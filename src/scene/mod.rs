@@ -4,6 +4,7 @@
 pub mod builtin;
 pub mod camera;
 pub mod gltf;
+pub mod toml_scene;
 
 pub use camera::{Camera, CameraFrame};
 
@@ -239,7 +240,8 @@ impl Aabb {
 }
 
 impl Scene {
-    /// Loads a built-in scene by name or a glTF file (`.gltf` / `.glb`) by path.
+    /// Loads a built-in scene by name, or a glTF (`.gltf` / `.glb`) or TOML
+    /// scene file by path.
     pub fn load(name_or_path: &str) -> Result<Scene> {
         if let Some(scene) = builtin::by_name(name_or_path) {
             return Ok(scene);
@@ -251,6 +253,7 @@ impl Scene {
             .map(str::to_lowercase);
         match ext.as_deref() {
             Some("gltf") | Some("glb") => gltf::load(path),
+            Some("toml") => toml_scene::load(path),
             _ if !path.exists() => Err(Error::Scene {
                 scene: name_or_path.into(),
                 detail: format!(
@@ -260,7 +263,7 @@ impl Scene {
             }),
             _ => Err(Error::Scene {
                 scene: name_or_path.into(),
-                detail: "unknown scene format (expected .gltf or .glb)".into(),
+                detail: "unknown scene format (expected .gltf, .glb or .toml)".into(),
             }),
         }
     }
