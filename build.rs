@@ -34,6 +34,11 @@ const VARIANTS: &[(&str, &str, Defines)] = &[
     ("WF_ACCUMULATE", "wavefront/accumulate.comp", &[]),
     ("TRACE_CLOSEST", "trace_rays.comp", &[("ANY_HIT", "0")]),
     ("TRACE_ANY", "trace_rays.comp", &[("ANY_HIT", "1")]),
+    (
+        "TRACE_CLOSEST_GEOMETRIC",
+        "trace_rays.comp",
+        &[("ANY_HIT", "0"), ("SPHERE_GEOMETRIC", "1")],
+    ),
     ("MISUSE_PROBE", "misuse_probe.comp", &[]),
 ];
 

@@ -1,12 +1,13 @@
 #version 460
 // Traces an explicit list of rays (binding 11) into hits (binding 12). Built twice:
 // ANY_HIT=0 (closest hit) and ANY_HIT=1 (any hit), from the one traversal source.
-// Used by the GPU-vs-CPU tests.
+// Used by the GPU-vs-CPU tests and the sphere-method benchmark; SPHERE_GEOMETRIC
+// picks the ray-sphere method.
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
-#include "traverse.glsl"
+#include "surface.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -19,4 +20,7 @@ void main() {
     out_hit.u = h.u;
     out_hit.v = h.v;
     hits[i] = out_hit;
+    vec3 n = vec3(0.0);
+    if (h.prim != NO_HIT) n = surface_at(h, r.origin, r.dir).ng;
+    hit_normals[i] = vec4(n, 0.0);
 }

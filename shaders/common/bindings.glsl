@@ -35,6 +35,9 @@ layout(set = 0, binding = 23, std430) readonly buffer PlaneBuf { GpuPlane planes
 // next vertex of its ring (uint bits).
 layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 polygon_verts[]; };
 
+// trace_rays.comp only: the geometric normal at each hit, facing the ray.
+layout(set = 0, binding = 25, std430) buffer HitNormalBuf { vec4 hit_normals[]; };
+
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
 #endif

@@ -5,6 +5,7 @@
 use super::intersect::{
     intersect_aabb, intersect_sphere, intersect_triangle, safe_inverse, SphereMethod,
 };
+use super::shapes::intersect_shape;
 use super::{GpuGeometry, BVH_STACK_SIZE};
 use crate::gpu_types::*;
 use glam::Vec3;
@@ -43,11 +44,22 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
     let found = if kind == PRIM_TRIANGLE {
         let t = &g.triangles[index];
         intersect_triangle(Vec3::from(t.v0), v3(t.e1), v3(t.e2), o, d, tmin, hit.t)
-    } else {
+    } else if kind == PRIM_SPHERE {
         let s = &g.spheres[index];
         intersect_sphere(
             Vec3::from(s.center),
             s.radius,
+            o,
+            d,
+            tmin,
+            hit.t,
+            SphereMethod::Algebraic,
+        )
+        .map(|t| (t, 0.0, 0.0))
+    } else {
+        intersect_shape(
+            &g.shapes[index],
+            &g.polygon_verts,
             o,
             d,
             tmin,

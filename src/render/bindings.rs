@@ -31,9 +31,10 @@ pub enum Binding {
     Shapes = 22,
     Planes = 23,
     PolygonVerts = 24,
+    HitNormals = 25,
 }
 
-pub const ALL: [Binding; 25] = [
+pub const ALL: [Binding; 26] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::PrimRefs,
@@ -59,6 +60,7 @@ pub const ALL: [Binding; 25] = [
     Binding::Shapes,
     Binding::Planes,
     Binding::PolygonVerts,
+    Binding::HitNormals,
 ];
 
 /// (binding, type) for the descriptor set layout.

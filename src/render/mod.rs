@@ -48,11 +48,12 @@ pub enum Kernel {
     WfAccumulate,
     TraceClosest,
     TraceAny,
+    TraceClosestGeometric,
     MisuseProbe,
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 11] = [
+    pub const ALL: [Kernel; 12] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -63,6 +64,7 @@ impl Kernel {
         Kernel::WfAccumulate,
         Kernel::TraceClosest,
         Kernel::TraceAny,
+        Kernel::TraceClosestGeometric,
         Kernel::MisuseProbe,
     ];
 
@@ -79,6 +81,7 @@ impl Kernel {
             Kernel::WfAccumulate => "accumulate",
             Kernel::TraceClosest => "trace closest",
             Kernel::TraceAny => "trace any",
+            Kernel::TraceClosestGeometric => "trace closest (geometric sphere test)",
             Kernel::MisuseProbe => "misuse probe",
         }
     }
@@ -96,6 +99,7 @@ impl Kernel {
             Kernel::WfAccumulate => WF_ACCUMULATE,
             Kernel::TraceClosest => TRACE_CLOSEST,
             Kernel::TraceAny => TRACE_ANY,
+            Kernel::TraceClosestGeometric => TRACE_CLOSEST_GEOMETRIC,
             Kernel::MisuseProbe => MISUSE_PROBE,
         }
     }
@@ -525,6 +529,27 @@ impl Renderer {
         } else {
             Kernel::TraceClosest
         };
+        Ok(self.trace_with(scene, rays, kernel)?.hits)
+    }
+
+    /// Traces explicit rays with one of the trace kernels (TraceClosest,
+    /// TraceAny, TraceClosestGeometric): hits, geometric normals facing the
+    /// rays (zero on a miss), and the kernel's GPU time.
+    pub fn trace_with(
+        &mut self,
+        scene: &GpuScene,
+        rays: &[GpuRay],
+        kernel: Kernel,
+    ) -> Result<TraceResult> {
+        if !matches!(
+            kernel,
+            Kernel::TraceClosest | Kernel::TraceAny | Kernel::TraceClosestGeometric
+        ) {
+            return Err(Error::Invalid(format!(
+                "{} is not a trace kernel",
+                kernel.name()
+            )));
+        }
         self.ensure(kernel)?;
         let info = &self.device.info;
         let per_batch = (info.max_buffer_bytes() / std::mem::size_of::<GpuRay>() as u64)
@@ -532,11 +557,17 @@ impl Renderer {
             .max(1) as usize;
         let frame_buf = self.frame_buffer(&scene.frame(1, 1, 1, 0))?;
         let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
-        let mut out = Vec::with_capacity(rays.len());
+        let mut out = TraceResult {
+            hits: Vec::with_capacity(rays.len()),
+            normals: Vec::with_capacity(rays.len()),
+            gpu_ns: 0.0,
+        };
         for chunk in rays.chunks(per_batch) {
             let hit_bytes = (chunk.len() * std::mem::size_of::<GpuHit>()) as u64;
+            let normal_bytes = chunk.len() as u64 * 16;
             let ray_buf = self.ctx.upload("rays", bytemuck::cast_slice(chunk))?;
             let hit_buf = self.storage("hits", hit_bytes)?;
+            let normal_buf = self.storage("hit normals", normal_bytes)?;
             let set = self.descriptor_set(
                 scene,
                 &[
@@ -544,6 +575,7 @@ impl Renderer {
                     (Binding::Stats, &stats),
                     (Binding::Rays, &ray_buf),
                     (Binding::Hits, &hit_buf),
+                    (Binding::HitNormals, &normal_buf),
                 ],
             )?;
             let push = GpuPush {
@@ -560,9 +592,21 @@ impl Renderer {
                 bytemuck::bytes_of(&push),
                 [(chunk.len() as u32).div_ceil(64), 1, 1],
             );
-            rec.submit_and_wait()?;
+            let times = rec.submit_and_wait()?;
+            out.gpu_ns += times
+                .iter()
+                .filter(|t| t.name == kernel.name())
+                .map(|t| t.ns)
+                .sum::<f64>();
             let bytes = self.ctx.download(&hit_buf, hit_bytes)?;
-            out.extend_from_slice(bytemuck::cast_slice::<u8, GpuHit>(&bytes));
+            out.hits
+                .extend_from_slice(bytemuck::cast_slice::<u8, GpuHit>(&bytes));
+            let bytes = self.ctx.download(&normal_buf, normal_bytes)?;
+            out.normals.extend(
+                bytemuck::cast_slice::<u8, [f32; 4]>(&bytes)
+                    .iter()
+                    .map(|n| glam::Vec3::new(n[0], n[1], n[2])),
+            );
             check_faults(&self.read_stats(&stats)?, kernel.name())?;
         }
         Ok(out)
@@ -617,6 +661,15 @@ impl RenderReport {
             wall: Duration::ZERO,
         }
     }
+}
+
+/// What [`Renderer::trace_with`] returns.
+#[derive(Clone, Debug)]
+pub struct TraceResult {
+    pub hits: Vec<GpuHit>,
+    /// Geometric normal at each hit, facing the ray; zero on a miss.
+    pub normals: Vec<glam::Vec3>,
+    pub gpu_ns: f64,
 }
 
 /// Turns GPU-side fault counters into an error naming the passes.

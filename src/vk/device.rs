@@ -178,11 +178,11 @@ impl Device {
                 what: "subgroup arithmetic operations in compute shaders".into(),
             });
         }
-        if info.max_per_stage_storage_buffers < 24 {
+        if info.max_per_stage_storage_buffers < 25 {
             return Err(Error::Unsupported {
                 device: info.name.clone(),
                 what: format!(
-                    "24 storage buffers per stage (it has {})",
+                    "25 storage buffers per stage (it has {})",
                     info.max_per_stage_storage_buffers
                 ),
             });
