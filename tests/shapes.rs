@@ -158,7 +158,7 @@ fn random_transform(r: &mut rand::rngs::StdRng) -> Mat4 {
             r.random_range(0.5..2.0),
             r.random_range(0.5..2.0),
         ),
-        Quat::from_axis_angle(axis, r.random_range(0.0..6.28)),
+        Quat::from_axis_angle(axis, r.random_range(0.0..std::f32::consts::TAU)),
         Vec3::new(
             r.random_range(-1.0..1.0),
             r.random_range(-1.0..1.0),

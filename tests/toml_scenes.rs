@@ -1,0 +1,175 @@
+//! The TOML scene format: every example in tests/scenes/ loads and renders,
+//! and every input the format rejects is an error naming the object and line.
+
+mod common;
+
+use std::path::Path;
+use vkwave::render::RenderOptions;
+use vkwave::scene::{Scene, ShapeKind};
+
+fn examples() -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> =
+        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_example_scene_loads_and_renders() {
+    let files = examples();
+    assert!(files.len() >= 6, "examples missing: {files:?}");
+    for f in files {
+        let scene =
+            Scene::load(f.to_str().unwrap()).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let report = common::with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            gpu.render(
+                &gs,
+                &RenderOptions {
+                    width: 24,
+                    height: 24,
+                    spp: 1,
+                    ..Default::default()
+                },
+                &mut |_, _| {},
+            )
+            .unwrap()
+        });
+        let mean = report.film.mean();
+        assert!(
+            mean.max_element() > 0.01,
+            "{}: renders black ({mean:?})",
+            f.display()
+        );
+        assert_eq!(report.nan_samples, 0, "{}", f.display());
+    }
+}
+
+#[test]
+fn examples_contain_what_they_document() {
+    let load =
+        |n: &str| Scene::load(&format!("{}/tests/scenes/{n}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let shapes = load("shapes.toml");
+    let kinds: Vec<&ShapeKind> = shapes.shapes.iter().map(|s| &s.kind).collect();
+    for want in [
+        ShapeKind::Ellipsoid,
+        ShapeKind::Box,
+        ShapeKind::Cylinder,
+        ShapeKind::Cone,
+    ] {
+        assert!(kinds.contains(&&want), "{want:?}");
+    }
+    assert!(kinds
+        .iter()
+        .any(|k| matches!(k, ShapeKind::Disk { inner } if *inner > 0.0)));
+    assert_eq!(shapes.spheres.len(), 1);
+    assert_eq!(shapes.planes.len(), 1);
+    let cam = load("camera.toml");
+    assert_eq!(cam.lens.radius, 0.15);
+    assert_eq!(cam.lens.focus_distance, 6.0);
+    let lights = load("lights.toml");
+    assert_eq!(lights.lights.len(), 3);
+    assert_eq!(lights.spheres.len(), 1, "sphere area light");
+    assert_eq!(lights.triangles.len(), 2 + 64, "quad and disk area lights");
+    let inc = load("gltf_include.toml");
+    assert_eq!(inc.triangles.len(), 8);
+    assert!(inc.materials.iter().any(|m| m.name == "orange"));
+    let polys = load("polygons.toml");
+    let holes = polys
+        .shapes
+        .iter()
+        .filter(|s| matches!(&s.kind, ShapeKind::Polygon { rings, .. } if rings.len() == 2))
+        .count();
+    assert_eq!(holes, 1);
+}
+
+fn err_of(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, text).unwrap();
+    Scene::load(p.to_str().unwrap())
+        .expect_err("must be refused")
+        .to_string()
+}
+
+const HEAD: &str = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\n";
+
+#[test]
+fn unknown_keys_are_errors_with_the_line() {
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"sphere\"\nradius = 1.0\ncolour = 3\n"
+    ));
+    assert!(e.contains("colour") && e.contains("bad.toml:"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"box\"\nsize = [1.0, 1.0, 1.0]\nradius = 2.0\n"
+    ));
+    assert!(
+        e.contains("'radius' does not apply to a box") && e.contains(":5"),
+        "{e}"
+    );
+    let e = err_of(&format!("{HEAD}[[objects]]\ntype = \"torus\"\n"));
+    assert!(e.contains("unknown object type"), "{e}");
+    let e = err_of("[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nzoom = 2\n");
+    assert!(e.contains("zoom"), "{e}");
+}
+
+#[test]
+fn invalid_values_name_the_object_and_line() {
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"sphere\"\nname = \"ball\"\nradius = -1.0\n"
+    ));
+    assert!(
+        e.contains("object 0 (sphere 'ball')")
+            && e.contains("radius = -1 must be > 0")
+            && e.contains("bad.toml:5"),
+        "{e}"
+    );
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"polygon\"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]\n"
+    ));
+    assert!(e.contains("at least 3 vertices"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"polygon\"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.5]]\n"
+    ));
+    assert!(e.contains("not planar") && e.contains("polygon"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"sphere\"\ncenter = [nan, 0.0, 0.0]\nradius = 1.0\n"
+    ));
+    assert!(e.contains("'center' is not a finite number"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"gold\"\n"
+    ));
+    assert!(e.contains("no material named 'gold'"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[materials.m]\nroughness = 2.0\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\n"
+    ));
+    assert!(
+        e.contains("material 'm'") && e.contains("roughness = 2"),
+        "{e}"
+    );
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"disk\"\nradius = 1.0\ninner_radius = 1.5\n"
+    ));
+    assert!(e.contains("inner_radius"), "{e}");
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"box\"\nsize = [1.0, 1.0, 1.0]\nscale = [1.0, 0.0, 1.0]\n"
+    ));
+    assert!(e.contains("zero"), "{e}");
+    let e = err_of(&format!("{HEAD}[[lights]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n"));
+    assert!(
+        e.contains("light 0 (spot)") && e.contains("direction"),
+        "{e}"
+    );
+    let e = err_of(&format!(
+        "{HEAD}[[objects]]\ntype = \"gltf\"\npath = \"missing.gltf\"\n"
+    ));
+    assert!(e.contains("missing.gltf"), "{e}");
+    let e = err_of("[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 5.0]\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\n");
+    assert!(e.contains("camera") && e.contains("coincide"), "{e}");
+    let e = err_of("this is = = not toml");
+    assert!(e.contains("bad.toml:1"), "{e}");
+}
