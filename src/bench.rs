@@ -73,6 +73,16 @@ pub struct SceneInfo {
     pub sah_cost: f32,
 }
 
+/// Camera rays against a scene with the algebraic and the geometric
+/// ray-sphere test (trace kernel alone, GPU time).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SphereTest {
+    pub scene: String,
+    pub spheres_and_ellipsoids: usize,
+    pub algebraic_mrays: f64,
+    pub geometric_mrays: f64,
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchReport {
     pub device: String,
@@ -83,6 +93,7 @@ pub struct BenchReport {
     pub pipeline_ms: Vec<(String, f64)>,
     pub scenes: Vec<SceneInfo>,
     pub results: Vec<Measurement>,
+    pub sphere_tests: Vec<SphereTest>,
 }
 
 pub fn median(v: &mut [f64]) -> f64 {
@@ -171,12 +182,43 @@ fn measure(
     })
 }
 
+/// Median Mrays/s of the camera rays (pixel centres) of a `size` x `size`
+/// image traced with `kernel`, from the kernel's GPU time.
+fn trace_mrays(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    size: u32,
+    runs: usize,
+    kernel: crate::render::Kernel,
+) -> Result<f64> {
+    let cam = gs.camera.frame(1.0);
+    let rays: Vec<crate::gpu_types::GpuRay> = (0..size * size)
+        .map(|i| {
+            let d = cam.ray_dir((i % size) as f32 + 0.5, (i / size) as f32 + 0.5, size, size);
+            crate::gpu_types::GpuRay {
+                origin: cam.eye.to_array(),
+                tmin: 0.0,
+                dir: d.to_array(),
+                tmax: 1e30,
+            }
+        })
+        .collect();
+    r.trace_with(gs, &rays, kernel)?; // warm-up
+    let mut v = Vec::new();
+    for _ in 0..runs {
+        let res = r.trace_with(gs, &rays, kernel)?;
+        v.push(rays.len() as f64 / res.gpu_ns * 1e3);
+    }
+    Ok(median(&mut v))
+}
+
 pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     if o.runs == 0 {
         return Err(Error::Invalid("--runs must be at least 1".into()));
     }
     let mut scenes = Vec::new();
     let mut results = Vec::new();
+    let mut sphere_tests = Vec::new();
     for name in &o.scenes {
         log(&format!("{name}: loading and building the BVH"));
         let scene = Scene::load(name)?;
@@ -190,6 +232,33 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             bvh_depth: gs.bvh.max_depth,
             sah_cost: gs.bvh.sah_cost,
         });
+        let round = scene.spheres.len()
+            + scene
+                .shapes
+                .iter()
+                .filter(|s| s.kind == crate::scene::ShapeKind::Ellipsoid)
+                .count();
+        if round > 0 {
+            log(&format!("{name}: algebraic vs geometric sphere test"));
+            sphere_tests.push(SphereTest {
+                scene: gs.name.clone(),
+                spheres_and_ellipsoids: round,
+                algebraic_mrays: trace_mrays(
+                    r,
+                    &gs,
+                    o.size,
+                    o.runs,
+                    crate::render::Kernel::TraceClosest,
+                )?,
+                geometric_mrays: trace_mrays(
+                    r,
+                    &gs,
+                    o.size,
+                    o.runs,
+                    crate::render::Kernel::TraceClosestGeometric,
+                )?,
+            });
+        }
         for &depth in &o.depths {
             for (vname, arch, naive) in VARIANTS {
                 if naive && !o.naive {
@@ -214,6 +283,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             .collect(),
         scenes,
         results,
+        sphere_tests,
     })
 }
 
@@ -335,6 +405,22 @@ impl BenchReport {
                     })
                     .collect();
                 let _ = writeln!(s, "- {}: {}", c.scene, occ.join(", "));
+            }
+        }
+        if !self.sphere_tests.is_empty() {
+            let _ = writeln!(s, "\nRay-sphere test, camera rays at pixel centres, closest hit only (trace kernel GPU time):\n");
+            let _ = writeln!(s, "| scene | spheres + ellipsoids | algebraic Mrays/s | geometric Mrays/s | geometric / algebraic |");
+            let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+            for t in &self.sphere_tests {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.2} | {:.2} | {:.2} |",
+                    t.scene,
+                    t.spheres_and_ellipsoids,
+                    t.algebraic_mrays,
+                    t.geometric_mrays,
+                    t.geometric_mrays / t.algebraic_mrays
+                );
             }
         }
         let p: Vec<String> = self
