@@ -92,7 +92,7 @@ enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "cornell,spheres,materials,heavy"
+            default_value = "cornell,spheres,materials,primitives,heavy"
         )]
         scenes: Vec<String>,
         #[arg(long, default_value_t = 1024)]

@@ -40,4 +40,10 @@ layout(set = 0, binding = 25, std430) buffer HitNormalBuf { vec4 hit_normals[]; 
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
+// Specialization constants (src/render/mod.rs: SceneFeatures): a pipeline for a
+// scene without analytic shapes or planes has that code removed, so triangle
+// and sphere scenes do not pay its register pressure in the traversal loop.
+layout(constant_id = 0) const bool SCENE_HAS_SHAPES = true;
+layout(constant_id = 1) const bool SCENE_HAS_PLANES = true;
+
 #endif

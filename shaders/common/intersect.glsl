@@ -46,6 +46,25 @@ bool intersect_triangle(vec3 v0, vec3 e1, vec3 e2, vec3 o, vec3 d, float tmin, f
     return t > tmin && t < t_best;
 }
 
+// Both real roots (t0 <= t1) of a t^2 + 2 b t + c = 0, in the
+// cancellation-free form (q = -(b + sign(b) sqrt(disc)); roots q / a, c / q).
+bool quadratic_roots(float a, float b, float c, out float t0, out float t1) {
+    t0 = 0.0; t1 = 0.0;
+    if (abs(a) < 1e-30) {
+        if (abs(b) < 1e-30) return false;
+        t0 = t1 = -c / (2.0 * b);
+        return true;
+    }
+    float disc = b * b - a * c;
+    if (disc < 0.0) return false;
+    float q = -(b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
+    float ra = q / a;
+    float rb = (q != 0.0) ? c / q : ra;
+    t0 = min(ra, rb);
+    t1 = max(ra, rb);
+    return true;
+}
+
 // Ray-sphere: nearest root in (tmin, t_best). d need not be unit length.
 // SPHERE_GEOMETRIC=0: algebraic (quadratic, with the cancellation-free root form);
 // SPHERE_GEOMETRIC=1: geometric (closest approach along the ray, then the chord).
@@ -66,16 +85,7 @@ bool intersect_sphere(vec3 c, float r, vec3 o, vec3 d, float tmin, float t_best,
     t1 = (tca + thc) / dl;
 #else
     vec3 oc = o - c;
-    float a = dot(d, d);
-    float b = dot(oc, d);
-    float cc = dot(oc, oc) - r * r;
-    float disc = b * b - a * cc;
-    if (disc < 0.0) return false;
-    float q = -(b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
-    float ra = q / a;
-    float rb = (q != 0.0) ? cc / q : ra;
-    t0 = min(ra, rb);
-    t1 = max(ra, rb);
+    if (!quadratic_roots(dot(d, d), dot(oc, d), dot(oc, oc) - r * r, t0, t1)) return false;
 #endif
     if (t0 > tmin && t0 < t_best) { t = t0; return true; }
     if (t1 > tmin && t1 < t_best) { t = t1; return true; }

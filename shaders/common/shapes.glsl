@@ -29,25 +29,6 @@ vec3 shape_normal_to_world(GpuShape s, vec3 n) {
     return normalize(n.x * s.w2o0.xyz + n.y * s.w2o1.xyz + n.z * s.w2o2.xyz);
 }
 
-// Nearest root of a t^2 + 2 b t + c = 0 in (tmin, tbest) whose point passes `ok`
-// is done per shape below; this returns both roots (t0 <= t1) or false.
-bool quadratic_roots(float a, float b, float c, out float t0, out float t1) {
-    t0 = 0.0; t1 = 0.0;
-    if (abs(a) < 1e-30) {
-        if (abs(b) < 1e-30) return false;
-        t0 = t1 = -c / (2.0 * b);
-        return true;
-    }
-    float disc = b * b - a * c;
-    if (disc < 0.0) return false;
-    float q = -(b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
-    float ra = q / a;
-    float rb = (q != 0.0) ? c / q : ra;
-    t0 = min(ra, rb);
-    t1 = max(ra, rb);
-    return true;
-}
-
 bool polygon_inside(GpuShape s, vec2 p) {
     uint first = s.info.z;
     uint count = s.info.w;

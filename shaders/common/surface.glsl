@@ -33,7 +33,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         s.ns = s.ng;
         s.material = sp.material;
         s.p = sp.center + s.ng * sp.radius;
-    } else if (kind == PRIM_SHAPE) {
+    } else if (SCENE_HAS_SHAPES && kind == PRIM_SHAPE) {
         GpuShape sh = shapes[index];
         vec3 po = shape_point_to_object(sh, s.p);
         s.ng = shape_normal_to_world(sh, shape_object_normal(sh, po));

@@ -26,8 +26,10 @@ bool intersect_prim(uint ref, vec3 o, vec3 d, float tmin, inout Hit hit) {
     } else if (kind == PRIM_SPHERE) {
         GpuSphere s = spheres[index];
         found = intersect_sphere(s.center, s.radius, o, d, tmin, hit.t, t);
-    } else {
+    } else if (SCENE_HAS_SHAPES) {
         found = intersect_shape(shapes[index], o, d, tmin, hit.t, t);
+    } else {
+        found = false;
     }
     if (found) {
         hit.t = t;
@@ -95,7 +97,8 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
         }
     }
     // Infinite planes live outside the BVH.
-    for (uint i = 0u; i < frame.counts.z; ++i) {
+    uint plane_count = SCENE_HAS_PLANES ? frame.counts.z : 0u;
+    for (uint i = 0u; i < plane_count; ++i) {
         GpuPlane pl = planes[i];
         float dn = dot(pl.normal_d.xyz, d);
         if (abs(dn) < 1e-30) continue;

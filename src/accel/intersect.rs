@@ -75,6 +75,26 @@ pub enum SphereMethod {
     Geometric,
 }
 
+/// Both real roots (t0 <= t1) of a t^2 + 2 b t + c = 0, cancellation-free
+/// (twin of `quadratic_roots` in intersect.glsl).
+pub fn quadratic_roots(a: f32, b: f32, c: f32) -> Option<(f32, f32)> {
+    if a.abs() < 1e-30 {
+        if b.abs() < 1e-30 {
+            return None;
+        }
+        let t = -c / (2.0 * b);
+        return Some((t, t));
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
+    let ra = q / a;
+    let rb = if q != 0.0 { c / q } else { ra };
+    Some((ra.min(rb), ra.max(rb)))
+}
+
 /// Both roots of a ray-sphere intersection, nearest first, or None on a miss.
 pub fn sphere_roots(c: Vec3, r: f32, o: Vec3, d: Vec3, method: SphereMethod) -> Option<(f32, f32)> {
     match method {
@@ -94,17 +114,7 @@ pub fn sphere_roots(c: Vec3, r: f32, o: Vec3, d: Vec3, method: SphereMethod) -> 
         }
         SphereMethod::Algebraic => {
             let oc = o - c;
-            let a = d.dot(d);
-            let b = oc.dot(d);
-            let cc = oc.dot(oc) - r * r;
-            let disc = b * b - a * cc;
-            if disc < 0.0 {
-                return None;
-            }
-            let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
-            let ra = q / a;
-            let rb = if q != 0.0 { cc / q } else { ra };
-            Some((ra.min(rb), ra.max(rb)))
+            quadratic_roots(d.dot(d), oc.dot(d), oc.dot(oc) - r * r)
         }
     }
 }

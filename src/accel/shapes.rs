@@ -1,7 +1,7 @@
 //! CPU twins of `shaders/common/shapes.glsl`: analytic shapes intersected in
 //! object space, normals back by the inverse transpose.
 
-use super::intersect::{intersect_sphere, safe_inverse, SphereMethod};
+use super::intersect::{intersect_sphere, quadratic_roots, safe_inverse, SphereMethod};
 use crate::gpu_types::*;
 use glam::{Vec2, Vec3};
 
@@ -18,24 +18,6 @@ pub fn dir_to_object(s: &GpuShape, d: Vec3) -> Vec3 {
 pub fn normal_to_world(s: &GpuShape, n: Vec3) -> Vec3 {
     let row = |i: usize| Vec3::from_slice(&s.w2o[i][..3]);
     (n.x * row(0) + n.y * row(1) + n.z * row(2)).normalize()
-}
-
-fn quadratic_roots(a: f32, b: f32, c: f32) -> Option<(f32, f32)> {
-    if a.abs() < 1e-30 {
-        if b.abs() < 1e-30 {
-            return None;
-        }
-        let t = -c / (2.0 * b);
-        return Some((t, t));
-    }
-    let disc = b * b - a * c;
-    if disc < 0.0 {
-        return None;
-    }
-    let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
-    let ra = q / a;
-    let rb = if q != 0.0 { c / q } else { ra };
-    Some((ra.min(rb), ra.max(rb)))
 }
 
 fn polygon_inside(s: &GpuShape, verts: &[[f32; 4]], p: Vec2) -> bool {

@@ -139,6 +139,30 @@ impl Arch {
     }
 }
 
+/// Which optional geometry a scene has: picks the specialization constants
+/// (SCENE_HAS_SHAPES, SCENE_HAS_PLANES) of the pipelines that trace it, so
+/// scenes without analytic shapes or planes run without that code.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneFeatures {
+    pub shapes: bool,
+    pub planes: bool,
+}
+
+impl SceneFeatures {
+    pub const ALL: SceneFeatures = SceneFeatures {
+        shapes: true,
+        planes: true,
+    };
+
+    fn index(self) -> usize {
+        self.shapes as usize | (self.planes as usize) << 1
+    }
+
+    fn constants(self) -> [u32; 2] {
+        [self.shapes as u32, self.planes as u32]
+    }
+}
+
 /// The default ray tree depth limit.
 pub const DEFAULT_MAX_DEPTH: u32 = 8;
 
@@ -291,15 +315,16 @@ impl Renderer {
             device: Arc::clone(device),
             ctx,
             layout,
-            pipelines: Kernel::ALL.iter().map(|_| None).collect(),
+            pipelines: (0..Kernel::ALL.len() * 4).map(|_| None).collect(),
             dummy,
         })
     }
 
-    /// Creates the kernel's pipeline if this renderer has not yet (lavapipe
-    /// compiles it through LLVM here, so only once per process).
-    pub fn ensure(&mut self, kernel: Kernel) -> Result<&ComputePipeline> {
-        let i = kernel.index();
+    /// Creates the kernel's pipeline for scenes with `features` if this
+    /// renderer has not yet (lavapipe compiles it through LLVM here, so only
+    /// once per process).
+    pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
+        let i = kernel.index() * 4 + features.index();
         if self.pipelines[i].is_none() {
             let p = ComputePipeline::new(
                 &self.device,
@@ -307,6 +332,7 @@ impl Renderer {
                 kernel.spirv(),
                 self.layout.raw,
                 std::mem::size_of::<GpuPush>() as u32,
+                &features.constants(),
             )?;
             self.pipelines[i] = Some(p);
         }
@@ -318,12 +344,16 @@ impl Renderer {
         self.ctx.timeout = timeout;
     }
 
-    /// Pipeline creation times so far, by kernel.
+    /// Pipeline creation times so far, by kernel (summed over its
+    /// specializations).
     pub fn pipeline_times(&self) -> Vec<(&'static str, Duration)> {
         Kernel::ALL
             .iter()
-            .zip(&self.pipelines)
-            .filter_map(|(k, p)| p.as_ref().map(|p| (k.name(), p.create_time)))
+            .zip(self.pipelines.chunks(4))
+            .filter_map(|(k, ps)| {
+                let t: Duration = ps.iter().flatten().map(|p| p.create_time).sum();
+                (t > Duration::ZERO).then_some((k.name(), t))
+            })
             .collect()
     }
 
@@ -421,7 +451,8 @@ impl Renderer {
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RenderReport> {
         let start = Instant::now();
-        self.ensure(Kernel::Megakernel)?;
+        let features = scene.features();
+        self.ensure(Kernel::Megakernel, features)?;
         let (w, h) = (opts.width, opts.height);
         let info = &self.device.info;
         let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * 16);
@@ -461,7 +492,7 @@ impl Renderer {
                     rec.fill_zero(&c.stats);
                     rec.compute_barrier();
                 }
-                let p = self.pipelines[Kernel::Megakernel.index()].as_ref().unwrap();
+                let p = pipe(&self.pipelines, Kernel::Megakernel, features);
                 rec.dispatch(
                     Kernel::Megakernel.name(),
                     p,
@@ -550,7 +581,8 @@ impl Renderer {
                 kernel.name()
             )));
         }
-        self.ensure(kernel)?;
+        let features = scene.features();
+        self.ensure(kernel, features)?;
         let info = &self.device.info;
         let per_batch = (info.max_buffer_bytes() / std::mem::size_of::<GpuRay>() as u64)
             .min(info.max_compute_work_group_count[0] as u64 * 64)
@@ -587,7 +619,7 @@ impl Renderer {
             rec.compute_barrier();
             rec.dispatch(
                 kernel.name(),
-                self.pipelines[kernel.index()].as_ref().unwrap(),
+                pipe(&self.pipelines, kernel, features),
                 &set,
                 bytemuck::bytes_of(&push),
                 [(chunk.len() as u32).div_ceil(64), 1, 1],
@@ -617,7 +649,7 @@ impl Renderer {
     /// read-after-write hazard that synchronization validation must report.
     #[doc(hidden)]
     pub fn misuse_unsynchronized_writes(&mut self, scene: &GpuScene) -> Result<()> {
-        self.ensure(Kernel::MisuseProbe)?;
+        self.ensure(Kernel::MisuseProbe, SceneFeatures::ALL)?;
         let frame_buf = self.frame_buffer(&scene.frame(1, 1, 1, 0))?;
         let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
         let set = self.descriptor_set(
@@ -661,6 +693,18 @@ impl RenderReport {
             wall: Duration::ZERO,
         }
     }
+}
+
+/// A pipeline made by [`Renderer::ensure`] (a free function, so that it can
+/// borrow the pipelines while the command context records).
+fn pipe(
+    pipelines: &[Option<ComputePipeline>],
+    kernel: Kernel,
+    features: SceneFeatures,
+) -> &ComputePipeline {
+    pipelines[kernel.index() * 4 + features.index()]
+        .as_ref()
+        .expect("pipeline created by ensure()")
 }
 
 /// What [`Renderer::trace_with`] returns.

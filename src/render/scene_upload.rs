@@ -222,6 +222,14 @@ impl GpuScene {
         ]
     }
 
+    /// The optional geometry present, for pipeline specialization.
+    pub fn features(&self) -> super::SceneFeatures {
+        super::SceneFeatures {
+            shapes: self.shape_count > 0,
+            planes: self.plane_count > 0,
+        }
+    }
+
     /// Per-frame constants for a `width` x `height` image.
     pub fn frame(&self, width: u32, height: u32, spp: u32, seed: u32) -> GpuFrame {
         let aspect = width as f32 / height as f32;

@@ -122,8 +122,9 @@ pub(super) fn render(
         Kernel::WfShadow,
         Kernel::WfAccumulate,
     ] {
-        r.ensure(k)?;
+        r.ensure(k, scene.features())?;
     }
+    let features = scene.features();
     let (w, h) = (opts.width, opts.height);
     let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32;
     let mut plan = plan(
@@ -191,7 +192,7 @@ pub(super) fn render(
             }
             rec.fill_zero(&q.counters);
             rec.compute_barrier();
-            let pipe = |k: Kernel| r.pipelines[k.index()].as_ref().unwrap();
+            let pipe = |k: Kernel| pipe(&r.pipelines, k, features);
             rec.dispatch(
                 Kernel::WfGenerate.name(),
                 pipe(Kernel::WfGenerate),

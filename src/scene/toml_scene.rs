@@ -167,14 +167,63 @@ impl Ctx<'_> {
     }
 }
 
-fn v3(a: [f32; 3]) -> Vec3 {
-    Vec3::from(a)
+/// One light or object being read: where it is, for every error about it.
+struct Entry<'a> {
+    ctx: &'a Ctx<'a>,
+    at: usize,
+    what: String,
 }
 
-/// Names of the keys set in an object or light definition (via a TOML re-read
-/// of the same table, so the check sees exactly what the user wrote).
-fn keys_of(table: &toml::Table) -> Vec<String> {
-    table.keys().cloned().collect()
+impl Entry<'_> {
+    fn err(&self, detail: impl std::fmt::Display) -> Error {
+        self.ctx.err(self.at, &self.what, detail)
+    }
+
+    fn need(&self, v: Option<[f32; 3]>, key: &str) -> Result<Vec3> {
+        v.map(v3).ok_or_else(|| self.err(format!("needs '{key}'")))
+    }
+
+    fn positive(&self, v: Option<f32>, key: &str) -> Result<f32> {
+        match v {
+            Some(r) if r > 0.0 => Ok(r),
+            Some(r) => Err(self.err(format!("{key} = {r} must be > 0"))),
+            None => Err(self.err(format!("needs '{key}'"))),
+        }
+    }
+
+    /// Every key set in `table` must be in `common` or in the keys that
+    /// `types` lists for `kind`; an unknown kind is an error too.
+    fn check_keys(
+        &self,
+        kind: &str,
+        table: &toml::Table,
+        types: &[(&str, &[&str])],
+        common: &[&str],
+        noun: &str,
+    ) -> Result<()> {
+        let allowed = types
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, a)| *a)
+            .ok_or_else(|| {
+                let names: Vec<&str> = types.iter().map(|k| k.0).collect();
+                self.err(format!(
+                    "unknown {noun} type (one of: {})",
+                    names.join(", ")
+                ))
+            })?;
+        let suffix = if noun == "light" { " light" } else { "" };
+        for k in table.keys() {
+            if !common.contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
+                return Err(self.err(format!("'{k}' does not apply to a {kind}{suffix}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from(a)
 }
 
 /// Loads a TOML scene file; included glTF paths are relative to its folder.
@@ -345,44 +394,14 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
         );
         let raw_t = raw_lights.get(i).cloned().unwrap_or_default();
         check_finite(at, &what, &raw_t)?;
-        let allowed = LIGHT_KEYS
-            .iter()
-            .find(|(k, _)| *k == def.kind)
-            .map(|(_, a)| *a)
-            .ok_or_else(|| {
-                ctx.err(
-                    at,
-                    &what,
-                    format!(
-                        "unknown light type (one of: {})",
-                        LIGHT_KEYS
-                            .iter()
-                            .map(|k| k.0)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?;
-        for k in keys_of(&raw_t) {
-            if k != "type" && k != "name" && !allowed.contains(&k.as_str()) {
-                return Err(ctx.err(
-                    at,
-                    &what,
-                    format!("'{k}' does not apply to a {} light", def.kind),
-                ));
-            }
-        }
-        let need = |v: Option<[f32; 3]>, key: &str| {
-            v.map(v3)
-                .ok_or_else(|| ctx.err(at, &what, format!("needs '{key}'")))
+        let e = Entry {
+            ctx: &ctx,
+            at,
+            what: what.clone(),
         };
-        let positive = |v: Option<f32>, key: &str| -> Result<f32> {
-            match v {
-                Some(r) if r > 0.0 => Ok(r),
-                Some(r) => Err(ctx.err(at, &what, format!("{key} = {r} must be > 0"))),
-                None => Err(ctx.err(at, &what, format!("needs '{key}'"))),
-            }
-        };
+        e.check_keys(&def.kind, &raw_t, LIGHT_KEYS, &["type", "name"], "light")?;
+        let need = |v: Option<[f32; 3]>, key: &str| e.need(v, key);
+        let positive = |v: Option<f32>, key: &str| e.positive(v, key);
         match def.kind.as_str() {
             "point" | "spot" | "directional" => {
                 let intensity = need(def.intensity, "intensity")?;
@@ -499,30 +518,13 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
         );
         let raw_t = raw_objects.get(i).cloned().unwrap_or_default();
         check_finite(at, &what, &raw_t)?;
-        let allowed = OBJECT_KEYS
-            .iter()
-            .find(|(k, _)| *k == def.kind)
-            .map(|(_, a)| *a)
-            .ok_or_else(|| {
-                ctx.err(
-                    at,
-                    &what,
-                    format!(
-                        "unknown object type (one of: {})",
-                        OBJECT_KEYS
-                            .iter()
-                            .map(|k| k.0)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?;
-        for k in keys_of(&raw_t) {
-            let common = ["type", "name", "material", "translate", "rotate", "scale"];
-            if !common.contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
-                return Err(ctx.err(at, &what, format!("'{k}' does not apply to a {}", def.kind)));
-            }
-        }
+        let e = Entry {
+            ctx: &ctx,
+            at,
+            what: what.clone(),
+        };
+        let common = ["type", "name", "material", "translate", "rotate", "scale"];
+        e.check_keys(&def.kind, &raw_t, OBJECT_KEYS, &common, "object")?;
         let transform = {
             let s = def.scale.map(v3).unwrap_or(Vec3::ONE);
             if s.min_element().abs() < 1e-12 {
@@ -544,17 +546,8 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
                 (scene.materials.len() - 1) as u32
             }),
         };
-        let positive = |v: Option<f32>, key: &str| -> Result<f32> {
-            match v {
-                Some(r) if r > 0.0 => Ok(r),
-                Some(r) => Err(ctx.err(at, &what, format!("{key} = {r} must be > 0"))),
-                None => Err(ctx.err(at, &what, format!("needs '{key}'"))),
-            }
-        };
-        let need = |v: Option<[f32; 3]>, key: &str| {
-            v.map(v3)
-                .ok_or_else(|| ctx.err(at, &what, format!("needs '{key}'")))
-        };
+        let need = |v: Option<[f32; 3]>, key: &str| e.need(v, key);
+        let positive = |v: Option<f32>, key: &str| e.positive(v, key);
         let name = def
             .name
             .clone()

@@ -264,24 +264,7 @@ impl Recorder<'_> {
         groups: [u32; 3],
     ) {
         self.pass(name, |dev, cmd| unsafe {
-            dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-            dev.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipeline.layout,
-                0,
-                &[set.raw],
-                &[],
-            );
-            if !push.is_empty() {
-                dev.cmd_push_constants(
-                    cmd,
-                    pipeline.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    push,
-                );
-            }
+            bind(dev, cmd, pipeline, set, push);
             dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
         });
     }
@@ -298,24 +281,7 @@ impl Recorder<'_> {
         offset: u64,
     ) {
         self.pass(name, |dev, cmd| unsafe {
-            dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-            dev.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipeline.layout,
-                0,
-                &[set.raw],
-                &[],
-            );
-            if !push.is_empty() {
-                dev.cmd_push_constants(
-                    cmd,
-                    pipeline.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    push,
-                );
-            }
+            bind(dev, cmd, pipeline, set, push);
             dev.cmd_dispatch_indirect(cmd, args.raw, offset);
         });
     }
@@ -427,6 +393,33 @@ impl Recorder<'_> {
             }
         }
         Ok(times)
+    }
+}
+
+/// Binds a compute pipeline, its descriptor set and push constants.
+///
+/// # Safety
+/// `cmd` must be recording and the objects alive until it has executed.
+unsafe fn bind(
+    dev: &ash::Device,
+    cmd: vk::CommandBuffer,
+    pipeline: &ComputePipeline,
+    set: &DescriptorSet,
+    push: &[u8],
+) {
+    unsafe {
+        dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+        dev.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            pipeline.layout,
+            0,
+            &[set.raw],
+            &[],
+        );
+        if !push.is_empty() {
+            dev.cmd_push_constants(cmd, pipeline.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+        }
     }
 }
 

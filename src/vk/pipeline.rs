@@ -24,6 +24,7 @@ impl ComputePipeline {
         spirv: &[u8],
         set_layout: vk::DescriptorSetLayout,
         push_constant_bytes: u32,
+        specialization: &[u32],
     ) -> Result<ComputePipeline> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}' is malformed: {e}")))?;
@@ -50,10 +51,26 @@ impl ComputePipeline {
                 });
             }
         };
-        let stage = vk::PipelineShaderStageCreateInfo::default()
+        // Specialization constant i (4 bytes each) is specialization[i].
+        let entries: Vec<vk::SpecializationMapEntry> = (0..specialization.len() as u32)
+            .map(|i| {
+                vk::SpecializationMapEntry::default()
+                    .constant_id(i)
+                    .offset(i * 4)
+                    .size(4)
+            })
+            .collect();
+        let spec_bytes: &[u8] = bytemuck::cast_slice(specialization);
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(spec_bytes);
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
+        if !specialization.is_empty() {
+            stage = stage.specialization_info(&spec_info);
+        }
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout)];
