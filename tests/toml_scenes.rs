@@ -173,3 +173,19 @@ fn invalid_values_name_the_object_and_line() {
     let e = err_of("this is = = not toml");
     assert!(e.contains("bad.toml:1"), "{e}");
 }
+
+#[test]
+fn the_readme_example_is_a_valid_scene() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let start = readme
+        .find("```toml\n")
+        .expect("a toml example in the README")
+        + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let scene =
+        vkwave::scene::toml_scene::from_str(&readme[start..end], Path::new("README.md")).unwrap();
+    assert_eq!(scene.shapes.len(), 1);
+    assert_eq!(scene.planes.len(), 1);
+    assert!(scene.lens.radius > 0.0);
+}
