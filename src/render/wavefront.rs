@@ -171,6 +171,7 @@ pub(super) fn render(
     while let Some((first_row, rows)) = work.pop_front() {
         let mut times = Vec::new();
         let mut overflowed = false;
+        let progress_before = done_px;
         for s in 0..opts.spp {
             let mut push = GpuPush {
                 sample_index: s,
@@ -276,7 +277,7 @@ pub(super) fn render(
                 )));
             }
             report.splits += 1;
-            done_px = done_px.saturating_sub(rows as u64 * w as u64 * opts.spp as u64);
+            done_px = progress_before;
             let half = rows / 2;
             work.push_front((first_row + half, rows - half));
             work.push_front((first_row, half));
