@@ -62,61 +62,15 @@ impl Bvh {
         let start = Instant::now();
         let centroids: Vec<Vec3> = bounds.iter().map(|b| b.center()).collect();
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
-        let mut build: Vec<BuildNode> = Vec::with_capacity(bounds.len() / 2 + 1);
-        let mut max_depth = 0;
-        if !bounds.is_empty() {
-            // Work list of (node index, first, end, depth); nodes are filled in place.
-            build.push(BuildNode {
-                bounds: Aabb::EMPTY,
-                kind: Kind::Leaf { first: 0, count: 0 },
-            });
-            let mut work = vec![(0usize, 0usize, bounds.len(), 0usize)];
-            while let Some((ni, first, end, depth)) = work.pop() {
-                max_depth = max_depth.max(depth);
-                let range = &mut order[first..end];
-                let mut nb = Aabb::EMPTY;
-                let mut cb = Aabb::EMPTY;
-                for &p in range.iter() {
-                    nb = nb.union(&bounds[p as usize]);
-                    cb.grow(centroids[p as usize]);
-                }
-                build[ni].bounds = nb;
-                let count = end - first;
-                let split = if depth + 1 >= BVH_STACK_SIZE || count <= 1 {
-                    None
-                } else {
-                    choose_split(range, bounds, &centroids, &nb, &cb)
-                };
-                let mid = match split {
-                    Some(m) => Some(first + m),
-                    None if count > MAX_LEAF && depth + 1 < BVH_STACK_SIZE => {
-                        Some(first + count / 2) // no useful SAH split: object median
-                    }
-                    None => None,
-                };
-                match mid {
-                    Some(mid) => {
-                        let left = build.len();
-                        let right = left + 1;
-                        for _ in 0..2 {
-                            build.push(BuildNode {
-                                bounds: Aabb::EMPTY,
-                                kind: Kind::Leaf { first: 0, count: 0 },
-                            });
-                        }
-                        build[ni].kind = Kind::Inner { left, right };
-                        work.push((right, mid, end, depth + 1));
-                        work.push((left, first, mid, depth + 1));
-                    }
-                    None => {
-                        build[ni].kind = Kind::Leaf {
-                            first: first as u32,
-                            count: count as u32,
-                        };
-                    }
-                }
-            }
-        }
+        let (build, max_depth) = if bounds.is_empty() {
+            (Vec::new(), 0)
+        } else {
+            let input = Input {
+                bounds,
+                centroids: &centroids,
+            };
+            build_parallel(&input, &mut order, 0, 0)
+        };
         let (nodes, leaves, sah_cost) = flatten(&build);
         Bvh {
             stats: BvhStats {
@@ -131,6 +85,125 @@ impl Bvh {
             order,
         }
     }
+}
+
+/// Subtrees over at least this many primitives are built on two threads.
+const PARALLEL_MIN: usize = 16 * 1024;
+
+struct Input<'a> {
+    bounds: &'a [Aabb],
+    centroids: &'a [Vec3],
+}
+
+/// The bounds of `range` and where to split it (an offset into `range`, which
+/// is partitioned), or None for a leaf.
+fn split_node(input: &Input<'_>, range: &mut [u32], depth: usize) -> (Aabb, Option<usize>) {
+    let mut nb = Aabb::EMPTY;
+    let mut cb = Aabb::EMPTY;
+    for &p in range.iter() {
+        nb = nb.union(&input.bounds[p as usize]);
+        cb.grow(input.centroids[p as usize]);
+    }
+    let count = range.len();
+    let deep_enough = depth + 1 >= BVH_STACK_SIZE;
+    let split = if deep_enough || count <= 1 {
+        None
+    } else {
+        choose_split(range, input.bounds, input.centroids, &nb, &cb)
+    };
+    let mid = match split {
+        Some(m) => Some(m),
+        // No useful SAH split but too many for a leaf: object median.
+        None if count > MAX_LEAF && !deep_enough => Some(count / 2),
+        None => None,
+    };
+    (nb, mid)
+}
+
+/// Builds the subtree over `order` (whose first slot is `first` overall):
+/// its nodes with the root first and child indices local to the returned
+/// vector, and its deepest level. Large subtrees split across threads.
+fn build_parallel(
+    input: &Input<'_>,
+    order: &mut [u32],
+    first: usize,
+    depth: usize,
+) -> (Vec<BuildNode>, usize) {
+    if order.len() < PARALLEL_MIN {
+        return build_serial(input, order, first, depth);
+    }
+    let (nb, mid) = split_node(input, order, depth);
+    let Some(mid) = mid else {
+        return build_serial(input, order, first, depth);
+    };
+    let (lo, hi) = order.split_at_mut(mid);
+    let ((ln, ld), (rn, rd)) = rayon::join(
+        || build_parallel(input, lo, first, depth + 1),
+        || build_parallel(input, hi, first + mid, depth + 1),
+    );
+    let mut nodes = Vec::with_capacity(1 + ln.len() + rn.len());
+    nodes.push(BuildNode {
+        bounds: nb,
+        kind: Kind::Inner {
+            left: 1,
+            right: 1 + ln.len(),
+        },
+    });
+    // Children follow the root: the left subtree at 1, the right after it.
+    for sub in [ln, rn] {
+        let base = nodes.len();
+        nodes.extend(sub.into_iter().map(|mut n| {
+            if let Kind::Inner { left, right } = &mut n.kind {
+                *left += base;
+                *right += base;
+            }
+            n
+        }));
+    }
+    (nodes, ld.max(rd))
+}
+
+/// The same on one thread, with an explicit work list instead of recursion.
+fn build_serial(
+    input: &Input<'_>,
+    order: &mut [u32],
+    first: usize,
+    depth0: usize,
+) -> (Vec<BuildNode>, usize) {
+    let mut build = vec![BuildNode {
+        bounds: Aabb::EMPTY,
+        kind: Kind::Leaf { first: 0, count: 0 },
+    }];
+    let mut max_depth = depth0;
+    // (node index, start, end within `order`, depth); nodes are filled in place.
+    let mut work = vec![(0usize, 0usize, order.len(), depth0)];
+    while let Some((ni, lo, hi, depth)) = work.pop() {
+        max_depth = max_depth.max(depth);
+        let (nb, mid) = split_node(input, &mut order[lo..hi], depth);
+        build[ni].bounds = nb;
+        match mid {
+            Some(m) => {
+                let left = build.len();
+                let right = left + 1;
+                for _ in 0..2 {
+                    build.push(BuildNode {
+                        bounds: Aabb::EMPTY,
+                        kind: Kind::Leaf { first: 0, count: 0 },
+                    });
+                }
+                build[ni].kind = Kind::Inner { left, right };
+                work.push((right, lo + m, hi, depth + 1));
+                work.push((left, lo, lo + m, depth + 1));
+            }
+            None => {
+                build[ni].kind = Kind::Leaf {
+                    first: (first + lo) as u32,
+                    count: (hi - lo) as u32,
+                };
+            }
+        }
+    }
+    (build, max_depth)
 }
 
 /// Binned SAH over the three axes. Partitions `range` and returns the split
