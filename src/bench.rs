@@ -115,16 +115,8 @@ const VARIANTS: [(&str, Arch, bool); 3] = [
     ("wavefront-naive", Arch::Wavefront, true),
 ];
 
-fn measure(
-    r: &mut Renderer,
-    gs: &GpuScene,
-    o: &BenchOptions,
-    name: &str,
-    arch: Arch,
-    naive: bool,
-    depth: u32,
-) -> Result<Measurement> {
-    let opts = RenderOptions {
+fn options(o: &BenchOptions, arch: Arch, naive: bool, depth: u32) -> RenderOptions {
+    RenderOptions {
         width: o.size,
         height: o.size,
         spp: o.spp,
@@ -133,10 +125,42 @@ fn measure(
         max_depth: depth,
         naive_appends: naive,
         ..Default::default()
-    };
-    let run = |r: &mut Renderer| r.render(gs, &opts, &mut |_, _| {});
-    run(r)?; // warm-up
-    let reports: Vec<RenderReport> = (0..o.runs).map(|_| run(r)).collect::<Result<_>>()?;
+    }
+}
+
+/// Runs every variant at one depth: a warm-up each, then `runs` rounds that
+/// take the variants in turn, so slow drift of the machine's speed hits all
+/// of them alike and their ratios stay fair.
+fn measure_depth(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    o: &BenchOptions,
+    variants: &[(&str, Arch, bool)],
+    depth: u32,
+) -> Result<Vec<Measurement>> {
+    let mut reports: Vec<Vec<RenderReport>> = variants.iter().map(|_| Vec::new()).collect();
+    for &(_, arch, naive) in variants {
+        r.render(gs, &options(o, arch, naive, depth), &mut |_, _| {})?;
+    }
+    for _ in 0..o.runs {
+        for (i, &(_, arch, naive)) in variants.iter().enumerate() {
+            reports[i].push(r.render(gs, &options(o, arch, naive, depth), &mut |_, _| {})?);
+        }
+    }
+    Ok(variants
+        .iter()
+        .zip(&reports)
+        .map(|(&(name, arch, _), reps)| summarize(gs, name, arch, depth, reps))
+        .collect())
+}
+
+fn summarize(
+    gs: &GpuScene,
+    name: &str,
+    arch: Arch,
+    depth: u32,
+    reports: &[RenderReport],
+) -> Measurement {
     let med =
         |f: &dyn Fn(&RenderReport) -> f64| median(&mut reports.iter().map(f).collect::<Vec<_>>());
     let frame_ms = med(&|x| x.gpu_ns_all() / 1e6);
@@ -152,7 +176,7 @@ fn measure(
     }
     let extend0 = med(&|x| x.gpu_ns_at("extend", 0));
     let shadow_ns = med(&|x| x.gpu_ns(&["shadow"]));
-    Ok(Measurement {
+    Measurement {
         scene: gs.name.clone(),
         variant: name.into(),
         max_depth: depth,
@@ -179,7 +203,7 @@ fn measure(
         },
         occupancy: last.occupancy.clone(),
         batches: last.batches,
-    })
+    }
 }
 
 /// Median Mrays/s of the camera rays (pixel centres) of a `size` x `size`
@@ -259,14 +283,14 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
                 )?,
             });
         }
+        let variants: Vec<(&str, Arch, bool)> = VARIANTS
+            .iter()
+            .copied()
+            .filter(|v| o.naive || !v.2)
+            .collect();
         for &depth in &o.depths {
-            for (vname, arch, naive) in VARIANTS {
-                if naive && !o.naive {
-                    continue;
-                }
-                log(&format!("{name}: {vname}, max depth {depth}"));
-                results.push(measure(r, &gs, o, vname, arch, naive, depth)?);
-            }
+            log(&format!("{name}: max depth {depth}"));
+            results.extend(measure_depth(r, &gs, o, &variants, depth)?);
         }
     }
     let info = &r.device.info;
