@@ -102,6 +102,30 @@ impl Queues {
     }
 }
 
+/// Byte offsets of the VkDispatchIndirectCommands in the args buffer
+/// (ARGS_EXTEND / ARGS_SHADOW in types.glsl, which count uints).
+const ARGS_EXTEND: u64 = 0;
+const ARGS_SHADOW: u64 = 16;
+
+/// One wavefront pass after a barrier: a one-thread dispatch, or an indirect
+/// one from the args buffer at `indirect`. The pipeline's name is the pass name.
+fn step(
+    rec: &mut crate::vk::Recorder<'_>,
+    pipeline: &ComputePipeline,
+    set: &DescriptorSet,
+    push: &GpuPush,
+    indirect: Option<(&Buffer, u64)>,
+) {
+    rec.compute_barrier();
+    let name = pipeline.name.clone();
+    match indirect {
+        Some((args, offset)) => {
+            rec.dispatch_indirect(&name, pipeline, set, bytemuck::bytes_of(push), args, offset)
+        }
+        None => rec.dispatch(&name, pipeline, set, bytemuck::bytes_of(push), [1, 1, 1]),
+    }
+}
+
 pub(super) fn render(
     r: &mut Renderer,
     scene: &GpuScene,
@@ -205,50 +229,31 @@ pub(super) fn render(
                 let set = &sets[(d % 2) as usize];
                 push.depth = d;
                 rec.set_depth(Some(d));
+                // args -> extend -> shade -> args -> shadow, each after a barrier.
                 push.count = 0;
-                rec.compute_barrier();
-                rec.dispatch(
-                    Kernel::WfArgs.name(),
-                    pipe(Kernel::WfArgs),
-                    set,
-                    bytemuck::bytes_of(&push),
-                    [1, 1, 1],
-                );
-                rec.compute_barrier();
-                rec.dispatch_indirect(
-                    Kernel::WfExtend.name(),
+                step(&mut rec, pipe(Kernel::WfArgs), set, &push, None);
+                step(
+                    &mut rec,
                     pipe(Kernel::WfExtend),
                     set,
-                    bytemuck::bytes_of(&push),
-                    &q.args,
-                    0,
+                    &push,
+                    Some((&q.args, ARGS_EXTEND)),
                 );
-                rec.compute_barrier();
-                rec.dispatch_indirect(
-                    shade.name(),
+                step(
+                    &mut rec,
                     pipe(shade),
                     set,
-                    bytemuck::bytes_of(&push),
-                    &q.args,
-                    0,
+                    &push,
+                    Some((&q.args, ARGS_EXTEND)),
                 );
-                rec.compute_barrier();
                 push.count = 1;
-                rec.dispatch(
-                    Kernel::WfArgs.name(),
-                    pipe(Kernel::WfArgs),
-                    set,
-                    bytemuck::bytes_of(&push),
-                    [1, 1, 1],
-                );
-                rec.compute_barrier();
-                rec.dispatch_indirect(
-                    Kernel::WfShadow.name(),
+                step(&mut rec, pipe(Kernel::WfArgs), set, &push, None);
+                step(
+                    &mut rec,
                     pipe(Kernel::WfShadow),
                     set,
-                    bytemuck::bytes_of(&push),
-                    &q.args,
-                    16,
+                    &push,
+                    Some((&q.args, ARGS_SHADOW)),
                 );
             }
             rec.set_depth(None);
