@@ -57,22 +57,8 @@ fn random_rays(seed: u64, n: usize) -> Vec<GpuRay> {
     let mut r = common::rng(seed);
     (0..n)
         .map(|_| {
-            let o = Vec3::new(
-                r.random_range(-8.0..8.0),
-                r.random_range(-8.0..8.0),
-                r.random_range(-8.0..8.0),
-            );
-            let target = Vec3::new(
-                r.random_range(-4.0..4.0),
-                r.random_range(-4.0..4.0),
-                r.random_range(-4.0..4.0),
-            );
-            GpuRay {
-                origin: o.to_array(),
-                tmin: 0.0,
-                dir: (target - o).normalize().to_array(),
-                tmax: 1e30,
-            }
+            let o = common::random_vec3(&mut r, 8.0);
+            common::ray_towards(o, common::random_vec3(&mut r, 4.0))
         })
         .collect()
 }

@@ -170,24 +170,8 @@ fn random_transform(r: &mut rand::rngs::StdRng) -> Mat4 {
 fn rays_at_origin(r: &mut rand::rngs::StdRng, n: usize, spread: f32) -> Vec<GpuRay> {
     (0..n)
         .map(|_| {
-            let o = Vec3::new(
-                r.random_range(-1.0..1.0),
-                r.random_range(-1.0..1.0),
-                r.random_range(-1.0..1.0),
-            )
-            .normalize_or(Vec3::X)
-                * 8.0;
-            let target = Vec3::new(
-                r.random_range(-spread..spread),
-                r.random_range(-spread..spread),
-                r.random_range(-spread..spread),
-            );
-            GpuRay {
-                origin: o.to_array(),
-                tmin: 0.0,
-                dir: (target - o).normalize().to_array(),
-                tmax: 1e30,
-            }
+            let o = common::random_vec3(r, 1.0).normalize_or(Vec3::X) * 8.0;
+            common::ray_towards(o, common::random_vec3(r, spread))
         })
         .collect()
 }

@@ -174,7 +174,25 @@ struct Entry<'a> {
     what: String,
 }
 
-impl Entry<'_> {
+impl<'a> Entry<'a> {
+    /// Light or object `i` of type `kind`, named in errors as
+    /// "{noun} {i} ({kind} '{name}')".
+    fn new(
+        ctx: &'a Ctx<'a>,
+        at: usize,
+        noun: &str,
+        i: usize,
+        kind: &str,
+        name: Option<&String>,
+    ) -> Self {
+        let name = name.map(|n| format!(" '{n}'")).unwrap_or_default();
+        Entry {
+            ctx,
+            at,
+            what: format!("{noun} {i} ({kind}{name})"),
+        }
+    }
+
     fn err(&self, detail: impl std::fmt::Display) -> Error {
         self.ctx.err(self.at, &self.what, detail)
     }
@@ -384,21 +402,10 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
     for (i, l) in file.lights.iter().enumerate() {
         let at = l.span().start;
         let def = l.get_ref();
-        let what = format!(
-            "light {i} ({}{})",
-            def.kind,
-            def.name
-                .as_ref()
-                .map(|n| format!(" '{n}'"))
-                .unwrap_or_default()
-        );
+        let e = Entry::new(&ctx, at, "light", i, &def.kind, def.name.as_ref());
+        let what = e.what.clone();
         let raw_t = raw_lights.get(i).cloned().unwrap_or_default();
         check_finite(at, &what, &raw_t)?;
-        let e = Entry {
-            ctx: &ctx,
-            at,
-            what: what.clone(),
-        };
         e.check_keys(&def.kind, &raw_t, LIGHT_KEYS, &["type", "name"], "light")?;
         let need = |v: Option<[f32; 3]>, key: &str| e.need(v, key);
         let positive = |v: Option<f32>, key: &str| e.positive(v, key);
@@ -508,21 +515,10 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
     for (i, o) in file.objects.iter().enumerate() {
         let at = o.span().start;
         let def = o.get_ref();
-        let what = format!(
-            "object {i} ({}{})",
-            def.kind,
-            def.name
-                .as_ref()
-                .map(|n| format!(" '{n}'"))
-                .unwrap_or_default()
-        );
+        let e = Entry::new(&ctx, at, "object", i, &def.kind, def.name.as_ref());
+        let what = e.what.clone();
         let raw_t = raw_objects.get(i).cloned().unwrap_or_default();
         check_finite(at, &what, &raw_t)?;
-        let e = Entry {
-            ctx: &ctx,
-            at,
-            what: what.clone(),
-        };
         let common = ["type", "name", "material", "translate", "rotate", "scale"];
         e.check_keys(&def.kind, &raw_t, OBJECT_KEYS, &common, "object")?;
         let transform = {

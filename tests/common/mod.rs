@@ -77,3 +77,22 @@ pub fn rng(seed: u64) -> rand::rngs::StdRng {
     use rand::SeedableRng;
     rand::rngs::StdRng::seed_from_u64(seed)
 }
+
+/// A point with each coordinate uniform in [-half, half).
+pub fn random_vec3(r: &mut rand::rngs::StdRng, half: f32) -> glam::Vec3 {
+    use rand::Rng;
+    let x = r.random_range(-half..half);
+    let y = r.random_range(-half..half);
+    let z = r.random_range(-half..half);
+    glam::Vec3::new(x, y, z)
+}
+
+/// The unbounded ray from `origin` towards `target` (unit direction).
+pub fn ray_towards(origin: glam::Vec3, target: glam::Vec3) -> vkwave::gpu_types::GpuRay {
+    vkwave::gpu_types::GpuRay {
+        origin: origin.to_array(),
+        tmin: 0.0,
+        dir: (target - origin).normalize().to_array(),
+        tmax: 1e30,
+    }
+}
