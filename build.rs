@@ -40,6 +40,8 @@ const VARIANTS: &[(&str, &str, Defines)] = &[
         &[("ANY_HIT", "0"), ("SPHERE_GEOMETRIC", "1")],
     ),
     ("MISUSE_PROBE", "misuse_probe.comp", &[]),
+    ("BSDF_PROBE", "bsdf_probe.comp", &[]),
+    ("GGX_ALBEDO", "ggx_albedo.comp", &[]),
 ];
 
 fn main() {

@@ -106,15 +106,28 @@ const _: () = assert!(std::mem::size_of::<GpuPlane>() == 32);
 pub struct GpuMaterial {
     /// Linear rgb, a = alpha.
     pub base_color: [f32; 4],
-    /// Linear rgb radiance (emissive factor x strength), w unused.
+    /// Linear rgb radiance (emissive factor x strength), w = normal map scale.
     pub emission: [f32; 4],
     /// metallic, roughness, ior, transmission.
     pub params: [f32; 4],
     /// x: double-sided (1) or not (0); y: procedural pattern (0 none, 1
-    /// marble); z: its noise octaves.
+    /// marble); z: its noise octaves; w: MATERIAL_* bits.
     pub flags: [u32; 4],
+    /// rgb specular colour, w specular factor (KHR_materials_specular).
+    pub specular: [f32; 4],
+    /// rgb Beer-Lambert absorption coefficient per unit length inside a solid
+    /// dielectric (0: clear); w alpha cutoff (negative: opaque).
+    pub volume: [f32; 4],
+    /// Texture view indices: base colour, metallic-roughness, normal,
+    /// emissive (NO_TEXTURE: none).
+    pub textures: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 64);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 112);
+
+/// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
+pub const MATERIAL_THIN: u32 = 1;
+/// GpuMaterial.textures: no texture bound to this slot.
+pub const NO_TEXTURE: u32 = u32::MAX;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -158,7 +171,8 @@ pub struct GpuFrame {
     /// lights, emitters, 0, flags.
     pub counts: [u32; 4],
     pub background: [f32; 4],
-    /// x: lens radius (0: pinhole); y: focus distance.
+    /// x: lens radius (0: pinhole); y: focus distance; z: total emitter
+    /// power (luminance x area x sides).
     pub lens: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
@@ -201,7 +215,8 @@ pub struct RayWorkItem {
     pub dir: [f32; 3],
     pub id: u32,
     pub throughput: [f32; 3],
-    pub pad: u32,
+    /// Solid-angle pdf `dir` was sampled with (0: camera ray or delta lobe).
+    pub pdf: f32,
 }
 const _: () = assert!(std::mem::size_of::<RayWorkItem>() == 48);
 
@@ -252,3 +267,24 @@ pub struct GpuStats {
     pub ray_stack_overflows: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 32);
+
+/// One query of `shaders/bsdf_probe.comp` (the BSDF tests): wo and wi in the
+/// local shading frame, three random numbers and the side, then the kernel's
+/// answers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuBsdfProbe {
+    /// wo (z > 0), random number 0.
+    pub wo_u0: [f32; 4],
+    /// wi to evaluate, random number 1.
+    pub wi_u1: [f32; 4],
+    /// x: random number 2; y: 1 on the front side, 0 on the back.
+    pub u2_front: [f32; 4],
+    /// Out: f(wo, wi) of the non-delta lobes (no cosine), their pdf.
+    pub f_pdf: [f32; 4],
+    /// Out: the sampled wi and its pdf (0: delta lobe, -1: no sample).
+    pub sample_wi_pdf: [f32; 4],
+    /// Out: f |cos| / pdf of the sample; w = 1 when it went through.
+    pub sample_weight: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuBsdfProbe>() == 96);

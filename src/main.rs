@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use vkwave::render::{Arch, RenderOptions};
+use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 use vkwave::vk::instance::InstanceOptions;
 
@@ -30,13 +30,6 @@ struct DeviceArgs {
     /// Turn on the Vulkan validation layers (with synchronization validation).
     #[arg(long)]
     validate: bool,
-}
-
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-enum Integrator {
-    /// Whitted ray tracing: direct light with shadow rays, perfect mirror
-    /// reflection, dielectric reflection and refraction.
-    Whitted,
 }
 
 #[derive(Subcommand)]
@@ -63,11 +56,17 @@ enum Command {
         /// Render architecture. Default: the faster one on the device (see README).
         #[arg(long, value_enum)]
         arch: Option<Arch>,
-        /// Integrator (the path tracer joins later).
-        #[arg(long, value_enum, default_value_t = Integrator::Whitted)]
-        integrator: Integrator,
-        /// Ray tree depth: 1 is ray casting; each glass hit branches into a
-        /// reflected and a refracted ray.
+        /// Integrator. Default: path for glTF files, whitted otherwise.
+        #[arg(long, value_enum)]
+        integrator: Option<Integrator>,
+        /// Background radiance of rays that miss, linear R,G,B (overrides the
+        /// scene's; default black for glTF). The path tracer samples it as a
+        /// light.
+        #[arg(long, value_parser = parse_rgb)]
+        background: Option<glam::Vec3>,
+        /// Ray tree depth: 1 is direct light only; Whitted: each glass hit
+        /// branches into a reflected and a refracted ray; path: the longest
+        /// path before the last light sample.
         #[arg(long, default_value_t = vkwave::render::DEFAULT_MAX_DEPTH)]
         max_depth: u32,
         /// Wavefront memory budget for queues and per-pixel buffers, MiB.
@@ -147,7 +146,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             spp,
             seed,
             arch,
-            integrator: _,
+            integrator,
+            background,
             max_depth,
             wave_size,
             dev,
@@ -190,12 +190,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 gs.bvh.build_ms
             );
             let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info));
+            let is_gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
+            let integrator = integrator.unwrap_or(if is_gltf {
+                Integrator::Path
+            } else {
+                Integrator::Whitted
+            });
             let opts = RenderOptions {
                 width,
                 height,
                 spp,
                 seed,
                 arch,
+                integrator,
+                background,
                 max_depth,
                 max_batch_rows: None,
                 wave_bytes: wave_size << 20,
@@ -226,11 +234,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", output.display()))?;
             let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
             eprintln!(
-                "wrote {} ({}x{}, {} spp, {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
+                "wrote {} ({}x{}, {} spp, {} {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
                 output.display(),
                 width,
                 height,
                 spp,
+                integrator.name(),
                 arch.name(),
                 max_depth,
                 report.primary_rays,
@@ -277,6 +286,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check_validation(&r)
         }
     }
+}
+
+/// Parses `R,G,B` (three finite, non-negative numbers).
+fn parse_rgb(s: &str) -> Result<glam::Vec3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "'{s}' is not R,G,B (three comma-separated numbers)"
+        ));
+    }
+    let mut v = [0.0f32; 3];
+    for (i, p) in parts.iter().enumerate() {
+        let x: f32 = p
+            .parse()
+            .map_err(|_| format!("'{p}' in '{s}' is not a number"))?;
+        if !x.is_finite() || x < 0.0 {
+            return Err(format!("'{p}' in '{s}' must be finite and >= 0"));
+        }
+        v[i] = x;
+    }
+    Ok(glam::Vec3::from(v))
 }
 
 fn check_validation(r: &vkwave::render::Renderer) -> anyhow::Result<()> {

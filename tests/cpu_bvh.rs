@@ -254,18 +254,57 @@ fn stack_size_matches_the_shader() {
     assert_eq!(value, BVH_STACK_SIZE);
 }
 
+/// Every struct in types.glsl names its Rust twin and size ("// Rust: Name (N
+/// bytes)"); the Rust sizes must agree, and every GPU struct must be listed.
 #[test]
-fn gpu_struct_sizes() {
+fn gpu_struct_sizes_match_the_shader_comments() {
     use std::mem::size_of;
-    assert_eq!(size_of::<GpuBvhNode>(), 64);
-    assert_eq!(size_of::<GpuTriangle>(), 48);
-    assert_eq!(size_of::<GpuMaterial>(), 64);
-    assert_eq!(size_of::<GpuLight>(), 64);
-    assert_eq!(size_of::<GpuFrame>(), 128);
-    assert_eq!(size_of::<RayWorkItem>(), 48);
-    assert_eq!(size_of::<ShadowRayWorkItem>(), 48);
-    assert_eq!(size_of::<GpuPush>(), 32);
-    assert_eq!(size_of::<GpuStats>(), 32);
+    let rust: &[(&str, usize)] = &[
+        ("GpuBvhNode", size_of::<GpuBvhNode>()),
+        ("GpuTriangle", size_of::<GpuTriangle>()),
+        ("GpuTriNormals", size_of::<GpuTriNormals>()),
+        ("GpuSphere", size_of::<GpuSphere>()),
+        ("GpuShape", size_of::<GpuShape>()),
+        ("GpuPlane", size_of::<GpuPlane>()),
+        ("GpuMaterial", size_of::<GpuMaterial>()),
+        ("GpuLight", size_of::<GpuLight>()),
+        ("GpuEmitter", size_of::<GpuEmitter>()),
+        ("GpuFrame", size_of::<GpuFrame>()),
+        ("GpuPush", size_of::<GpuPush>()),
+        ("RayWorkItem", size_of::<RayWorkItem>()),
+        ("ShadowRayWorkItem", size_of::<ShadowRayWorkItem>()),
+        ("GpuRay", size_of::<GpuRay>()),
+        ("GpuHit", size_of::<GpuHit>()),
+        ("GpuBsdfProbe", size_of::<GpuBsdfProbe>()),
+    ];
+    let glsl = include_str!("../shaders/common/types.glsl");
+    let mut seen = Vec::new();
+    for line in glsl.lines().filter(|l| l.starts_with("// Rust: ")) {
+        let rest = &line["// Rust: ".len()..];
+        let name = rest.split_whitespace().next().unwrap();
+        let bytes: usize = rest
+            .split('(')
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no size in '{line}'"));
+        let size = rust
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("{name} from types.glsl is not in this test's list"))
+            .1;
+        assert_eq!(
+            size, bytes,
+            "{name}: Rust {size} bytes, types.glsl says {bytes}"
+        );
+        seen.push(name);
+    }
+    for (name, _) in rust {
+        assert!(
+            seen.contains(name),
+            "{name} has no '// Rust:' line in types.glsl"
+        );
+    }
 }
 
 #[test]

@@ -10,7 +10,7 @@ use glam::Vec3;
 use rand::Rng;
 use vkwave::accel::{trace, GpuGeometry};
 use vkwave::gpu_types::*;
-use vkwave::render::{Arch, RenderOptions};
+use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
 
 /// Tolerance on t between GPU and CPU: relative 1e-4 (the same float ops, but
@@ -174,7 +174,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         name: "lambert plane".into(),
         camera: Some(camera.clone()),
         triangles,
-        materials: vec![Material::diffuse("grey", Vec3::splat(albedo))],
+        materials: vec![Material::lambert("grey", Vec3::splat(albedo))],
         lights: vec![Light {
             kind: LightKind::Point,
             position: light_pos,
@@ -185,66 +185,77 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         ..Default::default()
     };
     let (w, h, spp) = (32u32, 32u32, 16u32);
-    let report = with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        gpu.render(
-            &gs,
-            &RenderOptions {
-                width: w,
-                height: h,
-                spp,
-                seed: 3,
-                ..Default::default()
-            },
-            &mut |_, _| {},
-        )
-        .unwrap()
-    });
-    // Our BSDF at roughness 1: Lambert kd = 0.96 albedo plus a constant
-    // Blinn-Phong lobe (exponent 0) of F0 = 0.04: f = (0.96 albedo + 0.04) / pi.
-    let f = (0.96 * albedo + 0.04) / std::f32::consts::PI;
-    let frame = camera.frame(1.0);
-    let mut max_rel = 0.0f32;
-    let mut checked = 0;
-    for y in 0..h {
-        for x in 0..w {
-            // Expected value averaged over the 4x4 strata of the pixel.
-            let mut sum = 0.0;
-            let mut all_hit = true;
-            for sy in 0..4 {
-                for sx in 0..4 {
-                    let d = frame.ray_dir(
-                        x as f32 + (sx as f32 + 0.5) / 4.0,
-                        y as f32 + (sy as f32 + 0.5) / 4.0,
-                        w,
-                        h,
-                    );
-                    if d.y >= -1e-3 {
-                        all_hit = false;
-                        continue;
+    for integrator in [Integrator::Whitted, Integrator::Path] {
+        let report = with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            gpu.render(
+                &gs,
+                &RenderOptions {
+                    width: w,
+                    height: h,
+                    spp,
+                    seed: 3,
+                    integrator,
+                    ..Default::default()
+                },
+                &mut |_, _| {},
+            )
+            .unwrap()
+        });
+        // Whitted's BRDF at roughness 1: Lambert kd = 0.96 albedo plus a constant
+        // Blinn-Phong lobe (exponent 0) of F0 = 0.04: f = (0.96 albedo + 0.04) / pi.
+        // The path tracer's BSDF for a Lambert material (specular 0): albedo / pi.
+        let f = match integrator {
+            Integrator::Whitted => (0.96 * albedo + 0.04) / std::f32::consts::PI,
+            Integrator::Path => albedo / std::f32::consts::PI,
+        };
+        let frame = camera.frame(1.0);
+        let mut max_rel = 0.0f32;
+        let mut checked = 0;
+        for y in 0..h {
+            for x in 0..w {
+                // Expected value averaged over the 4x4 strata of the pixel.
+                let mut sum = 0.0;
+                let mut all_hit = true;
+                for sy in 0..4 {
+                    for sx in 0..4 {
+                        let d = frame.ray_dir(
+                            x as f32 + (sx as f32 + 0.5) / 4.0,
+                            y as f32 + (sy as f32 + 0.5) / 4.0,
+                            w,
+                            h,
+                        );
+                        if d.y >= -1e-3 {
+                            all_hit = false;
+                            continue;
+                        }
+                        let p = frame.eye + d * (-frame.eye.y / d.y);
+                        let to_l = light_pos - p;
+                        let cos = to_l.normalize().y;
+                        sum += f * intensity * cos / to_l.length_squared();
                     }
-                    let p = frame.eye + d * (-frame.eye.y / d.y);
-                    let to_l = light_pos - p;
-                    let cos = to_l.normalize().y;
-                    sum += f * intensity * cos / to_l.length_squared();
                 }
+                if !all_hit {
+                    continue;
+                }
+                let expected = sum / 16.0;
+                let got = report.film.radiance(x, y);
+                let rel = ((got.x - expected) / expected).abs();
+                max_rel = max_rel.max(rel);
+                assert!(
+                    (got.x - got.y).abs() < 1e-6 && (got.y - got.z).abs() < 1e-6,
+                    "grey in, grey out"
+                );
+                checked += 1;
             }
-            if !all_hit {
-                continue;
-            }
-            let expected = sum / 16.0;
-            let got = report.film.radiance(x, y);
-            let rel = ((got.x - expected) / expected).abs();
-            max_rel = max_rel.max(rel);
-            assert!(
-                (got.x - got.y).abs() < 1e-6 && (got.y - got.z).abs() < 1e-6,
-                "grey in, grey out"
-            );
-            checked += 1;
         }
+        assert!(checked > 500, "only {checked} pixels see the plane");
+        assert!(
+            max_rel < 0.02,
+            "{}: max relative error {max_rel}",
+            integrator.name()
+        );
     }
-    assert!(checked > 500, "only {checked} pixels see the plane");
-    assert!(max_rel < 0.02, "max relative error {max_rel}");
 }
 
 fn small_opts(arch: Arch) -> RenderOptions {
@@ -289,34 +300,40 @@ fn assert_same_image(
 
 #[test]
 fn architectures_make_the_same_image_on_every_builtin_scene() {
-    for name in builtin::NAMES {
-        let scene = builtin::by_name(name).unwrap();
-        let mut opts = small_opts(Arch::Megakernel);
-        if *name == "heavy" {
-            opts.width = 24;
-            opts.height = 24;
-        }
-        let (a, b) = with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
-            let a = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
-            let b = gpu
-                .render(
-                    &gs,
-                    &RenderOptions {
-                        arch: Arch::Wavefront,
-                        ..opts.clone()
-                    },
-                    &mut |_, _| {},
-                )
-                .unwrap();
-            (a, b)
-        });
-        assert_same_image(&a, &b, name);
-        if *name == "spheres" || *name == "materials" {
-            assert!(
-                a.reflect_rays > 0 && a.refract_rays > 0,
-                "{name} has mirrors and glass"
-            );
+    for integrator in [Integrator::Whitted, Integrator::Path] {
+        for name in builtin::NAMES {
+            let scene = builtin::by_name(name).unwrap();
+            let mut opts = RenderOptions {
+                integrator,
+                ..small_opts(Arch::Megakernel)
+            };
+            if *name == "heavy" {
+                opts.width = 24;
+                opts.height = 24;
+            }
+            let (a, b) = with_gpu(|gpu| {
+                let gs = gpu.upload(&scene).unwrap();
+                let a = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+                let b = gpu
+                    .render(
+                        &gs,
+                        &RenderOptions {
+                            arch: Arch::Wavefront,
+                            ..opts.clone()
+                        },
+                        &mut |_, _| {},
+                    )
+                    .unwrap();
+                (a, b)
+            });
+            let what = format!("{name} ({})", integrator.name());
+            assert_same_image(&a, &b, &what);
+            if *name == "spheres" || *name == "materials" {
+                assert!(
+                    a.reflect_rays > 0 && a.refract_rays > 0,
+                    "{what} has mirrors and glass"
+                );
+            }
         }
     }
 }

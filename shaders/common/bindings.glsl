@@ -38,6 +38,14 @@ layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 poly
 // trace_rays.comp only: the geometric normal at each hit, facing the ray.
 layout(set = 0, binding = 25, std430) buffer HitNormalBuf { vec4 hit_normals[]; };
 
+// bsdf_probe.comp only: BSDF queries and their answers.
+layout(set = 0, binding = 26, std430) buffer BsdfProbeBuf { GpuBsdfProbe bsdf_probe[]; };
+// Per batch pixel, summed over samples: first-hit albedo (rgb) and distance
+// (w), then its shading normal (xyz).
+layout(set = 0, binding = 27, std430) buffer AovBuf { vec4 aov[]; };
+// The GGX albedo table of the renderer (principled.glsl: ggx_e, ggx_e_avg).
+layout(set = 0, binding = 28, std430) buffer GgxAlbedoBuf { float ggx_albedo[]; };
+
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
 // Specialization constants (src/render/mod.rs: SceneFeatures): a pipeline for a
@@ -45,5 +53,7 @@ layout(push_constant) uniform PushBlock { GpuPush pc; };
 // and sphere scenes do not pay its register pressure in the traversal loop.
 layout(constant_id = 0) const bool SCENE_HAS_SHAPES = true;
 layout(constant_id = 1) const bool SCENE_HAS_PLANES = true;
+// The integrator (--integrator): false Whitted, true path tracing.
+layout(constant_id = 2) const bool INTEGRATOR_PATH = false;
 
 #endif

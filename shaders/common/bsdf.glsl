@@ -1,6 +1,7 @@
-// Surface scattering for the ray caster: Lambert diffuse plus an energy-
-// normalised Blinn-Phong highlight, parameterised by the glTF material model
-// (base colour, metallic, roughness). The path tracer replaces the lobe with GGX.
+// Surface scattering for the Whitted ray tracer: Lambert diffuse plus an
+// energy-normalised Blinn-Phong highlight, parameterised by the glTF material
+// model (base colour, metallic, roughness); Fresnel terms and refraction
+// shared with the path tracer's BSDF (principled.glsl); procedural patterns.
 #ifndef VKWAVE_BSDF_GLSL
 #define VKWAVE_BSDF_GLSL
 #include "types.glsl"
@@ -14,8 +15,9 @@ float blinn_phong_exponent(float roughness) {
     return clamp(2.0 / (a * a) - 2.0, 0.0, 1.0e4);
 }
 
-// f(wo, wi) for unit vectors on the side of n. Cosine not included.
-vec3 bsdf_eval(GpuMaterial m, vec3 n, vec3 wo, vec3 wi) {
+// The Whitted tracer's BRDF f(wo, wi) for unit vectors on the side of n.
+// Cosine not included. (The path tracer uses principled.glsl instead.)
+vec3 phong_eval(GpuMaterial m, vec3 n, vec3 wo, vec3 wi) {
     float metallic = clamp(m.params.x, 0.0, 1.0);
     vec3 base = m.base_color.rgb;
     vec3 ks = mix(vec3(0.04), base, metallic);

@@ -1,6 +1,7 @@
-// The Whitted integrator, shared by both architectures: camera rays, and the
-// shading of one ray of the ray tree. Entry files supply three hooks, which is
-// the only place their control flow differs:
+// The integrators, shared by both architectures: camera rays, and the shading
+// of one ray of the ray tree, by the classic Whitted tracer or by the path
+// tracer (specialization constant INTEGRATOR_PATH). Entry files supply three
+// hooks, which is the only place their control flow differs:
 //   on_radiance      adds to a pixel (megakernel: a local sum; wavefront: an atomic add)
 //   on_shadow_ray    an occlusion test (megakernel: traced now; wavefront: shadow queue)
 //   on_secondary_ray a reflected or refracted ray (megakernel: its stack; wavefront: queues)
@@ -8,6 +9,8 @@
 #define VKWAVE_INTEGRATOR_GLSL
 #include "camera.glsl"
 #include "lights.glsl"
+#include "principled.glsl"
+#include "env.glsl"
 
 void on_radiance(uint pixel, vec3 value);
 void on_secondary_ray(RayWorkItem item, uint kind);
@@ -37,26 +40,29 @@ RayWorkItem camera_ray(uint batch_pixel) {
     thin_lens(r.origin, r.dir, rng);
     r.id = 1u;
     r.throughput = vec3(1.0);
-    r.pad0 = 0u;
+    r.pdf = 0.0;
     return r;
 }
 
-void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 throughput, uint kind) {
-    if (max(throughput.r, max(throughput.g, throughput.b)) <= 0.0) return;
+// Queues the child of `parent` in direction dir, its throughput scaled by
+// `weight`; pdf is the density dir was sampled with (0: delta or Whitted).
+void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 weight, uint kind, float pdf) {
+    if (max(weight.r, max(weight.g, weight.b)) <= 0.0) return;
     RayWorkItem c;
     c.origin = origin;
     c.pixel = parent.pixel;
     c.dir = dir;
     c.id = parent.id * 2u + (kind == RAY_REFRACT ? 1u : 0u);
-    c.throughput = parent.throughput * throughput;
-    c.pad0 = 0u;
+    c.throughput = parent.throughput * weight;
+    c.pdf = pdf;
     on_secondary_ray(c, kind);
 }
 
-// Shades ray r with its closest hit h: background on a miss; otherwise the
-// emission, direct light through shadow rays for the opaque part, and the
-// mirror / dielectric children while the tree is shallower than max_depth.
-void shade(RayWorkItem r, Hit h, uint max_depth) {
+// Whitted: shades ray r with its closest hit h: background on a miss;
+// otherwise the emission, direct light through shadow rays for the opaque
+// part, and the mirror / dielectric children while the tree is shallower than
+// max_depth.
+void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     if (h.prim == NO_HIT) {
         on_radiance(r.pixel, r.throughput * frame.background.rgb);
         return;
@@ -78,21 +84,150 @@ void shade(RayWorkItem r, Hit h, uint max_depth) {
         float eta = s.front ? ior : 1.0 / ior;
         float f = fresnel_dielectric(cos_i, eta);
         if (children) {
-            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), vec3(transmission * f), RAY_REFLECT);
+            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), vec3(transmission * f), RAY_REFLECT, 0.0);
             if (f < 1.0) {
                 vec3 tint = m.base_color.rgb;
                 spawn(r, offset_ray(s.p, -s.ng), refract_dir(r.dir, s.ns, eta),
-                      tint * (transmission * (1.0 - f)), RAY_REFRACT);
+                      tint * (transmission * (1.0 - f)), RAY_REFRACT, 0.0);
             }
         }
         if (transmission >= 1.0) return;
     } else if (is_mirror(m)) {
         if (children) {
-            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT);
+            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT, 0.0);
         }
         return;
     }
     direct_light(s, m, wo, r.throughput * (1.0 - transmission), r.pixel, rng);
+}
+
+// ---- Path tracing ----------------------------------------------------------
+// Unidirectional, with next-event estimation to every light (punctual lights,
+// emissive triangles and spheres, the environment) combined with BSDF
+// sampling by multiple importance sampling (power heuristic), and Russian
+// roulette from depth RR_DEPTH. A path ray whose continuation would pass
+// max_depth is not traced, so next-event estimation at that vertex takes the
+// full weight (no BSDF strategy exists there to share it with).
+#define RR_DEPTH 3u
+
+float power_heuristic(float a, float b) {
+    float a2 = a * a;
+    float b2 = b * b;
+    return a2 + b2 > 0.0 ? a2 / (a2 + b2) : 0.0;
+}
+
+// The density with which next-event estimation samples the point where a ray
+// from the previous vertex hit emissive primitive `prim` (solid angle, at
+// distance t, cosine cos_l at the emitter): the same power-times-area pick as
+// src/render/scene_upload.rs: emitters. 0 for primitives that are not emitters.
+float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l) {
+    uint kind = prim >> PRIM_KIND_SHIFT;
+    if ((kind != PRIM_TRIANGLE && kind != PRIM_SPHERE) || frame.lens.z <= 0.0) return 0.0;
+    float sides = m.flags.x != 0u ? 2.0 : 1.0;
+    float pick_per_area = luminance(m.emission.rgb) * sides / frame.lens.z;
+    return pick_per_area * t * t / max(cos_l, 1e-30);
+}
+
+// One next-event estimate from a path vertex: f cos L / pdf, MIS-weighted,
+// queued as a shadow ray. wi_world must leave on the side (geometric and
+// shading) its local z says.
+void nee_shadow(Surface s, Principled p, Frame fr, vec3 wo, vec3 wi_world, vec3 li, float pdf_light,
+                bool use_mis, vec3 throughput, vec3 target, bool to_point, float tmax, uint pixel) {
+    vec3 wi = to_local(fr, wi_world);
+    bool below = dot(wi_world, s.ng) < 0.0;
+    if ((wi.z < 0.0) != below) return;
+    float pdf_bsdf;
+    vec3 f = principled_eval(p, wo, wi, pdf_bsdf);
+    if (max3(f) <= 0.0) return;
+    float w = use_mis ? power_heuristic(pdf_light, pdf_bsdf) : 1.0;
+    vec3 c = throughput * f * li * (abs(wi.z) * w / (pdf_light > 0.0 ? pdf_light : 1.0));
+    vec3 o = offset_ray(s.p, below ? -s.ng : s.ng);
+    if (to_point) emit_shadow_ray(o, target - o, 1.0 - 1e-4, c, pixel);
+    else emit_shadow_ray(o, wi_world, tmax, c, pixel);
+}
+
+void shade_path(RayWorkItem r, Hit h, uint max_depth) {
+    bool last = ray_depth(r.id) + 1u >= max_depth;
+    if (h.prim == NO_HIT) {
+        vec3 le = env_radiance(r.dir);
+        if (max3(le) > 0.0) {
+            float w = r.pdf > 0.0 ? power_heuristic(r.pdf, env_pdf(r.dir)) : 1.0;
+            on_radiance(r.pixel, r.throughput * le * w);
+        }
+        return;
+    }
+    Surface s = surface_at(h, r.origin, r.dir);
+    GpuMaterial m0 = materials[s.material];
+    GpuMaterial m = material_at(m0, s.p);
+    // A ray that leaves a solid dielectric through its back face travelled
+    // h.t inside it: Beer-Lambert absorption.
+    if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
+        r.throughput *= exp(-m.volume.rgb * h.t);
+    }
+    vec3 le = emitted(m, s.front);
+    if (max3(le) > 0.0) {
+        float w = 1.0;
+        if (r.pdf > 0.0) {
+            float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
+            if (pl > 0.0) w = power_heuristic(r.pdf, pl);
+        }
+        on_radiance(r.pixel, r.throughput * le * w);
+    }
+    uint x = r.pixel % frame.film.x;
+    uint y = r.pixel / frame.film.x + pc.first_row;
+    uint rng = ray_rng(y * frame.film.x + x, r.id);
+    Principled p = principled_from(m, s.front);
+    Frame fr = frame_from(s.ns);
+    vec3 wo = to_local(fr, -r.dir);
+    bool mis = !last;
+
+    // Next-event estimation.
+    for (uint i = 0u; i < frame.counts.x; ++i) {
+        vec3 wi, li;
+        float tmax;
+        if (punctual_light(i, s.p, wi, tmax, li)) {
+            nee_shadow(s, p, fr, wo, wi, li, 0.0, false, r.throughput, vec3(0.0), false, tmax, r.pixel);
+        }
+    }
+    if (frame.counts.y > 0u) {
+        vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+        vec3 wi, lev, target;
+        float pdf_l;
+        if (sample_emitter(s.p, u, wi, lev, pdf_l, target)) {
+            nee_shadow(s, p, fr, wo, wi, lev, pdf_l, mis, r.throughput, target, true, 0.0, r.pixel);
+        }
+    }
+    if (env_active()) {
+        vec2 u = vec2(rng_next(rng), rng_next(rng));
+        vec3 wi;
+        float pdf_l;
+        vec3 lenv = env_sample(u, wi, pdf_l);
+        if (pdf_l > 0.0 && max3(lenv) > 0.0) {
+            nee_shadow(s, p, fr, wo, wi, lenv, pdf_l, mis, r.throughput, vec3(0.0), false, 1e30, r.pixel);
+        }
+    }
+    if (last) return;
+
+    // Continuation by BSDF sampling.
+    BsdfSample bs;
+    vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+    if (!principled_sample(p, wo, u, bs)) return;
+    vec3 wi = to_world(fr, bs.wi);
+    bool below = dot(wi, s.ng) < 0.0;
+    if (below != bs.transmit) return;
+    vec3 weight = bs.weight;
+    if (ray_depth(r.id) + 1u >= RR_DEPTH) {
+        float survive = min(max3(r.throughput * weight), 1.0);
+        if (rng_next(rng) >= survive) return;
+        weight /= survive;
+    }
+    spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
+          bs.transmit ? RAY_REFRACT : RAY_REFLECT, bs.pdf);
+}
+
+void shade(RayWorkItem r, Hit h, uint max_depth) {
+    if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
+    else shade_whitted(r, h, max_depth);
 }
 
 #endif

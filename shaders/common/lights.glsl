@@ -33,85 +33,103 @@ uint pick_emitter(float u, uint count) {
 // megakernel traces it at once, the wavefront appends it to the shadow queue).
 void on_shadow_ray(ShadowRayWorkItem item);
 
-// Direct light reflected towards wo at s, weighted by `weight`: one shadow ray
-// per punctual light, plus one power-sampled point on the emissive triangles.
-// Each becomes a ShadowRayWorkItem carrying what it adds when unoccluded.
+void emit_shadow_ray(vec3 origin, vec3 dir, float tmax, vec3 contribution, uint pixel) {
+    ShadowRayWorkItem item;
+    item.origin = origin;
+    item.pixel = pixel;
+    item.dir = dir;
+    item.tmax = tmax;
+    item.contribution = contribution;
+    item.pad0 = 0u;
+    on_shadow_ray(item);
+}
+
+// Punctual light i seen from p: unit direction wi towards it, the shadow
+// ray's tmax, and the radiance-like term li (intensity / distance^2 with the
+// range window and spot cone, or a directional light's irradiance). False
+// when it adds nothing.
+bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
+    GpuLight l = lights[i];
+    li = l.intensity.rgb;
+    if (l.kind.x == LIGHT_DIRECTIONAL) {
+        wi = -l.direction.xyz;
+        tmax = 1e30;
+    } else {
+        vec3 to_light = l.position.xyz - p;
+        float dist2 = dot(to_light, to_light);
+        float dist = sqrt(dist2);
+        wi = to_light / dist;
+        tmax = dist;
+        li *= range_window(dist, l.position.w) / dist2;
+        if (l.kind.x == LIGHT_SPOT) {
+            float cd = dot(-wi, l.direction.xyz);
+            li *= smoothstep(l.direction.w, l.intensity.w, cd);
+        }
+    }
+    return max(li.r, max(li.g, li.b)) > 0.0;
+}
+
+// A point on the emissive triangles and spheres, picked by power (u.x) and
+// uniformly by area (u.yz), seen from p: direction wi, the emitted radiance le
+// towards p, the solid-angle density, and `target`, the point just off the
+// emitter that the shadow ray ends at. False when it adds nothing.
+bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_solid, out vec3 target) {
+    GpuEmitter e = emitters[pick_emitter(u.x, frame.counts.y)];
+    vec3 lp, nl;
+    uint light_material;
+    uint eindex = e.prim & PRIM_INDEX_MASK;
+    if ((e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
+        GpuTriangle tri = triangles[eindex];
+        float su = sqrt(u.y);
+        lp = tri.v0 + tri.e1.xyz * (su * (1.0 - u.z)) + tri.e2.xyz * (su * u.z);
+        nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
+        light_material = tri.material;
+    } else {
+        // Uniform point on the sphere's surface (area measure).
+        GpuSphere sp = spheres[eindex];
+        float z = 1.0 - 2.0 * u.y;
+        float rxy = sqrt(max(0.0, 1.0 - z * z));
+        float phi = 2.0 * PI * u.z;
+        nl = vec3(rxy * cos(phi), rxy * sin(phi), z);
+        lp = sp.center + sp.radius * nl;
+        light_material = sp.material;
+    }
+    vec3 to_light = lp - p;
+    float dist2 = dot(to_light, to_light);
+    wi = to_light * inversesqrt(dist2);
+    float cos_l = dot(nl, -wi);
+    le = emitted(materials[light_material], cos_l > 0.0);
+    target = offset_ray(lp, cos_l > 0.0 ? nl : -nl);
+    cos_l = abs(cos_l);
+    pdf_solid = e.pdf / e.area * dist2 / max(cos_l, 1e-30);
+    return cos_l > 1e-7 && max(le.r, max(le.g, le.b)) > 0.0;
+}
+
+// Whitted direct light reflected towards wo at s, weighted by `weight`: one
+// shadow ray per punctual light, plus one power-sampled point on the emissive
+// triangles and spheres, with the Blinn-Phong BRDF.
 void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, inout uint rng) {
     vec3 o = offset_ray(s.p, s.ng);
-    ShadowRayWorkItem item;
-    item.origin = o;
-    item.pixel = pixel;
-    item.pad0 = 0u;
     uint light_count = frame.counts.x;
     for (uint i = 0u; i < light_count; ++i) {
-        GpuLight l = lights[i];
-        vec3 wi;
+        vec3 wi, li;
         float tmax;
-        vec3 li = l.intensity.rgb;
-        if (l.kind.x == LIGHT_DIRECTIONAL) {
-            wi = -l.direction.xyz;
-            tmax = 1e30;
-        } else {
-            vec3 to_light = l.position.xyz - s.p;
-            float dist2 = dot(to_light, to_light);
-            float dist = sqrt(dist2);
-            wi = to_light / dist;
-            tmax = dist;
-            li *= range_window(dist, l.position.w) / dist2;
-            if (l.kind.x == LIGHT_SPOT) {
-                float cd = dot(-wi, l.direction.xyz);
-                li *= smoothstep(l.direction.w, l.intensity.w, cd);
-            }
-        }
+        if (!punctual_light(i, s.p, wi, tmax, li)) continue;
         float cos_s = dot(s.ns, wi);
-        if (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0 || max(li.r, max(li.g, li.b)) <= 0.0) continue;
-        item.dir = wi;
-        item.tmax = tmax;
-        item.contribution = weight * bsdf_eval(m, s.ns, wo, wi) * li * cos_s;
-        on_shadow_ray(item);
+        if (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0) continue;
+        emit_shadow_ray(o, wi, tmax, weight * phong_eval(m, s.ns, wo, wi) * li * cos_s, pixel);
     }
-    uint emitter_count = frame.counts.y;
-    if (emitter_count > 0u) {
-        float u0 = rng_next(rng);
-        float u1 = rng_next(rng);
-        float u2 = rng_next(rng);
-        GpuEmitter e = emitters[pick_emitter(u0, emitter_count)];
-        vec3 lp, nl;
-        uint light_material;
-        uint eindex = e.prim & PRIM_INDEX_MASK;
-        if ((e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
-            GpuTriangle tri = triangles[eindex];
-            float su = sqrt(u1);
-            lp = tri.v0 + tri.e1.xyz * (su * (1.0 - u2)) + tri.e2.xyz * (su * u2);
-            nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
-            light_material = tri.material;
-        } else {
-            // Uniform point on the sphere's surface (area measure).
-            GpuSphere sp = spheres[eindex];
-            float z = 1.0 - 2.0 * u1;
-            float rxy = sqrt(max(0.0, 1.0 - z * z));
-            float phi = 2.0 * PI * u2;
-            nl = vec3(rxy * cos(phi), rxy * sin(phi), z);
-            lp = sp.center + sp.radius * nl;
-            light_material = sp.material;
-        }
-        vec3 to_light = lp - s.p;
-        float dist2 = dot(to_light, to_light);
-        vec3 wi = to_light * inversesqrt(dist2);
-        float cos_l = dot(nl, -wi);
-        GpuMaterial lm = materials[light_material];
-        vec3 le = emitted(lm, cos_l > 0.0);
-        vec3 nl_facing = cos_l > 0.0 ? nl : -nl;
-        cos_l = abs(cos_l);
-        float cos_s = dot(s.ns, wi);
-        if (cos_s > 0.0 && dot(s.ng, wi) > 0.0 && cos_l > 1e-7 && max(le.r, max(le.g, le.b)) > 0.0) {
-            // Shadow ray to just short of the sampled point (parameter 1 - eps of lp - o).
-            vec3 lo = offset_ray(lp, nl_facing);
-            float pdf_solid = e.pdf / e.area * dist2 / cos_l;
-            item.dir = lo - o;
-            item.tmax = 1.0 - 1e-4;
-            item.contribution = weight * bsdf_eval(m, s.ns, wo, wi) * le * cos_s / pdf_solid;
-            on_shadow_ray(item);
+    if (frame.counts.y > 0u) {
+        vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+        vec3 wi, le, target;
+        float pdf_solid;
+        if (sample_emitter(s.p, u, wi, le, pdf_solid, target)) {
+            float cos_s = dot(s.ns, wi);
+            if (cos_s > 0.0 && dot(s.ng, wi) > 0.0) {
+                // Shadow ray to just short of the sampled point (parameter 1 - eps of target - o).
+                emit_shadow_ray(o, target - o, 1.0 - 1e-4,
+                                weight * phong_eval(m, s.ns, wo, wi) * le * cos_s / pdf_solid, pixel);
+            }
         }
     }
 }

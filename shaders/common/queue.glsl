@@ -32,13 +32,13 @@ uint queue_append(uint slot, bool want) {
         RayWorkItem r; \
         r.origin = a.xyz; r.pixel = floatBitsToUint(a.w); \
         r.dir = b.xyz; r.id = floatBitsToUint(b.w); \
-        r.throughput = c.xyz; r.pad0 = 0u; \
+        r.throughput = c.xyz; r.pdf = c.w; \
         return r; \
     } \
     void NAME##_store(uint i, uint cap, RayWorkItem r) { \
         BUF[i] = vec4(r.origin, uintBitsToFloat(r.pixel)); \
         BUF[cap + i] = vec4(r.dir, uintBitsToFloat(r.id)); \
-        BUF[2u * cap + i] = vec4(r.throughput, 0.0); \
+        BUF[2u * cap + i] = vec4(r.throughput, r.pdf); \
     }
 
 DEFINE_RAY_QUEUE_ACCESS(queue_in_a, queue_in_a)

@@ -104,13 +104,18 @@ struct GpuPlane {
     uvec4 info;        // x material
 };
 
-// Rust: GpuMaterial (64 bytes).
+// Rust: GpuMaterial (112 bytes).
 struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
-    vec4 emission;     // linear rgb radiance (factor x strength), w unused
+    vec4 emission;     // linear rgb radiance (factor x strength), w normal map scale
     vec4 params;       // x metallic, y roughness, z ior, w transmission
-    uvec4 flags;       // x double_sided, y procedural (0 none, 1 marble), z octaves
+    uvec4 flags;       // x double_sided, y procedural (0 none, 1 marble), z octaves, w MATERIAL_* bits
+    vec4 specular;     // rgb specular colour, w specular factor (KHR_materials_specular)
+    vec4 volume;       // rgb absorption coefficient inside a solid dielectric, w alpha cutoff (< 0 opaque)
+    uvec4 textures;    // texture views: base colour, metallic-roughness, normal, emissive
 };
+#define MATERIAL_THIN 1u
+#define NO_TEXTURE 0xFFFFFFFFu
 
 // Rust: GpuLight (64 bytes).
 struct GpuLight {
@@ -138,7 +143,7 @@ struct GpuFrame {
     uvec4 film;        // width, height, spp (total), seed
     uvec4 counts;      // lights, emitters, planes, flags
     vec4 background;   // linear rgb radiance of rays that miss
-    vec4 lens;         // x lens radius (0: pinhole), y focus distance
+    vec4 lens;         // x lens radius (0: pinhole), y focus distance, z total emitter power
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.
@@ -156,10 +161,13 @@ struct GpuPush {
 // Rust: RayWorkItem (48 bytes). A ray of the ray tree. `id` is its path in the
 // tree: 1 for the camera ray, 2 id for its reflected child, 2 id + 1 for the
 // refracted one, so depth = findMSB(id) and kind follows from the low bit.
+// `pdf` is the solid-angle density the path tracer sampled `dir` with (for
+// multiple importance sampling where the ray hits a light); 0 for camera
+// rays, delta lobes and the Whitted tracer: their hits count emission fully.
 struct RayWorkItem {
     vec3 origin; uint pixel;      // pixel index within the batch
     vec3 dir; uint id;
-    vec3 throughput; uint pad0;
+    vec3 throughput; float pdf;
 };
 
 // Rust: ShadowRayWorkItem (48 bytes). An occlusion test and what it adds to
@@ -182,6 +190,17 @@ struct GpuHit {
     uint prim;
     float u;
     float v;
+};
+
+// Rust: GpuBsdfProbe (96 bytes). One query of shaders/bsdf_probe.comp (the
+// BSDF tests): inputs, then what the kernel wrote.
+struct GpuBsdfProbe {
+    vec4 wo_u0;          // wo (local, z > 0), random number 0
+    vec4 wi_u1;          // wi to evaluate, random number 1
+    vec4 u2_front;       // x random number 2, y front side (1) or back (0)
+    vec4 f_pdf;          // out: f(wo, wi) of the non-delta lobes, their pdf
+    vec4 sample_wi_pdf;  // out: sampled wi, its pdf (0 delta, -1 no sample)
+    vec4 sample_weight;  // out: f |cos| / pdf, w = 1 when transmitted
 };
 
 #endif

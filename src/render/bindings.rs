@@ -32,9 +32,12 @@ pub enum Binding {
     Planes = 23,
     PolygonVerts = 24,
     HitNormals = 25,
+    BsdfProbe = 26,
+    Aov = 27,
+    GgxAlbedo = 28,
 }
 
-pub const ALL: [Binding; 26] = [
+pub const ALL: [Binding; 29] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::PrimRefs,
@@ -61,6 +64,9 @@ pub const ALL: [Binding; 26] = [
     Binding::Planes,
     Binding::PolygonVerts,
     Binding::HitNormals,
+    Binding::BsdfProbe,
+    Binding::Aov,
+    Binding::GgxAlbedo,
 ];
 
 /// (binding, type) for the descriptor set layout.

@@ -50,10 +50,12 @@ pub enum Kernel {
     TraceAny,
     TraceClosestGeometric,
     MisuseProbe,
+    BsdfProbe,
+    GgxAlbedo,
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 12] = [
+    pub const ALL: [Kernel; 14] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -66,6 +68,8 @@ impl Kernel {
         Kernel::TraceAny,
         Kernel::TraceClosestGeometric,
         Kernel::MisuseProbe,
+        Kernel::BsdfProbe,
+        Kernel::GgxAlbedo,
     ];
 
     /// The pass name: debug label, timestamp scope and error reports.
@@ -83,6 +87,8 @@ impl Kernel {
             Kernel::TraceAny => "trace any",
             Kernel::TraceClosestGeometric => "trace closest (geometric sphere test)",
             Kernel::MisuseProbe => "misuse probe",
+            Kernel::BsdfProbe => "bsdf probe",
+            Kernel::GgxAlbedo => "ggx albedo table",
         }
     }
 
@@ -101,6 +107,8 @@ impl Kernel {
             Kernel::TraceAny => TRACE_ANY,
             Kernel::TraceClosestGeometric => TRACE_CLOSEST_GEOMETRIC,
             Kernel::MisuseProbe => MISUSE_PROBE,
+            Kernel::BsdfProbe => BSDF_PROBE,
+            Kernel::GgxAlbedo => GGX_ALBEDO,
         }
     }
 
@@ -139,27 +147,54 @@ impl Arch {
     }
 }
 
-/// Which optional geometry a scene has: picks the specialization constants
-/// (SCENE_HAS_SHAPES, SCENE_HAS_PLANES) of the pipelines that trace it, so
-/// scenes without analytic shapes or planes run without that code.
+/// Which optional geometry a scene has and which integrator runs: picks the
+/// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
+/// INTEGRATOR_PATH) of the pipelines, so scenes without analytic shapes or
+/// planes run without that code and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SceneFeatures {
     pub shapes: bool,
     pub planes: bool,
+    pub path: bool,
 }
+
+/// Specializations per kernel (one per combination of SceneFeatures).
+const SPECIALIZATIONS: usize = 8;
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
         shapes: true,
         planes: true,
+        path: false,
     };
 
     fn index(self) -> usize {
-        self.shapes as usize | (self.planes as usize) << 1
+        self.shapes as usize | (self.planes as usize) << 1 | (self.path as usize) << 2
     }
 
-    fn constants(self) -> [u32; 2] {
-        [self.shapes as u32, self.planes as u32]
+    fn constants(self) -> [u32; 3] {
+        [self.shapes as u32, self.planes as u32, self.path as u32]
+    }
+}
+
+/// The light transport algorithm (`--integrator`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Classic Whitted ray tracing: direct light with shadow rays, ideal
+    /// mirror reflection and dielectric refraction.
+    Whitted,
+    /// Unidirectional path tracing: next-event estimation with multiple
+    /// importance sampling, GGX materials, Russian roulette.
+    Path,
+}
+
+impl Integrator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Whitted => "whitted",
+            Integrator::Path => "path",
+        }
     }
 }
 
@@ -173,6 +208,9 @@ pub struct RenderOptions {
     pub spp: u32,
     pub seed: u32,
     pub arch: Arch,
+    pub integrator: Integrator,
+    /// Overrides the scene's background radiance (linear rgb).
+    pub background: Option<glam::Vec3>,
     /// Ray tree depth limit, 1..=MAX_DEPTH_LIMIT (1: camera rays only).
     pub max_depth: u32,
     /// Caps the rows per batch (tests use it to force several batches).
@@ -183,6 +221,16 @@ pub struct RenderOptions {
     pub naive_appends: bool,
     /// Wavefront: caps the shadow queue (tests use it to force overflows).
     pub shadow_queue_items: Option<u32>,
+}
+
+impl RenderOptions {
+    /// The pipeline specialization for rendering `scene` with these options.
+    pub fn features(&self, scene: &GpuScene) -> SceneFeatures {
+        SceneFeatures {
+            path: self.integrator == Integrator::Path,
+            ..scene.features()
+        }
+    }
 }
 
 /// Default wavefront memory budget (`--wave-size`, MiB).
@@ -196,6 +244,8 @@ impl Default for RenderOptions {
             spp: 16,
             seed: 0,
             arch: Arch::Megakernel,
+            integrator: Integrator::Whitted,
+            background: None,
             max_depth: DEFAULT_MAX_DEPTH,
             max_batch_rows: None,
             wave_bytes: DEFAULT_WAVE_MIB << 20,
@@ -297,7 +347,12 @@ pub struct Renderer {
     pipelines: Vec<Option<ComputePipeline>>,
     /// Bound to every binding a kernel does not use.
     dummy: Buffer,
+    /// GGX albedo table for the BSDF's multiple scattering (ggx_albedo.comp).
+    ggx_table: Buffer,
 }
+
+/// Nodes per axis of the GGX albedo table (principled.glsl: GGX_TABLE_N).
+pub const GGX_TABLE_N: usize = 32;
 
 /// Per-render buffers common to both architectures.
 struct Common {
@@ -311,20 +366,78 @@ impl Renderer {
         let ctx = CommandContext::new(device)?;
         let layout = DescriptorSetLayout::new(device, &bindings::layout())?;
         let dummy = Buffer::storage(device, "unused binding", 16)?;
-        Ok(Renderer {
+        let ggx_table = Buffer::storage(device, "ggx albedo", 16)?;
+        let mut r = Renderer {
             device: Arc::clone(device),
             ctx,
             layout,
-            pipelines: (0..Kernel::ALL.len() * 4).map(|_| None).collect(),
+            pipelines: (0..Kernel::ALL.len() * SPECIALIZATIONS)
+                .map(|_| None)
+                .collect(),
             dummy,
-        })
+            ggx_table,
+        };
+        r.ggx_table = r.ggx_albedo_table()?;
+        Ok(r)
+    }
+
+    /// The GGX albedo table as the BSDF reads it: E(mu_i, alpha_j) at
+    /// [j * N + i], then E_avg(alpha_j) at [N * N + j].
+    pub fn ggx_albedo(&mut self) -> Result<Vec<f32>> {
+        let n = GGX_TABLE_N;
+        let bytes = self
+            .ctx
+            .download(&self.ggx_table, ((n * n + n) * 4) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Tabulates E(mu, alpha) on the device, then appends E_avg(alpha) =
+    /// 2 * integral of E(mu) mu dmu (trapezoid rule over the mu nodes).
+    fn ggx_albedo_table(&mut self) -> Result<Buffer> {
+        let n = GGX_TABLE_N;
+        self.ensure(Kernel::GgxAlbedo, SceneFeatures::default())?;
+        let table = self.storage("ggx albedo", (n * n * 4) as u64)?;
+        let frame = self.frame_buffer(&GpuFrame::default())?;
+        let mut list: Vec<(u32, &Buffer)> = vec![
+            (Binding::Frame as u32, &frame),
+            (Binding::GgxAlbedo as u32, &table),
+        ];
+        for b in bindings::ALL {
+            if !list.iter().any(|(x, _)| *x == b as u32) {
+                list.push((b as u32, &self.dummy));
+            }
+        }
+        let set = DescriptorSet::new(&self.device, &self.layout, &list)?;
+        let mut rec = self.ctx.record()?;
+        rec.dispatch(
+            Kernel::GgxAlbedo.name(),
+            pipe(&self.pipelines, Kernel::GgxAlbedo, SceneFeatures::default()),
+            &set,
+            &[0u8; std::mem::size_of::<GpuPush>()],
+            [(n * n).div_ceil(64) as u32, 1, 1],
+        );
+        rec.submit_and_wait()?;
+        let bytes = self.ctx.download(&table, (n * n * 4) as u64)?;
+        let mut e: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
+        for j in 0..n {
+            let row = &e[j * n..(j + 1) * n];
+            let h = 1.0 / (n - 1) as f32;
+            let integral: f32 = (0..n - 1)
+                .map(|i| {
+                    let (m0, m1) = (i as f32 * h, (i + 1) as f32 * h);
+                    0.5 * h * (row[i] * m0 + row[i + 1] * m1)
+                })
+                .sum();
+            e.push((2.0 * integral).min(1.0));
+        }
+        self.ctx.upload("ggx albedo", bytemuck::cast_slice(&e))
     }
 
     /// Creates the kernel's pipeline for scenes with `features` if this
     /// renderer has not yet (lavapipe compiles it through LLVM here, so only
     /// once per process).
     pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
-        let i = kernel.index() * 4 + features.index();
+        let i = kernel.index() * SPECIALIZATIONS + features.index();
         if self.pipelines[i].is_none() {
             let p = ComputePipeline::new(
                 &self.device,
@@ -349,7 +462,7 @@ impl Renderer {
     pub fn pipeline_times(&self) -> Vec<(&'static str, Duration)> {
         Kernel::ALL
             .iter()
-            .zip(self.pipelines.chunks(4))
+            .zip(self.pipelines.chunks(SPECIALIZATIONS))
             .filter_map(|(k, ps)| {
                 let t: Duration = ps.iter().flatten().map(|p| p.create_time).sum();
                 (t > Duration::ZERO).then_some((k.name(), t))
@@ -387,6 +500,7 @@ impl Renderer {
         for (b, buf) in extra {
             list.push((*b as u32, buf));
         }
+        list.push((Binding::GgxAlbedo as u32, &self.ggx_table));
         for b in bindings::ALL {
             if !list.iter().any(|(x, _)| *x == b as u32) {
                 list.push((b as u32, &self.dummy));
@@ -421,7 +535,10 @@ impl Renderer {
     }
 
     fn common(&self, scene: &GpuScene, opts: &RenderOptions, rows: u32) -> Result<Common> {
-        let frame = scene.frame(opts.width, opts.height, opts.spp, opts.seed);
+        let mut frame = scene.frame(opts.width, opts.height, opts.spp, opts.seed);
+        if let Some(bg) = opts.background {
+            frame.background = [bg.x, bg.y, bg.z, 0.0];
+        }
         Ok(Common {
             frame: self.frame_buffer(&frame)?,
             accum: self.storage("accum", rows as u64 * opts.width as u64 * 16)?,
@@ -451,7 +568,7 @@ impl Renderer {
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RenderReport> {
         let start = Instant::now();
-        let features = scene.features();
+        let features = opts.features(scene);
         self.ensure(Kernel::Megakernel, features)?;
         let (w, h) = (opts.width, opts.height);
         let info = &self.device.info;
@@ -644,6 +761,58 @@ impl Renderer {
         Ok(out)
     }
 
+    /// Runs the path tracer's BSDF for material `material` of `scene` on
+    /// `queries` (shaders/bsdf_probe.comp) and returns them with the answers
+    /// filled in. For the BSDF tests.
+    pub fn probe_bsdf(
+        &mut self,
+        scene: &GpuScene,
+        material: u32,
+        queries: &[GpuBsdfProbe],
+    ) -> Result<Vec<GpuBsdfProbe>> {
+        if queries.is_empty() {
+            return Ok(Vec::new());
+        }
+        let features = scene.features();
+        self.ensure(Kernel::BsdfProbe, features)?;
+        let frame_buf = self.frame_buffer(&scene.frame(1, 1, 1, 0))?;
+        let stats = self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?;
+        let per_batch = (self.device.info.max_buffer_bytes()
+            / std::mem::size_of::<GpuBsdfProbe>() as u64)
+            .min(self.device.info.max_compute_work_group_count[0] as u64 * 64)
+            as usize;
+        let mut out = Vec::with_capacity(queries.len());
+        for chunk in queries.chunks(per_batch.max(1)) {
+            let bytes = std::mem::size_of_val(chunk) as u64;
+            let io = self.ctx.upload("bsdf probe", bytemuck::cast_slice(chunk))?;
+            let set = self.descriptor_set(
+                scene,
+                &[
+                    (Binding::Frame, &frame_buf),
+                    (Binding::Stats, &stats),
+                    (Binding::BsdfProbe, &io),
+                ],
+            )?;
+            let push = GpuPush {
+                sample_index: material,
+                count: chunk.len() as u32,
+                ..Default::default()
+            };
+            let mut rec = self.ctx.record()?;
+            rec.dispatch(
+                Kernel::BsdfProbe.name(),
+                pipe(&self.pipelines, Kernel::BsdfProbe, features),
+                &set,
+                bytemuck::bytes_of(&push),
+                [(chunk.len() as u32).div_ceil(64), 1, 1],
+            );
+            rec.submit_and_wait()?;
+            let back = self.ctx.download(&io, bytes)?;
+            out.extend_from_slice(bytemuck::cast_slice::<u8, GpuBsdfProbe>(&back));
+        }
+        Ok(out)
+    }
+
     /// For the validation test only: clears a buffer with a transfer write and
     /// then dispatches a kernel that reads it with no barrier between, a
     /// read-after-write hazard that synchronization validation must report.
@@ -664,9 +833,7 @@ impl Renderer {
         // Deliberately no barrier here.
         rec.dispatch(
             "misuse probe",
-            self.pipelines[Kernel::MisuseProbe.index()]
-                .as_ref()
-                .unwrap(),
+            pipe(&self.pipelines, Kernel::MisuseProbe, SceneFeatures::ALL),
             &set,
             &[0u8; 32],
             [1, 1, 1],
@@ -702,7 +869,7 @@ fn pipe(
     kernel: Kernel,
     features: SceneFeatures,
 ) -> &ComputePipeline {
-    pipelines[kernel.index() * 4 + features.index()]
+    pipelines[kernel.index() * SPECIALIZATIONS + features.index()]
         .as_ref()
         .expect("pipeline created by ensure()")
 }

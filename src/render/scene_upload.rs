@@ -19,6 +19,8 @@ pub struct GpuScene {
     pub sphere_count: usize,
     pub light_count: u32,
     pub emitter_count: u32,
+    /// Sum of the emitters' luminance x area x sides.
+    pub emitter_power: f32,
     /// Bytes uploaded for this scene.
     pub bytes: u64,
     pub upload_time: Duration,
@@ -43,8 +45,9 @@ fn luminance(c: Vec3) -> f32 {
 }
 
 /// Emissive triangles and spheres, picked with probability proportional to
-/// their power.
-pub fn emitters(scene: &Scene) -> Vec<GpuEmitter> {
+/// their power, and the total power (luminance x area x sides) the GPU needs
+/// to find a hit emitter's pick probability (integrator.glsl: emitter_hit_pdf).
+pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
     let emitter = |prim: u32, material: u32, area: f32| {
         let m = &scene.materials[material as usize];
         let sides = if m.double_sided { 2.0 } else { 1.0 };
@@ -76,7 +79,7 @@ pub fn emitters(scene: &Scene) -> Vec<GpuEmitter> {
     if let Some(last) = list.last_mut() {
         last.cdf = 1.0;
     }
-    list
+    (list, total)
 }
 
 pub fn gpu_lights(scene: &Scene) -> Vec<GpuLight> {
@@ -109,14 +112,31 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
     scene
         .materials
         .iter()
-        .map(|m| GpuMaterial {
-            base_color: m.base_color.to_array(),
-            emission: m.emission.extend(0.0).to_array(),
-            params: [m.metallic, m.roughness, m.ior, m.transmission],
-            flags: match m.procedural {
-                Procedural::None => [m.double_sided as u32, 0, 0, 0],
-                Procedural::Marble { octaves } => [m.double_sided as u32, 1, octaves.min(64), 0],
-            },
+        .map(|m| {
+            // Beer-Lambert: exp(-sigma d) = colour after the attenuation distance.
+            let sigma = if m.attenuation_distance.is_finite() {
+                -m.attenuation_color.max(Vec3::splat(1e-6)).map(f32::ln) / m.attenuation_distance
+            } else {
+                Vec3::ZERO
+            };
+            let (pattern, octaves) = match m.procedural {
+                Procedural::None => (0, 0),
+                Procedural::Marble { octaves } => (1, octaves.min(64)),
+            };
+            GpuMaterial {
+                base_color: m.base_color.to_array(),
+                emission: m.emission.extend(1.0).to_array(),
+                params: [m.metallic, m.roughness, m.ior, m.transmission],
+                flags: [
+                    m.double_sided as u32,
+                    pattern,
+                    octaves,
+                    if m.thin { MATERIAL_THIN } else { 0 },
+                ],
+                specular: m.specular_color.extend(m.specular).to_array(),
+                volume: sigma.extend(m.alpha_cutoff.unwrap_or(-1.0)).to_array(),
+                textures: [NO_TEXTURE; 4],
+            }
         })
         .collect()
 }
@@ -156,7 +176,7 @@ impl GpuScene {
         let geometry = GpuGeometry::build(scene);
         let materials = gpu_materials(scene);
         let lights = gpu_lights(scene);
-        let emitters = emitters(scene);
+        let (emitters, emitter_power) = emitters(scene);
         let bytes = geometry.bytes()
             + std::mem::size_of_val(&materials[..]) as u64
             + std::mem::size_of_val(&lights[..]) as u64
@@ -177,6 +197,7 @@ impl GpuScene {
             sphere_count: scene.spheres.len(),
             light_count: lights.len() as u32,
             emitter_count: emitters.len() as u32,
+            emitter_power,
             bytes,
             nodes: up(ctx, "bvh nodes", bytemuck::cast_slice(&geometry.nodes))?,
             prim_refs: up(ctx, "prim refs", bytemuck::cast_slice(&geometry.prim_refs))?,
@@ -227,6 +248,7 @@ impl GpuScene {
         super::SceneFeatures {
             shapes: self.shape_count > 0,
             planes: self.plane_count > 0,
+            path: false,
         }
     }
 
@@ -243,7 +265,12 @@ impl GpuScene {
             film: [width, height, spp, seed],
             counts: [self.light_count, self.emitter_count, self.plane_count, 0],
             background: v4(self.background, 0.0),
-            lens: [self.lens.radius, self.lens.focus_distance, 0.0, 0.0],
+            lens: [
+                self.lens.radius,
+                self.lens.focus_distance,
+                self.emitter_power,
+                0.0,
+            ],
         }
     }
 }

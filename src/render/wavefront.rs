@@ -146,11 +146,14 @@ pub(super) fn render(
         Kernel::WfShadow,
         Kernel::WfAccumulate,
     ] {
-        r.ensure(k, scene.features())?;
+        r.ensure(k, opts.features(scene))?;
     }
-    let features = scene.features();
+    let features = opts.features(scene);
     let (w, h) = (opts.width, opts.height);
-    let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32;
+    // The path tracer also samples the environment when it is not black.
+    let env_nee = opts.integrator == super::Integrator::Path
+        && opts.background.unwrap_or(scene.background).max_element() > 0.0;
+    let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32 + env_nee as u32;
     let mut plan = plan(
         &r.device.info,
         w,

@@ -68,16 +68,19 @@ pub fn push_quad(out: &mut Vec<Triangle>, q: [Vec3; 4], material: u32, towards: 
 }
 
 /// The Cornell box from the original measurements (Cornell University Program
-/// of Computer Graphics), millimetres scaled by 0.01. Camera at (278, 273, -800)
+/// of Computer Graphics), millimetres scaled by 0.01; Lambertian surfaces. Camera at (278, 273, -800)
 /// looking down +z; x = 0 (green) is on the right of the image.
 pub fn cornell() -> Scene {
     let s = 0.01;
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * s;
     let materials = vec![
-        Material::diffuse("white", Vec3::new(0.725, 0.71, 0.68)),
-        Material::diffuse("red", Vec3::new(0.63, 0.065, 0.05)),
-        Material::diffuse("green", Vec3::new(0.14, 0.45, 0.091)),
-        Material::emissive("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0)),
+        Material::lambert("white", Vec3::new(0.725, 0.71, 0.68)),
+        Material::lambert("red", Vec3::new(0.63, 0.065, 0.05)),
+        Material::lambert("green", Vec3::new(0.14, 0.45, 0.091)),
+        Material {
+            specular: 0.0,
+            ..Material::emissive("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0))
+        },
     ];
     let (white, red, green, light) = (0, 1, 2, 3);
     let inside = v(278.0, 274.0, 280.0);

@@ -90,6 +90,26 @@ fn convert_material(m: &gltf::Material<'_>) -> Material {
             .transmission()
             .map(|t| t.transmission_factor())
             .unwrap_or(0.0),
+        specular: m.specular().map(|s| s.specular_factor()).unwrap_or(1.0),
+        specular_color: m
+            .specular()
+            .map(|s| Vec3::from(s.specular_color_factor()))
+            .unwrap_or(Vec3::ONE),
+        // Transmission without KHR_materials_volume (or with thickness 0) is a
+        // thin-walled surface; with a volume it is a solid that refracts.
+        thin: m.volume().is_none_or(|v| v.thickness_factor() <= 0.0),
+        attenuation_color: m
+            .volume()
+            .map(|v| Vec3::from(v.attenuation_color()))
+            .unwrap_or(Vec3::ONE),
+        attenuation_distance: m
+            .volume()
+            .map(|v| v.attenuation_distance())
+            .unwrap_or(f32::INFINITY),
+        alpha_cutoff: match m.alpha_mode() {
+            gltf::material::AlphaMode::Mask => Some(m.alpha_cutoff().unwrap_or(0.5)),
+            _ => None,
+        },
         double_sided: m.double_sided(),
         procedural: Default::default(),
     }

@@ -24,6 +24,20 @@ pub struct Material {
     pub roughness: f32,
     pub ior: f32,
     pub transmission: f32,
+    /// KHR_materials_specular: strength of the dielectric specular layer
+    /// (0 makes a pure Lambert surface) and its colour (linear rgb).
+    pub specular: f32,
+    pub specular_color: Vec3,
+    /// A transmissive surface without volume (glTF: transmission without
+    /// KHR_materials_volume): light passes through without bending. Solid
+    /// dielectrics (thin = false) refract in and out.
+    pub thin: bool,
+    /// KHR_materials_volume: Beer-Lambert absorption inside a solid
+    /// dielectric, the colour white light has after `attenuation_distance`.
+    pub attenuation_color: Vec3,
+    pub attenuation_distance: f32,
+    /// glTF alphaMode MASK: surfaces where alpha < cutoff are cut out.
+    pub alpha_cutoff: Option<f32>,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
@@ -49,8 +63,23 @@ impl Material {
             roughness: 1.0,
             ior: 1.5,
             transmission: 0.0,
+            specular: 1.0,
+            specular_color: Vec3::ONE,
+            thin: false,
+            attenuation_color: Vec3::ONE,
+            attenuation_distance: f32::INFINITY,
+            alpha_cutoff: None,
             double_sided: true,
             procedural: Procedural::None,
+        }
+    }
+
+    /// A pure Lambertian reflector: no specular layer (glTF
+    /// KHR_materials_specular with specularFactor 0).
+    pub fn lambert(name: &str, rgb: Vec3) -> Material {
+        Material {
+            specular: 0.0,
+            ..Material::diffuse(name, rgb)
         }
     }
 

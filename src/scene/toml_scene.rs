@@ -54,6 +54,16 @@ struct MaterialDef {
     emission_strength: Option<f32>,
     transmission: Option<f32>,
     ior: Option<f32>,
+    /// Strength of the dielectric specular layer (0: pure Lambert).
+    specular: Option<f32>,
+    /// A transmissive sheet without volume (no bending), not a solid.
+    thin: Option<bool>,
+    /// Beer-Lambert absorption inside a solid dielectric: the colour white
+    /// light has after `attenuation_distance` scene units.
+    attenuation_color: Option<[f32; 3]>,
+    attenuation_distance: Option<f32>,
+    /// Cut-out: surfaces with alpha below this are not there.
+    alpha_cutoff: Option<f32>,
     double_sided: Option<bool>,
     /// Procedural marble with this many noise octaves.
     marble_octaves: Option<u32>,
@@ -382,6 +392,34 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
             roughness: unit(m.roughness, 1.0, "roughness")?,
             ior,
             transmission: unit(m.transmission, 0.0, "transmission")?,
+            specular: unit(m.specular, 1.0, "specular")?,
+            thin: m.thin.unwrap_or(false),
+            attenuation_color: {
+                let c = m.attenuation_color.map(v3).unwrap_or(Vec3::ONE);
+                if c.min_element() <= 0.0 || c.max_element() > 1.0 {
+                    return Err(ctx.err(
+                        at,
+                        &format!("material '{name}'"),
+                        "attenuation_color components must be in (0, 1]",
+                    ));
+                }
+                c
+            },
+            attenuation_distance: match m.attenuation_distance {
+                Some(d) if d <= 0.0 => {
+                    return Err(ctx.err(
+                        at,
+                        &format!("material '{name}'"),
+                        format!("attenuation_distance = {d} must be > 0"),
+                    ))
+                }
+                Some(d) => d,
+                None => f32::INFINITY,
+            },
+            alpha_cutoff: m
+                .alpha_cutoff
+                .map(|c| unit(Some(c), 0.5, "alpha_cutoff"))
+                .transpose()?,
             double_sided: m.double_sided.unwrap_or(true),
             procedural: match m.marble_octaves {
                 Some(o) if o > 64 => {
@@ -394,6 +432,7 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
                 Some(o) => Procedural::Marble { octaves: o },
                 None => Procedural::None,
             },
+            specular_color: Vec3::ONE,
         });
         material_index.insert(name.clone(), (scene.materials.len() - 1) as u32);
     }

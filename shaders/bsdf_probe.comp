@@ -1,0 +1,26 @@
+#version 460
+// Runs the path tracer's BSDF (principled.glsl) on explicit queries for the
+// tests: evaluation f(wo, wi) with its pdf, and one sample for wo. Local
+// frame (z = shading normal); material = materials[pc.sample_index].
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+#include "bindings.glsl"
+#include "principled.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.count) return;
+    GpuBsdfProbe q = bsdf_probe[i];
+    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0);
+    vec3 wo = q.wo_u0.xyz;
+    float pdf;
+    vec3 f = principled_eval(p, wo, q.wi_u1.xyz, pdf);
+    q.f_pdf = vec4(f, pdf);
+    BsdfSample s;
+    bool ok = principled_sample(p, wo, vec3(q.wo_u0.w, q.wi_u1.w, q.u2_front.x), s);
+    q.sample_wi_pdf = vec4(s.wi, ok ? s.pdf : -1.0);
+    q.sample_weight = vec4(s.weight, s.transmit ? 1.0 : 0.0);
+    bsdf_probe[i] = q;
+}

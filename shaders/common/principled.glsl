@@ -1,0 +1,343 @@
+// The path tracer's BSDF: the glTF 2.0 metallic-roughness model with its
+// extensions (KHR_materials_specular, _transmission, _ior, _volume), built
+// from three lobes in the shading frame (z = shading normal, on the side wo
+// came from, so wo.z > 0):
+//   reflection   GGX microfacets (Trowbridge-Reitz), height-correlated Smith
+//                shadowing, Fresnel blended per the glTF spec: Schlick with
+//                F0 = base colour for the metal, the specular layer's Schlick
+//                for the opaque dielectric, exact Fresnel for transmissive ones
+//   diffuse      Lambert under the dielectric layer, weighted by 1 - F
+//   transmission rough dielectric (Walter et al. 2007) for solids, or a thin
+//                sheet that lets light through unbent (glTF thin-walled)
+// Lobes are picked by an estimate of their albedo; sampling uses the GGX
+// distribution of visible normals (Heitz 2018). Roughness below ~0.03 makes
+// the reflection and transmission lobes ideal (delta) ones. Transmission
+// carries radiance, so it is scaled by 1 / eta^2 (pbrt's convention).
+// Every function here is also run by shaders/bsdf_probe.comp for the tests.
+#ifndef VKWAVE_PRINCIPLED_GLSL
+#define VKWAVE_PRINCIPLED_GLSL
+#include "bsdf.glsl"
+
+// alpha below this: reflection and transmission are ideal (delta) lobes.
+#define ALPHA_DELTA 1e-3
+
+struct Frame {
+    vec3 t;
+    vec3 b;
+    vec3 n;
+};
+
+// Orthonormal basis around unit n (Duff et al. 2017, branchless).
+Frame frame_from(vec3 n) {
+    float sgn = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sgn + n.z);
+    float b = n.x * n.y * a;
+    Frame f;
+    f.t = vec3(1.0 + sgn * n.x * n.x * a, sgn * b, -sgn * n.x);
+    f.b = vec3(b, sgn + n.y * n.y * a, -n.y);
+    f.n = n;
+    return f;
+}
+
+vec3 to_local(Frame f, vec3 v) { return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n)); }
+vec3 to_world(Frame f, vec3 v) { return v.x * f.t + v.y * f.b + v.z * f.n; }
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+float max3(vec3 c) { return max(c.r, max(c.g, c.b)); }
+
+// GGX normal distribution, a2 = alpha^2, h in the local frame.
+float ggx_d(vec3 h, float a2) {
+    float d = h.z * h.z * (a2 - 1.0) + 1.0;
+    return a2 / (PI * d * d);
+}
+
+// Smith's Lambda for GGX; works for directions below the surface too.
+float ggx_lambda(vec3 w, float a2) {
+    float c2 = w.z * w.z;
+    if (c2 <= 0.0) return 1e30;
+    float t2 = max(1.0 - c2, 0.0) / c2;
+    return 0.5 * (sqrt(1.0 + a2 * t2) - 1.0);
+}
+
+float ggx_g1(vec3 w, float a2) { return 1.0 / (1.0 + ggx_lambda(w, a2)); }
+
+// Height-correlated masking-shadowing.
+float ggx_g2(vec3 wo, vec3 wi, float a2) {
+    return 1.0 / (1.0 + ggx_lambda(wo, a2) + ggx_lambda(wi, a2));
+}
+
+// Samples a visible normal for wo (Heitz 2018, "Sampling the GGX Distribution
+// of Visible Normals"); its density is G1(wo) max(0, wo.h) D(h) / wo.z.
+vec3 ggx_sample_vndf(vec3 wo, float alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha * wo.x, alpha * wo.y, wo.z));
+    float len2 = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = len2 > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(len2) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(max(1.0 - p1 * p1, 0.0)) + s * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(1e-6, nh.z)));
+}
+
+// Density of ggx_sample_vndf reflected about h, per solid angle of wi.
+float ggx_reflect_pdf(vec3 wo, vec3 h, float a2) {
+    return ggx_g1(wo, a2) * ggx_d(h, a2) / (4.0 * wo.z);
+}
+
+vec3 cosine_hemisphere(vec2 u) {
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
+}
+
+vec3 schlick3(vec3 f0, vec3 f90, float c) {
+    float m = clamp(1.0 - c, 0.0, 1.0);
+    float m2 = m * m;
+    return f0 + (f90 - f0) * (m2 * m2 * m);
+}
+
+// Directional albedo E(mu, alpha) of a white GGX reflector, tabulated once per
+// renderer by shaders/ggx_albedo.comp (GGX_TABLE_N mu nodes i / (N - 1) by
+// GGX_TABLE_N alpha nodes j / (N - 1)), then its cosine-weighted average
+// E_avg(alpha) at [N * N + j]. For Kulla-Conty multiple scattering.
+#define GGX_TABLE_N 32
+
+float ggx_table(uint base, uint stride_mu, uint stride_alpha, float mu, float alpha) {
+    float x = clamp(mu, 0.0, 1.0) * float(GGX_TABLE_N - 1);
+    float y = clamp(alpha, 0.0, 1.0) * float(GGX_TABLE_N - 1);
+    uint x0 = min(uint(x), uint(GGX_TABLE_N - 2));
+    uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
+    float fx = x - float(x0);
+    float fy = y - float(y0);
+    float a = ggx_albedo[base + y0 * stride_alpha + x0 * stride_mu];
+    float b = ggx_albedo[base + y0 * stride_alpha + (x0 + 1u) * stride_mu];
+    float c = ggx_albedo[base + (y0 + 1u) * stride_alpha + x0 * stride_mu];
+    float d = ggx_albedo[base + (y0 + 1u) * stride_alpha + (x0 + 1u) * stride_mu];
+    return mix(mix(a, b, fx), mix(c, d, fx), fy);
+}
+
+// E(mu, alpha): entry [j * N + i] for mu node i, alpha node j.
+float ggx_e(float mu, float alpha) { return ggx_table(0u, 1u, uint(GGX_TABLE_N), mu, alpha); }
+// E_avg(alpha) at [N * N + j] (mu is ignored: stride 0).
+float ggx_e_avg(float alpha) { return ggx_table(uint(GGX_TABLE_N * GGX_TABLE_N), 0u, 1u, 0.0, alpha); }
+
+// A material prepared for one shading point.
+struct Principled {
+    vec3 base;
+    float alpha;
+    float w_metal;       // metallic
+    float w_glass;       // (1 - metallic) transmission
+    float w_plastic;     // (1 - metallic) (1 - transmission)
+    vec3 layer_f0;       // opaque dielectric specular layer (KHR_materials_specular)
+    float layer_f90;
+    float eta;           // index on wi's transmitted side over wo's side (1 for thin)
+    float ior;
+    bool thin;
+    float e_avg;         // GGX albedo average, for the metal's multiple scattering
+    vec3 ms_fresnel;     // Kulla-Conty Fresnel term of the multiple-scattering lobe
+};
+
+Principled principled_from(GpuMaterial m, bool front) {
+    Principled p;
+    p.base = m.base_color.rgb;
+    float metallic = clamp(m.params.x, 0.0, 1.0);
+    float roughness = clamp(m.params.y, 0.0, 1.0);
+    float transmission = clamp(m.params.w, 0.0, 1.0);
+    p.alpha = roughness * roughness;
+    p.w_metal = metallic;
+    p.w_glass = (1.0 - metallic) * transmission;
+    p.w_plastic = (1.0 - metallic) * (1.0 - transmission);
+    p.ior = max(m.params.z, 1.0);
+    float r0 = (p.ior - 1.0) / (p.ior + 1.0);
+    float spec = clamp(m.specular.w, 0.0, 1.0);
+    p.layer_f0 = min(vec3(r0 * r0) * m.specular.rgb, vec3(1.0)) * spec;
+    p.layer_f90 = spec;
+    p.thin = (m.flags.w & MATERIAL_THIN) != 0u;
+    p.eta = p.thin ? 1.0 : (front ? p.ior : 1.0 / p.ior);
+    // Kulla & Conty 2017: the energy single scattering loses comes back as a
+    // diffuse-like lobe, tinted by the average Schlick Fresnel of the metal.
+    p.e_avg = ggx_e_avg(p.alpha);
+    vec3 f_avg = p.base * (20.0 / 21.0) + vec3(1.0 / 21.0);
+    p.ms_fresnel = f_avg * f_avg * p.e_avg / (vec3(1.0) - f_avg * (1.0 - p.e_avg));
+    return p;
+}
+
+// The metal's multiple-scattering lobe f_ms(wo, wi) (no cosine).
+vec3 metal_ms(Principled p, float mu_o, float mu_i) {
+    if (p.w_metal <= 0.0 || p.alpha < ALPHA_DELTA) return vec3(0.0);
+    float k = (1.0 - ggx_e(mu_o, p.alpha)) * (1.0 - ggx_e(mu_i, p.alpha)) / (PI * max(1.0 - p.e_avg, 1e-4));
+    return p.w_metal * p.ms_fresnel * k;
+}
+
+// The opaque dielectric's Fresnel layer weight on its diffuse base, symmetric
+// in wo and wi so the BSDF stays reciprocal and energy-bounded at grazing
+// angles (the glTF spec's 1 - F(wo.h) overshoots there).
+float layer_transmittance(Principled p, float mu) {
+    return 1.0 - max3(schlick3(p.layer_f0, vec3(p.layer_f90), mu));
+}
+
+bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
+
+// Fresnel of the glass interface (exact; a thin sheet reflects like its surface).
+float glass_fresnel(Principled p, float c) {
+    return fresnel_dielectric(c, p.thin ? p.ior : p.eta);
+}
+
+// Fresnel-weighted reflectance of all three parts at cos(wo, h) = c.
+vec3 reflect_fresnel(Principled p, float c) {
+    return p.w_metal * schlick3(p.base, vec3(1.0), c)
+         + p.w_plastic * schlick3(p.layer_f0, vec3(p.layer_f90), c)
+         + vec3(p.w_glass * glass_fresnel(p, c));
+}
+
+// Lobe selection probabilities (reflection, diffuse, transmission, metal
+// multiple scattering) from wo alone.
+vec4 lobe_probs(Principled p, vec3 wo) {
+    float c = wo.z;
+    float fl = max3(schlick3(p.layer_f0, vec3(p.layer_f90), c));
+    float fg = glass_fresnel(p, c);
+    float pr = p.w_metal * max(luminance(schlick3(p.base, vec3(1.0), c)), 0.02)
+             + p.w_plastic * fl + p.w_glass * max(fg, 0.02);
+    float pd = p.w_plastic * (1.0 - fl) * luminance(p.base);
+    float pt = p.w_glass * (1.0 - fg) * luminance(p.base);
+    float pm = p.alpha < ALPHA_DELTA ? 0.0
+             : p.w_metal * (1.0 - ggx_e(c, p.alpha)) * max(luminance(p.ms_fresnel), 0.02);
+    float sum = pr + pd + pt + pm;
+    return sum > 0.0 ? vec4(pr, pd, pt, pm) / sum : vec4(0.0);
+}
+
+// Half vector of a refraction from wo into wi (wi.z < 0), facing +z; zero when
+// the pair cannot be a refraction.
+vec3 refraction_half(vec3 wo, vec3 wi, float eta) {
+    vec3 h = wo + eta * wi;
+    float l2 = dot(h, h);
+    if (l2 <= 1e-12) return vec3(0.0);
+    h *= inversesqrt(l2);
+    if (h.z < 0.0) h = -h;
+    if (dot(wo, h) <= 0.0 || dot(wi, h) >= 0.0) return vec3(0.0);
+    return h;
+}
+
+// f(wo, wi) of the non-delta lobes (no cosine) and the density with which
+// principled_sample produces wi, both in the local frame.
+vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
+    pdf = 0.0;
+    if (wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return vec3(0.0);
+    vec4 probs = lobe_probs(p, wo);
+    bool delta = principled_delta(p);
+    float a2 = max(p.alpha * p.alpha, 1e-12);
+    vec3 f = vec3(0.0);
+    if (wi.z > 0.0) {
+        vec3 h = normalize(wo + wi);
+        float c = dot(wo, h);
+        if (p.w_plastic > 0.0) {
+            f += p.w_plastic * layer_transmittance(p, wo.z) * layer_transmittance(p, wi.z) * p.base * INV_PI;
+            pdf += probs.y * wi.z * INV_PI;
+        }
+        if (probs.w > 0.0) {
+            f += metal_ms(p, wo.z, wi.z);
+            pdf += probs.w * wi.z * INV_PI;
+        }
+        if (!delta) {
+            f += reflect_fresnel(p, c) * (ggx_d(h, a2) * ggx_g2(wo, wi, a2) / (4.0 * wo.z * wi.z));
+            pdf += probs.x * ggx_reflect_pdf(wo, h, a2);
+        }
+    } else if (!delta && p.w_glass > 0.0) {
+        if (p.thin) {
+            vec3 wr = vec3(wi.xy, -wi.z);
+            vec3 h = normalize(wo + wr);
+            float c = dot(wo, h);
+            f += p.base * (p.w_glass * (1.0 - glass_fresnel(p, c)))
+                 * (ggx_d(h, a2) * ggx_g2(wo, wr, a2) / (4.0 * wo.z * wr.z));
+            pdf += probs.z * ggx_reflect_pdf(wo, h, a2);
+        } else {
+            vec3 h = refraction_half(wo, wi, p.eta);
+            if (h != vec3(0.0)) {
+                float oh = dot(wo, h);
+                float ih = dot(wi, h);
+                float denom = oh + p.eta * ih;
+                float d = ggx_d(h, a2);
+                float g = ggx_g2(wo, wi, a2);
+                float fr = fresnel_dielectric(oh, p.eta);
+                f += p.base * (p.w_glass * (1.0 - fr) * d * g * abs(ih) * oh
+                               / (abs(wi.z) * wo.z * denom * denom));
+                float vis = ggx_g1(wo, a2) * oh * d / wo.z;
+                pdf += probs.z * vis * p.eta * p.eta * abs(ih) / (denom * denom);
+            }
+        }
+    }
+    return f;
+}
+
+struct BsdfSample {
+    vec3 wi;        // local frame
+    vec3 weight;    // f |cos| / pdf (for delta lobes: the lobe's weight / its probability)
+    float pdf;      // solid-angle density; 0 for a delta lobe
+    bool transmit;  // wi went through the surface
+};
+
+// Samples wi for wo with u in [0,1)^3; false when no direction results (the
+// path ends). The estimator stays unbiased: a failed draw is a zero sample.
+bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
+    s.wi = vec3(0.0, 0.0, 1.0);
+    s.weight = vec3(0.0);
+    s.pdf = 0.0;
+    s.transmit = false;
+    if (wo.z <= 1e-7) return false;
+    vec4 probs = lobe_probs(p, wo);
+    bool delta = principled_delta(p);
+    vec3 wi;
+    if (u.x < probs.x) {
+        if (delta) {
+            s.wi = vec3(-wo.x, -wo.y, wo.z);
+            s.weight = reflect_fresnel(p, wo.z) / probs.x;
+            return true;
+        }
+        vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
+        wi = reflect(-wo, h);
+        if (wi.z <= 0.0) return false;
+    } else if (u.x < probs.x + probs.y || u.x >= probs.x + probs.y + probs.z) {
+        // The diffuse base and the metal's multiple scattering: both cosine.
+        wi = cosine_hemisphere(u.yz);
+    } else {
+        if (probs.z <= 0.0) return false;
+        s.transmit = true;
+        if (delta) {
+            float fr = glass_fresnel(p, wo.z);
+            if (p.thin) {
+                s.wi = -wo;
+                s.weight = p.base * (p.w_glass * (1.0 - fr) / probs.z);
+            } else {
+                if (fr >= 1.0) return false;
+                s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
+                s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
+            }
+            return true;
+        }
+        vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
+        if (p.thin) {
+            vec3 wr = reflect(-wo, h);
+            if (wr.z <= 0.0) return false;
+            wi = vec3(wr.xy, -wr.z);
+        } else {
+            float oh = dot(wo, h);
+            if (fresnel_dielectric(oh, p.eta) >= 1.0) return false;
+            wi = refract_dir(-wo, h, p.eta);
+            if (wi.z >= 0.0) return false;
+        }
+    }
+    float pdf;
+    vec3 f = principled_eval(p, wo, wi, pdf);
+    if (pdf <= 0.0) return false;
+    s.wi = wi;
+    s.pdf = pdf;
+    s.weight = f * (abs(wi.z) / pdf);
+    s.transmit = wi.z < 0.0;
+    return true;
+}
+
+#endif

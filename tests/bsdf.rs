@@ -1,0 +1,417 @@
+//! The path tracer's BSDF (shaders/common/principled.glsl), run on the GPU by
+//! shaders/bsdf_probe.comp: sampling matches the evaluated pdf (chi-square),
+//! sample weights equal f cos / pdf, reciprocity, and energy bounds.
+
+mod common;
+
+use common::with_gpu;
+use glam::Vec3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+use std::f32::consts::PI;
+use vkwave::gpu_types::GpuBsdfProbe;
+use vkwave::scene::{Material, Scene, Triangle};
+
+fn scene_with(materials: Vec<Material>) -> Scene {
+    Scene {
+        name: "bsdf probe".into(),
+        triangles: vec![Triangle::flat([Vec3::ZERO, Vec3::X, Vec3::Y], 0)],
+        materials,
+        ..Default::default()
+    }
+}
+
+/// Runs the probe on `queries` for each material of `materials` in turn.
+fn probe(materials: &[Material], which: usize, queries: &[GpuBsdfProbe]) -> Vec<GpuBsdfProbe> {
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene_with(materials.to_vec())).unwrap();
+        gpu.probe_bsdf(&gs, which as u32, queries).unwrap()
+    })
+}
+
+fn query(wo: Vec3, wi: Vec3, u: [f32; 3], front: bool) -> GpuBsdfProbe {
+    GpuBsdfProbe {
+        wo_u0: wo.extend(u[0]).to_array(),
+        wi_u1: wi.extend(u[1]).to_array(),
+        u2_front: [u[2], front as u32 as f32, 0.0, 0.0],
+        ..Default::default()
+    }
+}
+
+fn v3(a: [f32; 4]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+fn dir(theta: f32, phi: f32) -> Vec3 {
+    Vec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
+}
+
+fn wo_at(deg: f32) -> Vec3 {
+    dir(deg.to_radians(), 0.3)
+}
+
+fn named(name: &str, base: Vec3, edit: impl FnOnce(&mut Material)) -> Material {
+    let mut m = Material::diffuse(name, base);
+    edit(&mut m);
+    m
+}
+
+fn rough_plastic() -> Material {
+    named("rough plastic", Vec3::new(0.8, 0.5, 0.3), |m| {
+        m.roughness = 0.5
+    })
+}
+fn rough_metal() -> Material {
+    named("rough metal", Vec3::new(0.9, 0.6, 0.3), |m| {
+        m.metallic = 1.0;
+        m.roughness = 0.4;
+    })
+}
+fn rough_glass() -> Material {
+    named("rough glass", Vec3::new(0.9, 0.95, 1.0), |m| {
+        m.transmission = 1.0;
+        m.roughness = 0.4;
+    })
+}
+fn thin_glass() -> Material {
+    named("thin rough glass", Vec3::ONE, |m| {
+        m.transmission = 1.0;
+        m.roughness = 0.45;
+        m.thin = true;
+    })
+}
+fn mixed() -> Material {
+    named("metal + glass + plastic", Vec3::new(0.7, 0.7, 0.5), |m| {
+        m.metallic = 0.3;
+        m.transmission = 0.5;
+        m.roughness = 0.6;
+    })
+}
+fn lambert() -> Material {
+    named("lambert", Vec3::ONE, |m| m.specular = 0.0)
+}
+
+const THETA_BINS: usize = 16;
+const PHI_BINS: usize = 32;
+const SUB: usize = 12;
+
+fn bin_of(wi: Vec3) -> usize {
+    let theta = wi.z.clamp(-1.0, 1.0).acos();
+    let phi = wi.y.atan2(wi.x) + PI;
+    let t = ((theta / PI * THETA_BINS as f32) as usize).min(THETA_BINS - 1);
+    let p = ((phi / (2.0 * PI) * PHI_BINS as f32) as usize).min(PHI_BINS - 1);
+    t * PHI_BINS + p
+}
+
+/// Pearson's chi-square test of the sampled directions against the pdf
+/// integrated over (theta, phi) bins; failed draws are one more bin, whose
+/// expected share is the pdf's missing mass. Returns the p-value.
+fn chi_square(m: &Material, wo: Vec3, front: bool) -> f64 {
+    let mut rng = StdRng::seed_from_u64(0x5eed ^ (wo.z.to_bits() as u64));
+    let n = 200_000usize;
+    let samples: Vec<GpuBsdfProbe> = (0..n)
+        .map(|_| query(wo, Vec3::Z, rng.random(), front))
+        .collect();
+    // Integration points: SUB x SUB midpoints per bin.
+    let dt = PI / (THETA_BINS * SUB) as f32;
+    let dp = 2.0 * PI / (PHI_BINS * SUB) as f32;
+    let mut evals = Vec::with_capacity(THETA_BINS * PHI_BINS * SUB * SUB);
+    let mut solid = Vec::with_capacity(evals.capacity());
+    for ti in 0..THETA_BINS * SUB {
+        for pi in 0..PHI_BINS * SUB {
+            let theta = (ti as f32 + 0.5) * dt;
+            let phi = (pi as f32 + 0.5) * dp - PI;
+            evals.push(query(wo, dir(theta, phi), [0.5; 3], front));
+            solid.push(theta.sin() * dt * dp);
+        }
+    }
+    let mats = [m.clone()];
+    let out = probe(&mats, 0, &samples);
+    let ev = probe(&mats, 0, &evals);
+
+    let bins = THETA_BINS * PHI_BINS;
+    let mut observed = vec![0f64; bins + 1];
+    for s in &out {
+        let pdf = s.sample_wi_pdf[3];
+        assert!(
+            pdf != 0.0,
+            "{}: a rough material drew a delta sample",
+            m.name
+        );
+        if pdf < 0.0 {
+            observed[bins] += 1.0;
+        } else {
+            observed[bin_of(v3(s.sample_wi_pdf))] += 1.0;
+        }
+    }
+    let mut expected = vec![0f64; bins + 1];
+    for (q, w) in ev.iter().zip(&solid) {
+        let wi = v3(q.wi_u1);
+        expected[bin_of(wi)] += (q.f_pdf[3] * w) as f64;
+    }
+    let mass: f64 = expected[..bins].iter().sum();
+    assert!(
+        mass < 1.01,
+        "{}: the pdf integrates to {mass:.4} over the sphere",
+        m.name
+    );
+    expected[bins] = (1.0 - mass).max(0.0);
+    for e in &mut expected {
+        *e *= n as f64;
+    }
+    // Pool the bins expected to hold fewer than 5 samples.
+    let (mut chi2, mut k) = (0.0, 0usize);
+    let (mut pool_o, mut pool_e) = (0.0, 0.0);
+    for (o, e) in observed.iter().zip(&expected) {
+        if *e < 5.0 {
+            pool_o += o;
+            pool_e += e;
+        } else {
+            chi2 += (o - e) * (o - e) / e;
+            k += 1;
+        }
+    }
+    if pool_e > 0.0 {
+        chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e.max(5.0);
+        k += 1;
+    }
+    let dof = (k - 1) as f64;
+    let p = 1.0 - ChiSquared::new(dof).unwrap().cdf(chi2);
+    eprintln!(
+        "{} wo.z {:.2} front {front}: chi2 {chi2:.1}, dof {dof}, p {p:.4}, pdf mass {mass:.4}",
+        m.name, wo.z
+    );
+    p
+}
+
+#[test]
+fn sampling_matches_the_pdf_chi_square() {
+    let cases = [
+        (rough_plastic(), 30.0, true),
+        (rough_plastic(), 75.0, true),
+        (rough_metal(), 60.0, true),
+        (rough_glass(), 40.0, true),
+        (rough_glass(), 20.0, false),
+        (rough_glass(), 60.0, false),
+        (thin_glass(), 45.0, true),
+        (mixed(), 70.0, true),
+        (lambert(), 80.0, true),
+    ];
+    for (m, deg, front) in cases {
+        let p = chi_square(&m, wo_at(deg), front);
+        assert!(
+            p > 1e-3,
+            "{} at {deg} degrees (front {front}): chi-square p-value {p:.2e}",
+            m.name
+        );
+    }
+}
+
+#[test]
+fn sample_weights_are_f_cos_over_pdf() {
+    let mats = [
+        rough_plastic(),
+        rough_metal(),
+        rough_glass(),
+        thin_glass(),
+        mixed(),
+    ];
+    let mut rng = StdRng::seed_from_u64(7);
+    for (i, m) in mats.iter().enumerate() {
+        let front = i % 2 == 0;
+        let samples: Vec<GpuBsdfProbe> = (0..4000)
+            .map(|_| {
+                let wo = dir(rng.random_range(0.05..1.5), rng.random_range(-PI..PI));
+                query(wo, Vec3::Z, rng.random(), front)
+            })
+            .collect();
+        let out = probe(&mats, i, &samples);
+        let again: Vec<GpuBsdfProbe> = out
+            .iter()
+            .filter(|s| s.sample_wi_pdf[3] > 0.0)
+            .map(|s| query(v3(s.wo_u0), v3(s.sample_wi_pdf), [0.5; 3], front))
+            .collect();
+        assert!(again.len() > 3000, "{}: too few samples", m.name);
+        let ev = probe(&mats, i, &again);
+        let ok_samples = out.iter().filter(|s| s.sample_wi_pdf[3] > 0.0);
+        for (s, e) in ok_samples.zip(&ev) {
+            let wi = v3(s.sample_wi_pdf);
+            let pdf = e.f_pdf[3];
+            let rel = |a: f32, b: f32| (a - b).abs() / b.abs().max(1e-3);
+            assert!(
+                rel(s.sample_wi_pdf[3], pdf) < 2e-3,
+                "{}: sample pdf {} vs evaluated {}",
+                m.name,
+                s.sample_wi_pdf[3],
+                pdf
+            );
+            let expect = v3(e.f_pdf) * wi.z.abs() / pdf;
+            let got = v3(s.sample_weight);
+            assert!(
+                (got - expect).abs().max_element() <= 2e-3 * expect.max_element().max(1e-2),
+                "{}: weight {got} vs f cos / pdf {expect}",
+                m.name
+            );
+            assert_eq!(s.sample_weight[3] == 1.0, wi.z < 0.0);
+        }
+    }
+}
+
+#[test]
+fn reflection_is_reciprocal_and_transmission_scales_by_eta_squared() {
+    let mats = [
+        rough_plastic(),
+        rough_metal(),
+        rough_glass(),
+        thin_glass(),
+        mixed(),
+    ];
+    let mut rng = StdRng::seed_from_u64(11);
+    for (i, m) in mats.iter().enumerate() {
+        let mut fwd = Vec::new();
+        let mut back = Vec::new();
+        let mut kinds = Vec::new();
+        for _ in 0..2000 {
+            let wo = dir(rng.random_range(0.05..1.5), rng.random_range(-PI..PI));
+            let transmit = m.transmission > 0.0 && rng.random_bool(0.5);
+            let front = rng.random_bool(0.5);
+            let mut wi = dir(rng.random_range(0.05..1.5), rng.random_range(-PI..PI));
+            if transmit {
+                wi.z = -wi.z;
+                // Swapped: the light now arrives from the other medium.
+                fwd.push(query(wo, wi, [0.5; 3], front));
+                back.push(query(-wi, -wo, [0.5; 3], !front));
+            } else {
+                fwd.push(query(wo, wi, [0.5; 3], front));
+                back.push(query(wi, wo, [0.5; 3], front));
+            }
+            kinds.push((transmit, front));
+        }
+        let a = probe(&mats, i, &fwd);
+        let b = probe(&mats, i, &back);
+        for ((x, y), (transmit, front)) in a.iter().zip(&b).zip(&kinds) {
+            let (fx, fy) = (v3(x.f_pdf), v3(y.f_pdf));
+            // f_t(wi -> wo) = (eta_wi / eta_wo)^2 f_t(wo -> wi) for solids.
+            let scale = if *transmit && !m.thin {
+                let eta = if *front { m.ior } else { 1.0 / m.ior };
+                eta * eta
+            } else {
+                1.0
+            };
+            let expect = fx * scale;
+            assert!(
+                (fy - expect).abs().max_element() <= 1e-3 * expect.max_element().max(1e-3),
+                "{} (transmit {transmit}, front {front}): f(wo, wi) = {fx}, swapped {fy}, expected {expect}",
+                m.name
+            );
+        }
+    }
+}
+
+/// Directional albedo: the mean sample weight for one wo (transmitted weights
+/// times eta^2 when `importance`, which makes glass conserve energy).
+fn albedo(m: &Material, wo: Vec3, front: bool, importance: bool) -> Vec3 {
+    let mut rng = StdRng::seed_from_u64(3);
+    let n = 100_000;
+    let q: Vec<GpuBsdfProbe> = (0..n)
+        .map(|_| query(wo, Vec3::Z, rng.random(), front))
+        .collect();
+    let out = probe(std::slice::from_ref(m), 0, &q);
+    let eta = if front { m.ior } else { 1.0 / m.ior };
+    let mut sum = Vec3::ZERO;
+    for s in &out {
+        if s.sample_wi_pdf[3] < 0.0 {
+            continue;
+        }
+        let mut w = v3(s.sample_weight);
+        if importance && s.sample_weight[3] == 1.0 && !m.thin {
+            w *= eta * eta;
+        }
+        sum += w;
+    }
+    sum / n as f32
+}
+
+#[test]
+fn energy_is_bounded_and_lambert_and_smooth_glass_conserve_it() {
+    let white_metal = named("white rough metal", Vec3::ONE, |m| {
+        m.metallic = 1.0;
+        m.roughness = 0.5;
+    });
+    let smooth_glass = named("smooth glass", Vec3::ONE, |m| {
+        m.transmission = 1.0;
+        m.roughness = 0.0;
+    });
+    let white_rough_glass = named("white rough glass", Vec3::ONE, |m| {
+        m.transmission = 1.0;
+        m.roughness = 0.3;
+    });
+    let white_plastic = named("white plastic", Vec3::ONE, |m| m.roughness = 0.3);
+    for deg in [10.0, 45.0, 80.0] {
+        let wo = wo_at(deg);
+        let a = albedo(&lambert(), wo, true, false);
+        assert!(
+            (a - Vec3::ONE).abs().max_element() < 0.01,
+            "lambert albedo {a} at {deg}"
+        );
+        for front in [true, false] {
+            let a = albedo(&smooth_glass, wo, front, true);
+            assert!(
+                (a - Vec3::ONE).abs().max_element() < 2e-3,
+                "smooth glass (front {front}) albedo {a} at {deg}"
+            );
+            let a = albedo(&white_rough_glass, wo, front, true);
+            assert!(a.max_element() < 1.01, "rough glass albedo {a} at {deg}");
+        }
+        let a = albedo(&white_metal, wo, true, false);
+        eprintln!("white rough metal (roughness 0.5) albedo at {deg} degrees: {a}");
+        // Kulla-Conty multiple scattering gives back what single scattering loses.
+        assert!(
+            (a - Vec3::ONE).abs().max_element() < 0.01,
+            "white metal albedo {a} at {deg}"
+        );
+        let a = albedo(&white_plastic, wo, true, false);
+        assert!(a.max_element() < 1.01, "white plastic albedo {a} at {deg}");
+    }
+    // Random coloured materials never reflect more than they receive.
+    let mut rng = StdRng::seed_from_u64(5);
+    for k in 0..12 {
+        let m = named("random", Vec3::from(rng.random::<[f32; 3]>()), |m| {
+            m.metallic = rng.random();
+            m.roughness = rng.random_range(0.05..1.0);
+            m.transmission = if k % 3 == 0 { rng.random() } else { 0.0 };
+        });
+        let wo = dir(rng.random_range(0.0..1.5), 0.0);
+        let a = albedo(&m, wo, true, true);
+        assert!(a.max_element() < 1.01, "{m:?}: albedo {a}");
+    }
+}
+
+/// The GGX albedo table behind the metal's multiple scattering: E = 1 for a
+/// smooth surface, falls with roughness, and E_avg lies in (0, 1].
+#[test]
+fn ggx_albedo_table_is_sane() {
+    let t = with_gpu(|gpu| gpu.ggx_albedo().unwrap());
+    let n = vkwave::render::GGX_TABLE_N;
+    eprintln!(
+        "E(mu = 1, alpha) = {:?}",
+        (0..n).map(|j| t[j * n + n - 1]).collect::<Vec<_>>()
+    );
+    eprintln!("E_avg(alpha) = {:?}", &t[n * n..]);
+    for j in 0..n {
+        let e_avg = t[n * n + j];
+        assert!(e_avg > 0.3 && e_avg <= 1.0, "E_avg[{j}] = {e_avg}");
+        for i in 0..n {
+            let e = t[j * n + i];
+            assert!(e > 0.0 && e <= 1.0 + 1e-4, "E[{i}, {j}] = {e}");
+        }
+    }
+    assert!((t[n - 1] - 1.0).abs() < 1e-4);
+    // Rougher reflects less at normal incidence.
+    assert!(t[(n - 1) * n + n - 1] < t[(n / 2) * n + n - 1]);
+}

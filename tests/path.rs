@@ -1,0 +1,224 @@
+//! The path tracer on scenes with known answers, under both architectures
+//! (which must agree): white furnaces, single-sided emitters, absorption.
+
+mod common;
+
+use common::with_gpu;
+use glam::Vec3;
+use vkwave::render::{Arch, Integrator, RenderOptions, RenderReport};
+use vkwave::scene::{Camera, Material, Scene, Sphere, Triangle};
+
+fn render(scene: &Scene, opts: &RenderOptions) -> RenderReport {
+    with_gpu(|gpu| {
+        let gs = gpu.upload(scene).unwrap();
+        gpu.render(&gs, opts, &mut |_, _| {}).unwrap()
+    })
+}
+
+fn path_opts(arch: Arch, size: u32, spp: u32) -> RenderOptions {
+    RenderOptions {
+        width: size,
+        height: size,
+        spp,
+        seed: 5,
+        arch,
+        integrator: Integrator::Path,
+        ..Default::default()
+    }
+}
+
+fn sphere_in_furnace(m: Material) -> Scene {
+    Scene {
+        name: format!("furnace: {}", m.name),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            yfov: 45f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        spheres: vec![Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            material: 0,
+        }],
+        materials: vec![m],
+        background: Vec3::ONE,
+        ..Default::default()
+    }
+}
+
+/// A white, energy-conserving sphere in a uniform white environment is
+/// invisible: every pixel has the environment's radiance.
+fn assert_furnace(m: Material) {
+    let scene = sphere_in_furnace(m.clone());
+    let mut images = Vec::new();
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        let r = render(&scene, &path_opts(arch, 32, 64));
+        assert_eq!(r.nan_samples, 0);
+        // Pixels whose centre ray hits the sphere (the camera looks at it).
+        let mut sum = 0.0f64;
+        let mut n = 0;
+        for y in 0..32 {
+            for x in 0..32 {
+                let (dx, dy) = (x as f32 - 15.5, y as f32 - 15.5);
+                if dx * dx + dy * dy < 9.0 * 9.0 {
+                    let l = r.film.radiance(x, y);
+                    sum += l.x as f64;
+                    n += 1;
+                }
+            }
+        }
+        let mean = sum / n as f64;
+        eprintln!(
+            "{} ({}): mean radiance {mean:.4} over {n} pixels",
+            m.name,
+            arch.name()
+        );
+        assert!(
+            (mean - 1.0).abs() < 0.01,
+            "{} ({}): mean radiance {mean} in a furnace of 1",
+            m.name,
+            arch.name()
+        );
+        images.push(r);
+    }
+    let worst = images[0]
+        .film
+        .pixels
+        .iter()
+        .zip(&images[1].film.pixels)
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "architectures differ by {worst}");
+}
+
+#[test]
+fn white_furnace_diffuse_sphere() {
+    assert_furnace(Material::lambert("white lambert", Vec3::ONE));
+}
+
+#[test]
+fn white_furnace_rough_metal_sphere() {
+    assert_furnace(Material {
+        metallic: 1.0,
+        roughness: 0.6,
+        ..Material::diffuse("white rough metal", Vec3::ONE)
+    });
+}
+
+#[test]
+fn white_furnace_smooth_glass_sphere() {
+    // Radiance scaling by 1 / eta^2 going in and eta^2 coming out cancels.
+    assert_furnace(Material {
+        transmission: 1.0,
+        roughness: 0.0,
+        ..Material::diffuse("clear glass", Vec3::ONE)
+    });
+}
+
+fn facing_quad(z: f32, normal_towards_camera: bool, material: u32) -> Vec<Triangle> {
+    let (a, b, c, d) = (
+        Vec3::new(-1.0, -1.0, z),
+        Vec3::new(1.0, -1.0, z),
+        Vec3::new(1.0, 1.0, z),
+        Vec3::new(-1.0, 1.0, z),
+    );
+    if normal_towards_camera {
+        vec![
+            Triangle::flat([a, b, c], material),
+            Triangle::flat([a, c, d], material),
+        ]
+    } else {
+        vec![
+            Triangle::flat([a, c, b], material),
+            Triangle::flat([a, d, c], material),
+        ]
+    }
+}
+
+/// A single-sided emitter is seen from its front only; a double-sided one
+/// from both sides.
+#[test]
+fn emission_follows_sidedness() {
+    let le = Vec3::new(2.0, 1.0, 0.5);
+    for (double_sided, front) in [(false, true), (false, false), (true, false)] {
+        let m = Material {
+            double_sided,
+            ..Material::emissive("emitter", Vec3::ZERO, le)
+        };
+        let scene = Scene {
+            name: "emitter".into(),
+            camera: Some(Camera {
+                eye: Vec3::new(0.0, 0.0, 3.0),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                yfov: 20f32.to_radians(),
+                aspect: Some(1.0),
+            }),
+            triangles: facing_quad(0.0, front, 0),
+            materials: vec![m],
+            ..Default::default()
+        };
+        let r = render(&scene, &path_opts(Arch::Wavefront, 8, 4));
+        let centre = r.film.radiance(4, 4);
+        let expect = if double_sided || front {
+            le
+        } else {
+            Vec3::ZERO
+        };
+        assert!(
+            (centre - expect).abs().max_element() < 1e-4,
+            "double_sided {double_sided}, front {front}: {centre} (expected {expect})"
+        );
+    }
+}
+
+/// Beer-Lambert: a clear slab of thickness d with absorption colour c at
+/// distance d transmits c (times the two interfaces' Fresnel transmittance).
+#[test]
+fn absorption_inside_a_solid_dielectric() {
+    let c = Vec3::new(0.5, 0.8, 0.9);
+    let glass = Material {
+        transmission: 1.0,
+        roughness: 0.0,
+        ior: 1.5,
+        attenuation_color: c,
+        attenuation_distance: 1.0,
+        ..Material::diffuse("tinted glass", Vec3::ONE)
+    };
+    let mut triangles = facing_quad(0.5, true, 0);
+    triangles.extend(facing_quad(-0.5, false, 0));
+    for t in &mut triangles {
+        for p in &mut t.p {
+            p.x *= 50.0;
+            p.y *= 50.0;
+        }
+    }
+    let scene = Scene {
+        name: "absorbing slab".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            yfov: 2f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        triangles,
+        materials: vec![glass],
+        background: Vec3::ONE,
+        ..Default::default()
+    };
+    let r = render(&scene, &path_opts(Arch::Megakernel, 4, 256));
+    let got = r.film.mean();
+    // Fresnel at normal incidence: R = 0.04 per face. Light straight through:
+    // (1 - R)^2 c; multiple internal reflections add (1-R)^2 R^2 c^3 ...; the
+    // reflected part sees the white background too (R + ...). Bounds suffice:
+    let through = (1.0 - 0.04f32).powi(2) * c;
+    let lo = through;
+    let hi = through + Vec3::splat(0.04 + 0.01);
+    assert!(
+        got.cmpge(lo * 0.97).all() && got.cmple(hi * 1.03).all(),
+        "slab transmits {got}, expected between {lo} and {hi}"
+    );
+}
