@@ -140,11 +140,11 @@ fn measure_depth(
 ) -> Result<Vec<Measurement>> {
     let mut reports: Vec<Vec<RenderReport>> = variants.iter().map(|_| Vec::new()).collect();
     for &(_, arch, naive) in variants {
-        r.render(gs, &options(o, arch, naive, depth), &mut |_, _| {})?;
+        r.render(gs, &options(o, arch, naive, depth), &mut |_| {})?;
     }
     for _ in 0..o.runs {
         for (i, &(_, arch, naive)) in variants.iter().enumerate() {
-            reports[i].push(r.render(gs, &options(o, arch, naive, depth), &mut |_, _| {})?);
+            reports[i].push(r.render(gs, &options(o, arch, naive, depth), &mut |_| {})?);
         }
     }
     Ok(variants

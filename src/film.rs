@@ -1,11 +1,64 @@
-//! The film: per-pixel mean radiance in linear float, tonemapped to 8-bit sRGB
-//! PNG or written as linear OpenEXR. Files are written to a temporary name in
-//! the same folder and renamed into place, so a failure never leaves a
-//! half-written image.
+//! The film: per-pixel mean radiance in linear float, tonemapped (clamp, ACES
+//! or filmic, after an exposure in stops) to 8-bit sRGB PNG, or written as
+//! linear OpenEXR; and the first-hit AOVs (albedo, shading normal, distance)
+//! as EXR files for denoisers and compositors. Files are written to a
+//! temporary name in the same folder and renamed into place, so a failure
+//! never leaves a half-written image.
 
 use crate::error::{Error, Result};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
+
+/// How linear radiance becomes display values in a PNG.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Tonemap {
+    /// Clip at 1 (exact for values in range).
+    #[default]
+    Clamp,
+    /// The ACES filmic curve (Narkowicz's fit of the RRT + ODT).
+    Aces,
+    /// Hable's "Uncharted 2" filmic curve, white point 11.2.
+    Filmic,
+}
+
+/// Tonemapping of a PNG: `exposure` in stops (radiance times 2^exposure),
+/// then the curve, then the sRGB transfer function.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Display {
+    pub tonemap: Tonemap,
+    pub exposure: f32,
+}
+
+fn hable(x: f32) -> f32 {
+    let (a, b, c, d, e, f) = (0.15, 0.50, 0.10, 0.20, 0.02, 0.30);
+    ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f
+}
+
+impl Display {
+    /// Display value in [0, 1] (before sRGB encoding) of linear value x.
+    pub fn map(&self, x: f32) -> f32 {
+        let x = (x * self.exposure.exp2()).max(0.0);
+        let y = match self.tonemap {
+            Tonemap::Clamp => x,
+            Tonemap::Aces => (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14),
+            Tonemap::Filmic => hable(2.0 * x) / hable(11.2),
+        };
+        y.clamp(0.0, 1.0)
+    }
+}
+
+/// First-hit arbitrary output values, per pixel (row-major, top row first),
+/// averaged over the pixel's samples.
+#[derive(Clone, Debug)]
+pub struct Aovs {
+    /// Base colour at the first hit (0 where camera rays miss).
+    pub albedo: Vec<[f32; 3]>,
+    /// World-space shading normal at the first hit, facing the camera.
+    pub normal: Vec<[f32; 3]>,
+    /// Distance from the camera to the first hit (infinity on a miss).
+    pub depth: Vec<f32>,
+}
 
 #[derive(Clone, Debug)]
 pub struct Film {
@@ -49,12 +102,18 @@ impl Film {
         sum / self.pixels.len().max(1) as f32
     }
 
-    /// 8-bit sRGB, clamped (exposure 1).
+    /// 8-bit sRGB, clamped (exposure 0).
     pub fn to_srgb8(&self) -> Vec<u8> {
+        self.to_srgb8_with(&Display::default())
+    }
+
+    /// 8-bit sRGB through `display`'s exposure and tonemapper.
+    pub fn to_srgb8_with(&self, display: &Display) -> Vec<u8> {
         self.pixels
             .iter()
             .flat_map(|p| {
-                [0, 1, 2].map(|c| (srgb_encode(p[c]) * 255.0 + 0.5).clamp(0.0, 255.0) as u8)
+                [0, 1, 2]
+                    .map(|c| (srgb_encode(display.map(p[c])) * 255.0 + 0.5).clamp(0.0, 255.0) as u8)
             })
             .collect()
     }
@@ -93,48 +152,132 @@ impl Film {
         Ok(format)
     }
 
-    /// Writes `.png` (tonemapped sRGB) or `.exr` (linear float), chosen by the
+    /// Writes `.png` (sRGB, clamped) or `.exr` (linear float), chosen by the
     /// extension.
     pub fn write(&self, path: &Path) -> Result<()> {
+        self.write_with(path, &Display::default())
+    }
+
+    /// Writes `.png` (tonemapped by `display`, sRGB) or `.exr` (linear float,
+    /// `display` ignored), chosen by the extension.
+    pub fn write_with(&self, path: &Path, display: &Display) -> Result<()> {
         let format = Film::check_output_path(path)?;
-        let img_err = |detail: String| Error::Image {
-            path: path.to_path_buf(),
-            detail,
-        };
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let file_name = path
-            .file_name()
-            .ok_or_else(|| img_err("no file name".into()))?
-            .to_string_lossy()
-            .into_owned();
-        let tmp: PathBuf = dir.join(format!(".{file_name}.{}.tmp", std::process::id()));
-        let result = match format {
-            image::ImageFormat::Png => {
-                image::RgbImage::from_raw(self.width, self.height, self.to_srgb8())
-                    .ok_or_else(|| img_err("image size mismatch".into()))?
-                    .save_with_format(&tmp, format)
-            }
+        match format {
+            image::ImageFormat::Png => save_atomically(path, |tmp| {
+                image::RgbImage::from_raw(self.width, self.height, self.to_srgb8_with(display))
+                    .ok_or_else(|| "image size mismatch".to_string())?
+                    .save_with_format(tmp, format)
+                    .map_err(|e| e.to_string())
+            }),
             _ => {
-                let data: Vec<f32> = self
-                    .pixels
-                    .iter()
-                    .flat_map(|p| [p[0], p[1], p[2]])
-                    .collect();
-                image::Rgb32FImage::from_raw(self.width, self.height, data)
-                    .ok_or_else(|| img_err("image size mismatch".into()))?
-                    .save_with_format(&tmp, format)
+                let data: Vec<[f32; 3]> = self.pixels.iter().map(|p| [p[0], p[1], p[2]]).collect();
+                write_exr_rgb(path, self.width, self.height, &data)
             }
-        };
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(img_err(e.to_string()));
         }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            img_err(e.to_string())
-        })
+    }
+
+    /// The paths `write_aovs` writes next to `path`: <stem>.albedo.exr,
+    /// <stem>.normal.exr and <stem>.depth.exr.
+    pub fn aov_paths(path: &Path) -> [PathBuf; 3] {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "render".into());
+        let dir = path.parent().unwrap_or(Path::new(""));
+        ["albedo", "normal", "depth"].map(|k| dir.join(format!("{stem}.{k}.exr")))
+    }
+
+    /// Writes the AOVs as linear EXR files next to `path` (see `aov_paths`);
+    /// depth is written to all three channels.
+    pub fn write_aovs(&self, aovs: &Aovs, path: &Path) -> Result<()> {
+        let [albedo, normal, depth] = Film::aov_paths(path);
+        write_exr_rgb(&albedo, self.width, self.height, &aovs.albedo)?;
+        write_exr_rgb(&normal, self.width, self.height, &aovs.normal)?;
+        let d: Vec<[f32; 3]> = aovs.depth.iter().map(|&z| [z; 3]).collect();
+        write_exr_rgb(&depth, self.width, self.height, &d)
+    }
+}
+
+fn write_exr_rgb(path: &Path, width: u32, height: u32, data: &[[f32; 3]]) -> Result<()> {
+    let format = Film::check_output_path(path)?;
+    save_atomically(path, |tmp| {
+        let flat: Vec<f32> = data.iter().flatten().copied().collect();
+        image::Rgb32FImage::from_raw(width, height, flat)
+            .ok_or_else(|| "image size mismatch".to_string())?
+            .save_with_format(tmp, format)
+            .map_err(|e| e.to_string())
+    })
+}
+
+/// Runs `save` on a temporary file in `path`'s folder and renames it into
+/// place; on any failure the temporary file is removed and nothing is left.
+fn save_atomically(
+    path: &Path,
+    save: impl FnOnce(&Path) -> std::result::Result<(), String>,
+) -> Result<()> {
+    let img_err = |detail: String| Error::Image {
+        path: path.to_path_buf(),
+        detail,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| img_err("no file name".into()))?
+        .to_string_lossy()
+        .into_owned();
+    let tmp: PathBuf = dir.join(format!(".{file_name}.{}.tmp", std::process::id()));
+    if let Err(e) = save(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(img_err(e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        img_err(e.to_string())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tonemappers_map_zero_to_zero_and_are_monotonic_and_bounded() {
+        for tonemap in [Tonemap::Clamp, Tonemap::Aces, Tonemap::Filmic] {
+            let d = Display {
+                tonemap,
+                exposure: 0.0,
+            };
+            assert!(d.map(0.0).abs() < 1e-6, "{tonemap:?}(0)");
+            let mut prev = 0.0;
+            for i in 1..200 {
+                let y = d.map(i as f32 * 0.1);
+                assert!(
+                    y >= prev - 1e-6 && y <= 1.0,
+                    "{tonemap:?} at {}",
+                    i as f32 * 0.1
+                );
+                prev = y;
+            }
+        }
+        // Filmic reaches white at its white point; ACES compresses highlights.
+        let filmic = Display {
+            tonemap: Tonemap::Filmic,
+            exposure: 0.0,
+        };
+        assert!((filmic.map(11.2 / 2.0) - 1.0).abs() < 1e-4);
+        let aces = Display {
+            tonemap: Tonemap::Aces,
+            exposure: 0.0,
+        };
+        assert!(aces.map(0.5) < 0.7 && aces.map(4.0) > 0.95);
+        // One stop doubles the radiance before the curve.
+        let up = Display {
+            tonemap: Tonemap::Clamp,
+            exposure: 1.0,
+        };
+        assert!((up.map(0.25) - 0.5).abs() < 1e-6);
     }
 }

@@ -124,6 +124,9 @@ pub struct GpuMaterial {
 }
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 112);
 
+/// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
+pub const FRAME_AOV: u32 = 1;
+
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;
 /// GpuMaterial.textures: no texture bound to this slot.
@@ -174,8 +177,10 @@ pub struct GpuFrame {
     /// x: lens radius (0: pinhole); y: focus distance; z: total emitter
     /// power (luminance x area x sides).
     pub lens: [f32; 4],
+    /// Environment map width, height, 1 when there is one, unused.
+    pub env: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 144);
 
 /// Push constants of every pass.
 #[repr(C)]
@@ -267,6 +272,16 @@ pub struct GpuStats {
     pub ray_stack_overflows: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 32);
+
+impl GpuStats {
+    /// Rays of every kind counted so far.
+    pub fn total_rays(&self) -> u64 {
+        self.primary_rays as u64
+            + self.shadow_rays as u64
+            + self.reflect_rays as u64
+            + self.refract_rays as u64
+    }
+}
 
 /// One query of `shaders/bsdf_probe.comp` (the BSDF tests): wo and wi in the
 /// local shading frame, three random numbers and the side, then the kernel's

@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
+use vkwave::film::{Display, Film, Tonemap};
 use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 use vkwave::vk::instance::InstanceOptions;
@@ -46,9 +47,16 @@ enum Command {
         /// Default: from the width and the camera's aspect ratio.
         #[arg(long)]
         height: Option<u32>,
-        /// Samples per pixel (stratified over the pixel).
-        #[arg(long, default_value_t = 16)]
-        spp: u32,
+        /// Samples per pixel (default 16; with --time, the most a pixel gets,
+        /// default unlimited).
+        #[arg(long)]
+        spp: Option<u32>,
+        /// Render progressively for this many seconds, then write the image.
+        #[arg(long)]
+        time: Option<f64>,
+        /// Write the image so far every N samples (to the output file).
+        #[arg(long, value_name = "N")]
+        checkpoint: Option<u32>,
         /// Seed of the random sequence; the same seed gives the same image on
         /// both architectures.
         #[arg(long, default_value_t = 0)]
@@ -64,6 +72,11 @@ enum Command {
         /// light.
         #[arg(long, value_parser = parse_rgb)]
         background: Option<glam::Vec3>,
+        /// Equirectangular environment map (.hdr or .exr, linear radiance,
+        /// +y up, centre column looking down -z); the path tracer
+        /// importance-samples it.
+        #[arg(long)]
+        env: Option<PathBuf>,
         /// Ray tree depth: 1 is direct light only; Whitted: each glass hit
         /// branches into a reflected and a refracted ray; path: the longest
         /// path before the last light sample.
@@ -72,6 +85,16 @@ enum Command {
         /// Wavefront memory budget for queues and per-pixel buffers, MiB.
         #[arg(long, default_value_t = vkwave::render::DEFAULT_WAVE_MIB)]
         wave_size: u64,
+        /// PNG tonemapper (EXR output stays linear).
+        #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
+        tonemap: Tonemap,
+        /// PNG exposure in stops: radiance is scaled by 2^EXPOSURE.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+        /// Also write first-hit AOVs as linear EXR next to the output:
+        /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr.
+        #[arg(long)]
+        aov: bool,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -80,8 +103,13 @@ enum Command {
         #[command(flatten)]
         dev: DeviceArgs,
     },
-    /// List the built-in scenes.
-    Scenes,
+    /// List the built-in scenes, or print one scene as JSON (--dump).
+    Scenes {
+        /// Built-in scene name or scene file to print as JSON (for other
+        /// renderers, such as the reference comparison in tests/reference/).
+        #[arg(long)]
+        dump: Option<String>,
+    },
     /// Benchmark: frame time and ray throughput from GPU timestamps.
     Bench {
         /// Folder for bench.json and bench.md.
@@ -131,7 +159,13 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Scenes => {
+        Command::Scenes { dump: Some(name) } => {
+            let scene = Scene::load(&name)?;
+            let json = vkwave::scene::export::to_json(&scene);
+            println!("{}", serde_json::to_string_pretty(&json)?);
+            Ok(())
+        }
+        Command::Scenes { dump: None } => {
             for (name, what) in vkwave::scene::builtin::DESCRIPTIONS {
                 println!("{name:10} {what}");
             }
@@ -144,15 +178,37 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             width,
             height,
             spp,
+            time,
+            checkpoint,
             seed,
             arch,
             integrator,
             background,
+            env,
             max_depth,
             wave_size,
+            tonemap,
+            exposure,
+            aov,
             dev,
         } => {
+            if !exposure.is_finite() {
+                anyhow::bail!("--exposure {exposure} is not a finite number");
+            }
+            let time_limit = match time {
+                Some(t) if !(t.is_finite() && t > 0.0) => {
+                    anyhow::bail!("--time {t} must be a positive number of seconds")
+                }
+                Some(t) => Some(Duration::from_secs_f64(t)),
+                None => None,
+            };
+            // With a time limit and no --spp, the clock alone decides.
+            let spp = spp.unwrap_or(if time_limit.is_some() { 1 << 20 } else { 16 });
             let t0 = Instant::now();
+            let env = match env {
+                Some(p) => Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::load(&p)?)),
+                None => None,
+            };
             let loaded = Scene::load(&scene)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
@@ -169,7 +225,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .unwrap_or_else(|| "render".into());
                 PathBuf::from(format!("{stem}.png"))
             });
-            vkwave::film::Film::check_output_path(&output)?;
+            Film::check_output_path(&output)?;
+            if aov {
+                for p in Film::aov_paths(&output) {
+                    Film::check_output_path(&p)?;
+                }
+            }
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
             eprintln!(
                 "device: {} ({})",
@@ -204,41 +265,87 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 arch,
                 integrator,
                 background,
+                env,
+                aov,
+                time_limit,
+                checkpoint_every: checkpoint,
                 max_depth,
                 max_batch_rows: None,
                 wave_bytes: wave_size << 20,
                 naive_appends: false,
                 shadow_queue_items: None,
             };
+            let display = Display { tonemap, exposure };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
             bar.set_style(
                 ProgressStyle::with_template(
-                    "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} passes (eta {eta})",
+                    "{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             let started = Instant::now();
             let mut shown = false;
-            let report = r.render(&gs, &opts, &mut |done, total| {
-                bar.set_length(total);
-                bar.set_position(done);
+            let mut checkpoint_error = None;
+            let report = r.render(&gs, &opts, &mut |p| {
+                match time_limit {
+                    Some(limit) => {
+                        bar.set_length(limit.as_millis() as u64);
+                        bar.set_position(p.elapsed.as_millis() as u64);
+                    }
+                    None => {
+                        bar.set_length(p.passes_total);
+                        bar.set_position(p.passes);
+                    }
+                }
+                let mrays = p.rays as f64 / p.elapsed.as_secs_f64().max(1e-9) / 1e6;
+                let batch = if p.batches > 1 {
+                    format!(" (batch {}/{})", p.batch + 1, p.batches)
+                } else {
+                    String::new()
+                };
+                bar.set_message(format!("{} spp{batch}, {mrays:.2} Mrays/s", p.samples));
+                if let Some(film) = p.snapshot {
+                    if let Err(e) = film.write_with(&output, &display) {
+                        checkpoint_error.get_or_insert(e);
+                    }
+                }
                 if !shown && started.elapsed() > Duration::from_millis(500) {
                     bar.set_draw_target(ProgressDrawTarget::stderr());
                     shown = true;
                 }
             })?;
             bar.finish_and_clear();
+            if let Some(e) = checkpoint_error {
+                return Err(e).context("writing a checkpoint");
+            }
             report
                 .film
-                .write(&output)
+                .write_with(&output, &display)
                 .with_context(|| format!("writing {}", output.display()))?;
+            if let Some(aovs) = &report.aov {
+                report.film.write_aovs(aovs, &output)?;
+                let [a, n, d] = Film::aov_paths(&output);
+                eprintln!(
+                    "wrote AOVs {}, {}, {}",
+                    a.display(),
+                    n.display(),
+                    d.display()
+                );
+            }
             let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
+            let taken = report
+                .film
+                .pixels
+                .iter()
+                .map(|p| p[3] as u32)
+                .min()
+                .unwrap_or(0);
             eprintln!(
                 "wrote {} ({}x{}, {} spp, {} {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
                 output.display(),
                 width,
                 height,
-                spp,
+                taken,
                 integrator.name(),
                 arch.name(),
                 max_depth,

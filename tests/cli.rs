@@ -171,3 +171,92 @@ fn scenes_and_info_list_what_is_there() {
         "{s}"
     );
 }
+
+/// The path tracer with a time budget writes checkpoints and the final image,
+/// and the AOVs beside it: albedo of the Cornell walls, unit normals, finite
+/// distances inside the box.
+#[test]
+fn path_render_with_time_limit_checkpoints_and_aovs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.exr");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        out.to_str().unwrap(),
+        "--integrator",
+        "path",
+        "--width",
+        "32",
+        "--time",
+        "1.5",
+        "--checkpoint",
+        "2",
+        "--aov",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let spp: u32 = err
+        .split(" spp, path")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no sample count in: {err}"));
+    assert!(spp >= 2, "a 1.5 s budget takes at least two samples: {err}");
+    let img = image::open(&out).unwrap().to_rgb32f();
+    assert_eq!(img.dimensions(), (32, 32));
+    let albedo = image::open(dir.path().join("box.albedo.exr"))
+        .unwrap()
+        .to_rgb32f();
+    let normal = image::open(dir.path().join("box.normal.exr"))
+        .unwrap()
+        .to_rgb32f();
+    let depth = image::open(dir.path().join("box.depth.exr"))
+        .unwrap()
+        .to_rgb32f();
+    // Above the boxes the pixels see the back wall: white (0.725, 0.71, 0.68),
+    // facing -z.
+    let a = albedo.get_pixel(16, 8).0;
+    assert!(
+        (a[0] - 0.725).abs() < 0.02 && (a[2] - 0.68).abs() < 0.02,
+        "albedo {a:?}"
+    );
+    let n = normal.get_pixel(16, 8).0;
+    assert!(n[2] < -0.99, "back wall normal faces the camera: {n:?}");
+    let d = depth.get_pixel(16, 8).0[0];
+    assert!(d > 13.0 && d < 15.0, "distance to the back wall {d}");
+}
+
+#[test]
+fn tonemappers_and_exposure_change_the_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut means = Vec::new();
+    for (name, extra) in [
+        ("clamp", vec![]),
+        ("aces", vec!["--tonemap", "aces"]),
+        ("dark", vec!["--exposure", "-2"]),
+    ] {
+        let out = dir.path().join(format!("{name}.png"));
+        let mut args = vec![
+            "render",
+            "cornell",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "24",
+            "--spp",
+            "1",
+        ];
+        args.extend(extra);
+        let o = vkwave(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let img = image::open(&out).unwrap().to_rgb8();
+        let mean = img.pixels().map(|p| p.0[0] as f64).sum::<f64>() / 576.0;
+        means.push(mean);
+    }
+    assert!(means[1] != means[0], "aces differs from clamp: {means:?}");
+    assert!(means[2] < means[0] * 0.8, "two stops darker: {means:?}");
+    let o = vkwave(&["render", "cornell", "--exposure", "nan", "-o", "x.png"]);
+    assert!(!o.status.success());
+}

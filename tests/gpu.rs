@@ -184,7 +184,9 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         }],
         ..Default::default()
     };
-    let (w, h, spp) = (32u32, 32u32, 16u32);
+    // 64 samples of the R2 sequence per pixel integrate the smooth falloff
+    // to about 1% (the two BRDFs differ by 4%).
+    let (w, h, spp) = (32u32, 32u32, 64u32);
     for integrator in [Integrator::Whitted, Integrator::Path] {
         let report = with_gpu(|gpu| {
             let gs = gpu.upload(&scene).unwrap();
@@ -198,7 +200,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
                     integrator,
                     ..Default::default()
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap()
         });
@@ -214,14 +216,14 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         let mut checked = 0;
         for y in 0..h {
             for x in 0..w {
-                // Expected value averaged over the 4x4 strata of the pixel.
+                // Expected value: the pixel's average by 16 x 16 quadrature.
                 let mut sum = 0.0;
                 let mut all_hit = true;
-                for sy in 0..4 {
-                    for sx in 0..4 {
+                for sy in 0..16 {
+                    for sx in 0..16 {
                         let d = frame.ray_dir(
-                            x as f32 + (sx as f32 + 0.5) / 4.0,
-                            y as f32 + (sy as f32 + 0.5) / 4.0,
+                            x as f32 + (sx as f32 + 0.5) / 16.0,
+                            y as f32 + (sy as f32 + 0.5) / 16.0,
                             w,
                             h,
                         );
@@ -238,7 +240,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
                 if !all_hit {
                     continue;
                 }
-                let expected = sum / 16.0;
+                let expected = sum / 256.0;
                 let got = report.film.radiance(x, y);
                 let rel = ((got.x - expected) / expected).abs();
                 max_rel = max_rel.max(rel);
@@ -251,7 +253,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         }
         assert!(checked > 500, "only {checked} pixels see the plane");
         assert!(
-            max_rel < 0.02,
+            max_rel < 0.015,
             "{}: max relative error {max_rel}",
             integrator.name()
         );
@@ -313,7 +315,7 @@ fn architectures_make_the_same_image_on_every_builtin_scene() {
             }
             let (a, b) = with_gpu(|gpu| {
                 let gs = gpu.upload(&scene).unwrap();
-                let a = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+                let a = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
                 let b = gpu
                     .render(
                         &gs,
@@ -321,7 +323,7 @@ fn architectures_make_the_same_image_on_every_builtin_scene() {
                             arch: Arch::Wavefront,
                             ..opts.clone()
                         },
-                        &mut |_, _| {},
+                        &mut |_| {},
                     )
                     .unwrap();
                 (a, b)
@@ -344,7 +346,7 @@ fn naive_appends_make_the_same_image() {
     let (a, b) = with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
         let a = gpu
-            .render(&gs, &small_opts(Arch::Wavefront), &mut |_, _| {})
+            .render(&gs, &small_opts(Arch::Wavefront), &mut |_| {})
             .unwrap();
         let b = gpu
             .render(
@@ -353,7 +355,7 @@ fn naive_appends_make_the_same_image() {
                     naive_appends: true,
                     ..small_opts(Arch::Wavefront)
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap();
         (a, b)
@@ -367,10 +369,10 @@ fn batches_split_rows_without_changing_the_image() {
     for arch in [Arch::Megakernel, Arch::Wavefront] {
         let (one, many) = with_gpu(|gpu| {
             let gs = gpu.upload(&scene).unwrap();
-            let one = gpu.render(&gs, &small_opts(arch), &mut |_, _| {}).unwrap();
+            let one = gpu.render(&gs, &small_opts(arch), &mut |_| {}).unwrap();
             let mut o = small_opts(arch);
             o.max_batch_rows = Some(7); // 40 rows: 5 full batches and one of 5
-            let many = gpu.render(&gs, &o, &mut |_, _| {}).unwrap();
+            let many = gpu.render(&gs, &o, &mut |_| {}).unwrap();
             (one, many)
         });
         assert_eq!(one.batches, 1);
@@ -392,7 +394,7 @@ fn wavefront_batches_fit_the_memory_budget() {
             seed: 5,
             ..Default::default()
         };
-        let mk = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+        let mk = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
         let plan = vkwave::render::wavefront_plan(&gpu.device.info, 48, 40, 3, 1 << 30).unwrap();
         assert_eq!(
             plan.rows, 40,
@@ -412,7 +414,7 @@ fn wavefront_batches_fit_the_memory_budget() {
                     wave_bytes: 48 * 40 * 400,
                     ..opts
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap();
         (mk, wf)
@@ -436,7 +438,7 @@ fn overflowing_queues_split_the_batch_and_lose_nothing() {
             seed: 5,
             ..Default::default()
         };
-        let mk = gpu.render(&gs, &opts, &mut |_, _| {}).unwrap();
+        let mk = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
         let wf = gpu
             .render(
                 &gs,
@@ -445,7 +447,7 @@ fn overflowing_queues_split_the_batch_and_lose_nothing() {
                     shadow_queue_items: Some(48 * 40),
                     ..opts
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap();
         (mk, wf)
@@ -524,7 +526,7 @@ fn mirror_returns_emitter_radiance_times_fresnel() {
                 max_depth: 2,
                 ..Default::default()
             },
-            &mut |_, _| {},
+            &mut |_| {},
         )
         .unwrap()
     });
@@ -594,7 +596,7 @@ fn glass_slab_conserves_energy() {
                     max_depth: 12,
                     ..Default::default()
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap()
         });
@@ -649,7 +651,7 @@ fn total_internal_reflection_at_grazing_angles() {
                     max_depth: 2,
                     ..Default::default()
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap()
         })
@@ -682,7 +684,7 @@ fn cornell_box_is_lit_as_expected() {
                 seed: 1,
                 ..Default::default()
             },
-            &mut |_, _| {},
+            &mut |_| {},
         )
         .unwrap()
     });
@@ -765,10 +767,10 @@ fn bad_render_options_are_errors() {
         let gs = gpu.upload(&scene).unwrap();
         let mut o = small_opts(Arch::Megakernel);
         o.spp = 0;
-        assert!(gpu.render(&gs, &o, &mut |_, _| {}).is_err());
+        assert!(gpu.render(&gs, &o, &mut |_| {}).is_err());
         o.spp = 1;
         o.width = 0;
-        assert!(gpu.render(&gs, &o, &mut |_, _| {}).is_err());
+        assert!(gpu.render(&gs, &o, &mut |_| {}).is_err());
     });
 }
 

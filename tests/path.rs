@@ -11,7 +11,7 @@ use vkwave::scene::{Camera, Material, Scene, Sphere, Triangle};
 fn render(scene: &Scene, opts: &RenderOptions) -> RenderReport {
     with_gpu(|gpu| {
         let gs = gpu.upload(scene).unwrap();
-        gpu.render(&gs, opts, &mut |_, _| {}).unwrap()
+        gpu.render(&gs, opts, &mut |_| {}).unwrap()
     })
 }
 
@@ -221,4 +221,81 @@ fn absorption_inside_a_solid_dielectric() {
         got.cmpge(lo * 0.97).all() && got.cmple(hi * 1.03).all(),
         "slab transmits {got}, expected between {lo} and {hi}"
     );
+}
+
+/// A Lambert plane under an environment map with a small, very bright sun:
+/// L = albedo / pi * integral of L_env cos(theta) over the upper hemisphere
+/// (computed here from the map's own bilinear radiance). Importance sampling
+/// of the map and MIS against the BSDF must both be unbiased for this to hold.
+#[test]
+fn lambert_plane_under_an_environment_map() {
+    use vkwave::scene::env::EnvMap;
+    let sun = Vec3::new(0.4, 0.8, -0.3).normalize();
+    let env = EnvMap::from_fn(128, 64, |d| {
+        let sky = if d.y > 0.0 {
+            Vec3::new(0.3, 0.5, 1.0)
+        } else {
+            Vec3::ZERO
+        };
+        if d.dot(sun) > 0.995 {
+            sky + Vec3::new(200.0, 180.0, 150.0)
+        } else {
+            sky
+        }
+    });
+    // Irradiance on an upward-facing plane by quadrature over the hemisphere.
+    let n = 1024;
+    let mut e = glam::DVec3::ZERO;
+    for i in 0..n {
+        let theta = (i as f32 + 0.5) / n as f32 * std::f32::consts::FRAC_PI_2;
+        for j in 0..2 * n {
+            let phi = (j as f32 + 0.5) / (2 * n) as f32 * 2.0 * std::f32::consts::PI;
+            let d = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
+            let dw = theta.sin()
+                * (std::f32::consts::FRAC_PI_2 / n as f32)
+                * (std::f32::consts::PI / n as f32);
+            e += (env.radiance(d) * theta.cos() * dw).as_dvec3();
+        }
+    }
+    let e = e.as_vec3();
+    let albedo = 0.6;
+    let expect = e * albedo / std::f32::consts::PI;
+    let s = 1000.0;
+    let (a, b, c, d) = (
+        Vec3::new(-s, 0.0, -s),
+        Vec3::new(s, 0.0, -s),
+        Vec3::new(s, 0.0, s),
+        Vec3::new(-s, 0.0, s),
+    );
+    let scene = Scene {
+        name: "plane under a sky".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 2.0, 0.0),
+            target: Vec3::new(0.0, 0.0, -0.01),
+            up: Vec3::Y,
+            yfov: 30f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        triangles: vec![Triangle::flat([a, c, b], 0), Triangle::flat([a, d, c], 0)],
+        materials: vec![Material::lambert("grey", Vec3::splat(albedo))],
+        ..Default::default()
+    };
+    let mut means = Vec::new();
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        let opts = RenderOptions {
+            env: Some(std::sync::Arc::new(env.clone())),
+            ..path_opts(arch, 16, 64)
+        };
+        let r = render(&scene, &opts);
+        let got = r.film.mean();
+        eprintln!("{}: plane radiance {got}, expected {expect}", arch.name());
+        let rel = ((got - expect) / expect).abs().max_element();
+        assert!(rel < 0.015, "{}: {got} vs {expect} ({rel})", arch.name());
+        means.push(got);
+    }
+    assert!((means[0] - means[1]).abs().max_element() < 1e-4 * means[0].max_element());
 }

@@ -35,7 +35,7 @@ fn every_example_scene_loads_and_renders() {
                     spp: 1,
                     ..Default::default()
                 },
-                &mut |_, _| {},
+                &mut |_| {},
             )
             .unwrap()
         });

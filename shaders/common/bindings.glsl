@@ -45,6 +45,10 @@ layout(set = 0, binding = 26, std430) buffer BsdfProbeBuf { GpuBsdfProbe bsdf_pr
 layout(set = 0, binding = 27, std430) buffer AovBuf { vec4 aov[]; };
 // The GGX albedo table of the renderer (principled.glsl: ggx_e, ggx_e_avg).
 layout(set = 0, binding = 28, std430) buffer GgxAlbedoBuf { float ggx_albedo[]; };
+// The environment map (src/scene/env.rs): texels, then its sampling
+// distribution (marginal CDF, conditional CDFs, texel densities).
+layout(set = 0, binding = 29, std430) readonly buffer EnvTexelBuf { vec4 env_texels[]; };
+layout(set = 0, binding = 30, std430) readonly buffer EnvDistBuf { float env_dist[]; };
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 

@@ -37,13 +37,13 @@ void thin_lens(inout vec3 origin, inout vec3 dir, inout uint rng) {
     dir = normalize(focal_point - origin);
 }
 
-// Stratified jitter: sample s of spp falls in cell s of a ceil(sqrt(spp))-wide grid.
-vec2 stratified_jitter(uint s, uint spp, inout uint rng) {
-    uint nx = uint(ceil(sqrt(float(max(spp, 1u)))));
-    uint ny = (max(spp, 1u) + nx - 1u) / nx;
-    uint cx = s % nx;
-    uint cy = (s / nx) % ny;
-    return vec2((float(cx) + rng_next(rng)) / float(nx), (float(cy) + rng_next(rng)) / float(ny));
+// Sub-pixel position of sample s: the R2 low-discrepancy sequence (Roberts
+// 2018), rotated per pixel (Cranley-Patterson) by `pixel_hash`. Every prefix
+// of it covers the pixel evenly, so a render stopped at any sample count
+// (--time) is as well stratified as one planned for that count.
+vec2 pixel_jitter(uint s, uint pixel_hash) {
+    vec2 rot = vec2(float(pixel_hash >> 8u), float(pcg_hash(pixel_hash) >> 8u)) * (1.0 / 16777216.0);
+    return fract(rot + float(s) * vec2(0.7548776662466927, 0.5698402909980532));
 }
 
 #endif

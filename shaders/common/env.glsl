@@ -1,32 +1,110 @@
 // The environment: radiance arriving from directions that miss the scene, as
 // a light the path tracer samples (next-event estimation) and hits (BSDF
-// sampling), with densities for multiple importance sampling. A uniform
-// background is sampled uniformly over the sphere.
+// sampling), with densities for multiple importance sampling. Either a
+// uniform background (sampled uniformly over the sphere) or an
+// equirectangular map (--env), importance-sampled by luminance x sin(theta)
+// through the marginal and conditional CDFs src/scene/env.rs builds.
+// Mapping (y up): u = 0.5 + atan(d.x, -d.z) / 2 pi, v = acos(d.y) / pi.
 #ifndef VKWAVE_ENV_GLSL
 #define VKWAVE_ENV_GLSL
 #include "bindings.glsl"
 #include "bsdf.glsl"
 
+bool env_has_map() { return frame.env.z != 0u; }
+
 bool env_active() {
-    return max(frame.background.r, max(frame.background.g, frame.background.b)) > 0.0;
+    return env_has_map() || max(frame.background.r, max(frame.background.g, frame.background.b)) > 0.0;
 }
 
+vec2 env_uv(vec3 d) {
+    float u = 0.5 + atan(d.x, -d.z) * (0.5 * INV_PI);
+    float v = acos(clamp(d.y, -1.0, 1.0)) * INV_PI;
+    return vec2(fract(u), v);
+}
+
+vec3 env_dir(vec2 uv) {
+    float theta = PI * uv.y;
+    float phi = 2.0 * PI * (uv.x - 0.5);
+    float st = sin(theta);
+    return vec3(st * sin(phi), cos(theta), -st * cos(phi));
+}
+
+vec3 env_texel(int x, int y) {
+    int w = int(frame.env.x);
+    int h = int(frame.env.y);
+    x = ((x % w) + w) % w;
+    y = clamp(y, 0, h - 1);
+    return env_texels[y * w + x].rgb;
+}
+
+// Bilinear between texel centres, wrapping in u and clamped in v.
 vec3 env_radiance(vec3 dir) {
-    return frame.background.rgb;
+    if (!env_has_map()) return frame.background.rgb;
+    vec2 uv = env_uv(dir);
+    float x = uv.x * float(frame.env.x) - 0.5;
+    float y = clamp(uv.y * float(frame.env.y) - 0.5, 0.0, float(frame.env.y) - 1.0);
+    int x0 = int(floor(x));
+    int y0 = int(floor(y));
+    float fx = x - float(x0);
+    float fy = y - float(y0);
+    vec3 top = mix(env_texel(x0, y0), env_texel(x0 + 1, y0), fx);
+    vec3 bottom = mix(env_texel(x0, y0 + 1), env_texel(x0 + 1, y0 + 1), fx);
+    return mix(top, bottom, fy);
+}
+
+uint env_density_base() { return frame.env.y + 1u + frame.env.y * (frame.env.x + 1u); }
+
+// Largest i in [0, n) with cdf[base + i] <= x (cdf[base] = 0).
+uint env_find(uint base, uint n, float x) {
+    uint lo = 0u, hi = n - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi + 1u) / 2u;
+        if (env_dist[base + mid] <= x) lo = mid; else hi = mid - 1u;
+    }
+    return lo;
+}
+
+// Density per unit square of texel (x, y) to solid angle at polar angle theta.
+float env_solid_angle_pdf(float density, float sin_theta) {
+    return sin_theta > 1e-7 ? density / (2.0 * PI * PI * sin_theta) : 0.0;
 }
 
 float env_pdf(vec3 dir) {
-    return env_active() ? 0.25 * INV_PI : 0.0;
+    if (!env_active()) return 0.0;
+    if (!env_has_map()) return 0.25 * INV_PI;
+    vec2 uv = env_uv(dir);
+    uint x = min(uint(uv.x * float(frame.env.x)), frame.env.x - 1u);
+    uint y = min(uint(uv.y * float(frame.env.y)), frame.env.y - 1u);
+    float density = env_dist[env_density_base() + y * frame.env.x + x];
+    return env_solid_angle_pdf(density, sqrt(max(0.0, 1.0 - dir.y * dir.y)));
 }
 
-// A direction towards the environment and its solid-angle density.
+// A direction towards the environment, its solid-angle density, and the
+// radiance arriving from it.
 vec3 env_sample(vec2 u, out vec3 wi, out float pdf) {
-    float z = 1.0 - 2.0 * u.x;
-    float r = sqrt(max(0.0, 1.0 - z * z));
-    float phi = 2.0 * PI * u.y;
-    wi = vec3(r * cos(phi), r * sin(phi), z);
-    pdf = 0.25 * INV_PI;
-    return frame.background.rgb;
+    if (!env_has_map()) {
+        float z = 1.0 - 2.0 * u.x;
+        float r = sqrt(max(0.0, 1.0 - z * z));
+        float phi = 2.0 * PI * u.y;
+        wi = vec3(r * cos(phi), r * sin(phi), z);
+        pdf = 0.25 * INV_PI;
+        return frame.background.rgb;
+    }
+    uint w = frame.env.x;
+    uint h = frame.env.y;
+    uint row = env_find(0u, h, u.x);
+    float c0 = env_dist[row];
+    float c1 = env_dist[row + 1u];
+    float v = (float(row) + clamp((u.x - c0) / max(c1 - c0, 1e-30), 0.0, 1.0)) / float(h);
+    uint cbase = h + 1u + row * (w + 1u);
+    uint col = env_find(cbase, w, u.y);
+    float d0 = env_dist[cbase + col];
+    float d1 = env_dist[cbase + col + 1u];
+    float uu = (float(col) + clamp((u.y - d0) / max(d1 - d0, 1e-30), 0.0, 1.0)) / float(w);
+    wi = env_dir(vec2(uu, v));
+    float density = env_dist[env_density_base() + row * w + col];
+    pdf = env_solid_angle_pdf(density, sin(PI * v));
+    return pdf > 0.0 ? env_radiance(wi) : vec3(0.0);
 }
 
 #endif

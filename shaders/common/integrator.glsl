@@ -32,7 +32,7 @@ RayWorkItem camera_ray(uint batch_pixel) {
     uint x = batch_pixel % frame.film.x;
     uint y = batch_pixel / frame.film.x + pc.first_row;
     uint rng = ray_rng(y * frame.film.x + x, 0u);
-    vec2 jitter = stratified_jitter(pc.sample_index, frame.film.z, rng);
+    vec2 jitter = pixel_jitter(pc.sample_index, pcg_hash((y * frame.film.x + x) ^ pcg_hash(frame.film.w + 0x51ed27u)));
     RayWorkItem r;
     r.origin = frame.eye.xyz;
     r.pixel = batch_pixel;
@@ -58,17 +58,27 @@ void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 weight, uint kind, fl
     on_secondary_ray(c, kind);
 }
 
+// First-hit AOVs of camera rays (when the frame asks for them): base colour
+// and distance, shading normal and a hit count. Plain adds are safe: each
+// pixel's camera ray is shaded once per sample pass.
+void record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m) {
+    if (r.id != 1u || (frame.counts.w & FRAME_AOV) == 0u) return;
+    aov[2u * r.pixel] += vec4(m.base_color.rgb, t);
+    aov[2u * r.pixel + 1u] += vec4(s.ns, 1.0);
+}
+
 // Whitted: shades ray r with its closest hit h: background on a miss;
 // otherwise the emission, direct light through shadow rays for the opaque
 // part, and the mirror / dielectric children while the tree is shallower than
 // max_depth.
 void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     if (h.prim == NO_HIT) {
-        on_radiance(r.pixel, r.throughput * frame.background.rgb);
+        on_radiance(r.pixel, r.throughput * env_radiance(r.dir));
         return;
     }
     Surface s = surface_at(h, r.origin, r.dir);
     GpuMaterial m = material_at(materials[s.material], s.p);
+    record_aov(r, h.t, s, m);
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
     uint x = r.pixel % frame.film.x;
@@ -159,6 +169,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     Surface s = surface_at(h, r.origin, r.dir);
     GpuMaterial m0 = materials[s.material];
     GpuMaterial m = material_at(m0, s.p);
+    record_aov(r, h.t, s, m);
     // A ray that leaves a solid dielectric through its back face travelled
     // h.t inside it: Beer-Lambert absorption.
     if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {

@@ -22,6 +22,9 @@
 #define SHAPE_DISK 4u
 #define SHAPE_POLYGON 5u
 
+// GpuFrame.counts.w bits.
+#define FRAME_AOV 1u
+
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u
 #define LIGHT_DIRECTIONAL 2u
@@ -134,7 +137,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (128 bytes, std140 uniform).
+// Rust: GpuFrame (144 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
@@ -144,6 +147,7 @@ struct GpuFrame {
     uvec4 counts;      // lights, emitters, planes, flags
     vec4 background;   // linear rgb radiance of rays that miss
     vec4 lens;         // x lens radius (0: pinhole), y focus distance, z total emitter power
+    uvec4 env;         // environment map width, height, 1 when there is one
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

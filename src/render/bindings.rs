@@ -35,9 +35,11 @@ pub enum Binding {
     BsdfProbe = 26,
     Aov = 27,
     GgxAlbedo = 28,
+    EnvTexels = 29,
+    EnvDist = 30,
 }
 
-pub const ALL: [Binding; 29] = [
+pub const ALL: [Binding; 31] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::PrimRefs,
@@ -67,6 +69,8 @@ pub const ALL: [Binding; 29] = [
     Binding::BsdfProbe,
     Binding::Aov,
     Binding::GgxAlbedo,
+    Binding::EnvTexels,
+    Binding::EnvDist,
 ];
 
 /// (binding, type) for the descriptor set layout.

@@ -23,8 +23,9 @@ pub fn wavefront_plan(
 }
 
 use crate::error::{Error, Result};
-use crate::film::Film;
+use crate::film::{Aovs, Film};
 use crate::gpu_types::*;
+use crate::scene::env::EnvMap;
 use crate::vk::command::PassTime;
 use crate::vk::{
     Buffer, CommandContext, ComputePipeline, DescriptorSet, DescriptorSetLayout, Device,
@@ -211,6 +212,17 @@ pub struct RenderOptions {
     pub integrator: Integrator,
     /// Overrides the scene's background radiance (linear rgb).
     pub background: Option<glam::Vec3>,
+    /// An environment map (replaces the background radiance).
+    pub env: Option<Arc<EnvMap>>,
+    /// Record first-hit AOVs (albedo, shading normal, distance).
+    pub aov: bool,
+    /// Stop taking samples when this much time has passed (`spp` is then the
+    /// most a pixel gets); with several batches each gets an equal share of
+    /// what is left when it starts.
+    pub time_limit: Option<Duration>,
+    /// Hand the image so far to the progress callback every this many
+    /// samples (Progress::snapshot).
+    pub checkpoint_every: Option<u32>,
     /// Ray tree depth limit, 1..=MAX_DEPTH_LIMIT (1: camera rays only).
     pub max_depth: u32,
     /// Caps the rows per batch (tests use it to force several batches).
@@ -246,12 +258,99 @@ impl Default for RenderOptions {
             arch: Arch::Megakernel,
             integrator: Integrator::Whitted,
             background: None,
+            env: None,
+            aov: false,
+            time_limit: None,
+            checkpoint_every: None,
             max_depth: DEFAULT_MAX_DEPTH,
             max_batch_rows: None,
             wave_bytes: DEFAULT_WAVE_MIB << 20,
             naive_appends: false,
             shadow_queue_items: None,
         }
+    }
+}
+
+/// What a render reports after each sample pass.
+pub struct Progress<'a> {
+    /// Sample passes done and planned (one pass = one sample of one batch
+    /// of rows); with a time limit the plan is the `spp` maximum.
+    pub passes: u64,
+    pub passes_total: u64,
+    /// Samples per pixel taken so far in the current batch.
+    pub samples: u32,
+    pub batch: u32,
+    pub batches: u32,
+    /// Rays traced so far, every kind.
+    pub rays: u64,
+    pub elapsed: Duration,
+    /// The image so far (rows not yet rendered are black), when a checkpoint
+    /// (RenderOptions::checkpoint_every) is due.
+    pub snapshot: Option<&'a Film>,
+}
+
+/// Paces a render: time budgets per batch, progress reports, checkpoints.
+/// Shared by both architectures' sample loops.
+struct Pacer<'a> {
+    start: Instant,
+    time_limit: Option<Duration>,
+    checkpoint_every: Option<u32>,
+    batches: u32,
+    passes_total: u64,
+    passes: u64,
+    batch: u32,
+    batch_deadline: Option<Instant>,
+    progress: &'a mut dyn FnMut(&Progress),
+}
+
+impl<'a> Pacer<'a> {
+    fn new(
+        opts: &RenderOptions,
+        batches: u32,
+        progress: &'a mut dyn FnMut(&Progress),
+    ) -> Pacer<'a> {
+        Pacer {
+            start: Instant::now(),
+            time_limit: opts.time_limit,
+            checkpoint_every: opts.checkpoint_every.filter(|&k| k > 0),
+            batches,
+            passes_total: batches as u64 * opts.spp as u64,
+            passes: 0,
+            batch: 0,
+            batch_deadline: None,
+            progress,
+        }
+    }
+
+    /// Starts batch `b` of `batches` (with its share of the time left).
+    fn begin_batch(&mut self, b: u32) {
+        self.batch = b;
+        self.batch_deadline = self.time_limit.map(|limit| {
+            let left = limit.saturating_sub(self.start.elapsed());
+            Instant::now() + left / (self.batches - b).max(1)
+        });
+    }
+
+    /// Whether the image so far should be handed out after `samples`.
+    fn checkpoint_due(&self, samples: u32, spp: u32) -> bool {
+        self.checkpoint_every
+            .is_some_and(|k| samples % k == 0 && samples < spp)
+    }
+
+    /// Reports a finished pass; false when the batch's time is up.
+    fn after_pass(&mut self, samples: u32, rays: u64, snapshot: Option<&Film>) -> bool {
+        self.passes += 1;
+        (self.progress)(&Progress {
+            passes: self.passes,
+            passes_total: self.passes_total,
+            samples,
+            batch: self.batch,
+            batches: self.batches,
+            rays,
+            elapsed: self.start.elapsed(),
+            snapshot,
+        });
+        self.batch_deadline.is_none_or(|d| Instant::now() < d)
     }
 }
 
@@ -289,6 +388,8 @@ pub struct RenderReport {
     pub occupancy: Vec<DepthOccupancy>,
     pub pass_times: Vec<PassTotal>,
     pub wall: Duration,
+    /// First-hit AOVs, when RenderOptions::aov asked for them.
+    pub aov: Option<Aovs>,
 }
 
 impl RenderReport {
@@ -359,6 +460,38 @@ struct Common {
     frame: Buffer,
     accum: Buffer,
     stats: Buffer,
+    /// Two vec4 per batch pixel when AOVs are recorded.
+    aov: Option<Buffer>,
+    /// Environment map texels and sampling distribution.
+    env: Option<(Buffer, Buffer)>,
+}
+
+impl Common {
+    /// The per-render bindings both architectures use.
+    fn bindings(&self) -> Vec<(Binding, &Buffer)> {
+        let mut b = vec![
+            (Binding::Frame, &self.frame),
+            (Binding::Accum, &self.accum),
+            (Binding::Stats, &self.stats),
+        ];
+        if let Some(aov) = &self.aov {
+            b.push((Binding::Aov, aov));
+        }
+        if let Some((texels, dist)) = &self.env {
+            b.push((Binding::EnvTexels, texels));
+            b.push((Binding::EnvDist, dist));
+        }
+        b
+    }
+
+    /// Clears what a batch accumulates into.
+    fn clear(&self, rec: &mut crate::vk::command::Recorder) {
+        rec.fill_zero(&self.accum);
+        rec.fill_zero(&self.stats);
+        if let Some(aov) = &self.aov {
+            rec.fill_zero(aov);
+        }
+    }
 }
 
 impl Renderer {
@@ -534,25 +667,58 @@ impl Renderer {
         Ok(())
     }
 
-    fn common(&self, scene: &GpuScene, opts: &RenderOptions, rows: u32) -> Result<Common> {
+    fn common(&mut self, scene: &GpuScene, opts: &RenderOptions, rows: u32) -> Result<Common> {
         let mut frame = scene.frame(opts.width, opts.height, opts.spp, opts.seed);
         if let Some(bg) = opts.background {
             frame.background = [bg.x, bg.y, bg.z, 0.0];
         }
+        let pixels = rows as u64 * opts.width as u64;
+        if opts.aov {
+            frame.counts[3] |= FRAME_AOV;
+        }
+        let env = match &opts.env {
+            Some(map) => {
+                let bytes = map.texels.len() as u64 * 16;
+                if bytes > self.device.info.max_buffer_bytes() {
+                    return Err(Error::OverLimits(format!(
+                        "the {}x{} environment map needs {} MiB, over the device's {} MiB per buffer",
+                        map.width,
+                        map.height,
+                        bytes >> 20,
+                        self.device.info.max_buffer_bytes() >> 20
+                    )));
+                }
+                frame.env = [map.width, map.height, 1, 0];
+                let dist = map.distribution();
+                Some((
+                    self.ctx
+                        .upload("env texels", bytemuck::cast_slice(&map.texels))?,
+                    self.ctx
+                        .upload("env distribution", bytemuck::cast_slice(&dist.data))?,
+                ))
+            }
+            None => None,
+        };
         Ok(Common {
+            env,
             frame: self.frame_buffer(&frame)?,
-            accum: self.storage("accum", rows as u64 * opts.width as u64 * 16)?,
+            accum: self.storage("accum", pixels * 16)?,
             stats: self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?,
+            aov: if opts.aov {
+                Some(self.storage("aov", pixels * 32)?)
+            } else {
+                None
+            },
         })
     }
 
-    /// Renders `scene` to a film. `progress(done, total)` is called after each
-    /// sample pass of each batch.
+    /// Renders `scene` to a film. `progress` is called after each sample pass
+    /// of each batch.
     pub fn render(
         &mut self,
         scene: &GpuScene,
         opts: &RenderOptions,
-        progress: &mut dyn FnMut(u64, u64),
+        progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
         match opts.arch {
@@ -565,7 +731,7 @@ impl Renderer {
         &mut self,
         scene: &GpuScene,
         opts: &RenderOptions,
-        progress: &mut dyn FnMut(u64, u64),
+        progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         let start = Instant::now();
         let features = opts.features(scene);
@@ -579,21 +745,14 @@ impl Renderer {
             rows = rows.min(cap.max(1));
         }
         let c = self.common(scene, opts, rows)?;
-        let set = self.descriptor_set(
-            scene,
-            &[
-                (Binding::Frame, &c.frame),
-                (Binding::Accum, &c.accum),
-                (Binding::Stats, &c.stats),
-            ],
-        )?;
-        let mut report = RenderReport::new(w, h, rows);
+        let set = self.descriptor_set(scene, &c.bindings())?;
+        let mut report = RenderReport::new(w, h, rows, opts.aov);
         let batches = h.div_ceil(rows);
-        let total_steps = batches as u64 * opts.spp as u64;
-        let mut done = 0;
+        let mut pacer = Pacer::new(opts, batches, progress);
         for b in 0..batches {
             let first_row = b * rows;
             let batch_rows = rows.min(h - first_row);
+            pacer.begin_batch(b);
             for s in 0..opts.spp {
                 let push = GpuPush {
                     sample_index: s,
@@ -605,8 +764,7 @@ impl Renderer {
                 let groups = [w.div_ceil(8), batch_rows.div_ceil(8), 1];
                 let mut rec = self.ctx.record()?;
                 if s == 0 {
-                    rec.fill_zero(&c.accum);
-                    rec.fill_zero(&c.stats);
+                    c.clear(&mut rec);
                     rec.compute_barrier();
                 }
                 let p = pipe(&self.pipelines, Kernel::Megakernel, features);
@@ -619,8 +777,14 @@ impl Renderer {
                 );
                 rec.compute_barrier();
                 add_times(&mut report.pass_times, rec.submit_and_wait()?);
-                done += 1;
-                progress(done, total_steps);
+                let rays = report.total_rays() + self.read_stats(&c.stats)?.total_rays();
+                let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
+                if snapshot {
+                    self.read_film_rows(&c, &mut report, first_row, batch_rows)?;
+                }
+                if !pacer.after_pass(s + 1, rays, snapshot.then_some(&report.film)) {
+                    break;
+                }
             }
             self.finish_batch(&c, &mut report, first_row, batch_rows, "megakernel")?;
         }
@@ -629,14 +793,13 @@ impl Renderer {
         Ok(report)
     }
 
-    /// Reads a finished batch's film rows and counters into the report.
-    fn finish_batch(
+    /// Reads a batch's accumulated film rows into the report's film.
+    fn read_film_rows(
         &mut self,
         c: &Common,
         report: &mut RenderReport,
         first_row: u32,
         batch_rows: u32,
-        passes: &str,
     ) -> Result<()> {
         let w = report.film.width;
         let bytes = self
@@ -647,6 +810,37 @@ impl Renderer {
             let n = px[3].max(1.0);
             report.film.pixels[first_row as usize * w as usize + i] =
                 [px[0] / n, px[1] / n, px[2] / n, px[3]];
+        }
+        Ok(())
+    }
+
+    /// Reads a finished batch's film rows, AOVs and counters into the report.
+    fn finish_batch(
+        &mut self,
+        c: &Common,
+        report: &mut RenderReport,
+        first_row: u32,
+        batch_rows: u32,
+        passes: &str,
+    ) -> Result<()> {
+        let w = report.film.width;
+        self.read_film_rows(c, report, first_row, batch_rows)?;
+        if let (Some(buf), Some(aovs)) = (&c.aov, report.aov.as_mut()) {
+            let bytes = self.ctx.download(buf, batch_rows as u64 * w as u64 * 32)?;
+            let data: &[[f32; 8]] = bytemuck::cast_slice(&bytes);
+            let first = first_row as usize * w as usize;
+            for (i, px) in data.iter().enumerate() {
+                let samples = report.film.pixels[first + i][3].max(1.0);
+                let hits = px[7];
+                aovs.albedo[first + i] = [px[0] / samples, px[1] / samples, px[2] / samples];
+                let n = glam::Vec3::new(px[4], px[5], px[6]).normalize_or_zero();
+                aovs.normal[first + i] = n.to_array();
+                aovs.depth[first + i] = if hits > 0.0 {
+                    px[3] / hits
+                } else {
+                    f32::INFINITY
+                };
+            }
         }
         let st = self.read_stats(&c.stats)?;
         check_faults(&st, passes)?;
@@ -844,8 +1038,14 @@ impl Renderer {
 }
 
 impl RenderReport {
-    fn new(width: u32, height: u32, rows: u32) -> RenderReport {
+    fn new(width: u32, height: u32, rows: u32, aov: bool) -> RenderReport {
+        let n = width as usize * height as usize;
         RenderReport {
+            aov: aov.then(|| Aovs {
+                albedo: vec![[0.0; 3]; n],
+                normal: vec![[0.0; 3]; n],
+                depth: vec![f32::INFINITY; n],
+            }),
             film: Film::new(width, height),
             primary_rays: 0,
             shadow_rays: 0,

@@ -271,6 +271,7 @@ impl GpuScene {
                 self.emitter_power,
                 0.0,
             ],
+            env: [0; 4],
         }
     }
 }

@@ -130,7 +130,7 @@ pub(super) fn render(
     r: &mut Renderer,
     scene: &GpuScene,
     opts: &RenderOptions,
-    progress: &mut dyn FnMut(u64, u64),
+    progress: &mut dyn FnMut(&super::Progress),
 ) -> Result<RenderReport> {
     let start = Instant::now();
     let shade = if opts.naive_appends {
@@ -152,7 +152,7 @@ pub(super) fn render(
     let (w, h) = (opts.width, opts.height);
     // The path tracer also samples the environment when it is not black.
     let env_nee = opts.integrator == super::Integrator::Path
-        && opts.background.unwrap_or(scene.background).max_element() > 0.0;
+        && (opts.env.is_some() || opts.background.unwrap_or(scene.background).max_element() > 0.0);
     let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32 + env_nee as u32;
     let mut plan = plan(
         &r.device.info,
@@ -167,17 +167,15 @@ pub(super) fn render(
     }
     let c = r.common(scene, opts, plan.rows)?;
     let q = Queues::new(r, &plan, w)?;
-    let shared = [
-        (Binding::Frame, &c.frame),
-        (Binding::Accum, &c.accum),
-        (Binding::Stats, &c.stats),
+    let mut shared = c.bindings();
+    shared.extend([
         (Binding::Hits, &q.hits),
         (Binding::ShadowRayQueue, &q.shadow),
         (Binding::Counters, &q.counters),
         (Binding::DispatchArgs, &q.args),
         (Binding::Radiance, &q.radiance),
         (Binding::DepthStats, &q.depth_stats),
-    ];
+    ]);
     // Depth d writes pair d % 2 and reads pair (d + 1) % 2.
     let set_for = |out: usize| {
         let mut b = shared.to_vec();
@@ -188,17 +186,17 @@ pub(super) fn render(
         r.descriptor_set(scene, &b)
     };
     let sets = [set_for(0)?, set_for(1)?];
-    let mut report = RenderReport::new(w, h, plan.rows);
+    let mut report = RenderReport::new(w, h, plan.rows, opts.aov);
     report.occupancy = vec![DepthOccupancy::default(); opts.max_depth as usize];
     let mut work: VecDeque<(u32, u32)> = (0..h.div_ceil(plan.rows))
         .map(|b| (b * plan.rows, plan.rows.min(h - b * plan.rows)))
         .collect();
-    let total_px = w as u64 * h as u64 * opts.spp as u64;
-    let mut done_px = 0u64;
+    let mut pacer = super::Pacer::new(opts, work.len() as u32, progress);
+    let mut batch = 0;
     while let Some((first_row, rows)) = work.pop_front() {
         let mut times = Vec::new();
         let mut overflowed = false;
-        let progress_before = done_px;
+        pacer.begin_batch(batch.min(pacer.batches - 1));
         for s in 0..opts.spp {
             let mut push = GpuPush {
                 sample_index: s,
@@ -213,8 +211,7 @@ pub(super) fn render(
             let pixels = rows * w;
             let mut rec = r.ctx.record()?;
             if s == 0 {
-                rec.fill_zero(&c.accum);
-                rec.fill_zero(&c.stats);
+                c.clear(&mut rec);
                 rec.fill_zero(&q.radiance);
                 rec.fill_zero(&q.depth_stats);
             }
@@ -271,12 +268,19 @@ pub(super) fn render(
             rec.compute_barrier();
             times.extend(rec.submit_and_wait()?);
             // Counters are read between submissions only, never between passes.
-            if r.read_stats(&c.stats)?.queue_overflows > 0 {
+            let st = r.read_stats(&c.stats)?;
+            if st.queue_overflows > 0 {
                 overflowed = true;
                 break;
             }
-            done_px += pixels as u64;
-            progress(done_px, total_px);
+            let rays = report.total_rays() + st.total_rays();
+            let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
+            if snapshot {
+                r.read_film_rows(&c, &mut report, first_row, rows)?;
+            }
+            if !pacer.after_pass(s + 1, rays, snapshot.then_some(&report.film)) {
+                break;
+            }
         }
         if overflowed {
             if rows == 1 {
@@ -285,7 +289,6 @@ pub(super) fn render(
                 )));
             }
             report.splits += 1;
-            done_px = progress_before;
             let half = rows / 2;
             work.push_front((first_row + half, rows - half));
             work.push_front((first_row, half));
@@ -293,6 +296,7 @@ pub(super) fn render(
         }
         add_times(&mut report.pass_times, times);
         r.finish_batch(&c, &mut report, first_row, rows, "wavefront")?;
+        batch += 1;
         let bytes = r.ctx.download(&q.depth_stats, opts.max_depth as u64 * 16)?;
         let occ: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
         for (o, v) in report.occupancy.iter_mut().zip(occ) {

@@ -3,6 +3,8 @@
 
 pub mod builtin;
 pub mod camera;
+pub mod env;
+pub mod export;
 pub mod gltf;
 pub mod toml_scene;
 

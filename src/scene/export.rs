@@ -1,0 +1,71 @@
+//! A scene as JSON for other renderers (the reference comparison in
+//! tests/reference/ builds a Mitsuba 3 scene from it): the camera, the
+//! triangle meshes grouped by material, spheres, lights and materials, in
+//! scene units and linear rgb. Shapes and planes are not exported.
+
+use super::{LightKind, Scene};
+use serde_json::{json, Value};
+
+pub fn to_json(scene: &Scene) -> Value {
+    let cam = scene.camera_or_default();
+    let v3 = |v: glam::Vec3| json!([v.x, v.y, v.z]);
+    let materials: Vec<Value> = scene
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let tris: Vec<Value> = scene
+                .triangles
+                .iter()
+                .filter(|t| t.material as usize == i)
+                .map(|t| json!([v3(t.p[0]), v3(t.p[1]), v3(t.p[2])]))
+                .collect();
+            json!({
+                "name": m.name,
+                "base_color": [m.base_color.x, m.base_color.y, m.base_color.z],
+                "alpha": m.base_color.w,
+                "emission": v3(m.emission),
+                "metallic": m.metallic,
+                "roughness": m.roughness,
+                "ior": m.ior,
+                "transmission": m.transmission,
+                "specular": m.specular,
+                "double_sided": m.double_sided,
+                "triangles": tris,
+            })
+        })
+        .collect();
+    let spheres: Vec<Value> = scene
+        .spheres
+        .iter()
+        .map(|s| json!({"center": v3(s.center), "radius": s.radius, "material": s.material}))
+        .collect();
+    let lights: Vec<Value> = scene
+        .lights
+        .iter()
+        .map(|l| {
+            let kind = match l.kind {
+                LightKind::Point => "point",
+                LightKind::Spot { .. } => "spot",
+                LightKind::Directional => "directional",
+            };
+            json!({"type": kind, "position": v3(l.position), "direction": v3(l.direction),
+                   "intensity": v3(l.intensity)})
+        })
+        .collect();
+    json!({
+        "name": scene.name,
+        "camera": {
+            "eye": v3(cam.eye),
+            "target": v3(cam.target),
+            "up": v3(cam.up),
+            "yfov_degrees": cam.yfov.to_degrees(),
+            "aspect": cam.aspect,
+        },
+        "background": v3(scene.background),
+        "materials": materials,
+        "spheres": spheres,
+        "lights": lights,
+        "unexported_shapes": scene.shapes.len() + scene.planes.len(),
+    })
+}

@@ -1,0 +1,164 @@
+#!/usr/bin/env python3
+"""Compares vkwave's path tracer with Mitsuba 3 on the built-in Cornell box.
+
+The scene comes from `vkwave scenes --dump cornell` (the same triangles,
+camera and Lambertian materials), so both renderers see one scene. Mitsuba
+renders a high-sample reference once (kept as cornell_mitsuba_<size>.exr next
+to this script); vkwave then renders at 16, 64, 256 and 1024 spp, and the
+relative RMSE against the reference, sqrt(mean((x - ref)^2)) / mean(ref) over
+all pixels and channels, is printed and written to compare_mitsuba.json.
+An unbiased renderer's error falls as 1/sqrt(spp) until the reference's own
+noise floor: each 4x more samples should halve it.
+
+    python3 -m venv /tmp/mi && /tmp/mi/bin/pip install mitsuba numpy
+    cargo build --release
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py
+
+Depth: vkwave's --max-depth D traces D path segments and samples a light at
+each vertex, so its longest path has D + 1 segments: Mitsuba's max_depth D + 1.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import mitsuba as mi
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def write_ply(path, triangles):
+    with open(path, "w") as f:
+        n = len(triangles)
+        f.write("ply\nformat ascii 1.0\n")
+        f.write(f"element vertex {3 * n}\nproperty float x\nproperty float y\nproperty float z\n")
+        f.write(f"element face {n}\nproperty list uchar int vertex_indices\nend_header\n")
+        for t in triangles:
+            for p in t:
+                f.write(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}\n")
+        for i in range(n):
+            f.write(f"3 {3 * i} {3 * i + 1} {3 * i + 2}\n")
+
+
+def mitsuba_scene(scene, size, spp, max_depth, workdir):
+    cam = scene["camera"]
+    d = {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": max_depth + 1},
+        "sensor": {
+            "type": "perspective",
+            "fov_axis": "y",
+            "fov": cam["yfov_degrees"],
+            "to_world": mi.ScalarTransform4f().look_at(
+                origin=cam["eye"], target=cam["target"], up=cam["up"]),
+            "film": {"type": "hdrfilm", "width": size, "height": size,
+                     "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+            "sampler": {"type": "independent", "sample_count": spp},
+        },
+    }
+    if any(scene["background"]):
+        d["env"] = {"type": "constant", "radiance": {"type": "rgb", "value": scene["background"]}}
+    for i, m in enumerate(scene["materials"]):
+        if not m["triangles"]:
+            continue
+        if m["metallic"] or m["transmission"] or m["specular"]:
+            sys.exit(f"material '{m['name']}' is not Lambertian; this script compares Lambertian scenes")
+        path = os.path.join(workdir, f"m{i}.ply")
+        write_ply(path, m["triangles"])
+        shape = {
+            "type": "ply", "filename": path, "face_normals": True,
+            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": m["base_color"]}},
+        }
+        if any(m["emission"]):
+            if m["double_sided"]:
+                sys.exit("double-sided emitters are not exported")
+            shape["emitter"] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
+        d[f"mesh{i}"] = shape
+    return d
+
+
+def rel_rmse(img, ref):
+    return float(np.sqrt(np.mean((img - ref) ** 2)) / np.mean(ref))
+
+
+def read_exr(path):
+    return np.array(mi.Bitmap(path), dtype=np.float64)[..., :3]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--vkwave", default=os.path.join(ROOT, "target", "release", "vkwave"))
+    ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--ref-spp", type=int, default=16384)
+    ap.add_argument("--spp", default="16,64,256,1024")
+    ap.add_argument("--max-depth", type=int, default=8)
+    ap.add_argument("--arch", default="wavefront")
+    ap.add_argument("--variant", default=None, help="Mitsuba variant (default: llvm_ad_rgb, else scalar_rgb)")
+    args = ap.parse_args()
+
+    variants = [args.variant] if args.variant else ["llvm_ad_rgb", "scalar_rgb"]
+    for v in variants:
+        try:
+            mi.set_variant(v)
+            break
+        except Exception as e:  # no LLVM found: fall back to the scalar variant
+            print(f"mitsuba variant {v} unavailable: {e}", file=sys.stderr)
+    print(f"mitsuba {mi.__version__}, variant {mi.variant()}", file=sys.stderr)
+
+    dump = subprocess.run([args.vkwave, "scenes", "--dump", "cornell"], check=True,
+                          capture_output=True, text=True).stdout
+    scene = json.loads(dump)
+    ref_path = os.path.join(HERE, f"cornell_mitsuba_{args.size}.exr")
+    with tempfile.TemporaryDirectory() as work:
+        if not os.path.exists(ref_path):
+            t0 = time.time()
+            # Render the reference in independent chunks and average them.
+            chunk = min(args.ref_spp, 1024)
+            acc = None
+            for k in range(args.ref_spp // chunk):
+                d = mitsuba_scene(scene, args.size, chunk, args.max_depth, work)
+                d["sensor"]["sampler"]["seed"] = k
+                img = np.array(mi.render(mi.load_dict(d), spp=chunk, seed=k), dtype=np.float64)
+                acc = img if acc is None else acc + img
+                print(f"reference: {(k + 1) * chunk} spp, {time.time() - t0:.0f} s", file=sys.stderr)
+            ref = acc / (args.ref_spp // chunk)
+            mi.Bitmap(ref.astype(np.float32)).write(ref_path)
+            print(f"wrote {ref_path} ({args.ref_spp} spp, {time.time() - t0:.0f} s)", file=sys.stderr)
+        ref = read_exr(ref_path)
+        rows = []
+        for spp in [int(s) for s in args.spp.split(",")]:
+            out = os.path.join(work, f"vk{spp}.exr")
+            t0 = time.time()
+            subprocess.run([args.vkwave, "render", "cornell", "--integrator", "path", "--arch", args.arch,
+                            "--spp", str(spp), "--width", str(args.size), "--height", str(args.size),
+                            "--max-depth", str(args.max_depth), "--seed", "1", "-o", out],
+                           check=True, capture_output=True)
+            img = read_exr(out)
+            e = rel_rmse(img, ref)
+            rows.append({"spp": spp, "rel_rmse": e, "seconds": time.time() - t0,
+                         "mean": img.mean(axis=(0, 1)).tolist()})
+            print(f"{spp:5d} spp: relative RMSE {e:.4f}", file=sys.stderr)
+    result = {
+        "reference": {"renderer": f"Mitsuba {mi.__version__} ({mi.variant()})", "spp": args.ref_spp,
+                      "size": args.size, "mean": ref.mean(axis=(0, 1)).tolist()},
+        "max_depth": args.max_depth,
+        "arch": args.arch,
+        "rows": rows,
+    }
+    with open(os.path.join(HERE, "compare_mitsuba.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    print("| spp | relative RMSE | ratio to previous |\n|---:|---:|---:|")
+    prev = None
+    for r in rows:
+        ratio = f"{prev / r['rel_rmse']:.2f}x" if prev else ""
+        print(f"| {r['spp']} | {r['rel_rmse']:.4f} | {ratio} |")
+        prev = r["rel_rmse"]
+
+
+if __name__ == "__main__":
+    main()
