@@ -12,7 +12,10 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.count) return;
-    GpuBsdfProbe q = bsdf_probe[i];
+    GpuBsdfProbe q;
+    q.wo_u0 = probe_io[6u * i];
+    q.wi_u1 = probe_io[6u * i + 1u];
+    q.u2_front = probe_io[6u * i + 2u];
     Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0);
     vec3 wo = q.wo_u0.xyz;
     float pdf;
@@ -22,5 +25,7 @@ void main() {
     bool ok = principled_sample(p, wo, vec3(q.wo_u0.w, q.wi_u1.w, q.u2_front.x), s);
     q.sample_wi_pdf = vec4(s.wi, ok ? s.pdf : -1.0);
     q.sample_weight = vec4(s.weight, s.transmit ? 1.0 : 0.0);
-    bsdf_probe[i] = q;
+    probe_io[6u * i + 3u] = q.f_pdf;
+    probe_io[6u * i + 4u] = q.sample_wi_pdf;
+    probe_io[6u * i + 5u] = q.sample_weight;
 }

@@ -22,5 +22,5 @@ void main() {
     hits[i] = out_hit;
     vec3 n = vec3(0.0);
     if (h.prim != NO_HIT) n = surface_at(h, r.origin, r.dir).ng;
-    hit_normals[i] = vec4(n, 0.0);
+    probe_io[i] = vec4(n, 0.0);
 }

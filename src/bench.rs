@@ -1,9 +1,14 @@
 //! `vkwave bench`: a scene suite x {megakernel, wavefront, wavefront with
-//! naive appends} x ray-tree depth, timed with GPU timestamps (median of
+//! naive appends} x ray-tree depth with the Whitted integrator, the path
+//! tracer on the same scenes (samples and rays per second by type), and the
+//! time each architecture takes to bring the Cornell box within a relative
+//! RMSE of the Mitsuba 3 reference; timed with GPU timestamps (median of
 //! several runs after a warm-up), every architecture in the same run.
 
 use crate::error::{Error, Result};
-use crate::render::{Arch, DepthOccupancy, GpuScene, RenderOptions, RenderReport, Renderer};
+use crate::render::{
+    Arch, DepthOccupancy, GpuScene, Integrator, RenderOptions, RenderReport, Renderer,
+};
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -18,6 +23,11 @@ pub struct BenchOptions {
     pub depths: Vec<u32>,
     /// Also time the wavefront with one global atomic per queued item.
     pub naive: bool,
+    /// Integrators to run: Whitted sweeps `depths`, path runs `path_depth`.
+    pub integrators: Vec<Integrator>,
+    pub path_depth: u32,
+    /// Relative RMSE the convergence run on `cornell` must reach (0: skip).
+    pub rmse_target: f64,
 }
 
 impl Default for BenchOptions {
@@ -31,6 +41,9 @@ impl Default for BenchOptions {
             spp: 1,
             depths: vec![1, 2, 4, 8],
             naive: true,
+            integrators: vec![Integrator::Whitted, Integrator::Path],
+            path_depth: 8,
+            rmse_target: 0.05,
         }
     }
 }
@@ -83,6 +96,19 @@ pub struct SphereTest {
     pub geometric_mrays: f64,
 }
 
+/// How long one architecture's path tracer takes to bring the Cornell box
+/// (128 x 128, max depth 8) within `target` relative RMSE of the Mitsuba 3
+/// reference: samples per pixel doubled until it does.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Convergence {
+    pub variant: String,
+    pub target: f64,
+    /// (spp, relative RMSE, GPU ms) of each render tried.
+    pub curve: Vec<(u32, f64, f64)>,
+    pub spp: u32,
+    pub gpu_ms: f64,
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchReport {
     pub device: String,
@@ -93,6 +119,10 @@ pub struct BenchReport {
     pub pipeline_ms: Vec<(String, f64)>,
     pub scenes: Vec<SceneInfo>,
     pub results: Vec<Measurement>,
+    /// The path tracer (max depth `path_depth`), megakernel and wavefront.
+    pub path_results: Vec<Measurement>,
+    pub path_depth: u32,
+    pub convergence: Vec<Convergence>,
     pub sphere_tests: Vec<SphereTest>,
 }
 
@@ -115,13 +145,20 @@ const VARIANTS: [(&str, Arch, bool); 3] = [
     ("wavefront-naive", Arch::Wavefront, true),
 ];
 
-fn options(o: &BenchOptions, arch: Arch, naive: bool, depth: u32) -> RenderOptions {
+fn options(
+    o: &BenchOptions,
+    integrator: Integrator,
+    arch: Arch,
+    naive: bool,
+    depth: u32,
+) -> RenderOptions {
     RenderOptions {
         width: o.size,
         height: o.size,
         spp: o.spp,
         seed: 1,
         arch,
+        integrator,
         max_depth: depth,
         naive_appends: naive,
         ..Default::default()
@@ -135,16 +172,18 @@ fn measure_depth(
     r: &mut Renderer,
     gs: &GpuScene,
     o: &BenchOptions,
+    integrator: Integrator,
     variants: &[(&str, Arch, bool)],
     depth: u32,
 ) -> Result<Vec<Measurement>> {
     let mut reports: Vec<Vec<RenderReport>> = variants.iter().map(|_| Vec::new()).collect();
+    let opts = |arch, naive| options(o, integrator, arch, naive, depth);
     for &(_, arch, naive) in variants {
-        r.render(gs, &options(o, arch, naive, depth), &mut |_| {})?;
+        r.render(gs, &opts(arch, naive), &mut |_| {})?;
     }
     for _ in 0..o.runs {
         for (i, &(_, arch, naive)) in variants.iter().enumerate() {
-            reports[i].push(r.render(gs, &options(o, arch, naive, depth), &mut |_| {})?);
+            reports[i].push(r.render(gs, &opts(arch, naive), &mut |_| {})?);
         }
     }
     Ok(variants
@@ -242,6 +281,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
     }
     let mut scenes = Vec::new();
     let mut results = Vec::new();
+    let mut path_results = Vec::new();
     let mut sphere_tests = Vec::new();
     for name in &o.scenes {
         log(&format!("{name}: loading and building the BVH"));
@@ -288,10 +328,38 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             .copied()
             .filter(|v| o.naive || !v.2)
             .collect();
-        for &depth in &o.depths {
-            log(&format!("{name}: max depth {depth}"));
-            results.extend(measure_depth(r, &gs, o, &variants, depth)?);
+        if o.integrators.contains(&Integrator::Whitted) {
+            for &depth in &o.depths {
+                log(&format!("{name}: whitted, max depth {depth}"));
+                results.extend(measure_depth(
+                    r,
+                    &gs,
+                    o,
+                    Integrator::Whitted,
+                    &variants,
+                    depth,
+                )?);
+            }
         }
+        if o.integrators.contains(&Integrator::Path) {
+            log(&format!("{name}: path, max depth {}", o.path_depth));
+            path_results.extend(measure_depth(
+                r,
+                &gs,
+                o,
+                Integrator::Path,
+                &VARIANTS[..2],
+                o.path_depth,
+            )?);
+        }
+    }
+    let mut convergence = Vec::new();
+    if o.integrators.contains(&Integrator::Path) && o.rmse_target > 0.0 {
+        log(&format!(
+            "cornell: time to relative RMSE {} against Mitsuba 3",
+            o.rmse_target
+        ));
+        convergence = converge(r, o.rmse_target)?;
     }
     let info = &r.device.info;
     Ok(BenchReport {
@@ -307,8 +375,71 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             .collect(),
         scenes,
         results,
+        path_results,
+        path_depth: o.path_depth,
+        convergence,
         sphere_tests,
     })
+}
+
+/// The Mitsuba 3 reference of the built-in Cornell box (128 x 128, 16384 spp,
+/// max depth 9 = vkwave's 8), made by tests/reference/compare_mitsuba.py.
+const CORNELL_REFERENCE: &[u8] = include_bytes!("../tests/reference/cornell_mitsuba_128.exr");
+
+/// sqrt(mean((x - ref)^2)) / mean(ref) over every pixel and channel.
+pub fn relative_rmse(film: &crate::film::Film, reference: &[[f32; 3]]) -> f64 {
+    let (mut se, mut sum) = (0f64, 0f64);
+    for (p, r) in film.pixels.iter().zip(reference) {
+        for c in 0..3 {
+            let d = p[c] as f64 - r[c] as f64;
+            se += d * d;
+            sum += r[c] as f64;
+        }
+    }
+    let n = (reference.len() * 3) as f64;
+    (se / n).sqrt() / (sum / n).max(1e-30)
+}
+
+fn converge(r: &mut Renderer, target: f64) -> Result<Vec<Convergence>> {
+    let img = image::load_from_memory_with_format(CORNELL_REFERENCE, image::ImageFormat::OpenExr)
+        .map_err(|e| Error::Invalid(format!("the built-in Cornell reference: {e}")))?
+        .to_rgb32f();
+    let size = img.width();
+    let reference: Vec<[f32; 3]> = img.pixels().map(|p| p.0).collect();
+    let gs = r.upload(&crate::scene::builtin::cornell())?;
+    let mut out = Vec::new();
+    for &(name, arch, _) in &VARIANTS[..2] {
+        let mut c = Convergence {
+            variant: name.into(),
+            target,
+            ..Default::default()
+        };
+        let mut spp = 1;
+        while spp <= 1 << 14 {
+            let opts = RenderOptions {
+                width: size,
+                height: size,
+                spp,
+                seed: 7,
+                arch,
+                integrator: Integrator::Path,
+                max_depth: 8,
+                ..Default::default()
+            };
+            let rep = r.render(&gs, &opts, &mut |_| {})?;
+            let e = relative_rmse(&rep.film, &reference);
+            let ms = rep.gpu_ns_all() / 1e6;
+            c.curve.push((spp, e, ms));
+            if e <= target {
+                c.spp = spp;
+                c.gpu_ms = ms;
+                break;
+            }
+            spp *= 2;
+        }
+        out.push(c);
+    }
+    Ok(out)
 }
 
 impl BenchReport {
@@ -338,7 +469,7 @@ impl BenchReport {
                 c.scene, c.triangles, c.bvh_build_ms, c.bvh_nodes, c.bvh_depth, c.sah_cost
             );
         }
-        let _ = writeln!(s, "\nFrame time and throughput (Mrays/s over the frame's GPU time, rays counted on the GPU):\n");
+        let _ = writeln!(s, "\nWhitted: frame time and throughput (Mrays/s over the frame's GPU time, rays counted on the GPU):\n");
         let _ = writeln!(s, "| scene | depth | megakernel ms | wavefront ms | naive-append ms | wf / mk | mk Mrays/s | wf Mrays/s | primary | shadow | reflect | refract |");
         let _ = writeln!(
             s,
@@ -429,6 +560,57 @@ impl BenchReport {
                     })
                     .collect();
                 let _ = writeln!(s, "- {}: {}", c.scene, occ.join(", "));
+            }
+        }
+        if !self.path_results.is_empty() {
+            let _ = writeln!(s, "\nPath tracing (max depth {}, {} spp per frame; Msamples/s = pixel samples per second of GPU time; Mrays/s by ray type):\n", self.path_depth, self.spp);
+            let _ = writeln!(s, "| scene | megakernel ms | wavefront ms | wf / mk | mk Msamples/s | wf Msamples/s | wf Mrays/s | primary | shadow | reflect | refract |");
+            let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+            let px = (self.size as f64) * (self.size as f64) * self.spp as f64;
+            for c in &self.scenes {
+                let find = |v: &str| {
+                    self.path_results
+                        .iter()
+                        .find(|m| m.scene == c.scene && m.variant == v)
+                };
+                let (Some(mk), Some(wf)) = (find("megakernel"), find("wavefront")) else {
+                    continue;
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                    c.scene,
+                    mk.frame_ms,
+                    wf.frame_ms,
+                    wf.frame_ms / mk.frame_ms,
+                    px / (mk.frame_ms * 1e3),
+                    px / (wf.frame_ms * 1e3),
+                    wf.mrays_total,
+                    wf.mrays_primary,
+                    wf.mrays_shadow,
+                    wf.mrays_reflect,
+                    wf.mrays_refract
+                );
+            }
+        }
+        if !self.convergence.is_empty() {
+            let _ = writeln!(s, "\nTime to reach a relative RMSE of {} against the Mitsuba 3 reference (cornell, 128x128, max depth 8; GPU time of the render that first reaches it):\n", self.convergence[0].target);
+            let _ = writeln!(s, "| architecture | spp | GPU s | relative RMSE by spp |");
+            let _ = writeln!(s, "|---|---:|---:|---|");
+            for c in &self.convergence {
+                let curve: Vec<String> = c
+                    .curve
+                    .iter()
+                    .map(|(spp, e, _)| format!("{spp}: {e:.3}"))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.2} | {} |",
+                    c.variant,
+                    c.spp,
+                    c.gpu_ms / 1e3,
+                    curve.join(", ")
+                );
             }
         }
         if !self.sphere_tests.is_empty() {

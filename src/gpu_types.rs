@@ -303,3 +303,33 @@ pub struct GpuBsdfProbe {
     pub sample_weight: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuBsdfProbe>() == 96);
+
+/// Texture coordinates (TEXCOORD_0) and tangents (xyz, w = bitangent sign;
+/// zero when none) at a triangle's three vertices; uploaded for textured
+/// scenes only.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriExtra {
+    pub uv01: [f32; 4],
+    pub uv2: [f32; 4],
+    pub t0: [f32; 4],
+    pub t1: [f32; 4],
+    pub t2: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuTriExtra>() == 80);
+
+/// An image with its sampler and KHR_texture_transform (textures.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTextureView {
+    /// First texel, width, height, wrap s | wrap t << 2 | VIEW_* flags.
+    pub info: [u32; 4],
+    /// s = dot(row0.xyz, (u, v, 1)), t = dot(row1.xyz, (u, v, 1)).
+    pub row0: [f32; 4],
+    pub row1: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuTextureView>() == 48);
+
+/// GpuTextureView.info.w flags (textures.glsl).
+pub const VIEW_NEAREST: u32 = 16;
+pub const VIEW_SRGB: u32 = 32;

@@ -134,6 +134,21 @@ enum Command {
         /// Skip the wavefront variant with one global atomic per queued item.
         #[arg(long)]
         no_naive: bool,
+        /// Integrators to benchmark (comma separated): whitted sweeps
+        /// --depths, path runs --path-depth.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "whitted,path"
+        )]
+        integrators: Vec<Integrator>,
+        #[arg(long, default_value_t = 8)]
+        path_depth: u32,
+        /// Relative RMSE against the Mitsuba reference that the Cornell
+        /// convergence run must reach (0 skips it).
+        #[arg(long, default_value_t = 0.05)]
+        rmse: f64,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -373,6 +388,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             spp,
             depths,
             no_naive,
+            integrators,
+            path_depth,
+            rmse,
             dev,
         } => {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
@@ -383,6 +401,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 spp,
                 depths,
                 naive: !no_naive,
+                integrators,
+                path_depth,
+                rmse_target: rmse,
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());

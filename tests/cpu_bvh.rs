@@ -276,6 +276,8 @@ fn gpu_struct_sizes_match_the_shader_comments() {
         ("GpuRay", size_of::<GpuRay>()),
         ("GpuHit", size_of::<GpuHit>()),
         ("GpuBsdfProbe", size_of::<GpuBsdfProbe>()),
+        ("GpuTriExtra", size_of::<GpuTriExtra>()),
+        ("GpuTextureView", size_of::<GpuTextureView>()),
     ];
     let glsl = include_str!("../shaders/common/types.glsl");
     let mut seen = Vec::new();

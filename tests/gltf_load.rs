@@ -4,87 +4,12 @@
 use base64::Engine as _;
 use glam::Vec3;
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use vkwave::scene::{LightKind, Scene};
 
-/// Little-endian bytes of f32s / u32s.
-fn f32s(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-fn u32s(v: &[u32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
+mod common;
 
-/// One buffer made of `parts`, each becoming a buffer view and an accessor.
-struct Parts {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-impl Parts {
-    fn new() -> Parts {
-        Parts {
-            bin: Vec::new(),
-            views: Vec::new(),
-            accessors: Vec::new(),
-        }
-    }
-    /// Adds a part; returns the accessor index.
-    fn add(&mut self, bytes: &[u8], component: u32, ty: &str, count: usize) -> usize {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
-        self.bin.extend_from_slice(bytes);
-        self.accessors.push(json!({"bufferView": self.views.len() - 1, "componentType": component, "type": ty, "count": count}));
-        self.accessors.len() - 1
-    }
-    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
-        let flat: Vec<f32> = v.iter().flatten().copied().collect();
-        let i = self.add(&f32s(&flat), 5126, "VEC3", v.len());
-        let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-        for p in v {
-            for c in 0..3 {
-                lo[c] = lo[c].min(p[c]);
-                hi[c] = hi[c].max(p[c]);
-            }
-        }
-        self.accessors[i]["min"] = json!(lo);
-        self.accessors[i]["max"] = json!(hi);
-        i
-    }
-    fn indices(&mut self, v: &[u32]) -> usize {
-        self.add(&u32s(v), 5125, "SCALAR", v.len())
-    }
-}
-
-fn doc(parts: &Parts, meshes: Value, nodes: Value, extra: Value) -> Value {
-    let mut d = json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": nodes,
-        "meshes": meshes,
-        "buffers": [{"byteLength": parts.bin.len(), "uri": "data.bin"}],
-        "bufferViews": parts.views,
-        "accessors": parts.accessors,
-    });
-    if let Value::Object(m) = extra {
-        for (k, v) in m {
-            d[k] = v;
-        }
-    }
-    d
-}
-
-fn write(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> PathBuf {
-    std::fs::write(dir.join("data.bin"), bin).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_vec_pretty(d).unwrap()).unwrap();
-    p
-}
+use common::gltf_builder::{doc, write, Parts};
 
 const QUAD: [[f32; 3]; 4] = [
     [0.0, 0.0, 0.0],

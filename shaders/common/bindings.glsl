@@ -35,20 +35,23 @@ layout(set = 0, binding = 23, std430) readonly buffer PlaneBuf { GpuPlane planes
 // next vertex of its ring (uint bits).
 layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 polygon_verts[]; };
 
-// trace_rays.comp only: the geometric normal at each hit, facing the ray.
-layout(set = 0, binding = 25, std430) buffer HitNormalBuf { vec4 hit_normals[]; };
-
-// bsdf_probe.comp only: BSDF queries and their answers.
-layout(set = 0, binding = 26, std430) buffer BsdfProbeBuf { GpuBsdfProbe bsdf_probe[]; };
+// Test and bench kernels' extra input / output: trace_rays.comp writes the
+// geometric normal at each hit (one vec4 per ray), bsdf_probe.comp reads and
+// answers GpuBsdfProbe queries (six vec4 per query).
+layout(set = 0, binding = 25, std430) buffer ProbeBuf { vec4 probe_io[]; };
 // Per batch pixel, summed over samples: first-hit albedo (rgb) and distance
 // (w), then its shading normal (xyz).
-layout(set = 0, binding = 27, std430) buffer AovBuf { vec4 aov[]; };
+layout(set = 0, binding = 26, std430) buffer AovBuf { vec4 aov[]; };
 // The GGX albedo table of the renderer (principled.glsl: ggx_e, ggx_e_avg).
-layout(set = 0, binding = 28, std430) buffer GgxAlbedoBuf { float ggx_albedo[]; };
-// The environment map (src/scene/env.rs): texels, then its sampling
-// distribution (marginal CDF, conditional CDFs, texel densities).
-layout(set = 0, binding = 29, std430) readonly buffer EnvTexelBuf { vec4 env_texels[]; };
-layout(set = 0, binding = 30, std430) readonly buffer EnvDistBuf { float env_dist[]; };
+layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { float ggx_albedo[]; };
+// The environment map (src/scene/env.rs): width x height rgba texels (4
+// floats each), then its sampling distribution (marginal CDF, conditional
+// CDFs, texel densities).
+layout(set = 0, binding = 28, std430) readonly buffer EnvBuf { float env_data[]; };
+// Textures (textures.glsl): per-triangle uv and tangents; texture views (12
+// uints each: GpuTextureView) followed by every image's RGBA8 texels.
+layout(set = 0, binding = 29, std430) readonly buffer TriExtraBuf { GpuTriExtra tri_extra[]; };
+layout(set = 0, binding = 30, std430) readonly buffer TextureBuf { uint texture_data[]; };
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
@@ -59,5 +62,9 @@ layout(constant_id = 0) const bool SCENE_HAS_SHAPES = true;
 layout(constant_id = 1) const bool SCENE_HAS_PLANES = true;
 // The integrator (--integrator): false Whitted, true path tracing.
 layout(constant_id = 2) const bool INTEGRATOR_PATH = false;
+// Scenes with textures (tri_extra, texture views) and with alpha-masked
+// materials (cut-outs tested inside traversal).
+layout(constant_id = 3) const bool SCENE_HAS_TEXTURES = false;
+layout(constant_id = 4) const bool SCENE_HAS_MASKS = false;
 
 #endif

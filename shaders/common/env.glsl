@@ -34,8 +34,12 @@ vec3 env_texel(int x, int y) {
     int h = int(frame.env.y);
     x = ((x % w) + w) % w;
     y = clamp(y, 0, h - 1);
-    return env_texels[y * w + x].rgb;
+    uint i = 4u * uint(y * w + x);
+    return vec3(env_data[i], env_data[i + 1u], env_data[i + 2u]);
 }
+
+// Entry k of the sampling distribution, stored after the texels.
+float env_dist(uint k) { return env_data[4u * frame.env.x * frame.env.y + k]; }
 
 // Bilinear between texel centres, wrapping in u and clamped in v.
 vec3 env_radiance(vec3 dir) {
@@ -59,7 +63,7 @@ uint env_find(uint base, uint n, float x) {
     uint lo = 0u, hi = n - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) / 2u;
-        if (env_dist[base + mid] <= x) lo = mid; else hi = mid - 1u;
+        if (env_dist(base + mid) <= x) lo = mid; else hi = mid - 1u;
     }
     return lo;
 }
@@ -75,7 +79,7 @@ float env_pdf(vec3 dir) {
     vec2 uv = env_uv(dir);
     uint x = min(uint(uv.x * float(frame.env.x)), frame.env.x - 1u);
     uint y = min(uint(uv.y * float(frame.env.y)), frame.env.y - 1u);
-    float density = env_dist[env_density_base() + y * frame.env.x + x];
+    float density = env_dist(env_density_base() + y * frame.env.x + x);
     return env_solid_angle_pdf(density, sqrt(max(0.0, 1.0 - dir.y * dir.y)));
 }
 
@@ -93,16 +97,16 @@ vec3 env_sample(vec2 u, out vec3 wi, out float pdf) {
     uint w = frame.env.x;
     uint h = frame.env.y;
     uint row = env_find(0u, h, u.x);
-    float c0 = env_dist[row];
-    float c1 = env_dist[row + 1u];
+    float c0 = env_dist(row);
+    float c1 = env_dist(row + 1u);
     float v = (float(row) + clamp((u.x - c0) / max(c1 - c0, 1e-30), 0.0, 1.0)) / float(h);
     uint cbase = h + 1u + row * (w + 1u);
     uint col = env_find(cbase, w, u.y);
-    float d0 = env_dist[cbase + col];
-    float d1 = env_dist[cbase + col + 1u];
+    float d0 = env_dist(cbase + col);
+    float d1 = env_dist(cbase + col + 1u);
     float uu = (float(col) + clamp((u.y - d0) / max(d1 - d0, 1e-30), 0.0, 1.0)) / float(w);
     wi = env_dir(vec2(uu, v));
-    float density = env_dist[env_density_base() + row * w + col];
+    float density = env_dist(env_density_base() + row * w + col);
     pdf = env_solid_angle_pdf(density, sin(PI * v));
     return pdf > 0.0 ? env_radiance(wi) : vec3(0.0);
 }

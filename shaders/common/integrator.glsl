@@ -78,6 +78,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     }
     Surface s = surface_at(h, r.origin, r.dir);
     GpuMaterial m = material_at(materials[s.material], s.p);
+    apply_textures(s, m);
     record_aov(r, h.t, s, m);
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
@@ -169,6 +170,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     Surface s = surface_at(h, r.origin, r.dir);
     GpuMaterial m0 = materials[s.material];
     GpuMaterial m = material_at(m0, s.p);
+    apply_textures(s, m);
     record_aov(r, h.t, s, m);
     // A ray that leaves a solid dielectric through its back face travelled
     // h.t inside it: Beer-Lambert absorption.

@@ -7,9 +7,12 @@
 struct Surface {
     vec3 p;
     vec3 ng;        // geometric normal, on the side the ray came from
-    vec3 ns;        // interpolated (smooth) normal, same side as ng
+    vec3 ns;        // shading normal (interpolated, normal-mapped), same side as ng
     uint material;
     bool front;     // the ray hit the side the geometry's normal points to
+    vec2 uv;        // texture coordinate (triangles of textured scenes)
+    vec4 tangent;   // interpolated tangent, w = bitangent sign (0: none)
+    vec3 n_interp;  // interpolated normal before facing the ray
 };
 
 Surface surface_at(Hit h, vec3 o, vec3 d) {
@@ -17,6 +20,8 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     uint kind = h.prim >> PRIM_KIND_SHIFT;
     uint index = h.prim & PRIM_INDEX_MASK;
     s.p = o + h.t * d;
+    s.uv = vec2(0.0);
+    s.tangent = vec4(0.0);
     if (kind == PRIM_TRIANGLE) {
         GpuTriangle tri = triangles[index];
         GpuTriNormals tn = tri_normals[index];
@@ -25,6 +30,12 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         float len2 = dot(n, n);
         s.ns = len2 > 1e-20 ? n * inversesqrt(len2) : s.ng;
         s.material = tri.material;
+        if (SCENE_HAS_TEXTURES) {
+            GpuTriExtra e = tri_extra[index];
+            float w0 = 1.0 - h.u - h.v;
+            s.uv = w0 * e.uv01.xy + h.u * e.uv01.zw + h.v * e.uv2.xy;
+            s.tangent = vec4(w0 * e.t0.xyz + h.u * e.t1.xyz + h.v * e.t2.xyz, e.t0.w);
+        }
         // Barycentric position is more accurate than o + t d far from the origin.
         s.p = tri.v0 + h.u * tri.e1.xyz + h.v * tri.e2.xyz;
     } else if (kind == PRIM_SPHERE) {
@@ -45,6 +56,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         s.ns = s.ng;
         s.material = pl.info.x;
     }
+    s.n_interp = s.ns;
     s.front = dot(s.ng, d) < 0.0;
     if (!s.front) {
         s.ng = -s.ng;
@@ -52,6 +64,35 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     }
     if (dot(s.ns, s.ng) < 0.0) s.ns = s.ng;
     return s;
+}
+
+// Applies the material's textures at s: base colour and alpha, metallic and
+// roughness (glTF: blue and green channels), emission, and the normal map
+// (tangent space from the interpolated normal and tangent, Gram-Schmidt).
+void apply_textures(inout Surface s, inout GpuMaterial m) {
+    if (!SCENE_HAS_TEXTURES) return;
+    if (m.textures.x != NO_TEXTURE) m.base_color *= sample_view(m.textures.x, s.uv);
+    if (m.textures.y != NO_TEXTURE) {
+        vec4 mr = sample_view(m.textures.y, s.uv);
+        m.params.x *= mr.b;
+        m.params.y *= mr.g;
+    }
+    if (m.textures.w != NO_TEXTURE) m.emission.rgb *= sample_view(m.textures.w, s.uv).rgb;
+    if (m.textures.z != NO_TEXTURE && s.tangent.w != 0.0) {
+        vec3 n = s.n_interp;
+        vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
+        float tl = dot(t, t);
+        if (tl > 1e-20) {
+            t *= inversesqrt(tl);
+            vec3 b = cross(n, t) * s.tangent.w;
+            vec3 tn = sample_view(m.textures.z, s.uv).xyz * 2.0 - 1.0;
+            tn.xy *= m.emission.w;
+            vec3 mapped = normalize(t * tn.x + b * tn.y + n * max(tn.z, 1e-4));
+            if (!s.front) mapped = -mapped;
+            // A mapped normal must stay on the side the ray came from.
+            if (dot(mapped, s.ng) > 1e-4) s.ns = mapped;
+        }
+    }
 }
 
 // Moves a ray origin off the surface by a few ULPs along n (Waechter & Binder,

@@ -6,6 +6,7 @@
 #include "bindings.glsl"
 #include "intersect.glsl"
 #include "shapes.glsl"
+#include "textures.glsl"
 
 struct Hit {
     float t;
@@ -23,6 +24,8 @@ bool intersect_prim(uint ref, vec3 o, vec3 d, float tmin, inout Hit hit) {
     if (kind == PRIM_TRIANGLE) {
         GpuTriangle tri = triangles[index];
         found = intersect_triangle(tri.v0, tri.e1.xyz, tri.e2.xyz, o, d, tmin, hit.t, t, u, v);
+        // Cut-outs (alphaMode MASK) are not there for any ray.
+        if (SCENE_HAS_MASKS && found && alpha_cut(tri.material, index, u, v)) found = false;
     } else if (kind == PRIM_SPHERE) {
         GpuSphere s = spheres[index];
         found = intersect_sphere(s.center, s.radius, o, d, tmin, hit.t, t);

@@ -207,4 +207,21 @@ struct GpuBsdfProbe {
     vec4 sample_weight;  // out: f |cos| / pdf, w = 1 when transmitted
 };
 
+// Rust: GpuTriExtra (80 bytes). Texture coordinates (TEXCOORD_0) and
+// tangents (xyz, w = bitangent sign; zero when none) at a triangle's vertices.
+struct GpuTriExtra {
+    vec4 uv01;         // uv of vertex 0 (xy) and 1 (zw)
+    vec4 uv2;          // uv of vertex 2 (xy)
+    vec4 t0;
+    vec4 t1;
+    vec4 t2;
+};
+
+// Rust: GpuTextureView (48 bytes). An image with its sampler and transform.
+struct GpuTextureView {
+    uvec4 info;        // x first texel (in texture_data), y width, z height, w wrap s | wrap t << 2 | VIEW_* flags
+    vec4 row0;         // KHR_texture_transform: s = dot(row0.xyz, (u, v, 1))
+    vec4 row1;         //                        t = dot(row1.xyz, (u, v, 1))
+};
+
 #endif

@@ -31,12 +31,12 @@ pub enum Binding {
     Shapes = 22,
     Planes = 23,
     PolygonVerts = 24,
-    HitNormals = 25,
-    BsdfProbe = 26,
-    Aov = 27,
-    GgxAlbedo = 28,
-    EnvTexels = 29,
-    EnvDist = 30,
+    Probe = 25,
+    Aov = 26,
+    GgxAlbedo = 27,
+    Env = 28,
+    TriExtra = 29,
+    Textures = 30,
 }
 
 pub const ALL: [Binding; 31] = [
@@ -65,13 +65,17 @@ pub const ALL: [Binding; 31] = [
     Binding::Shapes,
     Binding::Planes,
     Binding::PolygonVerts,
-    Binding::HitNormals,
-    Binding::BsdfProbe,
+    Binding::Probe,
     Binding::Aov,
     Binding::GgxAlbedo,
-    Binding::EnvTexels,
-    Binding::EnvDist,
+    Binding::Env,
+    Binding::TriExtra,
+    Binding::Textures,
 ];
+
+// Every binding but the frame uniform is a storage buffer; the device check
+// (vk/device.rs) asks for this many per stage.
+const _: () = assert!(ALL.len() - 1 == crate::vk::device::REQUIRED_STORAGE_BUFFERS as usize);
 
 /// (binding, type) for the descriptor set layout.
 pub fn layout() -> Vec<(u32, DescriptorType)> {

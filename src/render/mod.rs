@@ -150,31 +150,46 @@ impl Arch {
 
 /// Which optional geometry a scene has and which integrator runs: picks the
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
-/// INTEGRATOR_PATH) of the pipelines, so scenes without analytic shapes or
-/// planes run without that code and each integrator is compiled alone.
+/// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS) of the pipelines, so
+/// scenes without shapes, planes, textures or cut-outs run without that code
+/// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SceneFeatures {
     pub shapes: bool,
     pub planes: bool,
     pub path: bool,
+    pub textures: bool,
+    pub masks: bool,
 }
 
 /// Specializations per kernel (one per combination of SceneFeatures).
-const SPECIALIZATIONS: usize = 8;
+const SPECIALIZATIONS: usize = 32;
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
         shapes: true,
         planes: true,
         path: false,
+        textures: true,
+        masks: true,
     };
 
     fn index(self) -> usize {
-        self.shapes as usize | (self.planes as usize) << 1 | (self.path as usize) << 2
+        self.shapes as usize
+            | (self.planes as usize) << 1
+            | (self.path as usize) << 2
+            | (self.textures as usize) << 3
+            | (self.masks as usize) << 4
     }
 
-    fn constants(self) -> [u32; 3] {
-        [self.shapes as u32, self.planes as u32, self.path as u32]
+    fn constants(self) -> [u32; 5] {
+        [
+            self.shapes as u32,
+            self.planes as u32,
+            self.path as u32,
+            self.textures as u32,
+            self.masks as u32,
+        ]
     }
 }
 
@@ -463,7 +478,7 @@ struct Common {
     /// Two vec4 per batch pixel when AOVs are recorded.
     aov: Option<Buffer>,
     /// Environment map texels and sampling distribution.
-    env: Option<(Buffer, Buffer)>,
+    env: Option<Buffer>,
 }
 
 impl Common {
@@ -477,9 +492,8 @@ impl Common {
         if let Some(aov) = &self.aov {
             b.push((Binding::Aov, aov));
         }
-        if let Some((texels, dist)) = &self.env {
-            b.push((Binding::EnvTexels, texels));
-            b.push((Binding::EnvDist, dist));
+        if let Some(env) = &self.env {
+            b.push((Binding::Env, env));
         }
         b
     }
@@ -689,13 +703,12 @@ impl Renderer {
                     )));
                 }
                 frame.env = [map.width, map.height, 1, 0];
-                let dist = map.distribution();
-                Some((
+                let mut data: Vec<f32> = bytemuck::cast_slice(&map.texels).to_vec();
+                data.extend(map.distribution().data);
+                Some(
                     self.ctx
-                        .upload("env texels", bytemuck::cast_slice(&map.texels))?,
-                    self.ctx
-                        .upload("env distribution", bytemuck::cast_slice(&dist.data))?,
-                ))
+                        .upload("environment", bytemuck::cast_slice(&data))?,
+                )
             }
             None => None,
         };
@@ -918,7 +931,7 @@ impl Renderer {
                     (Binding::Stats, &stats),
                     (Binding::Rays, &ray_buf),
                     (Binding::Hits, &hit_buf),
-                    (Binding::HitNormals, &normal_buf),
+                    (Binding::Probe, &normal_buf),
                 ],
             )?;
             let push = GpuPush {
@@ -984,7 +997,7 @@ impl Renderer {
                 &[
                     (Binding::Frame, &frame_buf),
                     (Binding::Stats, &stats),
-                    (Binding::BsdfProbe, &io),
+                    (Binding::Probe, &io),
                 ],
             )?;
             let push = GpuPush {

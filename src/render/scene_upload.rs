@@ -5,7 +5,7 @@ use super::bindings::Binding;
 use crate::accel::{BvhStats, GpuGeometry};
 use crate::error::{Error, Result};
 use crate::gpu_types::*;
-use crate::scene::{Camera, LightKind, Procedural, Scene};
+use crate::scene::{Camera, LightKind, Procedural, Scene, Wrap};
 use crate::vk::{Buffer, CommandContext, DeviceInfo};
 use glam::Vec3;
 use std::time::Duration;
@@ -35,6 +35,10 @@ pub struct GpuScene {
     shapes: Buffer,
     planes: Buffer,
     polygon_verts: Buffer,
+    tri_extra: Buffer,
+    textures: Buffer,
+    has_textures: bool,
+    has_masks: bool,
     pub plane_count: u32,
     pub shape_count: usize,
     lens: crate::scene::Lens,
@@ -108,11 +112,114 @@ pub fn gpu_lights(scene: &Scene) -> Vec<GpuLight> {
         .collect()
 }
 
-pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
-    scene
+/// The scene's textures as the GPU reads them: per-triangle uv and tangents
+/// (only when some material has a texture), one view per texture use, and
+/// every image's RGBA8 texels in one array.
+pub struct GpuTextures {
+    pub extra: Vec<GpuTriExtra>,
+    pub views: Vec<GpuTextureView>,
+    pub texels: Vec<u32>,
+    /// View index per material and slot (base colour, metallic-roughness,
+    /// normal, emissive).
+    pub material_views: Vec<[u32; 4]>,
+}
+
+impl GpuTextures {
+    /// The texture buffer: views (12 uints each), then texels.
+    pub fn data(&self) -> Vec<u32> {
+        let mut d: Vec<u32> = bytemuck::cast_slice(&self.views).to_vec();
+        d.extend_from_slice(&self.texels);
+        d
+    }
+}
+
+pub fn gpu_textures(scene: &Scene) -> GpuTextures {
+    // Texels follow the views in one buffer (12 uints per view).
+    let view_count: usize = scene
         .materials
         .iter()
         .map(|m| {
+            [
+                &m.base_color_texture,
+                &m.metallic_roughness_texture,
+                &m.normal_texture,
+                &m.emissive_texture,
+            ]
+            .iter()
+            .filter(|t| t.is_some())
+            .count()
+        })
+        .sum();
+    let mut offsets = Vec::with_capacity(scene.images.len());
+    let mut texels = Vec::new();
+    for img in &scene.images {
+        offsets.push((12 * view_count + texels.len()) as u32);
+        texels.extend(
+            img.rgba8
+                .chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+        );
+    }
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => 0u32,
+        Wrap::Clamp => 1,
+        Wrap::Mirror => 2,
+    };
+    let mut views = Vec::new();
+    let mut material_views = Vec::with_capacity(scene.materials.len());
+    for m in &scene.materials {
+        let slots = [
+            (&m.base_color_texture, true),
+            (&m.metallic_roughness_texture, false),
+            (&m.normal_texture, false),
+            (&m.emissive_texture, true),
+        ];
+        material_views.push(slots.map(|(t, srgb)| match t {
+            None => NO_TEXTURE,
+            Some(t) => {
+                let img = &scene.images[t.image as usize];
+                let flags = wrap(t.wrap[0])
+                    | wrap(t.wrap[1]) << 2
+                    | if t.nearest { VIEW_NEAREST } else { 0 }
+                    | if srgb { VIEW_SRGB } else { 0 };
+                views.push(GpuTextureView {
+                    info: [offsets[t.image as usize], img.width, img.height, flags],
+                    row0: [t.transform[0][0], t.transform[0][1], t.transform[0][2], 0.0],
+                    row1: [t.transform[1][0], t.transform[1][1], t.transform[1][2], 0.0],
+                });
+                (views.len() - 1) as u32
+            }
+        }));
+    }
+    let extra = if views.is_empty() {
+        Vec::new()
+    } else {
+        scene
+            .triangles
+            .iter()
+            .map(|t| GpuTriExtra {
+                uv01: [t.uv[0].x, t.uv[0].y, t.uv[1].x, t.uv[1].y],
+                uv2: [t.uv[2].x, t.uv[2].y, 0.0, 0.0],
+                t0: t.tangent[0].to_array(),
+                t1: t.tangent[1].to_array(),
+                t2: t.tangent[2].to_array(),
+            })
+            .collect()
+    };
+    GpuTextures {
+        extra,
+        views,
+        texels,
+        material_views,
+    }
+}
+
+pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
+    scene
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
             // Beer-Lambert: exp(-sigma d) = colour after the attenuation distance.
             let sigma = if m.attenuation_distance.is_finite() {
                 -m.attenuation_color.max(Vec3::splat(1e-6)).map(f32::ln) / m.attenuation_distance
@@ -125,7 +232,7 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
             };
             GpuMaterial {
                 base_color: m.base_color.to_array(),
-                emission: m.emission.extend(1.0).to_array(),
+                emission: m.emission.extend(m.normal_scale).to_array(),
                 params: [m.metallic, m.roughness, m.ior, m.transmission],
                 flags: [
                     m.double_sided as u32,
@@ -135,7 +242,7 @@ pub fn gpu_materials(scene: &Scene) -> Vec<GpuMaterial> {
                 ],
                 specular: m.specular_color.extend(m.specular).to_array(),
                 volume: sigma.extend(m.alpha_cutoff.unwrap_or(-1.0)).to_array(),
-                textures: [NO_TEXTURE; 4],
+                textures: views.get(i).copied().unwrap_or([NO_TEXTURE; 4]),
             }
         })
         .collect()
@@ -174,10 +281,29 @@ impl GpuScene {
         check_limits(scene, info)?;
         let start = std::time::Instant::now();
         let geometry = GpuGeometry::build(scene);
-        let materials = gpu_materials(scene);
+        let tex = gpu_textures(scene);
+        for (what, bytes) in [
+            (
+                "textures",
+                (tex.texels.len() + 12 * tex.views.len()) as u64 * 4,
+            ),
+            ("triangle uvs and tangents", tex.extra.len() as u64 * 80),
+        ] {
+            if bytes > info.max_buffer_bytes() {
+                return Err(Error::OverLimits(format!(
+                    "the scene's {what} need {} MiB, over the {} MiB one buffer may hold on {}",
+                    bytes >> 20,
+                    info.max_buffer_bytes() >> 20,
+                    info.name
+                )));
+            }
+        }
+        let materials = gpu_materials(scene, &tex.material_views);
         let lights = gpu_lights(scene);
         let (emitters, emitter_power) = emitters(scene);
         let bytes = geometry.bytes()
+            + std::mem::size_of_val(&tex.texels[..]) as u64
+            + std::mem::size_of_val(&tex.extra[..]) as u64
             + std::mem::size_of_val(&materials[..]) as u64
             + std::mem::size_of_val(&lights[..]) as u64
             + std::mem::size_of_val(&emitters[..]) as u64;
@@ -218,6 +344,10 @@ impl GpuScene {
                 "polygon vertices",
                 bytemuck::cast_slice(&geometry.polygon_verts),
             )?,
+            tri_extra: up(ctx, "triangle uvs", bytemuck::cast_slice(&tex.extra))?,
+            textures: up(ctx, "textures", bytemuck::cast_slice(&tex.data()))?,
+            has_textures: !tex.views.is_empty(),
+            has_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
             lens: scene.lens,
@@ -240,6 +370,8 @@ impl GpuScene {
             (Binding::Shapes as u32, &self.shapes),
             (Binding::Planes as u32, &self.planes),
             (Binding::PolygonVerts as u32, &self.polygon_verts),
+            (Binding::TriExtra as u32, &self.tri_extra),
+            (Binding::Textures as u32, &self.textures),
         ]
     }
 
@@ -249,6 +381,8 @@ impl GpuScene {
             shapes: self.shape_count > 0,
             planes: self.plane_count > 0,
             path: false,
+            textures: self.has_textures,
+            masks: self.has_masks,
         }
     }
 

@@ -500,9 +500,8 @@ pub fn heavy() -> Scene {
             // counter-clockwise seen from above: normals point up
             for tri in [[a, c, b], [a, d, c]] {
                 t.push(Triangle {
-                    p: tri.map(|k| verts[k]),
                     n: tri.map(|k| norms[k]),
-                    material,
+                    ..Triangle::flat(tri.map(|k| verts[k]), material)
                 });
             }
         }

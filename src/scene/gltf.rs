@@ -1,14 +1,19 @@
-//! glTF 2.0 loading (`.gltf` with external or data-URI buffers, `.glb`): meshes
-//! through the node hierarchy, materials, the first camera, KHR_lights_punctual.
+//! glTF 2.0 loading (`.gltf` with external or data-URI buffers and images,
+//! `.glb`): meshes through the node hierarchy, metallic-roughness materials
+//! with KHR_materials_specular / _transmission / _ior / _volume /
+//! _emissive_strength, textures (base colour, metallic-roughness, normal,
+//! emissive; samplers; KHR_texture_transform), alphaMode MASK, TEXCOORD_0 and
+//! TANGENT (MikkTSpace tangents generated when a normal-mapped mesh has
+//! none, as the spec asks), the first camera, KHR_lights_punctual.
 //!
 //! Every accessor is bounds-checked against its buffer view and buffer before a
 //! byte is read, so a malformed file is an error naming the accessor, never a
 //! panic. Lights are converted from photometric to radiometric units by
 //! dividing by 683 lm/W (candela -> W/sr, lux -> W/m^2), as Blender's importer does.
 
-use super::{Camera, Light, LightKind, Material, Scene, Triangle};
+use super::{Camera, Image, Light, LightKind, Material, Scene, TextureRef, Triangle, Wrap};
 use crate::error::{Error, Result};
-use glam::{Mat3, Mat4, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
@@ -54,8 +59,20 @@ pub fn load(path: &Path) -> Result<Scene> {
         default_material: None,
         warnings: Vec::new(),
     };
+    let images = gltf::import_images(&document, Some(base), &loader.buffers)
+        .map_err(|e| err(format!("cannot load images: {e}")))?;
+    for (i, (img, data)) in document.images().zip(images).enumerate() {
+        let name = img
+            .name()
+            .map(String::from)
+            .unwrap_or_else(|| format!("image {i}"));
+        loader
+            .scene
+            .images
+            .push(to_rgba8(&name, data).map_err(err)?);
+    }
     for m in document.materials() {
-        let mat = convert_material(&m);
+        let mat = convert_material(&m, &mut loader.warnings);
         loader.scene.materials.push(mat);
     }
     let gscene = document
@@ -73,14 +90,174 @@ pub fn load(path: &Path) -> Result<Scene> {
     Ok(loader.scene)
 }
 
-fn convert_material(m: &gltf::Material<'_>) -> Material {
+/// Decoded glTF image data to 8-bit RGBA (16-bit channels keep their high
+/// byte, float ones are clamped to [0, 1]).
+fn to_rgba8(name: &str, d: gltf::image::Data) -> std::result::Result<Image, String> {
+    use gltf::image::Format as F;
+    let n = d.width as usize * d.height as usize;
+    let (channels, bytes_per) = match d.format {
+        F::R8 => (1, 1),
+        F::R8G8 => (2, 1),
+        F::R8G8B8 => (3, 1),
+        F::R8G8B8A8 => (4, 1),
+        F::R16 => (1, 2),
+        F::R16G16 => (2, 2),
+        F::R16G16B16 => (3, 2),
+        F::R16G16B16A16 => (4, 2),
+        F::R32G32B32FLOAT => (3, 4),
+        F::R32G32B32A32FLOAT => (4, 4),
+    };
+    if d.pixels.len() != n * channels * bytes_per || n == 0 {
+        return Err(format!(
+            "image '{name}': {} bytes for {}x{} pixels of {:?}",
+            d.pixels.len(),
+            d.width,
+            d.height,
+            d.format
+        ));
+    }
+    let value = |i: usize, c: usize| -> u8 {
+        let o = (i * channels + c) * bytes_per;
+        match bytes_per {
+            1 => d.pixels[o],
+            2 => d.pixels[o + 1], // little-endian u16: the high byte
+            _ => {
+                let f = f32::from_le_bytes(d.pixels[o..o + 4].try_into().unwrap());
+                (f.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+            }
+        }
+    };
+    let mut rgba8 = Vec::with_capacity(n * 4);
+    for i in 0..n {
+        let px = match channels {
+            1 => [value(i, 0), value(i, 0), value(i, 0), 255],
+            2 => [value(i, 0), value(i, 0), value(i, 0), value(i, 1)],
+            3 => [value(i, 0), value(i, 1), value(i, 2), 255],
+            _ => [value(i, 0), value(i, 1), value(i, 2), value(i, 3)],
+        };
+        rgba8.extend_from_slice(&px);
+    }
+    Ok(Image {
+        name: name.into(),
+        width: d.width,
+        height: d.height,
+        rgba8,
+    })
+}
+
+fn wrap_mode(w: gltf::texture::WrappingMode) -> Wrap {
+    match w {
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::Mirror,
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+    }
+}
+
+/// KHR_texture_transform as a 2 x 3 matrix: translation * rotation * scale.
+fn transform_matrix(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[f32; 3]; 2] {
+    let (s, c) = rotation.sin_cos();
+    [
+        [c * scale[0], s * scale[1], offset[0]],
+        [-s * scale[0], c * scale[1], offset[1]],
+    ]
+}
+
+fn texture_ref(
+    texture: gltf::Texture<'_>,
+    tex_coord: u32,
+    transform: Option<(gltf::texture::TextureTransform<'_>, Option<u32>)>,
+    what: &str,
+    material: &str,
+    warnings: &mut Vec<String>,
+) -> TextureRef {
+    let sampler = texture.sampler();
+    let mut t = TextureRef::new(texture.source().index() as u32);
+    t.wrap = [wrap_mode(sampler.wrap_s()), wrap_mode(sampler.wrap_t())];
+    t.nearest = sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest);
+    let mut set = tex_coord;
+    if let Some((tt, override_set)) = transform {
+        t.transform = transform_matrix(tt.offset(), tt.rotation(), tt.scale());
+        set = override_set.unwrap_or(set);
+    }
+    if set != 0 {
+        warnings.push(format!(
+            "material '{material}': the {what} texture uses TEXCOORD_{set}; only TEXCOORD_0 is loaded"
+        ));
+    }
+    t
+}
+
+/// KHR_texture_transform of a normal texture (the gltf crate exposes it as
+/// raw extension JSON there).
+fn normal_transform(n: &gltf::material::NormalTexture<'_>) -> Option<([[f32; 3]; 2], Option<u32>)> {
+    let v = n.extension_value("KHR_texture_transform")?;
+    let pair = |key: &str, d: f32| -> [f32; 2] {
+        v.get(key)
+            .and_then(|a| a.as_array())
+            .map(|a| {
+                [
+                    a.first().and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
+                    a.get(1).and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
+                ]
+            })
+            .unwrap_or([d, d])
+    };
+    let rotation = v.get("rotation").and_then(|x| x.as_f64()).unwrap_or(0.0) as f32;
+    let set = v.get("texCoord").and_then(|x| x.as_u64()).map(|x| x as u32);
+    Some((
+        transform_matrix(pair("offset", 0.0), rotation, pair("scale", 1.0)),
+        set,
+    ))
+}
+
+fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Material {
     let pbr = m.pbr_metallic_roughness();
     let strength = m.emissive_strength().unwrap_or(1.0);
+    let name = m
+        .name()
+        .map(String::from)
+        .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0)));
+    let info = |i: gltf::texture::Info<'_>, what: &str, warnings: &mut Vec<String>| {
+        let tt = i.texture_transform().map(|t| {
+            let set = t.tex_coord();
+            (t, set)
+        });
+        texture_ref(i.texture(), i.tex_coord(), tt, what, &name, warnings)
+    };
+    let base_color_texture = pbr
+        .base_color_texture()
+        .map(|i| info(i, "base colour", warnings));
+    let metallic_roughness_texture = pbr
+        .metallic_roughness_texture()
+        .map(|i| info(i, "metallic-roughness", warnings));
+    let emissive_texture = m.emissive_texture().map(|i| info(i, "emissive", warnings));
+    let (normal_texture, normal_scale) = match m.normal_texture() {
+        Some(n) => {
+            let mut t = texture_ref(n.texture(), n.tex_coord(), None, "normal", &name, warnings);
+            if let Some((matrix, set)) = normal_transform(&n) {
+                t.transform = matrix;
+                if set.unwrap_or(0) != 0 {
+                    warnings.push(format!(
+                        "material '{name}': the normal texture's transform names another TEXCOORD; TEXCOORD_0 is used"
+                    ));
+                }
+            }
+            (Some(t), n.scale())
+        }
+        None => (None, 1.0),
+    };
+    if m.alpha_mode() == gltf::material::AlphaMode::Blend {
+        warnings.push(format!(
+            "material '{name}': alphaMode BLEND is rendered opaque (MASK cut-outs are supported)"
+        ));
+    }
     Material {
-        name: m
-            .name()
-            .map(String::from)
-            .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0))),
+        base_color_texture,
+        metallic_roughness_texture,
+        normal_texture,
+        emissive_texture,
+        normal_scale,
+        name,
         base_color: Vec4::from(pbr.base_color_factor()),
         emission: Vec3::from(m.emissive_factor()) * strength,
         metallic: pbr.metallic_factor(),
@@ -255,12 +432,15 @@ impl Loader<'_> {
             return i as u32;
         }
         // The glTF default material (metallic 1, roughness 1, white).
-        *self.default_material.get_or_insert_with(|| {
-            let mut mat = convert_material(m);
-            mat.name = "glTF default".into();
-            self.scene.materials.push(mat);
-            (self.scene.materials.len() - 1) as u32
-        })
+        if let Some(i) = self.default_material {
+            return i;
+        }
+        let mut mat = convert_material(m, &mut self.warnings);
+        mat.name = "glTF default".into();
+        self.scene.materials.push(mat);
+        let i = (self.scene.materials.len() - 1) as u32;
+        self.default_material = Some(i);
+        i
     }
 
     fn add_mesh(&mut self, mesh: &gltf::Mesh<'_>, world: Mat4, node_name: &str) -> Result<()> {
@@ -302,6 +482,24 @@ impl Loader<'_> {
                     Dimensions::Vec3,
                 )?;
             }
+            let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
+            if let Some(a) = &uv_acc {
+                self.check_accessor(
+                    a,
+                    &format!("TEXCOORD_0 of {label}"),
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                    Dimensions::Vec2,
+                )?;
+            }
+            let tangent_acc = prim.get(&gltf::Semantic::Tangents);
+            if let Some(a) = &tangent_acc {
+                self.check_accessor(
+                    a,
+                    &format!("TANGENT of {label}"),
+                    &[DataType::F32],
+                    Dimensions::Vec4,
+                )?;
+            }
             if let Some(ix) = prim.indices() {
                 self.check_accessor(
                     &ix,
@@ -339,6 +537,39 @@ impl Loader<'_> {
                     )));
                 }
             }
+            let uvs: Option<Vec<Vec2>> = match (&uv_acc, reader.read_tex_coords(0)) {
+                (Some(_), Some(it)) => Some(it.into_f32().map(Vec2::from).collect()),
+                _ => None,
+            };
+            let linear = Mat3::from_mat4(world);
+            let tangents: Option<Vec<Vec4>> = match (&tangent_acc, reader.read_tangents()) {
+                (Some(_), Some(it)) => Some(
+                    it.map(|t| {
+                        let v = (linear * Vec3::new(t[0], t[1], t[2])).normalize_or_zero();
+                        // A mirroring transform flips the bitangent's handedness.
+                        let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+                        v.extend(if det < 0.0 { -w } else { w })
+                    })
+                    .collect(),
+                ),
+                _ => None,
+            };
+            for (what, len) in [
+                ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
+                ("TANGENT", tangents.as_ref().map(Vec::len)),
+            ] {
+                if let Some(len) = len {
+                    if len != positions.len() {
+                        return Err(self.err(format!(
+                            "{label}: {what} has {len} elements but POSITION has {}",
+                            positions.len()
+                        )));
+                    }
+                }
+            }
+            if let Some(bad) = uvs.iter().flatten().position(|uv| !uv.is_finite()) {
+                return Err(self.err(format!("{label}: TEXCOORD_0 {bad} is not finite")));
+            }
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(ix) => ix.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
@@ -353,6 +584,7 @@ impl Loader<'_> {
             let tris = assemble(mode, &indices);
             let material = self.material_index(&prim.material());
             let flip = det < 0.0;
+            let first_new = self.scene.triangles.len();
             for [a, b, c] in tris {
                 let (b, c) = if flip { (c, b) } else { (b, c) };
                 let p = [
@@ -370,10 +602,62 @@ impl Loader<'_> {
                         tri.n = sn;
                     }
                 }
+                if let Some(uv) = &uvs {
+                    tri.uv = [uv[a as usize], uv[b as usize], uv[c as usize]];
+                }
+                if let Some(t) = &tangents {
+                    tri.tangent = [t[a as usize], t[b as usize], t[c as usize]];
+                }
                 self.scene.triangles.push(tri);
+            }
+            let normal_mapped = self.scene.materials[material as usize]
+                .normal_texture
+                .is_some();
+            if normal_mapped && tangents.is_none() {
+                if uvs.is_some() {
+                    // The glTF spec: generate MikkTSpace tangents.
+                    let mut geometry = MikkGeometry(&mut self.scene.triangles[first_new..]);
+                    if !mikktspace::generate_tangents(&mut geometry) {
+                        self.warnings.push(format!(
+                            "{label}: MikkTSpace could not generate tangents; its normal map is ignored"
+                        ));
+                    }
+                } else {
+                    self.warnings.push(format!(
+                        "{label}: a normal map without TEXCOORD_0 is ignored"
+                    ));
+                }
             }
         }
         Ok(())
+    }
+}
+
+/// A primitive's triangles as MikkTSpace sees them (one face per triangle).
+struct MikkGeometry<'a>(&'a mut [Triangle]);
+
+impl mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.0.len()
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.0[face].p[vert].to_array()
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.0[face].n[vert].to_array()
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        // glTF's v runs down the image while its normal maps' +Y points up
+        // it: MikkTSpace gets v flipped, so that the bitangent (w) follows
+        // the spec's B = cross(N, T) w for an unmirrored layout.
+        let uv = self.0[face].uv[vert];
+        [uv.x, 1.0 - uv.y]
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        self.0[face].tangent[vert] = Vec4::from(tangent);
     }
 }
 

@@ -40,10 +40,63 @@ pub struct Material {
     pub attenuation_distance: f32,
     /// glTF alphaMode MASK: surfaces where alpha < cutoff are cut out.
     pub alpha_cutoff: Option<f32>,
+    /// Textures: base colour (sRGB, times base_color), metallic-roughness
+    /// (linear; B metallic, G roughness), normal map (tangent space), emissive
+    /// (sRGB, times emission).
+    pub base_color_texture: Option<TextureRef>,
+    pub metallic_roughness_texture: Option<TextureRef>,
+    pub normal_texture: Option<TextureRef>,
+    pub emissive_texture: Option<TextureRef>,
+    /// Normal map strength (glTF normalTexture.scale).
+    pub normal_scale: f32,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
     pub procedural: Procedural,
+}
+
+/// How texture coordinates leave [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    Clamp,
+    Mirror,
+}
+
+/// A material's use of an image: sampler and KHR_texture_transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into Scene::images.
+    pub image: u32,
+    pub wrap: [Wrap; 2],
+    /// Nearest-texel magnification (glTF magFilter NEAREST); else bilinear.
+    pub nearest: bool,
+    /// uv' = [row0; row1] * (u, v, 1).
+    pub transform: [[f32; 3]; 2],
+}
+
+impl TextureRef {
+    pub const IDENTITY: [[f32; 3]; 2] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+    pub fn new(image: u32) -> TextureRef {
+        TextureRef {
+            image,
+            wrap: [Wrap::Repeat; 2],
+            nearest: false,
+            transform: TextureRef::IDENTITY,
+        }
+    }
+}
+
+/// An 8-bit RGBA image as decoded from a file (no colour conversion: views
+/// say whether it is sRGB).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
 }
 
 /// Procedural patterns (the "material-heavy" case: costly per-hit evaluation).
@@ -71,6 +124,11 @@ impl Material {
             attenuation_color: Vec3::ONE,
             attenuation_distance: f32::INFINITY,
             alpha_cutoff: None,
+            base_color_texture: None,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            emissive_texture: None,
+            normal_scale: 1.0,
             double_sided: true,
             procedural: Procedural::None,
         }
@@ -98,12 +156,15 @@ impl Material {
     }
 }
 
-/// One triangle in world space with per-vertex shading normals.
+/// One triangle in world space with per-vertex shading normals, texture
+/// coordinates and tangents (xyz, w = bitangent sign; all zero when none).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Triangle {
     pub p: [Vec3; 3],
     pub n: [Vec3; 3],
     pub material: u32,
+    pub uv: [glam::Vec2; 3],
+    pub tangent: [Vec4; 3],
 }
 
 impl Triangle {
@@ -114,6 +175,8 @@ impl Triangle {
             p,
             n: [n; 3],
             material,
+            uv: [glam::Vec2::ZERO; 3],
+            tangent: [Vec4::ZERO; 3],
         }
     }
 
@@ -217,6 +280,8 @@ pub struct Scene {
     pub planes: Vec<Plane>,
     pub lens: Lens,
     pub materials: Vec<Material>,
+    /// Images the materials' textures sample.
+    pub images: Vec<Image>,
     pub lights: Vec<Light>,
     /// Radiance of rays that leave the scene.
     pub background: Vec3,
@@ -332,10 +397,70 @@ impl Scene {
         };
         let finite3 = |v: Vec3| v.is_finite();
         let nmat = self.materials.len() as u32;
-        for (i, t) in self.triangles.iter().enumerate() {
-            if !t.p.iter().all(|&p| finite3(p)) || !t.n.iter().all(|&n| finite3(n)) {
+        for (i, img) in self.images.iter().enumerate() {
+            if img.rgba8.len() != img.width as usize * img.height as usize * 4 || img.width == 0 {
                 return Err(err(format!(
-                    "triangle {i} has a non-finite vertex or normal"
+                    "image {i} '{}' has {} bytes for {}x{} RGBA8 texels",
+                    img.name,
+                    img.rgba8.len(),
+                    img.width,
+                    img.height
+                )));
+            }
+        }
+        for m in &self.materials {
+            let numbers = [
+                m.metallic,
+                m.roughness,
+                m.ior,
+                m.transmission,
+                m.specular,
+                m.normal_scale,
+                m.base_color.x,
+                m.base_color.y,
+                m.base_color.z,
+                m.base_color.w,
+            ];
+            if !numbers.iter().all(|x| x.is_finite())
+                || !finite3(m.emission)
+                || !finite3(m.specular_color)
+                || !finite3(m.attenuation_color)
+            {
+                return Err(err(format!("material '{}' has a non-finite value", m.name)));
+            }
+            for t in [
+                &m.base_color_texture,
+                &m.metallic_roughness_texture,
+                &m.normal_texture,
+                &m.emissive_texture,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                if t.image as usize >= self.images.len() {
+                    return Err(err(format!(
+                        "material '{}' uses image {} but the scene has {}",
+                        m.name,
+                        t.image,
+                        self.images.len()
+                    )));
+                }
+                if !t.transform.iter().flatten().all(|x| x.is_finite()) {
+                    return Err(err(format!(
+                        "material '{}' has a non-finite texture transform",
+                        m.name
+                    )));
+                }
+            }
+        }
+        for (i, t) in self.triangles.iter().enumerate() {
+            if !t.p.iter().all(|&p| finite3(p))
+                || !t.n.iter().all(|&n| finite3(n))
+                || !t.uv.iter().all(|uv| uv.is_finite())
+                || !t.tangent.iter().all(|tg| tg.is_finite())
+            {
+                return Err(err(format!(
+                    "triangle {i} has a non-finite vertex, normal, uv or tangent"
                 )));
             }
             if t.material >= nmat {

@@ -433,6 +433,7 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
                 None => Procedural::None,
             },
             specular_color: Vec3::ONE,
+            ..Material::diffuse(name, base)
         });
         material_index.insert(name.clone(), (scene.materials.len() - 1) as u32);
     }
@@ -799,17 +800,47 @@ fn include_gltf(scene: &mut Scene, sub: Scene, transform: Mat4, material: Option
     for t in sub.triangles {
         let mut p = t.p.map(|p| transform.transform_point3(p));
         let mut n = t.n.map(|n| (nm * n).normalize_or_zero());
+        let mut uv = t.uv;
+        // Tangents are surface directions: they follow the linear part; a
+        // mirroring transform flips the bitangent's handedness.
+        let mut tangent = t.tangent.map(|tg| {
+            let v = transform
+                .transform_vector3(tg.truncate())
+                .normalize_or_zero();
+            v.extend(if flip { -tg.w } else { tg.w })
+        });
         if flip {
             p.swap(1, 2);
             n.swap(1, 2);
+            uv.swap(1, 2);
+            tangent.swap(1, 2);
         }
         scene.triangles.push(Triangle {
             p,
             n,
             material: material.unwrap_or(t.material + base),
+            uv,
+            tangent,
         });
     }
-    scene.materials.extend(sub.materials);
+    let image_base = scene.images.len() as u32;
+    scene.images.extend(sub.images);
+    scene
+        .materials
+        .extend(sub.materials.into_iter().map(|mut m| {
+            for t in [
+                &mut m.base_color_texture,
+                &mut m.metallic_roughness_texture,
+                &mut m.normal_texture,
+                &mut m.emissive_texture,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                t.image += image_base;
+            }
+            m
+        }));
     for mut l in sub.lights {
         l.position = transform.transform_point3(l.position);
         l.direction = transform.transform_vector3(l.direction).normalize_or_zero();

@@ -10,6 +10,10 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 /// What vkwave needs to know about a physical device: identity and the limits
 /// that shape batching and dispatches.
+/// Storage buffers every kernel's descriptor set holds (render/bindings.rs
+/// checks it); lavapipe allows 32 per stage.
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 30;
+
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
     pub index: usize,
@@ -178,11 +182,11 @@ impl Device {
                 what: "subgroup arithmetic operations in compute shaders".into(),
             });
         }
-        if info.max_per_stage_storage_buffers < 25 {
+        if info.max_per_stage_storage_buffers < REQUIRED_STORAGE_BUFFERS {
             return Err(Error::Unsupported {
                 device: info.name.clone(),
                 what: format!(
-                    "25 storage buffers per stage (it has {})",
+                    "{REQUIRED_STORAGE_BUFFERS} storage buffers per stage (it has {})",
                     info.max_per_stage_storage_buffers
                 ),
             });

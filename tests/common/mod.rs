@@ -5,6 +5,8 @@
 
 #![allow(dead_code)]
 
+pub mod gltf_builder;
+
 use std::sync::{Mutex, MutexGuard, OnceLock};
 use vkwave::render::Renderer;
 use vkwave::vk::instance::InstanceOptions;

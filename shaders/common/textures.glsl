@@ -1,0 +1,87 @@
+// Texture sampling: texture views (src/gpu_types.rs: GpuTextureView, 12
+// uints each) naming an image with its sampler (wrap modes per axis, nearest
+// or bilinear) and its KHR_texture_transform, followed in the same buffer by
+// every image's RGBA8 texels; and per-triangle texture coordinates and
+// tangents. sRGB views decode each texel
+// to linear before filtering. No mipmaps: a path tracer's many samples per
+// pixel average the texture's footprint instead.
+#ifndef VKWAVE_TEXTURES_GLSL
+#define VKWAVE_TEXTURES_GLSL
+#include "bindings.glsl"
+
+#define WRAP_REPEAT 0u
+#define WRAP_CLAMP 1u
+#define WRAP_MIRROR 2u
+#define VIEW_NEAREST 16u
+#define VIEW_SRGB 32u
+
+float srgb_to_linear(float c) {
+    return c <= 0.04045 ? c * (1.0 / 12.92) : pow((c + 0.055) * (1.0 / 1.055), 2.4);
+}
+
+int wrap_coord(int i, int n, uint mode) {
+    if (mode == WRAP_CLAMP) return clamp(i, 0, n - 1);
+    if (mode == WRAP_MIRROR) {
+        int period = 2 * n;
+        int m = ((i % period) + period) % period;
+        return m < n ? m : period - 1 - m;
+    }
+    return ((i % n) + n) % n;
+}
+
+GpuTextureView texture_view(uint index) {
+    uint b = 12u * index;
+    GpuTextureView v;
+    v.info = uvec4(texture_data[b], texture_data[b + 1u], texture_data[b + 2u], texture_data[b + 3u]);
+    v.row0 = uintBitsToFloat(uvec4(texture_data[b + 4u], texture_data[b + 5u], texture_data[b + 6u], 0u));
+    v.row1 = uintBitsToFloat(uvec4(texture_data[b + 8u], texture_data[b + 9u], texture_data[b + 10u], 0u));
+    return v;
+}
+
+vec4 view_texel(GpuTextureView view, int x, int y) {
+    int w = int(view.info.y);
+    int h = int(view.info.z);
+    x = wrap_coord(x, w, view.info.w & 3u);
+    y = wrap_coord(y, h, (view.info.w >> 2u) & 3u);
+    vec4 c = unpackUnorm4x8(texture_data[view.info.x + uint(y * w + x)]);
+    if ((view.info.w & VIEW_SRGB) != 0u) {
+        c.rgb = vec3(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b));
+    }
+    return c;
+}
+
+// The view's value at texture coordinate uv (before its transform).
+vec4 sample_view(uint index, vec2 uv) {
+    GpuTextureView view = texture_view(index);
+    vec2 st = vec2(dot(view.row0.xyz, vec3(uv, 1.0)), dot(view.row1.xyz, vec3(uv, 1.0)));
+    vec2 p = st * vec2(view.info.yz);
+    if ((view.info.w & VIEW_NEAREST) != 0u) {
+        return view_texel(view, int(floor(p.x)), int(floor(p.y)));
+    }
+    p -= 0.5;
+    ivec2 p0 = ivec2(floor(p));
+    vec2 f = p - vec2(p0);
+    vec4 a = view_texel(view, p0.x, p0.y);
+    vec4 b = view_texel(view, p0.x + 1, p0.y);
+    vec4 c = view_texel(view, p0.x, p0.y + 1);
+    vec4 d = view_texel(view, p0.x + 1, p0.y + 1);
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// Texture coordinate at barycentrics (u, v) of triangle `index`.
+vec2 triangle_uv(uint index, float u, float v) {
+    GpuTriExtra e = tri_extra[index];
+    return (1.0 - u - v) * e.uv01.xy + u * e.uv01.zw + v * e.uv2.xy;
+}
+
+// glTF alphaMode MASK: true when the surface is cut out at this point.
+bool alpha_cut(uint material, uint tri, float u, float v) {
+    GpuMaterial m = materials[material];
+    float cutoff = m.volume.w;
+    if (cutoff < 0.0) return false;
+    float alpha = m.base_color.a;
+    if (m.textures.x != NO_TEXTURE) alpha *= sample_view(m.textures.x, triangle_uv(tri, u, v)).a;
+    return alpha < cutoff;
+}
+
+#endif

@@ -1,0 +1,106 @@
+//! A small glTF writer for tests: one buffer of parts (each a buffer view
+//! and an accessor), a document around them, and files on disk.
+
+#![allow(dead_code)]
+
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// Little-endian bytes of f32s / u32s.
+pub fn f32s(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+pub fn u32s(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// One buffer made of `parts`, each becoming a buffer view and an accessor.
+pub struct Parts {
+    pub bin: Vec<u8>,
+    pub views: Vec<Value>,
+    pub accessors: Vec<Value>,
+}
+
+impl Parts {
+    pub fn new() -> Parts {
+        Parts {
+            bin: Vec::new(),
+            views: Vec::new(),
+            accessors: Vec::new(),
+        }
+    }
+    /// Adds a part; returns the accessor index.
+    pub fn add(&mut self, bytes: &[u8], component: u32, ty: &str, count: usize) -> usize {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
+        self.bin.extend_from_slice(bytes);
+        self.accessors.push(json!({"bufferView": self.views.len() - 1, "componentType": component, "type": ty, "count": count}));
+        self.accessors.len() - 1
+    }
+    pub fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+        let flat: Vec<f32> = v.iter().flatten().copied().collect();
+        let i = self.add(&f32s(&flat), 5126, "VEC3", v.len());
+        let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+        for p in v {
+            for c in 0..3 {
+                lo[c] = lo[c].min(p[c]);
+                hi[c] = hi[c].max(p[c]);
+            }
+        }
+        self.accessors[i]["min"] = json!(lo);
+        self.accessors[i]["max"] = json!(hi);
+        i
+    }
+    pub fn indices(&mut self, v: &[u32]) -> usize {
+        self.add(&u32s(v), 5125, "SCALAR", v.len())
+    }
+}
+
+pub fn doc(parts: &Parts, meshes: Value, nodes: Value, extra: Value) -> Value {
+    let mut d = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "buffers": [{"byteLength": parts.bin.len(), "uri": "data.bin"}],
+        "bufferViews": parts.views,
+        "accessors": parts.accessors,
+    });
+    if let Value::Object(m) = extra {
+        for (k, v) in m {
+            d[k] = v;
+        }
+    }
+    d
+}
+
+pub fn write(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> PathBuf {
+    std::fs::write(dir.join("data.bin"), bin).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_vec_pretty(d).unwrap()).unwrap();
+    p
+}
+
+impl Parts {
+    /// A VEC2 or VEC4 float accessor.
+    pub fn floats(&mut self, v: &[f32], ty: &str, per: usize) -> usize {
+        self.add(&f32s(v), 5126, ty, v.len() / per)
+    }
+}
+
+/// A PNG of `width` x `height` RGBA8 pixels as a data URI.
+pub fn png_data_uri(width: u32, height: u32, rgba: &[u8]) -> String {
+    use base64::Engine as _;
+    let img = image::RgbaImage::from_raw(width, height, rgba.to_vec()).unwrap();
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&png)
+    )
+}

@@ -1,0 +1,278 @@
+//! Textures end to end: glTF images and samplers, sRGB decoding,
+//! KHR_texture_transform, normal maps with given and generated (MikkTSpace)
+//! tangents, and alphaMode MASK cut-outs for camera and shadow rays. The
+//! first-hit AOVs (albedo, shading normal) show what the shaders computed.
+
+mod common;
+
+use common::gltf_builder::{doc, png_data_uri, write, Parts};
+use common::with_gpu;
+use glam::{Vec2, Vec3, Vec4};
+use serde_json::{json, Value};
+use vkwave::film::Aovs;
+use vkwave::render::{Integrator, RenderOptions, RenderReport};
+use vkwave::scene::{Camera, Image, Light, LightKind, Material, Scene, TextureRef, Triangle};
+
+const SIZE: u32 = 32;
+
+fn render(scene: &Scene, integrator: Integrator) -> RenderReport {
+    with_gpu(|gpu| {
+        let gs = gpu.upload(scene).unwrap();
+        gpu.render(
+            &gs,
+            &RenderOptions {
+                width: SIZE,
+                height: SIZE,
+                spp: 4,
+                integrator,
+                aov: true,
+                ..Default::default()
+            },
+            &mut |_| {},
+        )
+        .unwrap()
+    })
+}
+
+fn aov_at(a: &Aovs, x: u32, y: u32) -> (Vec3, Vec3) {
+    let i = (y * SIZE + x) as usize;
+    (Vec3::from(a.albedo[i]), Vec3::from(a.normal[i]))
+}
+
+/// A glTF file with one quad facing +z (x, y in [-1, 1]; uv (0, 0) at the
+/// top-left vertex, v down the image), a camera on +z that it fills, and
+/// `material` with `images` (each a 1-D list of RGBA8 rows) as data URIs.
+fn quad_gltf(
+    dir: &std::path::Path,
+    material: Value,
+    images: &[(u32, u32, Vec<u8>)],
+    tangents: bool,
+    sampler: Value,
+) -> Scene {
+    let mut p = Parts::new();
+    let pos = p.vec3(&[
+        [-1.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [-1.0, -1.0, 0.0],
+    ]);
+    let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
+    let uv = p.floats(&[0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0], "VEC2", 2);
+    let idx = p.indices(&[0, 3, 2, 0, 2, 1]);
+    let mut attributes = json!({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv});
+    if tangents {
+        let t = p.floats(&[1.0, 0.0, 0.0, 1.0].repeat(4), "VEC4", 4);
+        attributes["TANGENT"] = json!(t);
+    }
+    let meshes =
+        json!([{"primitives": [{"attributes": attributes, "indices": idx, "material": 0}]}]);
+    let nodes = json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 3.0]}]);
+    let extra = json!({
+        "scenes": [{"nodes": [0, 1]}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 30f32.to_radians(), "znear": 0.1, "aspectRatio": 1.0}}],
+        "materials": [material],
+        "images": images.iter().map(|(w, h, px)| json!({"uri": png_data_uri(*w, *h, px)})).collect::<Vec<_>>(),
+        "samplers": [sampler],
+        "textures": (0..images.len()).map(|i| json!({"source": i, "sampler": 0})).collect::<Vec<_>>(),
+    });
+    let d = doc(&p, meshes, nodes, extra);
+    let path = write(dir, "quad.gltf", &d, &p.bin);
+    Scene::load(path.to_str().unwrap()).unwrap()
+}
+
+const NEAREST_REPEAT: &str =
+    r#"{"magFilter": 9728, "minFilter": 9728, "wrapS": 10497, "wrapT": 10497}"#;
+
+fn checker() -> (u32, u32, Vec<u8>) {
+    // red, green / blue, mid grey (sRGB 128 -> linear 0.2158)
+    (
+        2,
+        2,
+        vec![
+            255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 128, 128, 128, 255,
+        ],
+    )
+}
+
+fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
+    (a - b).abs().max_element() <= tol
+}
+
+#[test]
+fn base_colour_texture_is_srgb_decoded_and_placed_by_uv() {
+    let dir = tempfile::tempdir().unwrap();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let scene = quad_gltf(dir.path(), material, &[checker()], false, sampler);
+    assert_eq!(scene.images.len(), 1);
+    let r = render(&scene, Integrator::Whitted);
+    let a = r.aov.as_ref().unwrap();
+    let grey = 0.2158;
+    for (x, y, want) in [
+        (8, 8, Vec3::X),
+        (24, 8, Vec3::Y),
+        (8, 24, Vec3::Z),
+        (24, 24, Vec3::splat(grey)),
+    ] {
+        let (albedo, _) = aov_at(a, x, y);
+        assert!(
+            close(albedo, want, 0.01),
+            "pixel ({x}, {y}): albedo {albedo}, expected {want}"
+        );
+    }
+}
+
+#[test]
+fn texture_transform_offsets_and_wraps() {
+    let dir = tempfile::tempdir().unwrap();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+        "extensions": {"KHR_texture_transform": {"offset": [0.5, 0.0]}}}}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let scene = quad_gltf(dir.path(), material, &[checker()], false, sampler);
+    let r = render(&scene, Integrator::Whitted);
+    let a = r.aov.as_ref().unwrap();
+    // Shifted half a texture to the right in uv: the columns swap (repeat).
+    assert!(close(aov_at(a, 8, 8).0, Vec3::Y, 0.01));
+    assert!(close(aov_at(a, 24, 8).0, Vec3::X, 0.01));
+}
+
+fn normal_texel(n: Vec3) -> Vec<u8> {
+    let c = (n.normalize() * 0.5 + 0.5) * 255.0;
+    vec![c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255]
+}
+
+/// The shading normal AOV of a quad whose normal map holds one tangent-space
+/// normal: +X of the map is +u (world +x), +Y is up the image (world +y).
+#[test]
+fn normal_maps_tilt_the_shading_normal_with_given_and_generated_tangents() {
+    let dir = tempfile::tempdir().unwrap();
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    for tangents in [true, false] {
+        for (ts, scale, world) in [
+            (Vec3::new(0.6, 0.0, 0.8), 1.0, Vec3::new(0.6, 0.0, 0.8)),
+            (Vec3::new(0.0, 0.6, 0.8), 1.0, Vec3::new(0.0, 0.6, 0.8)),
+            (
+                Vec3::new(0.6, 0.0, 0.8),
+                0.5,
+                Vec3::new(0.3, 0.0, 0.8).normalize(),
+            ),
+        ] {
+            let material = json!({"normalTexture": {"index": 0, "scale": scale}});
+            let scene = quad_gltf(
+                dir.path(),
+                material,
+                &[(1, 1, normal_texel(ts))],
+                tangents,
+                sampler.clone(),
+            );
+            assert!(
+                scene.triangles.iter().all(|t| t.tangent[0].w != 0.0),
+                "tangents given or generated"
+            );
+            let r = render(&scene, Integrator::Path);
+            let (_, n) = aov_at(r.aov.as_ref().unwrap(), 16, 16);
+            assert!(
+                close(n, world, 0.02),
+                "tangents given {tangents}, map {ts}, scale {scale}: shading normal {n}, expected {world}"
+            );
+        }
+    }
+}
+
+fn quad(centre: Vec3, half: f32, material: u32, up: bool) -> Vec<Triangle> {
+    let c = |dx: f32, dz: f32| centre + Vec3::new(dx * half, 0.0, dz * half);
+    let (a, b, cc, d) = (c(-1.0, -1.0), c(1.0, -1.0), c(1.0, 1.0), c(-1.0, 1.0));
+    let uv = |p: Vec3| Vec2::new((p.x - centre.x) / (2.0 * half) + 0.5, 0.5);
+    let tri = |p: [Vec3; 3]| Triangle {
+        uv: p.map(uv),
+        tangent: [Vec4::ZERO; 3],
+        ..Triangle::flat(p, material)
+    };
+    if up {
+        vec![tri([a, cc, b]), tri([a, d, cc])]
+    } else {
+        vec![tri([a, b, cc]), tri([a, cc, d])]
+    }
+}
+
+/// A black, alpha-masked quad whose left half (alpha 0) is cut out hangs
+/// between a point light and a white floor. Seen from below the quad, the
+/// floor is lit where the shadow rays pass the cut-out and dark under the
+/// opaque half; seen from above, camera rays pass the cut-out too.
+#[test]
+fn alpha_masked_quads_let_camera_and_shadow_rays_through() {
+    let image = Image {
+        name: "half".into(),
+        width: 2,
+        height: 1,
+        rgba8: vec![0, 0, 0, 0, 0, 0, 0, 255],
+    };
+    let mask = Material {
+        alpha_cutoff: Some(0.5),
+        base_color_texture: Some(TextureRef {
+            nearest: true,
+            ..TextureRef::new(0)
+        }),
+        ..Material::lambert("mask", Vec3::ONE)
+    };
+    let mut triangles = quad(Vec3::ZERO, 50.0, 0, true);
+    triangles.extend(quad(Vec3::new(0.0, 1.0, 0.0), 1.0, 1, false));
+    let scene_from = |eye_y: f32| Scene {
+        name: "mask".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, eye_y, 0.0),
+            target: Vec3::new(0.0, 0.0, 0.0001),
+            up: Vec3::Z,
+            yfov: 60f32.to_radians(),
+            aspect: Some(1.0),
+        }),
+        triangles: triangles.clone(),
+        materials: vec![Material::lambert("floor", Vec3::ONE), mask.clone()],
+        images: vec![image.clone()],
+        lights: vec![Light {
+            kind: LightKind::Point,
+            position: Vec3::new(0.0, 3.0, 0.0),
+            direction: Vec3::ZERO,
+            intensity: Vec3::splat(10.0),
+            range: None,
+        }],
+        ..Default::default()
+    };
+    for integrator in [Integrator::Whitted, Integrator::Path] {
+        // Below the quad: only shadow rays meet it.
+        let r = render(&scene_from(0.5), integrator);
+        let w = r.film.width;
+        let (mut left, mut right) = (0.0, 0.0);
+        for y in 8..24 {
+            for x in 0..w {
+                let l = r.film.radiance(x, y).x;
+                // Image x grows towards world -x for this camera (right = towards x up).
+                let world_x_positive = x < w / 2;
+                if world_x_positive {
+                    right += l;
+                } else {
+                    left += l;
+                }
+            }
+        }
+        // Lit floor: I cos / (pi d^2) = 10 / (9 pi) = 0.35 per pixel.
+        assert!(
+            left > 0.3 * 16.0 * 16.0 && right < 0.02 * left,
+            "{}: floor under the cut-out {left}, under the opaque half {right}",
+            integrator.name()
+        );
+        // Above the quad: camera rays see the floor's albedo through the cut-out.
+        let r = render(&scene_from(3.0), integrator);
+        let a = r.aov.as_ref().unwrap();
+        let through = aov_at(a, 20, 16).0;
+        let opaque = aov_at(a, 11, 16).0;
+        assert!(
+            close(through, Vec3::ONE, 1e-3),
+            "through the cut-out: albedo {through}"
+        );
+        assert!(
+            close(opaque, Vec3::ZERO, 1e-3),
+            "on the opaque half: albedo {opaque}"
+        );
+    }
+}
