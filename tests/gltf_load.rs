@@ -9,7 +9,7 @@ use vkwave::scene::{LightKind, Scene};
 
 mod common;
 
-use common::gltf_builder::{doc, write, Parts};
+use common::gltf_builder::{doc, glb, write, Parts};
 
 const QUAD: [[f32; 3]; 4] = [
     [0.0, 0.0, 0.0],
@@ -179,27 +179,9 @@ fn glb_and_data_uri_load_like_the_gltf() {
     let embedded = Scene::load(path.to_str().unwrap()).unwrap();
     assert_eq!(embedded.triangles, reference.triangles);
 
-    // .glb: header, JSON chunk, BIN chunk (each padded to 4 bytes)
+    // .glb
     d["buffers"][0].as_object_mut().unwrap().remove("uri");
-    let mut json_bytes = serde_json::to_vec(&d).unwrap();
-    while json_bytes.len() % 4 != 0 {
-        json_bytes.push(b' ');
-    }
-    let mut bin = p.bin.clone();
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
-    let mut glb = Vec::new();
-    glb.extend_from_slice(b"glTF");
-    glb.extend_from_slice(&2u32.to_le_bytes());
-    glb.extend_from_slice(&(total as u32).to_le_bytes());
-    glb.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
-    glb.extend_from_slice(b"JSON");
-    glb.extend_from_slice(&json_bytes);
-    glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    glb.extend_from_slice(b"BIN\0");
-    glb.extend_from_slice(&bin);
+    let glb = glb(&d, &p.bin);
     let path = dir.path().join("binary.glb");
     std::fs::write(&path, glb).unwrap();
     let binary = Scene::load(path.to_str().unwrap()).unwrap();

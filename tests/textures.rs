@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::gltf_builder::{doc, png_data_uri, write, Parts};
+use common::gltf_builder::{doc, glb, png_bytes, png_data_uri, write, Parts};
 use common::with_gpu;
 use glam::{Vec2, Vec3, Vec4};
 use serde_json::{json, Value};
@@ -49,6 +49,17 @@ fn quad_gltf(
     tangents: bool,
     sampler: Value,
 ) -> Scene {
+    let (d, bin) = quad_doc(material, images, tangents, sampler);
+    let path = write(dir, "quad.gltf", &d, &bin);
+    Scene::load(path.to_str().unwrap()).unwrap()
+}
+
+fn quad_doc(
+    material: Value,
+    images: &[(u32, u32, Vec<u8>)],
+    tangents: bool,
+    sampler: Value,
+) -> (Value, Vec<u8>) {
     let mut p = Parts::new();
     let pos = p.vec3(&[
         [-1.0, 1.0, 0.0],
@@ -75,9 +86,7 @@ fn quad_gltf(
         "samplers": [sampler],
         "textures": (0..images.len()).map(|i| json!({"source": i, "sampler": 0})).collect::<Vec<_>>(),
     });
-    let d = doc(&p, meshes, nodes, extra);
-    let path = write(dir, "quad.gltf", &d, &p.bin);
-    Scene::load(path.to_str().unwrap()).unwrap()
+    (doc(&p, meshes, nodes, extra), p.bin)
 }
 
 const NEAREST_REPEAT: &str =
@@ -120,6 +129,40 @@ fn base_colour_texture_is_srgb_decoded_and_placed_by_uv() {
             "pixel ({x}, {y}): albedo {albedo}, expected {want}"
         );
     }
+}
+
+/// The same textured quad as a .glb whose image lives in a buffer view.
+#[test]
+fn glb_with_an_embedded_image_loads_like_the_gltf() {
+    let dir = tempfile::tempdir().unwrap();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let reference = quad_gltf(
+        dir.path(),
+        material.clone(),
+        &[checker()],
+        false,
+        sampler.clone(),
+    );
+    let (mut d, mut bin) = quad_doc(material, &[checker()], false, sampler);
+    let (w, h, px) = checker();
+    let png = png_bytes(w, h, &px);
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let view = d["bufferViews"].as_array().unwrap().len();
+    d["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": png.len()}));
+    bin.extend_from_slice(&png);
+    d["images"] = json!([{"bufferView": view, "mimeType": "image/png"}]);
+    d["buffers"] = json!([{"byteLength": bin.len()}]);
+    let path = dir.path().join("quad.glb");
+    std::fs::write(&path, glb(&d, &bin)).unwrap();
+    let scene = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(scene.images, reference.images);
+    assert_eq!(scene.triangles, reference.triangles);
 }
 
 #[test]

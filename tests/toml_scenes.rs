@@ -151,6 +151,28 @@ fn invalid_values_name_the_object_and_line() {
         e.contains("material 'm'") && e.contains("roughness = 2"),
         "{e}"
     );
+    for (key, value, needle) in [
+        ("specular", "1.5", "specular = 1.5 is outside [0, 1]"),
+        (
+            "attenuation_distance",
+            "0.0",
+            "attenuation_distance = 0 must be > 0",
+        ),
+        ("attenuation_color", "[0.0, 0.5, 0.5]", "attenuation_color"),
+        (
+            "alpha_cutoff",
+            "-0.5",
+            "alpha_cutoff = -0.5 is outside [0, 1]",
+        ),
+    ] {
+        let e = err_of(&format!(
+            "{HEAD}[materials.m]\n{key} = {value}\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\n"
+        ));
+        assert!(
+            e.contains("material 'm'") && e.contains(needle),
+            "{key}: {e}"
+        );
+    }
     let e = err_of(&format!(
         "{HEAD}[[objects]]\ntype = \"disk\"\nradius = 1.0\ninner_radius = 1.5\n"
     ));

@@ -95,12 +95,42 @@ impl Parts {
 /// A PNG of `width` x `height` RGBA8 pixels as a data URI.
 pub fn png_data_uri(width: u32, height: u32, rgba: &[u8]) -> String {
     use base64::Engine as _;
-    let img = image::RgbaImage::from_raw(width, height, rgba.to_vec()).unwrap();
-    let mut png = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .unwrap();
+    let png = png_bytes(width, height, rgba);
     format!(
         "data:image/png;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(&png)
     )
+}
+
+/// A .glb file: header, JSON chunk, BIN chunk (each padded to 4 bytes).
+pub fn glb(d: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json_bytes = serde_json::to_vec(d).unwrap();
+    while json_bytes.len() % 4 != 0 {
+        json_bytes.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json_bytes);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// PNG bytes of `width` x `height` RGBA8 pixels.
+pub fn png_bytes(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
+    let img = image::RgbaImage::from_raw(width, height, rgba.to_vec()).unwrap();
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    png
 }
