@@ -246,14 +246,15 @@ fn summarize(
 }
 
 /// Median Mrays/s of the camera rays (pixel centres) of a `size` x `size`
-/// image traced with `kernel`, from the kernel's GPU time.
+/// image traced with each of `kernels`, from the kernel's GPU time; the
+/// kernels take turns run by run (after a warm-up each), like the variants.
 fn trace_mrays(
     r: &mut Renderer,
     gs: &GpuScene,
     size: u32,
     runs: usize,
-    kernel: crate::render::Kernel,
-) -> Result<f64> {
+    kernels: [crate::render::Kernel; 2],
+) -> Result<[f64; 2]> {
     let cam = gs.camera.frame(1.0);
     let rays: Vec<crate::gpu_types::GpuRay> = (0..size * size)
         .map(|i| {
@@ -266,13 +267,17 @@ fn trace_mrays(
             }
         })
         .collect();
-    r.trace_with(gs, &rays, kernel)?; // warm-up
-    let mut v = Vec::new();
-    for _ in 0..runs {
-        let res = r.trace_with(gs, &rays, kernel)?;
-        v.push(rays.len() as f64 / res.gpu_ns * 1e3);
+    for k in kernels {
+        r.trace_with(gs, &rays, k)?; // warm-up
     }
-    Ok(median(&mut v))
+    let mut v = [Vec::new(), Vec::new()];
+    for _ in 0..runs {
+        for (i, &k) in kernels.iter().enumerate() {
+            let res = r.trace_with(gs, &rays, k)?;
+            v[i].push(rays.len() as f64 / res.gpu_ns * 1e3);
+        }
+    }
+    Ok([median(&mut v[0]), median(&mut v[1])])
 }
 
 pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Result<BenchReport> {
@@ -304,23 +309,21 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
                 .count();
         if round > 0 {
             log(&format!("{name}: algebraic vs geometric sphere test"));
+            let [algebraic_mrays, geometric_mrays] = trace_mrays(
+                r,
+                &gs,
+                o.size,
+                o.runs,
+                [
+                    crate::render::Kernel::TraceClosest,
+                    crate::render::Kernel::TraceClosestGeometric,
+                ],
+            )?;
             sphere_tests.push(SphereTest {
                 scene: gs.name.clone(),
                 spheres_and_ellipsoids: round,
-                algebraic_mrays: trace_mrays(
-                    r,
-                    &gs,
-                    o.size,
-                    o.runs,
-                    crate::render::Kernel::TraceClosest,
-                )?,
-                geometric_mrays: trace_mrays(
-                    r,
-                    &gs,
-                    o.size,
-                    o.runs,
-                    crate::render::Kernel::TraceClosestGeometric,
-                )?,
+                algebraic_mrays,
+                geometric_mrays,
             });
         }
         let variants: Vec<(&str, Arch, bool)> = VARIANTS

@@ -92,6 +92,16 @@ fn mixed() -> Material {
         m.roughness = 0.6;
     })
 }
+/// The rough (non-delta) materials the per-sample tests run over.
+fn rough_materials() -> [Material; 5] {
+    [
+        rough_plastic(),
+        rough_metal(),
+        rough_glass(),
+        thin_glass(),
+        mixed(),
+    ]
+}
 fn lambert() -> Material {
     named("lambert", Vec3::ONE, |m| m.specular = 0.0)
 }
@@ -214,13 +224,7 @@ fn sampling_matches_the_pdf_chi_square() {
 
 #[test]
 fn sample_weights_are_f_cos_over_pdf() {
-    let mats = [
-        rough_plastic(),
-        rough_metal(),
-        rough_glass(),
-        thin_glass(),
-        mixed(),
-    ];
+    let mats = rough_materials();
     let mut rng = StdRng::seed_from_u64(7);
     for (i, m) in mats.iter().enumerate() {
         let front = i % 2 == 0;
@@ -264,13 +268,7 @@ fn sample_weights_are_f_cos_over_pdf() {
 
 #[test]
 fn reflection_is_reciprocal_and_transmission_scales_by_eta_squared() {
-    let mats = [
-        rough_plastic(),
-        rough_metal(),
-        rough_glass(),
-        thin_glass(),
-        mixed(),
-    ];
+    let mats = rough_materials();
     let mut rng = StdRng::seed_from_u64(11);
     for (i, m) in mats.iter().enumerate() {
         let mut fwd = Vec::new();

@@ -188,22 +188,17 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
     // to about 1% (the two BRDFs differ by 4%).
     let (w, h, spp) = (32u32, 32u32, 64u32);
     for integrator in [Integrator::Whitted, Integrator::Path] {
-        let report = with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
-            gpu.render(
-                &gs,
-                &RenderOptions {
-                    width: w,
-                    height: h,
-                    spp,
-                    seed: 3,
-                    integrator,
-                    ..Default::default()
-                },
-                &mut |_| {},
-            )
-            .unwrap()
-        });
+        let report = common::render(
+            &scene,
+            &RenderOptions {
+                width: w,
+                height: h,
+                spp,
+                seed: 3,
+                integrator,
+                ..Default::default()
+            },
+        );
         // Whitted's BRDF at roughness 1: Lambert kd = 0.96 albedo plus a constant
         // Blinn-Phong lobe (exponent 0) of F0 = 0.04: f = (0.96 albedo + 0.04) / pi.
         // The path tracer's BSDF for a Lambert material (specular 0): albedo / pi.
@@ -514,22 +509,17 @@ fn mirror_returns_emitter_radiance_times_fresnel() {
         ..Default::default()
     };
     let (w, h) = (24u32, 24u32);
-    let report = with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        gpu.render(
-            &gs,
-            &RenderOptions {
-                width: w,
-                height: h,
-                spp: 1,
-                arch: Arch::Wavefront,
-                max_depth: 2,
-                ..Default::default()
-            },
-            &mut |_| {},
-        )
-        .unwrap()
-    });
+    let report = common::render(
+        &scene,
+        &RenderOptions {
+            width: w,
+            height: h,
+            spp: 1,
+            arch: Arch::Wavefront,
+            max_depth: 2,
+            ..Default::default()
+        },
+    );
     let frame = camera.frame(1.0);
     let mut worst = 0.0f32;
     for y in 0..h {
@@ -584,22 +574,17 @@ fn glass_slab_conserves_energy() {
         ..Default::default()
     };
     for arch in [Arch::Megakernel, Arch::Wavefront] {
-        let report = with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
-            gpu.render(
-                &gs,
-                &RenderOptions {
-                    width: 16,
-                    height: 16,
-                    spp: 1,
-                    arch,
-                    max_depth: 12,
-                    ..Default::default()
-                },
-                &mut |_| {},
-            )
-            .unwrap()
-        });
+        let report = common::render(
+            &scene,
+            &RenderOptions {
+                width: 16,
+                height: 16,
+                spp: 1,
+                arch,
+                max_depth: 12,
+                ..Default::default()
+            },
+        );
         for p in &report.film.pixels {
             let got = Vec3::new(p[0], p[1], p[2]);
             // What is lost is the light still bouncing inside after 12 segments.
@@ -639,22 +624,17 @@ fn total_internal_reflection_at_grazing_angles() {
             background: Vec3::ONE,
             ..Default::default()
         };
-        with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
-            gpu.render(
-                &gs,
-                &RenderOptions {
-                    width: 16,
-                    height: 16,
-                    spp: 1,
-                    arch: Arch::Wavefront,
-                    max_depth: 2,
-                    ..Default::default()
-                },
-                &mut |_| {},
-            )
-            .unwrap()
-        })
+        common::render(
+            &scene,
+            &RenderOptions {
+                width: 16,
+                height: 16,
+                spp: 1,
+                arch: Arch::Wavefront,
+                max_depth: 2,
+                ..Default::default()
+            },
+        )
     };
     // The critical angle of n = 1.5 is 41.8 degrees from the normal. Looking
     // along the slab and a little up (+x, +0.3 y) with a 20-degree field of
@@ -673,21 +653,16 @@ fn total_internal_reflection_at_grazing_angles() {
 #[test]
 fn cornell_box_is_lit_as_expected() {
     let scene = builtin::cornell();
-    let report = with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        gpu.render(
-            &gs,
-            &RenderOptions {
-                width: 64,
-                height: 64,
-                spp: 8,
-                seed: 1,
-                ..Default::default()
-            },
-            &mut |_| {},
-        )
-        .unwrap()
-    });
+    let report = common::render(
+        &scene,
+        &RenderOptions {
+            width: 64,
+            height: 64,
+            spp: 8,
+            seed: 1,
+            ..Default::default()
+        },
+    );
     let f = &report.film;
     let region = |x0: u32, x1: u32, y0: u32, y1: u32| {
         let mut s = Vec3::ZERO;

@@ -3,17 +3,10 @@
 
 mod common;
 
-use common::with_gpu;
+use common::render;
 use glam::Vec3;
-use vkwave::render::{Arch, Integrator, RenderOptions, RenderReport};
+use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::{Camera, Material, Scene, Sphere, Triangle};
-
-fn render(scene: &Scene, opts: &RenderOptions) -> RenderReport {
-    with_gpu(|gpu| {
-        let gs = gpu.upload(scene).unwrap();
-        gpu.render(&gs, opts, &mut |_| {}).unwrap()
-    })
-}
 
 fn path_opts(arch: Arch, size: u32, spp: u32) -> RenderOptions {
     RenderOptions {
@@ -230,38 +223,17 @@ fn absorption_inside_a_solid_dielectric() {
 #[test]
 fn lambert_plane_under_an_environment_map() {
     use vkwave::scene::env::EnvMap;
-    let sun = Vec3::new(0.4, 0.8, -0.3).normalize();
-    let env = EnvMap::from_fn(128, 64, |d| {
-        let sky = if d.y > 0.0 {
-            Vec3::new(0.3, 0.5, 1.0)
-        } else {
-            Vec3::ZERO
-        };
-        if d.dot(sun) > 0.995 {
-            sky + Vec3::new(200.0, 180.0, 150.0)
-        } else {
-            sky
-        }
-    });
-    // Irradiance on an upward-facing plane by quadrature over the hemisphere.
-    let n = 1024;
-    let mut e = glam::DVec3::ZERO;
-    for i in 0..n {
-        let theta = (i as f32 + 0.5) / n as f32 * std::f32::consts::FRAC_PI_2;
-        for j in 0..2 * n {
-            let phi = (j as f32 + 0.5) / (2 * n) as f32 * 2.0 * std::f32::consts::PI;
-            let d = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            );
-            let dw = theta.sin()
-                * (std::f32::consts::FRAC_PI_2 / n as f32)
-                * (std::f32::consts::PI / n as f32);
-            e += (env.radiance(d) * theta.cos() * dw).as_dvec3();
-        }
-    }
-    let e = e.as_vec3();
+    // A smaller, brighter sun than the CPU test's, low in the west.
+    let env = EnvMap::sun_and_sky(
+        256,
+        128,
+        Vec3::new(0.4, 0.6, 0.9),
+        Vec3::new(-0.6, 0.5, 0.4).normalize(),
+        0.998,
+        Vec3::new(900.0, 800.0, 600.0),
+    );
+    // Irradiance on the upward-facing plane by quadrature over the hemisphere.
+    let e = env.irradiance_up(1024);
     let albedo = 0.6;
     let expect = e * albedo / std::f32::consts::PI;
     let s = 1000.0;

@@ -6,7 +6,6 @@
 mod common;
 
 use common::gltf_builder::{doc, glb, png_bytes, png_data_uri, write, Parts};
-use common::with_gpu;
 use glam::{Vec2, Vec3, Vec4};
 use serde_json::{json, Value};
 use vkwave::film::Aovs;
@@ -16,22 +15,17 @@ use vkwave::scene::{Camera, Image, Light, LightKind, Material, Scene, TextureRef
 const SIZE: u32 = 32;
 
 fn render(scene: &Scene, integrator: Integrator) -> RenderReport {
-    with_gpu(|gpu| {
-        let gs = gpu.upload(scene).unwrap();
-        gpu.render(
-            &gs,
-            &RenderOptions {
-                width: SIZE,
-                height: SIZE,
-                spp: 4,
-                integrator,
-                aov: true,
-                ..Default::default()
-            },
-            &mut |_| {},
-        )
-        .unwrap()
-    })
+    common::render(
+        scene,
+        &RenderOptions {
+            width: SIZE,
+            height: SIZE,
+            spp: 4,
+            integrator,
+            aov: true,
+            ..Default::default()
+        },
+    )
 }
 
 fn aov_at(a: &Aovs, x: u32, y: u32) -> (Vec3, Vec3) {
@@ -131,9 +125,10 @@ fn base_colour_texture_is_srgb_decoded_and_placed_by_uv() {
     }
 }
 
-/// The same textured quad as a .glb whose image lives in a buffer view.
+/// The same textured quad as a .glb whose image lives in a buffer view, and
+/// with the image in an external file.
 #[test]
-fn glb_with_an_embedded_image_loads_like_the_gltf() {
+fn glb_and_external_images_load_like_data_uris() {
     let dir = tempfile::tempdir().unwrap();
     let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
     let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
@@ -163,6 +158,18 @@ fn glb_with_an_embedded_image_loads_like_the_gltf() {
     let scene = Scene::load(path.to_str().unwrap()).unwrap();
     assert_eq!(scene.images, reference.images);
     assert_eq!(scene.triangles, reference.triangles);
+    // And as an external file beside the .gltf.
+    std::fs::write(dir.path().join("checker.png"), &png).unwrap();
+    let (mut d, bin) = quad_doc(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+        &[checker()],
+        false,
+        serde_json::from_str(NEAREST_REPEAT).unwrap(),
+    );
+    d["images"] = json!([{"uri": "checker.png"}]);
+    let path = write(dir.path(), "external.gltf", &d, &bin);
+    let scene = Scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(scene.images[0].rgba8, reference.images[0].rgba8);
 }
 
 #[test]

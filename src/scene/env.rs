@@ -101,6 +101,49 @@ impl EnvMap {
         }
     }
 
+    /// A clear-day map for tests and previews: uniform `sky` radiance above
+    /// the horizon, black below, plus a disc sun of radiance `sun` around
+    /// unit direction `sun_dir`, of angular radius acos(`sun_cos`).
+    pub fn sun_and_sky(
+        width: u32,
+        height: u32,
+        sky: Vec3,
+        sun_dir: Vec3,
+        sun_cos: f32,
+        sun: Vec3,
+    ) -> EnvMap {
+        EnvMap::from_fn(width, height, |d| {
+            let above = if d.y > 0.0 { sky } else { Vec3::ZERO };
+            if d.dot(sun_dir) > sun_cos {
+                above + sun
+            } else {
+                above
+            }
+        })
+    }
+
+    /// Irradiance on a surface facing +y: the integral of radiance x cos(theta)
+    /// over the upper hemisphere, by midpoint quadrature on an `n` x `2n`
+    /// (theta, phi) grid, summed in f64.
+    pub fn irradiance_up(&self, n: usize) -> Vec3 {
+        let dt = std::f64::consts::FRAC_PI_2 / n as f64;
+        let dp = std::f64::consts::PI / n as f64;
+        let mut sum = glam::DVec3::ZERO;
+        for i in 0..n {
+            let theta = (i as f64 + 0.5) * dt;
+            for j in 0..2 * n {
+                let phi = (j as f64 + 0.5) * dp;
+                let d = Vec3::new(
+                    (theta.sin() * phi.cos()) as f32,
+                    theta.cos() as f32,
+                    (theta.sin() * phi.sin()) as f32,
+                );
+                sum += self.radiance(d).as_dvec3() * (theta.cos() * theta.sin() * dt * dp);
+            }
+        }
+        sum.as_vec3()
+    }
+
     /// Radiance towards direction `d` (unit), bilinear between texel centres
     /// (wrapping in u, clamped in v), as env.glsl computes it.
     pub fn radiance(&self, d: Vec3) -> Vec3 {
@@ -273,35 +316,15 @@ mod tests {
     /// the bilinear radiance (the sampler's pdf is the density it samples).
     #[test]
     fn importance_sampling_is_unbiased_for_a_sun_and_sky() {
-        let sun = Vec3::new(0.4, 0.8, -0.3).normalize();
-        let env = EnvMap::from_fn(128, 64, |d| {
-            let sky = if d.y > 0.0 {
-                Vec3::new(0.3, 0.5, 1.0)
-            } else {
-                Vec3::ZERO
-            };
-            if d.dot(sun) > 0.995 {
-                sky + Vec3::new(200.0, 180.0, 150.0)
-            } else {
-                sky
-            }
-        });
-        let n = 1024;
-        let mut quad = glam::DVec3::ZERO;
-        for i in 0..n {
-            let theta = (i as f32 + 0.5) / n as f32 * std::f32::consts::FRAC_PI_2;
-            for j in 0..2 * n {
-                let phi = (j as f32 + 0.5) / (2 * n) as f32 * 2.0 * PI;
-                let d = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    theta.sin() * phi.sin(),
-                );
-                let dw = theta.sin() * (std::f32::consts::FRAC_PI_2 / n as f32) * (PI / n as f32);
-                quad += (env.radiance(d) * theta.cos() * dw).as_dvec3();
-            }
-        }
-        let quad = quad.as_vec3();
+        let env = EnvMap::sun_and_sky(
+            128,
+            64,
+            Vec3::new(0.3, 0.5, 1.0),
+            Vec3::new(0.4, 0.8, -0.3).normalize(),
+            0.995,
+            Vec3::new(200.0, 180.0, 150.0),
+        );
+        let quad = env.irradiance_up(1024);
         let dist = env.distribution();
         let m = 512;
         let mut est = glam::DVec3::ZERO;

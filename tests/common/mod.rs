@@ -98,3 +98,14 @@ pub fn ray_towards(origin: glam::Vec3, target: glam::Vec3) -> vkwave::gpu_types:
         tmax: 1e30,
     }
 }
+
+/// Uploads `scene` and renders it with `opts` on the shared renderer.
+pub fn render(
+    scene: &vkwave::scene::Scene,
+    opts: &vkwave::render::RenderOptions,
+) -> vkwave::render::RenderReport {
+    with_gpu(|gpu| {
+        let gs = gpu.upload(scene).unwrap();
+        gpu.render(&gs, opts, &mut |_| {}).unwrap()
+    })
+}
