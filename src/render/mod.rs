@@ -133,8 +133,9 @@ pub enum Arch {
 
 impl Arch {
     /// The default architecture. `vkwave bench` on lavapipe (README) has the
-    /// wavefront faster or level in 17 of 20 scene x depth cases; no GPU has
-    /// been measured yet, so every device gets the measured winner.
+    /// wavefront 30-39% faster for path tracing on every scene and faster or
+    /// level in 15 of 20 Whitted cases; no GPU has been measured yet, so every
+    /// device gets the measured winner.
     pub fn default_for(info: &crate::vk::DeviceInfo) -> Arch {
         let _ = info;
         Arch::Wavefront
