@@ -273,16 +273,6 @@ pub struct GpuStats {
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 32);
 
-impl GpuStats {
-    /// Rays of every kind counted so far.
-    pub fn total_rays(&self) -> u64 {
-        self.primary_rays as u64
-            + self.shadow_rays as u64
-            + self.reflect_rays as u64
-            + self.refract_rays as u64
-    }
-}
-
 /// One query of `shaders/bsdf_probe.comp` (the BSDF tests): wo and wi in the
 /// local shading frame, three random numbers and the side, then the kernel's
 /// answers.

@@ -260,3 +260,77 @@ fn tonemappers_and_exposure_change_the_png() {
     let o = vkwave(&["render", "cornell", "--exposure", "nan", "-o", "x.png"]);
     assert!(!o.status.success());
 }
+
+/// An environment map lights the path tracer; a map with a NaN texel and a
+/// missing map are clean errors that name the problem and write nothing.
+#[test]
+fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let sky = dir.path().join("sky.exr");
+    let (w, h) = (32u32, 64u32);
+    let mut data: Vec<f32> = (0..w * h)
+        .flat_map(|i| {
+            if i < w * h / 2 {
+                [2.0, 2.0, 2.5]
+            } else {
+                [0.1, 0.1, 0.1]
+            }
+        })
+        .collect();
+    image::Rgb32FImage::from_raw(w, h, data.clone())
+        .unwrap()
+        .save(&sky)
+        .unwrap();
+    let out = dir.path().join("lit.exr");
+    let o = vkwave(&[
+        "render",
+        "spheres",
+        "-o",
+        out.to_str().unwrap(),
+        "--integrator",
+        "path",
+        "--env",
+        sky.to_str().unwrap(),
+        "--width",
+        "24",
+        "--spp",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb32f();
+    // The top rows see the sky itself.
+    let top = img.get_pixel(12, 0).0;
+    assert!((top[2] - 2.5).abs() < 0.05, "sky pixel {top:?}");
+
+    data[3 * 5 + 1] = f32::NAN;
+    let bad = dir.path().join("bad.exr");
+    image::Rgb32FImage::from_raw(w, h, data)
+        .unwrap()
+        .save(&bad)
+        .unwrap();
+    let out = dir.path().join("never.png");
+    assert_fails_cleanly(
+        &[
+            "render",
+            "spheres",
+            "--env",
+            bad.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        "texel (5, 0)",
+    );
+    assert_fails_cleanly(
+        &[
+            "render",
+            "spheres",
+            "--env",
+            "no-such-sky.hdr",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        "no-such-sky.hdr",
+    );
+}

@@ -499,13 +499,37 @@ impl Common {
         b
     }
 
-    /// Clears what a batch accumulates into.
+    /// Clears what a batch accumulates into (the stats are cleared per pass).
     fn clear(&self, rec: &mut crate::vk::command::Recorder) {
         rec.fill_zero(&self.accum);
-        rec.fill_zero(&self.stats);
         if let Some(aov) = &self.aov {
             rec.fill_zero(aov);
         }
+    }
+}
+
+/// GPU counters summed over a batch's sample passes on the host in u64: the
+/// GPU's u32 counters are cleared every pass, so long renders cannot wrap them.
+#[derive(Clone, Copy, Debug, Default)]
+struct StatTotals {
+    primary: u64,
+    shadow: u64,
+    reflect: u64,
+    refract: u64,
+    nan: u64,
+}
+
+impl StatTotals {
+    fn add(&mut self, st: &GpuStats) {
+        self.primary += st.primary_rays as u64;
+        self.shadow += st.shadow_rays as u64;
+        self.reflect += st.reflect_rays as u64;
+        self.refract += st.refract_rays as u64;
+        self.nan += st.nan_samples as u64;
+    }
+
+    fn rays(&self) -> u64 {
+        self.primary + self.shadow + self.reflect + self.refract
     }
 }
 
@@ -767,6 +791,7 @@ impl Renderer {
             let first_row = b * rows;
             let batch_rows = rows.min(h - first_row);
             pacer.begin_batch(b);
+            let mut batch_stats = StatTotals::default();
             for s in 0..opts.spp {
                 let push = GpuPush {
                     sample_index: s,
@@ -779,8 +804,9 @@ impl Renderer {
                 let mut rec = self.ctx.record()?;
                 if s == 0 {
                     c.clear(&mut rec);
-                    rec.compute_barrier();
                 }
+                rec.fill_zero(&c.stats);
+                rec.compute_barrier();
                 let p = pipe(&self.pipelines, Kernel::Megakernel, features);
                 rec.dispatch(
                     Kernel::Megakernel.name(),
@@ -791,7 +817,10 @@ impl Renderer {
                 );
                 rec.compute_barrier();
                 add_times(&mut report.pass_times, rec.submit_and_wait()?);
-                let rays = report.total_rays() + self.read_stats(&c.stats)?.total_rays();
+                let st = self.read_stats(&c.stats)?;
+                check_faults(&st, Kernel::Megakernel.name())?;
+                batch_stats.add(&st);
+                let rays = report.total_rays() + batch_stats.rays();
                 let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
                 if snapshot {
                     self.read_film_rows(&c, &mut report, first_row, batch_rows)?;
@@ -800,7 +829,7 @@ impl Renderer {
                     break;
                 }
             }
-            self.finish_batch(&c, &mut report, first_row, batch_rows, "megakernel")?;
+            self.finish_batch(&c, &mut report, first_row, batch_rows, &batch_stats)?;
         }
         report.batches = batches;
         report.wall = start.elapsed();
@@ -828,14 +857,15 @@ impl Renderer {
         Ok(())
     }
 
-    /// Reads a finished batch's film rows, AOVs and counters into the report.
+    /// Reads a finished batch's film rows and AOVs, and adds its counters,
+    /// into the report.
     fn finish_batch(
         &mut self,
         c: &Common,
         report: &mut RenderReport,
         first_row: u32,
         batch_rows: u32,
-        passes: &str,
+        totals: &StatTotals,
     ) -> Result<()> {
         let w = report.film.width;
         self.read_film_rows(c, report, first_row, batch_rows)?;
@@ -856,13 +886,11 @@ impl Renderer {
                 };
             }
         }
-        let st = self.read_stats(&c.stats)?;
-        check_faults(&st, passes)?;
-        report.primary_rays += st.primary_rays as u64;
-        report.shadow_rays += st.shadow_rays as u64;
-        report.reflect_rays += st.reflect_rays as u64;
-        report.refract_rays += st.refract_rays as u64;
-        report.nan_samples += st.nan_samples as u64;
+        report.primary_rays += totals.primary;
+        report.shadow_rays += totals.shadow;
+        report.reflect_rays += totals.reflect;
+        report.refract_rays += totals.refract;
+        report.nan_samples += totals.nan;
         Ok(())
     }
 

@@ -197,6 +197,7 @@ pub(super) fn render(
         let mut times = Vec::new();
         let mut overflowed = false;
         pacer.begin_batch(batch.min(pacer.batches - 1));
+        let mut batch_stats = super::StatTotals::default();
         for s in 0..opts.spp {
             let mut push = GpuPush {
                 sample_index: s,
@@ -215,6 +216,7 @@ pub(super) fn render(
                 rec.fill_zero(&q.radiance);
                 rec.fill_zero(&q.depth_stats);
             }
+            rec.fill_zero(&c.stats);
             rec.fill_zero(&q.counters);
             rec.compute_barrier();
             let pipe = |k: Kernel| pipe(&r.pipelines, k, features);
@@ -273,7 +275,9 @@ pub(super) fn render(
                 overflowed = true;
                 break;
             }
-            let rays = report.total_rays() + st.total_rays();
+            super::check_faults(&st, "wavefront")?;
+            batch_stats.add(&st);
+            let rays = report.total_rays() + batch_stats.rays();
             let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
             if snapshot {
                 r.read_film_rows(&c, &mut report, first_row, rows)?;
@@ -295,7 +299,7 @@ pub(super) fn render(
             continue;
         }
         add_times(&mut report.pass_times, times);
-        r.finish_batch(&c, &mut report, first_row, rows, "wavefront")?;
+        r.finish_batch(&c, &mut report, first_row, rows, &batch_stats)?;
         batch += 1;
         let bytes = r.ctx.download(&q.depth_stats, opts.max_depth as u64 * 16)?;
         let occ: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
