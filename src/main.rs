@@ -35,9 +35,9 @@ struct DeviceArgs {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a built-in scene or a glTF file to PNG (sRGB) or EXR (linear).
+    /// Render a built-in scene, a glTF file or a TOML scene to PNG (sRGB) or EXR (linear).
     Render {
-        /// Built-in scene name (see `vkwave scenes`) or a .gltf / .glb path.
+        /// Built-in scene name (see `vkwave scenes`) or a .gltf / .glb / .toml path.
         scene: String,
         /// Output file; `.png` or `.exr`. Default: <scene>.png
         #[arg(short, long)]

@@ -78,6 +78,12 @@ fn examples_contain_what_they_document() {
     let inc = load("gltf_include.toml");
     assert_eq!(inc.triangles.len(), 8);
     assert!(inc.materials.iter().any(|m| m.name == "orange"));
+    let mats = load("materials.toml");
+    let by_name = |n: &str| mats.materials.iter().find(|m| m.name == n).unwrap();
+    assert!(by_name("sheet").thin && by_name("sheet").transmission == 1.0);
+    assert_eq!(by_name("glass").attenuation_distance, 1.0);
+    assert_eq!(by_name("floor").specular, 0.0);
+    assert_eq!(by_name("floor").alpha_cutoff, Some(0.5));
     let polys = load("polygons.toml");
     let holes = polys
         .shapes
