@@ -271,3 +271,37 @@ fn lambert_plane_under_an_environment_map() {
     }
     assert!((means[0] - means[1]).abs().max_element() < 1e-4 * means[0].max_element());
 }
+
+/// AOVs come out the same whether the image is one batch or many.
+#[test]
+fn aovs_are_the_same_across_batches_and_architectures() {
+    let scene = vkwave::scene::builtin::cornell();
+    let mut all = Vec::new();
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        for rows in [None, Some(7)] {
+            let opts = RenderOptions {
+                aov: true,
+                max_batch_rows: rows,
+                ..path_opts(arch, 24, 2)
+            };
+            let r = render(&scene, &opts);
+            if rows.is_some() {
+                assert!(r.batches > 1);
+            }
+            all.push(r.aov.unwrap());
+        }
+    }
+    for a in &all[1..] {
+        for (i, (x, y)) in a.albedo.iter().zip(&all[0].albedo).enumerate() {
+            let d = (Vec3::from(*x) - Vec3::from(*y)).abs().max_element();
+            assert!(d < 1e-5, "albedo of pixel {i} differs by {d}");
+        }
+        for (i, (x, y)) in a.depth.iter().zip(&all[0].depth).enumerate() {
+            let same = x == y || (x - y).abs() <= 1e-4 * y.abs().max(1.0);
+            assert!(same, "depth of pixel {i}: {x} vs {y}");
+        }
+        for (x, y) in a.normal.iter().zip(&all[0].normal) {
+            assert!((Vec3::from(*x) - Vec3::from(*y)).length() < 1e-4);
+        }
+    }
+}

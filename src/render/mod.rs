@@ -776,7 +776,9 @@ impl Renderer {
         self.ensure(Kernel::Megakernel, features)?;
         let (w, h) = (opts.width, opts.height);
         let info = &self.device.info;
-        let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * 16);
+        // The film is 16 bytes a pixel, the AOVs 32: no buffer may pass the range.
+        let per_pixel = if opts.aov { 32 } else { 16 };
+        let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * per_pixel);
         let max_rows_by_groups = info.max_compute_work_group_count[1] as u64 * 8;
         let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_groups) as u32;
         if let Some(cap) = opts.max_batch_rows {

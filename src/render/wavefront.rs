@@ -165,6 +165,11 @@ pub(super) fn render(
     if let Some(cap) = opts.shadow_queue_items {
         plan.shadow_capacity = plan.shadow_capacity.min(cap.max(1));
     }
+    if opts.aov {
+        // The AOV buffer (32 bytes a pixel) must stay within the buffer range.
+        let max_rows = (r.device.info.max_buffer_bytes() / (w as u64 * 32)).max(1) as u32;
+        plan.rows = plan.rows.min(max_rows);
+    }
     let c = r.common(scene, opts, plan.rows)?;
     let q = Queues::new(r, &plan, w)?;
     let mut shared = c.bindings();
