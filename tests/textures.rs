@@ -326,3 +326,18 @@ fn alpha_masked_quads_let_camera_and_shadow_rays_through() {
         );
     }
 }
+
+/// An image that does not decode is an error naming it, not a panic.
+#[test]
+fn an_undecodable_image_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let (mut d, bin) = quad_doc(material, &[checker()], false, sampler);
+    d["images"] = json!([{"uri": "data:image/png;base64,bm90IGEgcG5n"}]);
+    let path = write(dir.path(), "broken.gltf", &d, &bin);
+    let e = Scene::load(path.to_str().unwrap())
+        .expect_err("must be refused")
+        .to_string();
+    assert!(e.contains("broken.gltf") && e.contains("image"), "{e}");
+}
