@@ -98,16 +98,11 @@ def main():
     ap.add_argument("--spp", default="16,64,256,1024")
     ap.add_argument("--max-depth", type=int, default=8)
     ap.add_argument("--arch", default="wavefront")
-    ap.add_argument("--variant", default=None, help="Mitsuba variant (default: llvm_ad_rgb, else scalar_rgb)")
+    ap.add_argument("--variant", default="scalar_rgb",
+                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb is faster where its LLVM works)")
     args = ap.parse_args()
 
-    variants = [args.variant] if args.variant else ["llvm_ad_rgb", "scalar_rgb"]
-    for v in variants:
-        try:
-            mi.set_variant(v)
-            break
-        except Exception as e:  # no LLVM found: fall back to the scalar variant
-            print(f"mitsuba variant {v} unavailable: {e}", file=sys.stderr)
+    mi.set_variant(args.variant)
     print(f"mitsuba {mi.__version__}, variant {mi.variant()}", file=sys.stderr)
 
     dump = subprocess.run([args.vkwave, "scenes", "--dump", "cornell"], check=True,
