@@ -27,6 +27,9 @@ uint ray_rng(uint global_pixel, uint id) {
     return pcg_hash(rng_init(global_pixel, pc.sample_index, frame.film.w) ^ pcg_hash(id + 0x9e3779b9u));
 }
 
+// Image pixel index of a pixel of the current batch of rows.
+uint global_pixel(uint batch_pixel) { return batch_pixel + pc.first_row * frame.film.x; }
+
 // The camera ray of batch pixel `batch_pixel` for this sample pass.
 RayWorkItem camera_ray(uint batch_pixel) {
     uint x = batch_pixel % frame.film.x;
@@ -82,9 +85,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     record_aov(r, h.t, s, m);
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
-    uint x = r.pixel % frame.film.x;
-    uint y = r.pixel / frame.film.x + pc.first_row;
-    uint rng = ray_rng(y * frame.film.x + x, r.id);
+    uint rng = ray_rng(global_pixel(r.pixel), r.id);
     bool children = ray_depth(r.id) + 1u < max_depth;
     vec3 wo = -r.dir;
     float cos_i = max(dot(s.ns, wo), 0.0);
@@ -186,9 +187,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         }
         on_radiance(r.pixel, r.throughput * le * w);
     }
-    uint x = r.pixel % frame.film.x;
-    uint y = r.pixel / frame.film.x + pc.first_row;
-    uint rng = ray_rng(y * frame.film.x + x, r.id);
+    uint rng = ray_rng(global_pixel(r.pixel), r.id);
     Principled p = principled_from(m, s.front);
     Frame fr = frame_from(s.ns);
     vec3 wo = to_local(fr, -r.dir);

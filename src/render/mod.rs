@@ -305,6 +305,15 @@ pub struct Progress<'a> {
     pub snapshot: Option<&'a Film>,
 }
 
+/// Which sample pass of which batch just ended (Renderer::end_pass).
+struct PassEnd {
+    samples: u32,
+    spp: u32,
+    first_row: u32,
+    rows: u32,
+    name: &'static str,
+}
+
 /// Paces a render: time budgets per batch, progress reports, checkpoints.
 /// Shared by both architectures' sample loops.
 struct Pacer<'a> {
@@ -820,14 +829,14 @@ impl Renderer {
                 rec.compute_barrier();
                 add_times(&mut report.pass_times, rec.submit_and_wait()?);
                 let st = self.read_stats(&c.stats)?;
-                check_faults(&st, Kernel::Megakernel.name())?;
-                batch_stats.add(&st);
-                let rays = report.total_rays() + batch_stats.rays();
-                let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
-                if snapshot {
-                    self.read_film_rows(&c, &mut report, first_row, batch_rows)?;
-                }
-                if !pacer.after_pass(s + 1, rays, snapshot.then_some(&report.film)) {
+                let pass = PassEnd {
+                    samples: s + 1,
+                    spp: opts.spp,
+                    first_row,
+                    rows: batch_rows,
+                    name: Kernel::Megakernel.name(),
+                };
+                if !self.end_pass(&c, &mut report, &mut pacer, &mut batch_stats, &st, pass)? {
                     break;
                 }
             }
@@ -836,6 +845,28 @@ impl Renderer {
         report.batches = batches;
         report.wall = start.elapsed();
         Ok(report)
+    }
+
+    /// After a sample pass: faults become errors, the pass's counters join
+    /// the batch's, progress is reported (with the image so far when a
+    /// checkpoint is due). False when the batch's time is up.
+    fn end_pass(
+        &mut self,
+        c: &Common,
+        report: &mut RenderReport,
+        pacer: &mut Pacer,
+        batch_stats: &mut StatTotals,
+        st: &GpuStats,
+        pass: PassEnd,
+    ) -> Result<bool> {
+        check_faults(st, pass.name)?;
+        batch_stats.add(st);
+        let rays = report.total_rays() + batch_stats.rays();
+        let snapshot = pacer.checkpoint_due(pass.samples, pass.spp);
+        if snapshot {
+            self.read_film_rows(c, report, pass.first_row, pass.rows)?;
+        }
+        Ok(pacer.after_pass(pass.samples, rays, snapshot.then_some(&report.film)))
     }
 
     /// Reads a batch's accumulated film rows into the report's film.

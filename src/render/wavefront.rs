@@ -280,14 +280,14 @@ pub(super) fn render(
                 overflowed = true;
                 break;
             }
-            super::check_faults(&st, "wavefront")?;
-            batch_stats.add(&st);
-            let rays = report.total_rays() + batch_stats.rays();
-            let snapshot = pacer.checkpoint_due(s + 1, opts.spp);
-            if snapshot {
-                r.read_film_rows(&c, &mut report, first_row, rows)?;
-            }
-            if !pacer.after_pass(s + 1, rays, snapshot.then_some(&report.film)) {
+            let pass = super::PassEnd {
+                samples: s + 1,
+                spp: opts.spp,
+                first_row,
+                rows,
+                name: "wavefront",
+            };
+            if !r.end_pass(&c, &mut report, &mut pacer, &mut batch_stats, &st, pass)? {
                 break;
             }
         }
