@@ -32,22 +32,91 @@ pub const fn prim_ref(kind: u32, index: u32) -> u32 {
     (kind << PRIM_KIND_SHIFT) | (index & PRIM_INDEX_MASK)
 }
 
-/// BVH node with the boxes of its two children (64 bytes). A child with
-/// `count > 0` is a leaf over `prim_refs[child..child + count]`; `count == 0`
-/// is an inner node at `nodes[child]`. An empty child has its box at +inf.
+/// A child entry of a [`GpuBvhNode`] with this bit set is a leaf: slots
+/// `first .. first + count` of the leaf primitive array, with
+/// `first = entry & LEAF_FIRST_MASK` and
+/// `count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1`. Without it the
+/// entry is the index of an inner node.
+pub const LEAF_BIT: u32 = 1 << 31;
+pub const LEAF_COUNT_SHIFT: u32 = 24;
+/// A leaf entry names at most LEAF_COUNT_MASK + 1 primitives.
+pub const LEAF_COUNT_MASK: u32 = 0x7F;
+pub const LEAF_FIRST_MASK: u32 = (1 << LEAF_COUNT_SHIFT) - 1;
+/// The child entry of an unused child slot (its box is empty as well).
+pub const EMPTY_CHILD: u32 = u32::MAX;
+/// Children per BVH node.
+pub const BVH_WIDTH: usize = 4;
+
+/// Builds a leaf child entry (`count` in 1..=LEAF_COUNT_MASK + 1,
+/// `first` <= LEAF_FIRST_MASK).
+pub const fn leaf_entry(first: u32, count: u32) -> u32 {
+    LEAF_BIT | ((count - 1) << LEAF_COUNT_SHIFT) | first
+}
+
+/// 4-wide BVH node (64 bytes, read as four `uvec4` rows). The child boxes are
+/// quantised to 8 bits per plane against the node's own frame (Ylitie et al.
+/// 2017): child `i`'s box on axis `a` is
+/// `origin[a] + q * 2^exps[a]` for q = byte `i` of `q_lo[a]` / `q_hi[a]`,
+/// rounded outwards when built, so it always contains the exact box. An
+/// unused child has `q_lo` 255 and `q_hi` 0 on every axis, a box that the
+/// direction-ordered slab test rejects for every ray.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct GpuBvhNode {
-    pub l_min: [f32; 3],
-    pub l_child: u32,
-    pub l_max: [f32; 3],
-    pub r_child: u32,
-    pub r_min: [f32; 3],
-    pub l_count: u32,
-    pub r_max: [f32; 3],
-    pub r_count: u32,
+    /// Row 0: the frame's origin and the per-axis scale exponents (i8 bits
+    /// in bytes 0, 1, 2).
+    pub origin: [f32; 3],
+    pub exps: u32,
+    /// Row 1: child entries (inner node index, [`leaf_entry`], or EMPTY_CHILD).
+    pub child: [u32; 4],
+    /// Rows 2-3: lo x, hi x, lo y, hi y, lo z, hi z; byte i is child i.
+    pub q: [u32; 6],
+    pub pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<GpuBvhNode>() == 64);
+
+impl GpuBvhNode {
+    /// Scale exponent of `axis`.
+    pub fn exp(&self, axis: usize) -> i32 {
+        (self.exps >> (8 * axis)) as u8 as i8 as i32
+    }
+
+    /// Quantised lo and hi plane of `child` on `axis`.
+    pub fn q(&self, child: usize, axis: usize) -> (u32, u32) {
+        let byte = |w: u32| (w >> (8 * child)) & 0xFF;
+        (byte(self.q[2 * axis]), byte(self.q[2 * axis + 1]))
+    }
+
+    /// The box of `child` as the node stores it (min, max), in f32 as the
+    /// traversal's planes are; min > max for an unused child.
+    pub fn child_box(&self, child: usize) -> ([f32; 3], [f32; 3]) {
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        for a in 0..3 {
+            let s = (self.exp(a) as f32).exp2();
+            let (ql, qh) = self.q(child, a);
+            lo[a] = self.origin[a] + ql as f32 * s;
+            hi[a] = self.origin[a] + qh as f32 * s;
+        }
+        (lo, hi)
+    }
+}
+
+/// One slot of the leaf primitive array, in BVH leaf order (48 bytes, three
+/// `uvec4` rows): what traversal reads to test a primitive, so a leaf is one
+/// contiguous run of memory. Triangles: `v0`, edges `e1`, `e2`; spheres: the
+/// centre in `v0` and the radius in `e1[0]`; shapes: only the reference (their
+/// transform lives in the shape array).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuLeafPrim {
+    pub v0: [f32; 3],
+    /// The primitive reference (kind << 28 | index).
+    pub prim: u32,
+    pub e1: [f32; 4],
+    pub e2: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuLeafPrim>() == 48);
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

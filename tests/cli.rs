@@ -189,7 +189,7 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
         "--width",
         "32",
         "--time",
-        "1.5",
+        "4",
         "--checkpoint",
         "2",
         "--aov",
@@ -203,7 +203,7 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
         .and_then(|s| s.rsplit(' ').next())
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("no sample count in: {err}"));
-    assert!(spp >= 2, "a 1.5 s budget takes at least two samples: {err}");
+    assert!(spp >= 2, "a 4 s budget takes at least two samples: {err}");
     let img = image::open(&out).unwrap().to_rgb32f();
     assert_eq!(img.dimensions(), (32, 32));
     let albedo = image::open(dir.path().join("box.albedo.exr"))

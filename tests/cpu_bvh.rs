@@ -45,26 +45,16 @@ fn random_soup(seed: u64, tris: usize, spheres: usize) -> Scene {
     scene
 }
 
-fn node_child(n: &GpuBvhNode, right: bool) -> (Aabb, u32, u32) {
-    if right {
-        (
-            Aabb {
-                min: n.r_min.into(),
-                max: n.r_max.into(),
-            },
-            n.r_child,
-            n.r_count,
-        )
-    } else {
-        (
-            Aabb {
-                min: n.l_min.into(),
-                max: n.l_max.into(),
-            },
-            n.l_child,
-            n.l_count,
-        )
-    }
+/// Child `i` of `n`: its box as the node stores it, and its entry.
+fn node_child(n: &GpuBvhNode, i: usize) -> (Aabb, u32) {
+    let (lo, hi) = n.child_box(i);
+    (
+        Aabb {
+            min: lo.into(),
+            max: hi.into(),
+        },
+        n.child[i],
+    )
 }
 
 fn prim_bounds(g: &GpuGeometry, r: u32) -> Aabb {
@@ -88,47 +78,67 @@ fn prim_bounds(g: &GpuGeometry, r: u32) -> Aabb {
     b
 }
 
-/// Walks the tree: every primitive reference in exactly one leaf, each child
-/// box inside its parent's box, each primitive inside its leaf's box, depth bounded.
+/// The exact union of the primitives under inner node `ni`, checking on the
+/// way that each child's stored (quantised) box contains everything under
+/// that child (what traversal relies on; quantised boxes of different nodes
+/// need not nest), that unused children are empty, that children come after
+/// their parent, and counting leaf slots in `seen`.
+fn check_subtree(g: &GpuGeometry, ni: usize, seen: &mut [u32], visited: &mut usize) -> Aabb {
+    *visited += 1;
+    let n = &g.nodes[ni];
+    let mut all = Aabb::EMPTY;
+    for i in 0..BVH_WIDTH {
+        let (b, entry) = node_child(n, i);
+        if entry == EMPTY_CHILD {
+            for axis in 0..3 {
+                assert_eq!(n.q(i, axis), (255, 0), "unused child with a box");
+            }
+            continue;
+        }
+        let content = if entry & LEAF_BIT != 0 {
+            let first = entry & LEAF_FIRST_MASK;
+            let count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1;
+            let mut u = Aabb::EMPTY;
+            for slot in first..first + count {
+                seen[slot as usize] += 1;
+                u = u.union(&prim_bounds(g, g.prim_ref(slot as usize)));
+            }
+            u
+        } else {
+            assert!((entry as usize) > ni, "children come after their parent");
+            check_subtree(g, entry as usize, seen, visited)
+        };
+        assert!(
+            b.contains(&content),
+            "node {ni} child {i}: box {b:?} does not contain {content:?}"
+        );
+        all = all.union(&content);
+    }
+    all
+}
+
+/// Walks the tree: every primitive reference in exactly one leaf, each
+/// child's stored box around everything below it, unused children empty,
+/// every leaf slot carrying its primitive's data, and the stack bound
+/// within the traversal stack.
 fn check_invariants(g: &GpuGeometry) {
     let nprims = g.triangles.len() + g.spheres.len();
-    assert_eq!(g.prim_refs.len(), nprims);
-    let mut seen = vec![0u32; g.prim_refs.len()];
-    let mut stack = vec![(0usize, Option::<Aabb>::None, 1usize)];
+    assert_eq!(g.leaf_prims.len(), nprims);
+    assert!(
+        g.stats.stack_need <= BVH_STACK_SIZE,
+        "stack bound {}",
+        g.stats.stack_need
+    );
+    let mut seen = vec![0u32; g.leaf_prims.len()];
     let mut visited_nodes = 0;
-    while let Some((ni, parent, depth)) = stack.pop() {
-        visited_nodes += 1;
-        assert!(
-            depth <= BVH_STACK_SIZE,
-            "tree deeper than the traversal stack"
-        );
-        let n = &g.nodes[ni];
-        for right in [false, true] {
-            let (b, child, count) = node_child(n, right);
-            if b.min.x == f32::INFINITY {
-                continue; // the empty child of a one-leaf tree
-            }
-            if let Some(p) = parent {
-                assert!(p.contains(&b), "child box {b:?} outside parent {p:?}");
-            }
-            if count > 0 {
-                for slot in child..child + count {
-                    seen[slot as usize] += 1;
-                    let pb = prim_bounds(g, g.prim_refs[slot as usize]);
-                    assert!(b.contains(&pb), "primitive outside its leaf box");
-                }
-            } else {
-                stack.push((child as usize, Some(b), depth + 1));
-            }
-        }
-    }
+    check_subtree(g, 0, &mut seen, &mut visited_nodes);
     assert_eq!(visited_nodes, g.nodes.len(), "unreachable nodes");
     assert!(
         seen.iter().all(|&c| c == 1),
         "a leaf slot is referenced {} times",
         seen.iter().max().unwrap()
     );
-    let mut refs = g.prim_refs.clone();
+    let mut refs: Vec<u32> = g.leaf_prims.iter().map(|p| p.prim).collect();
     refs.sort_unstable();
     refs.dedup();
     assert_eq!(
@@ -136,6 +146,16 @@ fn check_invariants(g: &GpuGeometry) {
         nprims,
         "a primitive appears in more than one slot"
     );
+    for p in &g.leaf_prims {
+        let i = (p.prim & PRIM_INDEX_MASK) as usize;
+        if p.prim >> PRIM_KIND_SHIFT == PRIM_TRIANGLE {
+            let t = &g.triangles[i];
+            assert_eq!((p.v0, p.e1, p.e2), (t.v0, t.e1, t.e2), "leaf slot data");
+        } else {
+            let s = &g.spheres[i];
+            assert_eq!((p.v0, p.e1[0]), (s.center, s.radius), "leaf slot data");
+        }
+    }
 }
 
 #[test]
@@ -169,6 +189,51 @@ fn bvh_of_identical_primitives_stays_within_depth() {
     let g = GpuGeometry::build(&scene);
     check_invariants(&g);
     assert!(g.stats.max_depth < BVH_STACK_SIZE);
+    // The CPU twin reaches every one of them without overflowing its stack.
+    let (hit, overflow) = trace(&g, Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0, 1e30, false);
+    assert!(hit.is_hit() && !overflow);
+}
+
+#[test]
+fn deep_nested_bvh_keeps_within_the_traversal_stack() {
+    // Triangles nested around the origin at geometrically shrinking sizes:
+    // the SAH peels one off per level, the deepest tree a soup can make. The
+    // wide layout must still fit the shader's stack (falling back to two-wide
+    // nodes if four-wide ones could overflow it), and trace like brute force.
+    let scene = Scene {
+        materials: vec![Material::diffuse("m", Vec3::ONE)],
+        triangles: (0..300)
+            .map(|k| {
+                let s = 0.9f32.powi(k);
+                let p = [
+                    Vec3::new(-s, -s, s),
+                    Vec3::new(s, -s, -s),
+                    Vec3::new(0.0, s, 0.0),
+                ];
+                Triangle::flat(p, 0)
+            })
+            .collect(),
+        ..Default::default()
+    };
+    let g = GpuGeometry::build(&scene);
+    check_invariants(&g);
+    let mut r = common::rng(3);
+    for _ in 0..500 {
+        let o = Vec3::new(
+            r.random_range(-2.0..2.0),
+            r.random_range(-2.0..2.0),
+            r.random_range(-2.0..2.0),
+        );
+        let d = -o
+            + Vec3::new(
+                r.random_range(-0.01..0.01),
+                r.random_range(-0.01..0.01),
+                r.random_range(-0.01..0.01),
+            );
+        let (hit, overflow) = trace(&g, o, d, 0.0, 1e30, false);
+        assert!(!overflow);
+        assert_eq!(hit.prim, brute_force(&g, o, d, 0.0, 1e30).prim);
+    }
 }
 
 #[test]
@@ -261,6 +326,7 @@ fn gpu_struct_sizes_match_the_shader_comments() {
     use std::mem::size_of;
     let rust: &[(&str, usize)] = &[
         ("GpuBvhNode", size_of::<GpuBvhNode>()),
+        ("GpuLeafPrim", size_of::<GpuLeafPrim>()),
         ("GpuTriangle", size_of::<GpuTriangle>()),
         ("GpuTriNormals", size_of::<GpuTriNormals>()),
         ("GpuSphere", size_of::<GpuSphere>()),

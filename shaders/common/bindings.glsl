@@ -4,8 +4,10 @@
 #include "types.glsl"
 
 layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
-layout(set = 0, binding = 1, std430) readonly buffer NodeBuf { GpuBvhNode nodes[]; };
-layout(set = 0, binding = 2, std430) readonly buffer PrimRefBuf { uint prim_refs[]; };
+// The BVH (types.glsl: GpuBvhNode, GpuLeafPrim), read as whole uvec4 rows:
+// node i is rows 4i .. 4i + 3, leaf slot j rows 3j .. 3j + 2.
+layout(set = 0, binding = 1, std430) readonly buffer NodeBuf { uvec4 node_rows[]; };
+layout(set = 0, binding = 2, std430) readonly buffer LeafPrimBuf { uvec4 leaf_rows[]; };
 layout(set = 0, binding = 3, std430) readonly buffer TriangleBuf { GpuTriangle triangles[]; };
 layout(set = 0, binding = 4, std430) readonly buffer TriNormalBuf { GpuTriNormals tri_normals[]; };
 layout(set = 0, binding = 5, std430) readonly buffer SphereBuf { GpuSphere spheres[]; };

@@ -61,15 +61,24 @@
 #define ARGS_EXTEND 0
 #define ARGS_SHADOW 4
 
-// Rust: GpuBvhNode (64 bytes). Two child boxes per node. A child with count > 0
-// is a leaf holding prim_refs[child .. child + count]; count == 0 is an inner
-// node at nodes[child]. An empty child has a box at +infinity (never hit).
-struct GpuBvhNode {
-    vec3 l_min; uint l_child;
-    vec3 l_max; uint r_child;
-    vec3 r_min; uint l_count;
-    vec3 r_max; uint r_count;
-};
+// Rust: GpuBvhNode (64 bytes), read as four uvec4 rows (bindings.glsl:
+// node_rows): row 0 origin.xyz (float bits) and the i8 scale exponents per
+// axis in bytes 0-2 of w; row 1 the four child entries; rows 2-3 the
+// quantised planes lo x, hi x, lo y, hi y, lo z, hi z (byte i = child i), so
+// child i's box on an axis is origin + q * 2^e. An unused child has lo 255 and
+// hi 0, which the direction-ordered slab test never enters.
+// A child entry with LEAF_BIT is a leaf: slots (entry & LEAF_FIRST_MASK) ..
+// + ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1 of leaf_rows;
+// otherwise it is the index of an inner node.
+#define BVH_WIDTH 4
+#define LEAF_BIT 0x80000000u
+#define LEAF_COUNT_SHIFT 24
+#define LEAF_COUNT_MASK 0x7Fu
+#define LEAF_FIRST_MASK 0x00FFFFFFu
+
+// Rust: GpuLeafPrim (48 bytes), read as three uvec4 rows (leaf_rows), in BVH
+// leaf order: v0.xyz + prim ref, e1, e2 for a triangle; centre + ref, radius
+// in row 1 x for a sphere; only the ref for a shape.
 
 // Rust: GpuTriangle (48 bytes). Edges precomputed for Moller-Trumbore.
 struct GpuTriangle {

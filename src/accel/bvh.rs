@@ -1,16 +1,23 @@
-//! Binned-SAH BVH builder over primitive bounds, flattened to [`GpuBvhNode`]s
-//! (two child boxes per 64-byte node: a ray tests both children with one node
-//! fetch, and leaves never cost a fetch of their own).
+//! Binned-SAH BVH builder over primitive bounds, collapsed into 4-wide
+//! [`GpuBvhNode`]s with 8-bit quantised child boxes (64 bytes: one fetch tests
+//! four boxes, and leaves never cost a node fetch of their own). Lavapipe pays
+//! per dword per lane for every storage-buffer read, so dwords per box and
+//! trips per ray are what the layout minimises.
 
-use crate::gpu_types::GpuBvhNode;
+use crate::gpu_types::{leaf_entry, GpuBvhNode, BVH_WIDTH, EMPTY_CHILD, LEAF_COUNT_MASK};
 use crate::scene::Aabb;
 use glam::Vec3;
 use std::time::Instant;
 
 /// Traversal stack size in `shaders/common/types.glsl` (a test checks they
-/// match). Nearest-first traversal pushes at most one node per level, so a tree
-/// no deeper than this can never overflow the stack.
+/// match). The flattened tree's worst case is computed at build time
+/// (`BvhStats::stack_need`); a 4-wide layout that could exceed this falls
+/// back to 2-wide nodes, where nearest-first traversal pushes at most one
+/// entry per level of a tree no deeper than `MAX_BUILD_DEPTH`.
 pub const BVH_STACK_SIZE: usize = 64;
+/// Deepest binary build level; the rest of the stack is left for the
+/// sub-range nodes of leaves too big for one leaf entry.
+const MAX_BUILD_DEPTH: usize = BVH_STACK_SIZE - 8;
 /// Centroid bins per axis.
 const BINS: usize = 16;
 /// Leaves hold at most this many primitives unless they cannot be split.
@@ -22,13 +29,16 @@ const C_INTERSECT: f32 = 1.0;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BvhStats {
     pub prims: usize,
-    /// GPU nodes (each holds two children).
+    /// GPU nodes (each holds up to BVH_WIDTH children).
     pub nodes: usize,
     pub leaves: usize,
-    /// Deepest level of a leaf (the root's children are at depth 1).
+    /// Deepest level of a leaf in the binary build tree (the root's children
+    /// are at depth 1).
     pub max_depth: usize,
     /// SAH cost of the tree (node visits + primitive tests per random ray, scaled by C_*).
     pub sah_cost: f32,
+    /// Upper bound on the traversal stack entries a ray can need.
+    pub stack_need: usize,
     pub build_ms: f64,
 }
 
@@ -71,7 +81,7 @@ impl Bvh {
             };
             build_parallel(&input, &mut order, 0, 0)
         };
-        let (nodes, leaves, sah_cost) = flatten(&build);
+        let (nodes, leaves, sah_cost, stack_need) = flatten(&build);
         Bvh {
             stats: BvhStats {
                 prims: bounds.len(),
@@ -79,6 +89,7 @@ impl Bvh {
                 leaves,
                 max_depth,
                 sah_cost,
+                stack_need,
                 build_ms: start.elapsed().as_secs_f64() * 1e3,
             },
             nodes,
@@ -105,7 +116,7 @@ fn split_node(input: &Input<'_>, range: &mut [u32], depth: usize) -> (Aabb, Opti
         cb.grow(input.centroids[p as usize]);
     }
     let count = range.len();
-    let deep_enough = depth + 1 >= BVH_STACK_SIZE;
+    let deep_enough = depth + 1 >= MAX_BUILD_DEPTH;
     let split = if deep_enough || count <= 1 {
         None
     } else {
@@ -286,15 +297,14 @@ fn choose_split(
     (i > 0 && i < count).then_some(i)
 }
 
-const EMPTY_CHILD: ([f32; 3], [f32; 3], u32, u32) = ([f32::INFINITY; 3], [f32::INFINITY; 3], 0, 0);
-
-/// Lays the binary build tree out as two-box nodes, depth first; returns
-/// (nodes, leaf count, SAH cost).
-fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32) {
-    let mut nodes = Vec::new();
+/// Lays the binary build tree out as BVH_WIDTH-wide nodes (see
+/// [`collapse`]); falls back to two-wide nodes where four-wide ones could
+/// need more than BVH_STACK_SIZE traversal stack entries (only for
+/// pathologically deep trees). Returns (nodes, leaves, SAH cost, stack bound).
+fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32, usize) {
     if build.is_empty() {
-        nodes.push(make_node(EMPTY_CHILD, EMPTY_CHILD));
-        return (nodes, 0, 0.0);
+        let nodes = vec![quantize(&[])];
+        return (nodes, 0, 0.0, 0);
     }
     let root_area = build[0].bounds.surface_area().max(f32::MIN_POSITIVE);
     let mut leaves = 0;
@@ -309,63 +319,179 @@ fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32) {
             Kind::Inner { .. } => sah += C_TRAVERSAL * rel,
         }
     }
-    let child = |i: usize, gpu_index: u32| {
-        let b = &build[i];
-        match b.kind {
-            Kind::Leaf { first, count } => (
-                b.bounds.min.to_array(),
-                b.bounds.max.to_array(),
-                first,
-                count,
-            ),
-            Kind::Inner { .. } => (
-                b.bounds.min.to_array(),
-                b.bounds.max.to_array(),
-                gpu_index,
-                0,
-            ),
-        }
-    };
-    match build[0].kind {
-        Kind::Leaf { .. } => {
-            nodes.push(make_node(child(0, 0), EMPTY_CHILD));
-        }
-        Kind::Inner { .. } => {
-            // Each inner build node becomes one GPU node; assign indices in DFS order.
-            let mut stack = vec![(0usize, 0usize)]; // (build node, gpu slot)
-            nodes.push(GpuBvhNode::default());
-            while let Some((bi, slot)) = stack.pop() {
-                let Kind::Inner { left, right } = build[bi].kind else {
-                    unreachable!()
-                };
-                let mut slot_of = |c: usize, stack: &mut Vec<(usize, usize)>| -> u32 {
-                    if matches!(build[c].kind, Kind::Inner { .. }) {
-                        nodes.push(GpuBvhNode::default());
-                        let s = nodes.len() - 1;
-                        stack.push((c, s));
-                        s as u32
-                    } else {
-                        0
-                    }
-                };
-                let ls = slot_of(left, &mut stack);
-                let rs = slot_of(right, &mut stack);
-                nodes[slot] = make_node(child(left, ls), child(right, rs));
-            }
-        }
+    let (mut nodes, mut need) = collapse(build, BVH_WIDTH);
+    if need > BVH_STACK_SIZE {
+        (nodes, need) = collapse(build, 2);
     }
-    (nodes, leaves, sah)
+    (nodes, leaves, sah, need)
 }
 
-fn make_node(l: ([f32; 3], [f32; 3], u32, u32), r: ([f32; 3], [f32; 3], u32, u32)) -> GpuBvhNode {
-    GpuBvhNode {
-        l_min: l.0,
-        l_max: l.1,
-        l_child: l.2,
-        l_count: l.3,
-        r_min: r.0,
-        r_max: r.1,
-        r_child: r.2,
-        r_count: r.3,
+/// What a wide node's child slot will hold while the tree is laid out.
+enum Pending {
+    /// An inner node of the binary build tree.
+    Build(usize),
+    /// A leaf's slot range with its bounds; over LEAF_COUNT_MASK + 1
+    /// primitives it becomes an inner node over sub-ranges.
+    Range(u32, u32, Aabb),
+}
+
+/// Collapses the binary tree into `width`-wide nodes, depth first (children
+/// after their parent): each wide node takes its binary node's two children
+/// and keeps opening the inner child of largest surface area until it has
+/// `width` children (the usual SAH-greedy collapse). Returns the nodes and an
+/// upper bound on the traversal stack entries a ray can need.
+fn collapse(build: &[BuildNode], width: usize) -> (Vec<GpuBvhNode>, usize) {
+    let as_pending = |i: usize| match build[i].kind {
+        Kind::Inner { .. } => Pending::Build(i),
+        Kind::Leaf { first, count } => Pending::Range(first, count, build[i].bounds),
+    };
+    let mut nodes = vec![GpuBvhNode::default()];
+    // (wide slot, what it holds); each wide slot's children get later slots.
+    let mut work = vec![(0usize, as_pending(0))];
+    // (wide slot, its inner children's slots): for the stack bound.
+    let mut inner_children: Vec<(usize, usize, Vec<usize>)> = Vec::new();
+    while let Some((slot, item)) = work.pop() {
+        let children: Vec<Pending> = match item {
+            Pending::Build(ni) => {
+                let Kind::Inner { left, right } = build[ni].kind else {
+                    unreachable!("only inner nodes are pending as Build")
+                };
+                let mut ch = vec![left, right];
+                while ch.len() < width {
+                    let widest = ch
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, &c)| matches!(build[c].kind, Kind::Inner { .. }))
+                        .max_by(|a, b| {
+                            let area = |i: usize| build[i].bounds.surface_area();
+                            area(*a.1).total_cmp(&area(*b.1))
+                        })
+                        .map(|(i, &c)| (i, c));
+                    let Some((i, c)) = widest else { break };
+                    let Kind::Inner { left, right } = build[c].kind else {
+                        unreachable!()
+                    };
+                    ch[i] = left;
+                    ch.push(right);
+                }
+                ch.into_iter().map(as_pending).collect()
+            }
+            Pending::Range(first, count, b) => {
+                let max = LEAF_COUNT_MASK + 1;
+                if count <= max {
+                    vec![Pending::Range(first, count, b)]
+                } else {
+                    let parts = (width as u32).min(count.div_ceil(max));
+                    let per = count.div_ceil(parts);
+                    (0..parts)
+                        .map(|k| k * per)
+                        .filter(|&off| off < count)
+                        .map(|off| Pending::Range(first + off, per.min(count - off), b))
+                        .collect()
+                }
+            }
+        };
+        let mut entries = Vec::with_capacity(children.len());
+        let mut inner = Vec::new();
+        for c in children {
+            let (bounds, entry) = match c {
+                Pending::Range(first, count, b) if count <= LEAF_COUNT_MASK + 1 => {
+                    (b, leaf_entry(first, count))
+                }
+                Pending::Range(_, _, b) => {
+                    nodes.push(GpuBvhNode::default());
+                    let s = nodes.len() - 1;
+                    work.push((s, c));
+                    inner.push(s);
+                    (b, s as u32)
+                }
+                Pending::Build(i) => {
+                    nodes.push(GpuBvhNode::default());
+                    let s = nodes.len() - 1;
+                    work.push((s, c));
+                    inner.push(s);
+                    (build[i].bounds, s as u32)
+                }
+            };
+            entries.push((bounds, entry));
+        }
+        nodes[slot] = quantize(&entries);
+        inner_children.push((slot, entries.len(), inner));
     }
+    // Entering the nearest child pushes the other hit children: at most
+    // (children - 1) entries per node on the way down.
+    let mut need = vec![0usize; nodes.len()];
+    inner_children.sort_by_key(|c| std::cmp::Reverse(c.0));
+    for (slot, count, inner) in &inner_children {
+        let below = inner.iter().map(|&c| need[c]).max().unwrap_or(0);
+        need[*slot] = count.saturating_sub(1) + below;
+    }
+    (nodes, need[0])
+}
+
+/// A node over `children` (box, entry); unused slots get EMPTY_CHILD and an
+/// empty quantised box. Each child box is rounded outwards: the f32 planes
+/// `origin + q * 2^e` enclose it.
+fn quantize(children: &[(Aabb, u32)]) -> GpuBvhNode {
+    let mut n = GpuBvhNode {
+        child: [EMPTY_CHILD; 4],
+        ..Default::default()
+    };
+    let valid = |b: &Aabb| b.min.cmple(b.max).all();
+    let mut nb = Aabb::EMPTY;
+    for (b, _) in children.iter().filter(|(b, _)| valid(b)) {
+        nb = nb.union(b);
+    }
+    for axis in 0..3 {
+        let (o, ext) = if valid(&nb) {
+            (nb.min[axis], nb.max[axis] - nb.min[axis])
+        } else {
+            (0.0, 0.0)
+        };
+        let mut e: i32 = if ext > 0.0 {
+            ((ext / 255.0).log2().ceil() as i32).clamp(-126, 127)
+        } else {
+            -126
+        };
+        let planes = loop {
+            let s = (e as f32).exp2();
+            let mut planes = Vec::with_capacity(children.len());
+            let mut ok = true;
+            for (b, _) in children {
+                if !valid(b) {
+                    planes.push((255u32, 0u32));
+                    continue;
+                }
+                let (lo_f, hi_f) = (b.min[axis], b.max[axis]);
+                let mut lo = (((lo_f - o) / s).floor().max(0.0) as u32).min(255);
+                let mut hi = (((hi_f - o) / s).ceil().max(0.0) as u32).min(255);
+                while lo > 0 && o + lo as f32 * s > lo_f {
+                    lo -= 1;
+                }
+                while hi < 255 && o + (hi as f32) * s < hi_f {
+                    hi += 1;
+                }
+                ok &= o + lo as f32 * s <= lo_f && o + hi as f32 * s >= hi_f;
+                planes.push((lo, hi));
+            }
+            if ok || e >= 127 {
+                break planes;
+            }
+            e += 1;
+        };
+        n.origin[axis] = o;
+        n.exps |= ((e as i8) as u8 as u32) << (8 * axis);
+        let (mut wlo, mut whi) = (0u32, 0u32);
+        for i in 0..4 {
+            let (lo, hi) = planes.get(i).copied().unwrap_or((255, 0));
+            wlo |= lo << (8 * i);
+            whi |= hi << (8 * i);
+        }
+        n.q[2 * axis] = wlo;
+        n.q[2 * axis + 1] = whi;
+    }
+    for (i, (_, entry)) in children.iter().enumerate() {
+        n.child[i] = *entry;
+    }
+    n
 }

@@ -8,7 +8,7 @@ pub mod shapes;
 pub mod traverse;
 
 pub use bvh::{Bvh, BvhStats, BVH_STACK_SIZE};
-pub use traverse::{brute_force, trace};
+pub use traverse::{brute_force, child_hits, trace, trace_cost, TraceCost};
 
 use crate::gpu_types::*;
 use crate::scene::{Aabb, Scene};
@@ -18,8 +18,9 @@ use glam::Vec3;
 #[derive(Clone, Debug, Default)]
 pub struct GpuGeometry {
     pub nodes: Vec<GpuBvhNode>,
-    /// BVH leaf order: one primitive reference (kind << 28 | index) per slot.
-    pub prim_refs: Vec<u32>,
+    /// BVH leaf order: one slot per primitive, with the data traversal
+    /// tests it against and its reference (kind << 28 | index).
+    pub leaf_prims: Vec<GpuLeafPrim>,
     pub triangles: Vec<GpuTriangle>,
     pub normals: Vec<GpuTriNormals>,
     pub spheres: Vec<GpuSphere>,
@@ -164,10 +165,41 @@ impl GpuGeometry {
             refs.push(prim_ref(PRIM_SHAPE, i as u32));
         }
         let bvh = Bvh::build(&bounds);
-        let prim_refs = bvh.order.iter().map(|&i| refs[i as usize]).collect();
+        let leaf_prims = bvh
+            .order
+            .iter()
+            .map(|&i| {
+                let r = refs[i as usize];
+                let index = (r & PRIM_INDEX_MASK) as usize;
+                match r >> PRIM_KIND_SHIFT {
+                    PRIM_TRIANGLE => {
+                        let t = &triangles[index];
+                        GpuLeafPrim {
+                            v0: t.v0,
+                            prim: r,
+                            e1: t.e1,
+                            e2: t.e2,
+                        }
+                    }
+                    PRIM_SPHERE => {
+                        let s = &spheres[index];
+                        GpuLeafPrim {
+                            v0: s.center,
+                            prim: r,
+                            e1: [s.radius, 0.0, 0.0, 0.0],
+                            e2: [0.0; 4],
+                        }
+                    }
+                    _ => GpuLeafPrim {
+                        prim: r,
+                        ..Default::default()
+                    },
+                }
+            })
+            .collect();
         GpuGeometry {
             nodes: bvh.nodes,
-            prim_refs,
+            leaf_prims,
             triangles,
             normals,
             spheres,
@@ -178,10 +210,15 @@ impl GpuGeometry {
         }
     }
 
+    /// The primitive reference of leaf slot `slot`.
+    pub fn prim_ref(&self, slot: usize) -> u32 {
+        self.leaf_prims[slot].prim
+    }
+
     /// Total bytes of the geometry buffers.
     pub fn bytes(&self) -> u64 {
         (std::mem::size_of_val(&self.nodes[..])
-            + std::mem::size_of_val(&self.prim_refs[..])
+            + std::mem::size_of_val(&self.leaf_prims[..])
             + std::mem::size_of_val(&self.triangles[..])
             + std::mem::size_of_val(&self.normals[..])
             + std::mem::size_of_val(&self.spheres[..])

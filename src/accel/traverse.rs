@@ -1,10 +1,9 @@
 //! CPU reference traversal over the flattened GPU nodes: the twin of
-//! `shaders/common/traverse.glsl`, step for step (same stack discipline, same
-//! leaf handling), used by tests to check the GPU and the builder.
+//! `shaders/common/traverse.glsl`, step for step (same quantised slab test,
+//! same child order and stack discipline, same leaf handling), used by tests
+//! to check the GPU and the builder.
 
-use super::intersect::{
-    intersect_aabb, intersect_sphere, intersect_triangle, safe_inverse, SphereMethod,
-};
+use super::intersect::{intersect_sphere, intersect_triangle, safe_inverse, SphereMethod};
 use super::shapes::intersect_shape;
 use super::{GpuGeometry, BVH_STACK_SIZE};
 use crate::gpu_types::*;
@@ -76,6 +75,44 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
     }
 }
 
+/// Work counters of one traversal (the cost heatmap's and the bench's).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TraceCost {
+    /// Inner nodes fetched (each tests up to BVH_WIDTH boxes).
+    pub nodes: u32,
+    /// Primitives tested.
+    pub prims: u32,
+}
+
+/// The slab test of a node's (up to) four quantised child boxes at once, as
+/// traverse.glsl does it: with `a = 2^e / d` and `b = (origin - o) / d` per
+/// axis, a plane `q` is at `t = q a + b`; the near plane on each axis is the
+/// lo plane for a positive direction and the hi plane for a negative one, so
+/// an unused child (lo 255 > hi 0) is never entered. Returns each child's
+/// entry distance, or None where the ray misses it.
+pub fn child_hits(
+    n: &GpuBvhNode,
+    o: Vec3,
+    inv_d: Vec3,
+    tmin: f32,
+    tmax: f32,
+) -> [Option<f32>; BVH_WIDTH] {
+    let mut t_enter = [tmin; BVH_WIDTH];
+    let mut t_exit = [tmax; BVH_WIDTH];
+    for axis in 0..3 {
+        let a = (n.exp(axis) as f32).exp2() * inv_d[axis];
+        let b = (n.origin[axis] - o[axis]) * inv_d[axis];
+        let neg = inv_d[axis] < 0.0;
+        for i in 0..BVH_WIDTH {
+            let (lo, hi) = n.q(i, axis);
+            let (qn, qf) = if neg { (hi, lo) } else { (lo, hi) };
+            t_enter[i] = t_enter[i].max(qn as f32 * a + b);
+            t_exit[i] = t_exit[i].min(qf as f32 * a + b);
+        }
+    }
+    std::array::from_fn(|i| (t_enter[i] <= t_exit[i]).then_some(t_enter[i]))
+}
+
 /// Closest hit in (tmin, tmax), or with `any_hit` the first hit found.
 /// Returns the hit and whether the stack overflowed (it must never).
 pub fn trace(
@@ -86,74 +123,72 @@ pub fn trace(
     tmax: f32,
     any_hit: bool,
 ) -> (Hit, bool) {
+    let (hit, overflow, _) = trace_cost(g, o, d, tmin, tmax, any_hit);
+    (hit, overflow)
+}
+
+/// [`trace`] with its work counters. Step for step the GLSL traversal: an
+/// entry is an inner node or a leaf; an inner node's hit children are sorted
+/// by entry distance, the nearest is taken next and the others are pushed
+/// farthest first.
+pub fn trace_cost(
+    g: &GpuGeometry,
+    o: Vec3,
+    d: Vec3,
+    tmin: f32,
+    tmax: f32,
+    any_hit: bool,
+) -> (Hit, bool, TraceCost) {
     let mut hit = Hit::miss(tmax);
+    let mut cost = TraceCost::default();
     let inv_d = safe_inverse(d);
     let mut stack = [0u32; BVH_STACK_SIZE];
     let mut sp = 0usize;
-    let mut node = 0usize;
+    let mut entry = 0u32;
     let mut overflow = false;
-    let leaf = |first: u32, count: u32, hit: &mut Hit| {
-        let mut found = false;
-        for i in first..first + count {
-            if intersect_prim(g, g.prim_refs[i as usize], o, d, tmin, hit) {
-                found = true;
-                if any_hit {
-                    return true;
+    loop {
+        if entry & LEAF_BIT == 0 {
+            let n = &g.nodes[entry as usize];
+            cost.nodes += 1;
+            let mut hits: Vec<(f32, u32)> = child_hits(n, o, inv_d, tmin, hit.t)
+                .iter()
+                .zip(n.child)
+                .filter_map(|(t, c)| t.map(|t| (t, c)))
+                .collect();
+            // Stable, like the shader's sorting network on ties.
+            hits.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some(&(_, nearest)) = hits.first() {
+                if sp + hits.len() - 1 > BVH_STACK_SIZE {
+                    overflow = true;
+                } else {
+                    for &(_, far) in hits[1..].iter().rev() {
+                        stack[sp] = far;
+                        sp += 1;
+                    }
+                }
+                entry = nearest;
+                continue;
+            }
+        } else {
+            let first = entry & LEAF_FIRST_MASK;
+            let count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1;
+            cost.prims += count;
+            for slot in first..first + count {
+                if intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, &mut hit) && any_hit {
+                    return (hit, overflow, cost);
                 }
             }
         }
-        found
-    };
-    loop {
-        let n = &g.nodes[node];
-        let tl = intersect_aabb(n.l_min.into(), n.l_max.into(), o, inv_d, tmin, hit.t);
-        let tr = intersect_aabb(n.r_min.into(), n.r_max.into(), o, inv_d, tmin, hit.t);
-        let mut hl = tl.is_some();
-        let mut hr = tr.is_some();
-        let (tl, tr) = (tl.unwrap_or(0.0), tr.unwrap_or(0.0));
-        if hl && n.l_count > 0 {
-            if leaf(n.l_child, n.l_count, &mut hit) && any_hit {
-                return (hit, overflow);
-            }
-            hl = false;
+        if sp == 0 {
+            break;
         }
-        if hr && n.r_count > 0 {
-            if leaf(n.r_child, n.r_count, &mut hit) && any_hit {
-                return (hit, overflow);
-            }
-            hr = false;
-            hl = hl && tl <= hit.t;
-        }
-        if hl && hr {
-            let left_first = tl <= tr;
-            let (near, far) = if left_first {
-                (n.l_child, n.r_child)
-            } else {
-                (n.r_child, n.l_child)
-            };
-            if sp < BVH_STACK_SIZE {
-                stack[sp] = far;
-                sp += 1;
-            } else {
-                overflow = true;
-            }
-            node = near as usize;
-        } else if hl {
-            node = n.l_child as usize;
-        } else if hr {
-            node = n.r_child as usize;
-        } else {
-            if sp == 0 {
-                break;
-            }
-            sp -= 1;
-            node = stack[sp] as usize;
-        }
+        sp -= 1;
+        entry = stack[sp];
     }
     if planes_hit(g, o, d, tmin, any_hit, &mut hit) && any_hit {
-        return (hit, overflow);
+        return (hit, overflow, cost);
     }
-    (hit, overflow)
+    (hit, overflow, cost)
 }
 
 /// The infinite planes, after the BVH (as traverse.glsl does).

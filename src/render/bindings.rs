@@ -8,7 +8,7 @@ use ash::vk::DescriptorType;
 pub enum Binding {
     Frame = 0,
     Nodes = 1,
-    PrimRefs = 2,
+    LeafPrims = 2,
     Triangles = 3,
     TriNormals = 4,
     Spheres = 5,
@@ -42,7 +42,7 @@ pub enum Binding {
 pub const ALL: [Binding; 31] = [
     Binding::Frame,
     Binding::Nodes,
-    Binding::PrimRefs,
+    Binding::LeafPrims,
     Binding::Triangles,
     Binding::TriNormals,
     Binding::Spheres,

@@ -25,7 +25,7 @@ pub struct GpuScene {
     pub bytes: u64,
     pub upload_time: Duration,
     nodes: Buffer,
-    prim_refs: Buffer,
+    leaf_prims: Buffer,
     triangles: Buffer,
     normals: Buffer,
     spheres: Buffer,
@@ -252,9 +252,10 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
 /// reference can name, or a triangle array over the per-buffer limit.
 pub fn check_limits(scene: &Scene, info: &DeviceInfo) -> Result<()> {
     let prims = scene.triangles.len() + scene.spheres.len() + scene.shapes.len();
-    if prims as u64 > PRIM_INDEX_MASK as u64 {
+    let limit = PRIM_INDEX_MASK.min(LEAF_FIRST_MASK + 1);
+    if prims as u64 > limit as u64 {
         return Err(Error::OverLimits(format!(
-            "{prims} primitives, more than the {PRIM_INDEX_MASK} a primitive reference can name"
+            "{prims} primitives, more than the {limit} a BVH leaf entry can name"
         )));
     }
     let max = info.max_buffer_bytes();
@@ -266,6 +267,15 @@ pub fn check_limits(scene: &Scene, info: &DeviceInfo) -> Result<()> {
             scene.triangles.len(),
             info.name,
             max / per_tri
+        )));
+    }
+    let per_slot = std::mem::size_of::<GpuLeafPrim>() as u64;
+    if prims as u64 * per_slot > max {
+        return Err(Error::OverLimits(format!(
+            "{prims} primitives need {} bytes of BVH leaf data, but {} binds at most {max} bytes per storage buffer (at most {} primitives)",
+            prims as u64 * per_slot,
+            info.name,
+            max / per_slot
         )));
     }
     Ok(())
@@ -326,7 +336,11 @@ impl GpuScene {
             emitter_power,
             bytes,
             nodes: up(ctx, "bvh nodes", bytemuck::cast_slice(&geometry.nodes))?,
-            prim_refs: up(ctx, "prim refs", bytemuck::cast_slice(&geometry.prim_refs))?,
+            leaf_prims: up(
+                ctx,
+                "bvh leaf primitives",
+                bytemuck::cast_slice(&geometry.leaf_prims),
+            )?,
             triangles: up(ctx, "triangles", bytemuck::cast_slice(&geometry.triangles))?,
             normals: up(
                 ctx,
@@ -360,7 +374,7 @@ impl GpuScene {
     pub(super) fn bindings(&self) -> Vec<(u32, &Buffer)> {
         vec![
             (Binding::Nodes as u32, &self.nodes),
-            (Binding::PrimRefs as u32, &self.prim_refs),
+            (Binding::LeafPrims as u32, &self.leaf_prims),
             (Binding::Triangles as u32, &self.triangles),
             (Binding::TriNormals as u32, &self.normals),
             (Binding::Spheres as u32, &self.spheres),
