@@ -1,7 +1,7 @@
 #version 460
 // Traces an explicit list of rays (binding 11) into hits (binding 12). Built twice:
 // ANY_HIT=0 (closest hit) and ANY_HIT=1 (any hit), from the one traversal source.
-// Used by the GPU-vs-CPU tests and the sphere-method benchmark; SPHERE_GEOMETRIC
+// Used by the GPU-vs-CPU tests and the traversal benchmark; SPHERE_GEOMETRIC
 // picks the ray-sphere method.
 #extension GL_GOOGLE_include_directive : require
 
@@ -22,5 +22,6 @@ void main() {
     hits[i] = out_hit;
     vec3 n = vec3(0.0);
     if (h.prim != NO_HIT) n = surface_at(h, r.origin, r.dir).ng;
-    probe_io[i] = vec4(n, 0.0);
+    // w: the traversal's work, inner nodes fetched | primitives tested << 16.
+    probe_io[i] = vec4(n, uintBitsToFloat(min(h.nodes, 0xFFFFu) | (min(h.prims, 0xFFFFu) << 16)));
 }

@@ -3,11 +3,17 @@
 //! tracer on the same scenes (samples and rays per second by type), and the
 //! time each architecture takes to bring the Cornell box within a relative
 //! RMSE of the Mitsuba 3 reference; timed with GPU timestamps (median of
-//! several runs after a warm-up), every architecture in the same run.
+//! several runs after a warm-up), every architecture in the same run; and the
+//! trace kernel alone on camera and incoherent ray sets (the rays are written
+//! out, so peers such as Embree can trace the very same ones:
+//! tests/reference/bench_peers.py). The default run is quick; `full()` is the
+//! whole table.
 
 use crate::error::{Error, Result};
+use crate::gpu_types::GpuRay;
 use crate::render::{
-    Arch, DepthOccupancy, GpuScene, Integrator, RenderOptions, RenderReport, Renderer,
+    Arch, DepthOccupancy, GpuScene, Integrator, Kernel, RenderOptions, RenderReport, Renderer,
+    TraceResult,
 };
 use crate::scene::Scene;
 use std::collections::BTreeMap;
@@ -28,22 +34,46 @@ pub struct BenchOptions {
     pub path_depth: u32,
     /// Relative RMSE the convergence run on `cornell` must reach (0: skip).
     pub rmse_target: f64,
+    /// Also compare the algebraic and geometric ray-sphere tests.
+    pub sphere_methods: bool,
+    /// Only the traversal table (no frames, no convergence run).
+    pub traversal_only: bool,
 }
 
 impl Default for BenchOptions {
+    /// The quick default run (`vkwave bench`): under 3 minutes on a 2-core
+    /// lavapipe machine.
     fn default() -> Self {
         BenchOptions {
-            scenes: ["cornell", "spheres", "materials", "heavy"]
+            scenes: ["cornell", "spheres", "heavy"].map(String::from).to_vec(),
+            size: 512,
+            runs: 3,
+            spp: 1,
+            depths: vec![8],
+            naive: false,
+            integrators: vec![Integrator::Whitted, Integrator::Path],
+            path_depth: 8,
+            rmse_target: 0.05,
+            sphere_methods: false,
+            traversal_only: false,
+        }
+    }
+}
+
+impl BenchOptions {
+    /// The whole table (`vkwave bench --full`): every built-in scene, four
+    /// Whitted depths, naive appends, the ray-sphere methods, 1024 x 1024.
+    pub fn full() -> Self {
+        BenchOptions {
+            scenes: ["cornell", "spheres", "materials", "primitives", "heavy"]
                 .map(String::from)
                 .to_vec(),
             size: 1024,
             runs: 5,
-            spp: 1,
             depths: vec![1, 2, 4, 8],
             naive: true,
-            integrators: vec![Integrator::Whitted, Integrator::Path],
-            path_depth: 8,
-            rmse_target: 0.05,
+            sphere_methods: true,
+            ..Default::default()
         }
     }
 }
@@ -96,6 +126,23 @@ pub struct SphereTest {
     pub geometric_mrays: f64,
 }
 
+/// Closest- or any-hit throughput of the trace kernel alone on one ray set
+/// (GPU time of the kernel, median over the runs), with the traversal's work
+/// per ray counted on the GPU.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct TraversalTest {
+    pub scene: String,
+    /// "camera" (pixel centres), "diffuse" (cosine-distributed bounces from
+    /// the camera rays' hits: incoherent), "diffuse any-hit" (the same rays,
+    /// occlusion only).
+    pub rays: String,
+    pub count: usize,
+    pub mrays: f64,
+    /// Inner nodes fetched and primitives tested per ray.
+    pub nodes_per_ray: f64,
+    pub prims_per_ray: f64,
+}
+
 /// How long one architecture's path tracer takes to bring the Cornell box
 /// (128 x 128, max depth 8) within `target` relative RMSE of the Mitsuba 3
 /// reference: samples per pixel doubled until it does.
@@ -124,6 +171,11 @@ pub struct BenchReport {
     pub path_depth: u32,
     pub convergence: Vec<Convergence>,
     pub sphere_tests: Vec<SphereTest>,
+    pub traversal: Vec<TraversalTest>,
+    /// The ray sets of `traversal`, for peers to trace the very same rays
+    /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
+    #[serde(skip)]
+    pub ray_sets: Vec<(String, String, Vec<GpuRay>)>,
 }
 
 pub fn median(v: &mut [f64]) -> f64 {
@@ -245,39 +297,105 @@ fn summarize(
     }
 }
 
-/// Median Mrays/s of the camera rays (pixel centres) of a `size` x `size`
-/// image traced with each of `kernels`, from the kernel's GPU time; the
-/// kernels take turns run by run (after a warm-up each), like the variants.
-fn trace_mrays(
-    r: &mut Renderer,
-    gs: &GpuScene,
-    size: u32,
-    runs: usize,
-    kernels: [crate::render::Kernel; 2],
-) -> Result<[f64; 2]> {
-    let cam = gs.camera.frame(1.0);
-    let rays: Vec<crate::gpu_types::GpuRay> = (0..size * size)
-        .map(|i| {
-            let d = cam.ray_dir((i % size) as f32 + 0.5, (i / size) as f32 + 0.5, size, size);
-            crate::gpu_types::GpuRay {
-                origin: cam.eye.to_array(),
+/// One cosine-distributed bounce from each camera ray's hit (an incoherent
+/// ray set like a path tracer's second segment), from a fixed hash so every
+/// run and every peer gets the same rays.
+fn diffuse_rays(camera: &[GpuRay], hits: &TraceResult) -> Vec<GpuRay> {
+    let hash = |mut x: u32| {
+        x ^= x >> 16;
+        x = x.wrapping_mul(0x7feb_352d);
+        x ^= x >> 15;
+        x = x.wrapping_mul(0x846c_a68b);
+        x ^= x >> 16;
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    };
+    camera
+        .iter()
+        .zip(&hits.hits)
+        .zip(&hits.normals)
+        .enumerate()
+        .filter(|(_, ((_, h), _))| h.prim != crate::gpu_types::NO_HIT)
+        .map(|(i, ((ray, h), n))| {
+            let o = glam::Vec3::from(ray.origin) + glam::Vec3::from(ray.dir) * h.t;
+            let (u1, u2) = (hash(2 * i as u32), hash(2 * i as u32 + 1));
+            let (r, phi) = (u1.sqrt(), std::f32::consts::TAU * u2);
+            let (t, b) = n.any_orthonormal_pair();
+            let d = t * (r * phi.cos()) + b * (r * phi.sin()) + *n * (1.0 - u1).max(0.0).sqrt();
+            GpuRay {
+                // Off the surface by a relative 1e-4 of the hit distance.
+                origin: (o + *n * (1e-4 * h.t.max(1.0))).to_array(),
                 tmin: 0.0,
                 dir: d.to_array(),
                 tmax: 1e30,
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Median Mrays/s of `rays` traced with each of `kernels`, from the kernel's
+/// GPU time; the kernels take turns run by run (after a warm-up each), like
+/// the variants. Also returns the last run of the first kernel.
+fn trace_mrays<const N: usize>(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    rays: &[GpuRay],
+    runs: usize,
+    kernels: [Kernel; N],
+) -> Result<([f64; N], TraceResult)> {
+    let mut first = None;
     for k in kernels {
-        r.trace_with(gs, &rays, k)?; // warm-up
+        let res = r.trace_with(gs, rays, k)?; // warm-up
+        first.get_or_insert(res);
     }
-    let mut v = [Vec::new(), Vec::new()];
+    let mut v: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
     for _ in 0..runs {
         for (i, &k) in kernels.iter().enumerate() {
-            let res = r.trace_with(gs, &rays, k)?;
+            let res = r.trace_with(gs, rays, k)?;
             v[i].push(rays.len() as f64 / res.gpu_ns * 1e3);
         }
     }
-    Ok([median(&mut v[0]), median(&mut v[1])])
+    let first = first.ok_or_else(|| Error::Invalid("no trace kernel".into()))?;
+    Ok((v.map(|mut x| median(&mut x)), first))
+}
+
+/// The traversal table of one scene: camera rays, diffuse bounces, and the
+/// bounces as occlusion queries.
+fn traversal_tests(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    o: &BenchOptions,
+    ray_sets: &mut Vec<(String, String, Vec<GpuRay>)>,
+) -> Result<Vec<TraversalTest>> {
+    let camera = crate::render::camera_rays(gs, o.size, o.size);
+    let ([mrays], camera_hits) = trace_mrays(r, gs, &camera, o.runs, [Kernel::TraceClosest])?;
+    let diffuse = diffuse_rays(&camera, &camera_hits);
+    let per_ray = |res: &TraceResult| {
+        let n = res.cost.len().max(1) as f64;
+        let nodes: u64 = res.cost.iter().map(|c| c.nodes as u64).sum();
+        let prims: u64 = res.cost.iter().map(|c| c.prims as u64).sum();
+        (nodes as f64 / n, prims as f64 / n)
+    };
+    let test = |rays: &str, count, mrays, res: &TraceResult| {
+        let (nodes_per_ray, prims_per_ray) = per_ray(res);
+        TraversalTest {
+            scene: gs.name.clone(),
+            rays: rays.into(),
+            count,
+            mrays,
+            nodes_per_ray,
+            prims_per_ray,
+        }
+    };
+    let mut out = vec![test("camera", camera.len(), mrays, &camera_hits)];
+    if !diffuse.is_empty() {
+        let ([closest], res) = trace_mrays(r, gs, &diffuse, o.runs, [Kernel::TraceClosest])?;
+        out.push(test("diffuse", diffuse.len(), closest, &res));
+        let ([any], res) = trace_mrays(r, gs, &diffuse, o.runs, [Kernel::TraceAny])?;
+        out.push(test("diffuse any-hit", diffuse.len(), any, &res));
+    }
+    ray_sets.push((gs.name.clone(), "camera".into(), camera));
+    ray_sets.push((gs.name.clone(), "diffuse".into(), diffuse));
+    Ok(out)
 }
 
 pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Result<BenchReport> {
@@ -288,6 +406,8 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
     let mut results = Vec::new();
     let mut path_results = Vec::new();
     let mut sphere_tests = Vec::new();
+    let mut traversal = Vec::new();
+    let mut ray_sets = Vec::new();
     for name in &o.scenes {
         log(&format!("{name}: loading and building the BVH"));
         let scene = Scene::load(name)?;
@@ -307,17 +427,16 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
                 .iter()
                 .filter(|s| s.kind == crate::scene::ShapeKind::Ellipsoid)
                 .count();
-        if round > 0 {
+        log(&format!("{name}: traversal (camera and diffuse rays)"));
+        traversal.extend(traversal_tests(r, &gs, o, &mut ray_sets)?);
+        if round > 0 && o.sphere_methods {
             log(&format!("{name}: algebraic vs geometric sphere test"));
-            let [algebraic_mrays, geometric_mrays] = trace_mrays(
+            let ([algebraic_mrays, geometric_mrays], _) = trace_mrays(
                 r,
                 &gs,
-                o.size,
+                &crate::render::camera_rays(&gs, o.size, o.size),
                 o.runs,
-                [
-                    crate::render::Kernel::TraceClosest,
-                    crate::render::Kernel::TraceClosestGeometric,
-                ],
+                [Kernel::TraceClosest, Kernel::TraceClosestGeometric],
             )?;
             sphere_tests.push(SphereTest {
                 scene: gs.name.clone(),
@@ -331,6 +450,9 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             .copied()
             .filter(|v| o.naive || !v.2)
             .collect();
+        if o.traversal_only {
+            continue;
+        }
         if o.integrators.contains(&Integrator::Whitted) {
             for &depth in &o.depths {
                 log(&format!("{name}: whitted, max depth {depth}"));
@@ -357,7 +479,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         }
     }
     let mut convergence = Vec::new();
-    if o.integrators.contains(&Integrator::Path) && o.rmse_target > 0.0 {
+    if o.integrators.contains(&Integrator::Path) && o.rmse_target > 0.0 && !o.traversal_only {
         log(&format!(
             "cornell: time to relative RMSE {} against Mitsuba 3",
             o.rmse_target
@@ -382,6 +504,8 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         path_depth: o.path_depth,
         convergence,
         sphere_tests,
+        traversal,
+        ray_sets,
     })
 }
 
@@ -471,6 +595,21 @@ impl BenchReport {
                 "| {} | {} | {:.0} | {} | {} | {:.1} |",
                 c.scene, c.triangles, c.bvh_build_ms, c.bvh_nodes, c.bvh_depth, c.sah_cost
             );
+        }
+        if !self.traversal.is_empty() {
+            let _ = writeln!(s, "\nTraversal alone (trace kernel GPU time; camera rays at pixel centres, diffuse = one cosine-distributed bounce from each camera hit; work per ray counted on the GPU):\n");
+            let _ = writeln!(
+                s,
+                "| scene | rays | count | Mrays/s | nodes / ray | primitives / ray |"
+            );
+            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
+            for t in &self.traversal {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {:.2} | {:.2} | {:.2} |",
+                    t.scene, t.rays, t.count, t.mrays, t.nodes_per_ray, t.prims_per_ray
+                );
+            }
         }
         let _ = writeln!(s, "\nWhitted: frame time and throughput (Mrays/s over the frame's GPU time, rays counted on the GPU):\n");
         let _ = writeln!(s, "| scene | depth | megakernel ms | wavefront ms | naive-append ms | wf / mk | mk Mrays/s | wf Mrays/s | primary | shadow | reflect | refract |");
@@ -761,6 +900,14 @@ impl BenchReport {
         ] {
             let p = dir.join(name);
             std::fs::write(&p, text).map_err(|e| Error::Io {
+                path: p.clone(),
+                source: e,
+            })?;
+        }
+        // Raw GpuRay records (origin, tmin, dir, tmax: 8 little-endian f32).
+        for (scene, set, rays) in &self.ray_sets {
+            let p = dir.join(format!("rays-{scene}-{set}.bin"));
+            std::fs::write(&p, bytemuck::cast_slice(rays)).map_err(|e| Error::Io {
                 path: p.clone(),
                 source: e,
             })?;

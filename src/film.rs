@@ -198,6 +198,67 @@ impl Film {
     }
 }
 
+/// The traversal-cost heatmap's files next to `path`: <stem>.cost.exr and
+/// <stem>.cost.png.
+pub fn cost_paths(path: &Path) -> [PathBuf; 2] {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let dir = path.parent().unwrap_or(Path::new(""));
+    ["exr", "png"].map(|e| dir.join(format!("{stem}.cost.{e}")))
+}
+
+/// A false-colour ramp for t in [0, 1]: black, blue, magenta, orange, yellow,
+/// white (perceptually ordered, like the usual heat maps).
+pub fn false_colour(t: f32) -> [u8; 3] {
+    const STOPS: [[f32; 3]; 6] = [
+        [0.0, 0.0, 0.0],
+        [0.1, 0.1, 0.6],
+        [0.7, 0.1, 0.6],
+        [1.0, 0.5, 0.1],
+        [1.0, 0.9, 0.2],
+        [1.0, 1.0, 1.0],
+    ];
+    let x = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
+    let i = (x as usize).min(STOPS.len() - 2);
+    let f = x - i as f32;
+    std::array::from_fn(|c| ((STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f) * 255.0).round() as u8)
+}
+
+/// Writes the traversal-cost heatmap of one ray per pixel (see
+/// `cost_paths`): the EXR holds nodes fetched (r), primitives tested (g) and
+/// their sum (b) per pixel; the PNG shows nodes + primitives in false colour,
+/// white at the image's 99th percentile (so a few extreme pixels do not
+/// darken the rest). Returns that scale.
+pub fn write_cost(
+    path: &Path,
+    width: u32,
+    height: u32,
+    cost: &[crate::accel::TraceCost],
+) -> Result<u32> {
+    let [exr, png] = cost_paths(path);
+    let data: Vec<[f32; 3]> = cost
+        .iter()
+        .map(|c| [c.nodes as f32, c.prims as f32, (c.nodes + c.prims) as f32])
+        .collect();
+    write_exr_rgb(&exr, width, height, &data)?;
+    let mut sums: Vec<u32> = cost.iter().map(|c| c.nodes + c.prims).collect();
+    sums.sort_unstable();
+    let max = sums.get(sums.len() * 99 / 100).copied().unwrap_or(0).max(1);
+    let rgb: Vec<u8> = cost
+        .iter()
+        .flat_map(|c| false_colour((c.nodes + c.prims) as f32 / max as f32))
+        .collect();
+    save_atomically(&png, |tmp| {
+        image::RgbImage::from_raw(width, height, rgb)
+            .ok_or_else(|| "image size mismatch".to_string())?
+            .save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(|e| e.to_string())
+    })?;
+    Ok(max)
+}
+
 fn write_exr_rgb(path: &Path, width: u32, height: u32, data: &[[f32; 3]]) -> Result<()> {
     let format = Film::check_output_path(path)?;
     save_atomically(path, |tmp| {

@@ -95,6 +95,11 @@ enum Command {
         /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr.
         #[arg(long)]
         aov: bool,
+        /// Also write the traversal-cost heatmap of the camera rays at the
+        /// pixel centres: <stem>.cost.exr (nodes fetched, primitives tested,
+        /// their sum) and <stem>.cost.png (false colour).
+        #[arg(long)]
+        cost: bool,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -110,45 +115,48 @@ enum Command {
         #[arg(long)]
         dump: Option<String>,
     },
-    /// Benchmark: frame time and ray throughput from GPU timestamps.
+    /// Benchmark: frame time and ray throughput from GPU timestamps. The
+    /// default run is quick (cornell, spheres, heavy at 512 x 512, Whitted
+    /// depth 8, the path tracer, traversal alone, the Cornell convergence
+    /// run); --full is the whole table. Options override either.
     Bench {
-        /// Folder for bench.json and bench.md.
+        /// Folder for bench.json, bench.md, bench.svg and the traversal ray
+        /// sets (rays-<scene>-<set>.bin, for tests/reference/bench_peers.py).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Every built-in scene, Whitted depths 1,2,4,8, naive appends and
+        /// the ray-sphere methods, at 1024 x 1024, median of 5.
+        #[arg(long)]
+        full: bool,
+        /// Only the traversal table: the trace kernel on camera and diffuse
+        /// rays (what tests/reference/bench_peers.py compares with Embree).
+        #[arg(long)]
+        traversal_only: bool,
         /// Scenes to run (comma separated).
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "cornell,spheres,materials,primitives,heavy"
-        )]
-        scenes: Vec<String>,
-        #[arg(long, default_value_t = 1024)]
-        size: u32,
-        #[arg(long, default_value_t = 5)]
-        runs: usize,
-        #[arg(long, default_value_t = 1)]
-        spp: u32,
-        /// Max depths to sweep (comma separated).
-        #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
-        depths: Vec<u32>,
+        #[arg(long, value_delimiter = ',')]
+        scenes: Option<Vec<String>>,
+        #[arg(long)]
+        size: Option<u32>,
+        #[arg(long)]
+        runs: Option<usize>,
+        #[arg(long)]
+        spp: Option<u32>,
+        /// Whitted max depths to sweep (comma separated).
+        #[arg(long, value_delimiter = ',')]
+        depths: Option<Vec<u32>>,
         /// Skip the wavefront variant with one global atomic per queued item.
         #[arg(long)]
         no_naive: bool,
         /// Integrators to benchmark (comma separated): whitted sweeps
         /// --depths, path runs --path-depth.
-        #[arg(
-            long,
-            value_enum,
-            value_delimiter = ',',
-            default_value = "whitted,path"
-        )]
-        integrators: Vec<Integrator>,
-        #[arg(long, default_value_t = 8)]
-        path_depth: u32,
+        #[arg(long, value_enum, value_delimiter = ',')]
+        integrators: Option<Vec<Integrator>>,
+        #[arg(long)]
+        path_depth: Option<u32>,
         /// Relative RMSE against the Mitsuba reference that the Cornell
         /// convergence run must reach (0 skips it).
-        #[arg(long, default_value_t = 0.05)]
-        rmse: f64,
+        #[arg(long)]
+        rmse: Option<f64>,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -205,6 +213,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             tonemap,
             exposure,
             aov,
+            cost,
             dev,
         } => {
             if !exposure.is_finite() {
@@ -243,6 +252,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Film::check_output_path(&output)?;
             if aov {
                 for p in Film::aov_paths(&output) {
+                    Film::check_output_path(&p)?;
+                }
+            }
+            if cost {
+                for p in vkwave::film::cost_paths(&output) {
                     Film::check_output_path(&p)?;
                 }
             }
@@ -347,6 +361,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     d.display()
                 );
             }
+            if cost {
+                let c = r.traversal_cost(&gs, width, height)?;
+                let max = vkwave::film::write_cost(&output, width, height, &c)?;
+                let n = c.len().max(1) as f64;
+                let [exr, png] = vkwave::film::cost_paths(&output);
+                eprintln!(
+                    "wrote cost heatmap {}, {} (camera rays: {:.2} nodes and {:.2} primitives per ray on average; white = {} at the 99th percentile)",
+                    exr.display(),
+                    png.display(),
+                    c.iter().map(|c| c.nodes as f64).sum::<f64>() / n,
+                    c.iter().map(|c| c.prims as f64).sum::<f64>() / n,
+                    max
+                );
+            }
             let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
             let taken = report
                 .film
@@ -382,6 +410,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Bench {
             output,
+            full,
+            traversal_only,
             scenes,
             size,
             runs,
@@ -394,16 +424,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             dev,
         } => {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
+            let base = if full {
+                vkwave::bench::BenchOptions::full()
+            } else {
+                vkwave::bench::BenchOptions::default()
+            };
             let opts = vkwave::bench::BenchOptions {
-                scenes,
-                size,
-                runs,
-                spp,
-                depths,
-                naive: !no_naive,
-                integrators,
-                path_depth,
-                rmse_target: rmse,
+                scenes: scenes.unwrap_or(base.scenes),
+                size: size.unwrap_or(base.size),
+                runs: runs.unwrap_or(base.runs),
+                spp: spp.unwrap_or(base.spp),
+                depths: depths.unwrap_or(base.depths),
+                naive: base.naive && !no_naive,
+                integrators: integrators.unwrap_or(base.integrators),
+                path_depth: path_depth.unwrap_or(base.path_depth),
+                rmse_target: rmse.unwrap_or(base.rmse_target),
+                sphere_methods: base.sphere_methods && !traversal_only,
+                traversal_only,
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());

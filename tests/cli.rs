@@ -334,3 +334,80 @@ fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
         "no-such-sky.hdr",
     );
 }
+
+/// --cost writes the traversal-cost heatmap: per pixel, nodes fetched and
+/// primitives tested by the camera ray; every ray fetches the root, those
+/// that enter the box test primitives, and the PNG is not blank.
+#[test]
+fn cost_heatmap_counts_the_traversal_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.png");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "24",
+        "--spp",
+        "1",
+        "--cost",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let exr = image::open(dir.path().join("box.cost.exr"))
+        .unwrap()
+        .to_rgb32f();
+    assert_eq!(exr.dimensions(), (24, 24));
+    let mut tested = 0;
+    for p in exr.pixels() {
+        assert!(p[0] >= 1.0, "every ray fetches the root: {p:?}");
+        assert_eq!(p[2], p[0] + p[1]);
+        tested += (p[1] >= 1.0) as usize;
+    }
+    assert!(
+        tested > 24 * 24 * 9 / 10,
+        "rays into the box test primitives"
+    );
+    let png = image::open(dir.path().join("box.cost.png"))
+        .unwrap()
+        .to_rgb8();
+    assert!(png.pixels().any(|p| p.0 != [0, 0, 0]));
+}
+
+/// `bench --traversal-only` writes the traversal table and the very rays it
+/// traced (32-byte GpuRay records) for peers.
+#[test]
+fn bench_traversal_only_writes_its_rays() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = vkwave(&[
+        "bench",
+        "--traversal-only",
+        "--scenes",
+        "cornell",
+        "--size",
+        "16",
+        "--runs",
+        "1",
+        "-o",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("bench.json")).unwrap()).unwrap();
+    let rows = json["traversal"].as_array().unwrap();
+    let kinds: Vec<&str> = rows.iter().map(|r| r["rays"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["camera", "diffuse", "diffuse any-hit"]);
+    for r in rows {
+        assert!(r["mrays"].as_f64().unwrap() > 0.0);
+        assert!(r["nodes_per_ray"].as_f64().unwrap() >= 1.0);
+    }
+    let camera = std::fs::read(dir.path().join("rays-cornell-camera.bin")).unwrap();
+    assert_eq!(camera.len(), 16 * 16 * 32);
+    let diffuse = std::fs::read(dir.path().join("rays-cornell-diffuse.bin")).unwrap();
+    assert_eq!(
+        diffuse.len(),
+        rows[1]["count"].as_u64().unwrap() as usize * 32
+    );
+    assert!(json["path_results"].as_array().unwrap().is_empty());
+}

@@ -8,9 +8,9 @@ mod common;
 use common::with_gpu;
 use glam::Vec3;
 use rand::Rng;
-use vkwave::accel::{trace, GpuGeometry};
+use vkwave::accel::{trace_cost, GpuGeometry};
 use vkwave::gpu_types::*;
-use vkwave::render::{Arch, Integrator, RenderOptions};
+use vkwave::render::{Arch, Integrator, Kernel, RenderOptions};
 use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
 
 /// Tolerance on t between GPU and CPU: relative 1e-4 (the same float ops, but
@@ -63,19 +63,27 @@ fn random_rays(seed: u64, n: usize) -> Vec<GpuRay> {
         .collect()
 }
 
-/// Compares GPU hits with the CPU reference traversal of the same bytes.
+/// Compares GPU hits with the CPU reference traversal of the same bytes,
+/// and the traversal's work: the same nodes fetched and primitives tested
+/// show the GPU walks the tree in the CPU twin's order.
 fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
     let g = GpuGeometry::build(scene);
-    let gpu_hits = with_gpu(|gpu| {
+    let kernel = if any_hit {
+        Kernel::TraceAny
+    } else {
+        Kernel::TraceClosest
+    };
+    let res = with_gpu(|gpu| {
         let gs = gpu.upload(scene).expect("upload");
-        gpu.trace_rays(&gs, rays, any_hit)
-            .expect("trace on the GPU")
+        gpu.trace_with(&gs, rays, kernel).expect("trace on the GPU")
     });
+    let gpu_hits = &res.hits;
     assert_eq!(gpu_hits.len(), rays.len());
     let mut same = 0;
+    let mut same_cost = 0;
     let mut hits = 0;
-    for (ray, gh) in rays.iter().zip(&gpu_hits) {
-        let (ch, overflow) = trace(
+    for ((ray, gh), gc) in rays.iter().zip(gpu_hits).zip(&res.cost) {
+        let (ch, overflow, cc) = trace_cost(
             &g,
             ray.origin.into(),
             ray.dir.into(),
@@ -84,6 +92,7 @@ fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
             any_hit,
         );
         assert!(!overflow);
+        same_cost += (cc == *gc) as usize;
         if any_hit {
             if (gh.prim != NO_HIT) == ch.is_hit() {
                 same += 1;
@@ -107,6 +116,12 @@ fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
     }
     let frac = same as f64 / rays.len() as f64;
     assert!(frac >= 0.999, "only {:.4}% of rays agree", frac * 100.0);
+    let frac = same_cost as f64 / rays.len() as f64;
+    assert!(
+        frac >= 0.99,
+        "only {:.4}% of rays did the same traversal work",
+        frac * 100.0
+    );
     if !any_hit {
         assert!(
             hits > rays.len() / 10,

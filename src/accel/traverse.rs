@@ -75,6 +75,9 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
     }
 }
 
+/// The sort key of a missed child (traverse.glsl: MISS), beyond any tmax.
+const MISS: f32 = 3.0e38;
+
 /// Work counters of one traversal (the cost heatmap's and the bench's).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TraceCost {
@@ -150,19 +153,25 @@ pub fn trace_cost(
         if entry & LEAF_BIT == 0 {
             let n = &g.nodes[entry as usize];
             cost.nodes += 1;
-            let mut hits: Vec<(f32, u32)> = child_hits(n, o, inv_d, tmin, hit.t)
-                .iter()
-                .zip(n.child)
-                .filter_map(|(t, c)| t.map(|t| (t, c)))
-                .collect();
-            // Stable, like the shader's sorting network on ties.
-            hits.sort_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some(&(_, nearest)) = hits.first() {
-                if sp + hits.len() - 1 > BVH_STACK_SIZE {
+            // The shader's sorting network, comparator for comparator, so
+            // ties (children that all contain the origin) order alike.
+            let th = child_hits(n, o, inv_d, tmin, hit.t);
+            let mut t = th.map(|t| t.unwrap_or(MISS));
+            let mut c = n.child;
+            for (i, j) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+                if t[j] < t[i] {
+                    t.swap(i, j);
+                    c.swap(i, j);
+                }
+            }
+            let hit_count = t.iter().filter(|&&t| t != MISS).count();
+            if hit_count > 0 {
+                let nearest = c[0];
+                if sp + hit_count - 1 > BVH_STACK_SIZE {
                     overflow = true;
                 } else {
-                    for &(_, far) in hits[1..].iter().rev() {
-                        stack[sp] = far;
+                    for k in (1..hit_count).rev() {
+                        stack[sp] = c[k];
                         sp += 1;
                     }
                 }

@@ -934,6 +934,18 @@ impl Renderer {
         Ok(*bytemuck::from_bytes(&bytes))
     }
 
+    /// The traversal work of the closest-hit camera ray through each pixel
+    /// centre of a `width` x `height` image (the cost heatmap).
+    pub fn traversal_cost(
+        &mut self,
+        scene: &GpuScene,
+        width: u32,
+        height: u32,
+    ) -> Result<Vec<crate::accel::TraceCost>> {
+        let rays = camera_rays(scene, width, height);
+        Ok(self.trace_with(scene, &rays, Kernel::TraceClosest)?.cost)
+    }
+
     /// Traces explicit rays (closest hit, or any hit) and returns one hit each.
     pub fn trace_rays(
         &mut self,
@@ -978,6 +990,7 @@ impl Renderer {
         let mut out = TraceResult {
             hits: Vec::with_capacity(rays.len()),
             normals: Vec::with_capacity(rays.len()),
+            cost: Vec::with_capacity(rays.len()),
             gpu_ns: 0.0,
         };
         for chunk in rays.chunks(per_batch) {
@@ -1020,11 +1033,14 @@ impl Renderer {
             out.hits
                 .extend_from_slice(bytemuck::cast_slice::<u8, GpuHit>(&bytes));
             let bytes = self.ctx.download(&normal_buf, normal_bytes)?;
-            out.normals.extend(
-                bytemuck::cast_slice::<u8, [f32; 4]>(&bytes)
-                    .iter()
-                    .map(|n| glam::Vec3::new(n[0], n[1], n[2])),
-            );
+            for n in bytemuck::cast_slice::<u8, [f32; 4]>(&bytes) {
+                out.normals.push(glam::Vec3::new(n[0], n[1], n[2]));
+                let w = n[3].to_bits();
+                out.cost.push(crate::accel::TraceCost {
+                    nodes: w & 0xFFFF,
+                    prims: w >> 16,
+                });
+            }
             check_faults(&self.read_stats(&stats)?, kernel.name())?;
         }
         Ok(out)
@@ -1155,7 +1171,27 @@ pub struct TraceResult {
     pub hits: Vec<GpuHit>,
     /// Geometric normal at each hit, facing the ray; zero on a miss.
     pub normals: Vec<glam::Vec3>,
+    /// Each ray's traversal work (saturating at 65535 each).
+    pub cost: Vec<crate::accel::TraceCost>,
     pub gpu_ns: f64,
+}
+
+/// Camera rays through the pixel centres of a `width` x `height` image, row
+/// by row from the top.
+pub fn camera_rays(scene: &GpuScene, width: u32, height: u32) -> Vec<GpuRay> {
+    let cam = scene.camera.frame(width as f32 / height.max(1) as f32);
+    (0..width * height)
+        .map(|i| {
+            let (x, y) = (i % width, i / width);
+            let d = cam.ray_dir(x as f32 + 0.5, y as f32 + 0.5, width, height);
+            GpuRay {
+                origin: cam.eye.to_array(),
+                tmin: 0.0,
+                dir: d.to_array(),
+                tmax: 1e30,
+            }
+        })
+        .collect()
 }
 
 /// Turns GPU-side fault counters into an error naming the passes.
