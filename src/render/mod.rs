@@ -1,9 +1,13 @@
 //! Rendering on the GPU: the [`Renderer`] owns the device context, the shared
 //! descriptor layout and every pipeline (each created once, on first use);
 //! [`GpuScene`] holds a scene's uploaded buffers. Architectures differ only in
-//! which kernels they dispatch; all of them include the same `shaders/common`.
+//! which kernels they dispatch (`megakernel.rs`, `wavefront.rs`), all of them
+//! over the same `shaders/common`, inside one batch / sample-pass loop
+//! (`batches.rs`).
 
+mod batches;
 pub mod bindings;
+mod megakernel;
 mod scene_upload;
 mod wavefront;
 
@@ -769,82 +773,9 @@ impl Renderer {
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
         match opts.arch {
-            Arch::Megakernel => self.render_megakernel(scene, opts, progress),
+            Arch::Megakernel => megakernel::render(self, scene, opts, progress),
             Arch::Wavefront => wavefront::render(self, scene, opts, progress),
         }
-    }
-
-    fn render_megakernel(
-        &mut self,
-        scene: &GpuScene,
-        opts: &RenderOptions,
-        progress: &mut dyn FnMut(&Progress),
-    ) -> Result<RenderReport> {
-        let start = Instant::now();
-        let features = opts.features(scene);
-        self.ensure(Kernel::Megakernel, features)?;
-        let (w, h) = (opts.width, opts.height);
-        let info = &self.device.info;
-        // The film is 16 bytes a pixel, the AOVs 32: no buffer may pass the range.
-        let per_pixel = if opts.aov { 32 } else { 16 };
-        let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * per_pixel);
-        let max_rows_by_groups = info.max_compute_work_group_count[1] as u64 * 8;
-        let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_groups) as u32;
-        if let Some(cap) = opts.max_batch_rows {
-            rows = rows.min(cap.max(1));
-        }
-        let c = self.common(scene, opts, rows)?;
-        let set = self.descriptor_set(scene, &c.bindings())?;
-        let mut report = RenderReport::new(w, h, rows, opts.aov);
-        let batches = h.div_ceil(rows);
-        let mut pacer = Pacer::new(opts, batches, progress);
-        for b in 0..batches {
-            let first_row = b * rows;
-            let batch_rows = rows.min(h - first_row);
-            pacer.begin_batch(b);
-            let mut batch_stats = StatTotals::default();
-            for s in 0..opts.spp {
-                let push = GpuPush {
-                    sample_index: s,
-                    first_row,
-                    rows: batch_rows,
-                    max_depth: opts.max_depth,
-                    ..Default::default()
-                };
-                let groups = [w.div_ceil(8), batch_rows.div_ceil(8), 1];
-                let mut rec = self.ctx.record()?;
-                if s == 0 {
-                    c.clear(&mut rec);
-                }
-                rec.fill_zero(&c.stats);
-                rec.compute_barrier();
-                let p = pipe(&self.pipelines, Kernel::Megakernel, features);
-                rec.dispatch(
-                    Kernel::Megakernel.name(),
-                    p,
-                    &set,
-                    bytemuck::bytes_of(&push),
-                    groups,
-                );
-                rec.compute_barrier();
-                add_times(&mut report.pass_times, rec.submit_and_wait()?);
-                let st = self.read_stats(&c.stats)?;
-                let pass = PassEnd {
-                    samples: s + 1,
-                    spp: opts.spp,
-                    first_row,
-                    rows: batch_rows,
-                    name: Kernel::Megakernel.name(),
-                };
-                if !self.end_pass(&c, &mut report, &mut pacer, &mut batch_stats, &st, pass)? {
-                    break;
-                }
-            }
-            self.finish_batch(&c, &mut report, first_row, batch_rows, &batch_stats)?;
-        }
-        report.batches = batches;
-        report.wall = start.elapsed();
-        Ok(report)
     }
 
     /// After a sample pass: faults become errors, the pass's counters join

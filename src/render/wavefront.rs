@@ -10,8 +10,9 @@
 //! whose ray tree overflows a queue (the GPU counts it) is rendered again as
 //! two batches of half the rows.
 
+use super::batches::SamplePass;
 use super::*;
-use std::collections::VecDeque;
+use crate::vk::Recorder;
 
 /// Ray queue capacity per batch pixel (each of reflect and refract).
 pub const QUEUE_FACTOR: u64 = 2;
@@ -110,7 +111,7 @@ const ARGS_SHADOW: u64 = 16;
 /// One wavefront pass after a barrier: a one-thread dispatch, or an indirect
 /// one from the args buffer at `indirect`. The pipeline's name is the pass name.
 fn step(
-    rec: &mut crate::vk::Recorder<'_>,
+    rec: &mut Recorder<'_>,
     pipeline: &ComputePipeline,
     set: &DescriptorSet,
     push: &GpuPush,
@@ -126,6 +127,117 @@ fn step(
     }
 }
 
+/// The wavefront's part of a sample pass: its kernels, queues and the two
+/// descriptor sets of the ping-pong queue pairs.
+struct Wavefront {
+    shade: Kernel,
+    features: SceneFeatures,
+    queues: Queues,
+    sets: [DescriptorSet; 2],
+    plan: Plan,
+    pixels_per_row: u32,
+    max_depth: u32,
+}
+
+impl SamplePass for Wavefront {
+    fn name(&self) -> &'static str {
+        "wavefront"
+    }
+
+    fn rows(&self) -> u32 {
+        self.plan.rows
+    }
+
+    fn base_push(&self) -> GpuPush {
+        GpuPush {
+            capacity: self.plan.capacity,
+            shadow_capacity: self.plan.shadow_capacity,
+            ..Default::default()
+        }
+    }
+
+    fn record(
+        &self,
+        pipelines: &[Option<ComputePipeline>],
+        rec: &mut Recorder<'_>,
+        push: &GpuPush,
+        first: bool,
+    ) {
+        let q = &self.queues;
+        let mut push = *push;
+        if first {
+            rec.fill_zero(&q.radiance);
+            rec.fill_zero(&q.depth_stats);
+        }
+        rec.fill_zero(&q.counters);
+        rec.compute_barrier();
+        let pipe = |k: Kernel| pipe(pipelines, k, self.features);
+        let groups = (push.rows * self.pixels_per_row).div_ceil(WORKGROUP as u32);
+        rec.dispatch(
+            Kernel::WfGenerate.name(),
+            pipe(Kernel::WfGenerate),
+            &self.sets[0],
+            bytemuck::bytes_of(&push),
+            [groups, 1, 1],
+        );
+        for d in 0..self.max_depth {
+            let set = &self.sets[(d % 2) as usize];
+            push.depth = d;
+            rec.set_depth(Some(d));
+            // args -> extend -> shade -> args -> shadow, each after a barrier.
+            push.count = 0;
+            step(rec, pipe(Kernel::WfArgs), set, &push, None);
+            step(
+                rec,
+                pipe(Kernel::WfExtend),
+                set,
+                &push,
+                Some((&q.args, ARGS_EXTEND)),
+            );
+            step(
+                rec,
+                pipe(self.shade),
+                set,
+                &push,
+                Some((&q.args, ARGS_EXTEND)),
+            );
+            push.count = 1;
+            step(rec, pipe(Kernel::WfArgs), set, &push, None);
+            step(
+                rec,
+                pipe(Kernel::WfShadow),
+                set,
+                &push,
+                Some((&q.args, ARGS_SHADOW)),
+            );
+        }
+        rec.set_depth(None);
+        rec.compute_barrier();
+        rec.dispatch(
+            Kernel::WfAccumulate.name(),
+            pipe(Kernel::WfAccumulate),
+            &self.sets[0],
+            bytemuck::bytes_of(&push),
+            [groups, 1, 1],
+        );
+        rec.compute_barrier();
+    }
+
+    fn after_batch(&self, r: &mut Renderer, report: &mut RenderReport) -> Result<()> {
+        let bytes = r
+            .ctx
+            .download(&self.queues.depth_stats, self.max_depth as u64 * 16)?;
+        let occ: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
+        for (o, v) in report.occupancy.iter_mut().zip(occ) {
+            o.rays_in += v[0] as u64;
+            o.shadow += v[1] as u64;
+            o.reflect_out += v[2] as u64;
+            o.refract_out += v[3] as u64;
+        }
+        Ok(())
+    }
+}
+
 pub(super) fn render(
     r: &mut Renderer,
     scene: &GpuScene,
@@ -138,6 +250,7 @@ pub(super) fn render(
     } else {
         Kernel::WfShade
     };
+    let features = opts.features(scene);
     for k in [
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -146,9 +259,8 @@ pub(super) fn render(
         Kernel::WfShadow,
         Kernel::WfAccumulate,
     ] {
-        r.ensure(k, opts.features(scene))?;
+        r.ensure(k, features)?;
     }
-    let features = opts.features(scene);
     let (w, h) = (opts.width, opts.height);
     // The path tracer also samples the environment when it is not black.
     let env_nee = opts.integrator == super::Integrator::Path
@@ -191,131 +303,19 @@ pub(super) fn render(
         r.descriptor_set(scene, &b)
     };
     let sets = [set_for(0)?, set_for(1)?];
+    drop(shared);
+    let arch = Wavefront {
+        shade,
+        features,
+        queues: q,
+        sets,
+        plan,
+        pixels_per_row: w,
+        max_depth: opts.max_depth,
+    };
     let mut report = RenderReport::new(w, h, plan.rows, opts.aov);
     report.occupancy = vec![DepthOccupancy::default(); opts.max_depth as usize];
-    let mut work: VecDeque<(u32, u32)> = (0..h.div_ceil(plan.rows))
-        .map(|b| (b * plan.rows, plan.rows.min(h - b * plan.rows)))
-        .collect();
-    let mut pacer = super::Pacer::new(opts, work.len() as u32, progress);
-    let mut batch = 0;
-    while let Some((first_row, rows)) = work.pop_front() {
-        let mut times = Vec::new();
-        let mut overflowed = false;
-        pacer.begin_batch(batch.min(pacer.batches - 1));
-        let mut batch_stats = super::StatTotals::default();
-        for s in 0..opts.spp {
-            let mut push = GpuPush {
-                sample_index: s,
-                first_row,
-                rows,
-                count: 0,
-                depth: 0,
-                max_depth: opts.max_depth,
-                capacity: plan.capacity,
-                shadow_capacity: plan.shadow_capacity,
-            };
-            let pixels = rows * w;
-            let mut rec = r.ctx.record()?;
-            if s == 0 {
-                c.clear(&mut rec);
-                rec.fill_zero(&q.radiance);
-                rec.fill_zero(&q.depth_stats);
-            }
-            rec.fill_zero(&c.stats);
-            rec.fill_zero(&q.counters);
-            rec.compute_barrier();
-            let pipe = |k: Kernel| pipe(&r.pipelines, k, features);
-            rec.dispatch(
-                Kernel::WfGenerate.name(),
-                pipe(Kernel::WfGenerate),
-                &sets[0],
-                bytemuck::bytes_of(&push),
-                [pixels.div_ceil(WORKGROUP as u32), 1, 1],
-            );
-            for d in 0..opts.max_depth {
-                let set = &sets[(d % 2) as usize];
-                push.depth = d;
-                rec.set_depth(Some(d));
-                // args -> extend -> shade -> args -> shadow, each after a barrier.
-                push.count = 0;
-                step(&mut rec, pipe(Kernel::WfArgs), set, &push, None);
-                step(
-                    &mut rec,
-                    pipe(Kernel::WfExtend),
-                    set,
-                    &push,
-                    Some((&q.args, ARGS_EXTEND)),
-                );
-                step(
-                    &mut rec,
-                    pipe(shade),
-                    set,
-                    &push,
-                    Some((&q.args, ARGS_EXTEND)),
-                );
-                push.count = 1;
-                step(&mut rec, pipe(Kernel::WfArgs), set, &push, None);
-                step(
-                    &mut rec,
-                    pipe(Kernel::WfShadow),
-                    set,
-                    &push,
-                    Some((&q.args, ARGS_SHADOW)),
-                );
-            }
-            rec.set_depth(None);
-            rec.compute_barrier();
-            rec.dispatch(
-                Kernel::WfAccumulate.name(),
-                pipe(Kernel::WfAccumulate),
-                &sets[0],
-                bytemuck::bytes_of(&push),
-                [pixels.div_ceil(WORKGROUP as u32), 1, 1],
-            );
-            rec.compute_barrier();
-            times.extend(rec.submit_and_wait()?);
-            // Counters are read between submissions only, never between passes.
-            let st = r.read_stats(&c.stats)?;
-            if st.queue_overflows > 0 {
-                overflowed = true;
-                break;
-            }
-            let pass = super::PassEnd {
-                samples: s + 1,
-                spp: opts.spp,
-                first_row,
-                rows,
-                name: "wavefront",
-            };
-            if !r.end_pass(&c, &mut report, &mut pacer, &mut batch_stats, &st, pass)? {
-                break;
-            }
-        }
-        if overflowed {
-            if rows == 1 {
-                return Err(Error::OverLimits(format!(
-                    "the wavefront queues overflow even for one row of {w} pixels; raise --wave-size"
-                )));
-            }
-            report.splits += 1;
-            let half = rows / 2;
-            work.push_front((first_row + half, rows - half));
-            work.push_front((first_row, half));
-            continue;
-        }
-        add_times(&mut report.pass_times, times);
-        r.finish_batch(&c, &mut report, first_row, rows, &batch_stats)?;
-        batch += 1;
-        let bytes = r.ctx.download(&q.depth_stats, opts.max_depth as u64 * 16)?;
-        let occ: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
-        for (o, v) in report.occupancy.iter_mut().zip(occ) {
-            o.rays_in += v[0] as u64;
-            o.shadow += v[1] as u64;
-            o.reflect_out += v[2] as u64;
-            o.refract_out += v[3] as u64;
-        }
-        report.batches += 1;
-    }
+    batches::run(r, &c, &arch, opts, &mut report, progress)?;
     report.wall = start.elapsed();
     Ok(report)
 }

@@ -1,0 +1,113 @@
+//! The batch / sample-pass loop both architectures run: batches of rows, per
+//! batch `spp` sample passes (one submission each), the counters read and
+//! checked between submissions, progress, time budgets and checkpoints; a
+//! batch whose queues overflowed (the GPU flags it) is rendered again as two
+//! halves. An architecture only says what one sample pass records.
+
+use super::*;
+use crate::vk::Recorder;
+use std::collections::VecDeque;
+
+/// One architecture's part of a render.
+pub(super) trait SamplePass {
+    /// The name fault reports give for a pass of this architecture.
+    fn name(&self) -> &'static str;
+
+    /// Rows per batch (the last batch may have fewer).
+    fn rows(&self) -> u32;
+
+    /// Push constants the driver completes per pass (sample, rows, depth).
+    fn base_push(&self) -> GpuPush {
+        GpuPush::default()
+    }
+
+    /// Records one sample pass (`push.sample_index`) of the batch in `push`,
+    /// after the driver's clears (the batch's film at its first pass, the
+    /// stats every pass). `first` is the batch's first pass.
+    fn record(
+        &self,
+        pipelines: &[Option<ComputePipeline>],
+        rec: &mut Recorder<'_>,
+        push: &GpuPush,
+        first: bool,
+    );
+
+    /// After a finished batch (the wavefront adds its queue occupancy).
+    fn after_batch(&self, _r: &mut Renderer, _report: &mut RenderReport) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Renders `opts.height` rows in batches of `arch.rows()` through `arch`.
+pub(super) fn run(
+    r: &mut Renderer,
+    c: &Common,
+    arch: &dyn SamplePass,
+    opts: &RenderOptions,
+    report: &mut RenderReport,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<()> {
+    let (w, h) = (opts.width, opts.height);
+    let rows = arch.rows();
+    let mut work: VecDeque<(u32, u32)> = (0..h.div_ceil(rows))
+        .map(|b| (b * rows, rows.min(h - b * rows)))
+        .collect();
+    let mut pacer = Pacer::new(opts, work.len() as u32, progress);
+    let mut batch = 0;
+    while let Some((first_row, batch_rows)) = work.pop_front() {
+        let mut times = Vec::new();
+        let mut overflowed = false;
+        pacer.begin_batch(batch.min(pacer.batches - 1));
+        let mut batch_stats = StatTotals::default();
+        for s in 0..opts.spp {
+            let push = GpuPush {
+                sample_index: s,
+                first_row,
+                rows: batch_rows,
+                max_depth: opts.max_depth,
+                ..arch.base_push()
+            };
+            let mut rec = r.ctx.record()?;
+            if s == 0 {
+                c.clear(&mut rec);
+            }
+            rec.fill_zero(&c.stats);
+            arch.record(&r.pipelines, &mut rec, &push, s == 0);
+            times.extend(rec.submit_and_wait()?);
+            // Counters are read between submissions only, never between passes.
+            let st = r.read_stats(&c.stats)?;
+            if st.queue_overflows > 0 {
+                overflowed = true;
+                break;
+            }
+            let pass = PassEnd {
+                samples: s + 1,
+                spp: opts.spp,
+                first_row,
+                rows: batch_rows,
+                name: arch.name(),
+            };
+            if !r.end_pass(c, report, &mut pacer, &mut batch_stats, &st, pass)? {
+                break;
+            }
+        }
+        if overflowed {
+            if batch_rows == 1 {
+                return Err(Error::OverLimits(format!(
+                    "the wavefront queues overflow even for one row of {w} pixels; raise --wave-size"
+                )));
+            }
+            report.splits += 1;
+            let half = batch_rows / 2;
+            work.push_front((first_row + half, batch_rows - half));
+            work.push_front((first_row, half));
+            continue;
+        }
+        add_times(&mut report.pass_times, times);
+        r.finish_batch(c, report, first_row, batch_rows, &batch_stats)?;
+        arch.after_batch(r, report)?;
+        batch += 1;
+        report.batches += 1;
+    }
+    Ok(())
+}
