@@ -195,6 +195,13 @@ const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 112);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;
+/// GpuFrame.counts.w: each pixel has at most one ray in a shade pass (the path
+/// tracer: one path per pixel per sample pass), so its radiance adds need no
+/// atomics (types.glsl: FRAME_EXCLUSIVE_SHADE).
+pub const FRAME_EXCLUSIVE_SHADE: u32 = 2;
+/// GpuFrame.counts.w: and at most one shadow ray per pixel in a shadow pass
+/// (one light sample per path vertex) (types.glsl: FRAME_EXCLUSIVE_SHADOW).
+pub const FRAME_EXCLUSIVE_SHADOW: u32 = 4;
 
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;

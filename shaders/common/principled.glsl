@@ -160,7 +160,8 @@ Principled principled_from(GpuMaterial m, bool front) {
     p.eta = p.thin ? 1.0 : (front ? p.ior : 1.0 / p.ior);
     // Kulla & Conty 2017: the energy single scattering loses comes back as a
     // diffuse-like lobe, tinted by the average Schlick Fresnel of the metal.
-    p.e_avg = ggx_e_avg(p.alpha);
+    // (Only metals use it: other materials skip the table reads.)
+    p.e_avg = metallic > 0.0 ? ggx_e_avg(p.alpha) : 0.0;
     vec3 f_avg = p.base * (20.0 / 21.0) + vec3(1.0 / 21.0);
     p.ms_fresnel = f_avg * f_avg * p.e_avg / (vec3(1.0) - f_avg * (1.0 - p.e_avg));
     return p;
@@ -181,6 +182,11 @@ float layer_transmittance(Principled p, float mu) {
 }
 
 bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
+
+// A pure Lambertian material (no metal, no transmission, specularFactor 0):
+// the general code below reduces to base / pi with cosine sampling, so eval
+// and sample take that branch and skip the GGX terms whose weights are zero.
+bool principled_lambert(Principled p) { return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0; }
 
 // Fresnel of the glass interface (exact; a thin sheet reflects like its surface).
 float glass_fresnel(Principled p, float c) {
@@ -227,6 +233,12 @@ vec3 refraction_half(vec3 wo, vec3 wi, float eta) {
 vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
     pdf = 0.0;
     if (wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return vec3(0.0);
+    if (principled_lambert(p)) {
+        if (wi.z <= 0.0) return vec3(0.0);
+        // A black base has no lobe to sample (lobe_probs: all zero).
+        pdf = luminance(p.base) > 0.0 ? wi.z * INV_PI : 0.0;
+        return p.base * INV_PI;
+    }
     vec4 probs = lobe_probs(p, wo);
     bool delta = principled_delta(p);
     float a2 = max(p.alpha * p.alpha, 1e-12);
@@ -288,9 +300,17 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     s.pdf = 0.0;
     s.transmit = false;
     if (wo.z <= 1e-7) return false;
+    vec3 wi;
+    if (principled_lambert(p)) {
+        wi = cosine_hemisphere(u.yz);
+        if (wi.z <= 1e-7 || luminance(p.base) <= 0.0) return false;
+        s.wi = wi;
+        s.pdf = wi.z * INV_PI;
+        s.weight = p.base;  // f cos / pdf = (base / pi) cos / (cos / pi)
+        return true;
+    }
     vec4 probs = lobe_probs(p, wo);
     bool delta = principled_delta(p);
-    vec3 wi;
     if (u.x < probs.x) {
         if (delta) {
             s.wi = vec3(-wo.x, -wo.y, wo.z);

@@ -70,10 +70,22 @@ void shadow_store(uint i, ShadowRayWorkItem s) {
     shadow_queue[2u * cap + i] = vec4(s.contribution, 0.0);
 }
 
-// Adds to a pixel's radiance for this sample pass (many rays of one pixel may
-// add at once): a compare-and-swap loop per channel, so no float-atomics
-// feature is needed.
-void radiance_add(uint pixel, vec3 v) {
+// Adds to a pixel's radiance for this sample pass. Where many rays of one
+// pixel may add at once (Whitted's ray tree; several light samples per path
+// vertex): a compare-and-swap loop per channel, so no float-atomics feature is
+// needed. Where the frame says the pass has at most one ray per pixel
+// (`exclusive_flag` set in frame.counts.w), a plain read-add-write: lavapipe
+// runs every atomic as a loop over the lanes.
+void radiance_add(uint pixel, vec3 v, uint exclusive_flag) {
+    if ((frame.counts.w & exclusive_flag) != 0u) {
+        uint idx = pixel * 4u;
+        vec3 old = uintBitsToFloat(uvec3(radiance_bits[idx], radiance_bits[idx + 1u], radiance_bits[idx + 2u]));
+        uvec3 sum = floatBitsToUint(old + v);
+        radiance_bits[idx] = sum.x;
+        radiance_bits[idx + 1u] = sum.y;
+        radiance_bits[idx + 2u] = sum.z;
+        return;
+    }
     for (uint c = 0u; c < 3u; ++c) {
         if (v[c] == 0.0) continue;
         uint idx = pixel * 4u + c;

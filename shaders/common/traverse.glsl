@@ -84,8 +84,12 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
     uint sp = 0u;
     uint entry = 0u;
     bool overflow = false;
-    while (true) {
-        if ((entry & LEAF_BIT) == 0u) {
+    // While-while (Aila & Laine 2009): the lanes of a vector walk inner nodes
+    // together until each holds a leaf (or is done), then test their leaves
+    // together, so a mixed vector does not pay for both kinds every step.
+    const uint DONE = EMPTY_ENTRY;
+    while (entry != DONE) {
+        while ((entry & LEAF_BIT) == 0u) {
             uvec4 r0 = node_rows[4u * entry];
             uvec4 children = node_rows[4u * entry + 1u];
             uvec4 r2 = node_rows[4u * entry + 2u];
@@ -123,23 +127,23 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
                     if (t1 != MISS) stack[sp++] = c1;
                 }
                 entry = c0;
-                continue;
+            } else {
+                entry = sp == 0u ? DONE : stack[--sp];
             }
-        } else {
-            uint first = entry & LEAF_FIRST_MASK;
-            uint count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1u;
-            hit.prims += count;
-            bool done = false;
-            for (uint slot = first; slot < first + count; ++slot) {
-                if (intersect_slot(slot, o, d, tmin, hit) && any_hit) {
-                    done = true;
-                    break;
-                }
-            }
-            if (done) break;
         }
-        if (sp == 0u) break;
-        entry = stack[--sp];
+        if (entry == DONE) break;
+        uint first = entry & LEAF_FIRST_MASK;
+        uint count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1u;
+        hit.prims += count;
+        bool done = false;
+        for (uint slot = first; slot < first + count; ++slot) {
+            if (intersect_slot(slot, o, d, tmin, hit) && any_hit) {
+                done = true;
+                break;
+            }
+        }
+        if (done) break;
+        entry = sp == 0u ? DONE : stack[--sp];
     }
     if (overflow) atomicAdd(stats[STAT_STACK_OVERFLOW], 1u);
     if (any_hit && hit.prim != NO_HIT) return hit;

@@ -24,6 +24,8 @@
 
 // GpuFrame.counts.w bits.
 #define FRAME_AOV 1u
+#define FRAME_EXCLUSIVE_SHADE 2u
+#define FRAME_EXCLUSIVE_SHADOW 4u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u
@@ -75,6 +77,8 @@
 #define LEAF_COUNT_SHIFT 24
 #define LEAF_COUNT_MASK 0x7Fu
 #define LEAF_FIRST_MASK 0x00FFFFFFu
+// The entry of an unused child slot (gpu_types.rs: EMPTY_CHILD).
+#define EMPTY_ENTRY 0xFFFFFFFFu
 
 // Rust: GpuLeafPrim (48 bytes), read as three uvec4 rows (leaf_rows), in BVH
 // leaf order: v0.xyz + prim ref, e1, e2 for a triangle; centre + ref, radius

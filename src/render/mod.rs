@@ -263,6 +263,16 @@ impl RenderOptions {
             ..scene.features()
         }
     }
+
+    /// Shadow rays one path vertex (or Whitted hit) can make: one per
+    /// punctual light, one for the emitters, one for the environment when
+    /// the path tracer samples it (it does when it is not black).
+    pub fn shadow_rays_per_hit(&self, scene: &GpuScene) -> u32 {
+        let env_nee = self.integrator == Integrator::Path
+            && (self.env.is_some()
+                || self.background.unwrap_or(scene.background).max_element() > 0.0);
+        scene.light_count + (scene.emitter_count > 0) as u32 + env_nee as u32
+    }
 }
 
 /// Default wavefront memory budget (`--wave-size`, MiB).
@@ -727,6 +737,15 @@ impl Renderer {
         let pixels = rows as u64 * opts.width as u64;
         if opts.aov {
             frame.counts[3] |= FRAME_AOV;
+        }
+        // The path tracer has one path per pixel per sample pass: a shade pass
+        // sees each pixel at most once, and a shadow pass too when a vertex
+        // makes one light sample.
+        if opts.integrator == Integrator::Path {
+            frame.counts[3] |= FRAME_EXCLUSIVE_SHADE;
+            if opts.shadow_rays_per_hit(scene) <= 1 {
+                frame.counts[3] |= FRAME_EXCLUSIVE_SHADOW;
+            }
         }
         let env = match &opts.env {
             Some(map) => {

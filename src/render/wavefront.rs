@@ -262,10 +262,7 @@ pub(super) fn render(
         r.ensure(k, features)?;
     }
     let (w, h) = (opts.width, opts.height);
-    // The path tracer also samples the environment when it is not black.
-    let env_nee = opts.integrator == super::Integrator::Path
-        && (opts.env.is_some() || opts.background.unwrap_or(scene.background).max_element() > 0.0);
-    let shadow_per_hit = scene.light_count + (scene.emitter_count > 0) as u32 + env_nee as u32;
+    let shadow_per_hit = opts.shadow_rays_per_hit(scene);
     let mut plan = plan(
         &r.device.info,
         w,
