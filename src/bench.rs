@@ -141,6 +141,9 @@ pub struct TraversalTest {
     /// Inner nodes fetched and primitives tested per ray.
     pub nodes_per_ray: f64,
     pub prims_per_ray: f64,
+    /// Node fetches that did work, of those the SIMD vectors paid for
+    /// (sum of nodes / sum of each ray's subgroup maximum).
+    pub simd_use: f64,
 }
 
 /// How long one architecture's path tracer takes to bring the Cornell box
@@ -332,6 +335,37 @@ fn diffuse_rays(camera: &[GpuRay], hits: &TraceResult) -> Vec<GpuRay> {
         .collect()
 }
 
+/// `rays` ordered by direction octant, then by the Morton code of the origin
+/// in the rays' bounding box (10 bits per axis): the binning a wavefront
+/// could do between passes, to measure what coherence buys the traversal.
+fn sort_rays(rays: &[GpuRay]) -> Vec<GpuRay> {
+    let mut lo = glam::Vec3::splat(f32::MAX);
+    let mut hi = glam::Vec3::splat(f32::MIN);
+    for r in rays {
+        lo = lo.min(r.origin.into());
+        hi = hi.max(r.origin.into());
+    }
+    let scale = 1023.0 / (hi - lo).max(glam::Vec3::splat(1e-12));
+    let spread = |v: u32| {
+        let mut x = v as u64 & 0x3FF;
+        x = (x | (x << 16)) & 0x0300_00FF;
+        x = (x | (x << 8)) & 0x0300_F00F;
+        x = (x | (x << 4)) & 0x030C_30C3;
+        x = (x | (x << 2)) & 0x0924_9249;
+        x
+    };
+    let key = |r: &GpuRay| {
+        let c = ((glam::Vec3::from(r.origin) - lo) * scale).as_uvec3();
+        let octant = (r.dir[0] < 0.0) as u64
+            | ((r.dir[1] < 0.0) as u64) << 1
+            | ((r.dir[2] < 0.0) as u64) << 2;
+        octant << 30 | spread(c.x) | spread(c.y) << 1 | spread(c.z) << 2
+    };
+    let mut out = rays.to_vec();
+    out.sort_by_key(key);
+    out
+}
+
 /// Median Mrays/s of `rays` traced with each of `kernels`, from the kernel's
 /// GPU time; the kernels take turns run by run (after a warm-up each), like
 /// the variants. Also returns the last run of the first kernel.
@@ -369,27 +403,28 @@ fn traversal_tests(
     let camera = crate::render::camera_rays(gs, o.size, o.size);
     let ([mrays], camera_hits) = trace_mrays(r, gs, &camera, o.runs, [Kernel::TraceClosest])?;
     let diffuse = diffuse_rays(&camera, &camera_hits);
-    let per_ray = |res: &TraceResult| {
+    let test = |rays: &str, count, mrays, res: &TraceResult| {
         let n = res.cost.len().max(1) as f64;
         let nodes: u64 = res.cost.iter().map(|c| c.nodes as u64).sum();
         let prims: u64 = res.cost.iter().map(|c| c.prims as u64).sum();
-        (nodes as f64 / n, prims as f64 / n)
-    };
-    let test = |rays: &str, count, mrays, res: &TraceResult| {
-        let (nodes_per_ray, prims_per_ray) = per_ray(res);
+        let paid: u64 = res.subgroup_nodes.iter().map(|&m| m as u64).sum();
         TraversalTest {
             scene: gs.name.clone(),
             rays: rays.into(),
             count,
             mrays,
-            nodes_per_ray,
-            prims_per_ray,
+            nodes_per_ray: nodes as f64 / n,
+            prims_per_ray: prims as f64 / n,
+            simd_use: nodes as f64 / paid.max(1) as f64,
         }
     };
     let mut out = vec![test("camera", camera.len(), mrays, &camera_hits)];
     if !diffuse.is_empty() {
         let ([closest], res) = trace_mrays(r, gs, &diffuse, o.runs, [Kernel::TraceClosest])?;
         out.push(test("diffuse", diffuse.len(), closest, &res));
+        let sorted = sort_rays(&diffuse);
+        let ([closest], res) = trace_mrays(r, gs, &sorted, o.runs, [Kernel::TraceClosest])?;
+        out.push(test("diffuse, sorted", sorted.len(), closest, &res));
         let ([any], res) = trace_mrays(r, gs, &diffuse, o.runs, [Kernel::TraceAny])?;
         out.push(test("diffuse any-hit", diffuse.len(), any, &res));
     }
@@ -597,17 +632,23 @@ impl BenchReport {
             );
         }
         if !self.traversal.is_empty() {
-            let _ = writeln!(s, "\nTraversal alone (trace kernel GPU time; camera rays at pixel centres, diffuse = one cosine-distributed bounce from each camera hit; work per ray counted on the GPU):\n");
+            let _ = writeln!(s, "\nTraversal alone (trace kernel GPU time; camera rays at pixel centres, diffuse = one cosine-distributed bounce from each camera hit; work per ray counted on the GPU; SIMD use = node fetches that did work over those the subgroups paid for):\n");
             let _ = writeln!(
                 s,
-                "| scene | rays | count | Mrays/s | nodes / ray | primitives / ray |"
+                "| scene | rays | count | Mrays/s | nodes / ray | primitives / ray | SIMD use |"
             );
-            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
+            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|");
             for t in &self.traversal {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {:.2} | {:.2} | {:.2} |",
-                    t.scene, t.rays, t.count, t.mrays, t.nodes_per_ray, t.prims_per_ray
+                    "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0}% |",
+                    t.scene,
+                    t.rays,
+                    t.count,
+                    t.mrays,
+                    t.nodes_per_ray,
+                    t.prims_per_ray,
+                    100.0 * t.simd_use
                 );
             }
         }

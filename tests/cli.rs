@@ -397,11 +397,19 @@ fn bench_traversal_only_writes_its_rays() {
         serde_json::from_slice(&std::fs::read(dir.path().join("bench.json")).unwrap()).unwrap();
     let rows = json["traversal"].as_array().unwrap();
     let kinds: Vec<&str> = rows.iter().map(|r| r["rays"].as_str().unwrap()).collect();
-    assert_eq!(kinds, ["camera", "diffuse", "diffuse any-hit"]);
+    assert_eq!(
+        kinds,
+        ["camera", "diffuse", "diffuse, sorted", "diffuse any-hit"]
+    );
     for r in rows {
         assert!(r["mrays"].as_f64().unwrap() > 0.0);
         assert!(r["nodes_per_ray"].as_f64().unwrap() >= 1.0);
+        let simd = r["simd_use"].as_f64().unwrap();
+        assert!(simd > 0.0 && simd <= 1.0, "SIMD use {simd}");
     }
+    // Sorting reorders the same rays: the same work in total.
+    assert_eq!(rows[1]["count"], rows[2]["count"]);
+    assert_eq!(rows[1]["nodes_per_ray"], rows[2]["nodes_per_ray"]);
     let camera = std::fs::read(dir.path().join("rays-cornell-camera.bin")).unwrap();
     assert_eq!(camera.len(), 16 * 16 * 32);
     let diffuse = std::fs::read(dir.path().join("rays-cornell-diffuse.bin")).unwrap();

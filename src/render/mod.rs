@@ -941,6 +941,7 @@ impl Renderer {
             hits: Vec::with_capacity(rays.len()),
             normals: Vec::with_capacity(rays.len()),
             cost: Vec::with_capacity(rays.len()),
+            subgroup_nodes: Vec::with_capacity(rays.len()),
             gpu_ns: 0.0,
         };
         for chunk in rays.chunks(per_batch) {
@@ -987,9 +988,10 @@ impl Renderer {
                 out.normals.push(glam::Vec3::new(n[0], n[1], n[2]));
                 let w = n[3].to_bits();
                 out.cost.push(crate::accel::TraceCost {
-                    nodes: w & 0xFFFF,
-                    prims: w >> 16,
+                    nodes: w & 0x7FF,
+                    prims: (w >> 11) & 0x3FF,
                 });
+                out.subgroup_nodes.push(w >> 21);
             }
             check_faults(&self.read_stats(&stats)?, kernel.name())?;
         }
@@ -1121,8 +1123,11 @@ pub struct TraceResult {
     pub hits: Vec<GpuHit>,
     /// Geometric normal at each hit, facing the ray; zero on a miss.
     pub normals: Vec<glam::Vec3>,
-    /// Each ray's traversal work (saturating at 65535 each).
+    /// Each ray's traversal work (saturating at 2047 nodes, 1023 primitives).
     pub cost: Vec<crate::accel::TraceCost>,
+    /// The most nodes any ray of each ray's subgroup fetched: what its SIMD
+    /// vector paid (SIMD use = sum of nodes / sum of these).
+    pub subgroup_nodes: Vec<u32>,
     pub gpu_ns: f64,
 }
 
