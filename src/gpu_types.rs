@@ -195,13 +195,14 @@ const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 112);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;
-/// GpuFrame.counts.w: each pixel has at most one ray in a shade pass (the path
-/// tracer: one path per pixel per sample pass), so its radiance adds need no
-/// atomics (types.glsl: FRAME_EXCLUSIVE_SHADE).
-pub const FRAME_EXCLUSIVE_SHADE: u32 = 2;
-/// GpuFrame.counts.w: and at most one shadow ray per pixel in a shadow pass
-/// (one light sample per path vertex) (types.glsl: FRAME_EXCLUSIVE_SHADOW).
-pub const FRAME_EXCLUSIVE_SHADOW: u32 = 4;
+/// GpuFrame.counts.w: one ray per pixel at every depth (the path tracer: one
+/// path per pixel per sample pass; Whitted has that at depth 0 only), so a
+/// shade pass's radiance adds need no atomics (types.glsl: FRAME_ONE_PATH).
+pub const FRAME_ONE_PATH: u32 = 2;
+/// GpuFrame.counts.w: each hit makes at most one shadow ray, so a shadow pass
+/// whose shade pass had one ray per pixel has one shadow ray per pixel too
+/// (types.glsl: FRAME_ONE_LIGHT_SAMPLE).
+pub const FRAME_ONE_LIGHT_SAMPLE: u32 = 4;
 
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;

@@ -279,13 +279,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 gs.bvh.sah_cost,
                 gs.bvh.build_ms
             );
-            let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info));
             let is_gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
             let integrator = integrator.unwrap_or(if is_gltf {
                 Integrator::Path
             } else {
                 Integrator::Whitted
             });
+            let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info, integrator));
             let opts = RenderOptions {
                 width,
                 height,

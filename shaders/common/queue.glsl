@@ -70,14 +70,26 @@ void shadow_store(uint i, ShadowRayWorkItem s) {
     shadow_queue[2u * cap + i] = vec4(s.contribution, 0.0);
 }
 
+// Whether this depth's shade pass sees each pixel at most once: camera rays
+// (depth 0), or every depth of the path tracer (one path per pixel).
+bool shade_exclusive() {
+    return pc.depth == 0u || (frame.counts.w & FRAME_ONE_PATH) != 0u;
+}
+
+// Whether this depth's shadow pass does: the shade pass did, and each hit
+// made at most one shadow ray.
+bool shadow_exclusive() {
+    return shade_exclusive() && (frame.counts.w & FRAME_ONE_LIGHT_SAMPLE) != 0u;
+}
+
 // Adds to a pixel's radiance for this sample pass. Where many rays of one
-// pixel may add at once (Whitted's ray tree; several light samples per path
-// vertex): a compare-and-swap loop per channel, so no float-atomics feature is
-// needed. Where the frame says the pass has at most one ray per pixel
-// (`exclusive_flag` set in frame.counts.w), a plain read-add-write: lavapipe
-// runs every atomic as a loop over the lanes.
-void radiance_add(uint pixel, vec3 v, uint exclusive_flag) {
-    if ((frame.counts.w & exclusive_flag) != 0u) {
+// pixel may add at once (Whitted's ray tree below depth 0; several light
+// samples per hit): a compare-and-swap loop per channel, so no float-atomics
+// feature is needed. Where the pass sees each pixel at most once
+// (`exclusive`), a plain read-add-write: lavapipe runs every atomic as a loop
+// over the lanes.
+void radiance_add(uint pixel, vec3 v, bool exclusive) {
+    if (exclusive) {
         uint idx = pixel * 4u;
         vec3 old = uintBitsToFloat(uvec3(radiance_bits[idx], radiance_bits[idx + 1u], radiance_bits[idx + 2u]));
         uvec3 sum = floatBitsToUint(old + v);

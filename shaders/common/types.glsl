@@ -24,8 +24,8 @@
 
 // GpuFrame.counts.w bits.
 #define FRAME_AOV 1u
-#define FRAME_EXCLUSIVE_SHADE 2u
-#define FRAME_EXCLUSIVE_SHADOW 4u
+#define FRAME_ONE_PATH 2u
+#define FRAME_ONE_LIGHT_SAMPLE 4u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u

@@ -11,7 +11,7 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 #include "integrator.glsl"
 
 void on_radiance(uint pixel, vec3 value) {
-    radiance_add(pixel, value, FRAME_EXCLUSIVE_SHADE);
+    radiance_add(pixel, value, shade_exclusive());
 }
 
 void on_shadow_ray(ShadowRayWorkItem item) {

@@ -16,7 +16,7 @@ void main() {
         ShadowRayWorkItem s = shadow_load(i);
         shadow_rays = 1u;
         if (trace(s.origin, s.dir, 0.0, s.tmax, true).prim == NO_HIT) {
-            radiance_add(s.pixel, s.contribution, FRAME_EXCLUSIVE_SHADOW);
+            radiance_add(s.pixel, s.contribution, shadow_exclusive());
         }
     }
     count_add(STAT_SHADOW_RAYS, shadow_rays);

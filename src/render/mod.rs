@@ -136,13 +136,20 @@ pub enum Arch {
 }
 
 impl Arch {
-    /// The default architecture. `vkwave bench` on lavapipe (README) has the
-    /// wavefront 30-39% faster for path tracing on every scene and faster or
-    /// level in 15 of 20 Whitted cases; no GPU has been measured yet, so every
-    /// device gets the measured winner.
-    pub fn default_for(info: &crate::vk::DeviceInfo) -> Arch {
+    /// The default for an integrator on a device, from the benchmark on
+    /// lavapipe (README): the path tracer's paths diverge from the first
+    /// bounce, and the wavefront's compaction makes it 20-34% faster on every
+    /// scene; Whitted's shallow, coherent ray trees gain little from it, and
+    /// on a CPU device the queue traffic between passes costs about what the
+    /// traversal does, so the megakernel is faster there on small scenes
+    /// (0.95-1.6x). No GPU has been measured yet, so every device gets the
+    /// measured winner.
+    pub fn default_for(info: &crate::vk::DeviceInfo, integrator: Integrator) -> Arch {
         let _ = info;
-        Arch::Wavefront
+        match integrator {
+            Integrator::Path => Arch::Wavefront,
+            Integrator::Whitted => Arch::Megakernel,
+        }
     }
 
     pub fn name(self) -> &'static str {
@@ -593,16 +600,7 @@ impl Renderer {
         self.ensure(Kernel::GgxAlbedo, SceneFeatures::default())?;
         let table = self.storage("ggx albedo", (n * n * 4) as u64)?;
         let frame = self.frame_buffer(&GpuFrame::default())?;
-        let mut list: Vec<(u32, &Buffer)> = vec![
-            (Binding::Frame as u32, &frame),
-            (Binding::GgxAlbedo as u32, &table),
-        ];
-        for b in bindings::ALL {
-            if !list.iter().any(|(x, _)| *x == b as u32) {
-                list.push((b as u32, &self.dummy));
-            }
-        }
-        let set = DescriptorSet::new(&self.device, &self.layout, &list)?;
+        let set = self.set_with(&[(Binding::Frame, &frame), (Binding::GgxAlbedo, &table)])?;
         let mut rec = self.ctx.record()?;
         rec.dispatch(
             Kernel::GgxAlbedo.name(),
@@ -631,10 +629,17 @@ impl Renderer {
     /// Creates the kernel's pipeline for scenes with `features` if this
     /// renderer has not yet (lavapipe compiles it through LLVM here, so only
     /// once per process).
+    ///
+    /// Mesa 25's lavapipe compiles a compute shader to machine code at its
+    /// first dispatch, not at pipeline creation (seconds for the path
+    /// tracer's kernels without a warm shader cache), which would land in the
+    /// first sample pass's GPU time and eat a `--time` budget. So each new
+    /// pipeline is dispatched once, with no workgroups, here; its
+    /// `create_time` includes that.
     pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
         let i = kernel.index() * SPECIALIZATIONS + features.index();
         if self.pipelines[i].is_none() {
-            let p = ComputePipeline::new(
+            let mut p = ComputePipeline::new(
                 &self.device,
                 kernel.name(),
                 kernel.spirv(),
@@ -642,9 +647,34 @@ impl Renderer {
                 std::mem::size_of::<GpuPush>() as u32,
                 &features.constants(),
             )?;
+            let start = Instant::now();
+            let frame = self.frame_buffer(&GpuFrame::default())?;
+            let set = self.set_with(&[(Binding::Frame, &frame)])?;
+            let mut rec = self.ctx.record()?;
+            rec.dispatch(
+                "pipeline warm-up",
+                &p,
+                &set,
+                &[0u8; std::mem::size_of::<GpuPush>()],
+                [0, 0, 0],
+            );
+            rec.submit_and_wait()?;
+            p.create_time += start.elapsed();
             self.pipelines[i] = Some(p);
         }
         Ok(self.pipelines[i].as_ref().unwrap())
+    }
+
+    /// A descriptor set with `list` bound (it must hold the uniform Frame
+    /// binding) and every other binding on the dummy buffer.
+    fn set_with(&self, list: &[(Binding, &Buffer)]) -> Result<DescriptorSet> {
+        let mut all: Vec<(u32, &Buffer)> = list.iter().map(|(b, buf)| (*b as u32, *buf)).collect();
+        for b in bindings::ALL {
+            if !all.iter().any(|(x, _)| *x == b as u32) {
+                all.push((b as u32, &self.dummy));
+            }
+        }
+        DescriptorSet::new(&self.device, &self.layout, &all)
     }
 
     /// How long one submission may run before it fails as stuck.
@@ -738,14 +768,13 @@ impl Renderer {
         if opts.aov {
             frame.counts[3] |= FRAME_AOV;
         }
-        // The path tracer has one path per pixel per sample pass: a shade pass
-        // sees each pixel at most once, and a shadow pass too when a vertex
-        // makes one light sample.
+        // Where the wavefront's passes see each pixel at most once, their
+        // radiance adds need no atomics (queue.glsl: radiance_add).
         if opts.integrator == Integrator::Path {
-            frame.counts[3] |= FRAME_EXCLUSIVE_SHADE;
-            if opts.shadow_rays_per_hit(scene) <= 1 {
-                frame.counts[3] |= FRAME_EXCLUSIVE_SHADOW;
-            }
+            frame.counts[3] |= FRAME_ONE_PATH;
+        }
+        if opts.shadow_rays_per_hit(scene) <= 1 {
+            frame.counts[3] |= FRAME_ONE_LIGHT_SAMPLE;
         }
         let env = match &opts.env {
             Some(map) => {
