@@ -400,7 +400,7 @@ fn traversal_tests(
     o: &BenchOptions,
     ray_sets: &mut Vec<(String, String, Vec<GpuRay>)>,
 ) -> Result<Vec<TraversalTest>> {
-    let camera = crate::render::camera_rays(gs, o.size, o.size);
+    let camera = crate::render::camera_rays(&gs.camera, o.size, o.size);
     let ([mrays], camera_hits) = trace_mrays(r, gs, &camera, o.runs, [Kernel::TraceClosest])?;
     let diffuse = diffuse_rays(&camera, &camera_hits);
     let test = |rays: &str, count, mrays, res: &TraceResult| {
@@ -469,7 +469,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
             let ([algebraic_mrays, geometric_mrays], _) = trace_mrays(
                 r,
                 &gs,
-                &crate::render::camera_rays(&gs, o.size, o.size),
+                &crate::render::camera_rays(&gs.camera, o.size, o.size),
                 o.runs,
                 [Kernel::TraceClosest, Kernel::TraceClosestGeometric],
             )?;

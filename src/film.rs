@@ -179,12 +179,7 @@ impl Film {
     /// The paths `write_aovs` writes next to `path`: <stem>.albedo.exr,
     /// <stem>.normal.exr and <stem>.depth.exr.
     pub fn aov_paths(path: &Path) -> [PathBuf; 3] {
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "render".into());
-        let dir = path.parent().unwrap_or(Path::new(""));
-        ["albedo", "normal", "depth"].map(|k| dir.join(format!("{stem}.{k}.exr")))
+        ["albedo.exr", "normal.exr", "depth.exr"].map(|k| beside(path, k))
     }
 
     /// Writes the AOVs as linear EXR files next to `path` (see `aov_paths`);
@@ -201,12 +196,18 @@ impl Film {
 /// The traversal-cost heatmap's files next to `path`: <stem>.cost.exr and
 /// <stem>.cost.png.
 pub fn cost_paths(path: &Path) -> [PathBuf; 2] {
+    ["cost.exr", "cost.png"].map(|k| beside(path, k))
+}
+
+/// `<stem>.<suffix>` in `path`'s folder.
+fn beside(path: &Path, suffix: &str) -> PathBuf {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "render".into());
-    let dir = path.parent().unwrap_or(Path::new(""));
-    ["exr", "png"].map(|e| dir.join(format!("{stem}.cost.{e}")))
+    path.parent()
+        .unwrap_or(Path::new(""))
+        .join(format!("{stem}.{suffix}"))
 }
 
 /// A false-colour ramp for t in [0, 1]: black, blue, magenta, orange, yellow,

@@ -143,20 +143,7 @@ fn gpu_any_hit_matches_cpu_occlusion() {
 #[test]
 fn gpu_primary_hits_match_cpu_camera_rays() {
     let scene = builtin::cornell();
-    let cam = scene.camera_or_default().frame(1.0);
-    let (w, h) = (96, 96);
-    let rays: Vec<GpuRay> = (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            let d = cam.ray_dir(x as f32 + 0.5, y as f32 + 0.5, w, h);
-            GpuRay {
-                origin: cam.eye.to_array(),
-                tmin: 0.0,
-                dir: d.to_array(),
-                tmax: 1e30,
-            }
-        })
-        .collect();
+    let rays = vkwave::render::camera_rays(&scene.camera_or_default(), 96, 96);
     compare(&scene, &rays, false);
 }
 

@@ -921,7 +921,7 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<Vec<crate::accel::TraceCost>> {
-        let rays = camera_rays(scene, width, height);
+        let rays = camera_rays(&scene.camera, width, height);
         Ok(self.trace_with(scene, &rays, Kernel::TraceClosest)?.cost)
     }
 
@@ -1162,8 +1162,8 @@ pub struct TraceResult {
 
 /// Camera rays through the pixel centres of a `width` x `height` image, row
 /// by row from the top.
-pub fn camera_rays(scene: &GpuScene, width: u32, height: u32) -> Vec<GpuRay> {
-    let cam = scene.camera.frame(width as f32 / height.max(1) as f32);
+pub fn camera_rays(camera: &crate::scene::Camera, width: u32, height: u32) -> Vec<GpuRay> {
+    let cam = camera.frame(width as f32 / height.max(1) as f32);
     (0..width * height)
         .map(|i| {
             let (x, y) = (i % width, i / width);
