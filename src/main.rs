@@ -237,6 +237,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }
+            // A scene that brings no light (most downloadable glTF models)
+            // would render black: light it with the built-in studio.
+            let env = if env.is_none() && background.is_none() && !loaded.has_light() {
+                eprintln!(
+                    "note: '{scene}' has no lights; lighting it with the built-in studio environment (--background 0,0,0 renders it unlit)"
+                );
+                Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::studio()))
+            } else {
+                env
+            };
             let camera = loaded.camera_or_default();
             let height = height.unwrap_or_else(|| {
                 let aspect = camera.aspect.unwrap_or(1.0).max(1e-3);

@@ -5,6 +5,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+mod common;
+
 fn vkwave(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vkwave"))
         .args(args)
@@ -418,4 +420,61 @@ fn bench_traversal_only_writes_its_rays() {
         rows[1]["count"].as_u64().unwrap() as usize * 32
     );
     assert!(json["path_results"].as_array().unwrap().is_empty());
+}
+
+/// A glTF with no lights (like most downloadable models) is lit by the
+/// built-in studio environment, with a note saying so; `--background 0,0,0`
+/// keeps it unlit (black).
+#[test]
+fn a_model_without_lights_is_lit_by_the_studio() {
+    use common::gltf_builder::{doc, write, Parts};
+    let dir = tempfile::tempdir().unwrap();
+    let mut parts = Parts::new();
+    // A square facing the default camera (+z).
+    let pos = parts.vec3(&[
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ]);
+    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
+    let d = doc(
+        &parts,
+        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]),
+        serde_json::json!([{"mesh": 0}]),
+        serde_json::json!({}),
+    );
+    let model = write(dir.path(), "unlit.gltf", &d, &parts.bin);
+    let render = |extra: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "16",
+            "--spp",
+            "16",
+            "--validate",
+        ];
+        args.extend_from_slice(extra);
+        let o = vkwave(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (image::open(&out).unwrap().to_rgb32f(), stderr(&o))
+    };
+    let (lit, err) = render(&[], "lit.exr");
+    assert!(
+        err.contains("has no lights") && err.contains("studio"),
+        "{err}"
+    );
+    // The centre pixel sees the square: the default material (white-ish,
+    // rough) under the studio reflects a clearly visible amount.
+    let c = lit.get_pixel(8, 8);
+    assert!(c[0] > 0.1 && c[0] < 1.5, "centre radiance {c:?}");
+    let (dark, err) = render(&["--background", "0,0,0"], "dark.exr");
+    assert!(!err.contains("has no lights"), "{err}");
+    assert!(dark
+        .pixels()
+        .all(|p| p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0));
 }

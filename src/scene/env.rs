@@ -122,6 +122,33 @@ impl EnvMap {
         })
     }
 
+    /// The built-in neutral "studio" environment for scenes that bring no
+    /// light of their own (most downloadable glTF models): a grey gradient
+    /// from a dim floor (0.1) to a brighter ceiling (0.5), a large soft key
+    /// light up and to the front-left (radiance 10, 30 degrees across, smooth
+    /// falloff) and a weaker fill from the right (2, 40 degrees). A white
+    /// Lambertian surface facing up or towards the key reflects about 0.85,
+    /// one facing away from it about 0.3 (quadrature): a typical PBR model
+    /// reads well at exposure 0, with its shape shown by the key.
+    pub fn studio() -> EnvMap {
+        let key = Vec3::new(-0.45, 0.75, 0.5).normalize();
+        let fill = Vec3::new(0.8, 0.3, 0.3).normalize();
+        let soft = |d: Vec3, axis: Vec3, cos_edge: f32| {
+            let c = d.dot(axis);
+            ((c - cos_edge) / (1.0 - cos_edge))
+                .clamp(0.0, 1.0)
+                .powf(0.5)
+        };
+        EnvMap::from_fn(256, 128, |d| {
+            let t = (d.y * 0.5 + 0.5).clamp(0.0, 1.0);
+            let base = 0.1 + (0.5 - 0.1) * t * t * (3.0 - 2.0 * t);
+            let lum = base
+                + 10.0 * soft(d, key, 15f32.to_radians().cos())
+                + 2.0 * soft(d, fill, 20f32.to_radians().cos());
+            Vec3::splat(lum)
+        })
+    }
+
     /// Irradiance on a surface facing +y: the integral of radiance x cos(theta)
     /// over the upper hemisphere, by midpoint quadrature on an `n` x `2n`
     /// (theta, phi) grid, summed in f64.

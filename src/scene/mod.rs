@@ -156,6 +156,24 @@ impl Material {
     }
 }
 
+impl Scene {
+    /// Whether anything in the scene emits light: a punctual light, an
+    /// emissive material in use, or a background that is not black.
+    pub fn has_light(&self) -> bool {
+        let used_emissive = |m: u32| {
+            self.materials
+                .get(m as usize)
+                .is_some_and(|m| m.is_emissive())
+        };
+        !self.lights.is_empty()
+            || self.background.max_element() > 0.0
+            || self.triangles.iter().any(|t| used_emissive(t.material))
+            || self.spheres.iter().any(|s| used_emissive(s.material))
+            || self.shapes.iter().any(|s| used_emissive(s.material))
+            || self.planes.iter().any(|p| used_emissive(p.material))
+    }
+}
+
 /// One triangle in world space with per-vertex shading normals, texture
 /// coordinates and tangents (xyz, w = bitangent sign; all zero when none).
 #[derive(Clone, Copy, Debug, PartialEq)]
