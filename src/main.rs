@@ -95,6 +95,10 @@ enum Command {
         /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr.
         #[arg(long)]
         aov: bool,
+        /// Refuse a scene with no geometry (a valid glTF may have none; it
+        /// renders the background with a warning otherwise).
+        #[arg(long)]
+        strict: bool,
         /// Also write the traversal-cost heatmap of the camera rays at the
         /// pixel centres: <stem>.cost.exr (nodes fetched, primitives tested,
         /// their sum) and <stem>.cost.png (false colour).
@@ -171,11 +175,32 @@ fn instance_options(dev: &DeviceArgs) -> InstanceOptions {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+    let input = match &cli.command {
+        Command::Render { scene, .. } => format!(" rendering '{scene}'"),
+        Command::Scenes { dump: Some(s) } => format!(" loading '{s}'"),
+        _ => String::new(),
+    };
+    // Last resort: a panic (a bug, or a decoder's) becomes one line naming
+    // the input and a non-zero exit, not a backtrace; outputs are written to
+    // a temporary name and renamed, so none is left half-written.
+    // (RUST_BACKTRACE keeps Rust's own report, for debugging.)
+    if std::env::var_os("RUST_BACKTRACE").is_none() {
+        std::panic::set_hook(Box::new(|_| {}));
+    }
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            eprintln!("error: internal error{input}: {what} (please report this input)");
+            ExitCode::from(2)
         }
     }
 }
@@ -213,6 +238,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             tonemap,
             exposure,
             aov,
+            strict,
             cost,
             dev,
         } => {
@@ -236,6 +262,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let loaded = Scene::load(&scene)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
+            }
+            if strict && loaded.is_empty() {
+                anyhow::bail!("'{scene}' has no geometry to render (--strict)");
             }
             // A scene that brings no light (most downloadable glTF models)
             // would render black: light it with the built-in studio.

@@ -478,3 +478,41 @@ fn a_model_without_lights_is_lit_by_the_studio() {
         .pixels()
         .all(|p| p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0));
 }
+
+/// A valid glTF with no scene renders the background with a warning and
+/// exits 0; --strict refuses it and writes nothing.
+#[test]
+fn an_empty_gltf_renders_the_background_unless_strict() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("empty.gltf");
+    std::fs::write(&model, br#"{"asset": {"version": "2.0"}}"#).unwrap();
+    let out = dir.path().join("empty.exr");
+    let args = |strict: bool| {
+        let mut a = vec![
+            "render",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "8",
+            "--spp",
+            "1",
+            "--background",
+            "0.25,0.5,1",
+            "--validate",
+        ];
+        if strict {
+            a.push("--strict");
+        }
+        a
+    };
+    let o = vkwave(&args(false));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no scene"), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb32f();
+    assert!(img
+        .pixels()
+        .all(|p| (p[2] - 1.0).abs() < 1e-6 && (p[0] - 0.25).abs() < 1e-6));
+    std::fs::remove_file(&out).unwrap();
+    assert_fails_cleanly(&args(true), &out, "no geometry");
+}

@@ -314,3 +314,200 @@ fn mesh_without_position_is_an_error() {
         "{e}"
     );
 }
+
+/// A one-quad document (positions and indices) with `extra` top-level keys.
+fn quad_doc(p: &mut Parts, extra: Value) -> Value {
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]);
+    doc(p, meshes, json!([{"mesh": 0}]), extra)
+}
+
+fn load_ok(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> Scene {
+    let path = write(dir, name, d, bin);
+    Scene::load(path.to_str().unwrap()).expect("a valid file loads")
+}
+
+#[test]
+fn integer_properties_written_as_floats_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(&mut p, json!({}));
+    d["accessors"][0]["count"] = json!(4.0);
+    d["accessors"][1]["componentType"] = json!(5125.0);
+    d["meshes"][0]["primitives"][0]["indices"] = json!(1.0);
+    d["nodes"][0]["mesh"] = json!(0.0);
+    let s = load_ok(dir.path(), "floats.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+}
+
+#[test]
+fn scenes_without_scene_render_scene_zero_and_no_scene_is_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(&mut p, json!({}));
+    d.as_object_mut().unwrap().remove("scene");
+    let s = load_ok(dir.path(), "first.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    d.as_object_mut().unwrap().remove("scenes");
+    let s = load_ok(dir.path(), "none.gltf", &d, &p.bin);
+    assert!(s.is_empty());
+    assert!(
+        s.warnings.iter().any(|w| w.contains("no scene")),
+        "{:?}",
+        s.warnings
+    );
+    // A scene whose nodes have no mesh: valid, empty, said.
+    let mut d = quad_doc(&mut p, json!({}));
+    d["nodes"] = json!([{"name": "empty"}]);
+    let s = load_ok(dir.path(), "nomesh.gltf", &d, &p.bin);
+    assert!(s.is_empty());
+    assert!(
+        s.warnings.iter().any(|w| w.contains("no triangles")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn dangling_indices_are_errors_naming_the_property() {
+    // Each of these made the gltf crate panic (or would): checked first.
+    let dir = tempfile::tempdir().unwrap();
+    type Edit = dyn Fn(&mut Value);
+    let cases: &[(&str, &Edit, &str)] = &[
+        (
+            "position.gltf",
+            &|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99),
+            "meshes[0].primitives[0].attributes.POSITION is 99",
+        ),
+        (
+            "indices.gltf",
+            &|d| d["meshes"][0]["primitives"][0]["indices"] = json!(7),
+            "meshes[0].primitives[0].indices is 7",
+        ),
+        (
+            "node.gltf",
+            &|d| d["scenes"][0]["nodes"] = json!([3]),
+            "scenes[0].nodes[0] is 3",
+        ),
+        (
+            "child.gltf",
+            &|d| d["nodes"][0]["children"] = json!([0, 5]),
+            "nodes[0].children[1] is 5",
+        ),
+        (
+            "view.gltf",
+            &|d| d["accessors"][0]["bufferView"] = json!(9),
+            "accessors[0].bufferView is 9",
+        ),
+        (
+            "image.gltf",
+            &|d| {
+                d["images"] = json!([{"name": "nowhere", "mimeType": "image/png"}]);
+                d["textures"] = json!([{"source": 0}]);
+            },
+            "images[0] 'nowhere' has neither a uri nor a bufferView",
+        ),
+        // Found by tests/gltf_fuzz.rs (each panicked inside the gltf crate):
+        (
+            "count0.gltf",
+            &|d| d["accessors"][0]["count"] = json!(0),
+            "accessors[0].count is 0",
+        ),
+        (
+            "nomime.gltf",
+            &|d| {
+                d["images"] = json!([{"bufferView": 0}]);
+                d["textures"] = json!([{"source": 0}]);
+            },
+            "images[0] has a bufferView but no mimeType",
+        ),
+        (
+            "nulluri.gltf",
+            &|d| {
+                d["images"] = json!([{"uri": null}]);
+                d["textures"] = json!([{"source": 0}]);
+            },
+            "images[0] '' has neither a uri nor a bufferView",
+        ),
+        (
+            "shared.gltf",
+            &|d| d["nodes"] = json!([{"children": [2]}, {"children": [2]}, {"mesh": 0}]),
+            "nodes[2] has two parents",
+        ),
+        (
+            "cycle.gltf",
+            &|d| d["nodes"] = json!([{"children": [1]}, {"children": [0], "mesh": 0}]),
+            "own ancestor",
+        ),
+        (
+            "texture.gltf",
+            &|d| {
+                d["materials"] =
+                    json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 4}}}])
+            },
+            "materials[0].pbrMetallicRoughness.baseColorTexture.index is 4",
+        ),
+        (
+            "required.gltf",
+            &|d| {
+                d["extensionsUsed"] = json!(["EXT_made_up"]);
+                d["extensionsRequired"] = json!(["EXT_made_up"]);
+            },
+            "requires extension 'EXT_made_up'",
+        ),
+    ];
+    for (name, edit, expect) in cases {
+        let mut p = Parts::new();
+        let mut d = quad_doc(&mut p, json!({}));
+        edit(&mut d);
+        let e = load_err(dir.path(), name, &d, &p.bin);
+        assert!(e.contains(expect) && e.contains(name), "{name}: {e}");
+    }
+}
+
+#[test]
+fn unknown_extensions_are_ignored_with_one_warning_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(
+        &mut p,
+        json!({"extensionsUsed": ["EXT_one", "EXT_two", "KHR_texture_transform"]}),
+    );
+    d["nodes"][0]["extensions"] = json!({"EXT_one": {"whatever": 1}});
+    let s = load_ok(dir.path(), "ext.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    for e in ["EXT_one", "EXT_two"] {
+        assert_eq!(
+            s.warnings.iter().filter(|w| w.contains(e)).count(),
+            1,
+            "{:?}",
+            s.warnings
+        );
+    }
+    assert!(!s
+        .warnings
+        .iter()
+        .any(|w| w.contains("KHR_texture_transform")));
+}
+
+#[test]
+fn broken_glb_containers_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(&mut p, json!({}));
+    d["buffers"][0].as_object_mut().unwrap().remove("uri");
+    let good = glb(&d, &p.bin);
+    let path = dir.path().join("good.glb");
+    std::fs::write(&path, &good).unwrap();
+    assert_eq!(
+        Scene::load(path.to_str().unwrap()).unwrap().triangles.len(),
+        2
+    );
+    for cut in [6, 13, 30, good.len() - 5] {
+        let path = dir.path().join(format!("cut{cut}.glb"));
+        std::fs::write(&path, &good[..cut]).unwrap();
+        let e = Scene::load(path.to_str().unwrap()).unwrap_err().to_string();
+        assert!(e.contains(&format!("cut{cut}.glb")), "{e}");
+    }
+}

@@ -40,7 +40,15 @@ pub fn load(path: &Path) -> Result<Scene> {
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
         });
     }
-    let gltf = gltf::Gltf::open(path).map_err(|e| err(format!("cannot parse: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let prepared = super::gltf_json::prepare(&bytes).map_err(&err)?;
+    let gltf = gltf::Gltf {
+        blob: prepared.blob,
+        ..gltf::Gltf::from_slice(&prepared.json).map_err(|e| err(format!("cannot parse: {e}")))?
+    };
     let base = path.parent().unwrap_or(Path::new("."));
     let document = gltf.document;
     let buffers = gltf::import_buffers(&document, Some(base), gltf.blob)
@@ -57,7 +65,7 @@ pub fn load(path: &Path) -> Result<Scene> {
             ..Scene::default()
         },
         default_material: None,
-        warnings: Vec::new(),
+        warnings: prepared.warnings,
     };
     let images = gltf::import_images(&document, Some(base), &loader.buffers)
         .map_err(|e| err(format!("cannot load images: {e}")))?;
@@ -75,17 +83,28 @@ pub fn load(path: &Path) -> Result<Scene> {
         let mat = convert_material(&m, &mut loader.warnings);
         loader.scene.materials.push(mat);
     }
-    let gscene = document
+    // A file with scenes but no `scene` renders scene 0; a file without
+    // scenes, or whose scene has no geometry, is valid and renders the
+    // background (Scene::is_empty; the CLI's --strict refuses it).
+    match document
         .default_scene()
         .or_else(|| document.scenes().next())
-        .ok_or_else(|| err("the file has no scene".into()))?;
-    for node in gscene.nodes() {
-        loader.visit(&node, Mat4::IDENTITY, 0)?;
+    {
+        Some(gscene) => {
+            for node in gscene.nodes() {
+                loader.visit(&node, Mat4::IDENTITY, 0)?;
+            }
+            if loader.scene.triangles.is_empty() {
+                loader
+                    .warnings
+                    .push("the scene has no triangles: only the background is rendered".into());
+            }
+        }
+        None => loader
+            .warnings
+            .push("the file has no scene: only the background is rendered".into()),
     }
     loader.scene.warnings = std::mem::take(&mut loader.warnings);
-    if loader.scene.triangles.is_empty() {
-        return Err(err("the scene has no triangles to render".into()));
-    }
     loader.scene.validate()?;
     Ok(loader.scene)
 }

@@ -6,6 +6,7 @@ pub mod camera;
 pub mod env;
 pub mod export;
 pub mod gltf;
+pub mod gltf_json;
 pub mod toml_scene;
 
 pub use camera::{Camera, CameraFrame};
@@ -157,6 +158,14 @@ impl Material {
 }
 
 impl Scene {
+    /// Whether the scene has no geometry at all (only its background shows).
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+            && self.spheres.is_empty()
+            && self.shapes.is_empty()
+            && self.planes.is_empty()
+    }
+
     /// Whether anything in the scene emits light: a punctual light, an
     /// emissive material in use, or a background that is not black.
     pub fn has_light(&self) -> bool {

@@ -1,0 +1,449 @@
+//! The JSON layer under the glTF loader, run before the `gltf` crate sees a
+//! file: it accepts what the specification allows and the crate's own
+//! deserialisation refuses, and it refuses, with an error naming the object,
+//! what the crate would panic on.
+//!
+//! - Integer properties written as floats (`"count": 24.0`) become integers
+//!   (JSON has one number type; the crate's serde types want integers).
+//! - Every index between top-level arrays is checked (scene nodes, node
+//!   children / mesh / camera / skin, primitive attributes / indices /
+//!   material / morph targets, accessor and image buffer views, buffer view
+//!   buffers, texture sources and samplers, material textures), and every
+//!   image must have a `uri` or a `bufferView` (and a `mimeType` with the
+//!   latter), and every accessor a count of at least 1, as the specification
+//!   says.
+//! - `extensionsRequired` naming an extension vkwave does not implement is an
+//!   error naming it; other unknown extensions are ignored with one warning
+//!   each.
+//! - A `.glb` container is split into its JSON and BIN chunks with every
+//!   length checked.
+
+use serde_json::{Map, Number, Value};
+
+/// Extensions the loader implements (the `gltf` crate features it enables).
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_texture_transform",
+];
+
+/// A file's JSON, made acceptable to the `gltf` crate, and its GLB binary
+/// chunk.
+pub struct Prepared {
+    pub json: Vec<u8>,
+    pub blob: Option<Vec<u8>>,
+    pub warnings: Vec<String>,
+}
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Prepares the bytes of a `.gltf` or `.glb` file.
+pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
+    let (json, blob) = if bytes.starts_with(GLB_MAGIC) {
+        split_glb(bytes)?
+    } else {
+        (bytes, None)
+    };
+    let mut root: Value =
+        serde_json::from_slice(json).map_err(|e| format!("cannot parse the JSON: {e}"))?;
+    if !root.is_object() {
+        return Err("the JSON is not an object".into());
+    }
+    integral_floats_to_integers(&mut root);
+    let mut warnings = Vec::new();
+    check_extensions(&root, &mut warnings)?;
+    check_references(&root)?;
+    let json = serde_json::to_vec(&root).map_err(|e| e.to_string())?;
+    Ok(Prepared {
+        json,
+        blob: blob.map(<[u8]>::to_vec),
+        warnings,
+    })
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+}
+
+/// The JSON chunk and the optional BIN chunk of a GLB container.
+fn split_glb(b: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+    let version = u32_at(b, 4).ok_or("GLB header is truncated")?;
+    if version != 2 {
+        return Err(format!("GLB version {version} (only 2 exists)"));
+    }
+    let total = u32_at(b, 8).ok_or("GLB header is truncated")? as usize;
+    if total > b.len() {
+        return Err(format!(
+            "GLB header says {total} bytes, the file has {}",
+            b.len()
+        ));
+    }
+    let mut at = 12;
+    let mut json = None;
+    let mut bin = None;
+    while at + 8 <= total {
+        let len = u32_at(b, at).ok_or("GLB chunk header is truncated")? as usize;
+        let kind = u32_at(b, at + 4).ok_or("GLB chunk header is truncated")?;
+        let start = at + 8;
+        let end = start
+            .checked_add(len)
+            .filter(|&e| e <= total)
+            .ok_or_else(|| format!("GLB chunk at byte {at} ({len} bytes) runs past the file"))?;
+        match kind {
+            CHUNK_JSON if json.is_none() => json = Some(&b[start..end]),
+            CHUNK_BIN if json.is_some() && bin.is_none() => bin = Some(&b[start..end]),
+            CHUNK_JSON | CHUNK_BIN => {
+                return Err(format!("GLB chunk at byte {at} is out of order"));
+            }
+            _ => {} // unknown chunks are skipped, as the specification says
+        }
+        at = end.div_ceil(4) * 4;
+    }
+    let json = json.ok_or("GLB has no JSON chunk")?;
+    Ok((json, bin))
+}
+
+/// Replaces every float with an integral value (that fits i64 exactly) by
+/// that integer: floats are still accepted wherever floats are expected.
+fn integral_floats_to_integers(v: &mut Value) {
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            if let Some(f) = n.as_f64() {
+                if f.fract() == 0.0 && f.abs() < 9.007_199_254_740_992e15 {
+                    *n = Number::from(f as i64);
+                }
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(integral_floats_to_integers),
+        Value::Object(m) => m.values_mut().for_each(integral_floats_to_integers),
+        _ => {}
+    }
+}
+
+fn names(root: &Value, key: &str) -> Vec<String> {
+    root.get(key)
+        .and_then(Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn check_extensions(root: &Value, warnings: &mut Vec<String>) -> Result<(), String> {
+    for e in names(root, "extensionsRequired") {
+        if !SUPPORTED_EXTENSIONS.contains(&e.as_str()) {
+            return Err(format!(
+                "the file requires extension '{e}', which vkwave does not support"
+            ));
+        }
+    }
+    for e in names(root, "extensionsUsed") {
+        if !SUPPORTED_EXTENSIONS.contains(&e.as_str()) {
+            warnings.push(format!(
+                "extension '{e}' is not supported; the file is rendered without it"
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn len(root: &Value, key: &str) -> usize {
+    root.get(key).and_then(Value::as_array).map_or(0, Vec::len)
+}
+
+fn items<'a>(root: &'a Value, key: &str) -> impl Iterator<Item = (usize, &'a Map<String, Value>)> {
+    root.get(key)
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .filter_map(|(i, v)| v.as_object().map(|o| (i, o)))
+}
+
+/// Checks that `value`, where present, indexes `target` (of `count` items).
+/// (A null is absent, as it is to serde's `Option`.)
+fn index(value: Option<&Value>, count: usize, what: &str, target: &str) -> Result<(), String> {
+    let Some(v) = value.filter(|v| !v.is_null()) else {
+        return Ok(());
+    };
+    match v.as_u64() {
+        Some(i) if (i as usize) < count => Ok(()),
+        _ => Err(format!(
+            "{what} is {v}, but the file has {count} {target} (valid: 0..{count})"
+        )),
+    }
+}
+
+/// A textureInfo's `index` (under `key` of `o`, if present).
+fn texture_info(
+    o: &Map<String, Value>,
+    key: &str,
+    textures: usize,
+    what: &str,
+) -> Result<(), String> {
+    let t = o.get(key).and_then(Value::as_object);
+    index(
+        t.and_then(|t| t.get("index")),
+        textures,
+        &format!("{what}.{key}.index"),
+        "textures",
+    )
+}
+
+fn check_references(root: &Value) -> Result<(), String> {
+    let (nodes, meshes, accessors) = (
+        len(root, "nodes"),
+        len(root, "meshes"),
+        len(root, "accessors"),
+    );
+    let (views, buffers, images) = (
+        len(root, "bufferViews"),
+        len(root, "buffers"),
+        len(root, "images"),
+    );
+    let (textures, samplers, materials) = (
+        len(root, "textures"),
+        len(root, "samplers"),
+        len(root, "materials"),
+    );
+    index(root.get("scene"), len(root, "scenes"), "scene", "scenes")?;
+    for (i, s) in items(root, "scenes") {
+        for (k, n) in s
+            .get("nodes")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            index(Some(n), nodes, &format!("scenes[{i}].nodes[{k}]"), "nodes")?;
+        }
+    }
+    for (i, n) in items(root, "nodes") {
+        let what = format!("nodes[{i}]");
+        index(n.get("mesh"), meshes, &format!("{what}.mesh"), "meshes")?;
+        index(
+            n.get("camera"),
+            len(root, "cameras"),
+            &format!("{what}.camera"),
+            "cameras",
+        )?;
+        index(
+            n.get("skin"),
+            len(root, "skins"),
+            &format!("{what}.skin"),
+            "skins",
+        )?;
+        for (k, c) in n
+            .get("children")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            index(Some(c), nodes, &format!("{what}.children[{k}]"), "nodes")?;
+        }
+    }
+    // Nodes form disjoint strict trees (the specification): at most one
+    // parent each, and no cycles. A shared child would be visited once per
+    // path to it, exponentially often in a deep chain.
+    let mut parent = vec![None::<usize>; nodes];
+    for (i, n) in items(root, "nodes") {
+        for c in n
+            .get("children")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let c = c.as_u64().unwrap_or(0) as usize;
+            if let Some(p) = parent[c] {
+                return Err(format!(
+                    "nodes[{c}] has two parents, nodes[{p}] and nodes[{i}] (glTF nodes form trees)"
+                ));
+            }
+            parent[c] = Some(i);
+        }
+    }
+    for start in 0..nodes {
+        let (mut at, mut steps) = (start, 0);
+        while let Some(p) = parent[at] {
+            at = p;
+            steps += 1;
+            if steps > nodes {
+                return Err(format!(
+                    "nodes[{start}] is its own ancestor (a cycle of children)"
+                ));
+            }
+        }
+    }
+    for (i, m) in items(root, "meshes") {
+        for (p, prim) in m
+            .get("primitives")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            let what = format!("meshes[{i}].primitives[{p}]");
+            let Some(prim) = prim.as_object() else {
+                return Err(format!("{what} is not an object"));
+            };
+            if let Some(attrs) = prim.get("attributes").and_then(Value::as_object) {
+                for (name, a) in attrs {
+                    index(
+                        Some(a),
+                        accessors,
+                        &format!("{what}.attributes.{name}"),
+                        "accessors",
+                    )?;
+                }
+            }
+            index(
+                prim.get("indices"),
+                accessors,
+                &format!("{what}.indices"),
+                "accessors",
+            )?;
+            index(
+                prim.get("material"),
+                materials,
+                &format!("{what}.material"),
+                "materials",
+            )?;
+            for (t, target) in prim
+                .get("targets")
+                .and_then(Value::as_array)
+                .into_iter()
+                .flatten()
+                .enumerate()
+            {
+                for (name, a) in target.as_object().into_iter().flatten() {
+                    index(
+                        Some(a),
+                        accessors,
+                        &format!("{what}.targets[{t}].{name}"),
+                        "accessors",
+                    )?;
+                }
+            }
+        }
+    }
+    for (i, a) in items(root, "accessors") {
+        index(
+            a.get("bufferView"),
+            views,
+            &format!("accessors[{i}].bufferView"),
+            "bufferViews",
+        )?;
+        if a.get("count").and_then(Value::as_u64) == Some(0) {
+            return Err(format!(
+                "accessors[{i}].count is 0 (the specification requires at least 1)"
+            ));
+        }
+        if let Some(sparse) = a.get("sparse").and_then(Value::as_object) {
+            for part in ["indices", "values"] {
+                let bv = sparse.get(part).and_then(|p| p.get("bufferView"));
+                index(
+                    bv,
+                    views,
+                    &format!("accessors[{i}].sparse.{part}.bufferView"),
+                    "bufferViews",
+                )?;
+            }
+        }
+    }
+    for (i, v) in items(root, "bufferViews") {
+        index(
+            v.get("buffer"),
+            buffers,
+            &format!("bufferViews[{i}].buffer"),
+            "buffers",
+        )?;
+    }
+    for (i, img) in items(root, "images") {
+        let what = format!("images[{i}]");
+        index(
+            img.get("bufferView"),
+            views,
+            &format!("{what}.bufferView"),
+            "bufferViews",
+        )?;
+        let has = |k: &str| img.get(k).is_some_and(|v| !v.is_null());
+        if has("bufferView") && !has("mimeType") {
+            return Err(format!(
+                "{what} has a bufferView but no mimeType (the specification requires one)"
+            ));
+        }
+        if !has("uri") && !has("bufferView") {
+            let name = img.get("name").and_then(Value::as_str).unwrap_or("");
+            return Err(format!(
+                "{what} '{name}' has neither a uri nor a bufferView (the specification requires one)"
+            ));
+        }
+    }
+    for (i, t) in items(root, "textures") {
+        index(
+            t.get("source"),
+            images,
+            &format!("textures[{i}].source"),
+            "images",
+        )?;
+        index(
+            t.get("sampler"),
+            samplers,
+            &format!("textures[{i}].sampler"),
+            "samplers",
+        )?;
+    }
+    for (i, m) in items(root, "materials") {
+        let what = format!("materials[{i}]");
+        if let Some(pbr) = m.get("pbrMetallicRoughness").and_then(Value::as_object) {
+            for key in ["baseColorTexture", "metallicRoughnessTexture"] {
+                texture_info(pbr, key, textures, &format!("{what}.pbrMetallicRoughness"))?;
+            }
+        }
+        for key in ["normalTexture", "occlusionTexture", "emissiveTexture"] {
+            texture_info(m, key, textures, &what)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integral_floats_become_integers_and_others_stay() {
+        let mut v: Value =
+            serde_json::from_str(r#"{"count": 24.0, "scale": [1.0, 0.5], "n": 3}"#).unwrap();
+        integral_floats_to_integers(&mut v);
+        assert_eq!(v["count"], Value::from(24));
+        assert_eq!(v["scale"][0], Value::from(1));
+        assert_eq!(v["scale"][1], Value::from(0.5));
+        assert_eq!(v["n"], Value::from(3));
+    }
+
+    #[test]
+    fn truncated_and_lying_glb_headers_are_errors() {
+        assert!(split_glb(b"glTF").is_err());
+        let mut b = b"glTF".to_vec();
+        b.extend(2u32.to_le_bytes());
+        b.extend(1000u32.to_le_bytes());
+        assert!(split_glb(&b).unwrap_err().contains("1000 bytes"));
+        let mut b = b"glTF".to_vec();
+        b.extend(2u32.to_le_bytes());
+        b.extend(24u32.to_le_bytes());
+        b.extend(100u32.to_le_bytes()); // chunk longer than the file
+        b.extend(CHUNK_JSON.to_le_bytes());
+        b.extend(b"{}  ");
+        assert!(split_glb(&b).unwrap_err().contains("runs past"));
+    }
+}

@@ -1,0 +1,318 @@
+//! Mutation fuzzing of the glTF loader: valid files (.gltf with an external
+//! buffer and a data-URI image, and .glb) are mutated (numbers, indices,
+//! strings, deleted keys, duplicated elements, flipped and truncated bytes)
+//! and every mutant must load or fail with an error; none may panic. Seeded
+//! and bounded: about 15 s by default, VKWAVE_FUZZ_SECONDS=N for longer, and
+//! VKWAVE_FUZZ_SEED to change the sequence. Some mutants that load are
+//! rendered too (8 x 8, under validation). A mutant that panics is written to
+//! `vkwave-fuzz-<seed>/` in the temporary folder (with the buffer it
+//! references) and named in the failure; it then belongs in
+//! `dangling_indices_are_errors_naming_the_property` (tests/gltf_load.rs) or
+//! beside it as a permanent regression case.
+
+mod common;
+
+use common::gltf_builder::{doc, glb, png_data_uri, Parts};
+use rand::Rng;
+use serde_json::{json, Value};
+use std::time::{Duration, Instant};
+use vkwave::render::{Integrator, RenderOptions};
+use vkwave::scene::Scene;
+
+/// A small but feature-rich valid document: two primitives, normals, uvs,
+/// a textured material, a camera, a light, a node hierarchy.
+fn base() -> (Value, Vec<u8>) {
+    let mut p = Parts::new();
+    let quad = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let pos = p.vec3(&quad);
+    let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
+    let uv = p.floats(&[0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0], "VEC2", 2);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"name": "quad", "primitives": [
+        {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0},
+        {"attributes": {"POSITION": pos}, "mode": 5}
+    ]}]);
+    let nodes = json!([
+        {"children": [1, 2], "translation": [0.0, 0.0, -3.0]},
+        {"mesh": 0, "rotation": [0.0, 0.0, 0.0, 1.0]},
+        {"camera": 0, "translation": [0.5, 0.5, 4.0],
+         "extensions": {"KHR_lights_punctual": {"light": 0}}}
+    ]);
+    let texel = png_data_uri(
+        2,
+        2,
+        &[
+            255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255,
+        ],
+    );
+    let d = doc(
+        &p,
+        meshes,
+        nodes,
+        json!({
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+                           "metallicFactor": 0.0, "roughnessFactor": 0.5}}],
+            "textures": [{"source": 0, "sampler": 0}],
+            "samplers": [{"magFilter": 9728, "wrapS": 33648}],
+            "images": [{"uri": texel}],
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 50.0}]}}
+        }),
+    );
+    (d, p.bin)
+}
+
+/// Every (path to a) value in the tree.
+fn paths(v: &Value, at: &mut Vec<Vec<Value>>, cur: &mut Vec<Value>) {
+    at.push(cur.clone());
+    match v {
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                cur.push(json!(i));
+                paths(x, at, cur);
+                cur.pop();
+            }
+        }
+        Value::Object(m) => {
+            for (k, x) in m {
+                cur.push(json!(k));
+                paths(x, at, cur);
+                cur.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn get_mut<'a>(v: &'a mut Value, path: &[Value]) -> Option<&'a mut Value> {
+    let mut cur = v;
+    for k in path {
+        cur = match k {
+            Value::String(s) => cur.get_mut(s.as_str())?,
+            Value::Number(n) => cur.get_mut(n.as_u64()? as usize)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
+}
+
+const NUMBERS: &[f64] = &[
+    -1.0,
+    0.0,
+    1.0,
+    2.0,
+    3.0,
+    7.0,
+    255.0,
+    4096.0,
+    65535.0,
+    2147483648.0,
+    4294967297.0,
+    1e30,
+    -1e30,
+    0.5,
+    5120.0,
+    5121.0,
+    5123.0,
+    5125.0,
+    5126.0,
+    34962.0,
+];
+
+/// One JSON-level mutation.
+fn mutate_json(d: &mut Value, r: &mut impl Rng) {
+    let mut all = Vec::new();
+    paths(d, &mut all, &mut Vec::new());
+    let path = &all[r.random_range(0..all.len())];
+    let Some(v) = get_mut(d, path) else { return };
+    match r.random_range(0..7) {
+        0 | 1 => *v = json!(NUMBERS[r.random_range(0..NUMBERS.len())]),
+        2 => *v = json!(r.random_range(-3i64..40)),
+        3 => {
+            *v = [
+                json!(null),
+                json!("x"),
+                json!([]),
+                json!({}),
+                json!(true),
+                json!("data:,"),
+            ][r.random_range(0..6)]
+            .clone()
+        }
+        4 => {
+            if let Value::Object(m) = v {
+                if !m.is_empty() {
+                    let k = m.keys().nth(r.random_range(0..m.len())).cloned().unwrap();
+                    m.remove(&k);
+                }
+            }
+        }
+        5 => {
+            if let Value::Array(a) = v {
+                if !a.is_empty() {
+                    let x = a[r.random_range(0..a.len())].clone();
+                    a.push(x);
+                }
+            }
+        }
+        _ => {
+            if let Value::String(s) = v {
+                s.push_str(["#", "%20", "../", "\u{0}", "é"][r.random_range(0..5)]);
+            }
+        }
+    }
+}
+
+/// One byte-level mutation: flips, overwrites or truncates.
+fn mutate_bytes(b: &mut Vec<u8>, r: &mut impl Rng) {
+    if b.is_empty() {
+        return;
+    }
+    match r.random_range(0..3) {
+        0 => {
+            let i = r.random_range(0..b.len());
+            b[i] ^= 1 << r.random_range(0..8);
+        }
+        1 => {
+            let i = r.random_range(0..b.len());
+            b[i] = [0, 0xFF, b'"', b'{', b'9', b','][r.random_range(0..6)];
+        }
+        _ => {
+            let n = r.random_range(0..b.len());
+            b.truncate(n);
+        }
+    }
+}
+
+#[test]
+fn mutated_gltf_files_load_or_fail_cleanly() {
+    let seconds: u64 = std::env::var("VKWAVE_FUZZ_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(15);
+    let seed: u64 = std::env::var("VKWAVE_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20261215);
+    let mut r = common::rng(seed);
+    let dir = tempfile::tempdir().unwrap();
+    let (base_doc, bin) = base();
+    std::fs::write(dir.path().join("data.bin"), &bin).unwrap();
+    let mut glb_doc = base_doc.clone();
+    glb_doc["buffers"][0].as_object_mut().unwrap().remove("uri");
+    // The base files are valid.
+    let gltf_path = dir.path().join("base.gltf");
+    std::fs::write(&gltf_path, serde_json::to_vec(&base_doc).unwrap()).unwrap();
+    assert_eq!(
+        Scene::load(gltf_path.to_str().unwrap())
+            .unwrap()
+            .triangles
+            .len(),
+        4
+    );
+    let glb_path = dir.path().join("base.glb");
+    std::fs::write(&glb_path, glb(&glb_doc, &bin)).unwrap();
+    assert_eq!(
+        Scene::load(glb_path.to_str().unwrap())
+            .unwrap()
+            .triangles
+            .len(),
+        4
+    );
+
+    // Panics are caught per mutant, and reported together.
+    std::panic::set_hook(Box::new(|_| {}));
+    let start = Instant::now();
+    let (mut tried, mut loaded, mut rendered) = (0, 0, 0);
+    let mut panics = Vec::new();
+    while start.elapsed() < Duration::from_secs(seconds) {
+        tried += 1;
+        let as_glb = r.random_bool(0.3);
+        let mut d = if as_glb {
+            glb_doc.clone()
+        } else {
+            base_doc.clone()
+        };
+        for _ in 0..r.random_range(1..4) {
+            mutate_json(&mut d, &mut r);
+        }
+        let mut bytes = if as_glb {
+            glb(&d, &bin)
+        } else {
+            serde_json::to_vec(&d).unwrap()
+        };
+        if r.random_bool(0.25) {
+            mutate_bytes(&mut bytes, &mut r);
+        }
+        let name = format!("mutant{tried}.{}", if as_glb { "glb" } else { "gltf" });
+        let path = dir.path().join(&name);
+        std::fs::write(&path, &bytes).unwrap();
+        let t0 = Instant::now();
+        let result = std::panic::catch_unwind(|| Scene::load(path.to_str().unwrap()));
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "{name} took {:?} to load",
+            t0.elapsed()
+        );
+        match result {
+            Err(p) => {
+                let what = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                let keep_dir = std::env::temp_dir().join(format!("vkwave-fuzz-{seed}"));
+                std::fs::create_dir_all(&keep_dir).unwrap();
+                std::fs::write(keep_dir.join("data.bin"), &bin).unwrap();
+                let keep = keep_dir.join(&name);
+                std::fs::write(&keep, &bytes).unwrap();
+                panics.push(format!("{}: {what}", keep.display()));
+            }
+            Ok(Err(e)) => assert!(!e.to_string().is_empty()),
+            Ok(Ok(scene)) => {
+                loaded += 1;
+                // Every 25th loadable mutant is rendered as well.
+                if loaded % 25 == 1 && !scene.is_empty() {
+                    let opts = RenderOptions {
+                        width: 8,
+                        height: 8,
+                        spp: 1,
+                        integrator: Integrator::Path,
+                        ..Default::default()
+                    };
+                    let film = common::with_gpu(|gpu| {
+                        let gs = gpu.upload(&scene).map_err(|e| e.to_string())?;
+                        gpu.render(&gs, &opts, &mut |_| {})
+                            .map(|rep| rep.film)
+                            .map_err(|e| e.to_string())
+                    });
+                    if let Ok(film) = film {
+                        assert!(film.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
+                        rendered += 1;
+                    }
+                }
+            }
+        }
+    }
+    let _ = std::panic::take_hook();
+    eprintln!(
+        "{tried} mutants: {loaded} loaded, {rendered} rendered, {} panicked",
+        panics.len()
+    );
+    assert!(tried > 100, "only {tried} mutants in {seconds} s");
+    assert!(
+        loaded > 0,
+        "no mutant loaded: the mutations are too destructive to test anything"
+    );
+    assert!(
+        panics.is_empty(),
+        "mutants that panicked:\n{}",
+        panics.join("\n")
+    );
+}
