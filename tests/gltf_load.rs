@@ -511,3 +511,67 @@ fn broken_glb_containers_are_errors() {
         assert!(e.contains(&format!("cut{cut}.glb")), "{e}");
     }
 }
+
+#[test]
+fn gpu_instancing_places_every_instance_and_hidden_nodes_are_skipped() {
+    use common::gltf_builder::f32s;
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let t = p.add(
+        &f32s(&[0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 20.0, 0.0]),
+        5126,
+        "VEC3",
+        3,
+    );
+    // Instance 2 turned a quarter about z: its +x edge points along +y.
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let r = p.add(
+        &f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, h, h]),
+        5126,
+        "VEC4",
+        3,
+    );
+    let s = p.add(
+        &f32s(&[1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0]),
+        5126,
+        "VEC3",
+        3,
+    );
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]);
+    let nodes = json!([
+        {"children": [1, 2]},
+        {"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing":
+            {"attributes": {"TRANSLATION": t, "ROTATION": r, "SCALE": s}}}},
+        {"mesh": 0, "translation": [0.0, 0.0, 5.0],
+         "extensions": {"KHR_node_visibility": {"visible": false}}}
+    ]);
+    let d = doc(
+        &p,
+        meshes,
+        nodes,
+        json!({"extensionsUsed": ["EXT_mesh_gpu_instancing", "KHR_node_visibility"],
+               "extensionsRequired": ["EXT_mesh_gpu_instancing"]}),
+    );
+    let scene = load_ok(dir.path(), "inst.gltf", &d, &p.bin);
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    // Three instances of two triangles; the hidden node adds none.
+    assert_eq!(scene.triangles.len(), 6);
+    let corner = |i: usize| scene.triangles[2 * i].p[1]; // QUAD[1] = (1, 0, 0)
+    assert!((corner(0) - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-5);
+    assert!(
+        (corner(1) - Vec3::new(12.0, 0.0, 0.0)).length() < 1e-5,
+        "{}",
+        corner(1)
+    );
+    assert!(
+        (corner(2) - Vec3::new(0.0, 21.0, 0.0)).length() < 1e-5,
+        "{}",
+        corner(2)
+    );
+    assert!(scene
+        .triangles
+        .iter()
+        .all(|t| t.p.iter().all(|q| q.z.abs() < 1e-5)));
+}

@@ -23,6 +23,7 @@ pub const LUMENS_PER_WATT: f32 = 683.0;
 
 struct Loader<'a> {
     path: &'a Path,
+    document: &'a gltf::Document,
     buffers: Vec<gltf::buffer::Data>,
     scene: Scene,
     default_material: Option<u32>,
@@ -59,6 +60,7 @@ pub fn load(path: &Path) -> Result<Scene> {
         .unwrap_or_default();
     let mut loader = Loader {
         path,
+        document: &document,
         buffers,
         scene: Scene {
             name,
@@ -92,7 +94,7 @@ pub fn load(path: &Path) -> Result<Scene> {
     {
         Some(gscene) => {
             for node in gscene.nodes() {
-                loader.visit(&node, Mat4::IDENTITY, 0)?;
+                loader.visit(&node, Mat4::IDENTITY, 0, true)?;
             }
             if loader.scene.triangles.is_empty() {
                 loader
@@ -311,7 +313,7 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
     }
 }
 
-impl Loader<'_> {
+impl<'a> Loader<'a> {
     fn err(&self, detail: String) -> Error {
         Error::Gltf {
             path: self.path.to_path_buf(),
@@ -319,7 +321,16 @@ impl Loader<'_> {
         }
     }
 
-    fn visit(&mut self, node: &gltf::Node<'_>, parent: Mat4, depth: usize) -> Result<()> {
+    /// Adds `node` and its subtree. `visible` is false below a node that
+    /// KHR_node_visibility hides: its meshes are not rendered (its cameras
+    /// and lights still count).
+    fn visit(
+        &mut self,
+        node: &gltf::Node<'_>,
+        parent: Mat4,
+        depth: usize,
+        visible: bool,
+    ) -> Result<()> {
         let node_name = match node.name() {
             Some(n) => format!("node {} '{n}'", node.index()),
             None => format!("node {}", node.index()),
@@ -332,8 +343,21 @@ impl Loader<'_> {
             return Err(self.err(format!("{node_name} has a non-finite transform")));
         }
         let world = parent * local;
-        if let Some(mesh) = node.mesh() {
-            self.add_mesh(&mesh, world, &node_name)?;
+        let visible = visible
+            && node
+                .extension_value("KHR_node_visibility")
+                .and_then(|v| v.get("visible"))
+                .and_then(serde_json::Value::as_bool)
+                .unwrap_or(true);
+        if let (Some(mesh), true) = (node.mesh(), visible) {
+            match node.extension_value("EXT_mesh_gpu_instancing") {
+                Some(inst) => {
+                    for (i, m) in self.instances(inst, &node_name)?.iter().enumerate() {
+                        self.add_mesh(&mesh, world * *m, &format!("{node_name} instance {i}"))?;
+                    }
+                }
+                None => self.add_mesh(&mesh, world, &node_name)?,
+            }
         }
         if let Some(cam) = node.camera() {
             if self.scene.camera.is_none() {
@@ -388,9 +412,73 @@ impl Loader<'_> {
             });
         }
         for child in node.children() {
-            self.visit(&child, world, depth + 1)?;
+            self.visit(&child, world, depth + 1, visible)?;
         }
         Ok(())
+    }
+
+    fn document_accessor(&self, i: usize) -> Option<gltf::Accessor<'a>> {
+        self.document.accessors().nth(i)
+    }
+
+    /// The instance transforms of an EXT_mesh_gpu_instancing extension
+    /// object: T * R * S from its TRANSLATION, ROTATION (unit quaternion) and
+    /// SCALE accessors, each optional, all of one count. Instances are
+    /// flattened: each becomes a copy of the mesh's triangles.
+    fn instances(&self, ext: &serde_json::Value, node_name: &str) -> Result<Vec<Mat4>> {
+        let what = format!("{node_name}: EXT_mesh_gpu_instancing");
+        let attr = |name: &str| -> Result<Option<Vec<Vec4>>> {
+            let Some(v) = ext.get("attributes").and_then(|a| a.get(name)) else {
+                return Ok(None);
+            };
+            let idx = v.as_u64().unwrap_or(u64::MAX) as usize;
+            let acc = self
+                .document_accessor(idx)
+                .ok_or_else(|| self.err(format!("{what}: {name} accessor {v} does not exist")))?;
+            let dims = if name == "ROTATION" {
+                Dimensions::Vec4
+            } else {
+                Dimensions::Vec3
+            };
+            self.check_accessor(&acc, &format!("{what} {name}"), &[DataType::F32], dims)?;
+            let buffers = &self.buffers;
+            let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(|d| &d.0[..]);
+            let values: Option<Vec<Vec4>> = match dims {
+                Dimensions::Vec4 => gltf::accessor::Iter::<[f32; 4]>::new(acc, get)
+                    .map(|it| it.map(Vec4::from).collect()),
+                _ => gltf::accessor::Iter::<[f32; 3]>::new(acc, get)
+                    .map(|it| it.map(|p| Vec3::from(p).extend(0.0)).collect()),
+            };
+            values
+                .map(Some)
+                .ok_or_else(|| self.err(format!("{what}: {name} could not be read")))
+        };
+        let (t, r, sc) = (attr("TRANSLATION")?, attr("ROTATION")?, attr("SCALE")?);
+        let counts: Vec<usize> = [&t, &r, &sc]
+            .iter()
+            .filter_map(|a| a.as_ref().map(Vec::len))
+            .collect();
+        let Some(&n) = counts.first() else {
+            return Err(self.err(format!("{what} has no TRANSLATION, ROTATION or SCALE")));
+        };
+        if counts.iter().any(|&c| c != n) {
+            return Err(self.err(format!("{what}: attribute counts differ ({counts:?})")));
+        }
+        (0..n)
+            .map(|i| {
+                let tr = t.as_ref().map_or(Vec3::ZERO, |t| t[i].truncate());
+                let rot = r
+                    .as_ref()
+                    .map_or(glam::Quat::IDENTITY, |r| glam::Quat::from_vec4(r[i]));
+                let s = sc.as_ref().map_or(Vec3::ONE, |s| s[i].truncate());
+                let m = Mat4::from_scale_rotation_translation(s, rot.normalize(), tr);
+                if m.is_finite() {
+                    Ok(m)
+                } else {
+                    Err(self.err(format!("{what}: instance {i} has a non-finite transform")))
+                }
+            })
+            .collect()
     }
 
     /// Checks that `accessor` lies within its view and buffer and has the

@@ -29,6 +29,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_volume",
     "KHR_texture_transform",
+    "KHR_node_visibility",
+    "EXT_mesh_gpu_instancing",
 ];
 
 /// A file's JSON, made acceptable to the `gltf` crate, and its GLB binary
@@ -59,6 +61,11 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
     let mut warnings = Vec::new();
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
+    // Every required extension is one vkwave implements (checked above);
+    // the gltf crate refuses those it does not know itself.
+    if let Some(m) = root.as_object_mut() {
+        m.remove("extensionsRequired");
+    }
     let json = serde_json::to_vec(&root).map_err(|e| e.to_string())?;
     Ok(Prepared {
         json,
