@@ -298,20 +298,29 @@ fn missing_and_garbage_files_are_errors() {
 }
 
 #[test]
-fn mesh_without_position_is_an_error() {
+fn mesh_without_position_is_skipped_with_a_warning() {
+    // Valid glTF (POSITION is optional; viewers skip such primitives).
     let dir = tempfile::tempdir().unwrap();
     let mut p = Parts::new();
     let nrm = p.vec3(&QUAD);
-    let meshes = json!([{"name": "blob", "primitives": [{"attributes": {"NORMAL": nrm}}]}]);
-    let e = load_err(
+    let pos = p.vec3(&QUAD);
+    let meshes = json!([{"name": "blob", "primitives": [
+        {"attributes": {"NORMAL": nrm}},
+        {"attributes": {"POSITION": pos}, "mode": 6}
+    ]}]);
+    let s = load_ok(
         dir.path(),
         "nopos.gltf",
         &doc(&p, meshes, json!([{"mesh": 0}]), json!({})),
         &p.bin,
     );
+    assert_eq!(s.triangles.len(), 2);
     assert!(
-        e.contains("POSITION") && e.contains("meshes[0].primitives[0]"),
-        "{e}"
+        s.warnings
+            .iter()
+            .any(|w| w.contains("POSITION") && w.contains("'blob' primitive 0")),
+        "{:?}",
+        s.warnings
     );
 }
 
@@ -429,6 +438,17 @@ fn dangling_indices_are_errors_naming_the_property() {
                 d["textures"] = json!([{"source": 0}]);
             },
             "images[0] '' has neither a uri nor a bufferView",
+        ),
+        (
+            "huge.gltf",
+            &|d| {
+                d["accessors"][0]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("bufferView");
+                d["accessors"][0]["count"] = json!(2147483648u64);
+            },
+            "more than the 33554432 vkwave reads",
         ),
         (
             "shared.gltf",
@@ -574,4 +594,93 @@ fn gpu_instancing_places_every_instance_and_hidden_nodes_are_skipped() {
         .triangles
         .iter()
         .all(|t| t.p.iter().all(|q| q.z.abs() < 1e-5)));
+}
+
+#[test]
+fn accessors_without_views_are_zero_and_sparse_ones_substitute() {
+    use common::gltf_builder::{f32s, u32s};
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    // Sparse: vertex 2 of the quad moves to (5, 5, 0).
+    let sidx = p.add(&u32s(&[2]), 5125, "SCALAR", 1);
+    let sval = p.add(&f32s(&[5.0, 5.0, 0.0]), 5126, "VEC3", 1);
+    let (sidx_view, sval_view) = (
+        p.accessors[sidx]["bufferView"].clone(),
+        p.accessors[sval]["bufferView"].clone(),
+    );
+    p.accessors[pos]["sparse"] = json!({"count": 1,
+        "indices": {"bufferView": sidx_view, "componentType": 5125},
+        "values": {"bufferView": sval_view}});
+    // NORMAL with no buffer view at all: zeros (then flat normals are used).
+    p.accessors
+        .push(json!({"componentType": 5126, "type": "VEC3", "count": 4}));
+    let zero_normals = p.accessors.len() - 1;
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": zero_normals}, "indices": idx}]}]);
+    let d = doc(&p, meshes, json!([{"mesh": 0}]), json!({}));
+    let s = load_ok(dir.path(), "sparse.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    assert_eq!(s.triangles[0].p[2], Vec3::new(5.0, 5.0, 0.0));
+    assert_eq!(s.triangles[0].p[1], Vec3::new(1.0, 0.0, 0.0));
+    // Zero normals fall back to the face normal.
+    assert!(
+        (s.triangles[0].n[0] - Vec3::Z).length() < 1e-6,
+        "{:?}",
+        s.triangles[0].n
+    );
+    // A POSITION accessor with no view: every vertex at the origin, so the
+    // triangles are degenerate and skipped; the file still loads.
+    let mut p = Parts::new();
+    p.accessors
+        .push(json!({"componentType": 5126, "type": "VEC3", "count": 3,
+                            "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0]}));
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": 0}}]}]);
+    let mut d = doc(&p, meshes, json!([{"mesh": 0}]), json!({}));
+    d.as_object_mut().unwrap().remove("buffers");
+    d.as_object_mut().unwrap().remove("bufferViews");
+    let s = load_ok(dir.path(), "zeros.gltf", &d, &p.bin);
+    assert!(s.triangles.is_empty());
+}
+
+#[test]
+fn quantized_attributes_load_as_the_spec_maps_them() {
+    // KHR_mesh_quantization: u16 positions (not normalized), i8 normalized
+    // normals, u8 normalized uvs.
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut pos_bytes = Vec::new();
+    for v in [[0u16, 0, 0], [2, 0, 0], [2, 2, 0], [0, 2, 0]] {
+        for c in v {
+            pos_bytes.extend(c.to_le_bytes());
+        }
+        pos_bytes.extend([0, 0]); // 4-byte element alignment
+    }
+    let pos = p.add(&pos_bytes, 5123, "VEC3", 4);
+    p.views[pos]["byteStride"] = json!(8);
+    p.accessors[pos]["min"] = json!([0, 0, 0]);
+    p.accessors[pos]["max"] = json!([2, 2, 0]);
+    let nrm = p.add(
+        &[0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0],
+        5120,
+        "VEC3",
+        4,
+    );
+    p.views[nrm]["byteStride"] = json!(4);
+    p.accessors[nrm]["normalized"] = json!(true);
+    let uv = p.add(&[0, 0, 255, 0, 255, 255, 0, 255], 5121, "VEC2", 4);
+    p.accessors[uv]["normalized"] = json!(true);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx}]}]);
+    let d = doc(
+        &p,
+        meshes,
+        json!([{"mesh": 0, "scale": [0.5, 0.5, 0.5]}]),
+        json!({"extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"]}),
+    );
+    let s = load_ok(dir.path(), "quant.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    assert_eq!(s.triangles[0].p[2], Vec3::new(1.0, 1.0, 0.0));
+    assert!((s.triangles[0].n[0] - Vec3::Z).length() < 1e-6);
+    assert_eq!(s.triangles[0].uv[1], glam::Vec2::new(1.0, 0.0));
 }

@@ -18,6 +18,9 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
 
+/// The most elements one accessor may have (32M: a 512 MiB read).
+const MAX_ACCESSOR_ELEMENTS: usize = 1 << 25;
+
 /// Luminous efficacy used to turn glTF's photometric light units into watts.
 pub const LUMENS_PER_WATT: f32 = 683.0;
 
@@ -46,9 +49,32 @@ pub fn load(path: &Path) -> Result<Scene> {
         source: e,
     })?;
     let prepared = super::gltf_json::prepare(&bytes).map_err(&err)?;
+    let root: gltf::json::Root = gltf::json::deserialize::from_slice(&prepared.json)
+        .map_err(|e| err(format!("cannot parse: {e}")))?;
+    // The crate's validation, less the rules stricter than the
+    // specification: an accessor without a buffer view is valid (zeros, or
+    // a sparse accessor's substitutions over zeros), and so is a primitive
+    // without POSITION (skipped, as viewers do).
+    {
+        use gltf::json::validation::{Error as Invalid, Validate};
+        let mut errors = Vec::new();
+        root.validate(&root, gltf::json::Path::new, &mut |path, e| {
+            errors.push((path(), e))
+        });
+        errors.retain(|(p, e)| {
+            let p = p.as_str();
+            let lenient = (p.starts_with("accessors[") && p.ends_with("].bufferView"))
+                || p.ends_with(".attributes[\"POSITION\"]");
+            !(matches!(e, Invalid::Missing) && lenient)
+        });
+        if !errors.is_empty() {
+            let list: Vec<String> = errors.iter().map(|(p, e)| format!("{p}: {e}")).collect();
+            return Err(err(format!("invalid glTF: {}", list.join("; "))));
+        }
+    }
     let gltf = gltf::Gltf {
         blob: prepared.blob,
-        ..gltf::Gltf::from_slice(&prepared.json).map_err(|e| err(format!("cannot parse: {e}")))?
+        document: gltf::Document::from_json_without_validation(root),
     };
     let base = path.parent().unwrap_or(Path::new("."));
     let document = gltf.document;
@@ -440,18 +466,14 @@ impl<'a> Loader<'a> {
             } else {
                 Dimensions::Vec3
             };
-            self.check_accessor(&acc, &format!("{what} {name}"), &[DataType::F32], dims)?;
-            let buffers = &self.buffers;
-            let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(|d| &d.0[..]);
-            let values: Option<Vec<Vec4>> = match dims {
-                Dimensions::Vec4 => gltf::accessor::Iter::<[f32; 4]>::new(acc, get)
-                    .map(|it| it.map(Vec4::from).collect()),
-                _ => gltf::accessor::Iter::<[f32; 3]>::new(acc, get)
-                    .map(|it| it.map(|p| Vec3::from(p).extend(0.0)).collect()),
-            };
-            values
-                .map(Some)
-                .ok_or_else(|| self.err(format!("{what}: {name} could not be read")))
+            if acc.dimensions() != dims {
+                return Err(self.err(format!(
+                    "{what}: {name} accessor {idx} is {:?}, expected {dims:?}",
+                    acc.dimensions()
+                )));
+            }
+            let values = self.read_floats(&acc, &format!("{what} {name}"))?;
+            Ok(Some(values.into_iter().map(Vec4::from).collect()))
         };
         let (t, r, sc) = (attr("TRANSLATION")?, attr("ROTATION")?, attr("SCALE")?);
         let counts: Vec<usize> = [&t, &r, &sc]
@@ -481,57 +503,166 @@ impl<'a> Loader<'a> {
             .collect()
     }
 
-    /// Checks that `accessor` lies within its view and buffer and has the
-    /// expected component type, before any read.
-    fn check_accessor(
+    /// The bytes of `len` from `offset` in buffer view `view`, bounds-checked
+    /// against the view and its buffer.
+    fn view_bytes(
         &self,
-        accessor: &gltf::Accessor<'_>,
-        what: &str,
-        types: &[DataType],
-        dims: Dimensions,
-    ) -> Result<()> {
-        let name = match accessor.name() {
-            Some(n) => format!("accessor {} '{n}' ({what})", accessor.index()),
-            None => format!("accessor {} ({what})", accessor.index()),
-        };
-        if accessor.dimensions() != dims || !types.contains(&accessor.data_type()) {
-            return Err(self.err(format!(
-                "{name} is {:?} of {:?}, expected {dims:?} of one of {types:?}",
-                accessor.dimensions(),
-                accessor.data_type()
-            )));
-        }
-        if accessor.sparse().is_some() {
-            return Err(self.err(format!("{name}: sparse accessors are not supported")));
-        }
-        let Some(view) = accessor.view() else {
-            return Err(self.err(format!("{name} has no buffer view")));
-        };
+        view: &gltf::buffer::View<'_>,
+        offset: usize,
+        len: usize,
+        name: &str,
+    ) -> Result<&[u8]> {
         let buffer = view.buffer().index();
-        let data_len = self.buffers.get(buffer).map(|b| b.len()).unwrap_or(0);
+        let data = self.buffers.get(buffer).map(|b| &b.0[..]).unwrap_or(&[]);
         let view_end = view.offset() as u64 + view.length() as u64;
-        if view_end > data_len as u64 {
+        if view_end > data.len() as u64 {
             return Err(self.err(format!(
-                "{name}: buffer view {} covers bytes {}..{view_end} of buffer {buffer}, which has {data_len} bytes",
+                "{name}: buffer view {} covers bytes {}..{view_end} of buffer {buffer}, which has {} bytes",
                 view.index(),
-                view.offset()
+                view.offset(),
+                data.len()
             )));
         }
-        let elem = accessor.size() as u64;
-        let stride = view.stride().map(|s| s as u64).unwrap_or(elem);
-        let count = accessor.count() as u64;
-        if count > 0 {
-            let end = accessor.offset() as u64 + stride * (count - 1) + elem;
-            if end > view.length() as u64 {
+        let end = offset as u64 + len as u64;
+        if end > view.length() as u64 {
+            return Err(self.err(format!(
+                "{name}: needs bytes {offset}..{end} of buffer view {}, which has {}",
+                view.index(),
+                view.length()
+            )));
+        }
+        let start = view.offset() + offset;
+        Ok(&data[start..start + len])
+    }
+
+    /// Reads any numeric accessor as floats (up to 4 components, the rest 0):
+    /// float, or integer components converted as the spec says (normalized
+    /// ones to [0, 1] / [-1, 1], others by value), which covers
+    /// KHR_mesh_quantization; an accessor without a buffer view is zeros;
+    /// sparse substitutions are applied. Every read is bounds-checked.
+    fn read_floats(&self, acc: &gltf::Accessor<'_>, what: &str) -> Result<Vec<[f32; 4]>> {
+        let name = match acc.name() {
+            Some(n) => format!("accessor {} '{n}' ({what})", acc.index()),
+            None => format!("accessor {} ({what})", acc.index()),
+        };
+        let dims = acc.dimensions().multiplicity();
+        if dims > 4 {
+            return Err(self.err(format!("{name} is {:?}, not a vector", acc.dimensions())));
+        }
+        let ty = acc.data_type();
+        let comp = ty.size();
+        let normalized = acc.normalized();
+        let elem = dims * comp;
+        let decode = |b: &[u8]| -> [f32; 4] {
+            let mut out = [0.0f32; 4];
+            for (c, o) in out.iter_mut().enumerate().take(dims) {
+                let x = &b[c * comp..(c + 1) * comp];
+                *o = match ty {
+                    DataType::F32 => f32::from_le_bytes([x[0], x[1], x[2], x[3]]),
+                    DataType::U8 if normalized => x[0] as f32 / 255.0,
+                    DataType::U8 => x[0] as f32,
+                    DataType::I8 if normalized => (x[0] as i8 as f32 / 127.0).max(-1.0),
+                    DataType::I8 => x[0] as i8 as f32,
+                    DataType::U16 if normalized => {
+                        u16::from_le_bytes([x[0], x[1]]) as f32 / 65535.0
+                    }
+                    DataType::U16 => u16::from_le_bytes([x[0], x[1]]) as f32,
+                    DataType::I16 if normalized => {
+                        (i16::from_le_bytes([x[0], x[1]]) as f32 / 32767.0).max(-1.0)
+                    }
+                    DataType::I16 => i16::from_le_bytes([x[0], x[1]]) as f32,
+                    DataType::U32 => u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as f32,
+                };
+            }
+            out
+        };
+        let count = acc.count();
+        // With a buffer view the buffer bounds the count; without one (or
+        // with a sparse count) only this limit does.
+        if count > MAX_ACCESSOR_ELEMENTS {
+            return Err(self.err(format!(
+                "{name} has {count} elements, more than the {MAX_ACCESSOR_ELEMENTS} vkwave reads"
+            )));
+        }
+        let mut out = vec![[0.0f32; 4]; count];
+        if let Some(view) = acc.view() {
+            let stride = view.stride().unwrap_or(elem);
+            if stride < elem {
                 return Err(self.err(format!(
-                    "{name}: {count} elements of {elem} bytes (stride {stride}) from offset {} need {end} bytes, but buffer view {} has {}",
-                    accessor.offset(),
-                    view.index(),
-                    view.length()
+                    "{name}: byte stride {stride} is less than its {elem}-byte elements"
                 )));
             }
+            let len = stride * (count - 1) + elem;
+            let bytes = self.view_bytes(&view, acc.offset(), len, &name)?;
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = decode(&bytes[i * stride..i * stride + elem]);
+            }
         }
-        Ok(())
+        if let Some(sparse) = acc.sparse() {
+            let n = sparse.count();
+            let ix = sparse.indices();
+            let isize = match ix.index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            let what_ix = format!("{name} sparse indices");
+            let ib = self.view_bytes(&ix.view(), ix.offset(), n * isize, &what_ix)?;
+            let vals = sparse.values();
+            let what_v = format!("{name} sparse values");
+            let vb = self.view_bytes(&vals.view(), vals.offset(), n * elem, &what_v)?;
+            for k in 0..n {
+                let b = &ib[k * isize..(k + 1) * isize];
+                let i = match isize {
+                    1 => b[0] as usize,
+                    2 => u16::from_le_bytes([b[0], b[1]]) as usize,
+                    _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+                };
+                let slot = out.get_mut(i).ok_or_else(|| {
+                    self.err(format!(
+                        "{name}: sparse index {i} is past its {count} elements"
+                    ))
+                })?;
+                *slot = decode(&vb[k * elem..(k + 1) * elem]);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Reads an index accessor (unsigned integer scalars, sparse or not).
+    fn read_indices(&self, acc: &gltf::Accessor<'_>, what: &str) -> Result<Vec<u32>> {
+        if !matches!(
+            acc.data_type(),
+            DataType::U8 | DataType::U16 | DataType::U32
+        ) || acc.dimensions() != Dimensions::Scalar
+            || acc.normalized()
+        {
+            return Err(self.err(format!(
+                "accessor {} ({what}) is {:?} of {:?}, expected unsigned integer scalars",
+                acc.index(),
+                acc.dimensions(),
+                acc.data_type()
+            )));
+        }
+        // u32 values above 2^24 do not survive f32: read those exactly.
+        if acc.data_type() == DataType::U32 && acc.sparse().is_none() {
+            if let Some(view) = acc.view() {
+                let stride = view.stride().unwrap_or(4).max(4);
+                let count = acc.count();
+                let bytes = self.view_bytes(&view, acc.offset(), stride * (count - 1) + 4, what)?;
+                return Ok((0..count)
+                    .map(|i| {
+                        let b = &bytes[i * stride..i * stride + 4];
+                        u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+                    })
+                    .collect());
+            }
+        }
+        Ok(self
+            .read_floats(acc, what)?
+            .into_iter()
+            .map(|v| v[0] as u32)
+            .collect())
     }
 
     fn material_index(&mut self, m: &gltf::Material<'_>) -> u32 {
@@ -571,56 +702,28 @@ impl<'a> Loader<'a> {
                     .push(format!("{label}: mode {mode:?} is not triangles; skipped"));
                 continue;
             }
+            // The spec allows a primitive without positions; viewers skip it.
             let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
-                return Err(self.err(format!("{label} has no POSITION attribute")));
+                self.warnings
+                    .push(format!("{label} has no POSITION attribute; skipped"));
+                continue;
             };
-            self.check_accessor(
-                &pos_acc,
-                &format!("POSITION of {label}"),
-                &[DataType::F32],
-                Dimensions::Vec3,
-            )?;
-            let normal_acc = prim.get(&gltf::Semantic::Normals);
-            if let Some(n) = &normal_acc {
-                self.check_accessor(
-                    n,
-                    &format!("NORMAL of {label}"),
-                    &[DataType::F32],
-                    Dimensions::Vec3,
-                )?;
-            }
-            let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
-            if let Some(a) = &uv_acc {
-                self.check_accessor(
-                    a,
-                    &format!("TEXCOORD_0 of {label}"),
-                    &[DataType::F32, DataType::U8, DataType::U16],
-                    Dimensions::Vec2,
-                )?;
-            }
-            let tangent_acc = prim.get(&gltf::Semantic::Tangents);
-            if let Some(a) = &tangent_acc {
-                self.check_accessor(
-                    a,
-                    &format!("TANGENT of {label}"),
-                    &[DataType::F32],
-                    Dimensions::Vec4,
-                )?;
-            }
-            if let Some(ix) = prim.indices() {
-                self.check_accessor(
-                    &ix,
-                    &format!("indices of {label}"),
-                    &[DataType::U8, DataType::U16, DataType::U32],
-                    Dimensions::Scalar,
-                )?;
-            }
-            let buffers = &self.buffers;
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let positions: Vec<Vec3> = reader
-                .read_positions()
-                .ok_or_else(|| self.err(format!("{label}: POSITION could not be read")))?
-                .map(|p| world.transform_point3(Vec3::from(p)))
+            // Attributes are read by read_floats: any numeric type
+            // (KHR_mesh_quantization), sparse or without a buffer view.
+            let read = |acc: &gltf::Accessor<'_>, what: &str, dims: Dimensions| {
+                let what = format!("{what} of {label}");
+                if acc.dimensions() != dims {
+                    return Err(self.err(format!(
+                        "accessor {} ({what}) is {:?}, expected {dims:?}",
+                        acc.index(),
+                        acc.dimensions()
+                    )));
+                }
+                self.read_floats(acc, &what)
+            };
+            let positions: Vec<Vec3> = read(&pos_acc, "POSITION", Dimensions::Vec3)?
+                .into_iter()
+                .map(|p| world.transform_point3(Vec4::from(p).truncate()))
                 .collect();
             if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
                 return Err(self.err(format!(
@@ -628,12 +731,14 @@ impl<'a> Loader<'a> {
                     pos_acc.index()
                 )));
             }
-            let normals: Option<Vec<Vec3>> = match (&normal_acc, reader.read_normals()) {
-                (Some(_), Some(it)) => Some(
-                    it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
+            let normals: Option<Vec<Vec3>> = match prim.get(&gltf::Semantic::Normals) {
+                Some(acc) => Some(
+                    read(&acc, "NORMAL", Dimensions::Vec3)?
+                        .into_iter()
+                        .map(|n| (normal_matrix * Vec4::from(n).truncate()).normalize_or_zero())
                         .collect(),
                 ),
-                _ => None,
+                None => None,
             };
             if let Some(n) = &normals {
                 if n.len() != positions.len() {
@@ -644,22 +749,29 @@ impl<'a> Loader<'a> {
                     )));
                 }
             }
-            let uvs: Option<Vec<Vec2>> = match (&uv_acc, reader.read_tex_coords(0)) {
-                (Some(_), Some(it)) => Some(it.into_f32().map(Vec2::from).collect()),
-                _ => None,
+            let uvs: Option<Vec<Vec2>> = match prim.get(&gltf::Semantic::TexCoords(0)) {
+                Some(acc) => Some(
+                    read(&acc, "TEXCOORD_0", Dimensions::Vec2)?
+                        .into_iter()
+                        .map(|t| Vec2::new(t[0], t[1]))
+                        .collect(),
+                ),
+                None => None,
             };
             let linear = Mat3::from_mat4(world);
-            let tangents: Option<Vec<Vec4>> = match (&tangent_acc, reader.read_tangents()) {
-                (Some(_), Some(it)) => Some(
-                    it.map(|t| {
-                        let v = (linear * Vec3::new(t[0], t[1], t[2])).normalize_or_zero();
-                        // A mirroring transform flips the bitangent's handedness.
-                        let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
-                        v.extend(if det < 0.0 { -w } else { w })
-                    })
-                    .collect(),
+            let tangents: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Tangents) {
+                Some(acc) => Some(
+                    read(&acc, "TANGENT", Dimensions::Vec4)?
+                        .into_iter()
+                        .map(|t| {
+                            let v = (linear * Vec3::new(t[0], t[1], t[2])).normalize_or_zero();
+                            // A mirroring transform flips the bitangent's handedness.
+                            let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+                            v.extend(if det < 0.0 { -w } else { w })
+                        })
+                        .collect(),
                 ),
-                _ => None,
+                None => None,
             };
             for (what, len) in [
                 ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
@@ -677,8 +789,8 @@ impl<'a> Loader<'a> {
             if let Some(bad) = uvs.iter().flatten().position(|uv| !uv.is_finite()) {
                 return Err(self.err(format!("{label}: TEXCOORD_0 {bad} is not finite")));
             }
-            let indices: Vec<u32> = match reader.read_indices() {
-                Some(ix) => ix.into_u32().collect(),
+            let indices: Vec<u32> = match prim.indices() {
+                Some(ix) => self.read_indices(&ix, &format!("indices of {label}"))?,
                 None => (0..positions.len() as u32).collect(),
             };
             if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {

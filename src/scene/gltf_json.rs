@@ -31,6 +31,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     "KHR_node_visibility",
     "EXT_mesh_gpu_instancing",
+    "KHR_mesh_quantization",
 ];
 
 /// A file's JSON, made acceptable to the `gltf` crate, and its GLB binary
