@@ -684,3 +684,32 @@ fn quantized_attributes_load_as_the_spec_maps_them() {
     assert!((s.triangles[0].n[0] - Vec3::Z).length() < 1e-6);
     assert_eq!(s.triangles[0].uv[1], glam::Vec2::new(1.0, 0.0));
 }
+
+#[test]
+fn buffer_uris_percent_encoded_absolute_and_file_load_and_missing_ones_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let d0 = quad_doc(&mut p, json!({}));
+    std::fs::write(dir.path().join("my data.bin"), &p.bin).unwrap();
+    let abs = dir.path().join("my data.bin");
+    let abs = abs.to_str().unwrap().replace(' ', "%20");
+    for (name, uri) in [
+        ("pct.gltf", "my%20data.bin".to_string()),
+        ("abs.gltf", abs.clone()),
+        ("file.gltf", format!("file://{abs}")),
+    ] {
+        let mut d = d0.clone();
+        d["buffers"][0]["uri"] = json!(uri);
+        let path = dir.path().join(name);
+        std::fs::write(&path, serde_json::to_vec(&d).unwrap()).unwrap();
+        let s = Scene::load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.triangles.len(), 2, "{name}");
+    }
+    let mut d = d0.clone();
+    d["buffers"][0]["uri"] = json!("elsewhere.bin");
+    let e = load_err(dir.path(), "missing.gltf", &d, &p.bin);
+    assert!(
+        e.contains("buffers[0]") && e.contains("elsewhere.bin") && e.contains("does not exist"),
+        "{e}"
+    );
+}

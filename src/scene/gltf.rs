@@ -78,6 +78,31 @@ pub fn load(path: &Path) -> Result<Scene> {
     };
     let base = path.parent().unwrap_or(Path::new("."));
     let document = gltf.document;
+    // Name a missing external file (the crate's error names none).
+    let json = document.as_json();
+    let uris = json
+        .buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (format!("buffers[{i}]"), b.uri.as_deref()))
+        .chain(
+            json.images
+                .iter()
+                .enumerate()
+                .map(|(i, im)| (format!("images[{i}]"), im.uri.as_deref())),
+        );
+    for (what, uri) in uris {
+        let Some(uri) = uri.filter(|u| !u.starts_with("data:")) else {
+            continue;
+        };
+        let file = base.join(super::gltf_json::percent_decode(uri));
+        if !file.is_file() {
+            return Err(err(format!(
+                "{what}: uri '{uri}' names {}, which does not exist",
+                file.display()
+            )));
+        }
+    }
     let buffers = gltf::import_buffers(&document, Some(base), gltf.blob)
         .map_err(|e| err(format!("cannot load buffers: {e}")))?;
     let name = path

@@ -59,6 +59,7 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
         return Err("the JSON is not an object".into());
     }
     integral_floats_to_integers(&mut root);
+    file_uris_to_paths(&mut root);
     let mut warnings = Vec::new();
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
@@ -132,6 +133,49 @@ fn integral_floats_to_integers(v: &mut Value) {
         Value::Object(m) => m.values_mut().for_each(integral_floats_to_integers),
         _ => {}
     }
+}
+
+/// `file:` URIs of buffers and images become the paths they name (the
+/// `gltf` crate reads every non-data URI as a relative path).
+fn file_uris_to_paths(root: &mut Value) {
+    for key in ["buffers", "images"] {
+        for item in root
+            .get_mut(key)
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+        {
+            if let Some(Value::String(uri)) = item.get_mut("uri") {
+                if let Some(rest) = uri.strip_prefix("file://") {
+                    // file:///abs/path, or file://localhost/abs/path
+                    let path = rest.strip_prefix("localhost").unwrap_or(rest);
+                    *uri = path.to_string();
+                } else if let Some(rest) = uri.strip_prefix("file:") {
+                    *uri = rest.to_string();
+                }
+            }
+        }
+    }
+}
+
+/// Decodes %XX escapes (as the `gltf` crate does for URIs).
+pub fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn names(root: &Value, key: &str) -> Vec<String> {
@@ -437,6 +481,19 @@ mod tests {
         assert_eq!(v["scale"][0], Value::from(1));
         assert_eq!(v["scale"][1], Value::from(0.5));
         assert_eq!(v["n"], Value::from(3));
+    }
+
+    #[test]
+    fn file_uris_and_percent_escapes() {
+        let mut v: Value = serde_json::from_str(
+            r#"{"buffers": [{"uri": "file:///tmp/a%20b.bin"}, {"uri": "file://localhost/x.bin"}, {"uri": "data:,"}]}"#,
+        )
+        .unwrap();
+        file_uris_to_paths(&mut v);
+        assert_eq!(v["buffers"][0]["uri"], "/tmp/a%20b.bin");
+        assert_eq!(v["buffers"][1]["uri"], "/x.bin");
+        assert_eq!(v["buffers"][2]["uri"], "data:,");
+        assert_eq!(percent_decode("a%20b%zz%4"), "a b%zz%4");
     }
 
     #[test]
