@@ -245,6 +245,7 @@ pub struct GpuFrame {
     pub towards: [f32; 4],
     /// w: aspect (width / height).
     pub right: [f32; 4],
+    /// w: orthographic half height (0: perspective).
     pub up: [f32; 4],
     /// width, height, spp, seed.
     pub film: [u32; 4],

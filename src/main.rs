@@ -95,6 +95,10 @@ enum Command {
         /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr.
         #[arg(long)]
         aov: bool,
+        /// Which of a glTF file's cameras to render through: its index in the
+        /// file's cameras, or its name (default: the first a node uses).
+        #[arg(long)]
+        camera: Option<String>,
         /// Refuse a scene with no geometry (a valid glTF may have none; it
         /// renders the background with a warning otherwise).
         #[arg(long)]
@@ -238,6 +242,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             tonemap,
             exposure,
             aov,
+            camera,
             strict,
             cost,
             dev,
@@ -259,7 +264,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 Some(p) => Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::load(&p)?)),
                 None => None,
             };
-            let loaded = Scene::load(&scene)?;
+            let loaded = Scene::load_with(&scene, &vkwave::scene::LoadOptions { camera })?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }

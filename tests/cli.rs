@@ -516,3 +516,64 @@ fn an_empty_gltf_renders_the_background_unless_strict() {
     std::fs::remove_file(&out).unwrap();
     assert_fails_cleanly(&args(true), &out, "no geometry");
 }
+
+/// An orthographic camera sees a square of half size 0.5 under ymag 1 over
+/// the middle half of the image, at any distance, with one depth everywhere
+/// on it (rays are parallel).
+#[test]
+fn orthographic_cameras_render_parallel_rays() {
+    use common::gltf_builder::{doc, write, Parts};
+    let dir = tempfile::tempdir().unwrap();
+    let mut parts = Parts::new();
+    let pos = parts.vec3(&[
+        [-0.5, -0.5, 0.0],
+        [0.5, -0.5, 0.0],
+        [0.5, 0.5, 0.0],
+        [-0.5, 0.5, 0.0],
+    ]);
+    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
+    let d = doc(
+        &parts,
+        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]),
+        serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 40.0]}]),
+        serde_json::json!({
+            "scenes": [{"nodes": [0, 1]}],
+            "cameras": [{"type": "orthographic",
+                         "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 100.0}}]
+        }),
+    );
+    let model = write(dir.path(), "ortho.gltf", &d, &parts.bin);
+    let out = dir.path().join("ortho.exr");
+    let o = vkwave(&[
+        "render",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "16",
+        "--spp",
+        "4",
+        "--aov",
+        "--background",
+        "0,0,0",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let depth = image::open(dir.path().join("ortho.depth.exr"))
+        .unwrap()
+        .to_rgb32f();
+    for y in 0..16 {
+        for x in 0..16 {
+            let z = depth.get_pixel(x, y)[0];
+            let inside = (4..12).contains(&x) && (4..12).contains(&y);
+            if inside {
+                assert!((z - 40.0).abs() < 1e-3, "({x}, {y}): depth {z}");
+            } else if !(3..13).contains(&x) || !(3..13).contains(&y) {
+                assert!(
+                    z.is_infinite() || z > 1e6,
+                    "({x}, {y}) outside the square: {z}"
+                );
+            }
+        }
+    }
+}

@@ -4,7 +4,7 @@
 //! and every mutant must load or fail with an error; none may panic. Seeded
 //! and bounded: about 15 s by default, VKWAVE_FUZZ_SECONDS=N for longer, and
 //! VKWAVE_FUZZ_SEED to change the sequence. Some mutants that load are
-//! rendered too (8 x 8, under validation). A mutant that panics is written to
+//! rendered too (8 x 8, Whitted megakernel, under validation). A mutant that panics is written to
 //! `vkwave-fuzz-<seed>/` in the temporary folder (with the buffer it
 //! references) and named in the failure; it then belongs in
 //! `dangling_indices_are_errors_naming_the_property` (tests/gltf_load.rs) or
@@ -16,7 +16,7 @@ use common::gltf_builder::{doc, glb, png_data_uri, Parts};
 use rand::Rng;
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
-use vkwave::render::{Integrator, RenderOptions};
+use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 
 /// A small but feature-rich valid document: two primitives, normals, uvs,
@@ -226,6 +226,27 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
         4
     );
 
+    // Mutants that load are rendered with the quick-to-compile Whitted
+    // megakernel; the base scene first, so that pipeline creation (seconds
+    // with a cold shader cache) is not taken from the fuzzing time.
+    let opts = RenderOptions {
+        width: 8,
+        height: 8,
+        spp: 1,
+        integrator: Integrator::Whitted,
+        arch: Arch::Megakernel,
+        ..Default::default()
+    };
+    let render = |scene: &Scene| {
+        common::with_gpu(|gpu| {
+            let gs = gpu.upload(scene).map_err(|e| e.to_string())?;
+            gpu.render(&gs, &opts, &mut |_| {})
+                .map(|rep| rep.film)
+                .map_err(|e| e.to_string())
+        })
+    };
+    render(&Scene::load(gltf_path.to_str().unwrap()).unwrap()).expect("the base file renders");
+
     // Panics are caught per mutant, and reported together.
     std::panic::set_hook(Box::new(|_| {}));
     let start = Instant::now();
@@ -279,19 +300,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
                 loaded += 1;
                 // Every 25th loadable mutant is rendered as well.
                 if loaded % 25 == 1 && !scene.is_empty() {
-                    let opts = RenderOptions {
-                        width: 8,
-                        height: 8,
-                        spp: 1,
-                        integrator: Integrator::Path,
-                        ..Default::default()
-                    };
-                    let film = common::with_gpu(|gpu| {
-                        let gs = gpu.upload(&scene).map_err(|e| e.to_string())?;
-                        gpu.render(&gs, &opts, &mut |_| {})
-                            .map(|rep| rep.film)
-                            .map_err(|e| e.to_string())
-                    });
+                    let film = render(&scene);
                     if let Ok(film) = film {
                         assert!(film.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
                         rendered += 1;

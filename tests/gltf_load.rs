@@ -713,3 +713,51 @@ fn buffer_uris_percent_encoded_absolute_and_file_load_and_missing_ones_are_named
         "{e}"
     );
 }
+
+#[test]
+fn cameras_are_picked_by_index_or_name_and_orthographic_ones_load() {
+    use vkwave::scene::LoadOptions;
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(
+        &mut p,
+        json!({"cameras": [
+            {"name": "persp", "type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}},
+            {"name": "top", "type": "orthographic",
+             "orthographic": {"xmag": 2.0, "ymag": 1.0, "znear": 0.1, "zfar": 100.0}},
+            {"name": "unused", "type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}
+        ]}),
+    );
+    d["nodes"] = json!([
+        {"children": [1, 2, 3]},
+        {"mesh": 0},
+        {"camera": 0, "translation": [0.0, 0.0, 5.0]},
+        {"camera": 1, "translation": [0.0, 0.0, 9.0]}
+    ]);
+    d["scenes"] = json!([{"nodes": [0]}]);
+    let path = write(dir.path(), "cams.gltf", &d, &p.bin);
+    let load = |camera: Option<&str>| {
+        Scene::load_with(
+            path.to_str().unwrap(),
+            &LoadOptions {
+                camera: camera.map(String::from),
+            },
+        )
+    };
+    let first = load(None).unwrap().camera.unwrap();
+    assert_eq!(first.ortho, None);
+    assert_eq!(first.eye, Vec3::new(0.0, 0.0, 5.0));
+    for pick in ["1", "top"] {
+        let c = load(Some(pick)).unwrap().camera.unwrap();
+        assert_eq!(c.ortho, Some(1.0), "{pick}");
+        assert_eq!(c.aspect, Some(2.0), "{pick}");
+        assert_eq!(c.eye, Vec3::new(0.0, 0.0, 9.0), "{pick}");
+    }
+    let e = load(Some("side")).unwrap_err().to_string();
+    assert!(
+        e.contains("no camera 'side'") && e.contains("1 'top'"),
+        "{e}"
+    );
+    let e = load(Some("unused")).unwrap_err().to_string();
+    assert!(e.contains("camera 2 is not used"), "{e}");
+}

@@ -171,6 +171,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         up: Vec3::Y,
         yfov: 60f32.to_radians(),
         aspect: Some(1.0),
+        ortho: None,
     };
     let scene = Scene {
         name: "lambert plane".into(),
@@ -495,6 +496,7 @@ fn mirror_returns_emitter_radiance_times_fresnel() {
         up: Vec3::Y,
         yfov: 50f32.to_radians(),
         aspect: Some(1.0),
+        ortho: None,
     };
     let scene = Scene {
         name: "mirror".into(),
@@ -561,6 +563,7 @@ fn glass_slab_conserves_energy() {
         up: Vec3::Y,
         yfov: 80f32.to_radians(),
         aspect: Some(1.0),
+        ortho: None,
     };
     let scene = Scene {
         name: "slab".into(),
@@ -620,6 +623,7 @@ fn total_internal_reflection_at_grazing_angles() {
                 up: Vec3::Z,
                 yfov: fov.to_radians(),
                 aspect: Some(1.0),
+                ortho: None,
             }),
             triangles: triangles.clone(),
             materials: vec![glass.clone()],

@@ -275,6 +275,7 @@ fn alpha_masked_quads_let_camera_and_shadow_rays_through() {
             up: Vec3::Z,
             yfov: 60f32.to_radians(),
             aspect: Some(1.0),
+            ortho: None,
         }),
         triangles: triangles.clone(),
         materials: vec![Material::lambert("floor", Vec3::ONE), mask.clone()],

@@ -6,22 +6,31 @@
 #include "bindings.glsl"
 #include "rng.glsl"
 
-// `film_pos` is in pixels from the top-left corner; (x + 0.5, y + 0.5) is a centre.
-vec3 camera_ray_dir(vec2 film_pos) {
+// The camera ray through `film_pos`, in pixels from the top-left corner;
+// (x + 0.5, y + 0.5) is a centre. Perspective from the eye; orthographic
+// (frame.up.w = half height > 0) parallel to towards, from the film rectangle.
+void camera_ray_at(vec2 film_pos, out vec3 origin, out vec3 dir) {
     vec2 size = vec2(frame.film.xy);
-    float tan_half = frame.towards.w;
     float aspect = frame.right.w;
-    float sx = (2.0 * film_pos.x / size.x - 1.0) * tan_half * aspect;
-    float sy = (1.0 - 2.0 * film_pos.y / size.y) * tan_half;
-    return normalize(frame.towards.xyz + sx * frame.right.xyz + sy * frame.up.xyz);
+    float nx = 2.0 * film_pos.x / size.x - 1.0;
+    float ny = 1.0 - 2.0 * film_pos.y / size.y;
+    float ortho = frame.up.w;
+    if (ortho > 0.0) {
+        origin = frame.eye.xyz + (nx * ortho * aspect) * frame.right.xyz + (ny * ortho) * frame.up.xyz;
+        dir = frame.towards.xyz;
+        return;
+    }
+    float tan_half = frame.towards.w;
+    origin = frame.eye.xyz;
+    dir = normalize(frame.towards.xyz + (nx * tan_half * aspect) * frame.right.xyz + (ny * tan_half) * frame.up.xyz);
 }
 
 // Thin lens: moves the ray origin across the aperture and aims it at the
 // point on the focal plane that the pinhole ray reaches. Pinhole when the lens
-// radius is 0 (no random numbers drawn then).
+// radius is 0 (no random numbers drawn then) and for orthographic cameras.
 void thin_lens(inout vec3 origin, inout vec3 dir, inout uint rng) {
     float radius = frame.lens.x;
-    if (radius <= 0.0) return;
+    if (radius <= 0.0 || frame.up.w > 0.0) return;
     float focus = frame.lens.y / max(dot(dir, frame.towards.xyz), 1e-6);
     vec3 focal_point = origin + dir * focus;
     // Concentric disk sample (Shirley-Chiu).

@@ -37,9 +37,8 @@ RayWorkItem camera_ray(uint batch_pixel) {
     uint rng = ray_rng(y * frame.film.x + x, 0u);
     vec2 jitter = pixel_jitter(pc.sample_index, pcg_hash((y * frame.film.x + x) ^ pcg_hash(frame.film.w + 0x51ed27u)));
     RayWorkItem r;
-    r.origin = frame.eye.xyz;
+    camera_ray_at(vec2(x, y) + jitter, r.origin, r.dir);
     r.pixel = batch_pixel;
-    r.dir = camera_ray_dir(vec2(x, y) + jitter);
     thin_lens(r.origin, r.dir, rng);
     r.id = 1u;
     r.throughput = vec3(1.0);

@@ -1167,9 +1167,9 @@ pub fn camera_rays(camera: &crate::scene::Camera, width: u32, height: u32) -> Ve
     (0..width * height)
         .map(|i| {
             let (x, y) = (i % width, i / width);
-            let d = cam.ray_dir(x as f32 + 0.5, y as f32 + 0.5, width, height);
+            let (o, d) = cam.ray(x as f32 + 0.5, y as f32 + 0.5, width, height);
             GpuRay {
-                origin: cam.eye.to_array(),
+                origin: o.to_array(),
                 tmin: 0.0,
                 dir: d.to_array(),
                 tmax: 1e30,

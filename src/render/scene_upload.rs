@@ -409,7 +409,7 @@ impl GpuScene {
             eye: v4(f.eye, 0.0),
             towards: v4(f.towards, f.tan_half_fov),
             right: v4(f.right, f.aspect),
-            up: v4(f.up, 0.0),
+            up: v4(f.up, f.ortho),
             film: [width, height, spp, seed],
             counts: [self.light_count, self.emitter_count, self.plane_count, 0],
             background: v4(self.background, 0.0),

@@ -13,6 +13,10 @@ pub struct Camera {
     pub yfov: f32,
     /// Width / height the scene asks for (glTF aspectRatio), if any.
     pub aspect: Option<f32>,
+    /// Orthographic: the half height of the view (glTF ymag); rays are
+    /// parallel to the view direction, from a rectangle around the eye.
+    /// `yfov` is then unused. None: perspective.
+    pub ortho: Option<f32>,
 }
 
 /// The orthonormal frame the shaders use (mirrors GpuFrame's camera rows).
@@ -24,6 +28,8 @@ pub struct CameraFrame {
     pub up: Vec3,
     pub tan_half_fov: f32,
     pub aspect: f32,
+    /// Orthographic half height (0: perspective).
+    pub ortho: f32,
 }
 
 impl Camera {
@@ -38,6 +44,7 @@ impl Camera {
                 up: Vec3::Y,
                 yfov,
                 aspect: None,
+                ortho: None,
             };
         }
         let c = bounds.center();
@@ -50,6 +57,7 @@ impl Camera {
             up: Vec3::Y,
             yfov,
             aspect: None,
+            ortho: None,
         }
     }
 
@@ -57,7 +65,13 @@ impl Camera {
         if !self.eye.is_finite() || !self.target.is_finite() || !self.up.is_finite() {
             return Err("camera has a non-finite position, target or up vector".into());
         }
-        if !(self.yfov > 1e-4 && self.yfov < std::f32::consts::PI - 1e-3) {
+        if let Some(h) = self.ortho {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(format!(
+                    "orthographic camera half height {h} is not positive"
+                ));
+            }
+        } else if !(self.yfov > 1e-4 && self.yfov < std::f32::consts::PI - 1e-3) {
             return Err(format!(
                 "camera field of view {} rad is outside (0, pi)",
                 self.yfov
@@ -90,16 +104,34 @@ impl Camera {
             up,
             tan_half_fov: (self.yfov * 0.5).tan(),
             aspect,
+            ortho: self.ortho.unwrap_or(0.0),
         }
     }
 }
 
 impl CameraFrame {
-    /// Direction of the ray through film position (`x`, `y`) in pixels from the
-    /// top-left corner of a `width` x `height` image (CPU twin of camera.glsl).
+    /// Origin and direction of the ray through film position (`x`, `y`) in
+    /// pixels from the top-left corner of a `width` x `height` image (CPU twin
+    /// of camera.glsl: camera_ray_at).
+    pub fn ray(&self, x: f32, y: f32, width: u32, height: u32) -> (Vec3, Vec3) {
+        let nx = 2.0 * x / width as f32 - 1.0;
+        let ny = 1.0 - 2.0 * y / height as f32;
+        if self.ortho > 0.0 {
+            let o = self.eye
+                + (nx * self.ortho * self.aspect) * self.right
+                + (ny * self.ortho) * self.up;
+            return (o, self.towards);
+        }
+        let sx = nx * self.tan_half_fov * self.aspect;
+        let sy = ny * self.tan_half_fov;
+        (
+            self.eye,
+            (self.towards + sx * self.right + sy * self.up).normalize(),
+        )
+    }
+
+    /// The direction of [`CameraFrame::ray`].
     pub fn ray_dir(&self, x: f32, y: f32, width: u32, height: u32) -> Vec3 {
-        let sx = (2.0 * x / width as f32 - 1.0) * self.tan_half_fov * self.aspect;
-        let sy = (1.0 - 2.0 * y / height as f32) * self.tan_half_fov;
-        (self.towards + sx * self.right + sy * self.up).normalize()
+        self.ray(x, y, width, height).1
     }
 }

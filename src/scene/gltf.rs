@@ -26,6 +26,8 @@ pub const LUMENS_PER_WATT: f32 = 683.0;
 
 struct Loader<'a> {
     path: &'a Path,
+    /// The camera asked for (--camera): its index in the file's cameras.
+    camera: Option<usize>,
     document: &'a gltf::Document,
     buffers: Vec<gltf::buffer::Data>,
     scene: Scene,
@@ -34,6 +36,12 @@ struct Loader<'a> {
 }
 
 pub fn load(path: &Path) -> Result<Scene> {
+    load_with(path, &super::LoadOptions::default())
+}
+
+/// [`load`] with options: `opts.camera` picks the camera (an index into the
+/// file's cameras, or a name); without it, the first camera a node uses.
+pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     let err = |detail: String| Error::Gltf {
         path: path.to_path_buf(),
         detail,
@@ -109,8 +117,32 @@ pub fn load(path: &Path) -> Result<Scene> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let camera = match &opts.camera {
+        None => None,
+        Some(want) => {
+            let found = document.cameras().find(|c| {
+                want.parse::<usize>().ok() == Some(c.index()) || c.name() == Some(want.as_str())
+            });
+            let Some(c) = found else {
+                let list: Vec<String> = document
+                    .cameras()
+                    .map(|c| format!("{} '{}'", c.index(), c.name().unwrap_or("")))
+                    .collect();
+                return Err(err(format!(
+                    "no camera '{want}' (the file has: {})",
+                    if list.is_empty() {
+                        "none".into()
+                    } else {
+                        list.join(", ")
+                    }
+                )));
+            };
+            Some(c.index())
+        }
+    };
     let mut loader = Loader {
         path,
+        camera,
         document: &document,
         buffers,
         scene: Scene {
@@ -156,6 +188,11 @@ pub fn load(path: &Path) -> Result<Scene> {
         None => loader
             .warnings
             .push("the file has no scene: only the background is rendered".into()),
+    }
+    if let (Some(i), None) = (loader.camera, &loader.scene.camera) {
+        return Err(err(format!(
+            "camera {i} is not used by any node of the scene"
+        )));
     }
     loader.scene.warnings = std::mem::take(&mut loader.warnings);
     loader.scene.validate()?;
@@ -411,28 +448,36 @@ impl<'a> Loader<'a> {
             }
         }
         if let Some(cam) = node.camera() {
-            if self.scene.camera.is_none() {
-                match cam.projection() {
-                    gltf::camera::Projection::Perspective(p) => {
-                        let eye = world.transform_point3(Vec3::ZERO);
-                        let towards = world.transform_vector3(-Vec3::Z).normalize_or_zero();
-                        let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
-                        let camera = Camera {
-                            eye,
-                            target: eye + towards,
-                            up,
-                            yfov: p.yfov(),
-                            aspect: p.aspect_ratio(),
-                        };
-                        camera
-                            .validate()
-                            .map_err(|e| self.err(format!("{node_name}: {e}")))?;
-                        self.scene.camera = Some(camera);
-                    }
-                    gltf::camera::Projection::Orthographic(_) => self.warnings.push(format!(
-                        "{node_name}: orthographic cameras are not supported; using a default camera"
-                    )),
-                }
+            let wanted = match self.camera {
+                Some(i) => cam.index() == i,
+                None => self.scene.camera.is_none(),
+            };
+            if wanted {
+                let eye = world.transform_point3(Vec3::ZERO);
+                let towards = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+                let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
+                let camera = match cam.projection() {
+                    gltf::camera::Projection::Perspective(p) => Camera {
+                        eye,
+                        target: eye + towards,
+                        up,
+                        yfov: p.yfov(),
+                        aspect: p.aspect_ratio(),
+                        ortho: None,
+                    },
+                    gltf::camera::Projection::Orthographic(o) => Camera {
+                        eye,
+                        target: eye + towards,
+                        up,
+                        yfov: 45f32.to_radians(),
+                        aspect: (o.ymag().abs() > 0.0).then(|| o.xmag().abs() / o.ymag().abs()),
+                        ortho: Some(o.ymag().abs()),
+                    },
+                };
+                camera
+                    .validate()
+                    .map_err(|e| self.err(format!("{node_name}: {e}")))?;
+                self.scene.camera = Some(camera);
             }
         }
         if let Some(light) = node.light() {

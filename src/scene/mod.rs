@@ -157,6 +157,14 @@ impl Material {
     }
 }
 
+/// What a loader is asked for besides the file.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// A glTF camera by index into the file's cameras, or by name (the
+    /// first one a node uses, otherwise).
+    pub camera: Option<String>,
+}
+
 impl Scene {
     /// Whether the scene has no geometry at all (only its background shows).
     pub fn is_empty(&self) -> bool {
@@ -366,7 +374,19 @@ impl Scene {
     /// Loads a built-in scene by name, or a glTF (`.gltf` / `.glb`) or TOML
     /// scene file by path.
     pub fn load(name_or_path: &str) -> Result<Scene> {
+        Scene::load_with(name_or_path, &LoadOptions::default())
+    }
+
+    /// [`Scene::load`] with options (which of a glTF file's cameras).
+    pub fn load_with(name_or_path: &str, opts: &LoadOptions) -> Result<Scene> {
         if let Some(scene) = builtin::by_name(name_or_path) {
+            if opts.camera.is_some() {
+                return Err(Error::Scene {
+                    scene: name_or_path.into(),
+                    detail: "--camera picks a camera of a glTF file; built-in scenes have one"
+                        .into(),
+                });
+            }
             return Ok(scene);
         }
         let path = Path::new(name_or_path);
@@ -375,7 +395,7 @@ impl Scene {
             .and_then(|e| e.to_str())
             .map(str::to_lowercase);
         match ext.as_deref() {
-            Some("gltf") | Some("glb") => gltf::load(path),
+            Some("gltf") | Some("glb") => gltf::load_with(path, opts),
             Some("toml") => toml_scene::load(path),
             _ if !path.exists() => Err(Error::Scene {
                 scene: name_or_path.into(),

@@ -329,6 +329,7 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
             up: c.up.map(v3).unwrap_or(Vec3::Y),
             yfov: c.fov.unwrap_or(45.0).to_radians(),
             aspect: None,
+            ortho: None,
         };
         camera.validate().map_err(|e| ctx.err(at, "camera", e))?;
         let aperture = c.aperture.unwrap_or(0.0);
