@@ -383,8 +383,12 @@ pub struct GpuTriExtra {
     pub t0: [f32; 4],
     pub t1: [f32; 4],
     pub t2: [f32; 4],
+    /// Vertex colours as unorm16 pairs: c01 = (c0.rg, c0.ba, c1.rg, c1.ba),
+    /// c2 = (c2.rg, c2.ba, 0, 0).
+    pub c01: [u32; 4],
+    pub c2: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuTriExtra>() == 80);
+const _: () = assert!(std::mem::size_of::<GpuTriExtra>() == 112);
 
 /// An image with its sampler and KHR_texture_transform (textures.glsl).
 #[repr(C)]

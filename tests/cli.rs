@@ -577,3 +577,77 @@ fn orthographic_cameras_render_parallel_rays() {
         }
     }
 }
+
+/// COLOR_0 multiplies the base colour and is interpolated: a white
+/// Lambertian square (specularFactor 0) whose left vertices are red and
+/// right vertices green, in a uniform white environment, reflects red on
+/// the left, green on the right and an even mix in the middle.
+#[test]
+fn vertex_colors_tint_the_base_colour() {
+    use common::gltf_builder::{doc, write, Parts};
+    let dir = tempfile::tempdir().unwrap();
+    let mut parts = Parts::new();
+    let pos = parts.vec3(&[
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ]);
+    // unorm8 RGBA (normalized), as exporters write it.
+    let col = parts.add(
+        &[
+            255, 0, 0, 255, 0, 255, 0, 255, 0, 255, 0, 255, 255, 0, 0, 255,
+        ],
+        5121,
+        "VEC4",
+        4,
+    );
+    parts.accessors[col]["normalized"] = serde_json::json!(true);
+    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
+    let d = doc(
+        &parts,
+        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos, "COLOR_0": col},
+                                            "indices": idx, "material": 0}]}]),
+        serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 3.0]}]),
+        serde_json::json!({
+            "scenes": [{"nodes": [0, 1]}],
+            "cameras": [{"type": "orthographic",
+                         "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}],
+            "extensionsUsed": ["KHR_materials_specular"],
+            "materials": [{"pbrMetallicRoughness": {"metallicFactor": 0.0},
+                           "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}]
+        }),
+    );
+    let model = write(dir.path(), "colors.gltf", &d, &parts.bin);
+    let out = dir.path().join("colors.exr");
+    let o = vkwave(&[
+        "render",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "16",
+        "--spp",
+        "64",
+        "--background",
+        "1,1,1",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb32f();
+    let at = |x: u32| img.get_pixel(x, 8).0;
+    let (left, mid, right) = (at(0), at(8), at(15));
+    // Pixel centres at x = 0.5 and 15.5 of 16: 1/32 from the edges.
+    assert!(
+        left[0] > 0.85 && left[1] < 0.15 && left[2] < 0.05,
+        "left {left:?}"
+    );
+    assert!(
+        right[1] > 0.85 && right[0] < 0.15 && right[2] < 0.05,
+        "right {right:?}"
+    );
+    assert!(
+        (mid[0] - mid[1]).abs() < 0.12 && mid[0] > 0.35,
+        "middle {mid:?}"
+    );
+}

@@ -12,6 +12,7 @@ struct Surface {
     bool front;     // the ray hit the side the geometry's normal points to
     vec2 uv;        // texture coordinate (triangles of textured scenes)
     vec4 tangent;   // interpolated tangent, w = bitangent sign (0: none)
+    vec4 color;     // interpolated vertex colour (COLOR_0), white without
     vec3 n_interp;  // interpolated normal before facing the ray
 };
 
@@ -22,6 +23,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     s.p = o + h.t * d;
     s.uv = vec2(0.0);
     s.tangent = vec4(0.0);
+    s.color = vec4(1.0);
     if (kind == PRIM_TRIANGLE) {
         GpuTriangle tri = triangles[index];
         GpuTriNormals tn = tri_normals[index];
@@ -35,6 +37,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
             float w0 = 1.0 - h.u - h.v;
             s.uv = w0 * e.uv01.xy + h.u * e.uv01.zw + h.v * e.uv2.xy;
             s.tangent = vec4(w0 * e.t0.xyz + h.u * e.t1.xyz + h.v * e.t2.xyz, e.t0.w);
+            s.color = triangle_color(e, h.u, h.v);
         }
         // Barycentric position is more accurate than o + t d far from the origin.
         s.p = tri.v0 + h.u * tri.e1.xyz + h.v * tri.e2.xyz;
@@ -71,6 +74,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
 // (tangent space from the interpolated normal and tangent, Gram-Schmidt).
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
+    m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
     if (m.textures.x != NO_TEXTURE) m.base_color *= sample_view(m.textures.x, s.uv);
     if (m.textures.y != NO_TEXTURE) {
         vec4 mr = sample_view(m.textures.y, s.uv);

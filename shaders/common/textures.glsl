@@ -74,12 +74,22 @@ vec2 triangle_uv(uint index, float u, float v) {
     return (1.0 - u - v) * e.uv01.xy + u * e.uv01.zw + v * e.uv2.xy;
 }
 
+// Vertex colour (COLOR_0) at barycentrics (u, v) of a triangle's extra data.
+vec4 triangle_color(GpuTriExtra e, float u, float v) {
+    vec4 c0 = vec4(unpackUnorm2x16(e.c01.x), unpackUnorm2x16(e.c01.y));
+    vec4 c1 = vec4(unpackUnorm2x16(e.c01.z), unpackUnorm2x16(e.c01.w));
+    vec4 c2 = vec4(unpackUnorm2x16(e.c2.x), unpackUnorm2x16(e.c2.y));
+    return (1.0 - u - v) * c0 + u * c1 + v * c2;
+}
+
 // glTF alphaMode MASK: true when the surface is cut out at this point.
 bool alpha_cut(uint material, uint tri, float u, float v) {
     GpuMaterial m = materials[material];
     float cutoff = m.volume.w;
     if (cutoff < 0.0) return false;
     float alpha = m.base_color.a;
+    // (tri_extra exists exactly when SCENE_HAS_TEXTURES.)
+    if (SCENE_HAS_TEXTURES) alpha *= triangle_color(tri_extra[tri], u, v).a;
     if (m.textures.x != NO_TEXTURE) alpha *= sample_view(m.textures.x, triangle_uv(tri, u, v)).a;
     return alpha < cutoff;
 }

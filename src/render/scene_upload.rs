@@ -191,7 +191,16 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
             }
         }));
     }
-    let extra = if views.is_empty() {
+    // Per-vertex data (uvs, tangents, colours) for scenes that use it.
+    let colored = scene
+        .triangles
+        .iter()
+        .any(|t| t.color.iter().any(|c| *c != glam::Vec4::ONE));
+    let pack = |c: glam::Vec4| {
+        let q = |x: f32| (x.clamp(0.0, 1.0) * 65535.0 + 0.5) as u32;
+        [q(c.x) | q(c.y) << 16, q(c.z) | q(c.w) << 16]
+    };
+    let extra = if views.is_empty() && !colored {
         Vec::new()
     } else {
         scene
@@ -203,6 +212,14 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
                 t0: t.tangent[0].to_array(),
                 t1: t.tangent[1].to_array(),
                 t2: t.tangent[2].to_array(),
+                c01: {
+                    let (a, b) = (pack(t.color[0]), pack(t.color[1]));
+                    [a[0], a[1], b[0], b[1]]
+                },
+                c2: {
+                    let c = pack(t.color[2]);
+                    [c[0], c[1], 0, 0]
+                },
             })
             .collect()
     };
@@ -297,7 +314,10 @@ impl GpuScene {
                 "textures",
                 (tex.texels.len() + 12 * tex.views.len()) as u64 * 4,
             ),
-            ("triangle uvs and tangents", tex.extra.len() as u64 * 80),
+            (
+                "triangle uvs, tangents and colours",
+                std::mem::size_of_val(&tex.extra[..]) as u64,
+            ),
         ] {
             if bytes > info.max_buffer_bytes() {
                 return Err(Error::OverLimits(format!(
@@ -360,7 +380,7 @@ impl GpuScene {
             )?,
             tri_extra: up(ctx, "triangle uvs", bytemuck::cast_slice(&tex.extra))?,
             textures: up(ctx, "textures", bytemuck::cast_slice(&tex.data()))?,
-            has_textures: !tex.views.is_empty(),
+            has_textures: !tex.views.is_empty() || !tex.extra.is_empty(),
             has_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),

@@ -843,9 +843,36 @@ impl<'a> Loader<'a> {
                 ),
                 None => None,
             };
+            // COLOR_0 multiplies the base colour (vec3: alpha 1).
+            let colors: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Colors(0)) {
+                Some(acc) => {
+                    let dims = acc.dimensions();
+                    if !matches!(dims, Dimensions::Vec3 | Dimensions::Vec4) {
+                        return Err(self.err(format!(
+                            "accessor {} (COLOR_0 of {label}) is {dims:?}, expected Vec3 or Vec4",
+                            acc.index()
+                        )));
+                    }
+                    let what = format!("COLOR_0 of {label}");
+                    Some(
+                        self.read_floats(&acc, &what)?
+                            .into_iter()
+                            .map(|c| {
+                                let a = if dims == Dimensions::Vec3 { 1.0 } else { c[3] };
+                                Vec4::new(c[0], c[1], c[2], a)
+                            })
+                            .collect(),
+                    )
+                }
+                None => None,
+            };
+            if let Some(bad) = colors.iter().flatten().position(|c| !c.is_finite()) {
+                return Err(self.err(format!("{label}: COLOR_0 {bad} is not finite")));
+            }
             for (what, len) in [
                 ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
                 ("TANGENT", tangents.as_ref().map(Vec::len)),
+                ("COLOR_0", colors.as_ref().map(Vec::len)),
             ] {
                 if let Some(len) = len {
                     if len != positions.len() {
@@ -896,6 +923,9 @@ impl<'a> Loader<'a> {
                 }
                 if let Some(t) = &tangents {
                     tri.tangent = [t[a as usize], t[b as usize], t[c as usize]];
+                }
+                if let Some(col) = &colors {
+                    tri.color = [col[a as usize], col[b as usize], col[c as usize]];
                 }
                 self.scene.triangles.push(tri);
             }

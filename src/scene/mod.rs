@@ -200,6 +200,9 @@ pub struct Triangle {
     pub material: u32,
     pub uv: [glam::Vec2; 3],
     pub tangent: [Vec4; 3],
+    /// Vertex colours (glTF COLOR_0, linear rgba), multiplying the base
+    /// colour; white when the mesh has none.
+    pub color: [Vec4; 3],
 }
 
 impl Triangle {
@@ -212,6 +215,7 @@ impl Triangle {
             material,
             uv: [glam::Vec2::ZERO; 3],
             tangent: [Vec4::ZERO; 3],
+            color: [Vec4::ONE; 3],
         }
     }
 

@@ -816,12 +816,17 @@ fn include_gltf(scene: &mut Scene, sub: Scene, transform: Mat4, material: Option
             uv.swap(1, 2);
             tangent.swap(1, 2);
         }
+        let mut color = t.color;
+        if flip {
+            color.swap(1, 2);
+        }
         scene.triangles.push(Triangle {
             p,
             n,
             material: material.unwrap_or(t.material + base),
             uv,
             tangent,
+            color,
         });
     }
     let image_base = scene.images.len() as u32;
