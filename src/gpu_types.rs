@@ -387,8 +387,10 @@ pub struct GpuTriExtra {
     /// c2 = (c2.rg, c2.ba, 0, 0).
     pub c01: [u32; 4],
     pub c2: [u32; 4],
+    /// TEXCOORD_1 of vertices 0 and 1 (vertex 2's is in uv2[2..4]).
+    pub uv1_01: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuTriExtra>() == 112);
+const _: () = assert!(std::mem::size_of::<GpuTriExtra>() == 128);
 
 /// An image with its sampler and KHR_texture_transform (textures.glsl).
 #[repr(C)]
@@ -405,3 +407,5 @@ const _: () = assert!(std::mem::size_of::<GpuTextureView>() == 48);
 /// GpuTextureView.info.w flags (textures.glsl).
 pub const VIEW_NEAREST: u32 = 16;
 pub const VIEW_SRGB: u32 = 32;
+/// The view samples TEXCOORD_1 (glTF textureInfo.texCoord 1).
+pub const VIEW_UV1: u32 = 64;

@@ -651,3 +651,64 @@ fn vertex_colors_tint_the_base_colour() {
         "middle {mid:?}"
     );
 }
+
+/// A textureInfo's texCoord picks the uv set: TEXCOORD_0 puts the whole
+/// square on the red texel of a 2 x 1 texture, TEXCOORD_1 on the green one.
+#[test]
+fn the_second_uv_set_places_the_texture() {
+    use common::gltf_builder::{doc, png_data_uri, write, Parts};
+    let dir = tempfile::tempdir().unwrap();
+    let render = |set: u32| {
+        let mut parts = Parts::new();
+        let pos = parts.vec3(&[
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+        ]);
+        let uv0 = parts.floats(&[0.25, 0.5, 0.25, 0.5, 0.25, 0.5, 0.25, 0.5], "VEC2", 2);
+        let uv1 = parts.floats(&[0.75, 0.5, 0.75, 0.5, 0.75, 0.5, 0.75, 0.5], "VEC2", 2);
+        let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
+        let texture = png_data_uri(2, 1, &[255, 0, 0, 255, 0, 255, 0, 255]);
+        let d = doc(
+            &parts,
+            serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1},
+                                                "indices": idx, "material": 0}]}]),
+            serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 3.0]}]),
+            serde_json::json!({
+                "scenes": [{"nodes": [0, 1]}],
+                "cameras": [{"type": "orthographic",
+                             "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}],
+                "extensionsUsed": ["KHR_materials_specular"],
+                "images": [{"uri": texture}],
+                "samplers": [{"magFilter": 9728}],
+                "textures": [{"source": 0, "sampler": 0}],
+                "materials": [{"pbrMetallicRoughness": {"metallicFactor": 0.0,
+                                 "baseColorTexture": {"index": 0, "texCoord": set}},
+                               "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}]
+            }),
+        );
+        let model = write(dir.path(), &format!("uv{set}.gltf"), &d, &parts.bin);
+        let out = dir.path().join(format!("uv{set}.exr"));
+        let o = vkwave(&[
+            "render",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "8",
+            "--spp",
+            "16",
+            "--background",
+            "1,1,1",
+            "--validate",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("TEXCOORD"), "{}", stderr(&o));
+        image::open(&out).unwrap().to_rgb32f().get_pixel(4, 4).0
+    };
+    let red = render(0);
+    assert!(red[0] > 0.85 && red[1] < 0.1, "TEXCOORD_0: {red:?}");
+    let green = render(1);
+    assert!(green[1] > 0.85 && green[0] < 0.1, "TEXCOORD_1: {green:?}");
+}

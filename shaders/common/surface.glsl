@@ -10,7 +10,7 @@ struct Surface {
     vec3 ns;        // shading normal (interpolated, normal-mapped), same side as ng
     uint material;
     bool front;     // the ray hit the side the geometry's normal points to
-    vec2 uv;        // texture coordinate (triangles of textured scenes)
+    vec4 uv;        // texture coordinates, TEXCOORD_0 (xy) and _1 (zw)
     vec4 tangent;   // interpolated tangent, w = bitangent sign (0: none)
     vec4 color;     // interpolated vertex colour (COLOR_0), white without
     vec3 n_interp;  // interpolated normal before facing the ray
@@ -21,7 +21,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     uint kind = h.prim >> PRIM_KIND_SHIFT;
     uint index = h.prim & PRIM_INDEX_MASK;
     s.p = o + h.t * d;
-    s.uv = vec2(0.0);
+    s.uv = vec4(0.0);
     s.tangent = vec4(0.0);
     s.color = vec4(1.0);
     if (kind == PRIM_TRIANGLE) {
@@ -35,7 +35,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         if (SCENE_HAS_TEXTURES) {
             GpuTriExtra e = tri_extra[index];
             float w0 = 1.0 - h.u - h.v;
-            s.uv = w0 * e.uv01.xy + h.u * e.uv01.zw + h.v * e.uv2.xy;
+            s.uv = extra_uvs(e, h.u, h.v);
             s.tangent = vec4(w0 * e.t0.xyz + h.u * e.t1.xyz + h.v * e.t2.xyz, e.t0.w);
             s.color = triangle_color(e, h.u, h.v);
         }

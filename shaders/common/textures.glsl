@@ -14,6 +14,7 @@
 #define WRAP_MIRROR 2u
 #define VIEW_NEAREST 16u
 #define VIEW_SRGB 32u
+#define VIEW_UV1 64u
 
 float srgb_to_linear(float c) {
     return c <= 0.04045 ? c * (1.0 / 12.92) : pow((c + 0.055) * (1.0 / 1.055), 2.4);
@@ -50,9 +51,12 @@ vec4 view_texel(GpuTextureView view, int x, int y) {
     return c;
 }
 
-// The view's value at texture coordinate uv (before its transform).
-vec4 sample_view(uint index, vec2 uv) {
+// The view's value at the point whose texture coordinates are `uvs`
+// (TEXCOORD_0 in xy, TEXCOORD_1 in zw; the view's VIEW_UV1 flag picks),
+// before the view's transform.
+vec4 sample_view(uint index, vec4 uvs) {
     GpuTextureView view = texture_view(index);
+    vec2 uv = (view.info.w & VIEW_UV1) != 0u ? uvs.zw : uvs.xy;
     vec2 st = vec2(dot(view.row0.xyz, vec3(uv, 1.0)), dot(view.row1.xyz, vec3(uv, 1.0)));
     vec2 p = st * vec2(view.info.yz);
     if ((view.info.w & VIEW_NEAREST) != 0u) {
@@ -68,11 +72,15 @@ vec4 sample_view(uint index, vec2 uv) {
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
-// Texture coordinate at barycentrics (u, v) of triangle `index`.
-vec2 triangle_uv(uint index, float u, float v) {
-    GpuTriExtra e = tri_extra[index];
-    return (1.0 - u - v) * e.uv01.xy + u * e.uv01.zw + v * e.uv2.xy;
+// Both texture coordinate sets (TEXCOORD_0 in xy, TEXCOORD_1 in zw) at
+// barycentrics (u, v) of a triangle's extra data.
+vec4 extra_uvs(GpuTriExtra e, float u, float v) {
+    float w = 1.0 - u - v;
+    return vec4(w * e.uv01.xy + u * e.uv01.zw + v * e.uv2.xy,
+                w * e.uv1_01.xy + u * e.uv1_01.zw + v * e.uv2.zw);
 }
+
+vec4 triangle_uv(uint index, float u, float v) { return extra_uvs(tri_extra[index], u, v); }
 
 // Vertex colour (COLOR_0) at barycentrics (u, v) of a triangle's extra data.
 vec4 triangle_color(GpuTriExtra e, float u, float v) {

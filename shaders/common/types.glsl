@@ -220,17 +220,18 @@ struct GpuBsdfProbe {
     vec4 sample_weight;  // out: f |cos| / pdf, w = 1 when transmitted
 };
 
-// Rust: GpuTriExtra (112 bytes). Texture coordinates (TEXCOORD_0),
+// Rust: GpuTriExtra (128 bytes). Texture coordinates (TEXCOORD_0 and _1),
 // tangents (xyz, w = bitangent sign; zero when none) and vertex colours
 // (COLOR_0, rgba as unorm16 pairs) at a triangle's vertices.
 struct GpuTriExtra {
     vec4 uv01;         // uv of vertex 0 (xy) and 1 (zw)
-    vec4 uv2;          // uv of vertex 2 (xy)
+    vec4 uv2;          // uv of vertex 2 (xy), its TEXCOORD_1 (zw)
     vec4 t0;
     vec4 t1;
     vec4 t2;
     uvec4 c01;         // colour of vertex 0 (rg, ba), vertex 1 (rg, ba)
     uvec4 c2;          // colour of vertex 2 (rg, ba)
+    vec4 uv1_01;       // TEXCOORD_1 of vertex 0 (xy) and 1 (zw)
 };
 
 // Rust: GpuTextureView (48 bytes). An image with its sampler and transform.

@@ -181,7 +181,8 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
                 let flags = wrap(t.wrap[0])
                     | wrap(t.wrap[1]) << 2
                     | if t.nearest { VIEW_NEAREST } else { 0 }
-                    | if srgb { VIEW_SRGB } else { 0 };
+                    | if srgb { VIEW_SRGB } else { 0 }
+                    | if t.tex_coord == 1 { VIEW_UV1 } else { 0 };
                 views.push(GpuTextureView {
                     info: [offsets[t.image as usize], img.width, img.height, flags],
                     row0: [t.transform[0][0], t.transform[0][1], t.transform[0][2], 0.0],
@@ -208,7 +209,8 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
             .iter()
             .map(|t| GpuTriExtra {
                 uv01: [t.uv[0].x, t.uv[0].y, t.uv[1].x, t.uv[1].y],
-                uv2: [t.uv[2].x, t.uv[2].y, 0.0, 0.0],
+                uv2: [t.uv[2].x, t.uv[2].y, t.uv1[2].x, t.uv1[2].y],
+                uv1_01: [t.uv1[0].x, t.uv1[0].y, t.uv1[1].x, t.uv1[1].y],
                 t0: t.tangent[0].to_array(),
                 t1: t.tangent[1].to_array(),
                 t2: t.tangent[2].to_array(),

@@ -288,10 +288,12 @@ fn texture_ref(
         t.transform = transform_matrix(tt.offset(), tt.rotation(), tt.scale());
         set = override_set.unwrap_or(set);
     }
-    if set != 0 {
+    if set > 1 {
         warnings.push(format!(
-            "material '{material}': the {what} texture uses TEXCOORD_{set}; only TEXCOORD_0 is loaded"
+            "material '{material}': the {what} texture uses TEXCOORD_{set}; only sets 0 and 1 are loaded, so it samples TEXCOORD_0"
         ));
+    } else {
+        t.tex_coord = set;
     }
     t
 }
@@ -843,6 +845,18 @@ impl<'a> Loader<'a> {
                 ),
                 None => None,
             };
+            let uvs1: Option<Vec<Vec2>> = match prim.get(&gltf::Semantic::TexCoords(1)) {
+                Some(acc) => Some(
+                    read(&acc, "TEXCOORD_1", Dimensions::Vec2)?
+                        .into_iter()
+                        .map(|t| Vec2::new(t[0], t[1]))
+                        .collect(),
+                ),
+                None => None,
+            };
+            if let Some(bad) = uvs1.iter().flatten().position(|uv| !uv.is_finite()) {
+                return Err(self.err(format!("{label}: TEXCOORD_1 {bad} is not finite")));
+            }
             // COLOR_0 multiplies the base colour (vec3: alpha 1).
             let colors: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Colors(0)) {
                 Some(acc) => {
@@ -873,6 +887,7 @@ impl<'a> Loader<'a> {
                 ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
                 ("TANGENT", tangents.as_ref().map(Vec::len)),
                 ("COLOR_0", colors.as_ref().map(Vec::len)),
+                ("TEXCOORD_1", uvs1.as_ref().map(Vec::len)),
             ] {
                 if let Some(len) = len {
                     if len != positions.len() {
@@ -923,6 +938,9 @@ impl<'a> Loader<'a> {
                 }
                 if let Some(t) = &tangents {
                     tri.tangent = [t[a as usize], t[b as usize], t[c as usize]];
+                }
+                if let Some(uv) = &uvs1 {
+                    tri.uv1 = [uv[a as usize], uv[b as usize], uv[c as usize]];
                 }
                 if let Some(col) = &colors {
                     tri.color = [col[a as usize], col[b as usize], col[c as usize]];

@@ -75,6 +75,8 @@ pub struct TextureRef {
     pub nearest: bool,
     /// uv' = [row0; row1] * (u, v, 1).
     pub transform: [[f32; 3]; 2],
+    /// Which texture coordinate set it samples: 0 or 1 (TEXCOORD_n).
+    pub tex_coord: u32,
 }
 
 impl TextureRef {
@@ -86,6 +88,7 @@ impl TextureRef {
             wrap: [Wrap::Repeat; 2],
             nearest: false,
             transform: TextureRef::IDENTITY,
+            tex_coord: 0,
         }
     }
 }
@@ -199,6 +202,8 @@ pub struct Triangle {
     pub n: [Vec3; 3],
     pub material: u32,
     pub uv: [glam::Vec2; 3],
+    /// TEXCOORD_1 (zero when the mesh has none).
+    pub uv1: [glam::Vec2; 3],
     pub tangent: [Vec4; 3],
     /// Vertex colours (glTF COLOR_0, linear rgba), multiplying the base
     /// colour; white when the mesh has none.
@@ -214,6 +219,7 @@ impl Triangle {
             n: [n; 3],
             material,
             uv: [glam::Vec2::ZERO; 3],
+            uv1: [glam::Vec2::ZERO; 3],
             tangent: [Vec4::ZERO; 3],
             color: [Vec4::ONE; 3],
         }

@@ -816,9 +816,10 @@ fn include_gltf(scene: &mut Scene, sub: Scene, transform: Mat4, material: Option
             uv.swap(1, 2);
             tangent.swap(1, 2);
         }
-        let mut color = t.color;
+        let (mut color, mut uv1) = (t.color, t.uv1);
         if flip {
             color.swap(1, 2);
+            uv1.swap(1, 2);
         }
         scene.triangles.push(Triangle {
             p,
@@ -827,6 +828,7 @@ fn include_gltf(scene: &mut Scene, sub: Scene, transform: Mat4, material: Option
             uv,
             tangent,
             color,
+            uv1,
         });
     }
     let image_base = scene.images.len() as u32;
