@@ -422,48 +422,102 @@ fn bench_traversal_only_writes_its_rays() {
     assert!(json["path_results"].as_array().unwrap().is_empty());
 }
 
+/// A square of half size `half` in the z = 0 plane facing +z: the parts
+/// holding it, its POSITION accessor and its index accessor.
+fn square_parts(half: f32) -> (common::gltf_builder::Parts, usize, usize) {
+    let mut parts = common::gltf_builder::Parts::new();
+    let pos = parts.vec3(&[
+        [-half, -half, 0.0],
+        [half, -half, 0.0],
+        [half, half, 0.0],
+        [-half, half, 0.0],
+    ]);
+    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
+    (parts, pos, idx)
+}
+
+/// A glTF file `name` in `dir` of one primitive (`attributes`, `idx`,
+/// material 0 when `extra` defines materials), seen by an orthographic
+/// camera (xmag = ymag = 1) on the +z axis at `camera_z` (none when None),
+/// with `extra` top-level keys.
+fn square_file(
+    dir: &Path,
+    name: &str,
+    parts: &common::gltf_builder::Parts,
+    attributes: serde_json::Value,
+    idx: usize,
+    camera_z: Option<f32>,
+    extra: serde_json::Value,
+) -> std::path::PathBuf {
+    use serde_json::json;
+    let mut prim = json!({"attributes": attributes, "indices": idx});
+    if extra.get("materials").is_some() {
+        prim["material"] = json!(0);
+    }
+    let mut extra = extra;
+    let nodes = match camera_z {
+        Some(z) => {
+            extra["scenes"] = json!([{"nodes": [0, 1]}]);
+            extra["cameras"] = json!([{"type": "orthographic",
+                "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 100.0}}]);
+            json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, z]}])
+        }
+        None => json!([{"mesh": 0}]),
+    };
+    let d = common::gltf_builder::doc(parts, json!([{"primitives": [prim]}]), nodes, extra);
+    common::gltf_builder::write(dir, name, &d, &parts.bin)
+}
+
+/// Renders `model` to `out` under validation with `args`; the image and
+/// what vkwave said.
+fn render_file(model: &Path, out: &Path, args: &[&str]) -> (image::Rgb32FImage, String) {
+    let mut all = vec![
+        "render",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--validate",
+    ];
+    all.extend_from_slice(args);
+    let o = vkwave(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (image::open(out).unwrap().to_rgb32f(), stderr(&o))
+}
+
+/// The material of a white Lambertian (no metal, specularFactor 0).
+fn lambert_material(pbr_extra: serde_json::Value) -> serde_json::Value {
+    let mut pbr = serde_json::json!({"metallicFactor": 0.0});
+    if let serde_json::Value::Object(m) = pbr_extra {
+        for (k, v) in m {
+            pbr[k] = v;
+        }
+    }
+    serde_json::json!({
+        "extensionsUsed": ["KHR_materials_specular"],
+        "materials": [{"pbrMetallicRoughness": pbr,
+                       "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}]
+    })
+}
+
 /// A glTF with no lights (like most downloadable models) is lit by the
 /// built-in studio environment, with a note saying so; `--background 0,0,0`
 /// keeps it unlit (black).
 #[test]
 fn a_model_without_lights_is_lit_by_the_studio() {
-    use common::gltf_builder::{doc, write, Parts};
     let dir = tempfile::tempdir().unwrap();
-    let mut parts = Parts::new();
-    // A square facing the default camera (+z).
-    let pos = parts.vec3(&[
-        [-1.0, -1.0, 0.0],
-        [1.0, -1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [-1.0, 1.0, 0.0],
-    ]);
-    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
-    let d = doc(
+    let (parts, pos, idx) = square_parts(1.0);
+    let attrs = serde_json::json!({"POSITION": pos});
+    let model = square_file(
+        dir.path(),
+        "unlit.gltf",
         &parts,
-        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]),
-        serde_json::json!([{"mesh": 0}]),
+        attrs,
+        idx,
+        None,
         serde_json::json!({}),
     );
-    let model = write(dir.path(), "unlit.gltf", &d, &parts.bin);
-    let render = |extra: &[&str], name: &str| {
-        let out = dir.path().join(name);
-        let mut args = vec![
-            "render",
-            model.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--width",
-            "16",
-            "--spp",
-            "16",
-            "--validate",
-        ];
-        args.extend_from_slice(extra);
-        let o = vkwave(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        (image::open(&out).unwrap().to_rgb32f(), stderr(&o))
-    };
-    let (lit, err) = render(&[], "lit.exr");
+    let size = ["--width", "16", "--spp", "16"];
+    let (lit, err) = render_file(&model, &dir.path().join("lit.exr"), &size);
     assert!(
         err.contains("has no lights") && err.contains("studio"),
         "{err}"
@@ -472,7 +526,8 @@ fn a_model_without_lights_is_lit_by_the_studio() {
     // rough) under the studio reflects a clearly visible amount.
     let c = lit.get_pixel(8, 8);
     assert!(c[0] > 0.1 && c[0] < 1.5, "centre radiance {c:?}");
-    let (dark, err) = render(&["--background", "0,0,0"], "dark.exr");
+    let args = [&size[..], &["--background", "0,0,0"]].concat();
+    let (dark, err) = render_file(&model, &dir.path().join("dark.exr"), &args);
     assert!(!err.contains("has no lights"), "{err}");
     assert!(dark
         .pixels()
@@ -522,33 +577,20 @@ fn an_empty_gltf_renders_the_background_unless_strict() {
 /// on it (rays are parallel).
 #[test]
 fn orthographic_cameras_render_parallel_rays() {
-    use common::gltf_builder::{doc, write, Parts};
     let dir = tempfile::tempdir().unwrap();
-    let mut parts = Parts::new();
-    let pos = parts.vec3(&[
-        [-0.5, -0.5, 0.0],
-        [0.5, -0.5, 0.0],
-        [0.5, 0.5, 0.0],
-        [-0.5, 0.5, 0.0],
-    ]);
-    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
-    let d = doc(
+    let (parts, pos, idx) = square_parts(0.5);
+    let attrs = serde_json::json!({"POSITION": pos});
+    let model = square_file(
+        dir.path(),
+        "ortho.gltf",
         &parts,
-        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]),
-        serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 40.0]}]),
-        serde_json::json!({
-            "scenes": [{"nodes": [0, 1]}],
-            "cameras": [{"type": "orthographic",
-                         "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 100.0}}]
-        }),
+        attrs,
+        idx,
+        Some(40.0),
+        serde_json::json!({}),
     );
-    let model = write(dir.path(), "ortho.gltf", &d, &parts.bin);
     let out = dir.path().join("ortho.exr");
-    let o = vkwave(&[
-        "render",
-        model.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
+    let args = [
         "--width",
         "16",
         "--spp",
@@ -556,9 +598,8 @@ fn orthographic_cameras_render_parallel_rays() {
         "--aov",
         "--background",
         "0,0,0",
-        "--validate",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ];
+    render_file(&model, &out, &args);
     let depth = image::open(dir.path().join("ortho.depth.exr"))
         .unwrap()
         .to_rgb32f();
@@ -584,15 +625,8 @@ fn orthographic_cameras_render_parallel_rays() {
 /// the left, green on the right and an even mix in the middle.
 #[test]
 fn vertex_colors_tint_the_base_colour() {
-    use common::gltf_builder::{doc, write, Parts};
     let dir = tempfile::tempdir().unwrap();
-    let mut parts = Parts::new();
-    let pos = parts.vec3(&[
-        [-1.0, -1.0, 0.0],
-        [1.0, -1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [-1.0, 1.0, 0.0],
-    ]);
+    let (mut parts, pos, idx) = square_parts(1.0);
     // unorm8 RGBA (normalized), as exporters write it.
     let col = parts.add(
         &[
@@ -603,38 +637,19 @@ fn vertex_colors_tint_the_base_colour() {
         4,
     );
     parts.accessors[col]["normalized"] = serde_json::json!(true);
-    let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
-    let d = doc(
+    let attrs = serde_json::json!({"POSITION": pos, "COLOR_0": col});
+    let extra = lambert_material(serde_json::json!({}));
+    let model = square_file(
+        dir.path(),
+        "colors.gltf",
         &parts,
-        serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos, "COLOR_0": col},
-                                            "indices": idx, "material": 0}]}]),
-        serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 3.0]}]),
-        serde_json::json!({
-            "scenes": [{"nodes": [0, 1]}],
-            "cameras": [{"type": "orthographic",
-                         "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}],
-            "extensionsUsed": ["KHR_materials_specular"],
-            "materials": [{"pbrMetallicRoughness": {"metallicFactor": 0.0},
-                           "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}]
-        }),
+        attrs,
+        idx,
+        Some(3.0),
+        extra,
     );
-    let model = write(dir.path(), "colors.gltf", &d, &parts.bin);
-    let out = dir.path().join("colors.exr");
-    let o = vkwave(&[
-        "render",
-        model.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "16",
-        "--spp",
-        "64",
-        "--background",
-        "1,1,1",
-        "--validate",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let img = image::open(&out).unwrap().to_rgb32f();
+    let args = ["--width", "16", "--spp", "64", "--background", "1,1,1"];
+    let (img, _) = render_file(&model, &dir.path().join("colors.exr"), &args);
     let at = |x: u32| img.get_pixel(x, 8).0;
     let (left, mid, right) = (at(0), at(8), at(15));
     // Pixel centres at x = 0.5 and 15.5 of 16: 1/32 from the edges.
@@ -656,56 +671,26 @@ fn vertex_colors_tint_the_base_colour() {
 /// square on the red texel of a 2 x 1 texture, TEXCOORD_1 on the green one.
 #[test]
 fn the_second_uv_set_places_the_texture() {
-    use common::gltf_builder::{doc, png_data_uri, write, Parts};
+    use common::gltf_builder::png_data_uri;
     let dir = tempfile::tempdir().unwrap();
     let render = |set: u32| {
-        let mut parts = Parts::new();
-        let pos = parts.vec3(&[
-            [-1.0, -1.0, 0.0],
-            [1.0, -1.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [-1.0, 1.0, 0.0],
-        ]);
-        let uv0 = parts.floats(&[0.25, 0.5, 0.25, 0.5, 0.25, 0.5, 0.25, 0.5], "VEC2", 2);
-        let uv1 = parts.floats(&[0.75, 0.5, 0.75, 0.5, 0.75, 0.5, 0.75, 0.5], "VEC2", 2);
-        let idx = parts.indices(&[0, 1, 2, 0, 2, 3]);
-        let texture = png_data_uri(2, 1, &[255, 0, 0, 255, 0, 255, 0, 255]);
-        let d = doc(
-            &parts,
-            serde_json::json!([{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1},
-                                                "indices": idx, "material": 0}]}]),
-            serde_json::json!([{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 3.0]}]),
-            serde_json::json!({
-                "scenes": [{"nodes": [0, 1]}],
-                "cameras": [{"type": "orthographic",
-                             "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}],
-                "extensionsUsed": ["KHR_materials_specular"],
-                "images": [{"uri": texture}],
-                "samplers": [{"magFilter": 9728}],
-                "textures": [{"source": 0, "sampler": 0}],
-                "materials": [{"pbrMetallicRoughness": {"metallicFactor": 0.0,
-                                 "baseColorTexture": {"index": 0, "texCoord": set}},
-                               "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}]
-            }),
+        let (mut parts, pos, idx) = square_parts(1.0);
+        let uv0 = parts.floats(&[0.25, 0.5].repeat(4), "VEC2", 2);
+        let uv1 = parts.floats(&[0.75, 0.5].repeat(4), "VEC2", 2);
+        let attrs = serde_json::json!({"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1});
+        let mut extra = lambert_material(
+            serde_json::json!({"baseColorTexture": {"index": 0, "texCoord": set}}),
         );
-        let model = write(dir.path(), &format!("uv{set}.gltf"), &d, &parts.bin);
-        let out = dir.path().join(format!("uv{set}.exr"));
-        let o = vkwave(&[
-            "render",
-            model.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--width",
-            "8",
-            "--spp",
-            "16",
-            "--background",
-            "1,1,1",
-            "--validate",
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        assert!(!stderr(&o).contains("TEXCOORD"), "{}", stderr(&o));
-        image::open(&out).unwrap().to_rgb32f().get_pixel(4, 4).0
+        extra["images"] =
+            serde_json::json!([{"uri": png_data_uri(2, 1, &[255, 0, 0, 255, 0, 255, 0, 255])}]);
+        extra["samplers"] = serde_json::json!([{"magFilter": 9728}]);
+        extra["textures"] = serde_json::json!([{"source": 0, "sampler": 0}]);
+        let name = format!("uv{set}.gltf");
+        let model = square_file(dir.path(), &name, &parts, attrs, idx, Some(3.0), extra);
+        let args = ["--width", "8", "--spp", "16", "--background", "1,1,1"];
+        let (img, err) = render_file(&model, &dir.path().join(format!("uv{set}.exr")), &args);
+        assert!(!err.contains("TEXCOORD"), "{err}");
+        img.get_pixel(4, 4).0
     };
     let red = render(0);
     assert!(red[0] > 0.85 && red[1] < 0.1, "TEXCOORD_0: {red:?}");
