@@ -206,6 +206,8 @@ pub const FRAME_ONE_LIGHT_SAMPLE: u32 = 4;
 
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;
+/// KHR_materials_unlit (types.glsl: MATERIAL_UNLIT).
+pub const MATERIAL_UNLIT: u32 = 2;
 /// GpuMaterial.textures: no texture bound to this slot.
 pub const NO_TEXTURE: u32 = u32::MAX;
 

@@ -697,3 +697,50 @@ fn the_second_uv_set_places_the_texture() {
     let green = render(1);
     assert!(green[1] > 0.85 && green[0] < 0.1, "TEXCOORD_1: {green:?}");
 }
+
+/// KHR_materials_unlit: the base colour is what is seen, whatever the light
+/// (none, or a bright white environment), in both architectures.
+#[test]
+fn unlit_materials_show_their_base_colour() {
+    let dir = tempfile::tempdir().unwrap();
+    let (parts, pos, idx) = square_parts(1.0);
+    let attrs = serde_json::json!({"POSITION": pos});
+    let extra = serde_json::json!({
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.1, 0.1, 1.0]},
+                       "extensions": {"KHR_materials_unlit": {}}}]
+    });
+    let model = square_file(
+        dir.path(),
+        "unlit.gltf",
+        &parts,
+        attrs,
+        idx,
+        Some(3.0),
+        extra,
+    );
+    for (arch, bg) in [
+        ("wavefront", "0,0,0"),
+        ("megakernel", "0,0,0"),
+        ("wavefront", "4,4,4"),
+    ] {
+        let args = [
+            "--width",
+            "8",
+            "--spp",
+            "4",
+            "--arch",
+            arch,
+            "--background",
+            bg,
+        ];
+        let (img, err) = render_file(&model, &dir.path().join("unlit.exr"), &args);
+        assert!(!err.contains("not supported"), "{err}");
+        let c = img.get_pixel(4, 4).0;
+        let want = [0.8, 0.1, 0.1];
+        assert!(
+            c.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-5),
+            "{arch} under {bg}: {c:?}"
+        );
+    }
+}

@@ -69,6 +69,14 @@ void record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m) {
     aov[2u * r.pixel + 1u] += vec4(s.ns, 1.0);
 }
 
+// KHR_materials_unlit: the base colour is what the ray sees, and the path
+// ends there (no light is reflected, none is sampled). True when it was.
+bool shade_unlit(RayWorkItem r, GpuMaterial m) {
+    if ((m.flags.w & MATERIAL_UNLIT) == 0u) return false;
+    on_radiance(r.pixel, r.throughput * m.base_color.rgb);
+    return true;
+}
+
 // Whitted: shades ray r with its closest hit h: background on a miss;
 // otherwise the emission, direct light through shadow rays for the opaque
 // part, and the mirror / dielectric children while the tree is shallower than
@@ -82,6 +90,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     GpuMaterial m = material_at(materials[s.material], s.p);
     apply_textures(s, m);
     record_aov(r, h.t, s, m);
+    if (shade_unlit(r, m)) return;
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
@@ -172,6 +181,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     GpuMaterial m = material_at(m0, s.p);
     apply_textures(s, m);
     record_aov(r, h.t, s, m);
+    if (shade_unlit(r, m)) return;
     // A ray that leaves a solid dielectric through its back face travelled
     // h.t inside it: Beer-Lambert absorption.
     if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {

@@ -131,6 +131,7 @@ struct GpuMaterial {
     uvec4 textures;    // texture views: base colour, metallic-roughness, normal, emissive
 };
 #define MATERIAL_THIN 1u
+#define MATERIAL_UNLIT 2u
 #define NO_TEXTURE 0xFFFFFFFFu
 
 // Rust: GpuLight (64 bytes).

@@ -257,7 +257,8 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
                     m.double_sided as u32,
                     pattern,
                     octaves,
-                    if m.thin { MATERIAL_THIN } else { 0 },
+                    (if m.thin { MATERIAL_THIN } else { 0 })
+                        | if m.unlit { MATERIAL_UNLIT } else { 0 },
                 ],
                 specular: m.specular_color.extend(m.specular).to_array(),
                 volume: sigma.extend(m.alpha_cutoff.unwrap_or(-1.0)).to_array(),

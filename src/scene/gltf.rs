@@ -386,6 +386,7 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         // Transmission without KHR_materials_volume (or with thickness 0) is a
         // thin-walled surface; with a volume it is a solid that refracts.
         thin: m.volume().is_none_or(|v| v.thickness_factor() <= 0.0),
+        unlit: m.extension_value("KHR_materials_unlit").is_some(),
         attenuation_color: m
             .volume()
             .map(|v| Vec3::from(v.attenuation_color()))

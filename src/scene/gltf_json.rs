@@ -32,6 +32,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_node_visibility",
     "EXT_mesh_gpu_instancing",
     "KHR_mesh_quantization",
+    "KHR_materials_unlit",
 ];
 
 /// A file's JSON, made acceptable to the `gltf` crate, and its GLB binary

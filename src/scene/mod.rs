@@ -35,6 +35,10 @@ pub struct Material {
     /// KHR_materials_volume): light passes through without bending. Solid
     /// dielectrics (thin = false) refract in and out.
     pub thin: bool,
+    /// KHR_materials_unlit: the base colour (times its texture and vertex
+    /// colour) is the radiance seen, with no shading; the surface neither
+    /// reflects nor emits light onto others.
+    pub unlit: bool,
     /// KHR_materials_volume: Beer-Lambert absorption inside a solid
     /// dielectric, the colour white light has after `attenuation_distance`.
     pub attenuation_color: Vec3,
@@ -125,6 +129,7 @@ impl Material {
             specular: 1.0,
             specular_color: Vec3::ONE,
             thin: false,
+            unlit: false,
             attenuation_color: Vec3::ONE,
             attenuation_distance: f32::INFINITY,
             alpha_cutoff: None,
