@@ -208,6 +208,8 @@ pub const FRAME_ONE_LIGHT_SAMPLE: u32 = 4;
 pub const MATERIAL_THIN: u32 = 1;
 /// KHR_materials_unlit (types.glsl: MATERIAL_UNLIT).
 pub const MATERIAL_UNLIT: u32 = 2;
+/// glTF alphaMode BLEND (types.glsl: MATERIAL_BLEND).
+pub const MATERIAL_BLEND: u32 = 4;
 /// GpuMaterial.textures: no texture bound to this slot.
 pub const NO_TEXTURE: u32 = u32::MAX;
 

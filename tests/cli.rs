@@ -744,3 +744,49 @@ fn unlit_materials_show_their_base_colour() {
         );
     }
 }
+
+/// alphaMode BLEND is stochastic transparency: an unlit red square of alpha
+/// 0.25 in front of a blue background averages to a quarter red and three
+/// quarters blue.
+#[test]
+fn blended_surfaces_are_stochastically_transparent() {
+    let dir = tempfile::tempdir().unwrap();
+    let (parts, pos, idx) = square_parts(1.0);
+    let attrs = serde_json::json!({"POSITION": pos});
+    let extra = serde_json::json!({
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "materials": [{"alphaMode": "BLEND",
+                       "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 0.25]},
+                       "extensions": {"KHR_materials_unlit": {}}}]
+    });
+    let model = square_file(
+        dir.path(),
+        "blend.gltf",
+        &parts,
+        attrs,
+        idx,
+        Some(3.0),
+        extra,
+    );
+    for arch in ["wavefront", "megakernel"] {
+        let args = [
+            "--width",
+            "4",
+            "--spp",
+            "256",
+            "--arch",
+            arch,
+            "--background",
+            "0,0,1",
+        ];
+        let (img, err) = render_file(&model, &dir.path().join("blend.exr"), &args);
+        assert!(!err.contains("opaque"), "{err}");
+        let n = (img.width() * img.height()) as f32;
+        let mean = |c: usize| img.pixels().map(|p| p[c]).sum::<f32>() / n;
+        let (r, b) = (mean(0), mean(2));
+        assert!(
+            (r - 0.25).abs() < 0.03 && (b - 0.75).abs() < 0.03,
+            "{arch}: red {r}, blue {b}"
+        );
+    }
+}

@@ -8,6 +8,7 @@
 #ifndef VKWAVE_TEXTURES_GLSL
 #define VKWAVE_TEXTURES_GLSL
 #include "bindings.glsl"
+#include "rng.glsl"
 
 #define WRAP_REPEAT 0u
 #define WRAP_CLAMP 1u
@@ -91,6 +92,10 @@ vec4 triangle_color(GpuTriExtra e, float u, float v) {
 }
 
 // glTF alphaMode MASK: true when the surface is cut out at this point.
+// alphaMode BLEND: stochastic transparency, cut out with probability
+// 1 - alpha, from a hash of the point and the sample pass (the same for
+// every ray through that point in a pass, closest or any hit, so both
+// architectures agree; a fresh draw every pass, so the average converges).
 bool alpha_cut(uint material, uint tri, float u, float v) {
     GpuMaterial m = materials[material];
     float cutoff = m.volume.w;
@@ -99,6 +104,10 @@ bool alpha_cut(uint material, uint tri, float u, float v) {
     // (tri_extra exists exactly when SCENE_HAS_TEXTURES.)
     if (SCENE_HAS_TEXTURES) alpha *= triangle_color(tri_extra[tri], u, v).a;
     if (m.textures.x != NO_TEXTURE) alpha *= sample_view(m.textures.x, triangle_uv(tri, u, v)).a;
+    if ((m.flags.w & MATERIAL_BLEND) != 0u) {
+        uint h = pcg_hash(tri ^ pcg_hash(floatBitsToUint(u) ^ pcg_hash(floatBitsToUint(v) ^ pcg_hash(pc.sample_index))));
+        return float(h >> 8u) * (1.0 / 16777216.0) >= alpha;
+    }
     return alpha < cutoff;
 }
 

@@ -132,6 +132,7 @@ struct GpuMaterial {
 };
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u
+#define MATERIAL_BLEND 4u
 #define NO_TEXTURE 0xFFFFFFFFu
 
 // Rust: GpuLight (64 bytes).

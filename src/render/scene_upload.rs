@@ -258,10 +258,18 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
                     pattern,
                     octaves,
                     (if m.thin { MATERIAL_THIN } else { 0 })
-                        | if m.unlit { MATERIAL_UNLIT } else { 0 },
+                        | if m.unlit { MATERIAL_UNLIT } else { 0 }
+                        | if m.alpha_blend { MATERIAL_BLEND } else { 0 },
                 ],
                 specular: m.specular_color.extend(m.specular).to_array(),
-                volume: sigma.extend(m.alpha_cutoff.unwrap_or(-1.0)).to_array(),
+                // The alpha test's cutoff; BLEND tests against a random
+                // number instead (any cutoff >= 0 turns the test on).
+                volume: sigma
+                    .extend(match (m.alpha_blend, m.alpha_cutoff) {
+                        (true, _) => 0.0,
+                        (false, c) => c.unwrap_or(-1.0),
+                    })
+                    .to_array(),
                 textures: views.get(i).copied().unwrap_or([NO_TEXTURE; 4]),
             }
         })
@@ -384,7 +392,10 @@ impl GpuScene {
             tri_extra: up(ctx, "triangle uvs", bytemuck::cast_slice(&tex.extra))?,
             textures: up(ctx, "textures", bytemuck::cast_slice(&tex.data()))?,
             has_textures: !tex.views.is_empty() || !tex.extra.is_empty(),
-            has_masks: scene.materials.iter().any(|m| m.alpha_cutoff.is_some()),
+            has_masks: scene
+                .materials
+                .iter()
+                .any(|m| m.alpha_cutoff.is_some() || m.alpha_blend),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
             lens: scene.lens,

@@ -357,11 +357,6 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         }
         None => (None, 1.0),
     };
-    if m.alpha_mode() == gltf::material::AlphaMode::Blend {
-        warnings.push(format!(
-            "material '{name}': alphaMode BLEND is rendered opaque (MASK cut-outs are supported)"
-        ));
-    }
     Material {
         base_color_texture,
         metallic_roughness_texture,
@@ -387,6 +382,7 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         // thin-walled surface; with a volume it is a solid that refracts.
         thin: m.volume().is_none_or(|v| v.thickness_factor() <= 0.0),
         unlit: m.extension_value("KHR_materials_unlit").is_some(),
+        alpha_blend: m.alpha_mode() == gltf::material::AlphaMode::Blend,
         attenuation_color: m
             .volume()
             .map(|v| Vec3::from(v.attenuation_color()))

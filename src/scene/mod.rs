@@ -39,6 +39,9 @@ pub struct Material {
     /// colour) is the radiance seen, with no shading; the surface neither
     /// reflects nor emits light onto others.
     pub unlit: bool,
+    /// glTF alphaMode BLEND: rays pass through with probability 1 - alpha
+    /// (stochastic transparency, in closest- and any-hit traversal).
+    pub alpha_blend: bool,
     /// KHR_materials_volume: Beer-Lambert absorption inside a solid
     /// dielectric, the colour white light has after `attenuation_distance`.
     pub attenuation_color: Vec3,
@@ -130,6 +133,7 @@ impl Material {
             specular_color: Vec3::ONE,
             thin: false,
             unlit: false,
+            alpha_blend: false,
             attenuation_color: Vec3::ONE,
             attenuation_distance: f32::INFINITY,
             alpha_cutoff: None,
