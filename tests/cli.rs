@@ -344,19 +344,11 @@ fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
 fn cost_heatmap_counts_the_traversal_work() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = vkwave(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "24",
-        "--spp",
-        "1",
-        "--cost",
-        "--validate",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    render_file(
+        Path::new("cornell"),
+        &out,
+        &["--width", "24", "--spp", "1", "--cost"],
+    );
     let exr = image::open(dir.path().join("box.cost.exr"))
         .unwrap()
         .to_rgb32f();

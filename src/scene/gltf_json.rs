@@ -180,14 +180,9 @@ pub fn percent_decode(s: &str) -> String {
 }
 
 fn names(root: &Value, key: &str) -> Vec<String> {
-    root.get(key)
-        .and_then(Value::as_array)
-        .map(|a| {
-            a.iter()
-                .filter_map(|v| v.as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default()
+    elements(root.get(key))
+        .filter_map(|v| v.as_str().map(String::from))
+        .collect()
 }
 
 fn check_extensions(root: &Value, warnings: &mut Vec<String>) -> Result<(), String> {
@@ -208,15 +203,19 @@ fn check_extensions(root: &Value, warnings: &mut Vec<String>) -> Result<(), Stri
     Ok(())
 }
 
+/// The elements of an optional array property (none when it is absent or
+/// not an array).
+fn elements(v: Option<&Value>) -> impl Iterator<Item = &Value> {
+    v.and_then(Value::as_array).into_iter().flatten()
+}
+
 fn len(root: &Value, key: &str) -> usize {
     root.get(key).and_then(Value::as_array).map_or(0, Vec::len)
 }
 
+/// The object elements of the top-level array `key`, with their indices.
 fn items<'a>(root: &'a Value, key: &str) -> impl Iterator<Item = (usize, &'a Map<String, Value>)> {
-    root.get(key)
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
+    elements(root.get(key))
         .enumerate()
         .filter_map(|(i, v)| v.as_object().map(|o| (i, o)))
 }
@@ -269,13 +268,7 @@ fn check_references(root: &Value) -> Result<(), String> {
     );
     index(root.get("scene"), len(root, "scenes"), "scene", "scenes")?;
     for (i, s) in items(root, "scenes") {
-        for (k, n) in s
-            .get("nodes")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
+        for (k, n) in elements(s.get("nodes")).enumerate() {
             index(Some(n), nodes, &format!("scenes[{i}].nodes[{k}]"), "nodes")?;
         }
     }
@@ -294,13 +287,7 @@ fn check_references(root: &Value) -> Result<(), String> {
             &format!("{what}.skin"),
             "skins",
         )?;
-        for (k, c) in n
-            .get("children")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
+        for (k, c) in elements(n.get("children")).enumerate() {
             index(Some(c), nodes, &format!("{what}.children[{k}]"), "nodes")?;
         }
     }
@@ -309,12 +296,7 @@ fn check_references(root: &Value) -> Result<(), String> {
     // path to it, exponentially often in a deep chain.
     let mut parent = vec![None::<usize>; nodes];
     for (i, n) in items(root, "nodes") {
-        for c in n
-            .get("children")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
+        for c in elements(n.get("children")) {
             let c = c.as_u64().unwrap_or(0) as usize;
             if let Some(p) = parent[c] {
                 return Err(format!(
@@ -337,13 +319,7 @@ fn check_references(root: &Value) -> Result<(), String> {
         }
     }
     for (i, m) in items(root, "meshes") {
-        for (p, prim) in m
-            .get("primitives")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
+        for (p, prim) in elements(m.get("primitives")).enumerate() {
             let what = format!("meshes[{i}].primitives[{p}]");
             let Some(prim) = prim.as_object() else {
                 return Err(format!("{what} is not an object"));
@@ -370,13 +346,7 @@ fn check_references(root: &Value) -> Result<(), String> {
                 &format!("{what}.material"),
                 "materials",
             )?;
-            for (t, target) in prim
-                .get("targets")
-                .and_then(Value::as_array)
-                .into_iter()
-                .flatten()
-                .enumerate()
-            {
+            for (t, target) in elements(prim.get("targets")).enumerate() {
                 for (name, a) in target.as_object().into_iter().flatten() {
                     index(
                         Some(a),
