@@ -16,8 +16,8 @@ void main() {
     q.wo_u0 = probe_io[6u * i];
     q.wi_u1 = probe_io[6u * i + 1u];
     q.u2_front = probe_io[6u * i + 2u];
-    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0);
     vec3 wo = q.wo_u0.xyz;
+    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0, wo);
     float pdf;
     vec3 f = principled_eval(p, wo, q.wi_u1.xyz, pdf);
     q.f_pdf = vec4(f, pdf);

@@ -336,7 +336,7 @@ fn albedo(m: &Material, wo: Vec3, front: bool, importance: bool) -> Vec3 {
 }
 
 #[test]
-fn energy_is_bounded_and_lambert_and_smooth_glass_conserve_it() {
+fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
     let white_metal = named("white rough metal", Vec3::ONE, |m| {
         m.metallic = 1.0;
         m.roughness = 0.5;
@@ -349,7 +349,6 @@ fn energy_is_bounded_and_lambert_and_smooth_glass_conserve_it() {
         m.transmission = 1.0;
         m.roughness = 0.3;
     });
-    let white_plastic = named("white plastic", Vec3::ONE, |m| m.roughness = 0.3);
     for deg in [10.0, 45.0, 80.0] {
         let wo = wo_at(deg);
         let a = albedo(&lambert(), wo, true, false);
@@ -373,8 +372,15 @@ fn energy_is_bounded_and_lambert_and_smooth_glass_conserve_it() {
             (a - Vec3::ONE).abs().max_element() < 0.01,
             "white metal albedo {a} at {deg}"
         );
-        let a = albedo(&white_plastic, wo, true, false);
-        assert!(a.max_element() < 1.01, "white plastic albedo {a} at {deg}");
+        // The dielectric layer over a white base: layer plus base reflect all.
+        for roughness in [0.0, 0.3, 1.0] {
+            let m = named("white plastic", Vec3::ONE, |m| m.roughness = roughness);
+            let a = albedo(&m, wo, true, false);
+            assert!(
+                (a - Vec3::ONE).abs().max_element() < 0.01,
+                "white plastic (roughness {roughness}) albedo {a} at {deg}"
+            );
+        }
     }
     // Random coloured materials never reflect more than they receive.
     let mut rng = StdRng::seed_from_u64(5);
@@ -406,10 +412,28 @@ fn ggx_albedo_table_is_sane() {
         assert!(e_avg > 0.3 && e_avg <= 1.0, "E_avg[{j}] = {e_avg}");
         for i in 0..n {
             let e = t[j * n + i];
-            assert!(e > 0.0 && e <= 1.0 + 1e-4, "E[{i}, {j}] = {e}");
+            assert!(e > 0.0 && e <= 1.0 + 1e-3, "E[{i}, {j}] = {e}");
         }
     }
-    assert!((t[n - 1] - 1.0).abs() < 1e-4);
+    assert!((t[n - 1] - 1.0).abs() < 1e-3);
+    // The Schlick f90 part: (1 - mu)^5 on the mirror row, never above E, and
+    // its cosine average 1/21 there (the device holds halves: 1e-3).
+    let s = &t[n * n + n..];
+    for j in 0..n {
+        for i in 0..n {
+            let (e, es) = (t[j * n + i], s[j * n + i]);
+            assert!(es >= 0.0 && es <= e + 1e-3, "E_s[{i}, {j}] = {es}, E = {e}");
+        }
+    }
+    for (i, &es) in s[..n].iter().enumerate() {
+        let mu = (i as f32 / (n - 1) as f32).max(1e-3);
+        assert!((es - (1.0 - mu).powi(5)).abs() < 1e-3, "E_s[{i}, 0] = {es}");
+    }
+    assert!(
+        (s[n * n] - 1.0 / 21.0).abs() < 2e-3,
+        "E_s,avg(0) = {}",
+        s[n * n]
+    );
     // Rougher reflects less at normal incidence.
     assert!(t[(n - 1) * n + n - 1] < t[(n / 2) * n + n - 1]);
 }

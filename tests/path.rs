@@ -101,6 +101,22 @@ fn white_furnace_rough_metal_sphere() {
     });
 }
 
+/// The default glTF material (a Lambert base under the dielectric specular
+/// layer of ior 1.5) with a white base reflects all the light at every
+/// roughness: the base is scaled by what the layer does not reflect.
+#[test]
+fn white_furnace_default_gltf_material_sphere() {
+    for roughness in [0.0, 0.5, 1.0] {
+        assert_furnace(Material {
+            roughness,
+            ..Material::diffuse(
+                &format!("white dielectric, roughness {roughness}"),
+                Vec3::ONE,
+            )
+        });
+    }
+}
+
 #[test]
 fn white_furnace_smooth_glass_sphere() {
     // Radiance scaling by 1 / eta^2 going in and eta^2 coming out cancels.

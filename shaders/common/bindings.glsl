@@ -44,8 +44,8 @@ layout(set = 0, binding = 25, std430) buffer ProbeBuf { vec4 probe_io[]; };
 // Per batch pixel, summed over samples: first-hit albedo (rgb) and distance
 // (w), then its shading normal (xyz).
 layout(set = 0, binding = 26, std430) buffer AovBuf { vec4 aov[]; };
-// The GGX albedo table of the renderer (principled.glsl: ggx_e, ggx_e_avg).
-layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { float ggx_albedo[]; };
+// The GGX albedo tables of the renderer as half2 words (principled.glsl: ggx_e2).
+layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { uint ggx_albedo[]; };
 // The environment map (src/scene/env.rs): width x height rgba texels (4
 // floats each), then its sampling distribution (marginal CDF, conditional
 // CDFs, texel densities).

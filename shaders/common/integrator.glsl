@@ -197,9 +197,9 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         on_radiance(r.pixel, r.throughput * le * w);
     }
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
-    Principled p = principled_from(m, s.front);
     Frame fr = frame_from(s.ns);
     vec3 wo = to_local(fr, -r.dir);
+    Principled p = principled_from(m, s.front, wo);
     bool mis = !last;
 
     // Next-event estimation.

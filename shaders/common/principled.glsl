@@ -6,7 +6,11 @@
 //                shadowing, Fresnel blended per the glTF spec: Schlick with
 //                F0 = base colour for the metal, the specular layer's Schlick
 //                for the opaque dielectric, exact Fresnel for transmissive ones
-//   diffuse      Lambert under the dielectric layer, weighted by 1 - F
+//   diffuse      Lambert under the dielectric layer, scaled by what the
+//                layer does not reflect: (1 - E_l(mu_o)) (1 - E_l(mu_i)) /
+//                (1 - E_l,avg), with E_l the layer's directional albedo
+//                (albedo scaling, as Kulla & Conty 2017, Cycles' Principled
+//                BSDF and OpenPBR do), so base 1 reflects exactly 1
 //   transmission rough dielectric (Walter et al. 2007) for solids, or a thin
 //                sheet that lets light through unbent (glTF thin-walled)
 // Lobes are picked by an estimate of their albedo; sampling uses the GGX
@@ -100,30 +104,42 @@ vec3 schlick3(vec3 f0, vec3 f90, float c) {
     return f0 + (f90 - f0) * (m2 * m2 * m);
 }
 
-// Directional albedo E(mu, alpha) of a white GGX reflector, tabulated once per
-// renderer by shaders/ggx_albedo.comp (GGX_TABLE_N mu nodes i / (N - 1) by
-// GGX_TABLE_N alpha nodes j / (N - 1)), then its cosine-weighted average
-// E_avg(alpha) at [N * N + j]. For Kulla-Conty multiple scattering.
+// Directional albedos of a GGX reflector, tabulated once per renderer by
+// shaders/ggx_albedo.comp, as half2 words (E, E_s): E(mu, alpha) with F = 1
+// (for Kulla-Conty multiple scattering) and E_s(mu, alpha) with Schlick's f90
+// weight F = (1 - wo.h)^5 (for the dielectric layer's albedo), at [j * N + i]
+// for mu node i / (N - 1) and alpha node j / (N - 1); then their cosine-
+// weighted averages (E_avg, E_s,avg)(alpha_j) at [N * N + j]. One word read
+// per corner gives both (lavapipe pays per dword read).
 #define GGX_TABLE_N 32
 
-float ggx_table(uint base, uint stride_mu, uint stride_alpha, float mu, float alpha) {
+vec2 ggx_word(uint i) { return unpackHalf2x16(ggx_albedo[i]); }
+
+// (E, E_s)(mu, alpha), bilinear over the nodes.
+vec2 ggx_e2(float mu, float alpha) {
     float x = clamp(mu, 0.0, 1.0) * float(GGX_TABLE_N - 1);
     float y = clamp(alpha, 0.0, 1.0) * float(GGX_TABLE_N - 1);
     uint x0 = min(uint(x), uint(GGX_TABLE_N - 2));
     uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
     float fx = x - float(x0);
     float fy = y - float(y0);
-    float a = ggx_albedo[base + y0 * stride_alpha + x0 * stride_mu];
-    float b = ggx_albedo[base + y0 * stride_alpha + (x0 + 1u) * stride_mu];
-    float c = ggx_albedo[base + (y0 + 1u) * stride_alpha + x0 * stride_mu];
-    float d = ggx_albedo[base + (y0 + 1u) * stride_alpha + (x0 + 1u) * stride_mu];
+    uint at = y0 * uint(GGX_TABLE_N) + x0;
+    vec2 a = ggx_word(at);
+    vec2 b = ggx_word(at + 1u);
+    vec2 c = ggx_word(at + uint(GGX_TABLE_N));
+    vec2 d = ggx_word(at + uint(GGX_TABLE_N) + 1u);
     return mix(mix(a, b, fx), mix(c, d, fx), fy);
 }
 
-// E(mu, alpha): entry [j * N + i] for mu node i, alpha node j.
-float ggx_e(float mu, float alpha) { return ggx_table(0u, 1u, uint(GGX_TABLE_N), mu, alpha); }
-// E_avg(alpha) at [N * N + j] (mu is ignored: stride 0).
-float ggx_e_avg(float alpha) { return ggx_table(uint(GGX_TABLE_N * GGX_TABLE_N), 0u, 1u, 0.0, alpha); }
+// (E_avg, E_s,avg)(alpha), linear over the nodes.
+vec2 ggx_e2_avg(float alpha) {
+    float y = clamp(alpha, 0.0, 1.0) * float(GGX_TABLE_N - 1);
+    uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
+    uint at = uint(GGX_TABLE_N * GGX_TABLE_N) + y0;
+    return mix(ggx_word(at), ggx_word(at + 1u), y - float(y0));
+}
+
+float ggx_e(float mu, float alpha) { return ggx_e2(mu, alpha).x; }
 
 // A material prepared for one shading point.
 struct Principled {
@@ -139,9 +155,19 @@ struct Principled {
     bool thin;
     float e_avg;         // GGX albedo average, for the metal's multiple scattering
     vec3 ms_fresnel;     // Kulla-Conty Fresnel term of the multiple-scattering lobe
+    vec3 layer_e_avg;    // cosine average of the dielectric layer's albedo E_l
+    // For the one wo the material was prepared for (eval and sample take it
+    // again and must get the same one):
+    vec3 layer_e_o;      // E_l(wo.z)
+    vec4 probs;          // lobe_probs(wo)
 };
 
-Principled principled_from(GpuMaterial m, bool front) {
+vec3 layer_albedo(Principled p, float mu);
+vec4 lobe_probs(Principled p, vec3 wo);
+bool principled_lambert(Principled p);
+
+// Prepares material m, seen from wo (local frame) on its front or back side.
+Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
     Principled p;
     p.base = m.base_color.rgb;
     float metallic = clamp(m.params.x, 0.0, 1.0);
@@ -161,9 +187,25 @@ Principled principled_from(GpuMaterial m, bool front) {
     // Kulla & Conty 2017: the energy single scattering loses comes back as a
     // diffuse-like lobe, tinted by the average Schlick Fresnel of the metal.
     // (Only metals use it: other materials skip the table reads.)
-    p.e_avg = metallic > 0.0 ? ggx_e_avg(p.alpha) : 0.0;
+    p.e_avg = metallic > 0.0 ? ggx_e2_avg(p.alpha).x : 0.0;
     vec3 f_avg = p.base * (20.0 / 21.0) + vec3(1.0 / 21.0);
     p.ms_fresnel = f_avg * f_avg * p.e_avg / (vec3(1.0) - f_avg * (1.0 - p.e_avg));
+    // The dielectric layer's average albedo; Schlick is linear in f0 and f90.
+    p.layer_e_avg = vec3(0.0);
+    if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) {
+        vec2 avg = p.alpha < ALPHA_DELTA
+            ? vec2(1.0, 1.0 / 21.0)  // 2 * integral of (1 - mu)^5 mu dmu = 1/21
+            : ggx_e2_avg(p.alpha);
+        p.layer_e_avg = p.layer_f0 * (avg.x - avg.y) + vec3(p.layer_f90 * avg.y);
+    }
+    // The view-dependent terms, once per shading point (each table lookup is
+    // four dword reads per lane on lavapipe).
+    p.layer_e_o = vec3(0.0);
+    p.probs = vec4(0.0);
+    if (!principled_lambert(p)) {
+        if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) p.layer_e_o = layer_albedo(p, wo.z);
+        p.probs = lobe_probs(p, wo);
+    }
     return p;
 }
 
@@ -174,11 +216,22 @@ vec3 metal_ms(Principled p, float mu_o, float mu_i) {
     return p.w_metal * p.ms_fresnel * k;
 }
 
-// The opaque dielectric's Fresnel layer weight on its diffuse base, symmetric
-// in wo and wi so the BSDF stays reciprocal and energy-bounded at grazing
-// angles (the glTF spec's 1 - F(wo.h) overshoots there).
-float layer_transmittance(Principled p, float mu) {
-    return 1.0 - max3(schlick3(p.layer_f0, vec3(p.layer_f90), mu));
+// Directional albedo E_l(mu) of the opaque dielectric's specular layer (its
+// GGX lobe with Schlick's Fresnel of layer_f0, layer_f90).
+vec3 layer_albedo(Principled p, float mu) {
+    if (p.alpha < ALPHA_DELTA) return schlick3(p.layer_f0, vec3(p.layer_f90), mu);
+    vec2 e = ggx_e2(mu, p.alpha);
+    return p.layer_f0 * (e.x - e.y) + vec3(p.layer_f90 * e.y);
+}
+
+// The diffuse base under the layer, f_d(wo, wi) / base (no cosine): energy the
+// layer does not reflect at wo enters the base, and leaves towards wi in
+// proportion to what the layer lets through there; dividing by 1 - E_l,avg
+// makes a white base's albedo exactly 1 - E_l(mu_o), so layer plus base
+// reflect all the light. Symmetric in wo and wi (reciprocal).
+vec3 layer_base_scale(Principled p, float mu_i) {
+    return (vec3(1.0) - p.layer_e_o) * (vec3(1.0) - layer_albedo(p, mu_i))
+         / max(vec3(1.0) - p.layer_e_avg, vec3(1e-4));
 }
 
 bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
@@ -201,10 +254,10 @@ vec3 reflect_fresnel(Principled p, float c) {
 }
 
 // Lobe selection probabilities (reflection, diffuse, transmission, metal
-// multiple scattering) from wo alone.
+// multiple scattering) from wo alone (principled_from: p.probs).
 vec4 lobe_probs(Principled p, vec3 wo) {
     float c = wo.z;
-    float fl = max3(schlick3(p.layer_f0, vec3(p.layer_f90), c));
+    float fl = max3(p.layer_e_o);
     float fg = glass_fresnel(p, c);
     float pr = p.w_metal * max(luminance(schlick3(p.base, vec3(1.0), c)), 0.02)
              + p.w_plastic * fl + p.w_glass * max(fg, 0.02);
@@ -239,7 +292,7 @@ vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         pdf = luminance(p.base) > 0.0 ? wi.z * INV_PI : 0.0;
         return p.base * INV_PI;
     }
-    vec4 probs = lobe_probs(p, wo);
+    vec4 probs = p.probs;
     bool delta = principled_delta(p);
     float a2 = max(p.alpha * p.alpha, 1e-12);
     vec3 f = vec3(0.0);
@@ -247,7 +300,7 @@ vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         vec3 h = normalize(wo + wi);
         float c = dot(wo, h);
         if (p.w_plastic > 0.0) {
-            f += p.w_plastic * layer_transmittance(p, wo.z) * layer_transmittance(p, wi.z) * p.base * INV_PI;
+            f += p.w_plastic * layer_base_scale(p, wi.z) * p.base * INV_PI;
             pdf += probs.y * wi.z * INV_PI;
         }
         if (probs.w > 0.0) {
@@ -309,7 +362,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
         s.weight = p.base;  // f cos / pdf = (base / pi) cos / (cos / pi)
         return true;
     }
-    vec4 probs = lobe_probs(p, wo);
+    vec4 probs = p.probs;
     bool delta = principled_delta(p);
     if (u.x < probs.x) {
         if (delta) {

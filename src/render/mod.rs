@@ -501,6 +501,19 @@ pub struct Renderer {
 /// Nodes per axis of the GGX albedo table (principled.glsl: GGX_TABLE_N).
 pub const GGX_TABLE_N: usize = 32;
 
+/// 2 * integral over [0, 1] of f(mu) mu dmu for f sampled at the nodes
+/// i / (len - 1), by the trapezoid rule: the albedo a cosine-distributed
+/// (uniform diffuse) illumination sees.
+fn cosine_average(f: &[f32]) -> f32 {
+    let h = 1.0 / (f.len() - 1) as f32;
+    let integral: f32 = f
+        .windows(2)
+        .enumerate()
+        .map(|(i, w)| 0.5 * h * (w[0] * i as f32 * h + w[1] * (i + 1) as f32 * h))
+        .sum();
+    (2.0 * integral).min(1.0)
+}
+
 /// Per-render buffers common to both architectures.
 struct Common {
     frame: Buffer,
@@ -583,22 +596,33 @@ impl Renderer {
         Ok(r)
     }
 
-    /// The GGX albedo table as the BSDF reads it: E(mu_i, alpha_j) at
-    /// [j * N + i], then E_avg(alpha_j) at [N * N + j].
+    /// The GGX albedo tables the BSDF reads (principled.glsl), unpacked to
+    /// f32: E(mu_i, alpha_j) at [j * N + i] and E_avg(alpha_j) at [N * N + j]
+    /// (white, F = 1); then, from offset N * N + N, the same two for the
+    /// Schlick f90 weight (F = (1 - wo.h)^5): E_s and E_s,avg. The device
+    /// holds each (E, E_s) pair as one half2 word.
     pub fn ggx_albedo(&mut self) -> Result<Vec<f32>> {
         let n = GGX_TABLE_N;
         let bytes = self
             .ctx
             .download(&self.ggx_table, ((n * n + n) * 4) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        let words: &[u32] = bytemuck::cast_slice(&bytes);
+        let half =
+            |w: u32, hi: bool| half::f16::from_bits((w >> if hi { 16 } else { 0 }) as u16).to_f32();
+        Ok([false, true]
+            .into_iter()
+            .flat_map(|hi| words.iter().map(move |&w| half(w, hi)))
+            .collect())
     }
 
-    /// Tabulates E(mu, alpha) on the device, then appends E_avg(alpha) =
-    /// 2 * integral of E(mu) mu dmu (trapezoid rule over the mu nodes).
+    /// Tabulates E(mu, alpha) and E_s(mu, alpha) on the device (f32), puts
+    /// each one's cosine-weighted average E_avg(alpha) = 2 * integral of
+    /// E(mu) mu dmu (trapezoid rule over the mu nodes) after its table, and
+    /// uploads the (E, E_s) pairs packed as half2 words.
     fn ggx_albedo_table(&mut self) -> Result<Buffer> {
         let n = GGX_TABLE_N;
         self.ensure(Kernel::GgxAlbedo, SceneFeatures::default())?;
-        let table = self.storage("ggx albedo", (n * n * 4) as u64)?;
+        let table = self.storage("ggx albedo (f32)", (2 * n * n * 4) as u64)?;
         let frame = self.frame_buffer(&GpuFrame::default())?;
         let set = self.set_with(&[(Binding::Frame, &frame), (Binding::GgxAlbedo, &table)])?;
         let mut rec = self.ctx.record()?;
@@ -610,20 +634,22 @@ impl Renderer {
             [(n * n).div_ceil(64) as u32, 1, 1],
         );
         rec.submit_and_wait()?;
-        let bytes = self.ctx.download(&table, (n * n * 4) as u64)?;
-        let mut e: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
-        for j in 0..n {
-            let row = &e[j * n..(j + 1) * n];
-            let h = 1.0 / (n - 1) as f32;
-            let integral: f32 = (0..n - 1)
-                .map(|i| {
-                    let (m0, m1) = (i as f32 * h, (i + 1) as f32 * h);
-                    0.5 * h * (row[i] * m0 + row[i + 1] * m1)
-                })
-                .sum();
-            e.push((2.0 * integral).min(1.0));
-        }
-        self.ctx.upload("ggx albedo", bytemuck::cast_slice(&e))
+        let bytes = self.ctx.download(&table, (2 * n * n * 4) as u64)?;
+        let f: &[f32] = bytemuck::cast_slice(&bytes);
+        let with_avg = |t: &[f32]| -> Vec<f32> {
+            let avg = (0..n).map(|j| cosine_average(&t[j * n..(j + 1) * n]));
+            t.iter().copied().chain(avg).collect()
+        };
+        let (e, es) = (with_avg(&f[..n * n]), with_avg(&f[n * n..]));
+        let packed: Vec<u32> = e
+            .iter()
+            .zip(&es)
+            .map(|(&a, &b)| {
+                half::f16::from_f32(a).to_bits() as u32
+                    | (half::f16::from_f32(b).to_bits() as u32) << 16
+            })
+            .collect();
+        self.ctx.upload("ggx albedo", bytemuck::cast_slice(&packed))
     }
 
     /// Creates the kernel's pipeline for scenes with `features` if this
