@@ -191,12 +191,37 @@ fn normal_texel(n: Vec3) -> Vec<u8> {
     vec![c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255]
 }
 
+/// The shading normal at the centre of the quad whose normal map is one texel
+/// holding tangent-space normal `ts`, with the normal texture's `extra`
+/// properties (scale, KHR_texture_transform), tangents given or generated.
+fn mapped_normal(dir: &std::path::Path, ts: Vec3, extra: Value, tangents: bool) -> Vec3 {
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let mut normal_texture = json!({"index": 0});
+    normal_texture
+        .as_object_mut()
+        .unwrap()
+        .extend(extra.as_object().unwrap().clone());
+    let material = json!({ "normalTexture": normal_texture });
+    let scene = quad_gltf(
+        dir,
+        material,
+        &[(1, 1, normal_texel(ts))],
+        tangents,
+        sampler,
+    );
+    assert!(
+        scene.triangles.iter().all(|t| t.tangent[0].w != 0.0),
+        "tangents given or generated"
+    );
+    let r = render(&scene, Integrator::Path);
+    aov_at(r.aov.as_ref().unwrap(), 16, 16).1
+}
+
 /// The shading normal AOV of a quad whose normal map holds one tangent-space
 /// normal: +X of the map is +u (world +x), +Y is up the image (world +y).
 #[test]
 fn normal_maps_tilt_the_shading_normal_with_given_and_generated_tangents() {
     let dir = tempfile::tempdir().unwrap();
-    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
     for tangents in [true, false] {
         for (ts, scale, world) in [
             (Vec3::new(0.6, 0.0, 0.8), 1.0, Vec3::new(0.6, 0.0, 0.8)),
@@ -207,23 +232,39 @@ fn normal_maps_tilt_the_shading_normal_with_given_and_generated_tangents() {
                 Vec3::new(0.3, 0.0, 0.8).normalize(),
             ),
         ] {
-            let material = json!({"normalTexture": {"index": 0, "scale": scale}});
-            let scene = quad_gltf(
-                dir.path(),
-                material,
-                &[(1, 1, normal_texel(ts))],
-                tangents,
-                sampler.clone(),
-            );
-            assert!(
-                scene.triangles.iter().all(|t| t.tangent[0].w != 0.0),
-                "tangents given or generated"
-            );
-            let r = render(&scene, Integrator::Path);
-            let (_, n) = aov_at(r.aov.as_ref().unwrap(), 16, 16);
+            let n = mapped_normal(dir.path(), ts, json!({ "scale": scale }), tangents);
             assert!(
                 close(n, world, 0.02),
                 "tangents given {tangents}, map {ts}, scale {scale}: shading normal {n}, expected {world}"
+            );
+        }
+    }
+}
+
+/// A normal texture under KHR_texture_transform: the tangent frame turns
+/// with the texture (as the Khronos Sample Renderer does since its TBN fix),
+/// so the bumps stay bumps. Rotating the uvs by 90 degrees puts the map's +x
+/// (increasing s) along increasing v, which is world -y on this quad; a
+/// mirrored s puts it along world -x; scale and offset alone change nothing.
+#[test]
+fn normal_maps_follow_the_texture_transform() {
+    let dir = tempfile::tempdir().unwrap();
+    let quarter = std::f32::consts::FRAC_PI_2;
+    let x = Vec3::new(0.6, 0.0, 0.8);
+    let y = Vec3::new(0.0, 0.6, 0.8);
+    for tangents in [true, false] {
+        for (ts, tt, world) in [
+            (x, json!({"rotation": quarter}), Vec3::new(0.0, -0.6, 0.8)),
+            (y, json!({"rotation": quarter}), Vec3::new(0.6, 0.0, 0.8)),
+            (x, json!({"scale": [-1.0, 1.0]}), Vec3::new(-0.6, 0.0, 0.8)),
+            (y, json!({"scale": [1.0, -1.0]}), Vec3::new(0.0, -0.6, 0.8)),
+            (x, json!({"scale": [3.0, 2.0], "offset": [0.3, 0.1]}), x),
+        ] {
+            let extra = json!({"extensions": {"KHR_texture_transform": tt.clone()}});
+            let n = mapped_normal(dir.path(), ts, extra, tangents);
+            assert!(
+                close(n, world, 0.02),
+                "tangents given {tangents}, map {ts}, transform {tt}: shading normal {n}, expected {world}"
             );
         }
     }

@@ -71,7 +71,8 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
 
 // Applies the material's textures at s: base colour and alpha, metallic and
 // roughness (glTF: blue and green channels), emission, and the normal map
-// (tangent space from the interpolated normal and tangent, Gram-Schmidt).
+// (tangent space from the interpolated normal and tangent, Gram-Schmidt,
+// turned with the normal texture's KHR_texture_transform).
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
     m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
@@ -89,7 +90,21 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
         if (tl > 1e-20) {
             t *= inversesqrt(tl);
             vec3 b = cross(n, t) * s.tangent.w;
-            vec3 tn = sample_view(m.textures.z, s.uv).xyz * 2.0 - 1.0;
+            GpuTextureView view = texture_view(m.textures.z);
+            // The tangent frame follows the texture's transform: the map's +x
+            // is the surface direction of increasing s = row0 . (u, v, 1) and
+            // +y that of decreasing t (up the image, as b is for v). With A
+            // the transform's linear part, (t, b) -> (t a11 + b a10, t a01 +
+            // b a00) / det A: a rotation of the frame for a rotated texture,
+            // a flip for a mirrored one, the identity without a transform.
+            float det = view.row0.x * view.row1.y - view.row0.y * view.row1.x;
+            if (abs(det) > 1e-12) {
+                vec3 tt = (t * view.row1.y + b * view.row1.x) / det;
+                vec3 bb = (t * view.row0.y + b * view.row0.x) / det;
+                t = normalize(tt);
+                b = normalize(bb);
+            }
+            vec3 tn = sample_view_of(view, s.uv).xyz * 2.0 - 1.0;
             tn.xy *= m.emission.w;
             vec3 mapped = normalize(t * tn.x + b * tn.y + n * max(tn.z, 1e-4));
             if (!s.front) mapped = -mapped;

@@ -55,8 +55,7 @@ vec4 view_texel(GpuTextureView view, int x, int y) {
 // The view's value at the point whose texture coordinates are `uvs`
 // (TEXCOORD_0 in xy, TEXCOORD_1 in zw; the view's VIEW_UV1 flag picks),
 // before the view's transform.
-vec4 sample_view(uint index, vec4 uvs) {
-    GpuTextureView view = texture_view(index);
+vec4 sample_view_of(GpuTextureView view, vec4 uvs) {
     vec2 uv = (view.info.w & VIEW_UV1) != 0u ? uvs.zw : uvs.xy;
     vec2 st = vec2(dot(view.row0.xyz, vec3(uv, 1.0)), dot(view.row1.xyz, vec3(uv, 1.0)));
     vec2 p = st * vec2(view.info.yz);
@@ -72,6 +71,8 @@ vec4 sample_view(uint index, vec4 uvs) {
     vec4 d = view_texel(view, p0.x + 1, p0.y + 1);
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
+
+vec4 sample_view(uint index, vec4 uvs) { return sample_view_of(texture_view(index), uvs); }
 
 // Both texture coordinate sets (TEXCOORD_0 in xy, TEXCOORD_1 in zw) at
 // barycentrics (u, v) of a triangle's extra data.
