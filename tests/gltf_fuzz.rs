@@ -20,7 +20,8 @@ use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 
 /// A small but feature-rich valid document: two primitives, normals, uvs,
-/// a textured material, a camera, a light, a node hierarchy.
+/// a morph target, a skinned mesh, a textured material, a camera, a light,
+/// a node hierarchy.
 fn base() -> (Value, Vec<u8>) {
     let mut p = Parts::new();
     let quad = [
@@ -33,15 +34,30 @@ fn base() -> (Value, Vec<u8>) {
     let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
     let uv = p.floats(&[0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0], "VEC2", 2);
     let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
-    let meshes = json!([{"name": "quad", "primitives": [
-        {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0},
+    let lift = p.vec3(&[[0.0, 0.0, 0.5]; 4]);
+    let joints = p.add(
+        &[0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0],
+        5121,
+        "VEC4",
+        4,
+    );
+    let weights = p.floats(&[1.0, 0.0, 0.0, 0.0].repeat(4), "VEC4", 4);
+    let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
+    ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
+    let ibm = p.floats(&ibm, "MAT4", 16);
+    let meshes = json!([{"name": "quad", "weights": [0.5], "primitives": [
+        {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
+         "targets": [{"POSITION": lift}]},
         {"attributes": {"POSITION": pos}, "mode": 5}
+    ]}, {"name": "skinned", "primitives": [
+        {"attributes": {"POSITION": pos, "JOINTS_0": joints, "WEIGHTS_0": weights}, "indices": idx}
     ]}]);
     let nodes = json!([
-        {"children": [1, 2], "translation": [0.0, 0.0, -3.0]},
+        {"children": [1, 2, 3], "translation": [0.0, 0.0, -3.0]},
         {"mesh": 0, "rotation": [0.0, 0.0, 0.0, 1.0]},
         {"camera": 0, "translation": [0.5, 0.5, 4.0],
-         "extensions": {"KHR_lights_punctual": {"light": 0}}}
+         "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        {"mesh": 1, "skin": 0}
     ]);
     let texel = png_data_uri(
         2,
@@ -61,6 +77,7 @@ fn base() -> (Value, Vec<u8>) {
             "samplers": [{"magFilter": 9728, "wrapS": 33648}],
             "images": [{"uri": texel}],
             "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+            "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
             "extensionsUsed": ["KHR_lights_punctual"],
             "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 50.0}]}}
         }),
@@ -214,7 +231,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        4
+        6
     );
     let glb_path = dir.path().join("base.glb");
     std::fs::write(&glb_path, glb(&glb_doc, &bin)).unwrap();
@@ -223,7 +240,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        4
+        6
     );
 
     // Mutants that load are rendered with the quick-to-compile Whitted

@@ -761,3 +761,129 @@ fn cameras_are_picked_by_index_or_name_and_orthographic_ones_load() {
     let e = load(Some("unused")).unwrap_err().to_string();
     assert!(e.contains("camera 2 is not used"), "{e}");
 }
+
+/// Morph targets at the file's pose: `mesh.weights`, overridden by
+/// `node.weights`, scale each target's POSITION and NORMAL deltas.
+#[test]
+fn morph_targets_deform_by_mesh_weights_and_node_weights_override_them() {
+    use common::gltf_builder::f32s;
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    // Target 0 lifts vertex 2 by 1 and tilts every normal towards +x;
+    // target 1 lifts every vertex by 10.
+    let lift2 = p.vec3(&[[0.0; 3], [0.0; 3], [0.0, 0.0, 1.0], [0.0; 3]]);
+    let tilt = p.add(&f32s(&[1.0, 0.0, -1.0].repeat(4)), 5126, "VEC3", 4);
+    let lift_all = p.vec3(&[[0.0, 0.0, 10.0]; 4]);
+    let meshes = json!([{
+        "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx,
+                        "targets": [{"POSITION": lift2, "NORMAL": tilt}, {"POSITION": lift_all}]}],
+        "weights": [0.5, 0.0]
+    }]);
+    let nodes = json!([
+        {"mesh": 0},
+        {"mesh": 0, "translation": [5.0, 0.0, 0.0], "weights": [0.0, 0.1]}
+    ]);
+    let d = doc(&p, meshes, nodes, json!({"scenes": [{"nodes": [0, 1]}]}));
+    let s = load_ok(dir.path(), "morph.gltf", &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.triangles.len(), 4);
+    // Node 0, mesh weights: vertex 2 up by 0.5, normals (0.5, 0, 0.5).
+    assert!((s.triangles[0].p[2] - Vec3::new(1.0, 1.0, 0.5)).length() < 1e-6);
+    assert!((s.triangles[0].p[1] - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-6);
+    let n = s.triangles[0].n[0];
+    assert!(
+        (n - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-5,
+        "{n}"
+    );
+    // Node 1, its own weights: every vertex up by 1, normals untouched.
+    assert!((s.triangles[2].p[2] - Vec3::new(6.0, 1.0, 1.0)).length() < 1e-5);
+    assert!((s.triangles[2].p[0] - Vec3::new(5.0, 0.0, 1.0)).length() < 1e-5);
+    assert!((s.triangles[2].n[0] - Vec3::Z).length() < 1e-6);
+}
+
+/// A skinned quad at the file's pose: two joints, joint 1 moved 2 up z from
+/// its bind pose; vertex 2 follows joint 1, vertex 3 half each (u8 weights
+/// 128 + 128, normalised), the rest joint 0. The skinned node's own
+/// transform is ignored, as the spec says.
+fn skinned_quad(joint_of_vertex_2: u8) -> (Value, Vec<u8>) {
+    use common::gltf_builder::f32s;
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let joints = p.add(
+        &[
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            joint_of_vertex_2,
+            0,
+            0,
+            0,
+            0,
+            1,
+            0,
+            0,
+        ],
+        5121,
+        "VEC4",
+        4,
+    );
+    let weights = p.add(
+        &[255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 0, 0, 128, 128, 0, 0],
+        5121,
+        "VEC4",
+        4,
+    );
+    p.accessors[weights]["normalized"] = json!(true);
+    let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
+    ibm.extend(glam::Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
+    let ibm = p.add(&f32s(&ibm), 5126, "MAT4", 2);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos, "JOINTS_0": joints, "WEIGHTS_0": weights}, "indices": idx}]}]);
+    let nodes = json!([
+        {"mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
+        {"children": [2]},
+        {"translation": [0.0, 1.0, 2.0]}
+    ]);
+    let d = doc(
+        &p,
+        meshes,
+        nodes,
+        json!({"skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
+               "scenes": [{"nodes": [0, 1]}]}),
+    );
+    (d, p.bin)
+}
+
+#[test]
+fn skinned_meshes_take_their_joints_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let (d, bin) = skinned_quad(1);
+    let s = load_ok(dir.path(), "skin.gltf", &d, &bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.triangles.len(), 2);
+    let [v0, v1, v2] = s.triangles[0].p;
+    let v3 = s.triangles[1].p[2];
+    for (got, want) in [
+        (v0, Vec3::ZERO),
+        (v1, Vec3::new(1.0, 0.0, 0.0)),
+        (v2, Vec3::new(1.0, 1.0, 2.0)),
+        (v3, Vec3::new(0.0, 1.0, 1.0)),
+    ] {
+        assert!(
+            (got - want).length() < 1e-5,
+            "vertex at {got}, expected {want}"
+        );
+    }
+    // A joint index past the skin's joints is an error naming it.
+    let (d, bin) = skinned_quad(5);
+    let e = load_err(dir.path(), "bad-skin.gltf", &d, &bin);
+    assert!(e.contains("JOINTS_0 of vertex 2 names joint 5"), "{e}");
+}

@@ -33,6 +33,66 @@ struct Loader<'a> {
     scene: Scene,
     default_material: Option<u32>,
     warnings: Vec<String>,
+    /// Every node's global transform (skin joints may be anywhere).
+    globals: Vec<Mat4>,
+}
+
+/// The file's own pose of a mesh on one node: morph target weights
+/// (`node.weights`, else `mesh.weights`, else 0) and, for a skinned node,
+/// each joint's matrix (its global transform times its inverse bind matrix).
+#[derive(Default)]
+struct Pose {
+    weights: Vec<f32>,
+    joints: Option<Vec<Mat4>>,
+}
+
+/// How a vertex reaches world space: points by `point`, normals by its
+/// inverse transpose, tangents by its linear part; det < 0 mirrors.
+#[derive(Clone, Copy)]
+struct Placed {
+    point: Mat4,
+    normal: Mat3,
+    linear: Mat3,
+    det: f32,
+}
+
+impl Placed {
+    fn new(point: Mat4) -> Placed {
+        let linear = Mat3::from_mat4(point);
+        Placed {
+            point,
+            normal: linear.inverse().transpose(),
+            linear,
+            det: linear.determinant(),
+        }
+    }
+}
+
+/// Every node's global transform: its ancestors' local transforms times its
+/// own (the JSON pre-pass has rejected cycles and nodes with two parents).
+fn global_transforms(document: &gltf::Document) -> Vec<Mat4> {
+    let local: Vec<Mat4> = document
+        .nodes()
+        .map(|n| Mat4::from_cols_array_2d(&n.transform().matrix()))
+        .collect();
+    let mut has_parent = vec![false; local.len()];
+    for node in document.nodes() {
+        for c in node.children() {
+            has_parent[c.index()] = true;
+        }
+    }
+    let mut global = local.clone();
+    let mut stack: Vec<gltf::Node<'_>> = document
+        .nodes()
+        .filter(|n| !has_parent[n.index()])
+        .collect();
+    while let Some(node) = stack.pop() {
+        for c in node.children() {
+            global[c.index()] = global[node.index()] * local[c.index()];
+            stack.push(c);
+        }
+    }
+    global
 }
 
 pub fn load(path: &Path) -> Result<Scene> {
@@ -151,6 +211,7 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         },
         default_material: None,
         warnings: prepared.warnings,
+        globals: global_transforms(&document),
     };
     let images = gltf::import_images(&document, Some(base), &loader.buffers)
         .map_err(|e| err(format!("cannot load images: {e}")))?;
@@ -437,13 +498,21 @@ impl<'a> Loader<'a> {
                 .and_then(serde_json::Value::as_bool)
                 .unwrap_or(true);
         if let (Some(mesh), true) = (node.mesh(), visible) {
+            let pose = self.pose(node, &mesh, &node_name)?;
             match node.extension_value("EXT_mesh_gpu_instancing") {
-                Some(inst) => {
+                Some(inst) if pose.joints.is_none() => {
                     for (i, m) in self.instances(inst, &node_name)?.iter().enumerate() {
-                        self.add_mesh(&mesh, world * *m, &format!("{node_name} instance {i}"))?;
+                        let name = format!("{node_name} instance {i}");
+                        self.add_mesh(&mesh, world * *m, &name, &pose)?;
                     }
                 }
-                None => self.add_mesh(&mesh, world, &node_name)?,
+                Some(_) => {
+                    self.warnings.push(format!(
+                        "{node_name}: EXT_mesh_gpu_instancing on a skinned mesh is not defined; one skinned copy is rendered"
+                    ));
+                    self.add_mesh(&mesh, world, &node_name, &pose)?;
+                }
+                None => self.add_mesh(&mesh, world, &node_name, &pose)?,
             }
         }
         if let Some(cam) = node.camera() {
@@ -508,6 +577,183 @@ impl<'a> Loader<'a> {
         }
         for child in node.children() {
             self.visit(&child, world, depth + 1, visible)?;
+        }
+        Ok(())
+    }
+
+    /// The pose `node` shows its mesh in (the file's static pose: no
+    /// animation is played).
+    fn pose(&self, node: &gltf::Node<'_>, mesh: &gltf::Mesh<'_>, node_name: &str) -> Result<Pose> {
+        let weights = node
+            .weights()
+            .or(mesh.weights())
+            .map(<[f32]>::to_vec)
+            .unwrap_or_default();
+        if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
+            return Err(self.err(format!("{node_name}: morph weight {i} is not finite")));
+        }
+        let Some(skin) = node.skin() else {
+            return Ok(Pose {
+                weights,
+                joints: None,
+            });
+        };
+        let what = match skin.name() {
+            Some(n) => format!("skin {} '{n}'", skin.index()),
+            None => format!("skin {}", skin.index()),
+        };
+        let inverse_bind = match skin.inverse_bind_matrices() {
+            Some(acc) => self.read_mat4s(&acc, &format!("inverseBindMatrices of {what}"))?,
+            None => Vec::new(),
+        };
+        let joints: Vec<gltf::Node<'_>> = skin.joints().collect();
+        if !inverse_bind.is_empty() && inverse_bind.len() < joints.len() {
+            return Err(self.err(format!(
+                "{what} has {} joints but {} inverse bind matrices",
+                joints.len(),
+                inverse_bind.len()
+            )));
+        }
+        let joints = joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| {
+                let g = self.globals[j.index()];
+                if !g.is_finite() {
+                    return Err(self.err(format!(
+                        "{what}: joint {k} (node {}) has a non-finite transform",
+                        j.index()
+                    )));
+                }
+                Ok(g * inverse_bind.get(k).copied().unwrap_or(Mat4::IDENTITY))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Pose {
+            weights,
+            joints: Some(joints),
+        })
+    }
+
+    /// Linear blend skinning matrices, one per vertex: the joint matrices
+    /// weighted by JOINTS_n / WEIGHTS_n (every set the primitive has), the
+    /// weights normalised to sum 1. None when the primitive has no JOINTS_0
+    /// and WEIGHTS_0. A vertex with no weight keeps the node's transform.
+    fn skin_matrices(
+        &self,
+        prim: &gltf::Primitive<'_>,
+        joints: &[Mat4],
+        count: usize,
+        fallback: Mat4,
+        label: &str,
+    ) -> Result<Option<Vec<Mat4>>> {
+        let mut out = vec![Mat4::ZERO; count];
+        let mut total = vec![0.0f32; count];
+        let mut sets = 0;
+        while let (Some(ja), Some(wa)) = (
+            prim.get(&gltf::Semantic::Joints(sets)),
+            prim.get(&gltf::Semantic::Weights(sets)),
+        ) {
+            let j = self.read_floats(&ja, &format!("JOINTS_{sets} of {label}"))?;
+            let w = self.read_floats(&wa, &format!("WEIGHTS_{sets} of {label}"))?;
+            for (what, len) in [("JOINTS", j.len()), ("WEIGHTS", w.len())] {
+                if len != count {
+                    return Err(self.err(format!(
+                        "{label}: {what}_{sets} has {len} elements but POSITION has {count}"
+                    )));
+                }
+            }
+            for v in 0..count {
+                for k in 0..4 {
+                    let wt = w[v][k];
+                    if wt == 0.0 {
+                        continue;
+                    }
+                    if !wt.is_finite() || wt < 0.0 {
+                        return Err(
+                            self.err(format!("{label}: WEIGHTS_{sets} of vertex {v} is {wt}"))
+                        );
+                    }
+                    let ji = j[v][k] as usize;
+                    let m = joints.get(ji).ok_or_else(|| {
+                        self.err(format!(
+                            "{label}: JOINTS_{sets} of vertex {v} names joint {ji}, but the skin has {}",
+                            joints.len()
+                        ))
+                    })?;
+                    out[v] += *m * wt;
+                    total[v] += wt;
+                }
+            }
+            sets += 1;
+        }
+        if sets == 0 {
+            return Ok(None);
+        }
+        for (m, t) in out.iter_mut().zip(total) {
+            *m = if t > 0.0 { *m * (1.0 / t) } else { fallback };
+        }
+        Ok(Some(out))
+    }
+
+    /// Adds the primitive's morph targets, each times its weight, to the
+    /// object-space positions, normals and tangents (xyz).
+    fn morph(
+        &self,
+        prim: &gltf::Primitive<'_>,
+        weights: &[f32],
+        label: &str,
+        positions: &mut [Vec3],
+        mut normals: Option<&mut Vec<Vec3>>,
+        mut tangents: Option<&mut Vec<Vec4>>,
+    ) -> Result<()> {
+        let count = positions.len();
+        for (i, target) in prim.morph_targets().enumerate() {
+            let w = weights.get(i).copied().unwrap_or(0.0);
+            if w == 0.0 {
+                continue;
+            }
+            let deltas =
+                |acc: Option<gltf::Accessor<'_>>, what: &str| -> Result<Option<Vec<Vec3>>> {
+                    let Some(acc) = acc else { return Ok(None) };
+                    let what = format!("morph target {i} {what} of {label}");
+                    if acc.dimensions() != Dimensions::Vec3 {
+                        return Err(self.err(format!(
+                            "accessor {} ({what}) is {:?}, expected Vec3",
+                            acc.index(),
+                            acc.dimensions()
+                        )));
+                    }
+                    let d = self.read_floats(&acc, &what)?;
+                    if d.len() != count {
+                        return Err(self.err(format!(
+                            "{what} has {} elements but POSITION has {count}",
+                            d.len()
+                        )));
+                    }
+                    Ok(Some(
+                        d.into_iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+                    ))
+                };
+            if let Some(d) = deltas(target.positions(), "POSITION")? {
+                for (p, d) in positions.iter_mut().zip(d) {
+                    *p += w * d;
+                }
+            }
+            if let (Some(n), Some(d)) =
+                (normals.as_deref_mut(), deltas(target.normals(), "NORMAL")?)
+            {
+                for (n, d) in n.iter_mut().zip(d) {
+                    *n += w * d;
+                }
+            }
+            if let (Some(t), Some(d)) = (
+                tangents.as_deref_mut(),
+                deltas(target.tangents(), "TANGENT")?,
+            ) {
+                for (t, d) in t.iter_mut().zip(d) {
+                    *t += (w * d).extend(0.0);
+                }
+            }
         }
         Ok(())
     }
@@ -610,20 +856,50 @@ impl<'a> Loader<'a> {
     /// KHR_mesh_quantization; an accessor without a buffer view is zeros;
     /// sparse substitutions are applied. Every read is bounds-checked.
     fn read_floats(&self, acc: &gltf::Accessor<'_>, what: &str) -> Result<Vec<[f32; 4]>> {
+        self.read_elements::<4>(acc, what)
+    }
+
+    /// A MAT4 accessor of floats (skin inverse bind matrices), column-major.
+    fn read_mat4s(&self, acc: &gltf::Accessor<'_>, what: &str) -> Result<Vec<Mat4>> {
+        if acc.dimensions() != Dimensions::Mat4 || acc.data_type() != DataType::F32 {
+            return Err(self.err(format!(
+                "accessor {} ({what}) is {:?} of {:?}, expected MAT4 of floats",
+                acc.index(),
+                acc.dimensions(),
+                acc.data_type()
+            )));
+        }
+        let m = self.read_elements::<16>(acc, what)?;
+        if let Some(i) = m.iter().position(|c| c.iter().any(|x| !x.is_finite())) {
+            return Err(self.err(format!(
+                "accessor {} ({what}): matrix {i} is not finite",
+                acc.index()
+            )));
+        }
+        Ok(m.iter().map(Mat4::from_cols_array).collect())
+    }
+
+    /// [`Self::read_floats`] for elements of up to N components (matrices of
+    /// floats too: their columns are not padded).
+    fn read_elements<const N: usize>(
+        &self,
+        acc: &gltf::Accessor<'_>,
+        what: &str,
+    ) -> Result<Vec<[f32; N]>> {
         let name = match acc.name() {
             Some(n) => format!("accessor {} '{n}' ({what})", acc.index()),
             None => format!("accessor {} ({what})", acc.index()),
         };
         let dims = acc.dimensions().multiplicity();
-        if dims > 4 {
+        if dims > N {
             return Err(self.err(format!("{name} is {:?}, not a vector", acc.dimensions())));
         }
         let ty = acc.data_type();
         let comp = ty.size();
         let normalized = acc.normalized();
         let elem = dims * comp;
-        let decode = |b: &[u8]| -> [f32; 4] {
-            let mut out = [0.0f32; 4];
+        let decode = |b: &[u8]| -> [f32; N] {
+            let mut out = [0.0f32; N];
             for (c, o) in out.iter_mut().enumerate().take(dims) {
                 let x = &b[c * comp..(c + 1) * comp];
                 *o = match ty {
@@ -653,7 +929,7 @@ impl<'a> Loader<'a> {
                 "{name} has {count} elements, more than the {MAX_ACCESSOR_ELEMENTS} vkwave reads"
             )));
         }
-        let mut out = vec![[0.0f32; 4]; count];
+        let mut out = vec![[0.0f32; N]; count];
         if let Some(view) = acc.view() {
             let stride = view.stride().unwrap_or(elem);
             if stride < elem {
@@ -750,11 +1026,21 @@ impl<'a> Loader<'a> {
         i
     }
 
-    fn add_mesh(&mut self, mesh: &gltf::Mesh<'_>, world: Mat4, node_name: &str) -> Result<()> {
+    /// Adds `mesh` in `pose`: morphed, then placed by the node's `world`
+    /// transform, or by linear blend skinning, which replaces it (glTF: the
+    /// transform of a skinned mesh's node is ignored).
+    fn add_mesh(
+        &mut self,
+        mesh: &gltf::Mesh<'_>,
+        world: Mat4,
+        node_name: &str,
+        pose: &Pose,
+    ) -> Result<()> {
         let mesh_name = mesh.name().unwrap_or("unnamed");
-        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
-        let det = Mat3::from_mat4(world).determinant();
-        if det.abs() < 1e-20 || !normal_matrix.is_finite() {
+        let rigid = Placed::new(world);
+        // Warnings gathered while `read` borrows self.
+        let mut unskinned = Vec::new();
+        if pose.joints.is_none() && (rigid.det.abs() < 1e-20 || !rigid.normal.is_finite()) {
             self.warnings.push(format!(
                 "{node_name}: mesh '{mesh_name}' has a singular transform and is skipped"
             ));
@@ -790,54 +1076,91 @@ impl<'a> Loader<'a> {
                 }
                 self.read_floats(acc, &what)
             };
-            let positions: Vec<Vec3> = read(&pos_acc, "POSITION", Dimensions::Vec3)?
+            let mut positions: Vec<Vec3> = read(&pos_acc, "POSITION", Dimensions::Vec3)?
                 .into_iter()
-                .map(|p| world.transform_point3(Vec4::from(p).truncate()))
+                .map(|p| Vec4::from(p).truncate())
                 .collect();
+            let mut normals: Option<Vec<Vec3>> = match prim.get(&gltf::Semantic::Normals) {
+                Some(acc) => Some(
+                    read(&acc, "NORMAL", Dimensions::Vec3)?
+                        .into_iter()
+                        .map(|n| Vec4::from(n).truncate())
+                        .collect(),
+                ),
+                None => None,
+            };
+            let mut tangents: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Tangents) {
+                Some(acc) => Some(
+                    read(&acc, "TANGENT", Dimensions::Vec4)?
+                        .into_iter()
+                        .map(Vec4::from)
+                        .collect(),
+                ),
+                None => None,
+            };
+            for (what, len) in [
+                ("NORMAL", normals.as_ref().map(Vec::len)),
+                ("TANGENT", tangents.as_ref().map(Vec::len)),
+            ] {
+                if let Some(len) = len.filter(|&l| l != positions.len()) {
+                    return Err(self.err(format!(
+                        "{label}: {what} has {len} elements but POSITION has {}",
+                        positions.len()
+                    )));
+                }
+            }
+            self.morph(
+                &prim,
+                &pose.weights,
+                &label,
+                &mut positions,
+                normals.as_mut(),
+                tangents.as_mut(),
+            )?;
+            let skinned = match &pose.joints {
+                Some(joints) => {
+                    let m = self.skin_matrices(&prim, joints, positions.len(), world, &label)?;
+                    if m.is_none() {
+                        unskinned.push(format!(
+                            "{label}: its node has a skin but the primitive has no JOINTS_0 / WEIGHTS_0; it is placed by the node's transform"
+                        ));
+                    }
+                    m
+                }
+                None => None,
+            };
+            let placed: Vec<Placed> = match skinned {
+                Some(m) => m.into_iter().map(Placed::new).collect(),
+                None => vec![rigid],
+            };
+            let at = |i: usize| &placed[if placed.len() == 1 { 0 } else { i }];
+            for (i, p) in positions.iter_mut().enumerate() {
+                *p = at(i).point.transform_point3(*p);
+            }
+            if let Some(n) = normals.as_mut() {
+                for (i, n) in n.iter_mut().enumerate() {
+                    *n = (at(i).normal * *n).normalize_or_zero();
+                }
+            }
+            if let Some(t) = tangents.as_mut() {
+                for (i, t) in t.iter_mut().enumerate() {
+                    let v = (at(i).linear * t.truncate()).normalize_or_zero();
+                    // A mirroring transform flips the bitangent's handedness.
+                    let w = if t.w < 0.0 { -1.0 } else { 1.0 };
+                    *t = v.extend(if at(i).det < 0.0 { -w } else { w });
+                }
+            }
             if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
                 return Err(self.err(format!(
                     "{label}: vertex {i} is not finite after the node transform (accessor {})",
                     pos_acc.index()
                 )));
             }
-            let normals: Option<Vec<Vec3>> = match prim.get(&gltf::Semantic::Normals) {
-                Some(acc) => Some(
-                    read(&acc, "NORMAL", Dimensions::Vec3)?
-                        .into_iter()
-                        .map(|n| (normal_matrix * Vec4::from(n).truncate()).normalize_or_zero())
-                        .collect(),
-                ),
-                None => None,
-            };
-            if let Some(n) = &normals {
-                if n.len() != positions.len() {
-                    return Err(self.err(format!(
-                        "{label}: NORMAL has {} elements but POSITION has {}",
-                        n.len(),
-                        positions.len()
-                    )));
-                }
-            }
             let uvs: Option<Vec<Vec2>> = match prim.get(&gltf::Semantic::TexCoords(0)) {
                 Some(acc) => Some(
                     read(&acc, "TEXCOORD_0", Dimensions::Vec2)?
                         .into_iter()
                         .map(|t| Vec2::new(t[0], t[1]))
-                        .collect(),
-                ),
-                None => None,
-            };
-            let linear = Mat3::from_mat4(world);
-            let tangents: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Tangents) {
-                Some(acc) => Some(
-                    read(&acc, "TANGENT", Dimensions::Vec4)?
-                        .into_iter()
-                        .map(|t| {
-                            let v = (linear * Vec3::new(t[0], t[1], t[2])).normalize_or_zero();
-                            // A mirroring transform flips the bitangent's handedness.
-                            let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
-                            v.extend(if det < 0.0 { -w } else { w })
-                        })
                         .collect(),
                 ),
                 None => None,
@@ -882,7 +1205,6 @@ impl<'a> Loader<'a> {
             }
             for (what, len) in [
                 ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
-                ("TANGENT", tangents.as_ref().map(Vec::len)),
                 ("COLOR_0", colors.as_ref().map(Vec::len)),
                 ("TEXCOORD_1", uvs1.as_ref().map(Vec::len)),
             ] {
@@ -911,9 +1233,9 @@ impl<'a> Loader<'a> {
             }
             let tris = assemble(mode, &indices);
             let material = self.material_index(&prim.material());
-            let flip = det < 0.0;
             let first_new = self.scene.triangles.len();
             for [a, b, c] in tris {
+                let flip = at(a as usize).det < 0.0;
                 let (b, c) = if flip { (c, b) } else { (b, c) };
                 let p = [
                     positions[a as usize],
@@ -963,6 +1285,7 @@ impl<'a> Loader<'a> {
                 }
             }
         }
+        self.warnings.extend(unskinned);
         Ok(())
     }
 }
