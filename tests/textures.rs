@@ -383,3 +383,102 @@ fn an_undecodable_image_is_an_error() {
         .to_string();
     assert!(e.contains("broken.gltf") && e.contains("image"), "{e}");
 }
+
+/// A 2 x 2 lossless WebP of `rgba`, as a data URI.
+fn webp_data_uri(rgba: &[u8]) -> String {
+    use base64::Engine as _;
+    let mut bytes = Vec::new();
+    image::codecs::webp::WebPEncoder::new_lossless(&mut bytes)
+        .encode(rgba, 2, 2, image::ExtendedColorType::Rgba8)
+        .unwrap();
+    format!(
+        "data:image/webp;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    )
+}
+
+/// The quad's base colour texture 0 with `images` and `texture` replacing
+/// the document's: the scene, and the albedo seen at the top-left quarter.
+fn albedo_with_texture(images: Value, texture: Value) -> (Scene, Vec3) {
+    let dir = tempfile::tempdir().unwrap();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+        "baseColorFactor": [0.5, 0.5, 0.5, 1.0]}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let (mut d, bin) = quad_doc(material, &[checker()], false, sampler);
+    d["images"] = images;
+    d["textures"] = json!([texture]);
+    d["extensionsUsed"] = json!([
+        "EXT_texture_webp",
+        "KHR_texture_basisu",
+        "MSFT_texture_dds",
+        "EXT_unknown_image"
+    ]);
+    let path = write(dir.path(), "sources.gltf", &d, &bin);
+    let scene = Scene::load(path.to_str().unwrap()).expect("a valid file loads");
+    let r = render(&scene, Integrator::Whitted);
+    let albedo = aov_at(r.aov.as_ref().unwrap(), 8, 8).0;
+    (scene, albedo)
+}
+
+/// Texture images from extensions: EXT_texture_webp is decoded (and chosen
+/// over the plain `source`, which is the fallback); a KTX2-only texture, a
+/// DDS that does not decode and a texture whose only source is an unknown
+/// extension load with a warning and leave the base colour factor.
+#[test]
+fn texture_sources_from_extensions_webp_decodes_and_the_rest_fall_back() {
+    let red_webp = webp_data_uri(&[255, 0, 0, 255].repeat(4));
+    let (w, h, px) = checker();
+    let png = png_data_uri(w, h, &px);
+    let sampler = json!(0);
+    // WebP alone, no plain source.
+    let (_, a) = albedo_with_texture(
+        json!([{"uri": red_webp}]),
+        json!({"sampler": sampler, "extensions": {"EXT_texture_webp": {"source": 0}}}),
+    );
+    assert!(close(a, Vec3::new(0.5, 0.0, 0.0), 0.01), "webp: albedo {a}");
+    // WebP preferred over a PNG fallback (the checker's top-left is red too,
+    // so the fallback is a green image here).
+    let green = png_data_uri(2, 2, &[0, 255, 0, 255].repeat(4));
+    let (_, a) = albedo_with_texture(
+        json!([{"uri": green}, {"uri": red_webp}]),
+        json!({"source": 0, "sampler": 0, "extensions": {"EXT_texture_webp": {"source": 1}}}),
+    );
+    assert!(
+        close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+        "webp over png: albedo {a}"
+    );
+    // KTX2 with a PNG fallback: the fallback.
+    let ktx2 = "data:image/ktx2;base64,q0tUWCAyMLsNChoK";
+    let (s, a) = albedo_with_texture(
+        json!([{"uri": png}, {"uri": ktx2}]),
+        json!({"source": 0, "sampler": 0, "extensions": {"KHR_texture_basisu": {"source": 1}}}),
+    );
+    assert!(
+        close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+        "ktx2 + png: albedo {a}"
+    );
+    assert!(s.materials[0].base_color_texture.is_some());
+    // KTX2 alone, a DDS that does not decode, an unknown extension: factors.
+    let dds = "data:image/vnd-ms.dds;base64,RERTIHwAAAAHEAAA";
+    for (images, ext, says) in [
+        (json!([{"uri": ktx2}]), "KHR_texture_basisu", "KTX2"),
+        (json!([{"uri": dds}]), "MSFT_texture_dds", "does not decode"),
+        (
+            json!([{"uri": png}]),
+            "EXT_unknown_image",
+            "no image vkwave can read",
+        ),
+    ] {
+        let (s, a) = albedo_with_texture(
+            images,
+            json!({"sampler": 0, "extensions": {ext: {"source": 0}}}),
+        );
+        assert!(close(a, Vec3::splat(0.5), 0.01), "{ext}: albedo {a}");
+        assert!(s.materials[0].base_color_texture.is_none(), "{ext}");
+        assert!(
+            s.warnings.iter().any(|w| w.contains(says)),
+            "{ext}: {:?}",
+            s.warnings
+        );
+    }
+}

@@ -213,20 +213,39 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         warnings: prepared.warnings,
         globals: global_transforms(&document),
     };
-    let images = gltf::import_images(&document, Some(base), &loader.buffers)
-        .map_err(|e| err(format!("cannot load images: {e}")))?;
-    for (i, (img, data)) in document.images().zip(images).enumerate() {
-        let name = img
-            .name()
-            .map(String::from)
-            .unwrap_or_else(|| format!("image {i}"));
-        loader
-            .scene
-            .images
-            .push(to_rgba8(&name, data).map_err(err)?);
+    // Images that a texture reaches only through DDS / KTX2 may fail to
+    // decode: their textures are then dropped (the factors remain).
+    let mut undecoded = Vec::new();
+    for img in document.images() {
+        match loader.decode_image(&img, base) {
+            Ok(image) => loader.scene.images.push(image),
+            Err(e) if prepared.fallible_images.contains(&img.index()) => {
+                loader
+                    .warnings
+                    .push(format!("{e}; the textures using it are ignored"));
+                undecoded.push(img.index() as u32);
+                loader.scene.images.push(Image {
+                    name: "undecoded".into(),
+                    width: 1,
+                    height: 1,
+                    rgba8: vec![255; 4],
+                });
+            }
+            Err(e) => return Err(err(e)),
+        }
     }
     for m in document.materials() {
-        let mat = convert_material(&m, &mut loader.warnings);
+        let mut mat = convert_material(&m, &mut loader.warnings);
+        for t in [
+            &mut mat.base_color_texture,
+            &mut mat.metallic_roughness_texture,
+            &mut mat.normal_texture,
+            &mut mat.emissive_texture,
+        ] {
+            if t.is_some_and(|t| undecoded.contains(&t.image)) {
+                *t = None;
+            }
+        }
         loader.scene.materials.push(mat);
     }
     // A file with scenes but no `scene` renders scene 0; a file without
@@ -258,61 +277,6 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     loader.scene.warnings = std::mem::take(&mut loader.warnings);
     loader.scene.validate()?;
     Ok(loader.scene)
-}
-
-/// Decoded glTF image data to 8-bit RGBA (16-bit channels keep their high
-/// byte, float ones are clamped to [0, 1]).
-fn to_rgba8(name: &str, d: gltf::image::Data) -> std::result::Result<Image, String> {
-    use gltf::image::Format as F;
-    let n = d.width as usize * d.height as usize;
-    let (channels, bytes_per) = match d.format {
-        F::R8 => (1, 1),
-        F::R8G8 => (2, 1),
-        F::R8G8B8 => (3, 1),
-        F::R8G8B8A8 => (4, 1),
-        F::R16 => (1, 2),
-        F::R16G16 => (2, 2),
-        F::R16G16B16 => (3, 2),
-        F::R16G16B16A16 => (4, 2),
-        F::R32G32B32FLOAT => (3, 4),
-        F::R32G32B32A32FLOAT => (4, 4),
-    };
-    if d.pixels.len() != n * channels * bytes_per || n == 0 {
-        return Err(format!(
-            "image '{name}': {} bytes for {}x{} pixels of {:?}",
-            d.pixels.len(),
-            d.width,
-            d.height,
-            d.format
-        ));
-    }
-    let value = |i: usize, c: usize| -> u8 {
-        let o = (i * channels + c) * bytes_per;
-        match bytes_per {
-            1 => d.pixels[o],
-            2 => d.pixels[o + 1], // little-endian u16: the high byte
-            _ => {
-                let f = f32::from_le_bytes(d.pixels[o..o + 4].try_into().unwrap());
-                (f.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
-            }
-        }
-    };
-    let mut rgba8 = Vec::with_capacity(n * 4);
-    for i in 0..n {
-        let px = match channels {
-            1 => [value(i, 0), value(i, 0), value(i, 0), 255],
-            2 => [value(i, 0), value(i, 0), value(i, 0), value(i, 1)],
-            3 => [value(i, 0), value(i, 1), value(i, 2), 255],
-            _ => [value(i, 0), value(i, 1), value(i, 2), value(i, 3)],
-        };
-        rgba8.extend_from_slice(&px);
-    }
-    Ok(Image {
-        name: name.into(),
-        width: d.width,
-        height: d.height,
-        rgba8,
-    })
 }
 
 fn wrap_mode(w: gltf::texture::WrappingMode) -> Wrap {
@@ -579,6 +543,80 @@ impl<'a> Loader<'a> {
             self.visit(&child, world, depth + 1, visible)?;
         }
         Ok(())
+    }
+
+    /// Decodes `img` to 8-bit RGBA: its bytes from a data URI, a file beside
+    /// the glTF or a buffer view, in any format the `image` crate reads
+    /// (PNG, JPEG, WebP, DDS, ...), recognised by content: the mimeType is
+    /// only a hint, as files often get it wrong.
+    fn decode_image(
+        &self,
+        img: &gltf::Image<'_>,
+        base: &Path,
+    ) -> std::result::Result<Image, String> {
+        let name = match img.name() {
+            Some(n) => format!("images[{}] '{n}'", img.index()),
+            None => format!("images[{}]", img.index()),
+        };
+        let (bytes, mime): (std::borrow::Cow<'_, [u8]>, Option<&str>) = match img.source() {
+            gltf::image::Source::View { view, mime_type } => (
+                self.view_bytes(&view, 0, view.length(), &name)
+                    .map_err(|e| e.to_string())?
+                    .into(),
+                Some(mime_type),
+            ),
+            gltf::image::Source::Uri { uri, mime_type } => match uri.strip_prefix("data:") {
+                Some(rest) => {
+                    let (header, data) = rest
+                        .split_once(',')
+                        .ok_or_else(|| format!("{name}: a data URI without a comma"))?;
+                    let bytes = if header.ends_with(";base64") {
+                        use base64::Engine as _;
+                        base64::engine::general_purpose::STANDARD
+                            .decode(data.trim())
+                            .map_err(|e| format!("{name}: bad base64 in its data URI: {e}"))?
+                    } else {
+                        super::gltf_json::percent_decode(data).into_bytes()
+                    };
+                    let mime = header.split(';').next().filter(|m| !m.is_empty());
+                    (bytes.into(), mime.or(mime_type))
+                }
+                None => {
+                    let file = base.join(super::gltf_json::percent_decode(uri));
+                    let bytes = std::fs::read(&file)
+                        .map_err(|e| format!("{name}: cannot read {}: {e}", file.display()))?;
+                    (bytes.into(), mime_type)
+                }
+            },
+        };
+        let hinted = match mime {
+            Some("image/png") => Some(image::ImageFormat::Png),
+            Some("image/jpeg") => Some(image::ImageFormat::Jpeg),
+            Some("image/webp") => Some(image::ImageFormat::WebP),
+            Some("image/vnd-ms.dds") => Some(image::ImageFormat::Dds),
+            _ => None,
+        };
+        let decoded = match (image::guess_format(&bytes), hinted) {
+            (Ok(f), _) | (Err(_), Some(f)) => image::load_from_memory_with_format(&bytes, f),
+            (Err(e), None) => Err(e),
+        }
+        .map_err(|e| {
+            format!(
+                "{name} ({}, {} bytes) does not decode: {e}",
+                mime.unwrap_or("no mimeType"),
+                bytes.len()
+            )
+        })?;
+        let rgba = decoded.to_rgba8();
+        if rgba.width() == 0 || rgba.height() == 0 {
+            return Err(format!("{name} has no pixels"));
+        }
+        Ok(Image {
+            name: img.name().map(String::from).unwrap_or(name),
+            width: rgba.width(),
+            height: rgba.height(),
+            rgba8: rgba.into_raw(),
+        })
     }
 
     /// The pose `node` shows its mesh in (the file's static pose: no

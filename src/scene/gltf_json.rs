@@ -17,6 +17,11 @@
 //!   each.
 //! - A `.glb` container is split into its JSON and BIN chunks with every
 //!   length checked.
+//! - Each texture's image is chosen among its sources: `EXT_texture_webp`
+//!   first, then the plain `source` (the fallback), then `MSFT_texture_dds`
+//!   and `KHR_texture_basisu`; images reached only through the last two may
+//!   not decode (`Prepared::fallible_images`). A texture with no image at
+//!   all is dropped from the materials that use it, with a warning.
 
 use serde_json::{Map, Number, Value};
 
@@ -33,7 +38,26 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "EXT_mesh_gpu_instancing",
     "KHR_mesh_quantization",
     "KHR_materials_unlit",
+    "EXT_texture_webp",
+    "MSFT_texture_dds",
+    // Accepted: the texture's fallback source or the material's factors are
+    // used, with a warning (no well-kept Rust crate transcodes Basis).
+    "KHR_texture_basisu",
 ];
+
+/// Texture image extensions, in the order a source is chosen; `false`:
+/// vkwave cannot decode it, or may not (DDS: the `image` crate reads
+/// uncompressed and DXT1/3/5 files only).
+const TEXTURE_SOURCES: &[(&str, bool)] = &[
+    ("EXT_texture_webp", true),
+    ("", true), // the plain `source`
+    ("MSFT_texture_dds", false),
+    ("KHR_texture_basisu", false),
+];
+
+/// A 1 x 1 white PNG: the image of a texture that has none, so the `gltf`
+/// crate sees a valid document (no material uses that texture any more).
+const PLACEHOLDER_PNG: &str = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAAC0lEQVR4nGP4DwQACfsD/fteaysAAAAASUVORK5CYII=";
 
 /// A file's JSON, made acceptable to the `gltf` crate, and its GLB binary
 /// chunk.
@@ -41,6 +65,10 @@ pub struct Prepared {
     pub json: Vec<u8>,
     pub blob: Option<Vec<u8>>,
     pub warnings: Vec<String>,
+    /// Images that textures reach only through an extension vkwave may not
+    /// decode (DDS, KTX2): if one does not decode, the loader warns and the
+    /// materials use their factors instead of failing the file.
+    pub fallible_images: Vec<usize>,
 }
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
@@ -64,6 +92,7 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
     let mut warnings = Vec::new();
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
+    let fallible_images = choose_texture_sources(&mut root, &mut warnings)?;
     // Every required extension is one vkwave implements (checked above);
     // the gltf crate refuses those it does not know itself.
     if let Some(m) = root.as_object_mut() {
@@ -74,7 +103,105 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
         json,
         blob: blob.map(<[u8]>::to_vec),
         warnings,
+        fallible_images,
     })
+}
+
+/// Sets each texture's `source` to the image vkwave should decode (see
+/// TEXTURE_SOURCES) and returns the images that may not decode. A texture
+/// with no source at all (an extension vkwave does not know, or none) gets
+/// a placeholder image and every textureInfo naming it is removed from the
+/// materials, with one warning per texture.
+fn choose_texture_sources(
+    root: &mut Value,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<usize>, String> {
+    let images = len(root, "images");
+    let mut fallible = Vec::new();
+    let mut sourceless = Vec::new();
+    let Some(textures) = root.get_mut("textures").and_then(Value::as_array_mut) else {
+        return Ok(fallible);
+    };
+    for (i, t) in textures.iter_mut().enumerate() {
+        let Some(t) = t.as_object_mut() else { continue };
+        let mut chosen = None;
+        for &(ext, sure) in TEXTURE_SOURCES {
+            let (v, what) = if ext.is_empty() {
+                (t.get("source"), format!("textures[{i}].source"))
+            } else {
+                (
+                    t.get("extensions")
+                        .and_then(|e| e.get(ext))
+                        .and_then(|e| e.get("source")),
+                    format!("textures[{i}].extensions.{ext}.source"),
+                )
+            };
+            index(v, images, &what, "images")?;
+            let Some(image) = v.and_then(Value::as_u64) else {
+                continue;
+            };
+            // (An image only these extensions name is never required to
+            // decode, chosen or not.)
+            if !sure {
+                fallible.push(image as usize);
+            }
+            if chosen.is_none() {
+                chosen = Some((image, ext));
+            }
+        }
+        match chosen {
+            Some((image, ext)) => {
+                t.insert("source".into(), Value::from(image));
+                if ext == "KHR_texture_basisu" {
+                    warnings.push(format!(
+                        "textures[{i}]: its only image is KTX2 / Basis Universal (KHR_texture_basisu), which vkwave does not decode; the materials use their factors"
+                    ));
+                }
+            }
+            None => {
+                warnings.push(format!(
+                    "textures[{i}] has no image vkwave can read; the materials that use it use their factors"
+                ));
+                sourceless.push(i);
+            }
+        }
+    }
+    if !sourceless.is_empty() {
+        let placeholder = images;
+        for &i in &sourceless {
+            textures[i]["source"] = Value::from(placeholder);
+        }
+        let list = root
+            .as_object_mut()
+            .expect("the root is an object")
+            .entry("images")
+            .or_insert_with(|| Value::Array(Vec::new()));
+        if let Some(a) = list.as_array_mut() {
+            a.push(serde_json::json!({"uri": PLACEHOLDER_PNG, "name": "vkwave placeholder"}));
+        }
+        for m in root
+            .get_mut("materials")
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+        {
+            drop_texture_infos(m, &sourceless);
+        }
+    }
+    Ok(fallible)
+}
+
+/// Removes every textureInfo (an object under a key ending in "Texture",
+/// with an `index`) that names one of `textures`, anywhere below `v`.
+fn drop_texture_infos(v: &mut Value, textures: &[usize]) {
+    let Some(o) = v.as_object_mut() else { return };
+    o.retain(|k, x| {
+        let names = x.get("index").and_then(Value::as_u64);
+        !(k.ends_with("Texture") && names.is_some_and(|i| textures.contains(&(i as usize))))
+    });
+    for x in o.values_mut() {
+        drop_texture_infos(x, textures);
+    }
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
@@ -256,11 +383,7 @@ fn check_references(root: &Value) -> Result<(), String> {
         len(root, "meshes"),
         len(root, "accessors"),
     );
-    let (views, buffers, images) = (
-        len(root, "bufferViews"),
-        len(root, "buffers"),
-        len(root, "images"),
-    );
+    let (views, buffers) = (len(root, "bufferViews"), len(root, "buffers"));
     let (textures, samplers, materials) = (
         len(root, "textures"),
         len(root, "samplers"),
@@ -412,12 +535,6 @@ fn check_references(root: &Value) -> Result<(), String> {
         }
     }
     for (i, t) in items(root, "textures") {
-        index(
-            t.get("source"),
-            images,
-            &format!("textures[{i}].source"),
-            "images",
-        )?;
         index(
             t.get("sampler"),
             samplers,
