@@ -887,3 +887,42 @@ fn skinned_meshes_take_their_joints_pose() {
     let e = load_err(dir.path(), "bad-skin.gltf", &d, &bin);
     assert!(e.contains("JOINTS_0 of vertex 2 names joint 5"), "{e}");
 }
+
+/// KHR_animation_pointer channels have no target node, which the `gltf`
+/// crate refuses: the file loads (its static pose), and a warning says that
+/// animations are not played.
+#[test]
+fn animation_pointer_channels_load_and_animations_are_said_not_to_play() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let times = p.floats(&[0.0, 1.0], "SCALAR", 1);
+    let values = p.floats(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], "VEC3", 3);
+    let mut d = quad_doc(&mut p, json!({}));
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    d["animations"] = json!([{
+        "channels": [
+            {"sampler": 0, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer":
+                {"pointer": "/nodes/0/translation"}}}},
+            {"sampler": 0, "target": {"node": 0, "path": "translation"}}
+        ],
+        "samplers": [{"input": times, "output": values}]
+    }, {
+        "channels": [{"sampler": 0, "target": {"path": "pointer"}}],
+        "samplers": [{"input": times, "output": values}]
+    }]);
+    d["extensionsUsed"] = json!(["KHR_animation_pointer"]);
+    d["extensionsRequired"] = json!(["KHR_animation_pointer"]);
+    let s = load_ok(dir.path(), "pointer.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    // The static pose: not the animation's.
+    assert_eq!(s.triangles[0].p[0], Vec3::ZERO);
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("2 animation(s) are not played")),
+        "{:?}",
+        s.warnings
+    );
+}

@@ -22,6 +22,9 @@
 //!   and `KHR_texture_basisu`; images reached only through the last two may
 //!   not decode (`Prepared::fallible_images`). A texture with no image at
 //!   all is dropped from the materials that use it, with a warning.
+//! - Animation channels without a target node (`KHR_animation_pointer`) are
+//!   removed (the crate requires a node); animations are not played, and
+//!   one warning says so.
 
 use serde_json::{Map, Number, Value};
 
@@ -43,6 +46,9 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     // Accepted: the texture's fallback source or the material's factors are
     // used, with a warning (no well-kept Rust crate transcodes Basis).
     "KHR_texture_basisu",
+    // Animations are not played (the static pose is rendered), so channels
+    // that target through a JSON pointer change nothing either.
+    "KHR_animation_pointer",
 ];
 
 /// Texture image extensions, in the order a source is chosen; `false`:
@@ -93,6 +99,7 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
     let fallible_images = choose_texture_sources(&mut root, &mut warnings)?;
+    drop_pointer_channels(&mut root, &mut warnings);
     // Every required extension is one vkwave implements (checked above);
     // the gltf crate refuses those it does not know itself.
     if let Some(m) = root.as_object_mut() {
@@ -189,6 +196,36 @@ fn choose_texture_sources(
         }
     }
     Ok(fallible)
+}
+
+/// Removes animation channels that target no node (KHR_animation_pointer's
+/// `"path": "pointer"`), and animations left without channels; says once
+/// that animations are not played.
+fn drop_pointer_channels(root: &mut Value, warnings: &mut Vec<String>) {
+    let Some(anims) = root.get_mut("animations").and_then(Value::as_array_mut) else {
+        return;
+    };
+    if anims.is_empty() {
+        return;
+    }
+    warnings.push(format!(
+        "the file's {} animation(s) are not played: vkwave renders its static pose",
+        anims.len()
+    ));
+    for a in anims.iter_mut() {
+        if let Some(ch) = a.get_mut("channels").and_then(Value::as_array_mut) {
+            ch.retain(|c| {
+                let t = c.get("target");
+                t.and_then(|t| t.get("node")).is_some_and(|n| !n.is_null())
+                    && t.and_then(|t| t.get("path")).and_then(Value::as_str) != Some("pointer")
+            });
+        }
+    }
+    anims.retain(|a| {
+        a.get("channels")
+            .and_then(Value::as_array)
+            .is_some_and(|c| !c.is_empty())
+    });
 }
 
 /// Removes every textureInfo (an object under a key ending in "Texture",
