@@ -926,3 +926,45 @@ fn animation_pointer_channels_load_and_animations_are_said_not_to_play() {
         s.warnings
     );
 }
+
+/// KHR_materials_pbrSpecularGlossiness becomes the metallic-roughness model
+/// with a specular layer of F0 = the specular factor; its texture's
+/// glossiness (alpha) becomes a roughness texture.
+#[test]
+fn specular_glossiness_materials_convert_to_metallic_roughness() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(2, 1, &[9, 9, 9, 255, 9, 9, 9, 0]);
+    let d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"extensions": {"KHR_materials_pbrSpecularGlossiness": {
+                "diffuseFactor": [0.8, 0.2, 0.2, 1.0], "specularFactor": [0.04, 0.04, 0.04],
+                "glossinessFactor": 0.25, "specularGlossinessTexture": {"index": 0}}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_materials_pbrSpecularGlossiness"]
+        }),
+    );
+    let mut d = d;
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), "specgloss.gltf", &d, &p.bin);
+    let m = &s.materials[0];
+    assert_eq!(m.base_color, glam::Vec4::new(0.8, 0.2, 0.2, 1.0));
+    assert_eq!(m.metallic, 0.0);
+    assert!((m.specular_color * 0.04 - Vec3::splat(0.04)).length() < 1e-6);
+    let t = m.metallic_roughness_texture.expect("a roughness texture");
+    assert_eq!(m.roughness, 1.0);
+    let g: Vec<u8> = s.images[t.image as usize]
+        .rgba8
+        .chunks(4)
+        .map(|px| px[1])
+        .collect();
+    // Glossiness 0.25 x alpha 1 -> roughness 0.75; x alpha 0 -> 1.
+    assert_eq!(g, vec![191, 255]);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("specular colour")),
+        "{:?}",
+        s.warnings
+    );
+}

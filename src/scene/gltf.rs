@@ -236,6 +236,14 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     }
     for m in document.materials() {
         let mut mat = convert_material(&m, &mut loader.warnings);
+        if let Some(sg) = m.pbr_specular_glossiness() {
+            apply_spec_gloss(
+                &mut mat,
+                &sg,
+                &mut loader.scene.images,
+                &mut loader.warnings,
+            );
+        }
         for t in [
             &mut mat.base_color_texture,
             &mut mat.metallic_roughness_texture,
@@ -346,6 +354,73 @@ fn normal_transform(n: &gltf::material::NormalTexture<'_>) -> Option<([[f32; 3];
     ))
 }
 
+/// A textureInfo as a TextureRef (sampler, texCoord, KHR_texture_transform).
+fn info_ref(
+    i: gltf::texture::Info<'_>,
+    what: &str,
+    material: &str,
+    warnings: &mut Vec<String>,
+) -> TextureRef {
+    let tt = i.texture_transform().map(|t| {
+        let set = t.tex_coord();
+        (t, set)
+    });
+    texture_ref(i.texture(), i.tex_coord(), tt, what, material, warnings)
+}
+
+/// KHR_materials_pbrSpecularGlossiness in the metallic-roughness model with
+/// KHR_materials_specular (the conversion of the Khronos glTF-Transform
+/// tools): base colour = diffuse, metallic 0, roughness = 1 - glossiness,
+/// F0 = the specular factor (specular colour = specular / 0.04 at ior 1.5,
+/// f90 = 1). The specular-glossiness texture's alpha (glossiness) becomes a
+/// metallic-roughness image of green = 1 - glossiness x its factor, added to
+/// `images`; its rgb (specular colour) has no texture slot in vkwave, so the
+/// factor stands for it, with a warning.
+fn apply_spec_gloss(
+    mat: &mut Material,
+    sg: &gltf::material::PbrSpecularGlossiness<'_>,
+    images: &mut Vec<Image>,
+    warnings: &mut Vec<String>,
+) {
+    let name = mat.name.clone();
+    mat.base_color = Vec4::from(sg.diffuse_factor());
+    mat.base_color_texture = sg
+        .diffuse_texture()
+        .map(|i| info_ref(i, "diffuse", &name, warnings));
+    mat.metallic = 0.0;
+    mat.ior = 1.5;
+    mat.specular = 1.0;
+    mat.specular_color = Vec3::from(sg.specular_factor()) / 0.04;
+    let gloss = sg.glossiness_factor();
+    mat.roughness = 1.0 - gloss;
+    mat.metallic_roughness_texture = None;
+    if let Some(i) = sg.specular_glossiness_texture() {
+        let mut t = info_ref(i, "specular-glossiness", &name, warnings);
+        if let Some(src) = images.get(t.image as usize) {
+            let rgba8 = src
+                .rgba8
+                .chunks_exact(4)
+                .flat_map(|px| {
+                    let rough = 1.0 - gloss * px[3] as f32 / 255.0;
+                    [0, (rough * 255.0).round() as u8, 0, 255]
+                })
+                .collect();
+            images.push(Image {
+                name: format!("{} (roughness from glossiness)", src.name),
+                width: src.width,
+                height: src.height,
+                rgba8,
+            });
+            t.image = (images.len() - 1) as u32;
+            mat.roughness = 1.0;
+            mat.metallic_roughness_texture = Some(t);
+            warnings.push(format!(
+                "material '{name}': the specular colour of its specularGlossinessTexture is not applied (its glossiness is); the specular factor is used"
+            ));
+        }
+    }
+}
+
 fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Material {
     let pbr = m.pbr_metallic_roughness();
     let strength = m.emissive_strength().unwrap_or(1.0);
@@ -354,11 +429,7 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         .map(String::from)
         .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0)));
     let info = |i: gltf::texture::Info<'_>, what: &str, warnings: &mut Vec<String>| {
-        let tt = i.texture_transform().map(|t| {
-            let set = t.tex_coord();
-            (t, set)
-        });
-        texture_ref(i.texture(), i.tex_coord(), tt, what, &name, warnings)
+        info_ref(i, what, &name, warnings)
     };
     let base_color_texture = pbr
         .base_color_texture()

@@ -41,6 +41,9 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "EXT_mesh_gpu_instancing",
     "KHR_mesh_quantization",
     "KHR_materials_unlit",
+    // As the metallic-roughness model with KHR_materials_specular
+    // (gltf.rs: apply_spec_gloss).
+    "KHR_materials_pbrSpecularGlossiness",
     "EXT_texture_webp",
     "MSFT_texture_dds",
     // Accepted: the texture's fallback source or the material's factors are
