@@ -190,8 +190,11 @@ pub struct GpuMaterial {
     /// Texture view indices: base colour, metallic-roughness, normal,
     /// emissive (NO_TEXTURE: none).
     pub textures: [u32; 4],
+    /// KHR_materials_clearcoat: f32 bits of the coat weight and roughness,
+    /// then the views of its factor (red) and roughness (green) textures.
+    pub coat: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 112);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 128);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;

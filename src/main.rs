@@ -99,6 +99,10 @@ enum Command {
         /// file's cameras, or its name (default: the first a node uses).
         #[arg(long)]
         camera: Option<String>,
+        /// Which KHR_materials_variants variant of a glTF file to render: its
+        /// name or index (default: the file's default materials).
+        #[arg(long)]
+        variant: Option<String>,
         /// Refuse a scene with no geometry (a valid glTF may have none; it
         /// renders the background with a warning otherwise).
         #[arg(long)]
@@ -243,6 +247,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             exposure,
             aov,
             camera,
+            variant,
             strict,
             cost,
             dev,
@@ -264,7 +269,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 Some(p) => Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::load(&p)?)),
                 None => None,
             };
-            let loaded = Scene::load_with(&scene, &vkwave::scene::LoadOptions { camera })?;
+            let opts = vkwave::scene::LoadOptions { camera, variant };
+            let loaded = Scene::load_with(&scene, &opts)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }

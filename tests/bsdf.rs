@@ -92,14 +92,33 @@ fn mixed() -> Material {
         m.roughness = 0.6;
     })
 }
+/// KHR_materials_clearcoat over rough plastic and over rough metal.
+fn coated_plastic() -> Material {
+    Material {
+        name: "coated plastic".into(),
+        clearcoat: 1.0,
+        clearcoat_roughness: 0.3,
+        ..rough_plastic()
+    }
+}
+fn coated_metal() -> Material {
+    Material {
+        name: "coated metal".into(),
+        clearcoat: 0.7,
+        clearcoat_roughness: 0.2,
+        ..rough_metal()
+    }
+}
 /// The rough (non-delta) materials the per-sample tests run over.
-fn rough_materials() -> [Material; 5] {
+fn rough_materials() -> [Material; 7] {
     [
         rough_plastic(),
         rough_metal(),
         rough_glass(),
         thin_glass(),
         mixed(),
+        coated_plastic(),
+        coated_metal(),
     ]
 }
 fn lambert() -> Material {
@@ -211,6 +230,9 @@ fn sampling_matches_the_pdf_chi_square() {
         (thin_glass(), 45.0, true),
         (mixed(), 70.0, true),
         (lambert(), 80.0, true),
+        (coated_plastic(), 35.0, true),
+        (coated_plastic(), 80.0, true),
+        (coated_metal(), 50.0, true),
     ];
     for (m, deg, front) in cases {
         let p = chi_square(&m, wo_at(deg), front);
@@ -371,6 +393,42 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         assert!(
             (a - Vec3::ONE).abs().max_element() < 0.01,
             "white metal albedo {a} at {deg}"
+        );
+        // A clearcoat over a white Lambert base reflects all the light too
+        // (the base renormalised), and over a white metal no more than all.
+        for cc_roughness in [0.0, 0.3, 1.0] {
+            let m = named("coated lambert", Vec3::ONE, |m| {
+                m.specular = 0.0;
+                m.clearcoat = 1.0;
+                m.clearcoat_roughness = cc_roughness;
+            });
+            let a = albedo(&m, wo, true, false);
+            assert!(
+                (a - Vec3::ONE).abs().max_element() < 0.01,
+                "coated white lambert (coat roughness {cc_roughness}) albedo {a} at {deg}"
+            );
+        }
+        let m = Material {
+            clearcoat: 1.0,
+            clearcoat_roughness: 0.1,
+            ..white_metal.clone()
+        };
+        let a = albedo(&m, wo, true, false);
+        assert!(
+            a.max_element() < 1.01,
+            "coated white metal albedo {a} at {deg}"
+        );
+        // The coat alone (a black base) reflects its albedo: 0.04 at normal
+        // incidence, more at grazing; never nothing.
+        let m = named("coated black", Vec3::ZERO, |m| {
+            m.specular = 0.0;
+            m.clearcoat = 1.0;
+            m.clearcoat_roughness = 0.3;
+        });
+        let a = albedo(&m, wo, true, false);
+        assert!(
+            a.min_element() > 0.035 && a.max_element() < 0.5,
+            "coat over black albedo {a} at {deg}"
         );
         // The dielectric layer over a white base: layer plus base reflect all.
         for roughness in [0.0, 0.3, 1.0] {

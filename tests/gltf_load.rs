@@ -741,6 +741,7 @@ fn cameras_are_picked_by_index_or_name_and_orthographic_ones_load() {
             path.to_str().unwrap(),
             &LoadOptions {
                 camera: camera.map(String::from),
+                ..Default::default()
             },
         )
     };
@@ -966,5 +967,99 @@ fn specular_glossiness_materials_convert_to_metallic_roughness() {
         s.warnings.iter().any(|w| w.contains("specular colour")),
         "{:?}",
         s.warnings
+    );
+}
+
+/// KHR_materials_clearcoat: weight, roughness and their textures (with
+/// KHR_texture_transform) reach the material; the coat's normal texture is
+/// named in a warning.
+#[test]
+fn clearcoat_materials_load_their_factors_and_textures() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 128, 0, 255]);
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"extensions": {"KHR_materials_clearcoat": {
+                "clearcoatFactor": 0.8, "clearcoatRoughnessFactor": 0.25,
+                "clearcoatTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"scale": [2.0, 2.0]}}},
+                "clearcoatRoughnessTexture": {"index": 0, "texCoord": 1},
+                "clearcoatNormalTexture": {"index": 0}}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_materials_clearcoat", "KHR_texture_transform"]
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), "clearcoat.gltf", &d, &p.bin);
+    let m = &s.materials[0];
+    assert_eq!((m.clearcoat, m.clearcoat_roughness), (0.8, 0.25));
+    let t = m.clearcoat_texture.expect("clearcoat texture");
+    assert_eq!(t.transform[0][0], 2.0);
+    assert_eq!(
+        m.clearcoat_roughness_texture.expect("roughness").tex_coord,
+        1
+    );
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("clearcoat normal texture")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+/// KHR_materials_variants: the default materials, or those a variant maps
+/// (picked by name or index); an unknown variant is an error listing them.
+#[test]
+fn material_variants_pick_mapped_materials() {
+    use vkwave::scene::LoadOptions;
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"name": "default"}, {"name": "red"}, {"name": "blue"}],
+            "extensions": {"KHR_materials_variants": {"variants": [{"name": "Red"}, {"name": "Blue"}]}},
+            "extensionsUsed": ["KHR_materials_variants", "KHR_materials_dispersion"]
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    d["meshes"][0]["primitives"][0]["extensions"] = json!({"KHR_materials_variants": {"mappings": [
+        {"material": 1, "variants": [0]}, {"material": 2, "variants": [1]}]}});
+    d["materials"][2]["extensions"] = json!({"KHR_materials_dispersion": {"dispersion": 0.5}});
+    let path = write(dir.path(), "variants.gltf", &d, &p.bin);
+    let load = |variant: Option<&str>| {
+        Scene::load_with(
+            path.to_str().unwrap(),
+            &LoadOptions {
+                variant: variant.map(String::from),
+                ..Default::default()
+            },
+        )
+    };
+    let material_of = |s: &Scene| s.materials[s.triangles[0].material as usize].name.clone();
+    let s = load(None).unwrap();
+    assert_eq!(material_of(&s), "default");
+    assert!(
+        s.warnings.iter().any(|w| w.contains("Red, Blue")),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(material_of(&load(Some("Red")).unwrap()), "red");
+    let blue = load(Some("1")).unwrap();
+    assert_eq!(material_of(&blue), "blue");
+    assert!(
+        blue.warnings
+            .iter()
+            .any(|w| w.contains("KHR_materials_dispersion is not rendered")),
+        "{:?}",
+        blue.warnings
+    );
+    let e = load(Some("Green")).unwrap_err().to_string();
+    assert!(
+        e.contains("no material variant 'Green'") && e.contains("Red, Blue"),
+        "{e}"
     );
 }

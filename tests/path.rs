@@ -117,6 +117,16 @@ fn white_furnace_default_gltf_material_sphere() {
     }
 }
 
+/// KHR_materials_clearcoat over a white Lambert base: still invisible.
+#[test]
+fn white_furnace_clearcoated_lambert_sphere() {
+    assert_furnace(Material {
+        clearcoat: 1.0,
+        clearcoat_roughness: 0.2,
+        ..Material::lambert("white lambert under a clearcoat", Vec3::ONE)
+    });
+}
+
 #[test]
 fn white_furnace_smooth_glass_sphere() {
     // Radiance scaling by 1 / eta^2 going in and eta^2 coming out cancels.

@@ -13,6 +13,12 @@
 //                BSDF and OpenPBR do), so base 1 reflects exactly 1
 //   transmission rough dielectric (Walter et al. 2007) for solids, or a thin
 //                sheet that lets light through unbent (glTF thin-walled)
+//   clearcoat    KHR_materials_clearcoat: a GGX dielectric coat (F0 0.04) of
+//                weight cc over all of the above, which it dims by
+//                (1 - cc E_c(mu_o)) (1 - cc E_c(mu_i)) (reciprocal, energy-
+//                bounded; the Lambert base's share is renormalised by
+//                1 / (1 - cc E_c,avg), so a white Lambert base under a coat
+//                still reflects exactly 1)
 // Lobes are picked by an estimate of their albedo; sampling uses the GGX
 // distribution of visible normals (Heitz 2018). Roughness below ~0.03 makes
 // the reflection and transmission lobes ideal (delta) ones. Transmission
@@ -159,8 +165,15 @@ struct Principled {
     // For the one wo the material was prepared for (eval and sample take it
     // again and must get the same one):
     vec3 layer_e_o;      // E_l(wo.z)
-    vec4 probs;          // lobe_probs(wo)
+    vec4 probs;          // lobe_probs(wo), of the layers under the coat
+    float cc;            // clearcoat weight (0: none)
+    float cc_alpha;
+    float cc_e_o;        // coat albedo E_c(wo.z)
+    float cc_norm;       // 1 / (1 - cc E_c,avg): the Lambert base's renormalisation
+    float cc_p;          // probability of sampling the coat
 };
+
+float coat_albedo(Principled p, float mu);
 
 vec3 layer_albedo(Principled p, float mu);
 vec4 lobe_probs(Principled p, vec3 wo);
@@ -197,6 +210,22 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
             ? vec2(1.0, 1.0 / 21.0)  // 2 * integral of (1 - mu)^5 mu dmu = 1/21
             : ggx_e2_avg(p.alpha);
         p.layer_e_avg = p.layer_f0 * (avg.x - avg.y) + vec3(p.layer_f90 * avg.y);
+    }
+    p.cc = clamp(uintBitsToFloat(m.coat.x), 0.0, 1.0);
+    float cc_rough = clamp(uintBitsToFloat(m.coat.y), 0.0, 1.0);
+    p.cc_alpha = cc_rough * cc_rough;
+    p.cc_e_o = 0.0;
+    p.cc_norm = 1.0;
+    p.cc_p = 0.0;
+    if (p.cc > 0.0) {
+        p.cc_e_o = coat_albedo(p, wo.z);
+        float avg = p.cc_alpha < ALPHA_DELTA
+            ? 0.04 + 0.96 / 21.0
+            : dot(ggx_e2_avg(p.cc_alpha), vec2(0.04, 0.96));
+        p.cc_norm = 1.0 / max(1.0 - p.cc * avg, 1e-4);
+        float coat = p.cc * p.cc_e_o;
+        float under = (1.0 - coat) * clamp(luminance(p.base), 0.1, 1.0);
+        p.cc_p = clamp(coat / (coat + under), 0.02, 0.98);
     }
     // The view-dependent terms, once per shading point (each table lookup is
     // four dword reads per lane on lavapipe).
@@ -236,10 +265,25 @@ vec3 layer_base_scale(Principled p, float mu_i) {
 
 bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
 
+// The coat's directional albedo (GGX with Schlick F0 = 0.04, f90 = 1).
+float coat_albedo(Principled p, float mu) {
+    if (p.cc_alpha < ALPHA_DELTA) return schlick3(vec3(0.04), vec3(1.0), mu).x;
+    return dot(ggx_e2(mu, p.cc_alpha), vec2(0.04, 0.96));
+}
+
+// What the coat lets through to the layers under it and back out towards
+// wi (1 without a coat).
+float coat_through(Principled p, float mu_i) {
+    if (p.cc <= 0.0) return 1.0;
+    return (1.0 - p.cc * p.cc_e_o) * (1.0 - p.cc * coat_albedo(p, mu_i));
+}
+
 // A pure Lambertian material (no metal, no transmission, specularFactor 0):
 // the general code below reduces to base / pi with cosine sampling, so eval
 // and sample take that branch and skip the GGX terms whose weights are zero.
-bool principled_lambert(Principled p) { return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0; }
+bool principled_lambert(Principled p) {
+    return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0 && p.cc <= 0.0;
+}
 
 // Fresnel of the glass interface (exact; a thin sheet reflects like its surface).
 float glass_fresnel(Principled p, float c) {
@@ -281,9 +325,10 @@ vec3 refraction_half(vec3 wo, vec3 wi, float eta) {
     return h;
 }
 
-// f(wo, wi) of the non-delta lobes (no cosine) and the density with which
-// principled_sample produces wi, both in the local frame.
-vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
+// f(wo, wi) of the non-delta lobes under the coat (no cosine; the Lambert
+// base already renormalised for the coat) and the density with which
+// principled_sample produces wi when it does not pick the coat.
+vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
     pdf = 0.0;
     if (wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return vec3(0.0);
     if (principled_lambert(p)) {
@@ -300,7 +345,7 @@ vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         vec3 h = normalize(wo + wi);
         float c = dot(wo, h);
         if (p.w_plastic > 0.0) {
-            f += p.w_plastic * layer_base_scale(p, wi.z) * p.base * INV_PI;
+            f += p.w_plastic * p.cc_norm * layer_base_scale(p, wi.z) * p.base * INV_PI;
             pdf += probs.y * wi.z * INV_PI;
         }
         if (probs.w > 0.0) {
@@ -338,6 +383,23 @@ vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
     return f;
 }
 
+// f(wo, wi) of the non-delta lobes (no cosine) and the density with which
+// principled_sample produces wi, both in the local frame.
+vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
+    vec3 f = layers_eval(p, wo, wi, pdf);
+    if (p.cc <= 0.0 || wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return f;
+    f *= coat_through(p, abs(wi.z));
+    pdf *= 1.0 - p.cc_p;
+    if (wi.z > 0.0 && p.cc_alpha >= ALPHA_DELTA) {
+        vec3 h = normalize(wo + wi);
+        float a2 = p.cc_alpha * p.cc_alpha;
+        float fr = schlick3(vec3(0.04), vec3(1.0), dot(wo, h)).x;
+        f += vec3(p.cc * fr * ggx_d(h, a2) * ggx_g2(wo, wi, a2) / (4.0 * wo.z * wi.z));
+        pdf += p.cc_p * ggx_reflect_pdf(wo, h, a2);
+    }
+    return f;
+}
+
 struct BsdfSample {
     vec3 wi;        // local frame
     vec3 weight;    // f |cos| / pdf (for delta lobes: the lobe's weight / its probability)
@@ -354,6 +416,30 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     s.transmit = false;
     if (wo.z <= 1e-7) return false;
     vec3 wi;
+    if (p.cc > 0.0) {
+        if (u.x < p.cc_p) {
+            // The coat's lobe.
+            if (p.cc_alpha < ALPHA_DELTA) {
+                s.wi = vec3(-wo.x, -wo.y, wo.z);
+                s.weight = vec3(p.cc * schlick3(vec3(0.04), vec3(1.0), wo.z).x / p.cc_p);
+                return true;
+            }
+            vec3 h = ggx_sample_vndf(wo, p.cc_alpha, u.yz);
+            wi = reflect(-wo, h);
+            if (wi.z <= 0.0) return false;
+            float pdf;
+            vec3 f = principled_eval(p, wo, wi, pdf);
+            if (pdf <= 0.0) return false;
+            s.wi = wi;
+            s.pdf = pdf;
+            s.weight = f * (wi.z / pdf);
+            return true;
+        }
+        // The layers under it, with u.x reused.
+        u.x = (u.x - p.cc_p) / (1.0 - p.cc_p);
+    }
+    // A delta lobe under the coat passes through it twice.
+    float coat_delta = p.cc > 0.0 ? 1.0 / (1.0 - p.cc_p) : 1.0;
     if (principled_lambert(p)) {
         wi = cosine_hemisphere(u.yz);
         if (wi.z <= 1e-7 || luminance(p.base) <= 0.0) return false;
@@ -367,7 +453,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     if (u.x < probs.x) {
         if (delta) {
             s.wi = vec3(-wo.x, -wo.y, wo.z);
-            s.weight = reflect_fresnel(p, wo.z) / probs.x;
+            s.weight = reflect_fresnel(p, wo.z) * (coat_delta * coat_through(p, wo.z) / probs.x);
             return true;
         }
         vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
@@ -389,6 +475,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
                 s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
                 s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
             }
+            s.weight *= coat_delta * coat_through(p, abs(s.wi.z));
             return true;
         }
         vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);

@@ -83,6 +83,13 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
         m.params.y *= mr.g;
     }
     if (m.textures.w != NO_TEXTURE) m.emission.rgb *= sample_view(m.textures.w, s.uv).rgb;
+    // KHR_materials_clearcoat: weight x red, roughness x green.
+    if (m.coat.z != NO_TEXTURE) {
+        m.coat.x = floatBitsToUint(uintBitsToFloat(m.coat.x) * sample_view(m.coat.z, s.uv).r);
+    }
+    if (m.coat.w != NO_TEXTURE) {
+        m.coat.y = floatBitsToUint(uintBitsToFloat(m.coat.y) * sample_view(m.coat.w, s.uv).g);
+    }
     if (m.textures.z != NO_TEXTURE && s.tangent.w != 0.0) {
         vec3 n = s.n_interp;
         vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);

@@ -120,8 +120,8 @@ pub struct GpuTextures {
     pub views: Vec<GpuTextureView>,
     pub texels: Vec<u32>,
     /// View index per material and slot (base colour, metallic-roughness,
-    /// normal, emissive).
-    pub material_views: Vec<[u32; 4]>,
+    /// normal, emissive, clearcoat, clearcoat roughness).
+    pub material_views: Vec<[u32; 6]>,
 }
 
 impl GpuTextures {
@@ -173,6 +173,8 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
             (&m.metallic_roughness_texture, false),
             (&m.normal_texture, false),
             (&m.emissive_texture, true),
+            (&m.clearcoat_texture, false),
+            (&m.clearcoat_roughness_texture, false),
         ];
         material_views.push(slots.map(|(t, srgb)| match t {
             None => NO_TEXTURE,
@@ -233,7 +235,7 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
     }
 }
 
-pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
+pub fn gpu_materials(scene: &Scene, views: &[[u32; 6]]) -> Vec<GpuMaterial> {
     scene
         .materials
         .iter()
@@ -270,7 +272,16 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 4]]) -> Vec<GpuMaterial> {
                         (false, c) => c.unwrap_or(-1.0),
                     })
                     .to_array(),
-                textures: views.get(i).copied().unwrap_or([NO_TEXTURE; 4]),
+                textures: {
+                    let v = views.get(i).copied().unwrap_or([NO_TEXTURE; 6]);
+                    [v[0], v[1], v[2], v[3]]
+                },
+                coat: [
+                    m.clearcoat.to_bits(),
+                    m.clearcoat_roughness.to_bits(),
+                    views.get(i).map_or(NO_TEXTURE, |v| v[4]),
+                    views.get(i).map_or(NO_TEXTURE, |v| v[5]),
+                ],
             }
         })
         .collect()

@@ -116,7 +116,7 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         path: path.to_path_buf(),
         source: e,
     })?;
-    let prepared = super::gltf_json::prepare(&bytes).map_err(&err)?;
+    let prepared = super::gltf_json::prepare(&bytes, opts.variant.as_deref()).map_err(&err)?;
     let root: gltf::json::Root = gltf::json::deserialize::from_slice(&prepared.json)
         .map_err(|e| err(format!("cannot parse: {e}")))?;
     // The crate's validation, less the rules stricter than the
@@ -235,7 +235,7 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         }
     }
     for m in document.materials() {
-        let mut mat = convert_material(&m, &mut loader.warnings);
+        let mut mat = convert_material(&m, &document, &mut loader.warnings);
         if let Some(sg) = m.pbr_specular_glossiness() {
             apply_spec_gloss(
                 &mut mat,
@@ -335,23 +335,7 @@ fn texture_ref(
 /// raw extension JSON there).
 fn normal_transform(n: &gltf::material::NormalTexture<'_>) -> Option<([[f32; 3]; 2], Option<u32>)> {
     let v = n.extension_value("KHR_texture_transform")?;
-    let pair = |key: &str, d: f32| -> [f32; 2] {
-        v.get(key)
-            .and_then(|a| a.as_array())
-            .map(|a| {
-                [
-                    a.first().and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
-                    a.get(1).and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
-                ]
-            })
-            .unwrap_or([d, d])
-    };
-    let rotation = v.get("rotation").and_then(|x| x.as_f64()).unwrap_or(0.0) as f32;
-    let set = v.get("texCoord").and_then(|x| x.as_u64()).map(|x| x as u32);
-    Some((
-        transform_matrix(pair("offset", 0.0), rotation, pair("scale", 1.0)),
-        set,
-    ))
+    json_transform(&serde_json::json!({ "extensions": { "KHR_texture_transform": v } }))
 }
 
 /// A textureInfo as a TextureRef (sampler, texCoord, KHR_texture_transform).
@@ -421,7 +405,100 @@ fn apply_spec_gloss(
     }
 }
 
-fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Material {
+/// A textureInfo given as extension JSON (the `gltf` crate parses only the
+/// extensions it knows): its texture, texCoord and KHR_texture_transform.
+fn json_texture_ref(
+    doc: &gltf::Document,
+    info: Option<&serde_json::Value>,
+    what: &str,
+    material: &str,
+    warnings: &mut Vec<String>,
+) -> Option<TextureRef> {
+    let info = info?;
+    let index = info.get("index")?.as_u64()? as usize;
+    let texture = doc.textures().nth(index)?;
+    let set = info.get("texCoord").and_then(|x| x.as_u64()).unwrap_or(0) as u32;
+    let mut t = texture_ref(texture, set, None, what, material, warnings);
+    if let Some((matrix, over)) = json_transform(info) {
+        t.transform = matrix;
+        match over {
+            Some(s) if s <= 1 => t.tex_coord = s,
+            Some(s) => warnings.push(format!(
+                "material '{material}': the {what} texture's transform uses TEXCOORD_{s}; only sets 0 and 1 are loaded"
+            )),
+            None => {}
+        }
+    }
+    Some(t)
+}
+
+/// KHR_texture_transform of a textureInfo's JSON: the matrix and the
+/// texCoord it overrides, if any.
+fn json_transform(info: &serde_json::Value) -> Option<([[f32; 3]; 2], Option<u32>)> {
+    let v = info.get("extensions")?.get("KHR_texture_transform")?;
+    let pair = |key: &str, d: f32| -> [f32; 2] {
+        v.get(key)
+            .and_then(|a| a.as_array())
+            .map(|a| {
+                [
+                    a.first().and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
+                    a.get(1).and_then(|x| x.as_f64()).unwrap_or(d as f64) as f32,
+                ]
+            })
+            .unwrap_or([d, d])
+    };
+    let rotation = v.get("rotation").and_then(|x| x.as_f64()).unwrap_or(0.0) as f32;
+    let set = v.get("texCoord").and_then(|x| x.as_u64()).map(|x| x as u32);
+    Some((
+        transform_matrix(pair("offset", 0.0), rotation, pair("scale", 1.0)),
+        set,
+    ))
+}
+
+/// KHR_materials_clearcoat, read from its JSON: weight and roughness with
+/// their textures. The coat's own normal texture is not applied (the coat
+/// takes the base's shading normal), with a warning.
+fn apply_clearcoat(
+    mat: &mut Material,
+    m: &gltf::Material<'_>,
+    doc: &gltf::Document,
+    warnings: &mut Vec<String>,
+) {
+    let Some(cc) = m.extension_value("KHR_materials_clearcoat") else {
+        return;
+    };
+    let num = |k: &str| cc.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
+    let name = mat.name.clone();
+    mat.clearcoat = num("clearcoatFactor").unwrap_or(0.0).clamp(0.0, 1.0);
+    mat.clearcoat_roughness = num("clearcoatRoughnessFactor")
+        .unwrap_or(0.0)
+        .clamp(0.0, 1.0);
+    mat.clearcoat_texture = json_texture_ref(
+        doc,
+        cc.get("clearcoatTexture"),
+        "clearcoat",
+        &name,
+        warnings,
+    );
+    mat.clearcoat_roughness_texture = json_texture_ref(
+        doc,
+        cc.get("clearcoatRoughnessTexture"),
+        "clearcoat roughness",
+        &name,
+        warnings,
+    );
+    if mat.clearcoat > 0.0 && cc.get("clearcoatNormalTexture").is_some() {
+        warnings.push(format!(
+            "material '{name}': the clearcoat normal texture is not applied; the coat uses the base's shading normal"
+        ));
+    }
+}
+
+fn convert_material(
+    m: &gltf::Material<'_>,
+    doc: &gltf::Document,
+    warnings: &mut Vec<String>,
+) -> Material {
     let pbr = m.pbr_metallic_roughness();
     let strength = m.emissive_strength().unwrap_or(1.0);
     let name = m
@@ -453,7 +530,7 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         }
         None => (None, 1.0),
     };
-    Material {
+    let mut mat = Material {
         base_color_texture,
         metallic_roughness_texture,
         normal_texture,
@@ -493,7 +570,19 @@ fn convert_material(m: &gltf::Material<'_>, warnings: &mut Vec<String>) -> Mater
         },
         double_sided: m.double_sided(),
         procedural: Default::default(),
+        clearcoat: 0.0,
+        clearcoat_roughness: 0.0,
+        clearcoat_texture: None,
+        clearcoat_roughness_texture: None,
+    };
+    apply_clearcoat(&mut mat, m, doc, warnings);
+    if m.extension_value("KHR_materials_dispersion").is_some() {
+        warnings.push(format!(
+            "material '{}': KHR_materials_dispersion is not rendered (no spectral transport); its IOR, at 587.6 nm, is used for every wavelength",
+            mat.name
+        ));
     }
+    mat
 }
 
 impl<'a> Loader<'a> {
@@ -1127,7 +1216,7 @@ impl<'a> Loader<'a> {
         if let Some(i) = self.default_material {
             return i;
         }
-        let mut mat = convert_material(m, &mut self.warnings);
+        let mut mat = convert_material(m, self.document, &mut self.warnings);
         mat.name = "glTF default".into();
         self.scene.materials.push(mat);
         let i = (self.scene.materials.len() - 1) as u32;

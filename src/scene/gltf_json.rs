@@ -41,6 +41,12 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "EXT_mesh_gpu_instancing",
     "KHR_mesh_quantization",
     "KHR_materials_unlit",
+    "KHR_materials_clearcoat",
+    // The default materials, or the one `--variant` names.
+    "KHR_materials_variants",
+    // Accepted: the IOR at 587.6 nm is used, with a warning (no spectral
+    // transport).
+    "KHR_materials_dispersion",
     // As the metallic-roughness model with KHR_materials_specular
     // (gltf.rs: apply_spec_gloss).
     "KHR_materials_pbrSpecularGlossiness",
@@ -84,8 +90,10 @@ const GLB_MAGIC: &[u8; 4] = b"glTF";
 const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
-/// Prepares the bytes of a `.gltf` or `.glb` file.
-pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
+/// Prepares the bytes of a `.gltf` or `.glb` file, with the primitives'
+/// materials of KHR_materials_variants variant `variant` (a name or an
+/// index), if one is named.
+pub fn prepare(bytes: &[u8], variant: Option<&str>) -> Result<Prepared, String> {
     let (json, blob) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(bytes)?
     } else {
@@ -103,6 +111,7 @@ pub fn prepare(bytes: &[u8]) -> Result<Prepared, String> {
     check_references(&root)?;
     let fallible_images = choose_texture_sources(&mut root, &mut warnings)?;
     drop_pointer_channels(&mut root, &mut warnings);
+    apply_variant(&mut root, variant, &mut warnings)?;
     // Every required extension is one vkwave implements (checked above);
     // the gltf crate refuses those it does not know itself.
     if let Some(m) = root.as_object_mut() {
@@ -199,6 +208,82 @@ fn choose_texture_sources(
         }
     }
     Ok(fallible)
+}
+
+/// KHR_materials_variants: with `variant` named (by name, else by index),
+/// each primitive whose mappings list that variant takes the mapped
+/// material; without it the default materials stay, and a warning lists
+/// the variants. An unknown variant is an error listing the file's.
+fn apply_variant(
+    root: &mut Value,
+    variant: Option<&str>,
+    warnings: &mut Vec<String>,
+) -> Result<(), String> {
+    let names: Vec<String> = elements(
+        root.get("extensions")
+            .and_then(|e| e.get("KHR_materials_variants"))
+            .and_then(|v| v.get("variants")),
+    )
+    .enumerate()
+    .map(|(i, v)| {
+        v.get("name")
+            .and_then(Value::as_str)
+            .map_or_else(|| format!("variant {i}"), String::from)
+    })
+    .collect();
+    let Some(want) = variant else {
+        if !names.is_empty() {
+            warnings.push(format!(
+                "the file has material variants ({}); the default materials are rendered (--variant NAME picks one)",
+                names.join(", ")
+            ));
+        }
+        return Ok(());
+    };
+    let k = names
+        .iter()
+        .position(|n| n == want)
+        .or_else(|| want.parse::<usize>().ok().filter(|&i| i < names.len()))
+        .ok_or_else(|| {
+            format!(
+                "no material variant '{want}' (the file has: {})",
+                if names.is_empty() {
+                    "none".into()
+                } else {
+                    names.join(", ")
+                }
+            )
+        })?;
+    let materials = len(root, "materials");
+    for (mi, mesh) in root
+        .get_mut("meshes")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        for (pi, prim) in mesh
+            .get_mut("primitives")
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            let mapped = elements(
+                prim.get("extensions")
+                    .and_then(|e| e.get("KHR_materials_variants"))
+                    .and_then(|v| v.get("mappings")),
+            )
+            .find(|m| elements(m.get("variants")).any(|v| v.as_u64() == Some(k as u64)))
+            .and_then(|m| m.get("material").cloned());
+            if let Some(material) = mapped {
+                let what = format!("meshes[{mi}].primitives[{pi}]: variant '{want}' material");
+                index(Some(&material), materials, &what, "materials")?;
+                prim["material"] = material;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Removes animation channels that target no node (KHR_animation_pointer's

@@ -57,6 +57,13 @@ pub struct Material {
     pub emissive_texture: Option<TextureRef>,
     /// Normal map strength (glTF normalTexture.scale).
     pub normal_scale: f32,
+    /// KHR_materials_clearcoat: a GGX dielectric coat (ior 1.5) of this
+    /// weight and roughness over the whole material; the textures multiply
+    /// them (red and green channels, as the extension says).
+    pub clearcoat: f32,
+    pub clearcoat_roughness: f32,
+    pub clearcoat_texture: Option<TextureRef>,
+    pub clearcoat_roughness_texture: Option<TextureRef>,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
@@ -142,6 +149,10 @@ impl Material {
             normal_texture: None,
             emissive_texture: None,
             normal_scale: 1.0,
+            clearcoat: 0.0,
+            clearcoat_roughness: 0.0,
+            clearcoat_texture: None,
+            clearcoat_roughness_texture: None,
             double_sided: true,
             procedural: Procedural::None,
         }
@@ -175,6 +186,9 @@ pub struct LoadOptions {
     /// A glTF camera by index into the file's cameras, or by name (the
     /// first one a node uses, otherwise).
     pub camera: Option<String>,
+    /// A KHR_materials_variants variant by name or index (the default
+    /// materials otherwise).
+    pub variant: Option<String>,
 }
 
 impl Scene {
@@ -399,11 +413,10 @@ impl Scene {
     /// [`Scene::load`] with options (which of a glTF file's cameras).
     pub fn load_with(name_or_path: &str, opts: &LoadOptions) -> Result<Scene> {
         if let Some(scene) = builtin::by_name(name_or_path) {
-            if opts.camera.is_some() {
+            if opts.camera.is_some() || opts.variant.is_some() {
                 return Err(Error::Scene {
                     scene: name_or_path.into(),
-                    detail: "--camera picks a camera of a glTF file; built-in scenes have one"
-                        .into(),
+                    detail: "--camera and --variant pick a camera and a material variant of a glTF file; built-in scenes have one of each".into(),
                 });
             }
             return Ok(scene);
