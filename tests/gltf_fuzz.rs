@@ -20,7 +20,9 @@ use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 
 /// A small but feature-rich valid document: two primitives, normals, uvs,
-/// a morph target, a skinned mesh, a textured material, a camera, a light,
+/// a morph target, a skinned mesh, a meshopt-compressed mesh (its
+/// parameters are what meshoptimizer's C asserts guard, so mutants of them
+/// must be caught before it runs), a textured material, a camera, a light,
 /// a node hierarchy.
 fn base() -> (Value, Vec<u8>) {
     let mut p = Parts::new();
@@ -45,19 +47,54 @@ fn base() -> (Value, Vec<u8>) {
     let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
     ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
     let ibm = p.floats(&ibm, "MAT4", 16);
+    // The quad again, compressed with meshoptimizer into buffer 0 and
+    // decoded into views of fallback buffer 1.
+    let vb = meshopt::encoding::encode_vertex_buffer(&quad).unwrap();
+    let ib = meshopt::encoding::encode_index_buffer(&[0, 1, 2, 0, 2, 3], 4).unwrap();
+    let mut packed = Vec::new();
+    for (bytes, stride, count, mode, raw) in
+        [(&vb, 12, 4, "ATTRIBUTES", 48), (&ib, 4, 6, "TRIANGLES", 24)]
+    {
+        while p.bin.len() % 4 != 0 {
+            p.bin.push(0);
+        }
+        let at = p.bin.len();
+        p.bin.extend_from_slice(bytes);
+        let fallback_at = if mode == "ATTRIBUTES" { 0 } else { 48 };
+        p.views.push(
+            json!({"buffer": 1, "byteOffset": fallback_at, "byteLength": raw,
+            "extensions": {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": at,
+                "byteLength": bytes.len(), "byteStride": stride, "count": count, "mode": mode}}}),
+        );
+        let (component, ty) = if mode == "ATTRIBUTES" {
+            (5126, "VEC3")
+        } else {
+            (5125, "SCALAR")
+        };
+        p.accessors.push(
+            json!({"bufferView": p.views.len() - 1, "componentType": component,
+            "type": ty, "count": count}),
+        );
+        packed.push(p.accessors.len() - 1);
+    }
+    p.accessors[packed[0]]["min"] = json!([0.0, 0.0, 0.0]);
+    p.accessors[packed[0]]["max"] = json!([1.0, 1.0, 0.0]);
     let meshes = json!([{"name": "quad", "weights": [0.5], "primitives": [
         {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
          "targets": [{"POSITION": lift}]},
         {"attributes": {"POSITION": pos}, "mode": 5}
     ]}, {"name": "skinned", "primitives": [
         {"attributes": {"POSITION": pos, "JOINTS_0": joints, "WEIGHTS_0": weights}, "indices": idx}
+    ]}, {"name": "packed", "primitives": [
+        {"attributes": {"POSITION": packed[0]}, "indices": packed[1]}
     ]}]);
     let nodes = json!([
-        {"children": [1, 2, 3], "translation": [0.0, 0.0, -3.0]},
+        {"children": [1, 2, 3, 4], "translation": [0.0, 0.0, -3.0]},
         {"mesh": 0, "rotation": [0.0, 0.0, 0.0, 1.0]},
         {"camera": 0, "translation": [0.5, 0.5, 4.0],
          "extensions": {"KHR_lights_punctual": {"light": 0}}},
-        {"mesh": 1, "skin": 0}
+        {"mesh": 1, "skin": 0},
+        {"mesh": 2, "translation": [2.0, 0.0, 0.0]}
     ]);
     let texel = png_data_uri(
         2,
@@ -66,7 +103,7 @@ fn base() -> (Value, Vec<u8>) {
             255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255,
         ],
     );
-    let d = doc(
+    let mut d = doc(
         &p,
         meshes,
         nodes,
@@ -78,9 +115,12 @@ fn base() -> (Value, Vec<u8>) {
             "images": [{"uri": texel}],
             "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
             "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
-            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensionsUsed": ["KHR_lights_punctual", "EXT_meshopt_compression"],
             "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 50.0}]}}
         }),
+    );
+    d["buffers"].as_array_mut().unwrap().push(
+        json!({"byteLength": 72, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}),
     );
     (d, p.bin)
 }
@@ -231,7 +271,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        6
+        8
     );
     let glb_path = dir.path().join("base.glb");
     std::fs::write(&glb_path, glb(&glb_doc, &bin)).unwrap();
@@ -240,7 +280,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        6
+        8
     );
 
     // Mutants that load are rendered with the quick-to-compile Whitted

@@ -1063,3 +1063,70 @@ fn material_variants_pick_mapped_materials() {
         "{e}"
     );
 }
+
+/// EXT_meshopt_compression (the output of gltfpack -c): positions
+/// (ATTRIBUTES) and indices (TRIANGLES) compressed by meshoptimizer into
+/// buffer 0, decoded into the views of a fallback buffer that holds no data;
+/// a corrupt stream is an error naming the view.
+#[test]
+fn meshopt_compressed_buffers_decode() {
+    use common::gltf_builder::{f32s, u32s};
+    let dir = tempfile::tempdir().unwrap();
+    let positions: Vec<[f32; 3]> = QUAD.to_vec();
+    let indices: Vec<u32> = vec![0, 1, 2, 0, 2, 3];
+    let vb = meshopt::encoding::encode_vertex_buffer(&positions).unwrap();
+    let ib = meshopt::encoding::encode_index_buffer(&indices, 4).unwrap();
+    let mut bin = vb.clone();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let ib_at = bin.len();
+    bin.extend_from_slice(&ib);
+    let raw_pos = f32s(&positions.concat());
+    let raw_idx = u32s(&indices);
+    let doc = |ib_bytes: usize| {
+        json!({
+            "asset": {"version": "2.0"},
+            "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "type": "VEC3", "count": 4,
+                 "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+                {"bufferView": 1, "componentType": 5125, "type": "SCALAR", "count": 6}
+            ],
+            "bufferViews": [
+                {"buffer": 1, "byteOffset": 0, "byteLength": raw_pos.len(), "byteStride": 12,
+                 "extensions": {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": 0,
+                    "byteLength": vb.len(), "byteStride": 12, "count": 4, "mode": "ATTRIBUTES"}}},
+                {"buffer": 1, "byteOffset": raw_pos.len(), "byteLength": raw_idx.len(),
+                 "extensions": {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": ib_at,
+                    "byteLength": ib_bytes, "byteStride": 4, "count": 6, "mode": "TRIANGLES"}}}
+            ],
+            "buffers": [
+                {"uri": "data.bin", "byteLength": bin.len()},
+                {"byteLength": raw_pos.len() + raw_idx.len(),
+                 "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
+            ],
+            "extensionsUsed": ["EXT_meshopt_compression"],
+            "extensionsRequired": ["EXT_meshopt_compression"]
+        })
+    };
+    std::fs::write(dir.path().join("data.bin"), &bin).unwrap();
+    let path = dir.path().join("packed.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc(ib.len())).unwrap()).unwrap();
+    let s = Scene::load(path.to_str().unwrap()).expect("a meshopt file loads");
+    assert_eq!(s.triangles.len(), 2);
+    assert_eq!(
+        s.triangles[0].p,
+        [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)]
+    );
+    assert_eq!(s.triangles[1].p[2], Vec3::Y);
+    // A truncated index stream.
+    std::fs::write(&path, serde_json::to_vec(&doc(3)).unwrap()).unwrap();
+    let e = Scene::load(path.to_str().unwrap()).unwrap_err().to_string();
+    assert!(
+        e.contains("bufferViews[1].extensions.EXT_meshopt_compression")
+            && e.contains("does not decode"),
+        "{e}"
+    );
+}

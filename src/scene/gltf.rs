@@ -68,6 +68,203 @@ impl Placed {
     }
 }
 
+/// The bytes and media type of a data URI (after its `data:`), base64 or
+/// percent-encoded.
+fn data_uri<'u>(
+    rest: &'u str,
+    what: &str,
+) -> std::result::Result<(Vec<u8>, Option<&'u str>), String> {
+    let (header, data) = rest
+        .split_once(',')
+        .ok_or_else(|| format!("{what}: a data URI without a comma"))?;
+    let bytes = if header.ends_with(";base64") {
+        use base64::Engine as _;
+        base64::engine::general_purpose::STANDARD
+            .decode(data.trim())
+            .map_err(|e| format!("{what}: bad base64 in its data URI: {e}"))?
+    } else {
+        super::gltf_json::percent_decode(data).into_bytes()
+    };
+    Ok((bytes, header.split(';').next().filter(|m| !m.is_empty())))
+}
+
+/// The file's buffers: data URIs, files beside it, the GLB BIN chunk, and
+/// EXT_meshopt_compression fallback buffers (no uri, nothing stored: zeros
+/// here, filled by decode_meshopt from the compressed views).
+fn load_buffers(
+    document: &gltf::Document,
+    base: &Path,
+    mut blob: Option<Vec<u8>>,
+) -> std::result::Result<Vec<gltf::buffer::Data>, String> {
+    let mut out = Vec::new();
+    for b in document.buffers() {
+        let what = format!("buffers[{}]", b.index());
+        let fallback = b
+            .extension_value("EXT_meshopt_compression")
+            .and_then(|e| e.get("fallback"))
+            .and_then(serde_json::Value::as_bool)
+            .unwrap_or(false);
+        let mut data = match b.source() {
+            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                Some(rest) => data_uri(rest, &what)?.0,
+                None => {
+                    let file = base.join(super::gltf_json::percent_decode(uri));
+                    std::fs::read(&file)
+                        .map_err(|e| format!("{what}: cannot read {}: {e}", file.display()))?
+                }
+            },
+            gltf::buffer::Source::Bin => match blob.take() {
+                Some(bin) => bin,
+                None if fallback => {
+                    if b.length() > MAX_FALLBACK_BYTES {
+                        return Err(format!(
+                            "{what}: a meshopt fallback buffer of {} bytes, more than the {MAX_FALLBACK_BYTES} vkwave allocates",
+                            b.length()
+                        ));
+                    }
+                    vec![0; b.length()]
+                }
+                None => {
+                    return Err(format!(
+                        "{what} has no uri and the file has no (other) GLB binary chunk"
+                    ))
+                }
+            },
+        };
+        if data.len() < b.length() {
+            return Err(format!(
+                "{what}: byteLength is {} but it holds {} bytes",
+                b.length(),
+                data.len()
+            ));
+        }
+        while data.len() % 4 != 0 {
+            data.push(0);
+        }
+        out.push(gltf::buffer::Data(data));
+    }
+    Ok(out)
+}
+
+/// The largest EXT_meshopt_compression fallback buffer vkwave allocates.
+const MAX_FALLBACK_BYTES: usize = 1 << 31;
+
+/// EXT_meshopt_compression: each compressed buffer view is decoded (with
+/// meshoptimizer, through the `meshopt` crate) into the bytes the view
+/// names in its own buffer (the fallback), so accessors read it as usual.
+/// Every parameter meshoptimizer asserts on is checked first.
+fn decode_meshopt(
+    document: &gltf::Document,
+    buffers: &mut [gltf::buffer::Data],
+) -> std::result::Result<(), String> {
+    for view in document.views() {
+        let Some(ext) = view.extension_value("EXT_meshopt_compression") else {
+            continue;
+        };
+        let what = format!(
+            "bufferViews[{}].extensions.EXT_meshopt_compression",
+            view.index()
+        );
+        let num = |k: &str| ext.get(k).and_then(serde_json::Value::as_u64);
+        let text = |k: &str| ext.get(k).and_then(serde_json::Value::as_str);
+        let (Some(src), Some(length), Some(stride), Some(count)) = (
+            num("buffer"),
+            num("byteLength"),
+            num("byteStride"),
+            num("count"),
+        ) else {
+            return Err(format!(
+                "{what} needs buffer, byteLength, byteStride and count"
+            ));
+        };
+        let (src, offset, length, stride, count) = (
+            src as usize,
+            num("byteOffset").unwrap_or(0) as usize,
+            length as usize,
+            stride as usize,
+            count as usize,
+        );
+        let mode = text("mode").unwrap_or("");
+        let filter = text("filter").unwrap_or("NONE");
+        let out_len = count
+            .checked_mul(stride)
+            .filter(|&n| n <= view.length())
+            .ok_or_else(|| {
+                format!(
+                    "{what}: {count} x {stride} bytes do not fit the view's {} bytes",
+                    view.length()
+                )
+            })?;
+        let ok_stride = match mode {
+            "ATTRIBUTES" => stride > 0 && stride <= 256 && stride % 4 == 0,
+            "TRIANGLES" => (stride == 2 || stride == 4) && count % 3 == 0,
+            "INDICES" => stride == 2 || stride == 4,
+            _ => return Err(format!("{what}: unknown mode '{mode}'")),
+        };
+        let ok_filter = match (mode, filter) {
+            (_, "NONE") => true,
+            ("ATTRIBUTES", "OCTAHEDRAL") => stride == 4 || stride == 8,
+            ("ATTRIBUTES", "QUATERNION") => stride == 8,
+            ("ATTRIBUTES", "EXPONENTIAL") => true,
+            _ => false,
+        };
+        if !ok_stride || !ok_filter {
+            return Err(format!(
+                "{what}: mode {mode} with filter {filter} and byteStride {stride} (count {count}) is not valid"
+            ));
+        }
+        let encoded = buffers
+            .get(src)
+            .and_then(|b| b.0.get(offset..offset.checked_add(length)?))
+            .ok_or_else(|| format!("{what}: bytes {offset}..+{length} are past buffer {src}"))?
+            .to_vec();
+        let mut decoded = vec![0u8; out_len];
+        let dst = decoded.as_mut_ptr().cast::<std::ffi::c_void>();
+        // SAFETY: `decoded` holds count x stride bytes and `encoded` its
+        // length; meshoptimizer's decoders are safe on untrusted input and
+        // the parameters it asserts on were checked above.
+        let rc = unsafe {
+            use meshopt::ffi;
+            match mode {
+                "ATTRIBUTES" => {
+                    ffi::meshopt_decodeVertexBuffer(dst, count, stride, encoded.as_ptr(), length)
+                }
+                "TRIANGLES" => {
+                    ffi::meshopt_decodeIndexBuffer(dst, count, stride, encoded.as_ptr(), length)
+                }
+                _ => ffi::meshopt_decodeIndexSequence(dst, count, stride, encoded.as_ptr(), length),
+            }
+        };
+        if rc != 0 {
+            return Err(format!(
+                "{what}: the compressed data does not decode (meshoptimizer error {rc})"
+            ));
+        }
+        // SAFETY: as above; the filters rewrite count x stride bytes in place.
+        unsafe {
+            use meshopt::ffi;
+            match filter {
+                "OCTAHEDRAL" => ffi::meshopt_decodeFilterOct(dst, count, stride),
+                "QUATERNION" => ffi::meshopt_decodeFilterQuat(dst, count, stride),
+                "EXPONENTIAL" => ffi::meshopt_decodeFilterExp(dst, count, stride),
+                _ => {}
+            }
+        }
+        let target = &mut buffers[view.buffer().index()].0;
+        let at = view.offset();
+        target
+            .get_mut(at..at + out_len)
+            .ok_or_else(|| {
+                format!(
+                    "{what}: its view runs past buffer {}",
+                    view.buffer().index()
+                )
+            })?
+            .copy_from_slice(&decoded);
+    }
+    Ok(())
+}
+
 /// Every node's global transform: its ancestors' local transforms times its
 /// own (the JSON pre-pass has rejected cycles and nodes with two parents).
 fn global_transforms(document: &gltf::Document) -> Vec<Mat4> {
@@ -171,8 +368,8 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
             )));
         }
     }
-    let buffers = gltf::import_buffers(&document, Some(base), gltf.blob)
-        .map_err(|e| err(format!("cannot load buffers: {e}")))?;
+    let mut buffers = load_buffers(&document, base, gltf.blob).map_err(&err)?;
+    decode_meshopt(&document, &mut buffers).map_err(&err)?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -727,18 +924,7 @@ impl<'a> Loader<'a> {
             ),
             gltf::image::Source::Uri { uri, mime_type } => match uri.strip_prefix("data:") {
                 Some(rest) => {
-                    let (header, data) = rest
-                        .split_once(',')
-                        .ok_or_else(|| format!("{name}: a data URI without a comma"))?;
-                    let bytes = if header.ends_with(";base64") {
-                        use base64::Engine as _;
-                        base64::engine::general_purpose::STANDARD
-                            .decode(data.trim())
-                            .map_err(|e| format!("{name}: bad base64 in its data URI: {e}"))?
-                    } else {
-                        super::gltf_json::percent_decode(data).into_bytes()
-                    };
-                    let mime = header.split(';').next().filter(|m| !m.is_empty());
+                    let (bytes, mime) = data_uri(rest, &name)?;
                     (bytes.into(), mime.or(mime_type))
                 }
                 None => {

@@ -42,6 +42,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     "KHR_materials_unlit",
     "KHR_materials_clearcoat",
+    // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
+    "EXT_meshopt_compression",
     // The default materials, or the one `--variant` names.
     "KHR_materials_variants",
     // Accepted: the IOR at 587.6 nm is used, with a warning (no spectral
