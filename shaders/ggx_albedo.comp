@@ -6,7 +6,9 @@
 //                   at [N * N + j * N + i]; so a Schlick reflector of
 //                   (f0, f90) has albedo f0 (E - E_s) + f90 E_s, which is what
 //                   the dielectric layer's energy-conserving base needs;
-// for mu node i / (N - 1) and alpha node j / (N - 1), as f32 bits, integrated
+//   E_sh(mu, r)     of the Charlie sheen lobe of roughness r (white), at
+//                   [2 N * N + j * N + i], by cosine-weighted samples;
+// for mu node i / (N - 1) and alpha (or r) node j / (N - 1), as f32 bits, integrated
 // with 64 x 64 stratified visible-normal samples (estimator G2 / G1). The host
 // adds the cosine-weighted averages and packs each (E, E_s) pair into one
 // half2 word, the layout the BSDF reads (src/render/mod.rs: ggx_albedo_table).
@@ -25,6 +27,19 @@ void main() {
     uint schlick_at = uint(GGX_TABLE_N * GGX_TABLE_N) + id;
     float mu = max(float(i) / float(GGX_TABLE_N - 1), 1e-3);
     float alpha = float(j) / float(GGX_TABLE_N - 1);
+    {
+        vec3 wo = vec3(sqrt(1.0 - mu * mu), 0.0, mu);
+        float sum = 0.0;
+        const uint S = 64u;
+        for (uint a = 0u; a < S; ++a) {
+            for (uint b = 0u; b < S; ++b) {
+                vec3 wi = cosine_hemisphere((vec2(a, b) + 0.5) / float(S));
+                // f cos / pdf with pdf = cos / pi.
+                sum += sheen_f(alpha, wo, wi) * PI;
+            }
+        }
+        ggx_albedo[2u * uint(GGX_TABLE_N * GGX_TABLE_N) + id] = floatBitsToUint(sum / float(S * S));
+    }
     if (alpha < ALPHA_DELTA) {
         // The ideal mirror: every sample has h = z.
         float m = 1.0 - mu;

@@ -193,8 +193,11 @@ pub struct GpuMaterial {
     /// KHR_materials_clearcoat: f32 bits of the coat weight and roughness,
     /// then the views of its factor (red) and roughness (green) textures.
     pub coat: [u32; 4],
+    /// KHR_materials_sheen: half2 (r, g), half2 (b, roughness), then the
+    /// views of its colour (sRGB) and roughness (alpha) textures.
+    pub sheen: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 144);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;

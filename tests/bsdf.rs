@@ -109,8 +109,25 @@ fn coated_metal() -> Material {
         ..rough_metal()
     }
 }
+/// KHR_materials_sheen over rough plastic, and with a clearcoat too.
+fn sheen_plastic() -> Material {
+    Material {
+        name: "sheen plastic".into(),
+        sheen_color: Vec3::new(0.8, 0.6, 0.9),
+        sheen_roughness: 0.5,
+        ..rough_plastic()
+    }
+}
+fn sheen_coated() -> Material {
+    Material {
+        name: "sheen under a coat".into(),
+        sheen_color: Vec3::splat(0.5),
+        sheen_roughness: 0.3,
+        ..coated_plastic()
+    }
+}
 /// The rough (non-delta) materials the per-sample tests run over.
-fn rough_materials() -> [Material; 7] {
+fn rough_materials() -> [Material; 9] {
     [
         rough_plastic(),
         rough_metal(),
@@ -119,6 +136,8 @@ fn rough_materials() -> [Material; 7] {
         mixed(),
         coated_plastic(),
         coated_metal(),
+        sheen_plastic(),
+        sheen_coated(),
     ]
 }
 fn lambert() -> Material {
@@ -233,6 +252,9 @@ fn sampling_matches_the_pdf_chi_square() {
         (coated_plastic(), 35.0, true),
         (coated_plastic(), 80.0, true),
         (coated_metal(), 50.0, true),
+        (sheen_plastic(), 30.0, true),
+        (sheen_plastic(), 80.0, true),
+        (sheen_coated(), 60.0, true),
     ];
     for (m, deg, front) in cases {
         let p = chi_square(&m, wo_at(deg), front);
@@ -418,6 +440,20 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
             a.max_element() < 1.01,
             "coated white metal albedo {a} at {deg}"
         );
+        // A white sheen over a white Lambert reflects all the light (the
+        // base renormalised, as under a coat).
+        for sheen_roughness in [0.3, 1.0] {
+            let m = named("sheen lambert", Vec3::ONE, |m| {
+                m.specular = 0.0;
+                m.sheen_color = Vec3::ONE;
+                m.sheen_roughness = sheen_roughness;
+            });
+            let a = albedo(&m, wo, true, false);
+            assert!(
+                (a - Vec3::ONE).abs().max_element() < 0.01,
+                "white sheen (roughness {sheen_roughness}) over white lambert: albedo {a} at {deg}"
+            );
+        }
         // The coat alone (a black base) reflects its albedo: 0.04 at normal
         // incidence, more at grazing; never nothing.
         let m = named("coated black", Vec3::ZERO, |m| {

@@ -1130,3 +1130,29 @@ fn meshopt_compressed_buffers_decode() {
         "{e}"
     );
 }
+
+/// KHR_materials_sheen: colour, roughness and their textures.
+#[test]
+fn sheen_materials_load_their_factors_and_textures() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 128]);
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"extensions": {"KHR_materials_sheen": {
+                "sheenColorFactor": [0.9, 0.5, 0.1], "sheenRoughnessFactor": 0.4,
+                "sheenColorTexture": {"index": 0}, "sheenRoughnessTexture": {"index": 0}}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_materials_sheen"]
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), "sheen.gltf", &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let m = &s.materials[0];
+    assert_eq!(m.sheen_color, Vec3::new(0.9, 0.5, 0.1));
+    assert_eq!(m.sheen_roughness, 0.4);
+    assert!(m.sheen_color_texture.is_some() && m.sheen_roughness_texture.is_some());
+}

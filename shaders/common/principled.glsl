@@ -13,6 +13,11 @@
 //                BSDF and OpenPBR do), so base 1 reflects exactly 1
 //   transmission rough dielectric (Walter et al. 2007) for solids, or a thin
 //                sheet that lets light through unbent (glTF thin-walled)
+//   sheen        KHR_materials_sheen: a Charlie lobe (Estevez & Kulla 2017)
+//                with the glTF spec's Ashikhmin visibility, of colour c over
+//                the lobes above, which it dims by (1 - s E_sh(mu_o))
+//                (1 - s E_sh(mu_i)), s = max(c) (reciprocal, energy-bounded;
+//                the Lambert base's share renormalised by 1 / (1 - s E_sh,avg))
 //   clearcoat    KHR_materials_clearcoat: a GGX dielectric coat (F0 0.04) of
 //                weight cc over all of the above, which it dims by
 //                (1 - cc E_c(mu_o)) (1 - cc E_c(mu_i)) (reciprocal, energy-
@@ -171,9 +176,16 @@ struct Principled {
     float cc_e_o;        // coat albedo E_c(wo.z)
     float cc_norm;       // 1 / (1 - cc E_c,avg): the Lambert base's renormalisation
     float cc_p;          // probability of sampling the coat
+    vec3 sh_color;       // sheen colour (0: none)
+    float sh_rough;
+    float sh_e_o;        // s E_sh(wo.z), s = max3(sh_color)
+    float sh_p;          // probability of sampling the sheen (under the coat)
+    float sh_norm;       // 1 / (1 - s E_sh,avg): the Lambert base's renormalisation
 };
 
 float coat_albedo(Principled p, float mu);
+float sheen_albedo(Principled p, float mu);
+float sheen_albedo_avg(Principled p);
 
 vec3 layer_albedo(Principled p, float mu);
 vec4 lobe_probs(Principled p, vec3 wo);
@@ -227,6 +239,19 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
         float under = (1.0 - coat) * clamp(luminance(p.base), 0.1, 1.0);
         p.cc_p = clamp(coat / (coat + under), 0.02, 0.98);
     }
+    vec2 sh_rg = unpackHalf2x16(m.sheen.x);
+    vec2 sh_ba = unpackHalf2x16(m.sheen.y);
+    p.sh_color = clamp(vec3(sh_rg, sh_ba.x), vec3(0.0), vec3(1.0));
+    p.sh_rough = clamp(sh_ba.y, 0.0, 1.0);
+    p.sh_e_o = 0.0;
+    p.sh_p = 0.0;
+    p.sh_norm = 1.0;
+    if (max3(p.sh_color) > 0.0) {
+        p.sh_e_o = max3(p.sh_color) * sheen_albedo(p, wo.z);
+        p.sh_norm = 1.0 / max(1.0 - max3(p.sh_color) * sheen_albedo_avg(p), 1e-4);
+        float under = (1.0 - p.sh_e_o) * clamp(luminance(p.base), 0.1, 1.0);
+        p.sh_p = clamp(p.sh_e_o / max(p.sh_e_o + under, 1e-6), 0.02, 0.98);
+    }
     // The view-dependent terms, once per shading point (each table lookup is
     // four dword reads per lane on lavapipe).
     p.layer_e_o = vec3(0.0);
@@ -265,6 +290,49 @@ vec3 layer_base_scale(Principled p, float mu_i) {
 
 bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
 
+// The Charlie sheen lobe f(wo, wi) / colour (no cosine) of roughness r:
+// D = (2 + 1/a) sin(theta_h)^(1/a) / (2 pi), a = r^2 (at least 0.01, where
+// the distribution is already a grazing spike), with the glTF spec's
+// visibility 1 / (4 (mu_i + mu_o - mu_i mu_o)).
+float sheen_f(float r, vec3 wo, vec3 wi) {
+    if (wo.z <= 0.0 || wi.z <= 0.0) return 0.0;
+    float a = max(r * r, 0.01);
+    vec3 h = normalize(wo + wi);
+    float sin2 = max(1.0 - h.z * h.z, 0.0);
+    float d = (2.0 + 1.0 / a) * pow(sin2, 0.5 / a) * (0.5 * INV_PI);
+    return d / (4.0 * (wi.z + wo.z - wi.z * wo.z));
+}
+
+// E_sh(mu, r), tabulated after the GGX words as f32 bits.
+float sheen_albedo(Principled p, float mu) {
+    float x = clamp(mu, 0.0, 1.0) * float(GGX_TABLE_N - 1);
+    float y = p.sh_rough * float(GGX_TABLE_N - 1);
+    uint x0 = min(uint(x), uint(GGX_TABLE_N - 2));
+    uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
+    float fx = x - float(x0);
+    float fy = y - float(y0);
+    uint at = uint(GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + y0 * uint(GGX_TABLE_N) + x0;
+    float a = uintBitsToFloat(ggx_albedo[at]);
+    float b = uintBitsToFloat(ggx_albedo[at + 1u]);
+    float c = uintBitsToFloat(ggx_albedo[at + uint(GGX_TABLE_N)]);
+    float d = uintBitsToFloat(ggx_albedo[at + uint(GGX_TABLE_N) + 1u]);
+    return mix(mix(a, b, fx), mix(c, d, fx), fy);
+}
+
+// Its cosine average E_sh,avg(r), after the table.
+float sheen_albedo_avg(Principled p) {
+    float y = p.sh_rough * float(GGX_TABLE_N - 1);
+    uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
+    uint at = uint(2 * GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + y0;
+    return mix(uintBitsToFloat(ggx_albedo[at]), uintBitsToFloat(ggx_albedo[at + 1u]), y - float(y0));
+}
+
+// What the sheen lets through to the lobes under it and back towards wi.
+float sheen_through(Principled p, float mu_i) {
+    if (p.sh_e_o <= 0.0) return 1.0;
+    return (1.0 - p.sh_e_o) * (1.0 - max3(p.sh_color) * sheen_albedo(p, mu_i));
+}
+
 // The coat's directional albedo (GGX with Schlick F0 = 0.04, f90 = 1).
 float coat_albedo(Principled p, float mu) {
     if (p.cc_alpha < ALPHA_DELTA) return schlick3(vec3(0.04), vec3(1.0), mu).x;
@@ -282,7 +350,7 @@ float coat_through(Principled p, float mu_i) {
 // the general code below reduces to base / pi with cosine sampling, so eval
 // and sample take that branch and skip the GGX terms whose weights are zero.
 bool principled_lambert(Principled p) {
-    return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0 && p.cc <= 0.0;
+    return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0 && p.cc <= 0.0 && p.sh_e_o <= 0.0;
 }
 
 // Fresnel of the glass interface (exact; a thin sheet reflects like its surface).
@@ -345,7 +413,7 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         vec3 h = normalize(wo + wi);
         float c = dot(wo, h);
         if (p.w_plastic > 0.0) {
-            f += p.w_plastic * p.cc_norm * layer_base_scale(p, wi.z) * p.base * INV_PI;
+            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi.z) * p.base * INV_PI;
             pdf += probs.y * wi.z * INV_PI;
         }
         if (probs.w > 0.0) {
@@ -387,7 +455,16 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
 // principled_sample produces wi, both in the local frame.
 vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
     vec3 f = layers_eval(p, wo, wi, pdf);
-    if (p.cc <= 0.0 || wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return f;
+    if (wo.z <= 1e-7 || abs(wi.z) <= 1e-7) return f;
+    if (p.sh_e_o > 0.0) {
+        f *= sheen_through(p, abs(wi.z));
+        pdf *= 1.0 - p.sh_p;
+        if (wi.z > 0.0) {
+            f += p.sh_color * sheen_f(p.sh_rough, wo, wi);
+            pdf += p.sh_p * wi.z * INV_PI;
+        }
+    }
+    if (p.cc <= 0.0) return f;
     f *= coat_through(p, abs(wi.z));
     pdf *= 1.0 - p.cc_p;
     if (wi.z > 0.0 && p.cc_alpha >= ALPHA_DELTA) {
@@ -438,8 +515,15 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
         // The layers under it, with u.x reused.
         u.x = (u.x - p.cc_p) / (1.0 - p.cc_p);
     }
-    // A delta lobe under the coat passes through it twice.
-    float coat_delta = p.cc > 0.0 ? 1.0 / (1.0 - p.cc_p) : 1.0;
+    // The sheen's lobe, by cosine sampling; else the layers under it.
+    bool sheen_pick = false;
+    if (p.sh_e_o > 0.0) {
+        if (u.x < p.sh_p) sheen_pick = true;
+        else u.x = (u.x - p.sh_p) / (1.0 - p.sh_p);
+    }
+    // A delta lobe under the coat and the sheen passes through them twice.
+    float coat_delta = (p.cc > 0.0 ? 1.0 / (1.0 - p.cc_p) : 1.0)
+                     * (p.sh_e_o > 0.0 ? 1.0 / (1.0 - p.sh_p) : 1.0);
     if (principled_lambert(p)) {
         wi = cosine_hemisphere(u.yz);
         if (wi.z <= 1e-7 || luminance(p.base) <= 0.0) return false;
@@ -450,10 +534,14 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     }
     vec4 probs = p.probs;
     bool delta = principled_delta(p);
-    if (u.x < probs.x) {
+    if (sheen_pick) {
+        wi = cosine_hemisphere(u.yz);
+        if (wi.z <= 1e-7) return false;
+    } else if (u.x < probs.x) {
         if (delta) {
             s.wi = vec3(-wo.x, -wo.y, wo.z);
-            s.weight = reflect_fresnel(p, wo.z) * (coat_delta * coat_through(p, wo.z) / probs.x);
+            s.weight = reflect_fresnel(p, wo.z)
+                     * (coat_delta * coat_through(p, wo.z) * sheen_through(p, wo.z) / probs.x);
             return true;
         }
         vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
@@ -475,7 +563,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
                 s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
                 s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
             }
-            s.weight *= coat_delta * coat_through(p, abs(s.wi.z));
+            s.weight *= coat_delta * coat_through(p, abs(s.wi.z)) * sheen_through(p, abs(s.wi.z));
             return true;
         }
         vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);

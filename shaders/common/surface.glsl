@@ -90,6 +90,16 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (m.coat.w != NO_TEXTURE) {
         m.coat.y = floatBitsToUint(uintBitsToFloat(m.coat.y) * sample_view(m.coat.w, s.uv).g);
     }
+    // KHR_materials_sheen: colour x rgb (sRGB view), roughness x alpha.
+    if (m.sheen.z != NO_TEXTURE || m.sheen.w != NO_TEXTURE) {
+        vec2 rg = unpackHalf2x16(m.sheen.x);
+        vec2 ba = unpackHalf2x16(m.sheen.y);
+        vec3 c = vec3(rg, ba.x);
+        if (m.sheen.z != NO_TEXTURE) c *= sample_view(m.sheen.z, s.uv).rgb;
+        if (m.sheen.w != NO_TEXTURE) ba.y *= sample_view(m.sheen.w, s.uv).a;
+        m.sheen.x = packHalf2x16(c.rg);
+        m.sheen.y = packHalf2x16(vec2(c.b, ba.y));
+    }
     if (m.textures.z != NO_TEXTURE && s.tangent.w != 0.0) {
         vec3 n = s.n_interp;
         vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);

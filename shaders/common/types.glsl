@@ -120,7 +120,7 @@ struct GpuPlane {
     uvec4 info;        // x material
 };
 
-// Rust: GpuMaterial (128 bytes).
+// Rust: GpuMaterial (144 bytes).
 struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
     vec4 emission;     // linear rgb radiance (factor x strength), w normal map scale
@@ -130,6 +130,7 @@ struct GpuMaterial {
     vec4 volume;       // rgb absorption coefficient inside a solid dielectric, w alpha cutoff (< 0 opaque)
     uvec4 textures;    // texture views: base colour, metallic-roughness, normal, emissive
     uvec4 coat;        // KHR_materials_clearcoat: x weight, y roughness (f32 bits), z, w their texture views
+    uvec4 sheen;       // KHR_materials_sheen: half2 (r, g), half2 (b, roughness), z colour view, w roughness view
 };
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u

@@ -618,11 +618,12 @@ impl Renderer {
     /// Tabulates E(mu, alpha) and E_s(mu, alpha) on the device (f32), puts
     /// each one's cosine-weighted average E_avg(alpha) = 2 * integral of
     /// E(mu) mu dmu (trapezoid rule over the mu nodes) after its table, and
-    /// uploads the (E, E_s) pairs packed as half2 words.
+    /// uploads the (E, E_s) pairs packed as half2 words, then the sheen
+    /// albedo E_sh(mu, r) of the Charlie lobe.
     fn ggx_albedo_table(&mut self) -> Result<Buffer> {
         let n = GGX_TABLE_N;
         self.ensure(Kernel::GgxAlbedo, SceneFeatures::default())?;
-        let table = self.storage("ggx albedo (f32)", (2 * n * n * 4) as u64)?;
+        let table = self.storage("ggx albedo (f32)", (3 * n * n * 4) as u64)?;
         let frame = self.frame_buffer(&GpuFrame::default())?;
         let set = self.set_with(&[(Binding::Frame, &frame), (Binding::GgxAlbedo, &table)])?;
         let mut rec = self.ctx.record()?;
@@ -634,14 +635,14 @@ impl Renderer {
             [(n * n).div_ceil(64) as u32, 1, 1],
         );
         rec.submit_and_wait()?;
-        let bytes = self.ctx.download(&table, (2 * n * n * 4) as u64)?;
+        let bytes = self.ctx.download(&table, (3 * n * n * 4) as u64)?;
         let f: &[f32] = bytemuck::cast_slice(&bytes);
         let with_avg = |t: &[f32]| -> Vec<f32> {
             let avg = (0..n).map(|j| cosine_average(&t[j * n..(j + 1) * n]));
             t.iter().copied().chain(avg).collect()
         };
-        let (e, es) = (with_avg(&f[..n * n]), with_avg(&f[n * n..]));
-        let packed: Vec<u32> = e
+        let (e, es) = (with_avg(&f[..n * n]), with_avg(&f[n * n..2 * n * n]));
+        let mut packed: Vec<u32> = e
             .iter()
             .zip(&es)
             .map(|(&a, &b)| {
@@ -649,6 +650,9 @@ impl Renderer {
                     | (half::f16::from_f32(b).to_bits() as u32) << 16
             })
             .collect();
+        // Then the sheen table E_sh(mu, r) and its averages as f32 bits
+        // (principled.glsl).
+        packed.extend(with_avg(&f[2 * n * n..]).iter().map(|x| x.to_bits()));
         self.ctx.upload("ggx albedo", bytemuck::cast_slice(&packed))
     }
 

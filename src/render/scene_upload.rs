@@ -120,8 +120,9 @@ pub struct GpuTextures {
     pub views: Vec<GpuTextureView>,
     pub texels: Vec<u32>,
     /// View index per material and slot (base colour, metallic-roughness,
-    /// normal, emissive, clearcoat, clearcoat roughness).
-    pub material_views: Vec<[u32; 6]>,
+    /// normal, emissive, clearcoat, clearcoat roughness, sheen colour, sheen
+    /// roughness).
+    pub material_views: Vec<[u32; 8]>,
 }
 
 impl GpuTextures {
@@ -175,6 +176,8 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
             (&m.emissive_texture, true),
             (&m.clearcoat_texture, false),
             (&m.clearcoat_roughness_texture, false),
+            (&m.sheen_color_texture, true),
+            (&m.sheen_roughness_texture, false),
         ];
         material_views.push(slots.map(|(t, srgb)| match t {
             None => NO_TEXTURE,
@@ -235,7 +238,7 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
     }
 }
 
-pub fn gpu_materials(scene: &Scene, views: &[[u32; 6]]) -> Vec<GpuMaterial> {
+pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
     scene
         .materials
         .iter()
@@ -273,7 +276,7 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 6]]) -> Vec<GpuMaterial> {
                     })
                     .to_array(),
                 textures: {
-                    let v = views.get(i).copied().unwrap_or([NO_TEXTURE; 6]);
+                    let v = views.get(i).copied().unwrap_or([NO_TEXTURE; 8]);
                     [v[0], v[1], v[2], v[3]]
                 },
                 coat: [
@@ -282,6 +285,19 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 6]]) -> Vec<GpuMaterial> {
                     views.get(i).map_or(NO_TEXTURE, |v| v[4]),
                     views.get(i).map_or(NO_TEXTURE, |v| v[5]),
                 ],
+                sheen: {
+                    let h = |a: f32, b: f32| {
+                        half::f16::from_f32(a).to_bits() as u32
+                            | (half::f16::from_f32(b).to_bits() as u32) << 16
+                    };
+                    let c = m.sheen_color.clamp(Vec3::ZERO, Vec3::ONE);
+                    [
+                        h(c.x, c.y),
+                        h(c.z, m.sheen_roughness.clamp(0.0, 1.0)),
+                        views.get(i).map_or(NO_TEXTURE, |v| v[6]),
+                        views.get(i).map_or(NO_TEXTURE, |v| v[7]),
+                    ]
+                },
             }
         })
         .collect()

@@ -771,8 +771,40 @@ fn convert_material(
         clearcoat_roughness: 0.0,
         clearcoat_texture: None,
         clearcoat_roughness_texture: None,
+        sheen_color: Vec3::ZERO,
+        sheen_roughness: 0.0,
+        sheen_color_texture: None,
+        sheen_roughness_texture: None,
     };
     apply_clearcoat(&mut mat, m, doc, warnings);
+    if let Some(sh) = m.extension_value("KHR_materials_sheen") {
+        let name = mat.name.clone();
+        let c = |i: usize| {
+            sh.get("sheenColorFactor")
+                .and_then(|v| v.get(i))
+                .and_then(|x| x.as_f64())
+                .unwrap_or(0.0) as f32
+        };
+        mat.sheen_color = Vec3::new(c(0), c(1), c(2));
+        mat.sheen_roughness = sh
+            .get("sheenRoughnessFactor")
+            .and_then(|x| x.as_f64())
+            .unwrap_or(0.0) as f32;
+        mat.sheen_color_texture = json_texture_ref(
+            doc,
+            sh.get("sheenColorTexture"),
+            "sheen colour",
+            &name,
+            warnings,
+        );
+        mat.sheen_roughness_texture = json_texture_ref(
+            doc,
+            sh.get("sheenRoughnessTexture"),
+            "sheen roughness",
+            &name,
+            warnings,
+        );
+    }
     if m.extension_value("KHR_materials_dispersion").is_some() {
         warnings.push(format!(
             "material '{}': KHR_materials_dispersion is not rendered (no spectral transport); its IOR, at 587.6 nm, is used for every wavelength",

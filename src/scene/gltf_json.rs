@@ -42,6 +42,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     "KHR_materials_unlit",
     "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
     // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
     "EXT_meshopt_compression",
     // The default materials, or the one `--variant` names.

@@ -64,6 +64,14 @@ pub struct Material {
     pub clearcoat_roughness: f32,
     pub clearcoat_texture: Option<TextureRef>,
     pub clearcoat_roughness_texture: Option<TextureRef>,
+    /// KHR_materials_sheen: the colour (linear rgb; black: none) and
+    /// roughness of a Charlie sheen lobe over the base; the colour texture
+    /// (sRGB) multiplies the colour, the roughness texture's alpha the
+    /// roughness.
+    pub sheen_color: Vec3,
+    pub sheen_roughness: f32,
+    pub sheen_color_texture: Option<TextureRef>,
+    pub sheen_roughness_texture: Option<TextureRef>,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
@@ -153,6 +161,10 @@ impl Material {
             clearcoat_roughness: 0.0,
             clearcoat_texture: None,
             clearcoat_roughness_texture: None,
+            sheen_color: Vec3::ZERO,
+            sheen_roughness: 0.0,
+            sheen_color_texture: None,
+            sheen_roughness_texture: None,
             double_sided: true,
             procedural: Procedural::None,
         }
@@ -499,11 +511,15 @@ impl Scene {
                 m.base_color.y,
                 m.base_color.z,
                 m.base_color.w,
+                m.clearcoat,
+                m.clearcoat_roughness,
+                m.sheen_roughness,
             ];
             if !numbers.iter().all(|x| x.is_finite())
                 || !finite3(m.emission)
                 || !finite3(m.specular_color)
                 || !finite3(m.attenuation_color)
+                || !finite3(m.sheen_color)
             {
                 return Err(err(format!("material '{}' has a non-finite value", m.name)));
             }
@@ -512,6 +528,10 @@ impl Scene {
                 &m.metallic_roughness_texture,
                 &m.normal_texture,
                 &m.emissive_texture,
+                &m.clearcoat_texture,
+                &m.clearcoat_roughness_texture,
+                &m.sheen_color_texture,
+                &m.sheen_roughness_texture,
             ]
             .into_iter()
             .flatten()
