@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f32::consts::PI;
 use vkwave::gpu_types::GpuBsdfProbe;
-use vkwave::scene::{Material, Scene, Triangle};
+use vkwave::scene::{Clearcoat, Material, Scene, Sheen, Triangle};
 
 fn scene_with(materials: Vec<Material>) -> Scene {
     Scene {
@@ -96,16 +96,22 @@ fn mixed() -> Material {
 fn coated_plastic() -> Material {
     Material {
         name: "coated plastic".into(),
-        clearcoat: 1.0,
-        clearcoat_roughness: 0.3,
+        clearcoat: Clearcoat {
+            weight: 1.0,
+            roughness: 0.3,
+            ..Default::default()
+        },
         ..rough_plastic()
     }
 }
 fn coated_metal() -> Material {
     Material {
         name: "coated metal".into(),
-        clearcoat: 0.7,
-        clearcoat_roughness: 0.2,
+        clearcoat: Clearcoat {
+            weight: 0.7,
+            roughness: 0.2,
+            ..Default::default()
+        },
         ..rough_metal()
     }
 }
@@ -113,16 +119,22 @@ fn coated_metal() -> Material {
 fn sheen_plastic() -> Material {
     Material {
         name: "sheen plastic".into(),
-        sheen_color: Vec3::new(0.8, 0.6, 0.9),
-        sheen_roughness: 0.5,
+        sheen: Sheen {
+            color: Vec3::new(0.8, 0.6, 0.9),
+            roughness: 0.5,
+            ..Default::default()
+        },
         ..rough_plastic()
     }
 }
 fn sheen_coated() -> Material {
     Material {
         name: "sheen under a coat".into(),
-        sheen_color: Vec3::splat(0.5),
-        sheen_roughness: 0.3,
+        sheen: Sheen {
+            color: Vec3::splat(0.5),
+            roughness: 0.3,
+            ..Default::default()
+        },
         ..coated_plastic()
     }
 }
@@ -421,8 +433,8 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         for cc_roughness in [0.0, 0.3, 1.0] {
             let m = named("coated lambert", Vec3::ONE, |m| {
                 m.specular = 0.0;
-                m.clearcoat = 1.0;
-                m.clearcoat_roughness = cc_roughness;
+                m.clearcoat.weight = 1.0;
+                m.clearcoat.roughness = cc_roughness;
             });
             let a = albedo(&m, wo, true, false);
             assert!(
@@ -431,8 +443,11 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
             );
         }
         let m = Material {
-            clearcoat: 1.0,
-            clearcoat_roughness: 0.1,
+            clearcoat: Clearcoat {
+                weight: 1.0,
+                roughness: 0.1,
+                ..Default::default()
+            },
             ..white_metal.clone()
         };
         let a = albedo(&m, wo, true, false);
@@ -445,8 +460,8 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         for sheen_roughness in [0.3, 1.0] {
             let m = named("sheen lambert", Vec3::ONE, |m| {
                 m.specular = 0.0;
-                m.sheen_color = Vec3::ONE;
-                m.sheen_roughness = sheen_roughness;
+                m.sheen.color = Vec3::ONE;
+                m.sheen.roughness = sheen_roughness;
             });
             let a = albedo(&m, wo, true, false);
             assert!(
@@ -458,8 +473,8 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         // incidence, more at grazing; never nothing.
         let m = named("coated black", Vec3::ZERO, |m| {
             m.specular = 0.0;
-            m.clearcoat = 1.0;
-            m.clearcoat_roughness = 0.3;
+            m.clearcoat.weight = 1.0;
+            m.clearcoat.roughness = 0.3;
         });
         let a = albedo(&m, wo, true, false);
         assert!(

@@ -994,11 +994,11 @@ fn clearcoat_materials_load_their_factors_and_textures() {
     d["meshes"][0]["primitives"][0]["material"] = json!(0);
     let s = load_ok(dir.path(), "clearcoat.gltf", &d, &p.bin);
     let m = &s.materials[0];
-    assert_eq!((m.clearcoat, m.clearcoat_roughness), (0.8, 0.25));
-    let t = m.clearcoat_texture.expect("clearcoat texture");
+    assert_eq!((m.clearcoat.weight, m.clearcoat.roughness), (0.8, 0.25));
+    let t = m.clearcoat.texture.expect("clearcoat texture");
     assert_eq!(t.transform[0][0], 2.0);
     assert_eq!(
-        m.clearcoat_roughness_texture.expect("roughness").tex_coord,
+        m.clearcoat.roughness_texture.expect("roughness").tex_coord,
         1
     );
     assert!(
@@ -1152,7 +1152,7 @@ fn sheen_materials_load_their_factors_and_textures() {
     let s = load_ok(dir.path(), "sheen.gltf", &d, &p.bin);
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let m = &s.materials[0];
-    assert_eq!(m.sheen_color, Vec3::new(0.9, 0.5, 0.1));
-    assert_eq!(m.sheen_roughness, 0.4);
-    assert!(m.sheen_color_texture.is_some() && m.sheen_roughness_texture.is_some());
+    assert_eq!(m.sheen.color, Vec3::new(0.9, 0.5, 0.1));
+    assert_eq!(m.sheen.roughness, 0.4);
+    assert!(m.sheen.color_texture.is_some() && m.sheen.roughness_texture.is_some());
 }

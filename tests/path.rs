@@ -6,7 +6,7 @@ mod common;
 use common::render;
 use glam::Vec3;
 use vkwave::render::{Arch, Integrator, RenderOptions};
-use vkwave::scene::{Camera, Material, Scene, Sphere, Triangle};
+use vkwave::scene::{Camera, Clearcoat, Material, Scene, Sphere, Triangle};
 
 fn path_opts(arch: Arch, size: u32, spp: u32) -> RenderOptions {
     RenderOptions {
@@ -121,8 +121,11 @@ fn white_furnace_default_gltf_material_sphere() {
 #[test]
 fn white_furnace_clearcoated_lambert_sphere() {
     assert_furnace(Material {
-        clearcoat: 1.0,
-        clearcoat_roughness: 0.2,
+        clearcoat: Clearcoat {
+            weight: 1.0,
+            roughness: 0.2,
+            ..Default::default()
+        },
         ..Material::lambert("white lambert under a clearcoat", Vec3::ONE)
     });
 }

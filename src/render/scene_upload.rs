@@ -174,10 +174,10 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
             (&m.metallic_roughness_texture, false),
             (&m.normal_texture, false),
             (&m.emissive_texture, true),
-            (&m.clearcoat_texture, false),
-            (&m.clearcoat_roughness_texture, false),
-            (&m.sheen_color_texture, true),
-            (&m.sheen_roughness_texture, false),
+            (&m.clearcoat.texture, false),
+            (&m.clearcoat.roughness_texture, false),
+            (&m.sheen.color_texture, true),
+            (&m.sheen.roughness_texture, false),
         ];
         material_views.push(slots.map(|(t, srgb)| match t {
             None => NO_TEXTURE,
@@ -280,8 +280,8 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
                     [v[0], v[1], v[2], v[3]]
                 },
                 coat: [
-                    m.clearcoat.to_bits(),
-                    m.clearcoat_roughness.to_bits(),
+                    m.clearcoat.weight.to_bits(),
+                    m.clearcoat.roughness.to_bits(),
                     views.get(i).map_or(NO_TEXTURE, |v| v[4]),
                     views.get(i).map_or(NO_TEXTURE, |v| v[5]),
                 ],
@@ -290,10 +290,10 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
                         half::f16::from_f32(a).to_bits() as u32
                             | (half::f16::from_f32(b).to_bits() as u32) << 16
                     };
-                    let c = m.sheen_color.clamp(Vec3::ZERO, Vec3::ONE);
+                    let c = m.sheen.color.clamp(Vec3::ZERO, Vec3::ONE);
                     [
                         h(c.x, c.y),
-                        h(c.z, m.sheen_roughness.clamp(0.0, 1.0)),
+                        h(c.z, m.sheen.roughness.clamp(0.0, 1.0)),
                         views.get(i).map_or(NO_TEXTURE, |v| v[6]),
                         views.get(i).map_or(NO_TEXTURE, |v| v[7]),
                     ]

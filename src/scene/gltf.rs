@@ -666,25 +666,25 @@ fn apply_clearcoat(
     };
     let num = |k: &str| cc.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
     let name = mat.name.clone();
-    mat.clearcoat = num("clearcoatFactor").unwrap_or(0.0).clamp(0.0, 1.0);
-    mat.clearcoat_roughness = num("clearcoatRoughnessFactor")
+    mat.clearcoat.weight = num("clearcoatFactor").unwrap_or(0.0).clamp(0.0, 1.0);
+    mat.clearcoat.roughness = num("clearcoatRoughnessFactor")
         .unwrap_or(0.0)
         .clamp(0.0, 1.0);
-    mat.clearcoat_texture = json_texture_ref(
+    mat.clearcoat.texture = json_texture_ref(
         doc,
         cc.get("clearcoatTexture"),
         "clearcoat",
         &name,
         warnings,
     );
-    mat.clearcoat_roughness_texture = json_texture_ref(
+    mat.clearcoat.roughness_texture = json_texture_ref(
         doc,
         cc.get("clearcoatRoughnessTexture"),
         "clearcoat roughness",
         &name,
         warnings,
     );
-    if mat.clearcoat > 0.0 && cc.get("clearcoatNormalTexture").is_some() {
+    if mat.clearcoat.weight > 0.0 && cc.get("clearcoatNormalTexture").is_some() {
         warnings.push(format!(
             "material '{name}': the clearcoat normal texture is not applied; the coat uses the base's shading normal"
         ));
@@ -767,14 +767,8 @@ fn convert_material(
         },
         double_sided: m.double_sided(),
         procedural: Default::default(),
-        clearcoat: 0.0,
-        clearcoat_roughness: 0.0,
-        clearcoat_texture: None,
-        clearcoat_roughness_texture: None,
-        sheen_color: Vec3::ZERO,
-        sheen_roughness: 0.0,
-        sheen_color_texture: None,
-        sheen_roughness_texture: None,
+        clearcoat: Default::default(),
+        sheen: Default::default(),
     };
     apply_clearcoat(&mut mat, m, doc, warnings);
     if let Some(sh) = m.extension_value("KHR_materials_sheen") {
@@ -785,19 +779,19 @@ fn convert_material(
                 .and_then(|x| x.as_f64())
                 .unwrap_or(0.0) as f32
         };
-        mat.sheen_color = Vec3::new(c(0), c(1), c(2));
-        mat.sheen_roughness = sh
+        mat.sheen.color = Vec3::new(c(0), c(1), c(2));
+        mat.sheen.roughness = sh
             .get("sheenRoughnessFactor")
             .and_then(|x| x.as_f64())
             .unwrap_or(0.0) as f32;
-        mat.sheen_color_texture = json_texture_ref(
+        mat.sheen.color_texture = json_texture_ref(
             doc,
             sh.get("sheenColorTexture"),
             "sheen colour",
             &name,
             warnings,
         );
-        mat.sheen_roughness_texture = json_texture_ref(
+        mat.sheen.roughness_texture = json_texture_ref(
             doc,
             sh.get("sheenRoughnessTexture"),
             "sheen roughness",

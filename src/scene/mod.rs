@@ -57,25 +57,36 @@ pub struct Material {
     pub emissive_texture: Option<TextureRef>,
     /// Normal map strength (glTF normalTexture.scale).
     pub normal_scale: f32,
-    /// KHR_materials_clearcoat: a GGX dielectric coat (ior 1.5) of this
-    /// weight and roughness over the whole material; the textures multiply
-    /// them (red and green channels, as the extension says).
-    pub clearcoat: f32,
-    pub clearcoat_roughness: f32,
-    pub clearcoat_texture: Option<TextureRef>,
-    pub clearcoat_roughness_texture: Option<TextureRef>,
-    /// KHR_materials_sheen: the colour (linear rgb; black: none) and
-    /// roughness of a Charlie sheen lobe over the base; the colour texture
-    /// (sRGB) multiplies the colour, the roughness texture's alpha the
-    /// roughness.
-    pub sheen_color: Vec3,
-    pub sheen_roughness: f32,
-    pub sheen_color_texture: Option<TextureRef>,
-    pub sheen_roughness_texture: Option<TextureRef>,
+    /// KHR_materials_clearcoat (weight 0: none).
+    pub clearcoat: Clearcoat,
+    /// KHR_materials_sheen (black: none).
+    pub sheen: Sheen,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
     pub procedural: Procedural,
+}
+
+/// KHR_materials_clearcoat: a GGX dielectric coat (ior 1.5) of this weight
+/// and roughness over the whole material; the textures multiply them (red
+/// and green channels, as the extension says).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Clearcoat {
+    pub weight: f32,
+    pub roughness: f32,
+    pub texture: Option<TextureRef>,
+    pub roughness_texture: Option<TextureRef>,
+}
+
+/// KHR_materials_sheen: the colour (linear rgb) and roughness of a Charlie
+/// sheen lobe over the base; the colour texture (sRGB) multiplies the
+/// colour, the roughness texture's alpha the roughness.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sheen {
+    pub color: Vec3,
+    pub roughness: f32,
+    pub color_texture: Option<TextureRef>,
+    pub roughness_texture: Option<TextureRef>,
 }
 
 /// How texture coordinates leave [0, 1].
@@ -157,14 +168,8 @@ impl Material {
             normal_texture: None,
             emissive_texture: None,
             normal_scale: 1.0,
-            clearcoat: 0.0,
-            clearcoat_roughness: 0.0,
-            clearcoat_texture: None,
-            clearcoat_roughness_texture: None,
-            sheen_color: Vec3::ZERO,
-            sheen_roughness: 0.0,
-            sheen_color_texture: None,
-            sheen_roughness_texture: None,
+            clearcoat: Clearcoat::default(),
+            sheen: Sheen::default(),
             double_sided: true,
             procedural: Procedural::None,
         }
@@ -511,15 +516,15 @@ impl Scene {
                 m.base_color.y,
                 m.base_color.z,
                 m.base_color.w,
-                m.clearcoat,
-                m.clearcoat_roughness,
-                m.sheen_roughness,
+                m.clearcoat.weight,
+                m.clearcoat.roughness,
+                m.sheen.roughness,
             ];
             if !numbers.iter().all(|x| x.is_finite())
                 || !finite3(m.emission)
                 || !finite3(m.specular_color)
                 || !finite3(m.attenuation_color)
-                || !finite3(m.sheen_color)
+                || !finite3(m.sheen.color)
             {
                 return Err(err(format!("material '{}' has a non-finite value", m.name)));
             }
@@ -528,10 +533,10 @@ impl Scene {
                 &m.metallic_roughness_texture,
                 &m.normal_texture,
                 &m.emissive_texture,
-                &m.clearcoat_texture,
-                &m.clearcoat_roughness_texture,
-                &m.sheen_color_texture,
-                &m.sheen_roughness_texture,
+                &m.clearcoat.texture,
+                &m.clearcoat.roughness_texture,
+                &m.sheen.color_texture,
+                &m.sheen.roughness_texture,
             ]
             .into_iter()
             .flatten()
