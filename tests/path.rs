@@ -117,6 +117,34 @@ fn white_furnace_default_gltf_material_sphere() {
     }
 }
 
+/// A uniform background is reached by BSDF sampling alone (no next-event
+/// samples of it, which only add variance through the MIS weights): a white
+/// dielectric sphere in a white furnace is nearly noise-free. With
+/// uniform-sphere light samples its pixel deviation at 64 spp was about
+/// 0.033; by BSDF sampling alone about 0.007.
+#[test]
+fn a_uniform_background_is_sampled_by_the_bsdf_alone() {
+    let m = Material {
+        roughness: 0.5,
+        ..Material::diffuse("white plastic", Vec3::ONE)
+    };
+    let r = render(&sphere_in_furnace(m), &path_opts(Arch::Wavefront, 32, 64));
+    let mut v = Vec::new();
+    for y in 0..32 {
+        for x in 0..32 {
+            let (dx, dy) = (x as f32 - 15.5, y as f32 - 15.5);
+            if dx * dx + dy * dy < 9.0 * 9.0 {
+                v.push(r.film.radiance(x, y).x as f64);
+            }
+        }
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    eprintln!("white plastic furnace: mean {mean:.4}, pixel deviation {sd:.4}");
+    assert!((mean - 1.0).abs() < 0.01, "mean {mean}");
+    assert!(sd < 0.015, "pixel deviation {sd} at 64 spp");
+}
+
 /// KHR_materials_clearcoat over a white Lambert base: still invisible.
 #[test]
 fn white_furnace_clearcoated_lambert_sphere() {

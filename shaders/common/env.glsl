@@ -16,6 +16,14 @@ bool env_active() {
     return env_has_map() || max(frame.background.r, max(frame.background.g, frame.background.b)) > 0.0;
 }
 
+// Whether next-event estimation samples the environment: only a map. A
+// uniform background is reached by BSDF sampling alone: its radiance is
+// constant, so the integrand follows f cos, which BSDF sampling already
+// draws; uniform-sphere light samples (half of them below the surface) only
+// add variance through the MIS weights. (Cycles does the same for a world
+// without a texture.)
+bool env_sampled() { return env_has_map(); }
+
 vec2 env_uv(vec3 d) {
     float u = 0.5 + atan(d.x, -d.z) * (0.5 * INV_PI);
     float v = acos(clamp(d.y, -1.0, 1.0)) * INV_PI;
@@ -73,9 +81,10 @@ float env_solid_angle_pdf(float density, float sin_theta) {
     return sin_theta > 1e-7 ? density / (2.0 * PI * PI * sin_theta) : 0.0;
 }
 
+// The density with which env_sample draws dir (0 when the environment is
+// not sampled: env_sampled).
 float env_pdf(vec3 dir) {
-    if (!env_active()) return 0.0;
-    if (!env_has_map()) return 0.25 * INV_PI;
+    if (!env_sampled()) return 0.0;
     vec2 uv = env_uv(dir);
     uint x = min(uint(uv.x * float(frame.env.x)), frame.env.x - 1u);
     uint y = min(uint(uv.y * float(frame.env.y)), frame.env.y - 1u);
@@ -83,16 +92,13 @@ float env_pdf(vec3 dir) {
     return env_solid_angle_pdf(density, sqrt(max(0.0, 1.0 - dir.y * dir.y)));
 }
 
-// A direction towards the environment, its solid-angle density, and the
-// radiance arriving from it.
+// A direction towards the environment map, its solid-angle density, and
+// the radiance arriving from it (pdf 0 when it is not sampled).
 vec3 env_sample(vec2 u, out vec3 wi, out float pdf) {
-    if (!env_has_map()) {
-        float z = 1.0 - 2.0 * u.x;
-        float r = sqrt(max(0.0, 1.0 - z * z));
-        float phi = 2.0 * PI * u.y;
-        wi = vec3(r * cos(phi), r * sin(phi), z);
-        pdf = 0.25 * INV_PI;
-        return frame.background.rgb;
+    if (!env_sampled()) {
+        wi = vec3(0.0, 0.0, 1.0);
+        pdf = 0.0;
+        return vec3(0.0);
     }
     uint w = frame.env.x;
     uint h = frame.env.y;

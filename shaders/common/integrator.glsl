@@ -218,7 +218,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             nee_shadow(s, p, fr, wo, wi, lev, pdf_l, mis, r.throughput, target, true, 0.0, r.pixel);
         }
     }
-    if (env_active()) {
+    if (env_sampled()) {
         vec2 u = vec2(rng_next(rng), rng_next(rng));
         vec3 wi;
         float pdf_l;
