@@ -56,7 +56,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "EXT_texture_webp",
     "MSFT_texture_dds",
     // Accepted: the texture's fallback source or the material's factors are
-    // used, with a warning (no well-kept Rust crate transcodes Basis).
+    // used, with a warning (not transcoded yet: see the README).
     "KHR_texture_basisu",
     // Animations are not played (the static pose is rendered), so channels
     // that target through a JSON pointer change nothing either.
