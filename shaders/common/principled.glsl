@@ -371,12 +371,15 @@ vec4 lobe_probs(Principled p, vec3 wo) {
     float c = wo.z;
     float fl = max3(p.layer_e_o);
     float fg = glass_fresnel(p, c);
-    float pr = p.w_metal * max(luminance(schlick3(p.base, vec3(1.0), c)), 0.02)
+    // The metal's single-scattering lobe reflects E(mu) F of the light; the
+    // rest is its multiple-scattering lobe's (picked in that proportion).
+    float e_metal = p.w_metal > 0.0 && p.alpha >= ALPHA_DELTA ? ggx_e(c, p.alpha) : 1.0;
+    float pr = p.w_metal * max(luminance(schlick3(p.base, vec3(1.0), c)) * e_metal, 0.02)
              + p.w_plastic * fl + p.w_glass * max(fg, 0.02);
     float pd = p.w_plastic * (1.0 - fl) * luminance(p.base);
     float pt = p.w_glass * (1.0 - fg) * luminance(p.base);
     float pm = p.alpha < ALPHA_DELTA ? 0.0
-             : p.w_metal * (1.0 - ggx_e(c, p.alpha)) * max(luminance(p.ms_fresnel), 0.02);
+             : p.w_metal * (1.0 - e_metal) * max(luminance(p.ms_fresnel), 0.02);
     float sum = pr + pd + pt + pm;
     return sum > 0.0 ? vec4(pr, pd, pt, pm) / sum : vec4(0.0);
 }
