@@ -126,15 +126,23 @@ vec3 schlick3(vec3 f0, vec3 f90, float c) {
 
 vec2 ggx_word(uint i) { return unpackHalf2x16(ggx_albedo[i]); }
 
-// (E, E_s)(mu, alpha), bilinear over the nodes.
-vec2 ggx_e2(float mu, float alpha) {
+// The lower corner of the N x N table cell holding (mu, y) for mu, y in
+// [0, 1] (entry [j * N + i] at node (i, j)), and the weights within it.
+uint table_cell(float mu, float y01, out vec2 f) {
     float x = clamp(mu, 0.0, 1.0) * float(GGX_TABLE_N - 1);
-    float y = clamp(alpha, 0.0, 1.0) * float(GGX_TABLE_N - 1);
+    float y = clamp(y01, 0.0, 1.0) * float(GGX_TABLE_N - 1);
     uint x0 = min(uint(x), uint(GGX_TABLE_N - 2));
     uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
-    float fx = x - float(x0);
-    float fy = y - float(y0);
-    uint at = y0 * uint(GGX_TABLE_N) + x0;
+    f = vec2(x - float(x0), y - float(y0));
+    return y0 * uint(GGX_TABLE_N) + x0;
+}
+
+// (E, E_s)(mu, alpha), bilinear over the nodes.
+vec2 ggx_e2(float mu, float alpha) {
+    vec2 w;
+    uint at = table_cell(mu, alpha, w);
+    float fx = w.x;
+    float fy = w.y;
     vec2 a = ggx_word(at);
     vec2 b = ggx_word(at + 1u);
     vec2 c = ggx_word(at + uint(GGX_TABLE_N));
@@ -305,13 +313,10 @@ float sheen_f(float r, vec3 wo, vec3 wi) {
 
 // E_sh(mu, r), tabulated after the GGX words as f32 bits.
 float sheen_albedo(Principled p, float mu) {
-    float x = clamp(mu, 0.0, 1.0) * float(GGX_TABLE_N - 1);
-    float y = p.sh_rough * float(GGX_TABLE_N - 1);
-    uint x0 = min(uint(x), uint(GGX_TABLE_N - 2));
-    uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
-    float fx = x - float(x0);
-    float fy = y - float(y0);
-    uint at = uint(GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + y0 * uint(GGX_TABLE_N) + x0;
+    vec2 w;
+    uint at = uint(GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + table_cell(mu, p.sh_rough, w);
+    float fx = w.x;
+    float fy = w.y;
     float a = uintBitsToFloat(ggx_albedo[at]);
     float b = uintBitsToFloat(ggx_albedo[at + 1u]);
     float c = uintBitsToFloat(ggx_albedo[at + uint(GGX_TABLE_N)]);
