@@ -201,12 +201,7 @@ fn choose_texture_sources(
         if let Some(a) = list.as_array_mut() {
             a.push(serde_json::json!({"uri": PLACEHOLDER_PNG, "name": "vkwave placeholder"}));
         }
-        for m in root
-            .get_mut("materials")
-            .and_then(Value::as_array_mut)
-            .into_iter()
-            .flatten()
-        {
+        for m in elements_mut(root.get_mut("materials")) {
             drop_texture_infos(m, &sourceless);
         }
     }
@@ -258,20 +253,8 @@ fn apply_variant(
             )
         })?;
     let materials = len(root, "materials");
-    for (mi, mesh) in root
-        .get_mut("meshes")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
-        for (pi, prim) in mesh
-            .get_mut("primitives")
-            .and_then(Value::as_array_mut)
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
+    for (mi, mesh) in elements_mut(root.get_mut("meshes")).enumerate() {
+        for (pi, prim) in elements_mut(mesh.get_mut("primitives")).enumerate() {
             let mapped = elements(
                 prim.get("extensions")
                     .and_then(|e| e.get("KHR_materials_variants"))
@@ -395,12 +378,7 @@ fn integral_floats_to_integers(v: &mut Value) {
 /// `gltf` crate reads every non-data URI as a relative path).
 fn file_uris_to_paths(root: &mut Value) {
     for key in ["buffers", "images"] {
-        for item in root
-            .get_mut(key)
-            .and_then(Value::as_array_mut)
-            .into_iter()
-            .flatten()
-        {
+        for item in elements_mut(root.get_mut(key)) {
             if let Some(Value::String(uri)) = item.get_mut("uri") {
                 if let Some(rest) = uri.strip_prefix("file://") {
                     // file:///abs/path, or file://localhost/abs/path
@@ -462,6 +440,11 @@ fn check_extensions(root: &Value, warnings: &mut Vec<String>) -> Result<(), Stri
 /// not an array).
 fn elements(v: Option<&Value>) -> impl Iterator<Item = &Value> {
     v.and_then(Value::as_array).into_iter().flatten()
+}
+
+/// [`elements`], mutably.
+fn elements_mut(v: Option<&mut Value>) -> impl Iterator<Item = &mut Value> {
+    v.and_then(Value::as_array_mut).into_iter().flatten()
 }
 
 fn len(root: &Value, key: &str) -> usize {
