@@ -22,7 +22,7 @@ use vkwave::scene::Scene;
 /// A small but feature-rich valid document: two primitives, normals, uvs,
 /// a morph target, a skinned mesh, a meshopt-compressed mesh (its
 /// parameters are what meshoptimizer's C asserts guard, so mutants of them
-/// must be caught before it runs), a textured material, a camera, a light,
+/// must be caught before it runs), a Draco-compressed mesh, a textured material, a camera, a light,
 /// a node hierarchy.
 fn base() -> (Value, Vec<u8>) {
     let mut p = Parts::new();
@@ -79,6 +79,26 @@ fn base() -> (Value, Vec<u8>) {
     }
     p.accessors[packed[0]]["min"] = json!([0.0, 0.0, 0.0]);
     p.accessors[packed[0]]["max"] = json!([1.0, 1.0, 0.0]);
+    // And compressed with Draco: a stream in a view of buffer 0, read
+    // through accessors that have no buffer view.
+    let uvs = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let (stream, pos_id, uv_id) =
+        common::gltf_builder::draco_mesh(&quad, Some(&uvs), &[0, 1, 2, 0, 2, 3]);
+    while p.bin.len() % 4 != 0 {
+        p.bin.push(0);
+    }
+    p.views
+        .push(json!({"buffer": 0, "byteOffset": p.bin.len(), "byteLength": stream.len()}));
+    p.bin.extend_from_slice(&stream);
+    let draco_view = p.views.len() - 1;
+    p.accessors
+        .push(json!({"componentType": 5126, "type": "VEC3", "count": 4,
+        "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}));
+    p.accessors
+        .push(json!({"componentType": 5126, "type": "VEC2", "count": 4}));
+    p.accessors
+        .push(json!({"componentType": 5125, "type": "SCALAR", "count": 6}));
+    let draco = p.accessors.len() - 3;
     let meshes = json!([{"name": "quad", "weights": [0.5], "primitives": [
         {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
          "targets": [{"POSITION": lift}]},
@@ -87,14 +107,20 @@ fn base() -> (Value, Vec<u8>) {
         {"attributes": {"POSITION": pos, "JOINTS_0": joints, "WEIGHTS_0": weights}, "indices": idx}
     ]}, {"name": "packed", "primitives": [
         {"attributes": {"POSITION": packed[0]}, "indices": packed[1]}
+    ]}, {"name": "draco", "primitives": [
+        {"attributes": {"POSITION": draco, "TEXCOORD_0": draco + 1}, "indices": draco + 2,
+         "material": 0,
+         "extensions": {"KHR_draco_mesh_compression": {"bufferView": draco_view,
+            "attributes": {"POSITION": pos_id, "TEXCOORD_0": uv_id.unwrap()}}}}
     ]}]);
     let nodes = json!([
-        {"children": [1, 2, 3, 4], "translation": [0.0, 0.0, -3.0]},
+        {"children": [1, 2, 3, 4, 5], "translation": [0.0, 0.0, -3.0]},
         {"mesh": 0, "rotation": [0.0, 0.0, 0.0, 1.0]},
         {"camera": 0, "translation": [0.5, 0.5, 4.0],
          "extensions": {"KHR_lights_punctual": {"light": 0}}},
         {"mesh": 1, "skin": 0},
-        {"mesh": 2, "translation": [2.0, 0.0, 0.0]}
+        {"mesh": 2, "translation": [2.0, 0.0, 0.0]},
+        {"mesh": 3, "translation": [-2.0, 0.0, 0.0]}
     ]);
     let texel = png_data_uri(
         2,
@@ -115,7 +141,8 @@ fn base() -> (Value, Vec<u8>) {
             "images": [{"uri": texel}],
             "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
             "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
-            "extensionsUsed": ["KHR_lights_punctual", "EXT_meshopt_compression"],
+            "extensionsUsed": ["KHR_lights_punctual", "EXT_meshopt_compression",
+                               "KHR_draco_mesh_compression"],
             "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 50.0}]}}
         }),
     );
@@ -271,7 +298,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        8
+        10
     );
     let glb_path = dir.path().join("base.glb");
     std::fs::write(&glb_path, glb(&glb_doc, &bin)).unwrap();
@@ -280,7 +307,7 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .unwrap()
             .triangles
             .len(),
-        8
+        10
     );
 
     // Mutants that load are rendered with the quick-to-compile Whitted

@@ -1156,3 +1156,72 @@ fn sheen_materials_load_their_factors_and_textures() {
     assert_eq!(m.sheen.roughness, 0.4);
     assert!(m.sheen.color_texture.is_some() && m.sheen.roughness_texture.is_some());
 }
+
+/// KHR_draco_mesh_compression (Blender's and glTF-Transform's Draco
+/// export): the primitive's accessors have no buffer view, the geometry is
+/// a Draco stream in a view; it decodes to the same triangles (Draco may
+/// renumber the vertices, so each vertex is checked by its uv), and a
+/// corrupt stream is an error naming the primitive.
+#[test]
+fn draco_compressed_primitives_decode() {
+    let dir = tempfile::tempdir().unwrap();
+    let uvs: Vec<[f32; 2]> = QUAD.iter().map(|p| [p[0], 1.0 - p[1]]).collect();
+    let (stream, pos_id, uv_id) =
+        common::gltf_builder::draco_mesh(&QUAD, Some(&uvs), &[0, 1, 2, 0, 2, 3]);
+    let doc = |stream: &[u8]| {
+        let mut bin = stream.to_vec();
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let d = json!({
+            "asset": {"version": "2.0"},
+            "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{
+                "attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2,
+                "extensions": {"KHR_draco_mesh_compression": {
+                    "bufferView": 0,
+                    "attributes": {"POSITION": pos_id, "TEXCOORD_0": uv_id.unwrap()}}}}]}],
+            "accessors": [
+                {"componentType": 5126, "type": "VEC3", "count": 4,
+                 "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+                {"componentType": 5126, "type": "VEC2", "count": 4},
+                {"componentType": 5125, "type": "SCALAR", "count": 6}
+            ],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": stream.len()}],
+            "buffers": [{"byteLength": bin.len()}],
+            "extensionsUsed": ["KHR_draco_mesh_compression"],
+            "extensionsRequired": ["KHR_draco_mesh_compression"]
+        });
+        glb(&d, &bin)
+    };
+    let path = dir.path().join("draco.glb");
+    std::fs::write(&path, doc(&stream)).unwrap();
+    let s = Scene::load(path.to_str().unwrap()).expect("a Draco file loads");
+    assert_eq!(s.triangles.len(), 2);
+    let mut area = 0.0;
+    for t in &s.triangles {
+        area += 0.5 * (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).length();
+        for k in 0..3 {
+            // Within what the encoder's default quantization keeps.
+            let p = t.p[k];
+            assert!(
+                (t.uv[k].x - p.x).abs() < 1e-3 && (t.uv[k].y - (1.0 - p.y)).abs() < 1e-3,
+                "vertex {p} has uv {}",
+                t.uv[k]
+            );
+            assert!(
+                QUAD.iter().any(|q| (Vec3::from(*q) - p).length() < 1e-3),
+                "{p}"
+            );
+        }
+    }
+    assert!((area - 1.0).abs() < 1e-3, "area {area}");
+    // A truncated stream.
+    std::fs::write(&path, doc(&stream[..stream.len() / 2])).unwrap();
+    let e = Scene::load(path.to_str().unwrap()).unwrap_err().to_string();
+    assert!(
+        e.contains("meshes[0].primitives[0].extensions.KHR_draco_mesh_compression")
+            && e.contains("does not decode"),
+        "{e}"
+    );
+}

@@ -370,6 +370,17 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     }
     let mut buffers = load_buffers(&document, base, gltf.blob).map_err(&err)?;
     decode_meshopt(&document, &mut buffers).map_err(&err)?;
+    let mut warnings = prepared.warnings;
+    let document = match super::gltf_draco::decode(&prepared.json, &mut buffers, &mut warnings)
+        .map_err(&err)?
+    {
+        Some(json) => {
+            let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json)
+                .map_err(|e| err(format!("cannot parse the decoded Draco primitives: {e}")))?;
+            gltf::Document::from_json_without_validation(root)
+        }
+        None => document,
+    };
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -407,7 +418,7 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
             ..Scene::default()
         },
         default_material: None,
-        warnings: prepared.warnings,
+        warnings,
         globals: global_transforms(&document),
     };
     // Images that a texture reaches only through DDS / KTX2 may fail to

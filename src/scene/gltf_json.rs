@@ -45,6 +45,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
     "EXT_meshopt_compression",
+    // Decoded with draco-core (gltf_draco.rs).
+    "KHR_draco_mesh_compression",
     // The default materials, or the one `--variant` names.
     "KHR_materials_variants",
     // Accepted: the IOR at 587.6 nm is used, with a warning (no spectral

@@ -6,6 +6,7 @@ pub mod camera;
 pub mod env;
 pub mod export;
 pub mod gltf;
+pub mod gltf_draco;
 pub mod gltf_json;
 pub mod toml_scene;
 

@@ -134,3 +134,41 @@ pub fn png_bytes(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
         .unwrap();
     png
 }
+
+/// A Draco mesh (encoded with draco-core, as Blender and glTF-Transform
+/// write KHR_draco_mesh_compression): float positions, with texture
+/// coordinates when `uvs` is given, over `indices`. Returns the stream and
+/// the Draco ids of POSITION and TEXCOORD_0.
+pub fn draco_mesh(
+    positions: &[[f32; 3]],
+    uvs: Option<&[[f32; 2]]>,
+    indices: &[u32],
+) -> (Vec<u8>, u32, Option<u32>) {
+    use draco_core::{
+        DataType, EncoderBuffer, EncoderOptions, GeometryAttributeType, Mesh, MeshEncoder,
+        PointAttribute,
+    };
+    let mut mesh = Mesh::new();
+    mesh.set_num_points(positions.len());
+    let mut add = |ty: GeometryAttributeType, n: u8, values: &[f32]| -> u32 {
+        let mut att = PointAttribute::new();
+        att.init(ty, n, DataType::Float32, false, values.len() / n as usize);
+        att.buffer_mut().write(0, &f32s(values));
+        mesh.add_attribute(att) as u32
+    };
+    let flat: Vec<f32> = positions.iter().flatten().copied().collect();
+    let pos = add(GeometryAttributeType::Position, 3, &flat);
+    let uv = uvs.map(|uvs| {
+        let flat: Vec<f32> = uvs.iter().flatten().copied().collect();
+        add(GeometryAttributeType::TexCoord, 2, &flat)
+    });
+    mesh.set_num_faces(indices.len() / 3);
+    mesh.set_faces_from_flat_indices(indices);
+    let mut encoder = MeshEncoder::new();
+    encoder.set_mesh(mesh);
+    let mut out = EncoderBuffer::new();
+    encoder
+        .encode(&EncoderOptions::new(), &mut out)
+        .expect("draco-core encodes the test mesh");
+    (out.data().to_vec(), pos, uv)
+}
