@@ -1,7 +1,8 @@
 #version 460
 // Runs the path tracer's BSDF (principled.glsl) on explicit queries for the
 // tests: evaluation f(wo, wi) with its pdf, and one sample for wo. Local
-// frame (z = shading normal); material = materials[pc.sample_index].
+// frame (z = shading normal); material = materials[pc.sample_index]; the
+// clearcoat's own normal from the query.
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -17,7 +18,10 @@ void main() {
     q.wi_u1 = probe_io[6u * i + 1u];
     q.u2_front = probe_io[6u * i + 2u];
     vec3 wo = q.wo_u0.xyz;
-    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0, wo);
+    // The coat's normal at polar angle u2_front.z, azimuth u2_front.w.
+    vec2 tilt = q.u2_front.zw;
+    vec3 nc = vec3(sin(tilt.x) * cos(tilt.y), sin(tilt.x) * sin(tilt.y), cos(tilt.x));
+    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0, wo, nc);
     float pdf;
     vec3 f = principled_eval(p, wo, q.wi_u1.xyz, pdf);
     q.f_pdf = vec4(f, pdf);

@@ -47,7 +47,7 @@ void main() {
         ggx_albedo[schlick_at] = floatBitsToUint(m * m * m * m * m);
         return;
     }
-    float a2 = alpha * alpha;
+    vec2 a2 = vec2(alpha);
     vec3 wo = vec3(sqrt(1.0 - mu * mu), 0.0, mu);
     float sum = 0.0;
     float sum_s = 0.0;
@@ -55,7 +55,7 @@ void main() {
     for (uint a = 0u; a < S; ++a) {
         for (uint b = 0u; b < S; ++b) {
             vec2 u = (vec2(a, b) + 0.5) / float(S);
-            vec3 h = ggx_sample_vndf(wo, alpha, u);
+            vec3 h = ggx_sample_vndf(wo, a2, u);
             vec3 wi = reflect(-wo, h);
             if (wi.z > 0.0) {
                 float w = ggx_g2(wo, wi, a2) / ggx_g1(wo, a2);

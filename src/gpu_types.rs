@@ -196,8 +196,20 @@ pub struct GpuMaterial {
     /// KHR_materials_sheen: half2 (r, g), half2 (b, roughness), then the
     /// views of its colour (sRGB) and roughness (alpha) textures.
     pub sheen: [u32; 4],
+    /// Texture views of KHR_materials_specular's strength (alpha) and colour
+    /// (sRGB), KHR_materials_transmission's (red) and the clearcoat's normal
+    /// texture.
+    pub ext_textures: [u32; 4],
+    /// KHR_materials_anisotropy: f32 bits of the strength, half2 (cos, sin)
+    /// of the rotation, the view of its texture; then f32 bits of the
+    /// clearcoat normal texture's scale.
+    pub aniso: [u32; 4],
+    /// KHR_materials_iridescence: half2 (factor, film ior), half2 (thickness
+    /// min, max) in nm, the views of its factor (red) and thickness (green)
+    /// textures.
+    pub irid: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 144);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 192);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;

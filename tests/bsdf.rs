@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f32::consts::PI;
 use vkwave::gpu_types::GpuBsdfProbe;
-use vkwave::scene::{Clearcoat, Material, Scene, Sheen, Triangle};
+use vkwave::scene::{Anisotropy, Clearcoat, Iridescence, Material, Scene, Sheen, Triangle};
 
 fn scene_with(materials: Vec<Material>) -> Scene {
     Scene {
@@ -31,10 +31,16 @@ fn probe(materials: &[Material], which: usize, queries: &[GpuBsdfProbe]) -> Vec<
 }
 
 fn query(wo: Vec3, wi: Vec3, u: [f32; 3], front: bool) -> GpuBsdfProbe {
+    query_tilted(wo, wi, u, front, 0.0)
+}
+
+/// A query whose clearcoat normal is tilted by `tilt` radians towards +x
+/// (a coat normal map).
+fn query_tilted(wo: Vec3, wi: Vec3, u: [f32; 3], front: bool, tilt: f32) -> GpuBsdfProbe {
     GpuBsdfProbe {
         wo_u0: wo.extend(u[0]).to_array(),
         wi_u1: wi.extend(u[1]).to_array(),
-        u2_front: [u[2], front as u32 as f32, 0.0, 0.0],
+        u2_front: [u[2], front as u32 as f32, tilt, 0.0],
         ..Default::default()
     }
 }
@@ -138,8 +144,43 @@ fn sheen_coated() -> Material {
         ..coated_plastic()
     }
 }
+/// KHR_materials_anisotropy: a brushed metal and a rough glass stretched
+/// along the frame's tangent (x).
+fn brushed_metal() -> Material {
+    Material {
+        name: "brushed metal".into(),
+        anisotropy: Anisotropy {
+            strength: 0.8,
+            ..Default::default()
+        },
+        ..rough_metal()
+    }
+}
+fn brushed_glass() -> Material {
+    Material {
+        name: "anisotropic glass".into(),
+        anisotropy: Anisotropy {
+            strength: 0.6,
+            ..Default::default()
+        },
+        ..rough_glass()
+    }
+}
+/// KHR_materials_iridescence over plastic and metal.
+fn iridescent(base: Material) -> Material {
+    Material {
+        name: format!("iridescent {}", base.name),
+        iridescence: Iridescence {
+            factor: 1.0,
+            ior: 1.5,
+            thickness_max: 450.0,
+            ..Default::default()
+        },
+        ..base
+    }
+}
 /// The rough (non-delta) materials the per-sample tests run over.
-fn rough_materials() -> [Material; 9] {
+fn rough_materials() -> [Material; 13] {
     [
         rough_plastic(),
         rough_metal(),
@@ -150,6 +191,10 @@ fn rough_materials() -> [Material; 9] {
         coated_metal(),
         sheen_plastic(),
         sheen_coated(),
+        brushed_metal(),
+        brushed_glass(),
+        iridescent(rough_plastic()),
+        iridescent(rough_metal()),
     ]
 }
 fn lambert() -> Material {
@@ -172,6 +217,12 @@ fn bin_of(wi: Vec3) -> usize {
 /// integrated over (theta, phi) bins; failed draws are one more bin, whose
 /// expected share is the pdf's missing mass. Returns the p-value.
 fn chi_square(m: &Material, wo: Vec3, front: bool) -> f64 {
+    chi_square_tilted(m, wo, front, 0.0)
+}
+
+/// [`chi_square`] with the clearcoat's normal tilted (query_tilted).
+fn chi_square_tilted(m: &Material, wo: Vec3, front: bool, tilt: f32) -> f64 {
+    let query = |wo, wi, u, front| query_tilted(wo, wi, u, front, tilt);
     let mut rng = StdRng::seed_from_u64(0x5eed ^ (wo.z.to_bits() as u64));
     let n = 200_000usize;
     let samples: Vec<GpuBsdfProbe> = (0..n)
@@ -267,6 +318,11 @@ fn sampling_matches_the_pdf_chi_square() {
         (sheen_plastic(), 30.0, true),
         (sheen_plastic(), 80.0, true),
         (sheen_coated(), 60.0, true),
+        (brushed_metal(), 45.0, true),
+        (brushed_metal(), 75.0, true),
+        (brushed_glass(), 40.0, true),
+        (brushed_glass(), 30.0, false),
+        (iridescent(rough_metal()), 50.0, true),
     ];
     for (m, deg, front) in cases {
         let p = chi_square(&m, wo_at(deg), front);
@@ -367,6 +423,64 @@ fn reflection_is_reciprocal_and_transmission_scales_by_eta_squared() {
     }
 }
 
+/// A clearcoat normal map: the coat's lobe about its own tilted normal is
+/// sampled as it is evaluated (chi-square; weights f cos / pdf), and a
+/// tilted coat over a white base reflects no more than it receives.
+#[test]
+fn a_tilted_coat_samples_its_own_lobe() {
+    for tilt in [0.25f32, 0.6] {
+        for deg in [30.0, 70.0] {
+            let p = chi_square_tilted(&coated_plastic(), wo_at(deg), true, tilt);
+            assert!(
+                p > 1e-3,
+                "coat tilted {tilt} at {deg} degrees: p-value {p:.2e}"
+            );
+        }
+    }
+    let mats = [coated_metal()];
+    let mut rng = StdRng::seed_from_u64(17);
+    let tilt = 0.4;
+    let samples: Vec<GpuBsdfProbe> = (0..4000)
+        .map(|_| {
+            let wo = dir(rng.random_range(0.05..1.4), rng.random_range(-PI..PI));
+            query_tilted(wo, Vec3::Z, rng.random(), true, tilt)
+        })
+        .collect();
+    let out = probe(&mats, 0, &samples);
+    let ok: Vec<&GpuBsdfProbe> = out.iter().filter(|s| s.sample_wi_pdf[3] > 0.0).collect();
+    assert!(ok.len() > 3000, "too few samples: {}", ok.len());
+    let again: Vec<GpuBsdfProbe> = ok
+        .iter()
+        .map(|s| query_tilted(v3(s.wo_u0), v3(s.sample_wi_pdf), [0.5; 3], true, tilt))
+        .collect();
+    let ev = probe(&mats, 0, &again);
+    for (s, e) in ok.iter().zip(&ev) {
+        let pdf = e.f_pdf[3];
+        assert!((s.sample_wi_pdf[3] - pdf).abs() <= 2e-3 * pdf.max(1e-3));
+        let expect = v3(e.f_pdf) * s.sample_wi_pdf[2].abs() / pdf;
+        let got = v3(s.sample_weight);
+        assert!(
+            (got - expect).abs().max_element() <= 2e-3 * expect.max_element().max(1e-2),
+            "tilted coat: weight {got} vs f cos / pdf {expect}"
+        );
+    }
+    let white = named("coated lambert", Vec3::ONE, |m| {
+        m.specular = 0.0;
+        m.clearcoat.weight = 1.0;
+        m.clearcoat.roughness = 0.3;
+    });
+    for deg in [10.0, 45.0, 80.0] {
+        let n = 20_000;
+        let qs: Vec<GpuBsdfProbe> = (0..n)
+            .map(|_| query_tilted(wo_at(deg), Vec3::Z, rng.random(), true, tilt))
+            .collect();
+        let out = probe(std::slice::from_ref(&white), 0, &qs);
+        let a = out.iter().map(|s| v3(s.sample_weight)).sum::<Vec3>() / n as f32;
+        eprintln!("white lambert under a coat tilted {tilt}: albedo {a} at {deg} degrees");
+        assert!(a.max_element() < 1.02, "tilted coat albedo {a} at {deg}");
+    }
+}
+
 /// Directional albedo: the mean sample weight for one wo (transmitted weights
 /// times eta^2 when `importance`, which makes glass conserve energy).
 fn albedo(m: &Material, wo: Vec3, front: bool, importance: bool) -> Vec3 {
@@ -427,6 +541,30 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         assert!(
             (a - Vec3::ONE).abs().max_element() < 0.01,
             "white metal albedo {a} at {deg}"
+        );
+        // Anisotropy: the multiple-scattering tables are isotropic, read at
+        // the mean of the two roughnesses: within -5% / +2.5% of all the
+        // light over roughness 0.5, at strength 0.5 and 1.
+        for strength in [0.5, 1.0] {
+            let m = Material {
+                anisotropy: Anisotropy {
+                    strength,
+                    ..Default::default()
+                },
+                ..white_metal.clone()
+            };
+            let a = albedo(&m, wo, true, false);
+            eprintln!("white brushed metal (strength {strength}) albedo at {deg} degrees: {a}");
+            assert!(
+                a.max_element() < 1.03 && a.min_element() > 0.94,
+                "white brushed metal (strength {strength}) albedo {a} at {deg}"
+            );
+        }
+        // A white iridescent metal still reflects no more than all.
+        let a = albedo(&iridescent(white_metal.clone()), wo, true, false);
+        assert!(
+            a.max_element() < 1.01,
+            "iridescent white metal albedo {a} at {deg}"
         );
         // A clearcoat over a white Lambert base reflects all the light too
         // (the base renormalised), and over a white metal no more than all.

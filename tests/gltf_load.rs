@@ -963,16 +963,14 @@ fn specular_glossiness_materials_convert_to_metallic_roughness() {
         .collect();
     // Glossiness 0.25 x alpha 1 -> roughness 0.75; x alpha 0 -> 1.
     assert_eq!(g, vec![191, 255]);
-    assert!(
-        s.warnings.iter().any(|w| w.contains("specular colour")),
-        "{:?}",
-        s.warnings
-    );
+    // The texture's rgb is the specular colour texture, on the original image.
+    let sc = m.specular_color_texture.expect("a specular colour texture");
+    assert_eq!(sc.image, 0);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
 /// KHR_materials_clearcoat: weight, roughness and their textures (with
-/// KHR_texture_transform) reach the material; the coat's normal texture is
-/// named in a warning.
+/// KHR_texture_transform) reach the material, and its normal texture.
 #[test]
 fn clearcoat_materials_load_their_factors_and_textures() {
     let dir = tempfile::tempdir().unwrap();
@@ -1001,10 +999,11 @@ fn clearcoat_materials_load_their_factors_and_textures() {
         m.clearcoat.roughness_texture.expect("roughness").tex_coord,
         1
     );
+    assert!(m.clearcoat.normal_texture.is_some());
+    // The quad has no uvs, so there is no tangent frame for the coat's
+    // normal map, and a warning says so.
     assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("clearcoat normal texture")),
+        s.warnings.iter().any(|w| w.contains("no tangent frame")),
         "{:?}",
         s.warnings
     );
@@ -1224,4 +1223,76 @@ fn draco_compressed_primitives_decode() {
             && e.contains("does not decode"),
         "{e}"
     );
+}
+
+/// KHR_materials_anisotropy, _iridescence, the clearcoat's normal texture,
+/// KHR_materials_specular's and _transmission's textures: factors and
+/// textures load (no "not rendered" warning), and a specular-glossiness
+/// texture's rgb becomes the specular colour texture.
+#[test]
+fn anisotropy_iridescence_and_the_extension_textures_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 128, 255, 200]);
+    let t = |texcoord: u32| json!({"index": 0, "texCoord": texcoord});
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"extensions": {
+                "KHR_materials_anisotropy": {"anisotropyStrength": 0.7, "anisotropyRotation": 0.5,
+                    "anisotropyTexture": t(0)},
+                "KHR_materials_iridescence": {"iridescenceFactor": 0.8, "iridescenceIor": 1.6,
+                    "iridescenceThicknessMinimum": 50.0, "iridescenceThicknessMaximum": 600.0,
+                    "iridescenceTexture": t(0), "iridescenceThicknessTexture": t(1)},
+                "KHR_materials_clearcoat": {"clearcoatFactor": 1.0,
+                    "clearcoatNormalTexture": {"index": 0, "scale": 0.5}},
+                "KHR_materials_specular": {"specularTexture": t(0), "specularColorTexture": t(1)},
+                "KHR_materials_transmission": {"transmissionFactor": 0.5, "transmissionTexture": t(0)}
+            }}, {"extensions": {"KHR_materials_pbrSpecularGlossiness": {
+                "specularFactor": [0.04, 0.02, 0.01], "glossinessFactor": 0.5,
+                "specularGlossinessTexture": {"index": 0}}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_materials_anisotropy", "KHR_materials_iridescence",
+                "KHR_materials_clearcoat", "KHR_materials_specular",
+                "KHR_materials_transmission", "KHR_materials_pbrSpecularGlossiness"]
+        }),
+    );
+    let uv = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let uv0 = p.floats(&uv, "VEC2", 2);
+    let uv1 = p.floats(&uv, "VEC2", 2);
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    let prim = &mut d["meshes"][0]["primitives"][0];
+    prim["material"] = json!(0);
+    prim["attributes"]["TEXCOORD_0"] = json!(uv0);
+    prim["attributes"]["TEXCOORD_1"] = json!(uv1);
+    let s = load_ok(dir.path(), "extensions.gltf", &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let m = &s.materials[0];
+    assert_eq!((m.anisotropy.strength, m.anisotropy.rotation), (0.7, 0.5));
+    assert!(m.anisotropy.texture.is_some());
+    let ir = &m.iridescence;
+    assert_eq!(
+        (ir.factor, ir.ior, ir.thickness_min, ir.thickness_max),
+        (0.8, 1.6, 50.0, 600.0)
+    );
+    assert_eq!(ir.thickness_texture.as_ref().unwrap().tex_coord, 1);
+    assert!(ir.texture.is_some());
+    assert_eq!(m.clearcoat.normal_scale, 0.5);
+    assert!(m.clearcoat.normal_texture.is_some());
+    assert!(m.specular_texture.is_some());
+    assert_eq!(m.specular_color_texture.as_ref().unwrap().tex_coord, 1);
+    assert!(m.transmission_texture.is_some());
+    let sg = &s.materials[1];
+    assert_eq!(sg.specular_color_texture.as_ref().unwrap().image, 0);
+    assert!(
+        (sg.specular_color - Vec3::new(1.0, 0.5, 0.25))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
+    // Anisotropy needs a tangent frame: MikkTSpace made one from the uvs.
+    assert!(s.triangles.iter().all(|t| t.tangent[0].w != 0.0));
 }

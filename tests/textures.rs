@@ -482,3 +482,160 @@ fn texture_sources_from_extensions_webp_decodes_and_the_rest_fall_back() {
         );
     }
 }
+
+/// Mean |a - b| over the images, relative to a's mean.
+fn image_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    let diff: f32 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (0..3).map(|c| (x[c] - y[c]).abs()).sum::<f32>())
+        .sum();
+    let mean: f32 = a.iter().map(|x| x[0] + x[1] + x[2]).sum();
+    diff / mean.max(1e-9)
+}
+
+/// The extensions' textures multiply their factors where the GPU shades:
+/// a texture that scales a factor to 0 (or to 1) renders what the factor
+/// alone gives, with the same samples (KHR_materials_specular's strength
+/// and colour, KHR_materials_transmission, KHR_materials_iridescence); a
+/// flat clearcoat normal map renders as no map, and an anisotropy texture
+/// of strength 0 as none. And the thin film and the anisotropy change the
+/// picture where they are on.
+#[test]
+fn extension_textures_multiply_their_factors() {
+    let dir = tempfile::tempdir().unwrap();
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let black = (1, 1, vec![0, 0, 0, 0]);
+    let white = (1, 1, vec![255, 255, 255, 255]);
+    let flat = (1, 1, normal_texel(Vec3::Z));
+    let base = json!({"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.3, 0.8, 1.0],
+        "metallicFactor": 0.0, "roughnessFactor": 0.3}});
+    let with = |ext: Value| {
+        let mut m = base.clone();
+        m["extensions"] = ext;
+        m
+    };
+    let studio = std::sync::Arc::new(vkwave::scene::env::EnvMap::studio());
+    let image = |material: &Value, img: &(u32, u32, Vec<u8>)| -> Vec<[f32; 4]> {
+        let scene = quad_gltf(
+            dir.path(),
+            material.clone(),
+            std::slice::from_ref(img),
+            true,
+            sampler.clone(),
+        );
+        assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+        // Under the built-in studio (the CLI's light for a light-less file),
+        // whose bright panels the quad reflects.
+        let film = common::render(
+            &scene,
+            &RenderOptions {
+                width: SIZE,
+                height: SIZE,
+                spp: 8,
+                integrator: Integrator::Path,
+                env: Some(studio.clone()),
+                ..Default::default()
+            },
+        )
+        .film;
+        let mean: f32 =
+            film.pixels.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>() / film.pixels.len() as f32;
+        assert!(mean > 0.05, "the quad is lit (mean {mean})");
+        film.pixels
+    };
+    let tex = json!({"index": 0});
+    let cases = [
+        (
+            "specular strength 0",
+            with(json!({"KHR_materials_specular": {"specularTexture": tex}})),
+            &black,
+            with(json!({"KHR_materials_specular": {"specularFactor": 0.0}})),
+            1e-5,
+        ),
+        (
+            "specular colour black",
+            with(json!({"KHR_materials_specular": {"specularColorTexture": tex}})),
+            &black,
+            with(json!({"KHR_materials_specular": {"specularColorFactor": [0.0, 0.0, 0.0]}})),
+            1e-5,
+        ),
+        (
+            "transmission 0",
+            with(
+                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex}}),
+            ),
+            &black,
+            with(json!({"KHR_materials_transmission": {"transmissionFactor": 0.0}})),
+            1e-5,
+        ),
+        (
+            "transmission 1",
+            with(
+                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex}}),
+            ),
+            &white,
+            with(json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}})),
+            1e-5,
+        ),
+        (
+            "iridescence 0",
+            with(
+                json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceTexture": tex}}),
+            ),
+            &black,
+            with(json!({"KHR_materials_iridescence": {"iridescenceFactor": 0.0}})),
+            1e-5,
+        ),
+        (
+            "flat coat normal",
+            with(
+                json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2, "clearcoatNormalTexture": tex}}),
+            ),
+            &flat,
+            with(
+                json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2}}),
+            ),
+            0.02,
+        ),
+        (
+            "anisotropy 0",
+            with(
+                json!({"KHR_materials_anisotropy": {"anisotropyStrength": 0.9, "anisotropyTexture": tex}}),
+            ),
+            &black,
+            base.clone(),
+            0.03,
+        ),
+    ];
+    for (what, textured, img, plain, tol) in &cases {
+        let (a, b) = (image(plain, img), image(textured, img));
+        let d = image_difference(&a, &b);
+        let mean = |x: &[[f32; 4]]| x.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
+        let dm = (mean(&a) - mean(&b)).abs() / mean(&a);
+        eprintln!("{what}: images differ by {d} per pixel, {dm} in the mean");
+        // Anisotropy turns the shading frame (to the tangent), so the same
+        // random numbers take other directions: its images agree in the
+        // mean, not pixel by pixel.
+        let got = if *what == "anisotropy 0" { dm } else { d };
+        assert!(got <= *tol, "{what}: the images differ by {got}");
+    }
+    // On: a thin film over the plastic, and a brushed metal (its tangent,
+    // +x, is the axis frame_from gives this quad's +z normal, so both
+    // pictures take the same random directions and differ by the BSDF only).
+    let film = with(
+        json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceIor": 1.8}}),
+    );
+    let mut metal = base.clone();
+    metal["pbrMetallicRoughness"]["metallicFactor"] = json!(1.0);
+    let mut brushed = metal.clone();
+    brushed["extensions"] = json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1.0}});
+    for (what, plain, m) in [
+        ("iridescence", &base, film),
+        ("anisotropy", &metal, brushed),
+    ] {
+        let d = image_difference(&image(plain, &white), &image(&m, &white));
+        eprintln!("{what} on: images differ by {d} per pixel");
+        assert!(d > 0.05, "{what} changes nothing: {d}");
+    }
+}

@@ -151,6 +151,18 @@ float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l) {
 // One next-event estimate from a path vertex: f cos L / pdf, MIS-weighted,
 // queued as a shadow ray. wi_world must leave on the side (geometric and
 // shading) its local z says.
+// The shading frame at s: z the shading normal, x the anisotropy direction
+// made orthogonal to it (any tangent without one).
+Frame shading_frame(Surface s) {
+    vec3 t = s.aniso - s.ns * dot(s.ns, s.aniso);
+    if (dot(t, t) < 1e-12) return frame_from(s.ns);
+    Frame f;
+    f.n = s.ns;
+    f.t = normalize(t);
+    f.b = cross(f.n, f.t);
+    return f;
+}
+
 void nee_shadow(Surface s, Principled p, Frame fr, vec3 wo, vec3 wi_world, vec3 li, float pdf_light,
                 bool use_mis, vec3 throughput, vec3 target, bool to_point, float tmax, uint pixel) {
     vec3 wi = to_local(fr, wi_world);
@@ -197,9 +209,9 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         on_radiance(r.pixel, r.throughput * le * w);
     }
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
-    Frame fr = frame_from(s.ns);
+    Frame fr = shading_frame(s);
     vec3 wo = to_local(fr, -r.dir);
-    Principled p = principled_from(m, s.front, wo);
+    Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));
     bool mis = !last;
 
     // Next-event estimation.

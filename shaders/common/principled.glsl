@@ -57,34 +57,40 @@ Frame frame_from(vec3 n) {
 vec3 to_local(Frame f, vec3 v) { return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n)); }
 vec3 to_world(Frame f, vec3 v) { return v.x * f.t + v.y * f.b + v.z * f.n; }
 
+float sq(float x) { return x * x; }
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 float max3(vec3 c) { return max(c.r, max(c.g, c.b)); }
 
-// GGX normal distribution, a2 = alpha^2, h in the local frame.
-float ggx_d(vec3 h, float a2) {
-    float d = h.z * h.z * (a2 - 1.0) + 1.0;
-    return a2 / (PI * d * d);
+// The GGX functions take a = (alpha_x, alpha_y), the roughness along the
+// frame's tangent and bitangent (equal for an isotropic lobe; Heitz 2014,
+// "Understanding the Masking-Shadowing Function").
+
+// GGX normal distribution, h in the local frame.
+float ggx_d(vec3 h, vec2 a) {
+    vec3 st = vec3(h.x / a.x, h.y / a.y, h.z);
+    float d = dot(st, st);
+    return 1.0 / (PI * a.x * a.y * d * d);
 }
 
 // Smith's Lambda for GGX; works for directions below the surface too.
-float ggx_lambda(vec3 w, float a2) {
+float ggx_lambda(vec3 w, vec2 a) {
     float c2 = w.z * w.z;
     if (c2 <= 0.0) return 1e30;
-    float t2 = max(1.0 - c2, 0.0) / c2;
-    return 0.5 * (sqrt(1.0 + a2 * t2) - 1.0);
+    float t2 = (a.x * a.x * w.x * w.x + a.y * a.y * w.y * w.y) / c2;
+    return 0.5 * (sqrt(1.0 + t2) - 1.0);
 }
 
-float ggx_g1(vec3 w, float a2) { return 1.0 / (1.0 + ggx_lambda(w, a2)); }
+float ggx_g1(vec3 w, vec2 a) { return 1.0 / (1.0 + ggx_lambda(w, a)); }
 
 // Height-correlated masking-shadowing.
-float ggx_g2(vec3 wo, vec3 wi, float a2) {
-    return 1.0 / (1.0 + ggx_lambda(wo, a2) + ggx_lambda(wi, a2));
+float ggx_g2(vec3 wo, vec3 wi, vec2 a) {
+    return 1.0 / (1.0 + ggx_lambda(wo, a) + ggx_lambda(wi, a));
 }
 
 // Samples a visible normal for wo (Heitz 2018, "Sampling the GGX Distribution
 // of Visible Normals"); its density is G1(wo) max(0, wo.h) D(h) / wo.z.
-vec3 ggx_sample_vndf(vec3 wo, float alpha, vec2 u) {
-    vec3 vh = normalize(vec3(alpha * wo.x, alpha * wo.y, wo.z));
+vec3 ggx_sample_vndf(vec3 wo, vec2 alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha.x * wo.x, alpha.y * wo.y, wo.z));
     float len2 = vh.x * vh.x + vh.y * vh.y;
     vec3 t1 = len2 > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(len2) : vec3(1.0, 0.0, 0.0);
     vec3 t2 = cross(vh, t1);
@@ -95,12 +101,12 @@ vec3 ggx_sample_vndf(vec3 wo, float alpha, vec2 u) {
     float s = 0.5 * (1.0 + vh.z);
     p2 = (1.0 - s) * sqrt(max(1.0 - p1 * p1, 0.0)) + s * p2;
     vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(1e-6, nh.z)));
+    return normalize(vec3(alpha.x * nh.x, alpha.y * nh.y, max(1e-6, nh.z)));
 }
 
 // Density of ggx_sample_vndf reflected about h, per solid angle of wi.
-float ggx_reflect_pdf(vec3 wo, vec3 h, float a2) {
-    return ggx_g1(wo, a2) * ggx_d(h, a2) / (4.0 * wo.z);
+float ggx_reflect_pdf(vec3 wo, vec3 h, vec2 a) {
+    return ggx_g1(wo, a) * ggx_d(h, a) / (4.0 * wo.z);
 }
 
 vec3 cosine_hemisphere(vec2 u) {
@@ -163,7 +169,8 @@ float ggx_e(float mu, float alpha) { return ggx_e2(mu, alpha).x; }
 // A material prepared for one shading point.
 struct Principled {
     vec3 base;
-    float alpha;
+    float alpha;         // isotropic alpha (with anisotropy: sqrt(a.x a.y)), for the tables
+    vec2 a;              // (alpha_t, alpha_b) of the base's GGX lobes (KHR_materials_anisotropy)
     float w_metal;       // metallic
     float w_glass;       // (1 - metallic) transmission
     float w_plastic;     // (1 - metallic) (1 - transmission)
@@ -189,24 +196,49 @@ struct Principled {
     float sh_e_o;        // s E_sh(wo.z), s = max3(sh_color)
     float sh_p;          // probability of sampling the sheen (under the coat)
     float sh_norm;       // 1 / (1 - s E_sh,avg): the Lambert base's renormalisation
+    float irid;          // KHR_materials_iridescence factor (0: none)
+    float irid_ior;      // the film's index
+    float irid_nm;       // and thickness
+    Frame cc_fr;         // the coat's shading frame, in the base's local frame
+    vec3 cc_wo;          // wo in it
 };
 
 float coat_albedo(Principled p, float mu);
 float sheen_albedo(Principled p, float mu);
 float sheen_albedo_avg(Principled p);
 
-vec3 layer_albedo(Principled p, float mu);
+vec3 layer_albedo(Principled p, vec3 w);
 vec4 lobe_probs(Principled p, vec3 wo);
 bool principled_lambert(Principled p);
 
-// Prepares material m, seen from wo (local frame) on its front or back side.
-Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
+// Prepares material m, seen from wo (local frame) on its front or back side,
+// with the coat's shading normal nc (local frame; +z when it has none of its
+// own).
+Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     Principled p;
     p.base = m.base_color.rgb;
     float metallic = clamp(m.params.x, 0.0, 1.0);
     float roughness = clamp(m.params.y, 0.0, 1.0);
     float transmission = clamp(m.params.w, 0.0, 1.0);
     p.alpha = roughness * roughness;
+    // KHR_materials_anisotropy: alpha_t = mix(alpha, 1, strength^2) along the
+    // frame's tangent, alpha across. The albedo tables are isotropic and are
+    // read at the two's mean (white furnace of a rough metal: within -5% /
+    // +2.5% at full strength; an anisotropic table would be exact).
+    float aniso = clamp(uintBitsToFloat(m.aniso.x), 0.0, 1.0);
+    p.a = vec2(mix(p.alpha, 1.0, aniso * aniso), p.alpha);
+    if (aniso > 0.0 && p.a.x >= ALPHA_DELTA) {
+        p.a = max(p.a, vec2(ALPHA_DELTA));
+        p.alpha = 0.5 * (p.a.x + p.a.y);
+    }
+    vec2 irid = unpackHalf2x16(m.irid.x);
+    p.irid = clamp(irid.x, 0.0, 1.0);
+    p.irid_ior = max(irid.y, 1.0);
+    p.irid_nm = max(unpackHalf2x16(m.irid.y).y, 0.0);
+    // The coat's frame: its normal, and a tangent as any (the coat is
+    // isotropic).
+    p.cc_fr = frame_from(nc);
+    p.cc_wo = nc.z >= 1.0 ? wo : to_local(p.cc_fr, wo);
     p.w_metal = metallic;
     p.w_glass = (1.0 - metallic) * transmission;
     p.w_plastic = (1.0 - metallic) * (1.0 - transmission);
@@ -238,7 +270,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
     p.cc_norm = 1.0;
     p.cc_p = 0.0;
     if (p.cc > 0.0) {
-        p.cc_e_o = coat_albedo(p, wo.z);
+        p.cc_e_o = p.cc_wo.z > 0.0 ? coat_albedo(p, p.cc_wo.z) : 0.0;
         float avg = p.cc_alpha < ALPHA_DELTA
             ? 0.04 + 0.96 / 21.0
             : dot(ggx_e2_avg(p.cc_alpha), vec2(0.04, 0.96));
@@ -265,22 +297,23 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo) {
     p.layer_e_o = vec3(0.0);
     p.probs = vec4(0.0);
     if (!principled_lambert(p)) {
-        if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) p.layer_e_o = layer_albedo(p, wo.z);
+        if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) p.layer_e_o = layer_albedo(p, wo);
         p.probs = lobe_probs(p, wo);
     }
     return p;
 }
 
 // The metal's multiple-scattering lobe f_ms(wo, wi) (no cosine).
-vec3 metal_ms(Principled p, float mu_o, float mu_i) {
+vec3 metal_ms(Principled p, vec3 wo, vec3 wi) {
     if (p.w_metal <= 0.0 || p.alpha < ALPHA_DELTA) return vec3(0.0);
-    float k = (1.0 - ggx_e(mu_o, p.alpha)) * (1.0 - ggx_e(mu_i, p.alpha)) / (PI * max(1.0 - p.e_avg, 1e-4));
+    float k = (1.0 - ggx_e(wo.z, p.alpha)) * (1.0 - ggx_e(wi.z, p.alpha)) / (PI * max(1.0 - p.e_avg, 1e-4));
     return p.w_metal * p.ms_fresnel * k;
 }
 
 // Directional albedo E_l(mu) of the opaque dielectric's specular layer (its
 // GGX lobe with Schlick's Fresnel of layer_f0, layer_f90).
-vec3 layer_albedo(Principled p, float mu) {
+vec3 layer_albedo(Principled p, vec3 w) {
+    float mu = abs(w.z);
     if (p.alpha < ALPHA_DELTA) return schlick3(p.layer_f0, vec3(p.layer_f90), mu);
     vec2 e = ggx_e2(mu, p.alpha);
     return p.layer_f0 * (e.x - e.y) + vec3(p.layer_f90 * e.y);
@@ -291,8 +324,8 @@ vec3 layer_albedo(Principled p, float mu) {
 // proportion to what the layer lets through there; dividing by 1 - E_l,avg
 // makes a white base's albedo exactly 1 - E_l(mu_o), so layer plus base
 // reflect all the light. Symmetric in wo and wi (reciprocal).
-vec3 layer_base_scale(Principled p, float mu_i) {
-    return (vec3(1.0) - p.layer_e_o) * (vec3(1.0) - layer_albedo(p, mu_i))
+vec3 layer_base_scale(Principled p, vec3 wi) {
+    return (vec3(1.0) - p.layer_e_o) * (vec3(1.0) - layer_albedo(p, wi))
          / max(vec3(1.0) - p.layer_e_avg, vec3(1e-4));
 }
 
@@ -345,10 +378,82 @@ float coat_albedo(Principled p, float mu) {
 }
 
 // What the coat lets through to the layers under it and back out towards
-// wi (1 without a coat).
-float coat_through(Principled p, float mu_i) {
+// wi (1 without a coat), by the cosines with the coat's normal.
+float coat_through(Principled p, vec3 wi) {
     if (p.cc <= 0.0) return 1.0;
+    float mu_i = abs(dot(wi, p.cc_fr.n));
     return (1.0 - p.cc * p.cc_e_o) * (1.0 - p.cc * coat_albedo(p, mu_i));
+}
+
+// The coat's lobe f(wo, wi) (no cosine) for wi in the base's local frame:
+// its GGX reflection about its own normal, scaled by cos_c(wi) / cos(wi) so
+// that the cosine the integrator applies (the base's) becomes the coat's
+// own; the two are one without a coat normal map.
+float coat_f(Principled p, vec3 wi, out float pdf) {
+    pdf = 0.0;
+    vec3 wic = to_local(p.cc_fr, wi);
+    vec3 woc = p.cc_wo;
+    if (p.cc_alpha < ALPHA_DELTA || wic.z <= 1e-7 || woc.z <= 1e-7 || wi.z <= 1e-7) return 0.0;
+    vec3 h = normalize(woc + wic);
+    vec2 a = vec2(p.cc_alpha);
+    float fr = schlick3(vec3(0.04), vec3(1.0), dot(woc, h)).x;
+    pdf = ggx_reflect_pdf(woc, h, a);
+    return p.cc * fr * ggx_d(h, a) * ggx_g2(woc, wic, a) / (4.0 * woc.z * wi.z);
+}
+
+// Thin-film interference (KHR_materials_iridescence, after Belcour & Barla
+// 2017, "A Practical Extension to Microfacet Theory for the Modeling of
+// Varying Iridescence", in the extension's unpolarised Schlick form): the
+// reflectance at cos theta = c of a film of index p.irid_ior and thickness
+// p.irid_nm over a base of normal-incidence reflectance f0, from air. The
+// Airy series of the film's inner reflections is summed in closed form for
+// its mean, and its first two oscillating terms are integrated against the
+// CIE XYZ matching functions in Fourier space (their Gaussian fits from the
+// paper), then taken to linear Rec. 709.
+vec3 film_spectral(float opd_nm, vec3 phase) {
+    // Phase per nm of optical path at the Gaussians' means, their variances
+    // and weights (Belcour & Barla's fit of x-bar, y-bar, z-bar; x-bar has a
+    // second, small lobe).
+    float k = 2.0 * PI * opd_nm * 1e-9;
+    const vec3 mean = vec3(1.6810e6, 1.7953e6, 2.2084e6);
+    const vec3 var = vec3(4.3278e9, 9.3046e9, 6.6121e9);
+    const vec3 weight = vec3(5.4856e-13, 4.4201e-13, 5.2481e-13);
+    vec3 xyz = weight * sqrt(2.0 * PI * var) * cos(mean * k + phase) * exp(-k * k * var);
+    xyz.x += 9.7470e-14 * sqrt(2.0 * PI * 4.5282e9) * cos(2.2399e6 * k + phase.x)
+           * exp(-4.5282e9 * k * k);
+    xyz /= 1.0685e-7;
+    const mat3 xyz_to_rec709 = mat3(
+        3.2404542, -0.9692660, 0.0556434,
+        -1.5371385, 1.8760108, -0.2040259,
+        -0.4985314, 0.0415560, 1.0572252);
+    return xyz_to_rec709 * xyz;
+}
+
+vec3 thin_film(Principled p, float c, vec3 f0) {
+    // The film fades to nothing below 30 nm (its index towards air's).
+    float n2 = mix(1.0, p.irid_ior, smoothstep(0.0, 30.0, p.irid_nm));
+    float sin2_t = (1.0 - c * c) / (n2 * n2);
+    if (sin2_t >= 1.0) return vec3(1.0);
+    float c2 = sqrt(1.0 - sin2_t);
+    // Air to film, and film to base (the base's index from its f0).
+    float r12 = schlick3(vec3(sq((n2 - 1.0) / (n2 + 1.0))), vec3(1.0), c).x;
+    float t121 = 1.0 - r12;
+    vec3 sf0 = sqrt(clamp(f0, vec3(0.0), vec3(0.9999)));
+    vec3 n3 = (1.0 + sf0) / (1.0 - sf0);
+    vec3 r23 = schlick3((n3 - n2) * (n3 - n2) / ((n3 + n2) * (n3 + n2)), vec3(1.0), c2);
+    // Reflection phase shifts: pi inside the film when its index exceeds
+    // air's; pi at the base where the base's index is below the film's.
+    float phi21 = n2 > 1.0 ? PI : 0.0;
+    vec3 phi = vec3(phi21) + vec3(n3.r < n2 ? PI : 0.0, n3.g < n2 ? PI : 0.0, n3.b < n2 ? PI : 0.0);
+    float opd = 2.0 * n2 * p.irid_nm * c2;
+    vec3 r123 = clamp(r12 * r23, vec3(1e-5), vec3(0.9999));
+    vec3 rs = t121 * t121 * r23 / (vec3(1.0) - r123);
+    vec3 i = vec3(r12) + rs;
+    vec3 cm = (rs - vec3(t121)) * sqrt(r123);
+    i += cm * 2.0 * film_spectral(opd, phi);
+    cm *= sqrt(r123);
+    i += cm * 2.0 * film_spectral(2.0 * opd, 2.0 * phi);
+    return max(i, vec3(0.0));
 }
 
 // A pure Lambertian material (no metal, no transmission, specularFactor 0):
@@ -364,10 +469,19 @@ float glass_fresnel(Principled p, float c) {
 }
 
 // Fresnel-weighted reflectance of all three parts at cos(wo, h) = c.
+// KHR_materials_iridescence blends the metal's and the opaque dielectric's
+// Fresnel towards the thin film's over the same base reflectance.
 vec3 reflect_fresnel(Principled p, float c) {
-    return p.w_metal * schlick3(p.base, vec3(1.0), c)
-         + p.w_plastic * schlick3(p.layer_f0, vec3(p.layer_f90), c)
-         + vec3(p.w_glass * glass_fresnel(p, c));
+    vec3 fm = schlick3(p.base, vec3(1.0), c);
+    vec3 fl = schlick3(p.layer_f0, vec3(p.layer_f90), c);
+    if (p.irid > 0.0) {
+        if (p.w_metal > 0.0) fm = mix(fm, thin_film(p, c, p.base), p.irid);
+        if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) {
+            vec3 film = thin_film(p, c, p.layer_f0 / p.layer_f90) * p.layer_f90;
+            fl = mix(fl, film, p.irid);
+        }
+    }
+    return p.w_metal * fm + p.w_plastic * fl + vec3(p.w_glass * glass_fresnel(p, c));
 }
 
 // Lobe selection probabilities (reflection, diffuse, transmission, metal
@@ -415,17 +529,17 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
     }
     vec4 probs = p.probs;
     bool delta = principled_delta(p);
-    float a2 = max(p.alpha * p.alpha, 1e-12);
+    vec2 a2 = max(p.a, vec2(1e-6));
     vec3 f = vec3(0.0);
     if (wi.z > 0.0) {
         vec3 h = normalize(wo + wi);
         float c = dot(wo, h);
         if (p.w_plastic > 0.0) {
-            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi.z) * p.base * INV_PI;
+            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi) * p.base * INV_PI;
             pdf += probs.y * wi.z * INV_PI;
         }
         if (probs.w > 0.0) {
-            f += metal_ms(p, wo.z, wi.z);
+            f += metal_ms(p, wo, wi);
             pdf += probs.w * wi.z * INV_PI;
         }
         if (!delta) {
@@ -473,15 +587,11 @@ vec3 principled_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         }
     }
     if (p.cc <= 0.0) return f;
-    f *= coat_through(p, abs(wi.z));
+    f *= coat_through(p, wi);
     pdf *= 1.0 - p.cc_p;
-    if (wi.z > 0.0 && p.cc_alpha >= ALPHA_DELTA) {
-        vec3 h = normalize(wo + wi);
-        float a2 = p.cc_alpha * p.cc_alpha;
-        float fr = schlick3(vec3(0.04), vec3(1.0), dot(wo, h)).x;
-        f += vec3(p.cc * fr * ggx_d(h, a2) * ggx_g2(wo, wi, a2) / (4.0 * wo.z * wi.z));
-        pdf += p.cc_p * ggx_reflect_pdf(wo, h, a2);
-    }
+    float pdf_c;
+    f += vec3(coat_f(p, wi, pdf_c));
+    pdf += p.cc_p * pdf_c;
     return f;
 }
 
@@ -503,15 +613,20 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     vec3 wi;
     if (p.cc > 0.0) {
         if (u.x < p.cc_p) {
-            // The coat's lobe.
+            // The coat's lobe, about its own normal.
+            vec3 woc = p.cc_wo;
+            if (woc.z <= 1e-7) return false;
             if (p.cc_alpha < ALPHA_DELTA) {
-                s.wi = vec3(-wo.x, -wo.y, wo.z);
-                s.weight = vec3(p.cc * schlick3(vec3(0.04), vec3(1.0), wo.z).x / p.cc_p);
+                s.wi = to_world(p.cc_fr, vec3(-woc.x, -woc.y, woc.z));
+                if (s.wi.z <= 1e-7) return false;
+                s.weight = vec3(p.cc * schlick3(vec3(0.04), vec3(1.0), woc.z).x / p.cc_p);
                 return true;
             }
-            vec3 h = ggx_sample_vndf(wo, p.cc_alpha, u.yz);
-            wi = reflect(-wo, h);
-            if (wi.z <= 0.0) return false;
+            vec3 h = ggx_sample_vndf(woc, vec2(p.cc_alpha), u.yz);
+            vec3 wic = reflect(-woc, h);
+            if (wic.z <= 0.0) return false;
+            wi = to_world(p.cc_fr, wic);
+            if (wi.z <= 1e-7) return false;
             float pdf;
             vec3 f = principled_eval(p, wo, wi, pdf);
             if (pdf <= 0.0) return false;
@@ -549,10 +664,10 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
         if (delta) {
             s.wi = vec3(-wo.x, -wo.y, wo.z);
             s.weight = reflect_fresnel(p, wo.z)
-                     * (coat_delta * coat_through(p, wo.z) * sheen_through(p, wo.z) / probs.x);
+                     * (coat_delta * coat_through(p, s.wi) * sheen_through(p, wo.z) / probs.x);
             return true;
         }
-        vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
+        vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
         wi = reflect(-wo, h);
         if (wi.z <= 0.0) return false;
     } else if (u.x < probs.x + probs.y || u.x >= probs.x + probs.y + probs.z) {
@@ -571,10 +686,10 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
                 s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
                 s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
             }
-            s.weight *= coat_delta * coat_through(p, abs(s.wi.z)) * sheen_through(p, abs(s.wi.z));
+            s.weight *= coat_delta * coat_through(p, s.wi) * sheen_through(p, abs(s.wi.z));
             return true;
         }
-        vec3 h = ggx_sample_vndf(wo, p.alpha, u.yz);
+        vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
         if (p.thin) {
             vec3 wr = reflect(-wo, h);
             if (wr.z <= 0.0) return false;

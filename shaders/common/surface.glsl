@@ -14,6 +14,10 @@ struct Surface {
     vec4 tangent;   // interpolated tangent, w = bitangent sign (0: none)
     vec4 color;     // interpolated vertex colour (COLOR_0), white without
     vec3 n_interp;  // interpolated normal before facing the ray
+    vec3 nc;        // the clearcoat's shading normal (its normal map, else the
+                    // interpolated normal), same side as ng
+    vec3 aniso;     // KHR_materials_anisotropy's direction (world; zero: none
+                    // given, any tangent will do)
 };
 
 Surface surface_at(Hit h, vec3 o, vec3 d) {
@@ -66,13 +70,55 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         s.ns = -s.ns;
     }
     if (dot(s.ns, s.ng) < 0.0) s.ns = s.ng;
+    s.nc = s.ns;
+    s.aniso = vec3(0.0);
     return s;
 }
 
+// The tangent frame at s (interpolated tangent made orthogonal to the
+// interpolated normal, bitangent by the tangent's sign), turned with a
+// texture view's KHR_texture_transform: the map's +x is the surface
+// direction of increasing s = row0 . (u, v, 1) and +y that of decreasing t
+// (up the image, as b is for v). With A the transform's linear part, (t, b)
+// -> (t a11 + b a10, t a01 + b a00) / det A: a rotation of the frame for a
+// rotated texture, a flip for a mirrored one, the identity without a
+// transform. False when s has no usable tangent.
+bool tangent_frame(Surface s, GpuTextureView view, out vec3 t, out vec3 b) {
+    vec3 n = s.n_interp;
+    t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
+    b = vec3(0.0);
+    float tl = dot(t, t);
+    if (s.tangent.w == 0.0 || tl <= 1e-20) return false;
+    t *= inversesqrt(tl);
+    b = cross(n, t) * s.tangent.w;
+    float det = view.row0.x * view.row1.y - view.row0.y * view.row1.x;
+    if (abs(det) > 1e-12) {
+        vec3 tt = (t * view.row1.y + b * view.row1.x) / det;
+        vec3 bb = (t * view.row0.y + b * view.row0.x) / det;
+        t = normalize(tt);
+        b = normalize(bb);
+    }
+    return true;
+}
+
+// The normal that normal texture `index` (strength `scale`) gives at s, on
+// the side the ray came from; `fallback` where it gives none.
+vec3 mapped_normal(Surface s, uint index, float scale, vec3 fallback) {
+    GpuTextureView view = texture_view(index);
+    vec3 t, b;
+    if (!tangent_frame(s, view, t, b)) return fallback;
+    vec3 tn = sample_view_of(view, s.uv).xyz * 2.0 - 1.0;
+    tn.xy *= scale;
+    vec3 mapped = normalize(t * tn.x + b * tn.y + s.n_interp * max(tn.z, 1e-4));
+    if (!s.front) mapped = -mapped;
+    // A mapped normal must stay on the side the ray came from.
+    return dot(mapped, s.ng) > 1e-4 ? mapped : fallback;
+}
+
 // Applies the material's textures at s: base colour and alpha, metallic and
-// roughness (glTF: blue and green channels), emission, and the normal map
-// (tangent space from the interpolated normal and tangent, Gram-Schmidt,
-// turned with the normal texture's KHR_texture_transform).
+// roughness (glTF: blue and green channels), emission, the extensions'
+// factors, the anisotropy direction, and the normal maps of the base and
+// the coat (tangent_frame).
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
     m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
@@ -100,35 +146,48 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
         m.sheen.x = packHalf2x16(c.rg);
         m.sheen.y = packHalf2x16(vec2(c.b, ba.y));
     }
-    if (m.textures.z != NO_TEXTURE && s.tangent.w != 0.0) {
-        vec3 n = s.n_interp;
-        vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
-        float tl = dot(t, t);
-        if (tl > 1e-20) {
-            t *= inversesqrt(tl);
-            vec3 b = cross(n, t) * s.tangent.w;
-            GpuTextureView view = texture_view(m.textures.z);
-            // The tangent frame follows the texture's transform: the map's +x
-            // is the surface direction of increasing s = row0 . (u, v, 1) and
-            // +y that of decreasing t (up the image, as b is for v). With A
-            // the transform's linear part, (t, b) -> (t a11 + b a10, t a01 +
-            // b a00) / det A: a rotation of the frame for a rotated texture,
-            // a flip for a mirrored one, the identity without a transform.
-            float det = view.row0.x * view.row1.y - view.row0.y * view.row1.x;
-            if (abs(det) > 1e-12) {
-                vec3 tt = (t * view.row1.y + b * view.row1.x) / det;
-                vec3 bb = (t * view.row0.y + b * view.row0.x) / det;
-                t = normalize(tt);
-                b = normalize(bb);
-            }
-            vec3 tn = sample_view_of(view, s.uv).xyz * 2.0 - 1.0;
-            tn.xy *= m.emission.w;
-            vec3 mapped = normalize(t * tn.x + b * tn.y + n * max(tn.z, 1e-4));
-            if (!s.front) mapped = -mapped;
-            // A mapped normal must stay on the side the ray came from.
-            if (dot(mapped, s.ng) > 1e-4) s.ns = mapped;
-        }
+    // KHR_materials_specular: strength x alpha, colour x rgb (sRGB view);
+    // KHR_materials_transmission: x red.
+    if (m.ext_textures.x != NO_TEXTURE) m.specular.w *= sample_view(m.ext_textures.x, s.uv).a;
+    if (m.ext_textures.y != NO_TEXTURE) m.specular.rgb *= sample_view(m.ext_textures.y, s.uv).rgb;
+    if (m.ext_textures.z != NO_TEXTURE) m.params.w *= sample_view(m.ext_textures.z, s.uv).r;
+    // KHR_materials_iridescence: factor x red; thickness from min to max by
+    // green (the maximum without a texture, as the extension says).
+    if (m.irid.z != NO_TEXTURE || m.irid.w != NO_TEXTURE) {
+        vec2 fi = unpackHalf2x16(m.irid.x);
+        vec2 th = unpackHalf2x16(m.irid.y);
+        if (m.irid.z != NO_TEXTURE) fi.x *= sample_view(m.irid.z, s.uv).r;
+        if (m.irid.w != NO_TEXTURE) th.y = mix(th.x, th.y, sample_view(m.irid.w, s.uv).g);
+        m.irid.x = packHalf2x16(fi);
+        m.irid.y = packHalf2x16(th);
     }
+    // The clearcoat's own normal map (none: the coat follows the
+    // interpolated normal, not the base's normal map, as the extension says).
+    if (m.ext_textures.w != NO_TEXTURE) {
+        s.nc = mapped_normal(s, m.ext_textures.w, uintBitsToFloat(m.aniso.w), s.nc);
+    }
+    // KHR_materials_anisotropy: the direction (rotation applied to the
+    // texture's red-green, or to the tangent) in the tangent frame of the
+    // texture (of the tangent when there is none); strength x blue.
+    float aniso = uintBitsToFloat(m.aniso.x);
+    if (aniso > 0.0) {
+        vec2 rot = unpackHalf2x16(m.aniso.y);
+        vec3 dir = vec3(1.0, 0.0, 1.0);
+        uint view_index = m.aniso.z;
+        if (view_index != NO_TEXTURE) {
+            dir = sample_view(view_index, s.uv).rgb;
+            dir.xy = dir.xy * 2.0 - 1.0;
+            aniso *= dir.z;
+            m.aniso.x = floatBitsToUint(aniso);
+        }
+        vec2 d = vec2(rot.x * dir.x - rot.y * dir.y, rot.y * dir.x + rot.x * dir.y);
+        GpuTextureView view = view_index != NO_TEXTURE
+            ? texture_view(view_index)
+            : GpuTextureView(uvec4(0u), vec4(1.0, 0.0, 0.0, 0.0), vec4(0.0, 1.0, 0.0, 0.0));
+        vec3 t, b;
+        if (tangent_frame(s, view, t, b) && dot(d, d) > 1e-12) s.aniso = t * d.x + b * d.y;
+    }
+    if (m.textures.z != NO_TEXTURE) s.ns = mapped_normal(s, m.textures.z, m.emission.w, s.ns);
 }
 
 // Moves a ray origin off the surface by a few ULPs along n (Waechter & Binder,

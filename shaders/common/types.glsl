@@ -120,7 +120,7 @@ struct GpuPlane {
     uvec4 info;        // x material
 };
 
-// Rust: GpuMaterial (144 bytes).
+// Rust: GpuMaterial (192 bytes).
 struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
     vec4 emission;     // linear rgb radiance (factor x strength), w normal map scale
@@ -131,6 +131,9 @@ struct GpuMaterial {
     uvec4 textures;    // texture views: base colour, metallic-roughness, normal, emissive
     uvec4 coat;        // KHR_materials_clearcoat: x weight, y roughness (f32 bits), z, w their texture views
     uvec4 sheen;       // KHR_materials_sheen: half2 (r, g), half2 (b, roughness), z colour view, w roughness view
+    uvec4 ext_textures; // views: specular strength (a), specular colour (sRGB), transmission (r), clearcoat normal
+    uvec4 aniso;       // KHR_materials_anisotropy: x strength (f32 bits), y half2 (cos, sin) rotation, z view; w clearcoat normal scale (f32 bits)
+    uvec4 irid;        // KHR_materials_iridescence: half2 (factor, ior), half2 (thickness min, max) nm, z factor view (r), w thickness view (g)
 };
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u

@@ -5,7 +5,7 @@ use super::bindings::Binding;
 use crate::accel::{BvhStats, GpuGeometry};
 use crate::error::{Error, Result};
 use crate::gpu_types::*;
-use crate::scene::{Camera, LightKind, Procedural, Scene, Wrap};
+use crate::scene::{Camera, LightKind, Procedural, Scene, Wrap, MATERIAL_TEXTURE_SLOTS};
 use crate::vk::{Buffer, CommandContext, DeviceInfo};
 use glam::Vec3;
 use std::time::Duration;
@@ -119,10 +119,8 @@ pub struct GpuTextures {
     pub extra: Vec<GpuTriExtra>,
     pub views: Vec<GpuTextureView>,
     pub texels: Vec<u32>,
-    /// View index per material and slot (base colour, metallic-roughness,
-    /// normal, emissive, clearcoat, clearcoat roughness, sheen colour, sheen
-    /// roughness).
-    pub material_views: Vec<[u32; 8]>,
+    /// View index per material and slot (Material::texture_slots).
+    pub material_views: Vec<[u32; MATERIAL_TEXTURE_SLOTS]>,
 }
 
 impl GpuTextures {
@@ -140,15 +138,10 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
         .materials
         .iter()
         .map(|m| {
-            [
-                &m.base_color_texture,
-                &m.metallic_roughness_texture,
-                &m.normal_texture,
-                &m.emissive_texture,
-            ]
-            .iter()
-            .filter(|t| t.is_some())
-            .count()
+            m.texture_slots()
+                .iter()
+                .filter(|(t, _)| t.is_some())
+                .count()
         })
         .sum();
     let mut offsets = Vec::with_capacity(scene.images.len());
@@ -169,17 +162,7 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
     let mut views = Vec::new();
     let mut material_views = Vec::with_capacity(scene.materials.len());
     for m in &scene.materials {
-        let slots = [
-            (&m.base_color_texture, true),
-            (&m.metallic_roughness_texture, false),
-            (&m.normal_texture, false),
-            (&m.emissive_texture, true),
-            (&m.clearcoat.texture, false),
-            (&m.clearcoat.roughness_texture, false),
-            (&m.sheen.color_texture, true),
-            (&m.sheen.roughness_texture, false),
-        ];
-        material_views.push(slots.map(|(t, srgb)| match t {
+        material_views.push(m.texture_slots().map(|(t, srgb)| match t {
             None => NO_TEXTURE,
             Some(t) => {
                 let img = &scene.images[t.image as usize];
@@ -206,7 +189,9 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
         let q = |x: f32| (x.clamp(0.0, 1.0) * 65535.0 + 0.5) as u32;
         [q(c.x) | q(c.y) << 16, q(c.z) | q(c.w) << 16]
     };
-    let extra = if views.is_empty() && !colored {
+    // Anisotropy's direction follows the tangents, textured or not.
+    let anisotropic = scene.materials.iter().any(|m| m.anisotropy.strength > 0.0);
+    let extra = if views.is_empty() && !colored && !anisotropic {
         Vec::new()
     } else {
         scene
@@ -238,7 +223,7 @@ pub fn gpu_textures(scene: &Scene) -> GpuTextures {
     }
 }
 
-pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
+pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> Vec<GpuMaterial> {
     scene
         .materials
         .iter()
@@ -250,6 +235,10 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
             } else {
                 Vec3::ZERO
             };
+            let v = views
+                .get(i)
+                .copied()
+                .unwrap_or([NO_TEXTURE; MATERIAL_TEXTURE_SLOTS]);
             let (pattern, octaves) = match m.procedural {
                 Procedural::None => (0, 0),
                 Procedural::Marble { octaves } => (1, octaves.min(64)),
@@ -275,32 +264,49 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; 8]]) -> Vec<GpuMaterial> {
                         (false, c) => c.unwrap_or(-1.0),
                     })
                     .to_array(),
-                textures: {
-                    let v = views.get(i).copied().unwrap_or([NO_TEXTURE; 8]);
-                    [v[0], v[1], v[2], v[3]]
-                },
+                textures: [v[0], v[1], v[2], v[3]],
                 coat: [
                     m.clearcoat.weight.to_bits(),
                     m.clearcoat.roughness.to_bits(),
-                    views.get(i).map_or(NO_TEXTURE, |v| v[4]),
-                    views.get(i).map_or(NO_TEXTURE, |v| v[5]),
+                    v[4],
+                    v[5],
                 ],
                 sheen: {
-                    let h = |a: f32, b: f32| {
-                        half::f16::from_f32(a).to_bits() as u32
-                            | (half::f16::from_f32(b).to_bits() as u32) << 16
-                    };
                     let c = m.sheen.color.clamp(Vec3::ZERO, Vec3::ONE);
                     [
-                        h(c.x, c.y),
-                        h(c.z, m.sheen.roughness.clamp(0.0, 1.0)),
-                        views.get(i).map_or(NO_TEXTURE, |v| v[6]),
-                        views.get(i).map_or(NO_TEXTURE, |v| v[7]),
+                        half2(c.x, c.y),
+                        half2(c.z, m.sheen.roughness.clamp(0.0, 1.0)),
+                        v[6],
+                        v[7],
+                    ]
+                },
+                ext_textures: [v[8], v[9], v[10], v[11]],
+                aniso: {
+                    let (sin, cos) = m.anisotropy.rotation.sin_cos();
+                    [
+                        m.anisotropy.strength.clamp(0.0, 1.0).to_bits(),
+                        half2(cos, sin),
+                        v[12],
+                        m.clearcoat.normal_scale.to_bits(),
+                    ]
+                },
+                irid: {
+                    let ir = &m.iridescence;
+                    [
+                        half2(ir.factor.clamp(0.0, 1.0), ir.ior.max(1.0)),
+                        half2(ir.thickness_min.max(0.0), ir.thickness_max.max(0.0)),
+                        v[13],
+                        v[14],
                     ]
                 },
             }
         })
         .collect()
+}
+
+/// Two f32 as the half2 word GLSL's unpackHalf2x16 reads (a in the low half).
+fn half2(a: f32, b: f32) -> u32 {
+    half::f16::from_f32(a).to_bits() as u32 | (half::f16::from_f32(b).to_bits() as u32) << 16
 }
 
 /// Refuses a scene that cannot fit the device: more primitives than a primitive

@@ -566,8 +566,7 @@ fn info_ref(
 /// F0 = the specular factor (specular colour = specular / 0.04 at ior 1.5,
 /// f90 = 1). The specular-glossiness texture's alpha (glossiness) becomes a
 /// metallic-roughness image of green = 1 - glossiness x its factor, added to
-/// `images`; its rgb (specular colour) has no texture slot in vkwave, so the
-/// factor stands for it, with a warning.
+/// `images`; its rgb (sRGB specular colour) is the specular colour texture.
 fn apply_spec_gloss(
     mat: &mut Material,
     sg: &gltf::material::PbrSpecularGlossiness<'_>,
@@ -603,12 +602,10 @@ fn apply_spec_gloss(
                 height: src.height,
                 rgba8,
             });
+            mat.specular_color_texture = Some(t);
             t.image = (images.len() - 1) as u32;
             mat.roughness = 1.0;
             mat.metallic_roughness_texture = Some(t);
-            warnings.push(format!(
-                "material '{name}': the specular colour of its specularGlossinessTexture is not applied (its glossiness is); the specular factor is used"
-            ));
         }
     }
 }
@@ -664,8 +661,7 @@ fn json_transform(info: &serde_json::Value) -> Option<([[f32; 3]; 2], Option<u32
 }
 
 /// KHR_materials_clearcoat, read from its JSON: weight and roughness with
-/// their textures. The coat's own normal texture is not applied (the coat
-/// takes the base's shading normal), with a warning.
+/// their textures, and the coat's own normal texture.
 fn apply_clearcoat(
     mat: &mut Material,
     m: &gltf::Material<'_>,
@@ -695,10 +691,69 @@ fn apply_clearcoat(
         &name,
         warnings,
     );
-    if mat.clearcoat.weight > 0.0 && cc.get("clearcoatNormalTexture").is_some() {
-        warnings.push(format!(
-            "material '{name}': the clearcoat normal texture is not applied; the coat uses the base's shading normal"
-        ));
+    mat.clearcoat.normal_texture = json_texture_ref(
+        doc,
+        cc.get("clearcoatNormalTexture"),
+        "clearcoat normal",
+        &name,
+        warnings,
+    );
+    mat.clearcoat.normal_scale = cc
+        .get("clearcoatNormalTexture")
+        .and_then(|t| t.get("scale"))
+        .and_then(|x| x.as_f64())
+        .unwrap_or(1.0) as f32;
+}
+
+/// KHR_materials_anisotropy and KHR_materials_iridescence, read from their
+/// JSON (the `gltf` crate does not parse them).
+fn apply_anisotropy_iridescence(
+    mat: &mut Material,
+    m: &gltf::Material<'_>,
+    doc: &gltf::Document,
+    warnings: &mut Vec<String>,
+) {
+    let name = mat.name.clone();
+    let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
+    if let Some(a) = m.extension_value("KHR_materials_anisotropy") {
+        mat.anisotropy.strength = num(a, "anisotropyStrength").unwrap_or(0.0).clamp(0.0, 1.0);
+        mat.anisotropy.rotation = num(a, "anisotropyRotation").unwrap_or(0.0);
+        mat.anisotropy.texture = json_texture_ref(
+            doc,
+            a.get("anisotropyTexture"),
+            "anisotropy",
+            &name,
+            warnings,
+        );
+    }
+    if let Some(ir) = m.extension_value("KHR_materials_iridescence") {
+        let d = super::Iridescence::default();
+        mat.iridescence = super::Iridescence {
+            factor: num(ir, "iridescenceFactor")
+                .unwrap_or(d.factor)
+                .clamp(0.0, 1.0),
+            ior: num(ir, "iridescenceIor").unwrap_or(d.ior).max(1.0),
+            thickness_min: num(ir, "iridescenceThicknessMinimum")
+                .unwrap_or(d.thickness_min)
+                .max(0.0),
+            thickness_max: num(ir, "iridescenceThicknessMaximum")
+                .unwrap_or(d.thickness_max)
+                .max(0.0),
+            texture: json_texture_ref(
+                doc,
+                ir.get("iridescenceTexture"),
+                "iridescence",
+                &name,
+                warnings,
+            ),
+            thickness_texture: json_texture_ref(
+                doc,
+                ir.get("iridescenceThicknessTexture"),
+                "iridescence thickness",
+                &name,
+                warnings,
+            ),
+        };
     }
 }
 
@@ -738,6 +793,7 @@ fn convert_material(
         }
         None => (None, 1.0),
     };
+    let name0 = name.clone();
     let mut mat = Material {
         base_color_texture,
         metallic_roughness_texture,
@@ -778,10 +834,25 @@ fn convert_material(
         },
         double_sided: m.double_sided(),
         procedural: Default::default(),
+        specular_texture: m
+            .specular()
+            .and_then(|s| s.specular_texture())
+            .map(|i| info_ref(i, "specular", &name0, warnings)),
+        specular_color_texture: m
+            .specular()
+            .and_then(|s| s.specular_color_texture())
+            .map(|i| info_ref(i, "specular colour", &name0, warnings)),
+        transmission_texture: m
+            .transmission()
+            .and_then(|t| t.transmission_texture())
+            .map(|i| info_ref(i, "transmission", &name0, warnings)),
         clearcoat: Default::default(),
         sheen: Default::default(),
+        anisotropy: Default::default(),
+        iridescence: Default::default(),
     };
     apply_clearcoat(&mut mat, m, doc, warnings);
+    apply_anisotropy_iridescence(&mut mat, m, doc, warnings);
     if let Some(sh) = m.extension_value("KHR_materials_sheen") {
         let name = mat.name.clone();
         let c = |i: usize| {
@@ -1687,21 +1758,24 @@ impl<'a> Loader<'a> {
                 }
                 self.scene.triangles.push(tri);
             }
-            let normal_mapped = self.scene.materials[material as usize]
-                .normal_texture
-                .is_some();
+            // A tangent frame is needed by normal maps (the base's or the
+            // coat's) and by anisotropy's direction.
+            let mat = &self.scene.materials[material as usize];
+            let normal_mapped = mat.normal_texture.is_some()
+                || mat.clearcoat.normal_texture.is_some()
+                || mat.anisotropy.strength > 0.0;
             if normal_mapped && tangents.is_none() {
                 if uvs.is_some() {
                     // The glTF spec: generate MikkTSpace tangents.
                     let mut geometry = MikkGeometry(&mut self.scene.triangles[first_new..]);
                     if !mikktspace::generate_tangents(&mut geometry) {
                         self.warnings.push(format!(
-                            "{label}: MikkTSpace could not generate tangents; its normal map is ignored"
+                            "{label}: MikkTSpace could not generate tangents; its normal maps and anisotropy direction are ignored"
                         ));
                     }
                 } else {
                     self.warnings.push(format!(
-                        "{label}: a normal map without TEXCOORD_0 is ignored"
+                        "{label}: without TEXCOORD_0 there is no tangent frame: its normal maps are ignored and anisotropy follows an arbitrary direction"
                     ));
                 }
             }

@@ -43,6 +43,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
+    "KHR_materials_anisotropy",
+    "KHR_materials_iridescence",
     // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
     "EXT_meshopt_compression",
     // Decoded with draco-core (gltf_draco.rs).

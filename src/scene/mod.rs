@@ -58,10 +58,20 @@ pub struct Material {
     pub emissive_texture: Option<TextureRef>,
     /// Normal map strength (glTF normalTexture.scale).
     pub normal_scale: f32,
+    /// KHR_materials_specular's textures: strength (alpha) and colour (sRGB
+    /// rgb), multiplying `specular` and `specular_color`.
+    pub specular_texture: Option<TextureRef>,
+    pub specular_color_texture: Option<TextureRef>,
+    /// KHR_materials_transmission's texture (red), multiplying `transmission`.
+    pub transmission_texture: Option<TextureRef>,
     /// KHR_materials_clearcoat (weight 0: none).
     pub clearcoat: Clearcoat,
     /// KHR_materials_sheen (black: none).
     pub sheen: Sheen,
+    /// KHR_materials_anisotropy (strength 0: none).
+    pub anisotropy: Anisotropy,
+    /// KHR_materials_iridescence (factor 0: none).
+    pub iridescence: Iridescence,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
@@ -71,13 +81,72 @@ pub struct Material {
 /// KHR_materials_clearcoat: a GGX dielectric coat (ior 1.5) of this weight
 /// and roughness over the whole material; the textures multiply them (red
 /// and green channels, as the extension says).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The coat has a normal texture of its own (tangent space, as the base's).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Clearcoat {
     pub weight: f32,
     pub roughness: f32,
     pub texture: Option<TextureRef>,
     pub roughness_texture: Option<TextureRef>,
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
 }
+
+impl Default for Clearcoat {
+    fn default() -> Clearcoat {
+        Clearcoat {
+            weight: 0.0,
+            roughness: 0.0,
+            texture: None,
+            roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+        }
+    }
+}
+
+/// KHR_materials_anisotropy: the base's GGX lobes (metal, dielectric
+/// layer, transmission) stretched along a direction in the tangent frame,
+/// `rotation` radians from the tangent towards the bitangent. Roughness
+/// along it is mix(alpha, 1, strength^2), across it alpha. The texture's
+/// red-green is a tangent-space direction (rotated by `rotation`) and its
+/// blue multiplies the strength.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Anisotropy {
+    pub strength: f32,
+    pub rotation: f32,
+    pub texture: Option<TextureRef>,
+}
+
+/// KHR_materials_iridescence: a thin film of index `ior` and thickness
+/// (nm) from `thickness_min` to `thickness_max` (by the thickness
+/// texture's green; `thickness_max` without one) over the base's specular
+/// reflections, blended in by `factor` (times the texture's red).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Iridescence {
+    pub factor: f32,
+    pub ior: f32,
+    pub thickness_min: f32,
+    pub thickness_max: f32,
+    pub texture: Option<TextureRef>,
+    pub thickness_texture: Option<TextureRef>,
+}
+
+impl Default for Iridescence {
+    fn default() -> Iridescence {
+        Iridescence {
+            factor: 0.0,
+            ior: 1.3,
+            thickness_min: 100.0,
+            thickness_max: 400.0,
+            texture: None,
+            thickness_texture: None,
+        }
+    }
+}
+
+/// How many texture slots a material has (Material::texture_slots).
+pub const MATERIAL_TEXTURE_SLOTS: usize = 15;
 
 /// KHR_materials_sheen: the colour (linear rgb) and roughness of a Charlie
 /// sheen lobe over the base; the colour texture (sRGB) multiplies the
@@ -147,6 +216,28 @@ pub enum Procedural {
 }
 
 impl Material {
+    /// Every texture slot, with whether it holds sRGB colour, in the order
+    /// the GPU's views are laid out (scene_upload.rs, types.glsl).
+    pub fn texture_slots(&self) -> [(Option<&TextureRef>, bool); MATERIAL_TEXTURE_SLOTS] {
+        [
+            (self.base_color_texture.as_ref(), true),
+            (self.metallic_roughness_texture.as_ref(), false),
+            (self.normal_texture.as_ref(), false),
+            (self.emissive_texture.as_ref(), true),
+            (self.clearcoat.texture.as_ref(), false),
+            (self.clearcoat.roughness_texture.as_ref(), false),
+            (self.sheen.color_texture.as_ref(), true),
+            (self.sheen.roughness_texture.as_ref(), false),
+            (self.specular_texture.as_ref(), false),
+            (self.specular_color_texture.as_ref(), true),
+            (self.transmission_texture.as_ref(), false),
+            (self.clearcoat.normal_texture.as_ref(), false),
+            (self.anisotropy.texture.as_ref(), false),
+            (self.iridescence.texture.as_ref(), false),
+            (self.iridescence.thickness_texture.as_ref(), false),
+        ]
+    }
+
     pub fn diffuse(name: &str, rgb: Vec3) -> Material {
         Material {
             name: name.into(),
@@ -169,8 +260,13 @@ impl Material {
             normal_texture: None,
             emissive_texture: None,
             normal_scale: 1.0,
+            specular_texture: None,
+            specular_color_texture: None,
+            transmission_texture: None,
             clearcoat: Clearcoat::default(),
             sheen: Sheen::default(),
+            anisotropy: Anisotropy::default(),
+            iridescence: Iridescence::default(),
             double_sided: true,
             procedural: Procedural::None,
         }
@@ -519,7 +615,14 @@ impl Scene {
                 m.base_color.w,
                 m.clearcoat.weight,
                 m.clearcoat.roughness,
+                m.clearcoat.normal_scale,
                 m.sheen.roughness,
+                m.anisotropy.strength,
+                m.anisotropy.rotation,
+                m.iridescence.factor,
+                m.iridescence.ior,
+                m.iridescence.thickness_min,
+                m.iridescence.thickness_max,
             ];
             if !numbers.iter().all(|x| x.is_finite())
                 || !finite3(m.emission)
@@ -529,19 +632,7 @@ impl Scene {
             {
                 return Err(err(format!("material '{}' has a non-finite value", m.name)));
             }
-            for t in [
-                &m.base_color_texture,
-                &m.metallic_roughness_texture,
-                &m.normal_texture,
-                &m.emissive_texture,
-                &m.clearcoat.texture,
-                &m.clearcoat.roughness_texture,
-                &m.sheen.color_texture,
-                &m.sheen.roughness_texture,
-            ]
-            .into_iter()
-            .flatten()
-            {
+            for t in m.texture_slots().into_iter().filter_map(|(t, _)| t) {
                 if t.image as usize >= self.images.len() {
                     return Err(err(format!(
                         "material '{}' uses image {} but the scene has {}",
