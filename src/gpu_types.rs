@@ -228,6 +228,12 @@ pub const MATERIAL_THIN: u32 = 1;
 pub const MATERIAL_UNLIT: u32 = 2;
 /// glTF alphaMode BLEND (types.glsl: MATERIAL_BLEND).
 pub const MATERIAL_BLEND: u32 = 4;
+/// KHR_materials_anisotropy: GpuMaterial.aniso holds a strength above 0
+/// (types.glsl: MATERIAL_ANISOTROPIC).
+pub const MATERIAL_ANISOTROPIC: u32 = 8;
+/// KHR_materials_iridescence: GpuMaterial.irid holds a factor above 0
+/// (types.glsl: MATERIAL_IRIDESCENT).
+pub const MATERIAL_IRIDESCENT: u32 = 16;
 /// GpuMaterial.textures: no texture bound to this slot.
 pub const NO_TEXTURE: u32 = u32::MAX;
 

@@ -144,27 +144,22 @@ fn sheen_coated() -> Material {
         ..coated_plastic()
     }
 }
-/// KHR_materials_anisotropy: a brushed metal and a rough glass stretched
-/// along the frame's tangent (x).
-fn brushed_metal() -> Material {
+/// KHR_materials_anisotropy: `base` stretched along the frame's tangent (x).
+fn anisotropic(base: Material, strength: f32) -> Material {
     Material {
-        name: "brushed metal".into(),
+        name: format!("anisotropic {}", base.name),
         anisotropy: Anisotropy {
-            strength: 0.8,
+            strength,
             ..Default::default()
         },
-        ..rough_metal()
+        ..base
     }
 }
+fn brushed_metal() -> Material {
+    anisotropic(rough_metal(), 0.8)
+}
 fn brushed_glass() -> Material {
-    Material {
-        name: "anisotropic glass".into(),
-        anisotropy: Anisotropy {
-            strength: 0.6,
-            ..Default::default()
-        },
-        ..rough_glass()
-    }
+    anisotropic(rough_glass(), 0.6)
 }
 /// KHR_materials_iridescence over plastic and metal.
 fn iridescent(base: Material) -> Material {
@@ -546,14 +541,7 @@ fn energy_is_bounded_and_lambert_plastic_metal_and_smooth_glass_conserve_it() {
         // the mean of the two roughnesses: within -5% / +2.5% of all the
         // light over roughness 0.5, at strength 0.5 and 1.
         for strength in [0.5, 1.0] {
-            let m = Material {
-                anisotropy: Anisotropy {
-                    strength,
-                    ..Default::default()
-                },
-                ..white_metal.clone()
-            };
-            let a = albedo(&m, wo, true, false);
+            let a = albedo(&anisotropic(white_metal.clone(), strength), wo, true, false);
             eprintln!("white brushed metal (strength {strength}) albedo at {deg} degrees: {a}");
             assert!(
                 a.max_element() < 1.03 && a.min_element() > 0.94,

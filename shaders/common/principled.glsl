@@ -225,20 +225,25 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     // frame's tangent, alpha across. The albedo tables are isotropic and are
     // read at the two's mean (white furnace of a rough metal: within -5% /
     // +2.5% at full strength; an anisotropic table would be exact).
-    float aniso = clamp(uintBitsToFloat(m.aniso.x), 0.0, 1.0);
-    p.a = vec2(mix(p.alpha, 1.0, aniso * aniso), p.alpha);
-    if (aniso > 0.0 && p.a.x >= ALPHA_DELTA) {
-        p.a = max(p.a, vec2(ALPHA_DELTA));
-        p.alpha = 0.5 * (p.a.x + p.a.y);
+    // (Their rows are read only by materials whose flags say they have one.)
+    p.a = vec2(p.alpha);
+    if ((m.flags.w & MATERIAL_ANISOTROPIC) != 0u) {
+        float aniso = clamp(uintBitsToFloat(m.aniso.x), 0.0, 1.0);
+        p.a.x = mix(p.alpha, 1.0, aniso * aniso);
+        if (aniso > 0.0 && p.a.x >= ALPHA_DELTA) {
+            p.a = max(p.a, vec2(ALPHA_DELTA));
+            p.alpha = 0.5 * (p.a.x + p.a.y);
+        }
     }
-    vec2 irid = unpackHalf2x16(m.irid.x);
-    p.irid = clamp(irid.x, 0.0, 1.0);
-    p.irid_ior = max(irid.y, 1.0);
-    p.irid_nm = max(unpackHalf2x16(m.irid.y).y, 0.0);
-    // The coat's frame: its normal, and a tangent as any (the coat is
-    // isotropic).
-    p.cc_fr = frame_from(nc);
-    p.cc_wo = nc.z >= 1.0 ? wo : to_local(p.cc_fr, wo);
+    p.irid = 0.0;
+    p.irid_ior = 1.0;
+    p.irid_nm = 0.0;
+    if ((m.flags.w & MATERIAL_IRIDESCENT) != 0u) {
+        vec2 irid = unpackHalf2x16(m.irid.x);
+        p.irid = clamp(irid.x, 0.0, 1.0);
+        p.irid_ior = max(irid.y, 1.0);
+        p.irid_nm = max(unpackHalf2x16(m.irid.y).y, 0.0);
+    }
     p.w_metal = metallic;
     p.w_glass = (1.0 - metallic) * transmission;
     p.w_plastic = (1.0 - metallic) * (1.0 - transmission);
@@ -269,7 +274,15 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     p.cc_e_o = 0.0;
     p.cc_norm = 1.0;
     p.cc_p = 0.0;
+    // The coat's frame: its normal, and a tangent as any (the coat is
+    // isotropic); only a coated material reads it.
+    p.cc_fr = Frame(vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 0.0, 1.0));
+    p.cc_wo = wo;
     if (p.cc > 0.0) {
+        if (nc.z < 1.0) {
+            p.cc_fr = frame_from(nc);
+            p.cc_wo = to_local(p.cc_fr, wo);
+        }
         p.cc_e_o = p.cc_wo.z > 0.0 ? coat_albedo(p, p.cc_wo.z) : 0.0;
         float avg = p.cc_alpha < ALPHA_DELTA
             ? 0.04 + 0.96 / 21.0
@@ -444,7 +457,7 @@ vec3 thin_film(Principled p, float c, vec3 f0) {
     // Reflection phase shifts: pi inside the film when its index exceeds
     // air's; pi at the base where the base's index is below the film's.
     float phi21 = n2 > 1.0 ? PI : 0.0;
-    vec3 phi = vec3(phi21) + vec3(n3.r < n2 ? PI : 0.0, n3.g < n2 ? PI : 0.0, n3.b < n2 ? PI : 0.0);
+    vec3 phi = vec3(phi21) + PI * vec3(lessThan(n3, vec3(n2)));
     float opd = 2.0 * n2 * p.irid_nm * c2;
     vec3 r123 = clamp(r12 * r23, vec3(1e-5), vec3(0.9999));
     vec3 rs = t121 * t121 * r23 / (vec3(1.0) - r123);

@@ -75,15 +75,10 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     return s;
 }
 
-// The tangent frame at s (interpolated tangent made orthogonal to the
-// interpolated normal, bitangent by the tangent's sign), turned with a
-// texture view's KHR_texture_transform: the map's +x is the surface
-// direction of increasing s = row0 . (u, v, 1) and +y that of decreasing t
-// (up the image, as b is for v). With A the transform's linear part, (t, b)
-// -> (t a11 + b a10, t a01 + b a00) / det A: a rotation of the frame for a
-// rotated texture, a flip for a mirrored one, the identity without a
-// transform. False when s has no usable tangent.
-bool tangent_frame(Surface s, GpuTextureView view, out vec3 t, out vec3 b) {
+// The tangent frame at s: the interpolated tangent made orthogonal to the
+// interpolated normal, the bitangent by the tangent's sign. False when s has
+// no usable tangent.
+bool tangent_frame(Surface s, out vec3 t, out vec3 b) {
     vec3 n = s.n_interp;
     t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
     b = vec3(0.0);
@@ -91,6 +86,16 @@ bool tangent_frame(Surface s, GpuTextureView view, out vec3 t, out vec3 b) {
     if (s.tangent.w == 0.0 || tl <= 1e-20) return false;
     t *= inversesqrt(tl);
     b = cross(n, t) * s.tangent.w;
+    return true;
+}
+
+// The tangent frame (t, b) turned with a texture view's
+// KHR_texture_transform: the map's +x is the surface direction of
+// increasing s = row0 . (u, v, 1) and +y that of decreasing t (up the image,
+// as b is for v). With A the transform's linear part, (t, b) -> (t a11 +
+// b a10, t a01 + b a00) / det A: a rotation of the frame for a rotated
+// texture, a flip for a mirrored one, the identity without a transform.
+void turn_frame(GpuTextureView view, inout vec3 t, inout vec3 b) {
     float det = view.row0.x * view.row1.y - view.row0.y * view.row1.x;
     if (abs(det) > 1e-12) {
         vec3 tt = (t * view.row1.y + b * view.row1.x) / det;
@@ -98,15 +103,14 @@ bool tangent_frame(Surface s, GpuTextureView view, out vec3 t, out vec3 b) {
         t = normalize(tt);
         b = normalize(bb);
     }
-    return true;
 }
 
-// The normal that normal texture `index` (strength `scale`) gives at s, on
-// the side the ray came from; `fallback` where it gives none.
-vec3 mapped_normal(Surface s, uint index, float scale, vec3 fallback) {
+// The normal that normal texture `index` (strength `scale`) gives at s in
+// its tangent frame (t, b), on the side the ray came from; `fallback` where
+// it gives none.
+vec3 mapped_normal(Surface s, vec3 t, vec3 b, uint index, float scale, vec3 fallback) {
     GpuTextureView view = texture_view(index);
-    vec3 t, b;
-    if (!tangent_frame(s, view, t, b)) return fallback;
+    turn_frame(view, t, b);
     vec3 tn = sample_view_of(view, s.uv).xyz * 2.0 - 1.0;
     tn.xy *= scale;
     vec3 mapped = normalize(t * tn.x + b * tn.y + s.n_interp * max(tn.z, 1e-4));
@@ -118,7 +122,7 @@ vec3 mapped_normal(Surface s, uint index, float scale, vec3 fallback) {
 // Applies the material's textures at s: base colour and alpha, metallic and
 // roughness (glTF: blue and green channels), emission, the extensions'
 // factors, the anisotropy direction, and the normal maps of the base and
-// the coat (tangent_frame).
+// the coat (in the tangent frame).
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
     m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
@@ -153,7 +157,7 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (m.ext_textures.z != NO_TEXTURE) m.params.w *= sample_view(m.ext_textures.z, s.uv).r;
     // KHR_materials_iridescence: factor x red; thickness from min to max by
     // green (the maximum without a texture, as the extension says).
-    if (m.irid.z != NO_TEXTURE || m.irid.w != NO_TEXTURE) {
+    if ((m.flags.w & MATERIAL_IRIDESCENT) != 0u && (m.irid.z != NO_TEXTURE || m.irid.w != NO_TEXTURE)) {
         vec2 fi = unpackHalf2x16(m.irid.x);
         vec2 th = unpackHalf2x16(m.irid.y);
         if (m.irid.z != NO_TEXTURE) fi.x *= sample_view(m.irid.z, s.uv).r;
@@ -161,33 +165,35 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
         m.irid.x = packHalf2x16(fi);
         m.irid.y = packHalf2x16(th);
     }
+    // What needs the tangent frame, which is built once for all of it.
+    float aniso = (m.flags.w & MATERIAL_ANISOTROPIC) != 0u ? uintBitsToFloat(m.aniso.x) : 0.0;
+    bool framed = m.textures.z != NO_TEXTURE || m.ext_textures.w != NO_TEXTURE || aniso > 0.0;
+    vec3 t, b;
+    if (!framed || !tangent_frame(s, t, b)) return;
     // The clearcoat's own normal map (none: the coat follows the
     // interpolated normal, not the base's normal map, as the extension says).
     if (m.ext_textures.w != NO_TEXTURE) {
-        s.nc = mapped_normal(s, m.ext_textures.w, uintBitsToFloat(m.aniso.w), s.nc);
+        s.nc = mapped_normal(s, t, b, m.ext_textures.w, uintBitsToFloat(m.aniso.w), s.nc);
     }
-    // KHR_materials_anisotropy: the direction (rotation applied to the
-    // texture's red-green, or to the tangent) in the tangent frame of the
-    // texture (of the tangent when there is none); strength x blue.
-    float aniso = uintBitsToFloat(m.aniso.x);
+    // KHR_materials_anisotropy: the direction (the rotation applied to the
+    // texture's red-green, or to the tangent) in the tangent frame, turned
+    // with the texture's transform; strength x blue.
     if (aniso > 0.0) {
         vec2 rot = unpackHalf2x16(m.aniso.y);
         vec3 dir = vec3(1.0, 0.0, 1.0);
-        uint view_index = m.aniso.z;
-        if (view_index != NO_TEXTURE) {
-            dir = sample_view(view_index, s.uv).rgb;
+        vec3 ta = t;
+        vec3 ba = b;
+        if (m.aniso.z != NO_TEXTURE) {
+            GpuTextureView view = texture_view(m.aniso.z);
+            turn_frame(view, ta, ba);
+            dir = sample_view_of(view, s.uv).rgb;
             dir.xy = dir.xy * 2.0 - 1.0;
-            aniso *= dir.z;
-            m.aniso.x = floatBitsToUint(aniso);
+            m.aniso.x = floatBitsToUint(aniso * dir.z);
         }
         vec2 d = vec2(rot.x * dir.x - rot.y * dir.y, rot.y * dir.x + rot.x * dir.y);
-        GpuTextureView view = view_index != NO_TEXTURE
-            ? texture_view(view_index)
-            : GpuTextureView(uvec4(0u), vec4(1.0, 0.0, 0.0, 0.0), vec4(0.0, 1.0, 0.0, 0.0));
-        vec3 t, b;
-        if (tangent_frame(s, view, t, b) && dot(d, d) > 1e-12) s.aniso = t * d.x + b * d.y;
+        if (dot(d, d) > 1e-12) s.aniso = ta * d.x + ba * d.y;
     }
-    if (m.textures.z != NO_TEXTURE) s.ns = mapped_normal(s, m.textures.z, m.emission.w, s.ns);
+    if (m.textures.z != NO_TEXTURE) s.ns = mapped_normal(s, t, b, m.textures.z, m.emission.w, s.ns);
 }
 
 // Moves a ray origin off the surface by a few ULPs along n (Waechter & Binder,

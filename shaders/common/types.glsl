@@ -138,6 +138,8 @@ struct GpuMaterial {
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u
 #define MATERIAL_BLEND 4u
+#define MATERIAL_ANISOTROPIC 8u
+#define MATERIAL_IRIDESCENT 16u
 #define NO_TEXTURE 0xFFFFFFFFu
 
 // Rust: GpuLight (64 bytes).

@@ -253,7 +253,17 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> 
                     octaves,
                     (if m.thin { MATERIAL_THIN } else { 0 })
                         | if m.unlit { MATERIAL_UNLIT } else { 0 }
-                        | if m.alpha_blend { MATERIAL_BLEND } else { 0 },
+                        | if m.alpha_blend { MATERIAL_BLEND } else { 0 }
+                        | if m.anisotropy.strength > 0.0 {
+                            MATERIAL_ANISOTROPIC
+                        } else {
+                            0
+                        }
+                        | if m.iridescence.factor > 0.0 {
+                            MATERIAL_IRIDESCENT
+                        } else {
+                            0
+                        },
                 ],
                 specular: m.specular_color.extend(m.specular).to_array(),
                 // The alpha test's cutoff; BLEND tests against a random

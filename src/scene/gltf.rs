@@ -371,15 +371,16 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     let mut buffers = load_buffers(&document, base, gltf.blob).map_err(&err)?;
     decode_meshopt(&document, &mut buffers).map_err(&err)?;
     let mut warnings = prepared.warnings;
-    let document = match super::gltf_draco::decode(&prepared.json, &mut buffers, &mut warnings)
-        .map_err(&err)?
-    {
-        Some(json) => {
-            let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json)
-                .map_err(|e| err(format!("cannot parse the decoded Draco primitives: {e}")))?;
-            gltf::Document::from_json_without_validation(root)
-        }
-        None => document,
+    // Draco primitives are rewritten as plain accessors, and the document
+    // made again from that JSON.
+    let document = if super::gltf_draco::used(&document) {
+        let json =
+            super::gltf_draco::decode(&prepared.json, &mut buffers, &mut warnings).map_err(&err)?;
+        let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json)
+            .map_err(|e| err(format!("cannot parse the decoded Draco primitives: {e}")))?;
+        gltf::Document::from_json_without_validation(root)
+    } else {
+        document
     };
     let name = path
         .file_stem()
@@ -778,6 +779,18 @@ fn convert_material(
         .metallic_roughness_texture()
         .map(|i| info(i, "metallic-roughness", warnings));
     let emissive_texture = m.emissive_texture().map(|i| info(i, "emissive", warnings));
+    let specular_texture = m
+        .specular()
+        .and_then(|s| s.specular_texture())
+        .map(|i| info(i, "specular", warnings));
+    let specular_color_texture = m
+        .specular()
+        .and_then(|s| s.specular_color_texture())
+        .map(|i| info(i, "specular colour", warnings));
+    let transmission_texture = m
+        .transmission()
+        .and_then(|t| t.transmission_texture())
+        .map(|i| info(i, "transmission", warnings));
     let (normal_texture, normal_scale) = match m.normal_texture() {
         Some(n) => {
             let mut t = texture_ref(n.texture(), n.tex_coord(), None, "normal", &name, warnings);
@@ -793,7 +806,6 @@ fn convert_material(
         }
         None => (None, 1.0),
     };
-    let name0 = name.clone();
     let mut mat = Material {
         base_color_texture,
         metallic_roughness_texture,
@@ -834,18 +846,9 @@ fn convert_material(
         },
         double_sided: m.double_sided(),
         procedural: Default::default(),
-        specular_texture: m
-            .specular()
-            .and_then(|s| s.specular_texture())
-            .map(|i| info_ref(i, "specular", &name0, warnings)),
-        specular_color_texture: m
-            .specular()
-            .and_then(|s| s.specular_color_texture())
-            .map(|i| info_ref(i, "specular colour", &name0, warnings)),
-        transmission_texture: m
-            .transmission()
-            .and_then(|t| t.transmission_texture())
-            .map(|i| info_ref(i, "transmission", &name0, warnings)),
+        specular_texture,
+        specular_color_texture,
+        transmission_texture,
         clearcoat: Default::default(),
         sheen: Default::default(),
         anisotropy: Default::default(),
@@ -1761,10 +1764,10 @@ impl<'a> Loader<'a> {
             // A tangent frame is needed by normal maps (the base's or the
             // coat's) and by anisotropy's direction.
             let mat = &self.scene.materials[material as usize];
-            let normal_mapped = mat.normal_texture.is_some()
+            let needs_tangents = mat.normal_texture.is_some()
                 || mat.clearcoat.normal_texture.is_some()
                 || mat.anisotropy.strength > 0.0;
-            if normal_mapped && tangents.is_none() {
+            if needs_tangents && tangents.is_none() {
                 if uvs.is_some() {
                     // The glTF spec: generate MikkTSpace tangents.
                     let mut geometry = MikkGeometry(&mut self.scene.triangles[first_new..]);

@@ -47,34 +47,28 @@ struct Appended {
     indices: Option<Value>,
 }
 
-/// Decodes every Draco-compressed primitive of the document `json`. Returns
-/// the rewritten JSON, or None when no primitive is compressed. The decoded
-/// data become one new buffer, pushed onto `buffers` (which holds one entry
-/// per buffer of `json`).
+/// Whether some primitive of `document` is Draco-compressed.
+pub fn used(document: &gltf::Document) -> bool {
+    document.meshes().any(|m| {
+        m.primitives()
+            .any(|p| p.extension_value("KHR_draco_mesh_compression").is_some())
+    })
+}
+
+/// Decodes every Draco-compressed primitive of the document `json` and
+/// returns the rewritten JSON. The decoded data become one new buffer,
+/// pushed onto `buffers` (which holds one entry per buffer of `json`).
 pub fn decode(
     json: &[u8],
     buffers: &mut Vec<gltf::buffer::Data>,
     warnings: &mut Vec<String>,
-) -> Result<Option<Vec<u8>>, String> {
+) -> Result<Vec<u8>, String> {
     let mut root: Value = serde_json::from_slice(json).map_err(|e| format!("cannot parse: {e}"))?;
     let compressed = |p: &Value| {
         p.get("extensions")
             .and_then(|e| e.get("KHR_draco_mesh_compression"))
             .is_some()
     };
-    let any = root
-        .get("meshes")
-        .and_then(Value::as_array)
-        .is_some_and(|ms| {
-            ms.iter().any(|m| {
-                m.get("primitives")
-                    .and_then(Value::as_array)
-                    .is_some_and(|ps| ps.iter().any(compressed))
-            })
-        });
-    if !any {
-        return Ok(None);
-    }
     let buffer_index = buffers.len();
     let mut out: Vec<u8> = Vec::new();
     let mut new_views: Vec<Value> = Vec::new();
@@ -168,9 +162,7 @@ pub fn decode(
         out.push(0);
     }
     buffers.push(gltf::buffer::Data(out));
-    serde_json::to_vec(&root)
-        .map(Some)
-        .map_err(|e| format!("cannot rewrite the Draco primitives: {e}"))
+    serde_json::to_vec(&root).map_err(|e| format!("cannot rewrite the Draco primitives: {e}"))
 }
 
 /// The bytes of buffer view `v`, bounds-checked.
