@@ -659,17 +659,22 @@ fn vertex_colors_tint_the_base_colour() {
     );
 }
 
-/// A textureInfo's texCoord picks the uv set: TEXCOORD_0 puts the whole
-/// square on the red texel of a 2 x 1 texture, TEXCOORD_1 on the green one.
+/// A textureInfo's texCoord picks the uv set: TEXCOORD_0 and _2 put the
+/// whole square on the red texel of a 2 x 1 texture, TEXCOORD_1 and _3 on
+/// the green one (sets above 1 reach the GPU's two uv slots through the
+/// material's uv_sets).
 #[test]
-fn the_second_uv_set_places_the_texture() {
+fn every_uv_set_places_the_texture() {
     use common::gltf_builder::png_data_uri;
     let dir = tempfile::tempdir().unwrap();
     let render = |set: u32| {
         let (mut parts, pos, idx) = square_parts(1.0);
         let uv0 = parts.floats(&[0.25, 0.5].repeat(4), "VEC2", 2);
         let uv1 = parts.floats(&[0.75, 0.5].repeat(4), "VEC2", 2);
-        let attrs = serde_json::json!({"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1});
+        let uv2 = parts.floats(&[0.25, 0.5].repeat(4), "VEC2", 2);
+        let uv3 = parts.floats(&[0.75, 0.5].repeat(4), "VEC2", 2);
+        let attrs = serde_json::json!({"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1,
+            "TEXCOORD_2": uv2, "TEXCOORD_3": uv3});
         let mut extra = lambert_material(
             serde_json::json!({"baseColorTexture": {"index": 0, "texCoord": set}}),
         );
@@ -684,10 +689,17 @@ fn the_second_uv_set_places_the_texture() {
         assert!(!err.contains("TEXCOORD"), "{err}");
         img.get_pixel(4, 4).0
     };
-    let red = render(0);
-    assert!(red[0] > 0.85 && red[1] < 0.1, "TEXCOORD_0: {red:?}");
-    let green = render(1);
-    assert!(green[1] > 0.85 && green[0] < 0.1, "TEXCOORD_1: {green:?}");
+    for set in [0, 2] {
+        let red = render(set);
+        assert!(red[0] > 0.85 && red[1] < 0.1, "TEXCOORD_{set}: {red:?}");
+    }
+    for set in [1, 3] {
+        let green = render(set);
+        assert!(
+            green[1] > 0.85 && green[0] < 0.1,
+            "TEXCOORD_{set}: {green:?}"
+        );
+    }
 }
 
 /// KHR_materials_unlit: the base colour is what is seen, whatever the light

@@ -1296,3 +1296,89 @@ fn anisotropy_iridescence_and_the_extension_textures_load() {
     // Anisotropy needs a tangent frame: MikkTSpace made one from the uvs.
     assert!(s.triangles.iter().all(|t| t.tangent[0].w != 0.0));
 }
+
+/// Texture coordinate sets above 1: the sets a material's textures name get
+/// the triangles' two uv slots (0 and 2 here: TEXCOORD_2 rides in slot 1);
+/// a material naming three sets keeps two and says which textures fall back.
+#[test]
+fn texture_coordinate_sets_above_one_reach_the_uv_slots() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 255]);
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [
+                {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 2}},
+                 "emissiveTexture": {"index": 0}},
+                {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 3},
+                    "metallicRoughnessTexture": {"index": 0, "texCoord": 1}},
+                 "emissiveTexture": {"index": 0, "texCoord": 2}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}]
+        }),
+    );
+    let sets: Vec<usize> = (0..4)
+        .map(|k| {
+            let v = k as f32 * 10.0;
+            p.floats(&[v, v + 1.0].repeat(4), "VEC2", 2)
+        })
+        .collect();
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    let mut prim = d["meshes"][0]["primitives"][0].clone();
+    for (k, a) in sets.iter().enumerate() {
+        prim["attributes"][format!("TEXCOORD_{k}")] = json!(a);
+    }
+    prim["material"] = json!(0);
+    let mut second = prim.clone();
+    second["material"] = json!(1);
+    d["meshes"][0]["primitives"] = json!([prim, second]);
+    let s = load_ok(dir.path(), "sets.gltf", &d, &p.bin);
+    let (m0, m1) = (&s.materials[0], &s.materials[1]);
+    assert_eq!(m0.uv_sets, [0, 2]);
+    assert_eq!(m0.base_color_texture.unwrap().tex_coord, 1);
+    assert_eq!(m0.emissive_texture.unwrap().tex_coord, 0);
+    // Triangles of material 0 carry TEXCOORD_0 and TEXCOORD_2.
+    let t0 = s.triangles.iter().find(|t| t.material == 0).unwrap();
+    assert_eq!((t0.uv[0].x, t0.uv1[0].x), (0.0, 20.0));
+    // Material 1 names sets 1, 2 and 3: it keeps 1 and 2, and set 3's
+    // texture samples slot 0 (TEXCOORD_1), with a warning.
+    assert_eq!(m1.uv_sets, [1, 2]);
+    assert_eq!(m1.base_color_texture.unwrap().tex_coord, 0);
+    assert_eq!(m1.metallic_roughness_texture.unwrap().tex_coord, 0);
+    assert_eq!(m1.emissive_texture.unwrap().tex_coord, 1);
+    let t1 = s.triangles.iter().find(|t| t.material == 1).unwrap();
+    assert_eq!((t1.uv[0].x, t1.uv1[0].x), (10.0, 20.0));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("TEXCOORD sets [1, 2, 3]")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+/// Normals that point against the winding (a mesh exported inside out)
+/// are named in a warning: shading falls back to the flat face normal
+/// there, which would otherwise look like faceting for no stated reason.
+#[test]
+fn normals_against_the_winding_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    for (z, warned) in [(1.0, false), (-1.0, true)] {
+        let mut p = Parts::new();
+        let mut d = quad_doc(&mut p, json!({}));
+        let n = p.vec3(&[[0.0, 0.0, z]; 4]);
+        d["accessors"] = json!(p.accessors);
+        d["bufferViews"] = json!(p.views);
+        d["buffers"][0]["byteLength"] = json!(p.bin.len());
+        d["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(n);
+        let s = load_ok(dir.path(), "normals.gltf", &d, &p.bin);
+        let found = s
+            .warnings
+            .iter()
+            .any(|w| w.contains("against their winding"));
+        assert_eq!(found, warned, "normal z {z}: {:?}", s.warnings);
+    }
+}

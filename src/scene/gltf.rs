@@ -446,23 +446,14 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     for m in document.materials() {
         let mut mat = convert_material(&m, &document, &mut loader.warnings);
         if let Some(sg) = m.pbr_specular_glossiness() {
-            apply_spec_gloss(
-                &mut mat,
-                &sg,
-                &mut loader.scene.images,
-                &mut loader.warnings,
-            );
+            apply_spec_gloss(&mut mat, &sg, &mut loader.scene.images);
         }
-        for t in [
-            &mut mat.base_color_texture,
-            &mut mat.metallic_roughness_texture,
-            &mut mat.normal_texture,
-            &mut mat.emissive_texture,
-        ] {
+        for t in mat.texture_slots_mut() {
             if t.is_some_and(|t| undecoded.contains(&t.image)) {
                 *t = None;
             }
         }
+        assign_uv_slots(&mut mat, &mut loader.warnings);
         loader.scene.materials.push(mat);
     }
     // A file with scenes but no `scene` renders scene 0; a file without
@@ -496,6 +487,42 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
     Ok(loader.scene)
 }
 
+/// glTF textures may name any TEXCOORD_n; the triangles carry two uv
+/// slots. The sets a material's textures name get the slots in increasing
+/// order (so sets 0 and 1 keep their own), `uv_sets` records which, and each
+/// texture's tex_coord becomes its slot. A material whose textures name more
+/// than two sets samples the rest from slot 0, with a warning.
+fn assign_uv_slots(mat: &mut Material, warnings: &mut Vec<String>) {
+    let mut sets: Vec<u32> = mat
+        .texture_slots()
+        .iter()
+        .filter_map(|(t, _)| t.map(|t| t.tex_coord))
+        .collect();
+    sets.sort_unstable();
+    sets.dedup();
+    mat.uv_sets = match sets.as_slice() {
+        [] | [0] | [1] | [0, 1] => [0, 1],
+        [a] => [*a, *a],
+        [a, b, rest @ ..] => {
+            if !rest.is_empty() {
+                warnings.push(format!(
+                    "material '{}': its textures use TEXCOORD sets {sets:?}; two are carried per vertex, so the textures on {rest:?} sample TEXCOORD_{a}",
+                    mat.name
+                ));
+            }
+            [*a, *b]
+        }
+    };
+    let uv_sets = mat.uv_sets;
+    for t in mat.texture_slots_mut().into_iter().flatten() {
+        t.tex_coord = if t.tex_coord == uv_sets[1] && uv_sets[1] != uv_sets[0] {
+            1
+        } else {
+            0
+        };
+    }
+}
+
 fn wrap_mode(w: gltf::texture::WrappingMode) -> Wrap {
     match w {
         gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
@@ -517,25 +544,16 @@ fn texture_ref(
     texture: gltf::Texture<'_>,
     tex_coord: u32,
     transform: Option<(gltf::texture::TextureTransform<'_>, Option<u32>)>,
-    what: &str,
-    material: &str,
-    warnings: &mut Vec<String>,
 ) -> TextureRef {
     let sampler = texture.sampler();
     let mut t = TextureRef::new(texture.source().index() as u32);
     t.wrap = [wrap_mode(sampler.wrap_s()), wrap_mode(sampler.wrap_t())];
     t.nearest = sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest);
-    let mut set = tex_coord;
+    // The file's set; assign_uv_slots turns it into a slot.
+    t.tex_coord = tex_coord;
     if let Some((tt, override_set)) = transform {
         t.transform = transform_matrix(tt.offset(), tt.rotation(), tt.scale());
-        set = override_set.unwrap_or(set);
-    }
-    if set > 1 {
-        warnings.push(format!(
-            "material '{material}': the {what} texture uses TEXCOORD_{set}; only sets 0 and 1 are loaded, so it samples TEXCOORD_0"
-        ));
-    } else {
-        t.tex_coord = set;
+        t.tex_coord = override_set.unwrap_or(tex_coord);
     }
     t
 }
@@ -548,17 +566,12 @@ fn normal_transform(n: &gltf::material::NormalTexture<'_>) -> Option<([[f32; 3];
 }
 
 /// A textureInfo as a TextureRef (sampler, texCoord, KHR_texture_transform).
-fn info_ref(
-    i: gltf::texture::Info<'_>,
-    what: &str,
-    material: &str,
-    warnings: &mut Vec<String>,
-) -> TextureRef {
+fn info_ref(i: gltf::texture::Info<'_>) -> TextureRef {
     let tt = i.texture_transform().map(|t| {
         let set = t.tex_coord();
         (t, set)
     });
-    texture_ref(i.texture(), i.tex_coord(), tt, what, material, warnings)
+    texture_ref(i.texture(), i.tex_coord(), tt)
 }
 
 /// KHR_materials_pbrSpecularGlossiness in the metallic-roughness model with
@@ -572,13 +585,9 @@ fn apply_spec_gloss(
     mat: &mut Material,
     sg: &gltf::material::PbrSpecularGlossiness<'_>,
     images: &mut Vec<Image>,
-    warnings: &mut Vec<String>,
 ) {
-    let name = mat.name.clone();
     mat.base_color = Vec4::from(sg.diffuse_factor());
-    mat.base_color_texture = sg
-        .diffuse_texture()
-        .map(|i| info_ref(i, "diffuse", &name, warnings));
+    mat.base_color_texture = sg.diffuse_texture().map(|i| info_ref(i));
     mat.metallic = 0.0;
     mat.ior = 1.5;
     mat.specular = 1.0;
@@ -587,7 +596,7 @@ fn apply_spec_gloss(
     mat.roughness = 1.0 - gloss;
     mat.metallic_roughness_texture = None;
     if let Some(i) = sg.specular_glossiness_texture() {
-        let mut t = info_ref(i, "specular-glossiness", &name, warnings);
+        let mut t = info_ref(i);
         if let Some(src) = images.get(t.image as usize) {
             let rgba8 = src
                 .rgba8
@@ -613,26 +622,16 @@ fn apply_spec_gloss(
 
 /// A textureInfo given as extension JSON (the `gltf` crate parses only the
 /// extensions it knows): its texture, texCoord and KHR_texture_transform.
-fn json_texture_ref(
-    doc: &gltf::Document,
-    info: Option<&serde_json::Value>,
-    what: &str,
-    material: &str,
-    warnings: &mut Vec<String>,
-) -> Option<TextureRef> {
+fn json_texture_ref(doc: &gltf::Document, info: Option<&serde_json::Value>) -> Option<TextureRef> {
     let info = info?;
     let index = info.get("index")?.as_u64()? as usize;
     let texture = doc.textures().nth(index)?;
     let set = info.get("texCoord").and_then(|x| x.as_u64()).unwrap_or(0) as u32;
-    let mut t = texture_ref(texture, set, None, what, material, warnings);
+    let mut t = texture_ref(texture, set, None);
     if let Some((matrix, over)) = json_transform(info) {
         t.transform = matrix;
-        match over {
-            Some(s) if s <= 1 => t.tex_coord = s,
-            Some(s) => warnings.push(format!(
-                "material '{material}': the {what} texture's transform uses TEXCOORD_{s}; only sets 0 and 1 are loaded"
-            )),
-            None => {}
+        if let Some(s) = over {
+            t.tex_coord = s;
         }
     }
     Some(t)
@@ -663,42 +662,18 @@ fn json_transform(info: &serde_json::Value) -> Option<([[f32; 3]; 2], Option<u32
 
 /// KHR_materials_clearcoat, read from its JSON: weight and roughness with
 /// their textures, and the coat's own normal texture.
-fn apply_clearcoat(
-    mat: &mut Material,
-    m: &gltf::Material<'_>,
-    doc: &gltf::Document,
-    warnings: &mut Vec<String>,
-) {
+fn apply_clearcoat(mat: &mut Material, m: &gltf::Material<'_>, doc: &gltf::Document) {
     let Some(cc) = m.extension_value("KHR_materials_clearcoat") else {
         return;
     };
     let num = |k: &str| cc.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
-    let name = mat.name.clone();
     mat.clearcoat.weight = num("clearcoatFactor").unwrap_or(0.0).clamp(0.0, 1.0);
     mat.clearcoat.roughness = num("clearcoatRoughnessFactor")
         .unwrap_or(0.0)
         .clamp(0.0, 1.0);
-    mat.clearcoat.texture = json_texture_ref(
-        doc,
-        cc.get("clearcoatTexture"),
-        "clearcoat",
-        &name,
-        warnings,
-    );
-    mat.clearcoat.roughness_texture = json_texture_ref(
-        doc,
-        cc.get("clearcoatRoughnessTexture"),
-        "clearcoat roughness",
-        &name,
-        warnings,
-    );
-    mat.clearcoat.normal_texture = json_texture_ref(
-        doc,
-        cc.get("clearcoatNormalTexture"),
-        "clearcoat normal",
-        &name,
-        warnings,
-    );
+    mat.clearcoat.texture = json_texture_ref(doc, cc.get("clearcoatTexture"));
+    mat.clearcoat.roughness_texture = json_texture_ref(doc, cc.get("clearcoatRoughnessTexture"));
+    mat.clearcoat.normal_texture = json_texture_ref(doc, cc.get("clearcoatNormalTexture"));
     mat.clearcoat.normal_scale = cc
         .get("clearcoatNormalTexture")
         .and_then(|t| t.get("scale"))
@@ -708,24 +683,12 @@ fn apply_clearcoat(
 
 /// KHR_materials_anisotropy and KHR_materials_iridescence, read from their
 /// JSON (the `gltf` crate does not parse them).
-fn apply_anisotropy_iridescence(
-    mat: &mut Material,
-    m: &gltf::Material<'_>,
-    doc: &gltf::Document,
-    warnings: &mut Vec<String>,
-) {
-    let name = mat.name.clone();
+fn apply_anisotropy_iridescence(mat: &mut Material, m: &gltf::Material<'_>, doc: &gltf::Document) {
     let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
     if let Some(a) = m.extension_value("KHR_materials_anisotropy") {
         mat.anisotropy.strength = num(a, "anisotropyStrength").unwrap_or(0.0).clamp(0.0, 1.0);
         mat.anisotropy.rotation = num(a, "anisotropyRotation").unwrap_or(0.0);
-        mat.anisotropy.texture = json_texture_ref(
-            doc,
-            a.get("anisotropyTexture"),
-            "anisotropy",
-            &name,
-            warnings,
-        );
+        mat.anisotropy.texture = json_texture_ref(doc, a.get("anisotropyTexture"));
     }
     if let Some(ir) = m.extension_value("KHR_materials_iridescence") {
         let d = super::Iridescence::default();
@@ -740,20 +703,8 @@ fn apply_anisotropy_iridescence(
             thickness_max: num(ir, "iridescenceThicknessMaximum")
                 .unwrap_or(d.thickness_max)
                 .max(0.0),
-            texture: json_texture_ref(
-                doc,
-                ir.get("iridescenceTexture"),
-                "iridescence",
-                &name,
-                warnings,
-            ),
-            thickness_texture: json_texture_ref(
-                doc,
-                ir.get("iridescenceThicknessTexture"),
-                "iridescence thickness",
-                &name,
-                warnings,
-            ),
+            texture: json_texture_ref(doc, ir.get("iridescenceTexture")),
+            thickness_texture: json_texture_ref(doc, ir.get("iridescenceThicknessTexture")),
         };
     }
 }
@@ -769,37 +720,28 @@ fn convert_material(
         .name()
         .map(String::from)
         .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0)));
-    let info = |i: gltf::texture::Info<'_>, what: &str, warnings: &mut Vec<String>| {
-        info_ref(i, what, &name, warnings)
-    };
-    let base_color_texture = pbr
-        .base_color_texture()
-        .map(|i| info(i, "base colour", warnings));
-    let metallic_roughness_texture = pbr
-        .metallic_roughness_texture()
-        .map(|i| info(i, "metallic-roughness", warnings));
-    let emissive_texture = m.emissive_texture().map(|i| info(i, "emissive", warnings));
+    let base_color_texture = pbr.base_color_texture().map(|i| info_ref(i));
+    let metallic_roughness_texture = pbr.metallic_roughness_texture().map(|i| info_ref(i));
+    let emissive_texture = m.emissive_texture().map(|i| info_ref(i));
     let specular_texture = m
         .specular()
         .and_then(|s| s.specular_texture())
-        .map(|i| info(i, "specular", warnings));
+        .map(|i| info_ref(i));
     let specular_color_texture = m
         .specular()
         .and_then(|s| s.specular_color_texture())
-        .map(|i| info(i, "specular colour", warnings));
+        .map(|i| info_ref(i));
     let transmission_texture = m
         .transmission()
         .and_then(|t| t.transmission_texture())
-        .map(|i| info(i, "transmission", warnings));
+        .map(|i| info_ref(i));
     let (normal_texture, normal_scale) = match m.normal_texture() {
         Some(n) => {
-            let mut t = texture_ref(n.texture(), n.tex_coord(), None, "normal", &name, warnings);
+            let mut t = texture_ref(n.texture(), n.tex_coord(), None);
             if let Some((matrix, set)) = normal_transform(&n) {
                 t.transform = matrix;
-                if set.unwrap_or(0) != 0 {
-                    warnings.push(format!(
-                        "material '{name}': the normal texture's transform names another TEXCOORD; TEXCOORD_0 is used"
-                    ));
+                if let Some(set) = set {
+                    t.tex_coord = set;
                 }
             }
             (Some(t), n.scale())
@@ -846,6 +788,7 @@ fn convert_material(
         },
         double_sided: m.double_sided(),
         procedural: Default::default(),
+        uv_sets: [0, 1],
         specular_texture,
         specular_color_texture,
         transmission_texture,
@@ -854,10 +797,9 @@ fn convert_material(
         anisotropy: Default::default(),
         iridescence: Default::default(),
     };
-    apply_clearcoat(&mut mat, m, doc, warnings);
-    apply_anisotropy_iridescence(&mut mat, m, doc, warnings);
+    apply_clearcoat(&mut mat, m, doc);
+    apply_anisotropy_iridescence(&mut mat, m, doc);
     if let Some(sh) = m.extension_value("KHR_materials_sheen") {
-        let name = mat.name.clone();
         let c = |i: usize| {
             sh.get("sheenColorFactor")
                 .and_then(|v| v.get(i))
@@ -869,20 +811,8 @@ fn convert_material(
             .get("sheenRoughnessFactor")
             .and_then(|x| x.as_f64())
             .unwrap_or(0.0) as f32;
-        mat.sheen.color_texture = json_texture_ref(
-            doc,
-            sh.get("sheenColorTexture"),
-            "sheen colour",
-            &name,
-            warnings,
-        );
-        mat.sheen.roughness_texture = json_texture_ref(
-            doc,
-            sh.get("sheenRoughnessTexture"),
-            "sheen roughness",
-            &name,
-            warnings,
-        );
+        mat.sheen.color_texture = json_texture_ref(doc, sh.get("sheenColorTexture"));
+        mat.sheen.roughness_texture = json_texture_ref(doc, sh.get("sheenRoughnessTexture"));
     }
     if m.extension_value("KHR_materials_dispersion").is_some() {
         warnings.push(format!(
@@ -1558,6 +1488,8 @@ impl<'a> Loader<'a> {
                     .push(format!("{label} has no POSITION attribute; skipped"));
                 continue;
             };
+            let material = self.material_index(&prim.material());
+            let uv_sets = self.scene.materials[material as usize].uv_sets;
             // Attributes are read by read_floats: any numeric type
             // (KHR_mesh_quantization), sparse or without a buffer view.
             let read = |acc: &gltf::Accessor<'_>, what: &str, dims: Dimensions| {
@@ -1651,27 +1583,25 @@ impl<'a> Loader<'a> {
                     pos_acc.index()
                 )));
             }
-            let uvs: Option<Vec<Vec2>> = match prim.get(&gltf::Semantic::TexCoords(0)) {
-                Some(acc) => Some(
-                    read(&acc, "TEXCOORD_0", Dimensions::Vec2)?
-                        .into_iter()
-                        .map(|t| Vec2::new(t[0], t[1]))
-                        .collect(),
-                ),
-                None => None,
-            };
-            let uvs1: Option<Vec<Vec2>> = match prim.get(&gltf::Semantic::TexCoords(1)) {
-                Some(acc) => Some(
-                    read(&acc, "TEXCOORD_1", Dimensions::Vec2)?
-                        .into_iter()
-                        .map(|t| Vec2::new(t[0], t[1]))
-                        .collect(),
-                ),
-                None => None,
-            };
-            if let Some(bad) = uvs1.iter().flatten().position(|uv| !uv.is_finite()) {
-                return Err(self.err(format!("{label}: TEXCOORD_1 {bad} is not finite")));
+            // The two TEXCOORD sets the material's textures use (uv_sets).
+            let uv_names = uv_sets.map(|n| format!("TEXCOORD_{n}"));
+            let mut uv_slots = [None, None];
+            for (slot, set) in uv_sets.into_iter().enumerate() {
+                let Some(acc) = prim.get(&gltf::Semantic::TexCoords(set)) else {
+                    continue;
+                };
+                let uv: Vec<Vec2> = read(&acc, &uv_names[slot], Dimensions::Vec2)?
+                    .into_iter()
+                    .map(|t| Vec2::new(t[0], t[1]))
+                    .collect();
+                if let Some(bad) = uv.iter().position(|uv| !uv.is_finite()) {
+                    return Err(
+                        self.err(format!("{label}: {} {bad} is not finite", uv_names[slot]))
+                    );
+                }
+                uv_slots[slot] = Some(uv);
             }
+            let [uvs, uvs1] = uv_slots;
             // COLOR_0 multiplies the base colour (vec3: alpha 1).
             let colors: Option<Vec<Vec4>> = match prim.get(&gltf::Semantic::Colors(0)) {
                 Some(acc) => {
@@ -1699,9 +1629,9 @@ impl<'a> Loader<'a> {
                 return Err(self.err(format!("{label}: COLOR_0 {bad} is not finite")));
             }
             for (what, len) in [
-                ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
+                (uv_names[0].as_str(), uvs.as_ref().map(Vec::len)),
                 ("COLOR_0", colors.as_ref().map(Vec::len)),
-                ("TEXCOORD_1", uvs1.as_ref().map(Vec::len)),
+                (uv_names[1].as_str(), uvs1.as_ref().map(Vec::len)),
             ] {
                 if let Some(len) = len {
                     if len != positions.len() {
@@ -1711,9 +1641,6 @@ impl<'a> Loader<'a> {
                         )));
                     }
                 }
-            }
-            if let Some(bad) = uvs.iter().flatten().position(|uv| !uv.is_finite()) {
-                return Err(self.err(format!("{label}: TEXCOORD_0 {bad} is not finite")));
             }
             let indices: Vec<u32> = match prim.indices() {
                 Some(ix) => self.read_indices(&ix, &format!("indices of {label}"))?,
@@ -1727,8 +1654,10 @@ impl<'a> Loader<'a> {
                 )));
             }
             let tris = assemble(mode, &indices);
-            let material = self.material_index(&prim.material());
             let first_new = self.scene.triangles.len();
+            // Triangles whose vertex normals point against their winding
+            // (glTF: counter-clockwise is the front).
+            let mut against = 0usize;
             for [a, b, c] in tris {
                 let flip = at(a as usize).det < 0.0;
                 let (b, c) = if flip { (c, b) } else { (b, c) };
@@ -1744,6 +1673,10 @@ impl<'a> Loader<'a> {
                 if let Some(n) = &normals {
                     let sn = [n[a as usize], n[b as usize], n[c as usize]];
                     if sn.iter().all(|v| v.length_squared() > 0.0) {
+                        let face = (p[1] - p[0]).cross(p[2] - p[0]);
+                        if (sn[0] + sn[1] + sn[2]).dot(face) < 0.0 {
+                            against += 1;
+                        }
                         tri.n = sn;
                     }
                 }
@@ -1760,6 +1693,12 @@ impl<'a> Loader<'a> {
                     tri.color = [col[a as usize], col[b as usize], col[c as usize]];
                 }
                 self.scene.triangles.push(tri);
+            }
+            let made = self.scene.triangles.len() - first_new;
+            if made > 0 && 2 * against > made {
+                self.warnings.push(format!(
+                    "{label}: the normals of {against} of its {made} triangles point against their winding (glTF faces are counter-clockwise); where the two disagree, shading falls back to the flat face normal"
+                ));
             }
             // A tangent frame is needed by normal maps (the base's or the
             // coat's) and by anisotropy's direction.
@@ -1778,7 +1717,8 @@ impl<'a> Loader<'a> {
                     }
                 } else {
                     self.warnings.push(format!(
-                        "{label}: without TEXCOORD_0 there is no tangent frame: its normal maps are ignored and anisotropy follows an arbitrary direction"
+                        "{label}: without {} there is no tangent frame: its normal maps are ignored and anisotropy follows an arbitrary direction",
+                        uv_names[0]
                     ));
                 }
             }

@@ -49,6 +49,10 @@ pub struct Material {
     pub attenuation_distance: f32,
     /// glTF alphaMode MASK: surfaces where alpha < cutoff are cut out.
     pub alpha_cutoff: Option<f32>,
+    /// The glTF TEXCOORD_n sets the triangles' two uv slots carry for this
+    /// material ([0, 1] unless its textures name others); TextureRef's
+    /// tex_coord names a slot.
+    pub uv_sets: [u32; 2],
     /// Textures: base colour (sRGB, times base_color), metallic-roughness
     /// (linear; B metallic, G roughness), normal map (tangent space), emissive
     /// (sRGB, times emission).
@@ -148,6 +152,36 @@ impl Default for Iridescence {
 /// How many texture slots a material has (Material::texture_slots).
 pub const MATERIAL_TEXTURE_SLOTS: usize = 15;
 
+/// A material's texture fields, borrowed with `&` or `&mut`, in slot order.
+macro_rules! texture_fields {
+    ($m:ident, $($borrow:tt)+) => {
+        [
+            $($borrow)+ $m.base_color_texture,
+            $($borrow)+ $m.metallic_roughness_texture,
+            $($borrow)+ $m.normal_texture,
+            $($borrow)+ $m.emissive_texture,
+            $($borrow)+ $m.clearcoat.texture,
+            $($borrow)+ $m.clearcoat.roughness_texture,
+            $($borrow)+ $m.sheen.color_texture,
+            $($borrow)+ $m.sheen.roughness_texture,
+            $($borrow)+ $m.specular_texture,
+            $($borrow)+ $m.specular_color_texture,
+            $($borrow)+ $m.transmission_texture,
+            $($borrow)+ $m.clearcoat.normal_texture,
+            $($borrow)+ $m.anisotropy.texture,
+            $($borrow)+ $m.iridescence.texture,
+            $($borrow)+ $m.iridescence.thickness_texture,
+        ]
+    };
+}
+
+/// Which slots hold sRGB colour (base colour, emissive, sheen colour,
+/// specular colour); the rest are linear.
+const SLOT_SRGB: [bool; MATERIAL_TEXTURE_SLOTS] = [
+    true, false, false, true, false, false, true, false, false, true, false, false, false, false,
+    false,
+];
+
 /// KHR_materials_sheen: the colour (linear rgb) and roughness of a Charlie
 /// sheen lobe over the base; the colour texture (sRGB) multiplies the
 /// colour, the roughness texture's alpha the roughness.
@@ -178,7 +212,9 @@ pub struct TextureRef {
     pub nearest: bool,
     /// uv' = [row0; row1] * (u, v, 1).
     pub transform: [[f32; 3]; 2],
-    /// Which texture coordinate set it samples: 0 or 1 (TEXCOORD_n).
+    /// Which of the triangle's two uv slots it samples, 0 or 1
+    /// (Material::uv_sets says which TEXCOORD_n each carries). The glTF
+    /// loader first stores the file's set here, then assigns the slots.
     pub tex_coord: u32,
 }
 
@@ -219,23 +255,13 @@ impl Material {
     /// Every texture slot, with whether it holds sRGB colour, in the order
     /// the GPU's views are laid out (scene_upload.rs, types.glsl).
     pub fn texture_slots(&self) -> [(Option<&TextureRef>, bool); MATERIAL_TEXTURE_SLOTS] {
-        [
-            (self.base_color_texture.as_ref(), true),
-            (self.metallic_roughness_texture.as_ref(), false),
-            (self.normal_texture.as_ref(), false),
-            (self.emissive_texture.as_ref(), true),
-            (self.clearcoat.texture.as_ref(), false),
-            (self.clearcoat.roughness_texture.as_ref(), false),
-            (self.sheen.color_texture.as_ref(), true),
-            (self.sheen.roughness_texture.as_ref(), false),
-            (self.specular_texture.as_ref(), false),
-            (self.specular_color_texture.as_ref(), true),
-            (self.transmission_texture.as_ref(), false),
-            (self.clearcoat.normal_texture.as_ref(), false),
-            (self.anisotropy.texture.as_ref(), false),
-            (self.iridescence.texture.as_ref(), false),
-            (self.iridescence.thickness_texture.as_ref(), false),
-        ]
+        let fields = texture_fields!(self, &);
+        std::array::from_fn(|i| (fields[i].as_ref(), SLOT_SRGB[i]))
+    }
+
+    /// The texture slots, mutably, in the same order.
+    pub fn texture_slots_mut(&mut self) -> [&mut Option<TextureRef>; MATERIAL_TEXTURE_SLOTS] {
+        texture_fields!(self, &mut)
     }
 
     pub fn diffuse(name: &str, rgb: Vec3) -> Material {
@@ -260,6 +286,7 @@ impl Material {
             normal_texture: None,
             emissive_texture: None,
             normal_scale: 1.0,
+            uv_sets: [0, 1],
             specular_texture: None,
             specular_color_texture: None,
             transmission_texture: None,
