@@ -22,7 +22,8 @@ use vkwave::scene::Scene;
 /// A small but feature-rich valid document: two primitives, normals, uvs,
 /// a morph target, a skinned mesh, a meshopt-compressed mesh (its
 /// parameters are what meshoptimizer's C asserts guard, so mutants of them
-/// must be caught before it runs), a Draco-compressed mesh, a textured material, a camera, a light,
+/// must be caught before it runs), a Draco-compressed mesh, a KTX2 texture,
+/// a textured material, a camera, a light,
 /// a node hierarchy.
 fn base() -> (Value, Vec<u8>) {
     let mut p = Parts::new();
@@ -99,6 +100,20 @@ fn base() -> (Value, Vec<u8>) {
     p.accessors
         .push(json!({"componentType": 5125, "type": "SCALAR", "count": 6}));
     let draco = p.accessors.len() - 3;
+    // A KTX2 / Basis Universal image in a buffer view (byte mutations of the
+    // .glb reach the transcoder).
+    let ktx2 = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/ktx2/rg_etc1s.ktx2"
+    ))
+    .unwrap();
+    while p.bin.len() % 4 != 0 {
+        p.bin.push(0);
+    }
+    p.views
+        .push(json!({"buffer": 0, "byteOffset": p.bin.len(), "byteLength": ktx2.len()}));
+    p.bin.extend_from_slice(&ktx2);
+    let ktx2_view = p.views.len() - 1;
     let meshes = json!([{"name": "quad", "weights": [0.5], "primitives": [
         {"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
          "targets": [{"POSITION": lift}]},
@@ -109,7 +124,7 @@ fn base() -> (Value, Vec<u8>) {
         {"attributes": {"POSITION": packed[0]}, "indices": packed[1]}
     ]}, {"name": "draco", "primitives": [
         {"attributes": {"POSITION": draco, "TEXCOORD_0": draco + 1}, "indices": draco + 2,
-         "material": 0,
+         "material": 1,
          "extensions": {"KHR_draco_mesh_compression": {"bufferView": draco_view,
             "attributes": {"POSITION": pos_id, "TEXCOORD_0": uv_id.unwrap()}}}}
     ]}]);
@@ -135,14 +150,16 @@ fn base() -> (Value, Vec<u8>) {
         nodes,
         json!({
             "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
-                           "metallicFactor": 0.0, "roughnessFactor": 0.5}}],
-            "textures": [{"source": 0, "sampler": 0}],
+                           "metallicFactor": 0.0, "roughnessFactor": 0.5}},
+                          {"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}}],
+            "textures": [{"source": 0, "sampler": 0},
+                         {"extensions": {"KHR_texture_basisu": {"source": 1}}}],
             "samplers": [{"magFilter": 9728, "wrapS": 33648}],
-            "images": [{"uri": texel}],
+            "images": [{"uri": texel}, {"bufferView": ktx2_view, "mimeType": "image/ktx2"}],
             "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
             "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
             "extensionsUsed": ["KHR_lights_punctual", "EXT_meshopt_compression",
-                               "KHR_draco_mesh_compression"],
+                               "KHR_draco_mesh_compression", "KHR_texture_basisu"],
             "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 50.0}]}}
         }),
     );
@@ -300,6 +317,8 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
             .len(),
         10
     );
+    let base_scene = Scene::load(gltf_path.to_str().unwrap()).unwrap();
+    assert_eq!(base_scene.images[1].width, 8, "the KTX2 image transcodes");
     let glb_path = dir.path().join("base.glb");
     std::fs::write(&glb_path, glb(&glb_doc, &bin)).unwrap();
     assert_eq!(

@@ -425,7 +425,8 @@ fn albedo_with_texture(images: Value, texture: Value) -> (Scene, Vec3) {
 /// DDS that does not decode and a texture whose only source is an unknown
 /// extension load with a warning and leave the base colour factor.
 #[test]
-fn texture_sources_from_extensions_webp_decodes_and_the_rest_fall_back() {
+fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back() {
+    use base64::Engine as _;
     let red_webp = webp_data_uri(&[255, 0, 0, 255].repeat(4));
     let (w, h, px) = checker();
     let png = png_data_uri(w, h, &px);
@@ -447,7 +448,8 @@ fn texture_sources_from_extensions_webp_decodes_and_the_rest_fall_back() {
         close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
         "webp over png: albedo {a}"
     );
-    // KTX2 with a PNG fallback: the fallback.
+    // A (truncated) KTX2 with a PNG fallback: the fallback, which is
+    // preferred to a GPU-compressed image anyway.
     let ktx2 = "data:image/ktx2;base64,q0tUWCAyMLsNChoK";
     let (s, a) = albedo_with_texture(
         json!([{"uri": png}, {"uri": ktx2}]),
@@ -458,7 +460,40 @@ fn texture_sources_from_extensions_webp_decodes_and_the_rest_fall_back() {
         "ktx2 + png: albedo {a}"
     );
     assert!(s.materials[0].base_color_texture.is_some());
-    // KTX2 alone, a DDS that does not decode, an unknown extension: factors.
+    // KTX2 alone, Basis Universal UASTC and ETC1S (tests/data/ktx2: red on
+    // the left, green on the right): transcoded.
+    for file in ["rg_uastc.ktx2", "rg_etc1s.ktx2"] {
+        let bytes = std::fs::read(format!(
+            "{}/tests/data/ktx2/{file}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let uri = format!(
+            "data:image/ktx2;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(bytes)
+        );
+        let (s, a) = albedo_with_texture(
+            json!([{"uri": uri}]),
+            json!({"sampler": 0, "extensions": {"KHR_texture_basisu": {"source": 0}}}),
+        );
+        assert!(
+            !s.warnings.iter().any(|w| w.contains("KTX2")),
+            "{file}: {:?}",
+            s.warnings
+        );
+        assert_eq!((s.images[0].width, s.images[0].height), (8, 8), "{file}");
+        assert!(
+            close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+            "{file}: albedo {a}"
+        );
+        let right = &s.images[0].rgba8[4 * 7..4 * 8];
+        assert!(
+            right[1] > 250 && right[0] < 5,
+            "{file}: the right half is {right:?}"
+        );
+    }
+    // A KTX2 that does not decode, a DDS that does not decode, an unknown
+    // extension: factors.
     let dds = "data:image/vnd-ms.dds;base64,RERTIHwAAAAHEAAA";
     for (images, ext, says) in [
         (json!([{"uri": ktx2}]), "KHR_texture_basisu", "KTX2"),

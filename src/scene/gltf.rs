@@ -146,6 +146,46 @@ fn load_buffers(
     Ok(out)
 }
 
+/// The first bytes of every KTX2 file.
+const KTX2_IDENTIFIER: &[u8] = &[
+    0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A,
+];
+
+/// The largest KTX2 image vkwave transcodes, in texels.
+const MAX_KTX2_TEXELS: u64 = 1 << 26;
+
+/// A KTX2 / Basis Universal image (KHR_texture_basisu: ETC1S or UASTC),
+/// level 0 transcoded to RGBA8 with the `basisu` crate (a pure-Rust port of
+/// the reference transcoder), inside a panic guard; the texels are what the
+/// file stores (sRGB or linear as the material's slot reads them, as for a
+/// PNG).
+fn decode_ktx2(bytes: &[u8], name: &str) -> std::result::Result<(u32, u32, Vec<u8>), String> {
+    let fail = |why: String| {
+        format!(
+            "{name} (KTX2, {} bytes) does not decode: {why}",
+            bytes.len()
+        )
+    };
+    let out = std::panic::catch_unwind(|| -> std::result::Result<_, String> {
+        let t = basisu::Transcoder::new(bytes).map_err(|e| format!("{e:?}"))?;
+        let (w, h) = t.base_dimensions();
+        if w == 0 || h == 0 || w as u64 * h as u64 > MAX_KTX2_TEXELS {
+            return Err(format!("{w} x {h} texels"));
+        }
+        let rgba = t
+            .transcode(0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
+            .map_err(|e| format!("{e:?}"))?;
+        if rgba.len() != 4 * w as usize * h as usize {
+            return Err(format!("{} bytes for {w} x {h} texels", rgba.len()));
+        }
+        Ok((w, h, rgba))
+    });
+    match out {
+        Ok(r) => r.map_err(fail),
+        Err(_) => Err(fail("the transcoder failed on it".into())),
+    }
+}
+
 /// The largest EXT_meshopt_compression fallback buffer vkwave allocates.
 const MAX_FALLBACK_BYTES: usize = 1 << 31;
 
@@ -976,6 +1016,14 @@ impl<'a> Loader<'a> {
                 }
             },
         };
+        if bytes.starts_with(KTX2_IDENTIFIER) || mime == Some("image/ktx2") {
+            return decode_ktx2(&bytes, &name).map(|(width, height, rgba8)| Image {
+                name: img.name().map(String::from).unwrap_or(name),
+                width,
+                height,
+                rgba8,
+            });
+        }
         let hinted = match mime {
             Some("image/png") => Some(image::ImageFormat::Png),
             Some("image/jpeg") => Some(image::ImageFormat::Jpeg),

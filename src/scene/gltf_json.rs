@@ -59,17 +59,20 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_pbrSpecularGlossiness",
     "EXT_texture_webp",
     "MSFT_texture_dds",
-    // Accepted: the texture's fallback source or the material's factors are
-    // used, with a warning (not transcoded yet: see the README).
+    // Transcoded with the basisu crate (gltf.rs: decode_ktx2).
     "KHR_texture_basisu",
     // Animations are not played (the static pose is rendered), so channels
     // that target through a JSON pointer change nothing either.
     "KHR_animation_pointer",
 ];
 
-/// Texture image extensions, in the order a source is chosen; `false`:
-/// vkwave cannot decode it, or may not (DDS: the `image` crate reads
-/// uncompressed and DXT1/3/5 files only).
+/// Texture image extensions, in the order a source is chosen (a plain
+/// `source`, PNG or JPEG, is preferred to a GPU-compressed one: it is at
+/// least as good, and a CPU renderer gains nothing from the compression);
+/// `false`: vkwave may not decode it (DDS: the `image` crate reads
+/// uncompressed and DXT1/3/5 files only; KTX2: Basis Universal ETC1S and
+/// UASTC LDR transcode, UASTC HDR does not), and a failure leaves the
+/// material's factors with a warning.
 const TEXTURE_SOURCES: &[(&str, bool)] = &[
     ("EXT_texture_webp", true),
     ("", true), // the plain `source`
@@ -176,13 +179,8 @@ fn choose_texture_sources(
             }
         }
         match chosen {
-            Some((image, ext)) => {
+            Some((image, _)) => {
                 t.insert("source".into(), Value::from(image));
-                if ext == "KHR_texture_basisu" {
-                    warnings.push(format!(
-                        "textures[{i}]: its only image is KTX2 / Basis Universal (KHR_texture_basisu), which vkwave does not decode; the materials use their factors"
-                    ));
-                }
             }
             None => {
                 warnings.push(format!(
