@@ -366,3 +366,46 @@ fn aovs_are_the_same_across_batches_and_architectures() {
         }
     }
 }
+
+/// The noise of a rough white metal in a white furnace (pixel standard
+/// The noise of a rough white metal in a white furnace (pixel standard
+/// deviation at `spp`, 64 x 64, seed 5): (roughness, mean, sd) for each.
+fn furnace_noise(spp: u32) -> Vec<(f32, f64, f64)> {
+    [0.3f32, 0.5, 0.8]
+        .into_iter()
+        .map(|r| {
+            let m = Material {
+                metallic: 1.0,
+                roughness: r,
+                ..Material::diffuse("white metal", Vec3::ONE)
+            };
+            let rep = render(&sphere_in_furnace(m), &path_opts(Arch::Wavefront, 64, spp));
+            let mut v = Vec::new();
+            for y in 0..64 {
+                for x in 0..64 {
+                    let (dx, dy) = (x as f32 - 31.5, y as f32 - 31.5);
+                    if dx * dx + dy * dy < 18.0 * 18.0 {
+                        v.push(rep.film.radiance(x, y).x as f64);
+                    }
+                }
+            }
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+            (r, mean, var.sqrt())
+        })
+        .collect()
+}
+
+/// The furnace noise at 128 spp stays at what bounded VNDF sampling and
+/// the tabulated multiple-scattering CDF give: 0.0054 / 0.0152 / 0.0240 at
+/// roughness 0.3 / 0.5 / 0.8, where plain VNDF and cosine sampling gave
+/// 0.0093 / 0.0229 / 0.0440 (reflections below the horizon are wasted
+/// samples). The bounds leave 25% headroom.
+#[test]
+fn rough_metal_furnace_noise_stays_low() {
+    for ((r, mean, sd), bound) in furnace_noise(128).into_iter().zip([0.007, 0.019, 0.030]) {
+        eprintln!("roughness {r}: mean {mean:.4}, pixel sd {sd:.4}");
+        assert!((mean - 1.0).abs() < 0.01, "roughness {r}: mean {mean}");
+        assert!(sd < bound, "roughness {r}: pixel sd {sd:.4}, above {bound}");
+    }
+}

@@ -104,9 +104,39 @@ vec3 ggx_sample_vndf(vec3 wo, vec2 alpha, vec2 u) {
     return normalize(vec3(alpha.x * nh.x, alpha.y * nh.y, max(1e-6, nh.z)));
 }
 
-// Density of ggx_sample_vndf reflected about h, per solid angle of wi.
+// Bounded visible-normal sampling for reflections (Eto & Tokuyoshi 2023,
+// "Bounded VNDF Sampling for Smith-GGX Reflections"): the visible normals are
+// drawn from a spherical cap in the stretched space (Dupuy & Benyoub 2023)
+// whose lower bound is raised from -z to -k z, which removes most of the
+// normals whose reflection would fall below the horizon (a wasted, zero
+// sample: 15% of them at roughness 0.8) and keeps the density analytic.
+// k = 1 is plain VNDF sampling. Reflections only: refraction and the albedo
+// tables use ggx_sample_vndf.
+float vndf_bound(vec3 wo, vec2 a) {
+    float am = min(min(a.x, a.y), 1.0);
+    float s = 1.0 + length(wo.xy);
+    float a2 = am * am;
+    float s2 = s * s;
+    return (1.0 - a2) * s2 / (s2 + a2 * wo.z * wo.z);
+}
+
+vec3 ggx_sample_reflection(vec3 wo, vec2 a, vec2 u) {
+    vec3 vs = normalize(vec3(a * wo.xy, wo.z));
+    float phi = 2.0 * PI * u.x;
+    float b = vndf_bound(wo, a) * vs.z;
+    float z = (1.0 - u.y) * (1.0 + b) - b;
+    float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
+    vec3 m = vs + vec3(st * cos(phi), st * sin(phi), z);
+    return normalize(vec3(a * m.xy, max(m.z, 1e-6)));
+}
+
+// Density of ggx_sample_reflection's h reflected about it, per solid angle
+// of wi (wo.z > 0): D(h) / (2 (k wo.z + t)), t the length of the stretched
+// wo; with k = 1 this is VNDF's G1(wo) D(h) / (4 wo.z).
 float ggx_reflect_pdf(vec3 wo, vec3 h, vec2 a) {
-    return ggx_g1(wo, a) * ggx_d(h, a) / (4.0 * wo.z);
+    vec2 aw = a * wo.xy;
+    float t = sqrt(dot(aw, aw) + wo.z * wo.z);
+    return ggx_d(h, a) / (2.0 * (vndf_bound(wo, a) * wo.z + t));
 }
 
 vec3 cosine_hemisphere(vec2 u) {
@@ -314,6 +344,44 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
         p.probs = lobe_probs(p, wo);
     }
     return p;
+}
+
+// Sampling the metal's multiple-scattering lobe, whose cosine-weighted
+// shape over mu_i is (1 - E(mu_i)) mu_i (largest towards grazing, where
+// cosine sampling puts few samples): by the CDF of that over the N - 1 mu
+// bins of the table, tabulated per alpha node after the sheen table
+// (render/mod.rs: ms_cdfs), for the node nearest alpha; uniform within a
+// bin and in azimuth. The density is piecewise constant in mu.
+uint ms_row(Principled p) {
+    uint j = uint(round(clamp(p.alpha, 0.0, 1.0) * float(GGX_TABLE_N - 1)));
+    return uint(2 * (GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N)) + j * uint(GGX_TABLE_N);
+}
+
+float ms_cdf(uint at) { return uintBitsToFloat(ggx_albedo[at]); }
+
+vec3 ms_sample(Principled p, vec2 u) {
+    uint row = ms_row(p);
+    uint lo = 0u;
+    uint hi = uint(GGX_TABLE_N - 1);
+    while (hi - lo > 1u) {
+        uint mid = (lo + hi) / 2u;
+        if (ms_cdf(row + mid) <= u.x) lo = mid;
+        else hi = mid;
+    }
+    float c0 = ms_cdf(row + lo);
+    float c1 = ms_cdf(row + lo + 1u);
+    float t = c1 > c0 ? clamp((u.x - c0) / (c1 - c0), 0.0, 1.0) : 0.5;
+    float mu = (float(lo) + t) / float(GGX_TABLE_N - 1);
+    float st = sqrt(max(1.0 - mu * mu, 0.0));
+    float phi = 2.0 * PI * u.y;
+    return vec3(st * cos(phi), st * sin(phi), mu);
+}
+
+// Its density per solid angle at wi (wi.z > 0).
+float ms_pdf(Principled p, vec3 wi) {
+    uint row = ms_row(p);
+    uint k = min(uint(wi.z * float(GGX_TABLE_N - 1)), uint(GGX_TABLE_N - 2));
+    return (ms_cdf(row + k + 1u) - ms_cdf(row + k)) * float(GGX_TABLE_N - 1) * (0.5 * INV_PI);
 }
 
 // The metal's multiple-scattering lobe f_ms(wo, wi) (no cosine).
@@ -553,7 +621,7 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         }
         if (probs.w > 0.0) {
             f += metal_ms(p, wo, wi);
-            pdf += probs.w * wi.z * INV_PI;
+            pdf += probs.w * ms_pdf(p, wi);
         }
         if (!delta) {
             f += reflect_fresnel(p, c) * (ggx_d(h, a2) * ggx_g2(wo, wi, a2) / (4.0 * wo.z * wi.z));
@@ -635,7 +703,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
                 s.weight = vec3(p.cc * schlick3(vec3(0.04), vec3(1.0), woc.z).x / p.cc_p);
                 return true;
             }
-            vec3 h = ggx_sample_vndf(woc, vec2(p.cc_alpha), u.yz);
+            vec3 h = ggx_sample_reflection(woc, vec2(p.cc_alpha), u.yz);
             vec3 wic = reflect(-woc, h);
             if (wic.z <= 0.0) return false;
             wi = to_world(p.cc_fr, wic);
@@ -680,12 +748,15 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
                      * (coat_delta * coat_through(p, s.wi) * sheen_through(p, wo.z) / probs.x);
             return true;
         }
-        vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
+        vec3 h = ggx_sample_reflection(wo, p.a, u.yz);
         wi = reflect(-wo, h);
         if (wi.z <= 0.0) return false;
-    } else if (u.x < probs.x + probs.y || u.x >= probs.x + probs.y + probs.z) {
-        // The diffuse base and the metal's multiple scattering: both cosine.
+    } else if (u.x < probs.x + probs.y) {
+        // The diffuse base: cosine.
         wi = cosine_hemisphere(u.yz);
+    } else if (u.x >= probs.x + probs.y + probs.z) {
+        // The metal's multiple scattering.
+        wi = ms_sample(p, u.yz);
     } else {
         if (probs.z <= 0.0) return false;
         s.transmit = true;
@@ -702,12 +773,12 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
             s.weight *= coat_delta * coat_through(p, s.wi) * sheen_through(p, abs(s.wi.z));
             return true;
         }
-        vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
         if (p.thin) {
-            vec3 wr = reflect(-wo, h);
+            vec3 wr = reflect(-wo, ggx_sample_reflection(wo, p.a, u.yz));
             if (wr.z <= 0.0) return false;
             wi = vec3(wr.xy, -wr.z);
         } else {
+            vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
             float oh = dot(wo, h);
             if (fresnel_dielectric(oh, p.eta) >= 1.0) return false;
             wi = refract_dir(-wo, h, p.eta);

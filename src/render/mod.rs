@@ -514,6 +514,41 @@ fn cosine_average(f: &[f32]) -> f32 {
     (2.0 * integral).min(1.0)
 }
 
+/// The metal's multiple-scattering lobe is (1 - E(mu_o)) (1 - E(mu_i)) / ..,
+/// so its cosine-weighted density over mu_i is (1 - E(mu_i)) mu_i: per
+/// alpha node j (rows of `e`, n mu nodes each), the CDF over the n - 1 mu
+/// bins of that, taken at each bin's midpoint (principled.glsl: ms_sample);
+/// a row with no loss (E = 1) is cosine-distributed. n values per row,
+/// from 0 to 1.
+fn ms_cdfs(e: &[f32], n: usize) -> Vec<f32> {
+    let h = 1.0 / (n - 1) as f32;
+    e.chunks_exact(n)
+        .flat_map(|row| {
+            let w: Vec<f32> = row
+                .windows(2)
+                .enumerate()
+                .map(|(i, pair)| {
+                    let loss = (1.0 - 0.5 * (pair[0] + pair[1])).max(0.0);
+                    loss * (i as f32 + 0.5) * h
+                })
+                .collect();
+            let total: f32 = w.iter().sum();
+            let w: Vec<f32> = if total > 1e-6 {
+                w
+            } else {
+                (0..n - 1).map(|i| (i as f32 + 0.5) * h).collect()
+            };
+            let total: f32 = w.iter().sum();
+            let mut cdf = vec![0.0f32; n];
+            for i in 0..n - 1 {
+                cdf[i + 1] = cdf[i] + w[i] / total;
+            }
+            cdf[n - 1] = 1.0;
+            cdf
+        })
+        .collect()
+}
+
 /// Per-render buffers common to both architectures.
 struct Common {
     frame: Buffer,
@@ -651,8 +686,10 @@ impl Renderer {
             })
             .collect();
         // Then the sheen table E_sh(mu, r) and its averages as f32 bits
-        // (principled.glsl).
+        // (principled.glsl), and the metal's multiple-scattering sampling
+        // CDFs.
         packed.extend(with_avg(&f[2 * n * n..]).iter().map(|x| x.to_bits()));
+        packed.extend(ms_cdfs(&f[..n * n], n).iter().map(|x| x.to_bits()));
         self.ctx.upload("ggx albedo", bytemuck::cast_slice(&packed))
     }
 
