@@ -217,6 +217,48 @@ fn build_serial(
     (build, max_depth)
 }
 
+/// Centroid bins of the three axes, filled in one pass over a range.
+#[derive(Clone, Copy)]
+struct Bins([[Bin; BINS]; 3]);
+
+impl Bins {
+    fn empty() -> Bins {
+        Bins(
+            [[Bin {
+                bounds: Aabb::EMPTY,
+                count: 0,
+            }; BINS]; 3],
+        )
+    }
+
+    fn add(&mut self, prims: &[u32], bounds: &[Aabb], centroids: &[Vec3], cb: &Aabb, scale: Vec3) {
+        for &p in prims {
+            let c = centroids[p as usize];
+            let b = &bounds[p as usize];
+            for axis in 0..3 {
+                let i = (((c[axis] - cb.min[axis]) * scale[axis]) as usize).min(BINS - 1);
+                let bin = &mut self.0[axis][i];
+                bin.count += 1;
+                bin.bounds = bin.bounds.union(b);
+            }
+        }
+    }
+
+    fn merge(mut self, o: &Bins) -> Bins {
+        for axis in 0..3 {
+            for i in 0..BINS {
+                let (a, b) = (&mut self.0[axis][i], &o.0[axis][i]);
+                a.count += b.count;
+                a.bounds = a.bounds.union(&b.bounds);
+            }
+        }
+        self
+    }
+}
+
+/// Ranges at least this long are binned on several threads.
+const PARALLEL_BINNING: usize = 64 * 1024;
+
 /// Binned SAH over the three axes. Partitions `range` and returns the split
 /// position when splitting beats a leaf (or the range is too big for one).
 fn choose_split(
@@ -226,25 +268,37 @@ fn choose_split(
     node_bounds: &Aabb,
     cb: &Aabb,
 ) -> Option<usize> {
+    use rayon::prelude::*;
     let count = range.len();
     let extent = cb.max - cb.min;
     let parent_area = node_bounds.surface_area().max(f32::MIN_POSITIVE);
+    // Flat axes get a zero scale (every centroid in bin 0) and are skipped.
+    let scale = Vec3::from_array(std::array::from_fn(|a| {
+        if extent[a].is_nan() || extent[a] <= 0.0 {
+            0.0
+        } else {
+            BINS as f32 / extent[a]
+        }
+    }));
+    let bins = if count >= PARALLEL_BINNING {
+        range
+            .par_chunks(PARALLEL_BINNING / 4)
+            .fold(Bins::empty, |mut acc, chunk| {
+                acc.add(chunk, bounds, centroids, cb, scale);
+                acc
+            })
+            .reduce(Bins::empty, |a, b| a.merge(&b))
+    } else {
+        let mut b = Bins::empty();
+        b.add(range, bounds, centroids, cb, scale);
+        b
+    };
     let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
     for axis in 0..3 {
-        if extent[axis].is_nan() || extent[axis] <= 0.0 {
+        if scale[axis] == 0.0 {
             continue;
         }
-        let scale = BINS as f32 / extent[axis];
-        let bin_of = |c: Vec3| (((c[axis] - cb.min[axis]) * scale) as usize).min(BINS - 1);
-        let mut bins = [Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }; BINS];
-        for &p in range.iter() {
-            let b = &mut bins[bin_of(centroids[p as usize])];
-            b.count += 1;
-            b.bounds = b.bounds.union(&bounds[p as usize]);
-        }
+        let bins = &bins.0[axis];
         // Sweep from the right to get the right-side areas and counts.
         let mut right_area = [0.0f32; BINS];
         let mut right_count = [0u32; BINS];
@@ -278,7 +332,7 @@ fn choose_split(
     if cost >= leaf_cost && count <= MAX_LEAF {
         return None;
     }
-    let scale = BINS as f32 / extent[axis];
+    let scale = scale[axis];
     let left_of = |p: u32| {
         let c = centroids[p as usize];
         (((c[axis] - cb.min[axis]) * scale) as usize).min(BINS - 1) <= split_bin
@@ -327,6 +381,7 @@ fn flatten(build: &[BuildNode]) -> (Vec<GpuBvhNode>, usize, f32, usize) {
 }
 
 /// What a wide node's child slot will hold while the tree is laid out.
+#[derive(Clone, Copy)]
 enum Pending {
     /// An inner node of the binary build tree.
     Build(usize),
@@ -339,94 +394,116 @@ enum Pending {
 /// after their parent): each wide node takes its binary node's two children
 /// and keeps opening the inner child of largest surface area until it has
 /// `width` children (the usual SAH-greedy collapse). Returns the nodes and an
-/// upper bound on the traversal stack entries a ray can need.
+/// upper bound on the traversal stack entries a ray can need. (Fixed-size
+/// arrays throughout: a million-triangle tree has a quarter of a million
+/// wide nodes, and per-node allocations dominated the layout time.)
 fn collapse(build: &[BuildNode], width: usize) -> (Vec<GpuBvhNode>, usize) {
     let as_pending = |i: usize| match build[i].kind {
         Kind::Inner { .. } => Pending::Build(i),
         Kind::Leaf { first, count } => Pending::Range(first, count, build[i].bounds),
     };
     let mut nodes = vec![GpuBvhNode::default()];
+    // Per wide node: its child count and its inner children's slots, for
+    // the stack bound.
+    let mut shape: Vec<(usize, [u32; BVH_WIDTH], usize)> = vec![(0, [0; BVH_WIDTH], 0)];
     // (wide slot, what it holds); each wide slot's children get later slots.
     let mut work = vec![(0usize, as_pending(0))];
-    // (wide slot, its inner children's slots): for the stack bound.
-    let mut inner_children: Vec<(usize, usize, Vec<usize>)> = Vec::new();
     while let Some((slot, item)) = work.pop() {
-        let children: Vec<Pending> = match item {
+        let mut children = [Pending::Build(0); BVH_WIDTH];
+        let mut n = 0;
+        match item {
             Pending::Build(ni) => {
                 let Kind::Inner { left, right } = build[ni].kind else {
                     unreachable!("only inner nodes are pending as Build")
                 };
-                let mut ch = vec![left, right];
-                while ch.len() < width {
-                    let widest = ch
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, &c)| matches!(build[c].kind, Kind::Inner { .. }))
-                        .max_by(|a, b| {
-                            let area = |i: usize| build[i].bounds.surface_area();
-                            area(*a.1).total_cmp(&area(*b.1))
-                        })
-                        .map(|(i, &c)| (i, c));
-                    let Some((i, c)) = widest else { break };
-                    let Kind::Inner { left, right } = build[c].kind else {
+                let mut ch = [left, right, 0, 0];
+                let mut len = 2;
+                while len < width {
+                    let widest = (0..len)
+                        .filter(|&k| matches!(build[ch[k]].kind, Kind::Inner { .. }))
+                        .max_by(|&a, &b| {
+                            let area = |k: usize| build[ch[k]].bounds.surface_area();
+                            area(a).total_cmp(&area(b))
+                        });
+                    let Some(k) = widest else { break };
+                    let Kind::Inner { left, right } = build[ch[k]].kind else {
                         unreachable!()
                     };
-                    ch[i] = left;
-                    ch.push(right);
+                    ch[k] = left;
+                    ch[len] = right;
+                    len += 1;
                 }
-                ch.into_iter().map(as_pending).collect()
+                for &c in &ch[..len] {
+                    children[n] = as_pending(c);
+                    n += 1;
+                }
             }
             Pending::Range(first, count, b) => {
                 let max = LEAF_COUNT_MASK + 1;
                 if count <= max {
-                    vec![Pending::Range(first, count, b)]
+                    children[0] = Pending::Range(first, count, b);
+                    n = 1;
                 } else {
                     let parts = (width as u32).min(count.div_ceil(max));
                     let per = count.div_ceil(parts);
-                    (0..parts)
-                        .map(|k| k * per)
-                        .filter(|&off| off < count)
-                        .map(|off| Pending::Range(first + off, per.min(count - off), b))
-                        .collect()
+                    for off in (0..parts).map(|k| k * per).filter(|&off| off < count) {
+                        children[n] = Pending::Range(first + off, per.min(count - off), b);
+                        n += 1;
+                    }
                 }
             }
-        };
-        let mut entries = Vec::with_capacity(children.len());
-        let mut inner = Vec::new();
-        for c in children {
-            let (bounds, entry) = match c {
+        }
+        let mut entries = [(Aabb::EMPTY, EMPTY_CHILD); BVH_WIDTH];
+        let (mut inner, mut n_inner) = ([0u32; BVH_WIDTH], 0);
+        for (k, c) in children[..n].iter().enumerate() {
+            entries[k] = match *c {
                 Pending::Range(first, count, b) if count <= LEAF_COUNT_MASK + 1 => {
                     (b, leaf_entry(first, count))
                 }
-                Pending::Range(_, _, b) => {
+                _ => {
+                    let b = match *c {
+                        Pending::Build(i) => build[i].bounds,
+                        Pending::Range(_, _, b) => b,
+                    };
                     nodes.push(GpuBvhNode::default());
+                    shape.push((0, [0; BVH_WIDTH], 0));
                     let s = nodes.len() - 1;
-                    work.push((s, c));
-                    inner.push(s);
+                    work.push((s, *c));
+                    inner[n_inner] = s as u32;
+                    n_inner += 1;
                     (b, s as u32)
                 }
-                Pending::Build(i) => {
-                    nodes.push(GpuBvhNode::default());
-                    let s = nodes.len() - 1;
-                    work.push((s, c));
-                    inner.push(s);
-                    (build[i].bounds, s as u32)
-                }
             };
-            entries.push((bounds, entry));
         }
-        nodes[slot] = quantize(&entries);
-        inner_children.push((slot, entries.len(), inner));
+        nodes[slot] = quantize(&entries[..n]);
+        shape[slot] = (n, inner, n_inner);
     }
     // Entering the nearest child pushes the other hit children: at most
-    // (children - 1) entries per node on the way down.
+    // (children - 1) entries per node on the way down. Children come after
+    // their parents, so one backwards sweep has every child's figure ready.
     let mut need = vec![0usize; nodes.len()];
-    inner_children.sort_by_key(|c| std::cmp::Reverse(c.0));
-    for (slot, count, inner) in &inner_children {
-        let below = inner.iter().map(|&c| need[c]).max().unwrap_or(0);
-        need[*slot] = count.saturating_sub(1) + below;
+    for slot in (0..nodes.len()).rev() {
+        let (count, inner, n_inner) = shape[slot];
+        let below = inner[..n_inner]
+            .iter()
+            .map(|&c| need[c as usize])
+            .max()
+            .unwrap_or(0);
+        need[slot] = count.saturating_sub(1) + below;
     }
     (nodes, need[0])
+}
+
+/// ceil(log2(x)) for a finite x > 0, from its bits (log2 and exp2 through
+/// libm were most of the layout time of a million-triangle tree).
+fn ceil_log2(x: f32) -> i32 {
+    let bits = x.to_bits();
+    let exp = ((bits >> 23) & 0xff) as i32 - 127;
+    if bits & 0x7f_ffff != 0 || exp == -127 {
+        exp + 1
+    } else {
+        exp
+    }
 }
 
 /// A node over `children` (box, entry); unused slots get EMPTY_CHILD and an
@@ -449,17 +526,17 @@ fn quantize(children: &[(Aabb, u32)]) -> GpuBvhNode {
             (0.0, 0.0)
         };
         let mut e: i32 = if ext > 0.0 {
-            ((ext / 255.0).log2().ceil() as i32).clamp(-126, 127)
+            ceil_log2(ext / 255.0).clamp(-126, 127)
         } else {
             -126
         };
         let planes = loop {
-            let s = (e as f32).exp2();
-            let mut planes = Vec::with_capacity(children.len());
+            // 2^e, exactly, from its bits (e in [-126, 127]).
+            let s = f32::from_bits(((e + 127) as u32) << 23);
+            let mut planes = [(255u32, 0u32); BVH_WIDTH];
             let mut ok = true;
-            for (b, _) in children {
+            for (k, (b, _)) in children.iter().enumerate() {
                 if !valid(b) {
-                    planes.push((255u32, 0u32));
                     continue;
                 }
                 let (lo_f, hi_f) = (b.min[axis], b.max[axis]);
@@ -472,7 +549,7 @@ fn quantize(children: &[(Aabb, u32)]) -> GpuBvhNode {
                     hi += 1;
                 }
                 ok &= o + lo as f32 * s <= lo_f && o + hi as f32 * s >= hi_f;
-                planes.push((lo, hi));
+                planes[k] = (lo, hi);
             }
             if ok || e >= 127 {
                 break planes;
@@ -482,8 +559,7 @@ fn quantize(children: &[(Aabb, u32)]) -> GpuBvhNode {
         n.origin[axis] = o;
         n.exps |= ((e as i8) as u8 as u32) << (8 * axis);
         let (mut wlo, mut whi) = (0u32, 0u32);
-        for i in 0..4 {
-            let (lo, hi) = planes.get(i).copied().unwrap_or((255, 0));
+        for (i, &(lo, hi)) in planes.iter().enumerate() {
             wlo |= lo << (8 * i);
             whi |= hi << (8 * i);
         }
