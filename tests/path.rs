@@ -42,6 +42,25 @@ fn sphere_in_furnace(m: Material) -> Scene {
     }
 }
 
+/// Mean and standard deviation of the red radiance over the pixels well
+/// inside the furnace sphere's disc, in a `size` x `size` render.
+fn sphere_pixel_stats(r: &vkwave::render::RenderReport, size: u32) -> (f64, f64) {
+    let c = size as f32 / 2.0 - 0.5;
+    let radius = size as f32 * 9.0 / 32.0;
+    let mut v = Vec::new();
+    for y in 0..size {
+        for x in 0..size {
+            let (dx, dy) = (x as f32 - c, y as f32 - c);
+            if dx * dx + dy * dy < radius * radius {
+                v.push(r.film.radiance(x, y).x as f64);
+            }
+        }
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+    (mean, var.sqrt())
+}
+
 /// A white, energy-conserving sphere in a uniform white environment is
 /// invisible: every pixel has the environment's radiance.
 fn assert_furnace(m: Material) {
@@ -51,24 +70,8 @@ fn assert_furnace(m: Material) {
         let r = render(&scene, &path_opts(arch, 32, 64));
         assert_eq!(r.nan_samples, 0);
         // Pixels whose centre ray hits the sphere (the camera looks at it).
-        let mut sum = 0.0f64;
-        let mut n = 0;
-        for y in 0..32 {
-            for x in 0..32 {
-                let (dx, dy) = (x as f32 - 15.5, y as f32 - 15.5);
-                if dx * dx + dy * dy < 9.0 * 9.0 {
-                    let l = r.film.radiance(x, y);
-                    sum += l.x as f64;
-                    n += 1;
-                }
-            }
-        }
-        let mean = sum / n as f64;
-        eprintln!(
-            "{} ({}): mean radiance {mean:.4} over {n} pixels",
-            m.name,
-            arch.name()
-        );
+        let (mean, _) = sphere_pixel_stats(&r, 32);
+        eprintln!("{} ({}): mean radiance {mean:.4}", m.name, arch.name());
         assert!(
             (mean - 1.0).abs() < 0.01,
             "{} ({}): mean radiance {mean} in a furnace of 1",
@@ -129,17 +132,7 @@ fn a_uniform_background_is_sampled_by_the_bsdf_alone() {
         ..Material::diffuse("white plastic", Vec3::ONE)
     };
     let r = render(&sphere_in_furnace(m), &path_opts(Arch::Wavefront, 32, 64));
-    let mut v = Vec::new();
-    for y in 0..32 {
-        for x in 0..32 {
-            let (dx, dy) = (x as f32 - 15.5, y as f32 - 15.5);
-            if dx * dx + dy * dy < 9.0 * 9.0 {
-                v.push(r.film.radiance(x, y).x as f64);
-            }
-        }
-    }
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    let (mean, sd) = sphere_pixel_stats(&r, 32);
     eprintln!("white plastic furnace: mean {mean:.4}, pixel deviation {sd:.4}");
     assert!((mean - 1.0).abs() < 0.01, "mean {mean}");
     assert!(sd < 0.015, "pixel deviation {sd} at 64 spp");
@@ -380,18 +373,8 @@ fn furnace_noise(spp: u32) -> Vec<(f32, f64, f64)> {
                 ..Material::diffuse("white metal", Vec3::ONE)
             };
             let rep = render(&sphere_in_furnace(m), &path_opts(Arch::Wavefront, 64, spp));
-            let mut v = Vec::new();
-            for y in 0..64 {
-                for x in 0..64 {
-                    let (dx, dy) = (x as f32 - 31.5, y as f32 - 31.5);
-                    if dx * dx + dy * dy < 18.0 * 18.0 {
-                        v.push(rep.film.radiance(x, y).x as f64);
-                    }
-                }
-            }
-            let mean = v.iter().sum::<f64>() / v.len() as f64;
-            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
-            (r, mean, var.sqrt())
+            let (mean, sd) = sphere_pixel_stats(&rep, 64);
+            (r, mean, sd)
         })
         .collect()
 }
