@@ -9,6 +9,7 @@
 //! tests/reference/bench_peers.py). The default run is quick; `full()` is the
 //! whole table.
 
+use crate::accel::{AccelKind, AccelStats};
 use crate::error::{Error, Result};
 use crate::gpu_types::GpuRay;
 use crate::render::{
@@ -38,6 +39,9 @@ pub struct BenchOptions {
     pub sphere_methods: bool,
     /// Only the traversal table (no frames, no convergence run).
     pub traversal_only: bool,
+    /// Acceleration structures to compare on each scene (`--accels`; empty:
+    /// no comparison).
+    pub accels: Vec<AccelKind>,
 }
 
 impl Default for BenchOptions {
@@ -56,6 +60,7 @@ impl Default for BenchOptions {
             rmse_target: 0.05,
             sphere_methods: false,
             traversal_only: false,
+            accels: Vec::new(),
         }
     }
 }
@@ -146,6 +151,25 @@ pub struct TraversalTest {
     pub simd_use: f64,
 }
 
+/// One acceleration structure on one scene: its build, and the trace
+/// kernel's throughput on the same three ray sets as every other structure
+/// (median over the runs, the structures taking turns run by run).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct AccelTest {
+    pub scene: String,
+    pub stats: AccelStats,
+    pub refs_per_prim: f64,
+    /// Closest hit of camera rays (pixel centres).
+    pub camera_mrays: f64,
+    /// Closest hit of one cosine bounce from each camera hit (incoherent).
+    pub diffuse_mrays: f64,
+    /// Any hit of a shadow ray from each camera hit to the scene's light.
+    pub shadow_mrays: f64,
+    /// Work per diffuse ray: nodes or cells visited, primitives tested.
+    pub diffuse_nodes_per_ray: f64,
+    pub diffuse_prims_per_ray: f64,
+}
+
 /// How long one architecture's path tracer takes to bring the Cornell box
 /// (128 x 128, max depth 8) within `target` relative RMSE of the Mitsuba 3
 /// reference: samples per pixel doubled until it does.
@@ -175,6 +199,8 @@ pub struct BenchReport {
     pub convergence: Vec<Convergence>,
     pub sphere_tests: Vec<SphereTest>,
     pub traversal: Vec<TraversalTest>,
+    /// `--accels`: every structure on every scene.
+    pub accel_tests: Vec<AccelTest>,
     /// The ray sets of `traversal`, for peers to trace the very same rays
     /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
     #[serde(skip)]
@@ -392,6 +418,131 @@ fn trace_mrays<const N: usize>(
     Ok((v.map(|mut x| median(&mut x)), first))
 }
 
+/// A shadow ray from each camera hit towards the scene's first punctual
+/// light (a directional one: along its direction, unbounded), or the centre
+/// of its emitters, or straight up when it has neither.
+fn shadow_rays(scene: &Scene, camera: &[GpuRay], hits: &TraceResult) -> Vec<GpuRay> {
+    use crate::scene::LightKind;
+    let emitters = scene
+        .triangles
+        .iter()
+        .filter(|t| {
+            scene
+                .materials
+                .get(t.material as usize)
+                .is_some_and(|m| m.emission.max_element() > 0.0)
+        })
+        .fold((glam::Vec3::ZERO, 0.0f32), |(c, n), t| {
+            (c + (t.p[0] + t.p[1] + t.p[2]) / 3.0, n + 1.0)
+        });
+    camera
+        .iter()
+        .zip(&hits.hits)
+        .zip(&hits.normals)
+        .filter(|((_, h), _)| h.prim != crate::gpu_types::NO_HIT)
+        .map(|((ray, h), n)| {
+            let p = glam::Vec3::from(ray.origin) + glam::Vec3::from(ray.dir) * h.t;
+            let (dir, dist) = match scene.lights.first() {
+                Some(l) if l.kind == LightKind::Directional => (-l.direction.normalize(), 1e30),
+                Some(l) => (
+                    (l.position - p).normalize_or_zero(),
+                    (l.position - p).length(),
+                ),
+                None if emitters.1 > 0.0 => {
+                    let c = emitters.0 / emitters.1;
+                    ((c - p).normalize_or_zero(), (c - p).length())
+                }
+                None => (glam::Vec3::Y, 1e30),
+            };
+            let o = p + *n * (1e-4 * h.t.max(1.0)) * n.dot(dir).signum();
+            GpuRay {
+                origin: o.to_array(),
+                tmin: 0.0,
+                dir: dir.to_array(),
+                tmax: if dist < 1e30 {
+                    dist * (1.0 - 1e-4)
+                } else {
+                    1e30
+                },
+            }
+        })
+        .collect()
+}
+
+/// `--accels`: every structure on `scene`, built and uploaded side by side,
+/// the same camera, diffuse and shadow rays traced through each (rays from
+/// the first structure's hits), the structures taking turns run by run.
+fn accel_tests(
+    r: &mut Renderer,
+    scene: &Scene,
+    o: &BenchOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<Vec<AccelTest>> {
+    let mut uploaded = Vec::new();
+    for &a in &o.accels {
+        log(&format!("{}: building the {}", scene.name, a.name()));
+        uploaded.push(r.upload_with(scene, a)?);
+    }
+    let Some(first) = uploaded.first() else {
+        return Ok(Vec::new());
+    };
+    let camera = crate::render::camera_rays(&first.camera, o.size, o.size);
+    let camera_hits = r.trace_with(first, &camera, Kernel::TraceClosest)?;
+    let sets = [
+        (diffuse_rays(&camera, &camera_hits), Kernel::TraceClosest),
+        (shadow_rays(scene, &camera, &camera_hits), Kernel::TraceAny),
+    ];
+    let sets = [
+        (camera, Kernel::TraceClosest),
+        sets[0].clone(),
+        sets[1].clone(),
+    ];
+    log(&format!(
+        "{}: tracing through {} structures",
+        scene.name,
+        uploaded.len()
+    ));
+    let mut mrays = vec![[Vec::new(), Vec::new(), Vec::new()]; uploaded.len()];
+    let mut work = vec![(0.0, 0.0); uploaded.len()];
+    for run in 0..=o.runs {
+        for (i, gs) in uploaded.iter().enumerate() {
+            for (k, (rays, kernel)) in sets.iter().enumerate() {
+                if rays.is_empty() {
+                    continue;
+                }
+                let res = r.trace_with(gs, rays, *kernel)?;
+                if run == 0 {
+                    // The warm-up run counts the work.
+                    if k == 1 {
+                        let n = res.cost.len().max(1) as f64;
+                        work[i] = (
+                            res.cost.iter().map(|c| c.nodes as f64).sum::<f64>() / n,
+                            res.cost.iter().map(|c| c.prims as f64).sum::<f64>() / n,
+                        );
+                    }
+                    continue;
+                }
+                mrays[i][k].push(rays.len() as f64 / res.gpu_ns * 1e3);
+            }
+        }
+    }
+    Ok(uploaded
+        .iter()
+        .zip(mrays)
+        .zip(work)
+        .map(|((gs, mut m), (nodes, prims))| AccelTest {
+            scene: gs.name.clone(),
+            stats: gs.accel.clone(),
+            refs_per_prim: gs.accel.refs_per_prim(),
+            camera_mrays: median(&mut m[0]),
+            diffuse_mrays: median(&mut m[1]),
+            shadow_mrays: median(&mut m[2]),
+            diffuse_nodes_per_ray: nodes,
+            diffuse_prims_per_ray: prims,
+        })
+        .collect())
+}
+
 /// The traversal table of one scene: camera rays, diffuse bounces, and the
 /// bounces as occlusion queries.
 fn traversal_tests(
@@ -442,6 +593,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
     let mut path_results = Vec::new();
     let mut sphere_tests = Vec::new();
     let mut traversal = Vec::new();
+    let mut accel_results = Vec::new();
     let mut ray_sets = Vec::new();
     for name in &o.scenes {
         log(&format!("{name}: loading and building the BVH"));
@@ -464,6 +616,9 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
                 .count();
         log(&format!("{name}: traversal (camera and diffuse rays)"));
         traversal.extend(traversal_tests(r, &gs, o, &mut ray_sets)?);
+        if !o.accels.is_empty() {
+            accel_results.extend(accel_tests(r, &scene, o, log)?);
+        }
         if round > 0 && o.sphere_methods {
             log(&format!("{name}: algebraic vs geometric sphere test"));
             let ([algebraic_mrays, geometric_mrays], _) = trace_mrays(
@@ -540,6 +695,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         convergence,
         sphere_tests,
         traversal,
+        accel_tests: accel_results,
         ray_sets,
     })
 }
@@ -776,6 +932,39 @@ impl BenchReport {
                 );
             }
         }
+        if !self.accel_tests.is_empty() {
+            let _ = writeln!(s, "\nAcceleration structures (`--accels`): the same rays through each (camera = pixel centres, diffuse = one cosine bounce from each camera hit, shadow = any hit towards the light from each camera hit); trace kernel GPU time, median of {} runs, the structures taking turns; nodes = nodes or cells visited per diffuse ray, prims = primitives tested per diffuse ray:\n", self.runs);
+            let _ = writeln!(s, "| scene | structure | build ms | MiB | nodes / cells | refs / prim | camera Mrays/s | diffuse Mrays/s | shadow Mrays/s | nodes / ray | prims / ray | diffuse vs BVH |");
+            let _ = writeln!(
+                s,
+                "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+            );
+            for t in &self.accel_tests {
+                let bvh = self
+                    .accel_tests
+                    .iter()
+                    .find(|b| b.scene == t.scene && b.stats.kind == AccelKind::Bvh);
+                let ratio = bvh
+                    .map(|b| format!("{:.2}", t.diffuse_mrays / b.diffuse_mrays.max(1e-9)))
+                    .unwrap_or_else(|| "-".into());
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.0} | {:.1} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {} |",
+                    t.scene,
+                    t.stats.kind.name(),
+                    t.stats.build_ms,
+                    t.stats.bytes as f64 / 1048576.0,
+                    t.stats.nodes,
+                    t.refs_per_prim,
+                    t.camera_mrays,
+                    t.diffuse_mrays,
+                    t.shadow_mrays,
+                    t.diffuse_nodes_per_ray,
+                    t.diffuse_prims_per_ray,
+                    ratio
+                );
+            }
+        }
         if !self.convergence.is_empty() {
             let _ = writeln!(s, "\nTime to reach a relative RMSE of {} against the Mitsuba 3 reference (cornell, 128x128, max depth 8; GPU time of the render that first reaches it):\n", self.convergence[0].target);
             let _ = writeln!(s, "| architecture | spp | GPU s | relative RMSE by spp |");
@@ -928,6 +1117,77 @@ impl BenchReport {
         s
     }
 
+    /// Diffuse-ray Mrays/s per scene and structure as grouped bars (log
+    /// scale), the `--accels` chart.
+    pub fn accel_chart_svg(&self) -> String {
+        let mut scenes: Vec<&str> = Vec::new();
+        for t in &self.accel_tests {
+            if !scenes.contains(&t.scene.as_str()) {
+                scenes.push(&t.scene);
+            }
+        }
+        let kinds = AccelKind::ALL;
+        let (w, h, ml, mt, mb) = (760.0, 400.0, 70.0, 50.0, 50.0);
+        let max = self
+            .accel_tests
+            .iter()
+            .map(|t| t.diffuse_mrays.max(t.camera_mrays))
+            .fold(1e-3, f64::max);
+        let min = self
+            .accel_tests
+            .iter()
+            .map(|t| t.diffuse_mrays)
+            .fold(max, f64::min)
+            .max(1e-3);
+        let (lo, hi) = (min.log10().floor(), max.log10().ceil());
+        let span = (hi - lo).max(1.0);
+        let py = |v: f64| mt + (h - mt - mb) * (1.0 - (v.max(1e-3).log10() - lo) / span);
+        let group = (w - ml - 20.0) / scenes.len().max(1) as f64;
+        let bar = group / (kinds.len() as f64 + 1.0);
+        let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+        let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+        let _ = writeln!(s, "<text x=\"{ml}\" y=\"20\" font-size=\"15\">Diffuse-bounce rays, Mrays/s by structure — {}</text>", self.device);
+        let mut e = lo;
+        while e <= hi + 1e-9 {
+            let v = 10f64.powf(e);
+            let _ = writeln!(s, "<line x1=\"{ml}\" y1=\"{y:.1}\" x2=\"{}\" y2=\"{y:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{v}</text>", w - 20.0, ml - 6.0, py(v) + 4.0, y = py(v));
+            e += 1.0;
+        }
+        for (gi, scene) in scenes.iter().enumerate() {
+            let x0 = ml + group * gi as f64 + bar * 0.5;
+            for (ki, k) in kinds.iter().enumerate() {
+                let Some(t) = self
+                    .accel_tests
+                    .iter()
+                    .find(|t| t.scene == *scene && t.stats.kind == *k)
+                else {
+                    continue;
+                };
+                let y = py(t.diffuse_mrays);
+                let _ = writeln!(
+                    s,
+                    "<rect x=\"{:.1}\" y=\"{y:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"{}\"/>",
+                    x0 + bar * ki as f64,
+                    bar * 0.9,
+                    h - mb - y,
+                    colours[ki]
+                );
+            }
+            let _ = writeln!(
+                s,
+                "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{scene}</text>",
+                x0 + bar * kinds.len() as f64 * 0.5,
+                h - mb + 18.0
+            );
+        }
+        for (ki, k) in kinds.iter().enumerate() {
+            let x = ml + 10.0 + 90.0 * ki as f64;
+            let _ = writeln!(s, "<rect x=\"{x}\" y=\"30\" width=\"12\" height=\"12\" fill=\"{}\"/><text x=\"{}\" y=\"40\">{}</text>", colours[ki], x + 16.0, k.name());
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+
     /// Writes bench.json, bench.md and bench.svg into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
@@ -941,6 +1201,13 @@ impl BenchReport {
         ] {
             let p = dir.join(name);
             std::fs::write(&p, text).map_err(|e| Error::Io {
+                path: p.clone(),
+                source: e,
+            })?;
+        }
+        if !self.accel_tests.is_empty() {
+            let p = dir.join("bench-accel.svg");
+            std::fs::write(&p, self.accel_chart_svg()).map_err(|e| Error::Io {
                 path: p.clone(),
                 source: e,
             })?;

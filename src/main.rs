@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
+use vkwave::accel::AccelKind;
 use vkwave::film::{Display, Film, Tonemap};
 use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::Scene;
@@ -67,6 +68,10 @@ enum Command {
         /// Integrator. Default: path for glTF files, whitted otherwise.
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
+        /// Acceleration structure the rays traverse (the same image from
+        /// each; see README: Acceleration structures).
+        #[arg(long, value_enum, default_value_t = AccelKind::Bvh)]
+        accel: AccelKind,
         /// Background radiance of rays that miss, linear R,G,B (overrides the
         /// scene's; default black for glTF). The path tracer samples it as a
         /// light.
@@ -165,6 +170,11 @@ enum Command {
         integrators: Option<Vec<Integrator>>,
         #[arg(long)]
         path_depth: Option<u32>,
+        /// Acceleration structures to compare on every scene (comma
+        /// separated: bvh,grid,octree,kdtree): build time, memory and trace
+        /// throughput of each on the same rays (bench.md, bench-accel.svg).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        accels: Option<Vec<AccelKind>>,
         /// Relative RMSE against the Mitsuba reference that the Cornell
         /// convergence run must reach (0 skips it).
         #[arg(long)]
@@ -239,6 +249,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             arch,
             integrator,
+            accel,
             background,
             env,
             max_depth,
@@ -316,18 +327,36 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 r.device.info.name,
                 r.device.info.type_name()
             );
-            let gs = r.upload(&loaded)?;
+            let gs = r.upload_with(&loaded, accel)?;
+            let a = &gs.accel;
+            let shape = match accel {
+                AccelKind::Bvh => format!(
+                    "BVH {} nodes, depth {}, SAH cost {:.1}",
+                    a.nodes, a.max_depth, gs.bvh.sah_cost
+                ),
+                AccelKind::Grid => format!(
+                    "grid {} cells, {:.2} references per primitive",
+                    a.nodes,
+                    a.refs_per_prim()
+                ),
+                _ => format!(
+                    "{} {} nodes, {} leaves, depth {}, {:.2} references per primitive",
+                    accel.name(),
+                    a.nodes,
+                    a.leaves,
+                    a.max_depth,
+                    a.refs_per_prim()
+                ),
+            };
             eprintln!(
-                "scene '{}': {} triangles, {} spheres, {} lights, {} emissive triangles; BVH {} nodes, depth {}, SAH cost {:.1}, built in {:.0} ms",
+                "scene '{}': {} triangles, {} spheres, {} lights, {} emissive triangles; {shape}, {:.1} MiB, built in {:.0} ms",
                 gs.name,
                 gs.triangle_count,
                 gs.sphere_count,
                 gs.light_count,
                 gs.emitter_count,
-                gs.bvh.nodes,
-                gs.bvh.max_depth,
-                gs.bvh.sah_cost,
-                gs.bvh.build_ms
+                a.bytes as f64 / 1048576.0,
+                a.build_ms
             );
             let is_gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
             let integrator = integrator.unwrap_or(if is_gltf {
@@ -462,6 +491,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             output,
             full,
             traversal_only,
+            accels,
             scenes,
             size,
             runs,
@@ -491,6 +521,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 rmse_target: rmse.unwrap_or(base.rmse_target),
                 sphere_methods: base.sphere_methods && !traversal_only,
                 traversal_only,
+                accels: accels.unwrap_or_default(),
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());

@@ -8,7 +8,7 @@ mod common;
 use common::with_gpu;
 use glam::Vec3;
 use rand::Rng;
-use vkwave::accel::{trace_cost, GpuGeometry};
+use vkwave::accel::{trace_cost, AccelKind, GpuGeometry};
 use vkwave::gpu_types::*;
 use vkwave::render::{Arch, Integrator, Kernel, RenderOptions};
 use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
@@ -65,16 +65,20 @@ fn random_rays(seed: u64, n: usize) -> Vec<GpuRay> {
 
 /// Compares GPU hits with the CPU reference traversal of the same bytes,
 /// and the traversal's work: the same nodes fetched and primitives tested
-/// show the GPU walks the tree in the CPU twin's order.
+/// show the GPU walks the structure in the CPU twin's order.
 fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
-    let g = GpuGeometry::build(scene);
+    compare_in(scene, rays, any_hit, AccelKind::Bvh)
+}
+
+fn compare_in(scene: &Scene, rays: &[GpuRay], any_hit: bool, accel: AccelKind) {
+    let g = GpuGeometry::build_with(scene, accel);
     let kernel = if any_hit {
         Kernel::TraceAny
     } else {
         Kernel::TraceClosest
     };
     let res = with_gpu(|gpu| {
-        let gs = gpu.upload(scene).expect("upload");
+        let gs = gpu.upload_with(scene, accel).expect("upload");
         gpu.trace_with(&gs, rays, kernel).expect("trace on the GPU")
     });
     let gpu_hits = &res.hits;
@@ -115,11 +119,15 @@ fn compare(scene: &Scene, rays: &[GpuRay], any_hit: bool) {
         }
     }
     let frac = same as f64 / rays.len() as f64;
-    assert!(frac >= 0.999, "only {:.4}% of rays agree", frac * 100.0);
+    assert!(
+        frac >= 0.999,
+        "{accel:?}: only {:.4}% of rays agree",
+        frac * 100.0
+    );
     let frac = same_cost as f64 / rays.len() as f64;
     assert!(
         frac >= 0.99,
-        "only {:.4}% of rays did the same traversal work",
+        "{accel:?}: only {:.4}% of rays did the same traversal work",
         frac * 100.0
     );
     if !any_hit {
@@ -138,6 +146,17 @@ fn gpu_closest_hits_match_cpu_on_random_rays() {
 #[test]
 fn gpu_any_hit_matches_cpu_occlusion() {
     compare(&soup(3), &random_rays(4, 20000), true);
+}
+
+#[test]
+fn gpu_grid_octree_and_kdtree_match_their_cpu_twins() {
+    for accel in [AccelKind::Grid, AccelKind::Octree, AccelKind::Kdtree] {
+        compare_in(&soup(5), &random_rays(6, 8000), false, accel);
+        compare_in(&soup(7), &random_rays(8, 8000), true, accel);
+        let scene = builtin::primitives();
+        let rays = vkwave::render::camera_rays(&scene.camera_or_default(), 64, 36);
+        compare_in(&scene, &rays, false, accel);
+    }
 }
 
 #[test]
@@ -333,6 +352,53 @@ fn architectures_make_the_same_image_on_every_builtin_scene() {
                     a.reflect_rays > 0 && a.refract_rays > 0,
                     "{what} has mirrors and glass"
                 );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_acceleration_structure_makes_the_bvh_image() {
+    // The same seed through each structure: the same primitives hit at the
+    // same t, so the same image in both architectures (float rounding only).
+    // Every scene path traced; Whitted (each pipeline is compiled per
+    // structure, minutes on lavapipe) on the mirrors-and-glass scene.
+    for integrator in [Integrator::Path, Integrator::Whitted] {
+        for name in builtin::NAMES {
+            if integrator == Integrator::Whitted && *name != "spheres" {
+                continue;
+            }
+            let scene = builtin::by_name(name).unwrap();
+            let mut opts = RenderOptions {
+                integrator,
+                width: 32,
+                height: 24,
+                ..small_opts(Arch::Megakernel)
+            };
+            if *name == "heavy" {
+                opts.width = 16;
+                opts.height = 16;
+            }
+            for arch in [Arch::Megakernel, Arch::Wavefront] {
+                let opts = RenderOptions {
+                    arch,
+                    ..opts.clone()
+                };
+                let images = with_gpu(|gpu| {
+                    AccelKind::ALL.map(|accel| {
+                        let gs = gpu.upload_with(&scene, accel).unwrap();
+                        gpu.render(&gs, &opts, &mut |_| {}).unwrap()
+                    })
+                });
+                for (accel, img) in AccelKind::ALL.iter().zip(&images).skip(1) {
+                    let what = format!(
+                        "{name} ({}, {}): {} against bvh",
+                        integrator.name(),
+                        arch.name(),
+                        accel.name()
+                    );
+                    assert_same_image(&images[0], img, &what);
+                }
             }
         }
     }

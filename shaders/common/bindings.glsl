@@ -4,8 +4,10 @@
 #include "types.glsl"
 
 layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
-// The BVH (types.glsl: GpuBvhNode, GpuLeafPrim), read as whole uvec4 rows:
-// node i is rows 4i .. 4i + 3, leaf slot j rows 3j .. 3j + 2.
+// The acceleration structure, read as whole uvec4 rows: the BVH
+// (types.glsl: GpuBvhNode, node i is rows 4i .. 4i + 3) or the words of a
+// grid, octree or kd-tree (traverse.glsl); then the leaf slots (GpuLeafPrim,
+// slot j is rows 3j .. 3j + 2), in BVH leaf order or primitive order.
 layout(set = 0, binding = 1, std430) readonly buffer NodeBuf { uvec4 node_rows[]; };
 layout(set = 0, binding = 2, std430) readonly buffer LeafPrimBuf { uvec4 leaf_rows[]; };
 layout(set = 0, binding = 3, std430) readonly buffer TriangleBuf { GpuTriangle triangles[]; };
@@ -68,5 +70,7 @@ layout(constant_id = 2) const bool INTEGRATOR_PATH = false;
 // materials (cut-outs tested inside traversal).
 layout(constant_id = 3) const bool SCENE_HAS_TEXTURES = false;
 layout(constant_id = 4) const bool SCENE_HAS_MASKS = false;
+// The acceleration structure in the node binding (--accel; types.glsl ACCEL_*).
+layout(constant_id = 5) const uint ACCEL_KIND = 0u;
 
 #endif

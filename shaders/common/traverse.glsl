@@ -63,21 +63,13 @@ void sort_pair(inout float ta, inout uint ea, inout float tb, inout uint eb) {
     }
 }
 
-// Closest hit in (tmin, tmax) when any_hit is false; otherwise the first hit
-// found. An entry is an inner node or a leaf; an inner node tests its four
+// The BVH. An entry is an inner node or a leaf; an inner node tests its four
 // quantised child boxes at once (plane t = q * a + b per axis, the near plane
 // picked by the direction's sign), sorts the hit children by entry distance
 // (a five-comparator network on registers), goes on with the nearest and
 // pushes the others farthest first. Nothing in the loop touches an atomic:
 // a stack overflow is a flag, counted once at the end.
-Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
-    Hit hit;
-    hit.t = tmax;
-    hit.prim = NO_HIT;
-    hit.u = 0.0;
-    hit.v = 0.0;
-    hit.nodes = 0u;
-    hit.prims = 0u;
+bool trace_bvh(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
     vec3 inv_d = safe_inverse(d);
     bvec3 neg = lessThan(inv_d, vec3(0.0));
     uint stack[BVH_STACK_SIZE];
@@ -145,9 +137,251 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
         if (done) break;
         entry = sp == 0u ? DONE : stack[--sp];
     }
+    return overflow;
+}
+
+// Word w of a grid, octree or kd-tree (src/accel/{grid,octree,kdtree}.rs).
+uint accel_word(uint w) {
+    return node_rows[w >> 2u][w & 3u];
+}
+
+// (t_enter, t_exit) of o + t d in [lo, hi], clipped to [tmin, tmax]: a miss
+// when x > y (src/accel/mod.rs: slab).
+vec2 slab(vec3 lo, vec3 hi, vec3 o, vec3 inv_d, float tmin, float tmax) {
+    vec3 a = (lo - o) * inv_d;
+    vec3 b = (hi - o) * inv_d;
+    vec3 near = min(a, b), far = max(a, b);
+    return vec2(max(max(max(near.x, near.y), near.z), tmin), min(min(min(far.x, far.y), far.z), tmax));
+}
+
+#define ACCEL_INF uintBitsToFloat(0x7F800000u)
+
+// Uniform grid, 3D-DDA (src/accel/grid.rs: trace, step for step). A cell's
+// primitives are tested with t_max cut to the cell's exit, so the first cell
+// with a hit has the closest one.
+void trace_grid(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
+    uvec4 h0 = node_rows[0], h1 = node_rows[1], h2 = node_rows[2], h3 = node_rows[3];
+    vec3 gmin = uintBitsToFloat(h0.xyz);
+    vec3 cell = uintBitsToFloat(h1.xyz);
+    vec3 inv_cell = uintBitsToFloat(h2.xyz);
+    uint cells_base = h0.w, refs_base = h1.w;
+    ivec3 res = ivec3(h3.xyz);
+    vec3 inv_d = safe_inverse(d);
+    vec2 t = slab(gmin, gmin + vec3(res) * cell, o, inv_d, tmin, hit.t);
+    if (t.x > t.y) return;
+    float t1 = t.y;
+    ivec3 c = clamp(ivec3(floor((o + d * t.x - gmin) * inv_cell)), ivec3(0), res - ivec3(1));
+    ivec3 stp = ivec3(greaterThan(d, vec3(0.0))) - ivec3(lessThan(d, vec3(0.0)));
+    vec3 t_next;
+    for (int a = 0; a < 3; ++a) {
+        t_next[a] = stp[a] == 0 ? ACCEL_INF
+                                : (gmin[a] + float(c[a] + int(stp[a] > 0)) * cell[a] - o[a]) * inv_d[a];
+    }
+    for (;;) {
+        float t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t1);
+        hit.nodes++;
+        uint ci = uint(c.x) + uint(res.x) * (uint(c.y) + uint(res.y) * uint(c.z));
+        uint first = accel_word(cells_base + ci), last = accel_word(cells_base + ci + 1u);
+        hit.prims += last - first;
+        float saved = hit.t;
+        if (!any_hit) hit.t = min(hit.t, t_exit);
+        bool found = false;
+        for (uint k = first; k < last; ++k) {
+            if (intersect_slot(accel_word(refs_base + k), o, d, tmin, hit)) {
+                found = true;
+                if (any_hit) return;
+            }
+        }
+        if (found) return;
+        hit.t = saved;
+        int a = (t_next.x <= t_next.y && t_next.x <= t_next.z) ? 0 : (t_next.y <= t_next.z ? 1 : 2);
+        if (t_next[a] > t1) return;
+        c[a] += stp[a];
+        if (c[a] < 0 || c[a] >= res[a]) return;
+        t_next[a] = (gmin[a] + float(c[a] + int(stp[a] > 0)) * cell[a] - o[a]) * inv_d[a];
+    }
+}
+
+// Adaptive octree, front to back (src/accel/octree.rs: trace): a popped node
+// is slab-tested against (tmin, closest hit); an inner node pushes the
+// children the ray passes through (entry child from the side of each mid
+// plane, then one bit flipped per plane crossed, by crossing order),
+// farthest first.
+bool trace_octree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
+    vec3 inv_d = safe_inverse(d);
+    uint stack[OCTREE_STACK_SIZE];
+    stack[0] = 0u;
+    uint sp = 1u;
+    bool overflow = false;
+    while (sp > 0u) {
+        uint n = stack[--sp];
+        uvec4 r0 = node_rows[1u + 2u * n], r1 = node_rows[2u + 2u * n];
+        vec3 lo = uintBitsToFloat(r0.xyz), hi = uintBitsToFloat(r1.xyz);
+        vec2 t = slab(lo, hi, o, inv_d, tmin, hit.t);
+        if (t.x > t.y) continue;
+        hit.nodes++;
+        if ((r0.w & OCTREE_LEAF) != 0u) {
+            uint count = r0.w & ~OCTREE_LEAF;
+            hit.prims += count;
+            for (uint k = r1.w; k < r1.w + count; ++k) {
+                if (intersect_slot(accel_word(k), o, d, tmin, hit) && any_hit) return overflow;
+            }
+            continue;
+        }
+        vec3 c = (lo + hi) * 0.5;
+        vec3 tm = vec3(ACCEL_INF);
+        uint k = 0u;
+        for (int a = 0; a < 3; ++a) {
+            bool upper;
+            if (d[a] > 0.0) {
+                tm[a] = (c[a] - o[a]) * inv_d[a];
+                upper = tm[a] <= t.x;
+            } else if (d[a] < 0.0) {
+                tm[a] = (c[a] - o[a]) * inv_d[a];
+                upper = tm[a] > t.x;
+            } else {
+                upper = o[a] >= c[a];
+            }
+            k |= uint(upper) << a;
+        }
+        uvec3 ax = uvec3(0u, 1u, 2u);
+        if (tm[ax.y] < tm[ax.x]) ax.xy = ax.yx;
+        if (tm[ax.z] < tm[ax.y]) ax.yz = ax.zy;
+        if (tm[ax.y] < tm[ax.x]) ax.xy = ax.yx;
+        uint order[4];
+        order[0] = k;
+        uint count = 1u;
+        for (int i = 0; i < 3; ++i) {
+            uint a = ax[i];
+            if (tm[a] > t.x && tm[a] < t.y) {
+                k ^= 1u << a;
+                order[count++] = k;
+            }
+        }
+        uint mask = r0.w & 0xFFu;
+        for (uint i = count; i-- > 0u;) {
+            uint ch = order[i];
+            if (((mask >> ch) & 1u) == 0u) continue;
+            if (sp == uint(OCTREE_STACK_SIZE)) {
+                overflow = true;
+            } else {
+                stack[sp++] = r1.w + bitCount(mask & ((1u << ch) - 1u));
+            }
+        }
+    }
+    return overflow;
+}
+
+// kd-tree, interval stack, near child first (src/accel/kdtree.rs: trace).
+bool trace_kdtree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
+    vec3 inv_d = safe_inverse(d);
+    vec2 t = slab(uintBitsToFloat(node_rows[0].xyz), uintBitsToFloat(node_rows[1].xyz), o, inv_d, tmin, hit.t);
+    if (t.x > t.y) return false;
+    float t0 = t.x, t1 = t.y;
+    uint st_node[KD_STACK_SIZE];
+    float st_t0[KD_STACK_SIZE], st_t1[KD_STACK_SIZE];
+    uint sp = 0u;
+    bool overflow = false;
+    uint n = 0u;
+    for (;;) {
+        if (t0 <= hit.t) {
+            uvec4 r = node_rows[2u + (n >> 1u)];
+            uvec2 w = (n & 1u) != 0u ? r.zw : r.xy;
+            if ((w.y & 3u) != KD_LEAF) {
+                hit.nodes++;
+                uint axis = w.y & 3u;
+                float split = uintBitsToFloat(w.x);
+                uint left = n + 1u, right = w.y >> 2u;
+                float oa = o[axis], da = d[axis];
+                uint far_node = 0u;
+                float far_t0 = 0.0, far_t1 = 0.0;
+                bool push = false;
+                if (da == 0.0) {
+                    // Parallel to the plane: the origin's side, or both when
+                    // the ray lies in it.
+                    if (oa < split) {
+                        n = left;
+                    } else if (oa > split) {
+                        n = right;
+                    } else {
+                        push = true;
+                        far_node = right;
+                        far_t0 = t0;
+                        far_t1 = t1;
+                        n = left;
+                    }
+                } else {
+                    float ts = (split - oa) * inv_d[axis];
+                    bool below_first = oa < split || (oa == split && da <= 0.0);
+                    uint near_node = below_first ? left : right;
+                    uint other = below_first ? right : left;
+                    if (ts > t1 || ts <= 0.0) {
+                        n = near_node;
+                    } else if (ts < t0) {
+                        n = other;
+                    } else {
+                        push = true;
+                        far_node = other;
+                        far_t0 = ts;
+                        far_t1 = t1;
+                        n = near_node;
+                        t1 = ts;
+                    }
+                }
+                if (push) {
+                    if (sp == uint(KD_STACK_SIZE)) {
+                        overflow = true;
+                    } else {
+                        st_node[sp] = far_node;
+                        st_t0[sp] = far_t0;
+                        st_t1[sp] = far_t1;
+                        sp++;
+                    }
+                }
+                continue;
+            }
+            uint count = w.y >> 2u;
+            hit.prims += count;
+            for (uint k = w.x; k < w.x + count; ++k) {
+                if (intersect_slot(accel_word(k), o, d, tmin, hit) && any_hit) return overflow;
+            }
+            // Everything left on the stack starts at or beyond t1.
+            if (hit.prim != NO_HIT && hit.t <= t1) return overflow;
+        }
+        if (sp == 0u) return overflow;
+        sp--;
+        n = st_node[sp];
+        t0 = st_t0[sp];
+        t1 = st_t1[sp];
+    }
+    return overflow;
+}
+
+// Closest hit in (tmin, tmax) when any_hit is false; otherwise the first hit
+// found. The structure is the one the scene was uploaded with (ACCEL_KIND, a
+// specialization constant: only its loop is compiled); the infinite planes
+// come after it.
+Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
+    Hit hit;
+    hit.t = tmax;
+    hit.prim = NO_HIT;
+    hit.u = 0.0;
+    hit.v = 0.0;
+    hit.nodes = 0u;
+    hit.prims = 0u;
+    bool overflow = false;
+    if (ACCEL_KIND == ACCEL_GRID) {
+        trace_grid(o, d, tmin, any_hit, hit);
+    } else if (ACCEL_KIND == ACCEL_OCTREE) {
+        overflow = trace_octree(o, d, tmin, any_hit, hit);
+    } else if (ACCEL_KIND == ACCEL_KDTREE) {
+        overflow = trace_kdtree(o, d, tmin, any_hit, hit);
+    } else {
+        overflow = trace_bvh(o, d, tmin, any_hit, hit);
+    }
     if (overflow) atomicAdd(stats[STAT_STACK_OVERFLOW], 1u);
     if (any_hit && hit.prim != NO_HIT) return hit;
-    // Infinite planes live outside the BVH.
+    // Infinite planes live outside the acceleration structure.
     uint plane_count = SCENE_HAS_PLANES ? frame.counts.z : 0u;
     for (uint i = 0u; i < plane_count; ++i) {
         GpuPlane pl = planes[i];

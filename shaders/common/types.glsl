@@ -7,6 +7,18 @@
 // (src/accel/bvh.rs: BVH_STACK_SIZE, checked against this line by a test).
 #define BVH_STACK_SIZE 64
 
+// Acceleration structures (ACCEL_KIND in bindings.glsl; src/accel/mod.rs:
+// AccelKind) and the other structures' constants (src/accel/{grid,octree,
+// kdtree}.rs, which describe each layout; a test checks these lines).
+#define ACCEL_BVH 0u
+#define ACCEL_GRID 1u
+#define ACCEL_OCTREE 2u
+#define ACCEL_KDTREE 3u
+#define OCTREE_STACK_SIZE 38
+#define OCTREE_LEAF 0x80000000u
+#define KD_STACK_SIZE 41
+#define KD_LEAF 3u
+
 #define NO_HIT 0xFFFFFFFFu
 #define PRIM_KIND_SHIFT 28u
 #define PRIM_INDEX_MASK 0x0FFFFFFFu

@@ -3,7 +3,10 @@
 //! reference traversal over the very same bytes the GPU reads.
 
 pub mod bvh;
+pub mod grid;
 pub mod intersect;
+pub mod kdtree;
+pub mod octree;
 pub mod shapes;
 pub mod traverse;
 
@@ -14,10 +17,105 @@ use crate::gpu_types::*;
 use crate::scene::{Aabb, Scene};
 use glam::Vec3;
 
-/// The scene's geometry in GPU layout, BVH built: what `render` uploads.
+/// Which acceleration structure the primitives go into (`--accel`). Every
+/// kind is traversed by the same GLSL `trace()` (a specialization constant
+/// picks the loop), so the megakernel and the wavefront run unchanged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AccelKind {
+    /// 4-wide quantised SAH BVH (the default).
+    #[default]
+    Bvh,
+    /// Uniform grid with 3D-DDA traversal.
+    Grid,
+    /// Adaptive octree, front-to-back stack traversal.
+    Octree,
+    /// SAH kd-tree (axis-aligned BSP), interval stack traversal.
+    Kdtree,
+}
+
+impl AccelKind {
+    pub const ALL: [AccelKind; 4] = [
+        AccelKind::Bvh,
+        AccelKind::Grid,
+        AccelKind::Octree,
+        AccelKind::Kdtree,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AccelKind::Bvh => "bvh",
+            AccelKind::Grid => "grid",
+            AccelKind::Octree => "octree",
+            AccelKind::Kdtree => "kdtree",
+        }
+    }
+
+    /// The shaders' ACCEL_KIND specialization constant (types.glsl: ACCEL_*).
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+}
+
+/// What every structure reports about its build.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct AccelStats {
+    pub kind: AccelKind,
+    pub prims: usize,
+    /// Nodes (BVH, octree, kd-tree) or cells (grid).
+    pub nodes: usize,
+    /// Leaves (cells for the grid), empty ones included.
+    pub leaves: usize,
+    /// Primitive references stored (a primitive can be in several cells or
+    /// leaves of a grid, an octree or a kd-tree; exactly one BVH leaf).
+    pub refs: usize,
+    /// Deepest leaf (0 for the grid).
+    pub max_depth: usize,
+    /// Bytes of the structure itself (nodes or cells, and references).
+    pub bytes: u64,
+    pub build_ms: f64,
+}
+
+impl AccelStats {
+    pub fn refs_per_prim(&self) -> f64 {
+        self.refs as f64 / self.prims.max(1) as f64
+    }
+}
+
+/// Word `w` of a structure laid out as u32 words (read as uvec4 rows on the GPU).
+#[inline]
+pub(crate) fn word_f(words: &[u32], w: usize) -> f32 {
+    f32::from_bits(words[w])
+}
+
+/// Appends `v` to `words` as three float words.
+pub(crate) fn push_vec3(words: &mut Vec<u32>, v: Vec3) {
+    words.extend([v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]);
+}
+
+/// The slab test of `o + t d` against [lo, hi], clipped to [tmin, tmax]; as
+/// the shaders do it (per-axis near / far by multiplication with 1/d).
+#[inline]
+pub(crate) fn slab(lo: Vec3, hi: Vec3, o: Vec3, inv_d: Vec3, tmin: f32, tmax: f32) -> (f32, f32) {
+    let a = (lo - o) * inv_d;
+    let b = (hi - o) * inv_d;
+    let near = a.min(b);
+    let far = a.max(b);
+    (near.max_element().max(tmin), far.min_element().min(tmax))
+}
+
+/// The scene's geometry in GPU layout, its acceleration structure built:
+/// what `render` uploads.
 #[derive(Clone, Debug, Default)]
 pub struct GpuGeometry {
+    pub accel: AccelKind,
+    /// BVH nodes (the BVH only).
     pub nodes: Vec<GpuBvhNode>,
+    /// The grid's, octree's or kd-tree's cells / nodes and references as u32
+    /// words (src/accel/{grid,octree,kdtree}.rs describe each layout); a
+    /// multiple of four long. Uploaded to the node binding instead of `nodes`.
+    pub accel_words: Vec<u32>,
+    pub accel_stats: AccelStats,
     /// BVH leaf order: one slot per primitive, with the data traversal
     /// tests it against and its reference (kind << 28 | index).
     pub leaf_prims: Vec<GpuLeafPrim>,
@@ -89,6 +187,11 @@ impl GpuGeometry {
     /// Builds the BVH over every triangle and sphere of `scene` and lays the
     /// result out for the GPU.
     pub fn build(scene: &Scene) -> GpuGeometry {
+        GpuGeometry::build_with(scene, AccelKind::Bvh)
+    }
+
+    /// [`GpuGeometry::build`] into the acceleration structure `accel`.
+    pub fn build_with(scene: &Scene, accel: AccelKind) -> GpuGeometry {
         let triangles: Vec<GpuTriangle> = scene
             .triangles
             .iter()
@@ -164,9 +267,37 @@ impl GpuGeometry {
             bounds.push(pad(s.world_bounds()));
             refs.push(prim_ref(PRIM_SHAPE, i as u32));
         }
-        let bvh = Bvh::build(&bounds);
-        let leaf_prims = bvh
-            .order
+        let (nodes, order, accel_words, stats, accel_stats) = match accel {
+            AccelKind::Bvh => {
+                let bvh = Bvh::build(&bounds);
+                let a = AccelStats {
+                    kind: accel,
+                    prims: bounds.len(),
+                    nodes: bvh.stats.nodes,
+                    leaves: bvh.stats.leaves,
+                    refs: bounds.len(),
+                    max_depth: bvh.stats.max_depth,
+                    bytes: std::mem::size_of_val(&bvh.nodes[..]) as u64,
+                    build_ms: bvh.stats.build_ms,
+                };
+                (bvh.nodes, bvh.order, Vec::new(), bvh.stats, a)
+            }
+            _ => {
+                let (words, a) = match accel {
+                    AccelKind::Grid => grid::build(&bounds),
+                    AccelKind::Octree => octree::build(&bounds),
+                    _ => kdtree::build(&bounds),
+                };
+                let stats = BvhStats {
+                    prims: bounds.len(),
+                    build_ms: a.build_ms,
+                    ..Default::default()
+                };
+                let order = (0..bounds.len() as u32).collect();
+                (Vec::new(), order, words, stats, a)
+            }
+        };
+        let leaf_prims = order
             .iter()
             .map(|&i| {
                 let r = refs[i as usize];
@@ -198,7 +329,10 @@ impl GpuGeometry {
             })
             .collect();
         GpuGeometry {
-            nodes: bvh.nodes,
+            accel,
+            nodes,
+            accel_words,
+            accel_stats,
             leaf_prims,
             triangles,
             normals,
@@ -206,7 +340,16 @@ impl GpuGeometry {
             shapes,
             polygon_verts,
             planes,
-            stats: bvh.stats,
+            stats,
+        }
+    }
+
+    /// The bytes the node binding gets: the BVH's nodes or the other
+    /// structures' words.
+    pub fn node_bytes(&self) -> &[u8] {
+        match self.accel {
+            AccelKind::Bvh => bytemuck::cast_slice(&self.nodes),
+            _ => bytemuck::cast_slice(&self.accel_words),
         }
     }
 
@@ -217,7 +360,7 @@ impl GpuGeometry {
 
     /// Total bytes of the geometry buffers.
     pub fn bytes(&self) -> u64 {
-        (std::mem::size_of_val(&self.nodes[..])
+        (self.node_bytes().len()
             + std::mem::size_of_val(&self.leaf_prims[..])
             + std::mem::size_of_val(&self.triangles[..])
             + std::mem::size_of_val(&self.normals[..])

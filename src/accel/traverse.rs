@@ -5,7 +5,7 @@
 
 use super::intersect::{intersect_sphere, intersect_triangle, safe_inverse, SphereMethod};
 use super::shapes::intersect_shape;
-use super::{GpuGeometry, BVH_STACK_SIZE};
+use super::{AccelKind, GpuGeometry, BVH_STACK_SIZE};
 use crate::gpu_types::*;
 use glam::Vec3;
 
@@ -73,6 +73,26 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
     } else {
         false
     }
+}
+
+/// Tests leaf slot `slot` with the ray's range cut to (tmin, tmax) (tmax at
+/// most `hit.t`); on a hit inside it, `hit` becomes that hit.
+pub(crate) fn test_slot(
+    g: &GpuGeometry,
+    slot: u32,
+    o: Vec3,
+    d: Vec3,
+    tmin: f32,
+    tmax: f32,
+    hit: &mut Hit,
+) -> bool {
+    let mut h = *hit;
+    h.t = tmax.min(hit.t);
+    let found = intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, &mut h);
+    if found {
+        *hit = h;
+    }
+    found
 }
 
 /// The sort key of a missed child (traverse.glsl: MISS), beyond any tmax.
@@ -144,6 +164,32 @@ pub fn trace_cost(
 ) -> (Hit, bool, TraceCost) {
     let mut hit = Hit::miss(tmax);
     let mut cost = TraceCost::default();
+    let overflow = match g.accel {
+        AccelKind::Bvh => trace_bvh(g, o, d, tmin, any_hit, &mut hit, &mut cost),
+        AccelKind::Grid => {
+            super::grid::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost);
+            false
+        }
+        AccelKind::Octree => super::octree::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost),
+        AccelKind::Kdtree => super::kdtree::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost),
+    };
+    if any_hit && hit.is_hit() {
+        return (hit, overflow, cost);
+    }
+    planes_hit(g, o, d, tmin, any_hit, &mut hit);
+    (hit, overflow, cost)
+}
+
+/// The BVH's loop of [`trace_cost`]; returns whether the stack overflowed.
+fn trace_bvh(
+    g: &GpuGeometry,
+    o: Vec3,
+    d: Vec3,
+    tmin: f32,
+    any_hit: bool,
+    hit: &mut Hit,
+    cost: &mut TraceCost,
+) -> bool {
     let inv_d = safe_inverse(d);
     let mut stack = [0u32; BVH_STACK_SIZE];
     let mut sp = 0usize;
@@ -183,8 +229,8 @@ pub fn trace_cost(
             let count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1;
             cost.prims += count;
             for slot in first..first + count {
-                if intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, &mut hit) && any_hit {
-                    return (hit, overflow, cost);
+                if intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, hit) && any_hit {
+                    return overflow;
                 }
             }
         }
@@ -194,10 +240,7 @@ pub fn trace_cost(
         sp -= 1;
         entry = stack[sp];
     }
-    if planes_hit(g, o, d, tmin, any_hit, &mut hit) && any_hit {
-        return (hit, overflow, cost);
-    }
-    (hit, overflow, cost)
+    overflow
 }
 
 /// The infinite planes, after the BVH (as traverse.glsl does).

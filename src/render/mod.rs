@@ -172,10 +172,12 @@ pub struct SceneFeatures {
     pub path: bool,
     pub textures: bool,
     pub masks: bool,
+    /// The structure traversal walks (ACCEL_KIND).
+    pub accel: crate::accel::AccelKind,
 }
 
 /// Specializations per kernel (one per combination of SceneFeatures).
-const SPECIALIZATIONS: usize = 32;
+const SPECIALIZATIONS: usize = 32 * crate::accel::AccelKind::ALL.len();
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
@@ -184,6 +186,7 @@ impl SceneFeatures {
         path: false,
         textures: true,
         masks: true,
+        accel: crate::accel::AccelKind::Bvh,
     };
 
     fn index(self) -> usize {
@@ -192,15 +195,17 @@ impl SceneFeatures {
             | (self.path as usize) << 2
             | (self.textures as usize) << 3
             | (self.masks as usize) << 4
+            | (self.accel.index() as usize) << 5
     }
 
-    fn constants(self) -> [u32; 5] {
+    fn constants(self) -> [u32; 6] {
         [
             self.shapes as u32,
             self.planes as u32,
             self.path as u32,
             self.textures as u32,
             self.masks as u32,
+            self.accel.index(),
         ]
     }
 }
@@ -764,6 +769,15 @@ impl Renderer {
 
     pub fn upload(&mut self, scene: &crate::scene::Scene) -> Result<GpuScene> {
         GpuScene::new(&mut self.ctx, scene)
+    }
+
+    /// [`Renderer::upload`] into the acceleration structure `accel`.
+    pub fn upload_with(
+        &mut self,
+        scene: &crate::scene::Scene,
+        accel: crate::accel::AccelKind,
+    ) -> Result<GpuScene> {
+        GpuScene::with_accel(&mut self.ctx, scene, accel)
     }
 
     fn storage(&self, name: &str, bytes: u64) -> Result<Buffer> {

@@ -15,6 +15,8 @@ pub struct GpuScene {
     pub camera: Camera,
     pub background: Vec3,
     pub bvh: BvhStats,
+    /// The acceleration structure the geometry was uploaded in, and its build.
+    pub accel: crate::accel::AccelStats,
     pub triangle_count: usize,
     pub sphere_count: usize,
     pub light_count: u32,
@@ -357,11 +359,30 @@ impl GpuScene {
     /// primitives, a buffer over maxStorageBufferRange, more than the device's
     /// memory) are refused before anything is allocated.
     pub fn new(ctx: &mut CommandContext, scene: &Scene) -> Result<GpuScene> {
+        GpuScene::with_accel(ctx, scene, crate::accel::AccelKind::Bvh)
+    }
+
+    /// [`GpuScene::new`] with the geometry in the acceleration structure `accel`.
+    pub fn with_accel(
+        ctx: &mut CommandContext,
+        scene: &Scene,
+        accel: crate::accel::AccelKind,
+    ) -> Result<GpuScene> {
         scene.validate()?;
         let info = &ctx.device.info;
         check_limits(scene, info)?;
         let start = std::time::Instant::now();
-        let geometry = GpuGeometry::build(scene);
+        let geometry = GpuGeometry::build_with(scene, accel);
+        if geometry.node_bytes().len() as u64 > info.max_buffer_bytes() {
+            return Err(Error::OverLimits(format!(
+                "the {} over {} primitives needs {} MiB, over the {} MiB one buffer may hold on {}",
+                accel.name(),
+                geometry.accel_stats.prims,
+                geometry.node_bytes().len() >> 20,
+                info.max_buffer_bytes() >> 20,
+                info.name
+            )));
+        }
         let tex = gpu_textures(scene);
         for (what, bytes) in [
             (
@@ -403,13 +424,14 @@ impl GpuScene {
             camera: scene.camera_or_default(),
             background: scene.background,
             bvh: geometry.stats.clone(),
+            accel: geometry.accel_stats.clone(),
             triangle_count: scene.triangles.len(),
             sphere_count: scene.spheres.len(),
             light_count: lights.len() as u32,
             emitter_count: emitters.len() as u32,
             emitter_power,
             bytes,
-            nodes: up(ctx, "bvh nodes", bytemuck::cast_slice(&geometry.nodes))?,
+            nodes: up(ctx, "acceleration structure", geometry.node_bytes())?,
             leaf_prims: up(
                 ctx,
                 "bvh leaf primitives",
@@ -474,6 +496,7 @@ impl GpuScene {
             path: false,
             textures: self.has_textures,
             masks: self.has_masks,
+            accel: self.accel.kind,
         }
     }
 

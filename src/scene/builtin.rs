@@ -1,10 +1,17 @@
-//! Built-in scenes, by name: `cornell`, `spheres`, `heavy`.
+//! Built-in scenes, by name (NAMES).
 
 use super::{Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
 use glam::Vec3;
 
 /// Names accepted by [`by_name`], with a line about each.
-pub const NAMES: &[&str] = &["cornell", "spheres", "materials", "primitives", "heavy"];
+pub const NAMES: &[&str] = &[
+    "cornell",
+    "spheres",
+    "materials",
+    "primitives",
+    "heavy",
+    "stadium",
+];
 pub const DESCRIPTIONS: &[(&str, &str)] = &[
     (
         "cornell",
@@ -26,6 +33,10 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
         "heavy",
         "a procedural terrain of 1,002,528 smooth-shaded triangles with spheres, sun and an area light",
     ),
+    (
+        "stadium",
+        "the teapot in a stadium: a 1 m torus knot of 115,200 smooth triangles on the centre spot of a 300 m bowl of 8,000 large ones, in the sun (where uniform grids fail)",
+    ),
 ];
 
 pub fn by_name(name: &str) -> Option<Scene> {
@@ -35,6 +46,7 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "materials" => Some(materials()),
         "primitives" => Some(primitives()),
         "heavy" => Some(heavy()),
+        "stadium" => Some(stadium()),
         _ => None,
     }
 }
@@ -554,6 +566,158 @@ pub fn heavy() -> Scene {
             range: None,
         }],
         background: Vec3::new(0.35, 0.45, 0.6),
+        warnings: Vec::new(),
+        ..Default::default()
+    }
+}
+
+/// The teapot in a stadium (Haines): a small dense mesh in a large sparse
+/// one. The "teapot" is a (2, 3) torus knot tube, 1,200 x 48 quads, about a
+/// metre across, on the centre spot; the stadium is a field and 20 tiers of
+/// stands in an elliptical bowl 300 m long, under a roof ring. A uniform
+/// grid sized for all the triangles puts the knot in a handful of cells.
+pub fn stadium() -> Scene {
+    let materials = vec![
+        Material::diffuse("grass", Vec3::new(0.12, 0.32, 0.08)),
+        Material::diffuse("concrete", Vec3::splat(0.55)),
+        Material {
+            metallic: 1.0,
+            roughness: 0.25,
+            ..Material::diffuse("copper", Vec3::new(0.95, 0.64, 0.54))
+        },
+        Material::diffuse("roof", Vec3::splat(0.8)),
+    ];
+    let mut t = Vec::new();
+    // The field, 105 x 68 m.
+    push_quad(
+        &mut t,
+        [
+            Vec3::new(-52.5, 0.0, -34.0),
+            Vec3::new(52.5, 0.0, -34.0),
+            Vec3::new(52.5, 0.0, 34.0),
+            Vec3::new(-52.5, 0.0, 34.0),
+        ],
+        0,
+        Vec3::Y * 10.0,
+    );
+    // Stands: tier k is a riser and a tread around an ellipse.
+    const SEGMENTS: usize = 100;
+    const TIERS: usize = 20;
+    let ring = |k: usize, i: usize, h: f32| {
+        let a = std::f32::consts::TAU * i as f32 / SEGMENTS as f32;
+        let grow = 2.5 * k as f32;
+        Vec3::new((70.0 + grow) * a.cos(), h, (50.0 + grow) * a.sin())
+    };
+    for k in 0..TIERS {
+        let (h0, h1) = (1.2 * k as f32, 1.2 * (k + 1) as f32);
+        for i in 0..SEGMENTS {
+            let j = i + 1;
+            let inside = Vec3::new(0.0, h1 + 1.0, 0.0);
+            push_quad(
+                &mut t,
+                [
+                    ring(k, i, h0),
+                    ring(k, j, h0),
+                    ring(k, j, h1),
+                    ring(k, i, h1),
+                ],
+                1,
+                inside,
+            );
+            push_quad(
+                &mut t,
+                [
+                    ring(k, i, h1),
+                    ring(k, j, h1),
+                    ring(k + 1, j, h1),
+                    ring(k + 1, i, h1),
+                ],
+                1,
+                inside + Vec3::Y * 100.0,
+            );
+        }
+    }
+    // A roof ring over the upper tiers.
+    let top = 1.2 * TIERS as f32 + 6.0;
+    for i in 0..SEGMENTS {
+        push_quad(
+            &mut t,
+            [
+                ring(TIERS, i, top),
+                ring(TIERS, i + 1, top),
+                ring(TIERS / 2, i + 1, top + 2.0),
+                ring(TIERS / 2, i, top + 2.0),
+            ],
+            3,
+            Vec3::ZERO,
+        );
+    }
+    // The knot: a tube of radius r around the (2, 3) torus knot.
+    const ALONG: usize = 1200;
+    const AROUND: usize = 48;
+    let centre = Vec3::new(0.0, 0.22, 0.0);
+    let knot = |u: f32| {
+        let (p, q) = (2.0f32, 3.0f32);
+        let r = 0.3 * (2.0 + (q * u).cos());
+        centre
+            + Vec3::new(
+                r * (p * u).cos(),
+                0.3 * (q * u).sin() + 0.0,
+                r * (p * u).sin(),
+            ) * 0.5
+    };
+    let tube = 0.06;
+    let mut verts = Vec::with_capacity(ALONG * AROUND);
+    let mut norms = Vec::with_capacity(ALONG * AROUND);
+    for i in 0..ALONG {
+        let u = std::f32::consts::TAU * i as f32 / ALONG as f32;
+        let c = knot(u);
+        let tangent = (knot(u + 1e-3) - knot(u - 1e-3)).normalize();
+        let side = tangent.cross(Vec3::Y).normalize();
+        let up = side.cross(tangent);
+        for j in 0..AROUND {
+            let v = std::f32::consts::TAU * j as f32 / AROUND as f32;
+            let n = side * v.cos() + up * v.sin();
+            verts.push(c + n * tube);
+            norms.push(n);
+        }
+    }
+    let idx = |i: usize, j: usize| (i % ALONG) * AROUND + j % AROUND;
+    for i in 0..ALONG {
+        for j in 0..AROUND {
+            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
+            for tri in [[a, b, c], [a, c, d]] {
+                let mut tr = Triangle::flat(tri.map(|k| verts[k]), 2);
+                tr.n = tri.map(|k| norms[k]);
+                // Outward winding: the geometric normal along the shading one.
+                if (tr.p[1] - tr.p[0]).cross(tr.p[2] - tr.p[0]).dot(tr.n[0]) < 0.0 {
+                    tr.p.swap(1, 2);
+                    tr.n.swap(1, 2);
+                }
+                t.push(tr);
+            }
+        }
+    }
+    Scene {
+        name: "stadium".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 0.8, 2.0),
+            target: Vec3::new(0.0, 0.75, 0.0),
+            up: Vec3::Y,
+            yfov: 55f32.to_radians(),
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles: t,
+        materials,
+        lights: vec![Light {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            direction: Vec3::new(-0.4, -0.7, -0.5).normalize(),
+            intensity: Vec3::new(2.6, 2.4, 2.1),
+            range: None,
+        }],
+        background: Vec3::new(0.4, 0.55, 0.8),
         warnings: Vec::new(),
         ..Default::default()
     }
