@@ -207,6 +207,17 @@ pub struct BenchReport {
     pub ray_sets: Vec<(String, String, Vec<GpuRay>)>,
 }
 
+/// `x` with two decimals, or three significant digits below 0.1 (a grid on
+/// the stadium runs at thousandths of a Mray/s).
+fn sig3(x: f64) -> String {
+    if x >= 0.1 || x == 0.0 {
+        format!("{x:.2}")
+    } else {
+        let digits = (2 - x.abs().log10().floor() as i32).clamp(2, 9) as usize;
+        format!("{x:.digits$}")
+    }
+}
+
 pub fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -945,20 +956,20 @@ impl BenchReport {
                     .iter()
                     .find(|b| b.scene == t.scene && b.stats.kind == AccelKind::Bvh);
                 let ratio = bvh
-                    .map(|b| format!("{:.2}", t.diffuse_mrays / b.diffuse_mrays.max(1e-9)))
+                    .map(|b| sig3(t.diffuse_mrays / b.diffuse_mrays.max(1e-9)))
                     .unwrap_or_else(|| "-".into());
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.0} | {:.1} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {} |",
+                    "| {} | {} | {:.0} | {:.1} | {} | {:.2} | {} | {} | {} | {:.1} | {:.1} | {} |",
                     t.scene,
                     t.stats.kind.name(),
                     t.stats.build_ms,
                     t.stats.bytes as f64 / 1048576.0,
                     t.stats.nodes,
                     t.refs_per_prim,
-                    t.camera_mrays,
-                    t.diffuse_mrays,
-                    t.shadow_mrays,
+                    sig3(t.camera_mrays),
+                    sig3(t.diffuse_mrays),
+                    sig3(t.shadow_mrays),
                     t.diffuse_nodes_per_ray,
                     t.diffuse_prims_per_ray,
                     ratio

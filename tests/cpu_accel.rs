@@ -395,12 +395,15 @@ fn grid_and_octree_cells_hold_exactly_the_primitives_their_boxes_overlap() {
             }
             assert!(
                 refs.len() <= octree::OCTREE_MAX_LEAF || depth == octree::OCTREE_MAX_DEPTH || {
-                    // a leaf over the limit only where splitting gained nothing
-                    refs.iter().all(|&p| {
-                        (0..8).all(|k| {
-                            octree::overlaps(&bounds[p as usize], &octree::child_box(&b, k))
-                        })
-                    })
+                    // a leaf over the limit only where splitting would copy
+                    // more than it separates
+                    let counts = (0..8).map(|k| {
+                        let cb = octree::child_box(&b, k);
+                        refs.iter()
+                            .filter(|&&p| octree::overlaps(&bounds[p as usize], &cb))
+                            .count()
+                    });
+                    !octree::worth_splitting(refs.len(), counts)
                 },
                 "leaf {i} holds {} primitives at depth {depth}",
                 refs.len()
@@ -460,12 +463,31 @@ fn kdtree_split_planes_lie_inside_their_nodes_and_leaves_cover_their_primitives(
             }
             KdNode::Leaf { first, count } => {
                 let refs = &words[first..first + count];
-                // Every primitive whose bounds reach into the leaf is in it.
-                let e = (b.max - b.min).max_element() * 1e-5;
+                // Every primitive that reaches into the leaf is in it: a
+                // sphere whose bounds do, a triangle with a point inside
+                // (its corners and a barycentric lattice of 231 points).
+                let inner = shrink(&b, (b.max - b.min).max_element() * 1e-5);
                 for (p, pb) in bounds.iter().enumerate() {
                     let listed = refs.contains(&(p as u32));
-                    if octree::overlaps(pb, &shrink(&b, e)) {
-                        assert!(listed, "leaf {i}: primitive {p} overlaps but is not listed");
+                    let reaches = match g.triangles.get(p) {
+                        Some(t) => {
+                            let v0 = Vec3::from(t.v0);
+                            let (e1, e2) =
+                                (Vec3::from_slice(&t.e1[..3]), Vec3::from_slice(&t.e2[..3]));
+                            (0..=20).any(|a| {
+                                (0..=20 - a).any(|c| {
+                                    let q = v0 + e1 * (a as f32 / 20.0) + e2 * (c as f32 / 20.0);
+                                    inner.min.cmplt(q).all() && q.cmplt(inner.max).all()
+                                })
+                            })
+                        }
+                        None => octree::overlaps(pb, &inner),
+                    };
+                    if reaches {
+                        assert!(
+                            listed,
+                            "leaf {i}: primitive {p} reaches into it but is not listed"
+                        );
                     }
                     in_leaves[p] += listed as usize;
                 }

@@ -29,11 +29,14 @@ use crate::scene::Aabb;
 use glam::{IVec3, Vec3};
 use std::time::Instant;
 
-/// Cells per primitive. Measured on the built-in scenes (bench, path rays):
-/// 1 leaves the dense scenes' cells crowded, 8 and more costs empty-cell
-/// steps and memory for little gain; 4 was as fast as 8 on `heavy` and
-/// `cornell` at half the memory.
-pub const GRID_LAMBDA: f32 = 4.0;
+/// Cells per primitive. Measured with `vkwave bench --accels grid` (diffuse
+/// bounce rays, 256^2, lavapipe 25.0.7, one run per lambda) at lambda 1 / 2 /
+/// 4 / 8 / 16: cornell 6.5 / 5.2 / 4.7 / 2.9 / 3.1 Mrays/s, spheres 4.2 /
+/// 5.0 / 3.6 / 4.3 / 3.0, heavy 0.52 / 0.51 / 0.39 / 0.34 / 0.20. On a CPU
+/// driver a cell step (two words and the DDA) costs about as much as a
+/// primitive test, so fewer, fuller cells win; 2 is best or near it on each
+/// and keeps memory at 1.8 references per primitive on heavy (4: 2.0, 16: 2.9).
+pub const GRID_LAMBDA: f32 = 2.0;
 /// Most cells along one axis.
 pub const GRID_MAX_RES: i32 = 1024;
 /// Most cells in all.

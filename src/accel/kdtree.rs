@@ -1,12 +1,16 @@
 //! kd-tree (axis-aligned BSP) built by the surface area heuristic over
 //! binned split candidates: per node and axis, KD_BINS bins of the node's
-//! extent count where the primitives' bounds (clipped to the node) start and
-//! end, and every bin boundary is a candidate plane, costed as
+//! extent count where the primitives' bounds inside the node start and end,
+//! and every bin boundary is a candidate plane, costed as
 //! `C_T + C_I (A_l n_l + A_r n_r) / A` with an empty-side bonus. That is
 //! O(N) per level, O(N log N) in all; Wald & Havran's exact event sweep finds
-//! slightly better planes at O(N log N) with a larger constant. A node
+//! slightly better planes at O(N log N) with a larger constant. A
+//! triangle's bounds inside a node are those of the triangle clipped to the
+//! node ("perfect splits", Havran), not its box cut to the node's: a long
+//! thin triangle then stops following every split it does not cross. A node
 //! becomes a leaf when no plane beats `C_I n`, or at depth
-//! `min(KD_MAX_DEPTH, 8 + 1.3 log2 N)` (Havran's rule).
+//! `min(KD_MAX_DEPTH, 8 + 1.3 log2 N)` (Havran's rule). Subtrees over 4,096
+//! primitives build their two children on two threads.
 //!
 //! A primitive goes left if its clipped bounds start below the plane and
 //! right if they end at or above it, so one that lies in the plane is on the
@@ -95,7 +99,7 @@ fn clip(a: &Aabb, b: &Aabb) -> Aabb {
 }
 
 /// The best binned SAH plane of a node: (cost, axis, position).
-fn best_split(bounds: &[Aabb], node: &Aabb, prims: &[u32]) -> Option<(f32, usize, f32)> {
+fn best_split(clipped: &[Aabb], node: &Aabb) -> Option<(f32, usize, f32)> {
     let area = node.surface_area();
     if area <= 0.0 {
         return None;
@@ -110,8 +114,7 @@ fn best_split(bounds: &[Aabb], node: &Aabb, prims: &[u32]) -> Option<(f32, usize
         let bin = |x: f32| (((x - node.min[axis]) * scale) as usize).min(KD_BINS - 1);
         let mut starts = [0u32; KD_BINS];
         let mut ends = [0u32; KD_BINS];
-        for &p in prims {
-            let c = clip(&bounds[p as usize], node);
+        for c in clipped {
             starts[bin(c.min[axis])] += 1;
             ends[bin(c.max[axis])] += 1;
         }
@@ -139,107 +142,258 @@ fn best_split(bounds: &[Aabb], node: &Aabb, prims: &[u32]) -> Option<(f32, usize
     best
 }
 
-struct Work {
-    bounds: Aabb,
-    prims: Vec<u32>,
-    depth: usize,
-    /// The inner node whose right child this is.
-    parent: Option<usize>,
+/// The bounds of triangle `t` clipped to `b` ("perfect splits": the box of
+/// the part of the triangle inside the node, Sutherland-Hodgman against its
+/// six planes, not the triangle's box cut to the node's), grown by a relative
+/// 2^-20 against the clipping's rounding and cut to `b`; empty when the
+/// triangle misses the box.
+pub fn clip_triangle(t: &[Vec3; 3], b: &Aabb) -> Aabb {
+    let mut poly = [Vec3::ZERO; 10];
+    let mut tmp = [Vec3::ZERO; 10];
+    poly[..3].copy_from_slice(t);
+    let mut n = 3;
+    let grow = (b.max - b.min).max_element() * (1.0 / 1048576.0)
+        + b.min.abs().max(b.max.abs()).max_element() * (1.0 / 1048576.0);
+    for axis in 0..3 {
+        for (plane, keep_above) in [(b.min[axis] - grow, true), (b.max[axis] + grow, false)] {
+            let inside = |p: Vec3| {
+                if keep_above {
+                    p[axis] >= plane
+                } else {
+                    p[axis] <= plane
+                }
+            };
+            let mut m = 0;
+            for i in 0..n {
+                let (p, q) = (poly[i], poly[(i + 1) % n]);
+                let (pi, qi) = (inside(p), inside(q));
+                if pi {
+                    tmp[m] = p;
+                    m += 1;
+                }
+                if pi != qi {
+                    let f = (plane - p[axis]) / (q[axis] - p[axis]);
+                    let mut x = p + (q - p) * f;
+                    x[axis] = plane;
+                    tmp[m] = x;
+                    m += 1;
+                }
+            }
+            n = m;
+            poly[..n].copy_from_slice(&tmp[..n]);
+            if n == 0 {
+                return Aabb::EMPTY;
+            }
+        }
+    }
+    let mut out = Aabb::EMPTY;
+    for p in &poly[..n] {
+        out.grow(*p);
+    }
+    let out = Aabb {
+        min: out.min - Vec3::splat(grow),
+        max: out.max + Vec3::splat(grow),
+    };
+    clip(&out, b)
 }
 
-/// Builds the kd-tree over `bounds` (primitive i is leaf slot i).
-pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
+/// What the builder reads: every primitive's bounds, and the triangles'
+/// corners (primitive i < tris.len() is triangle i).
+struct Input<'a> {
+    bounds: &'a [Aabb],
+    tris: &'a [[Vec3; 3]],
+    depth_limit: usize,
+}
+
+impl Input<'_> {
+    /// Primitive `p`'s bounds inside node box `b` (empty: it misses `b`).
+    fn clipped(&self, p: u32, b: &Aabb) -> Aabb {
+        let pb = &self.bounds[p as usize];
+        if b.contains(pb) {
+            return *pb;
+        }
+        match self.tris.get(p as usize) {
+            Some(t) => clip_triangle(t, b),
+            None => clip(pb, b),
+        }
+    }
+}
+
+/// A built subtree with indices local to it: node 0 is its root, leaves
+/// point into its own `refs`.
+struct Sub {
+    nodes: Vec<[u32; 2]>,
+    refs: Vec<u32>,
+    leaves: usize,
+    max_depth: usize,
+}
+
+/// Subtrees over at least this many primitives build their children on two
+/// threads.
+const PARALLEL_PRIMS: usize = 4096;
+
+/// A node's split: axis, plane, left primitives, right primitives.
+type Split = (usize, f32, Vec<u32>, Vec<u32>);
+
+/// The split of a node, if one beats a leaf and separates something;
+/// otherwise the node's primitives, for a leaf.
+fn split_node(input: &Input, b: &Aabb, prims: Vec<u32>, depth: usize) -> Result<Split, Vec<u32>> {
+    // The primitives' bounds within this node; ones that miss it drop out.
+    let (prims, clipped): (Vec<u32>, Vec<Aabb>) = prims
+        .into_iter()
+        .map(|p| (p, input.clipped(p, b)))
+        .filter(|(_, c)| !c.is_empty())
+        .unzip();
+    let n = prims.len();
+    if n <= 1 || depth >= input.depth_limit {
+        return Err(prims);
+    }
+    let Some((_, axis, s)) =
+        best_split(&clipped, b).filter(|&(cost, _, _)| cost < C_INTERSECT * n as f32)
+    else {
+        return Err(prims);
+    };
+    let (mut l, mut r) = (Vec::new(), Vec::new());
+    for (&p, c) in prims.iter().zip(&clipped) {
+        if c.min[axis] < s {
+            l.push(p);
+        }
+        if c.max[axis] >= s {
+            r.push(p);
+        }
+    }
+    if l.len() == n && r.len() == n {
+        return Err(prims);
+    }
+    Ok((axis, s, l, r))
+}
+
+fn halves(b: &Aabb, axis: usize, s: f32) -> (Aabb, Aabb) {
+    let (mut lb, mut rb) = (*b, *b);
+    lb.max[axis] = s;
+    rb.min[axis] = s;
+    (lb, rb)
+}
+
+fn push_leaf(out: &mut Sub, prims: Vec<u32>, depth: usize) {
+    out.nodes
+        .push([out.refs.len() as u32, KD_LEAF | (prims.len() as u32) << 2]);
+    out.refs.extend_from_slice(&prims);
+    out.leaves += 1;
+    out.max_depth = out.max_depth.max(depth);
+}
+
+/// Builds a subtree on this thread, appending to `out` in depth-first order
+/// (a node's left child right after it, its right child patched in).
+fn build_into(input: &Input, b: Aabb, prims: Vec<u32>, depth: usize, out: &mut Sub) {
+    match split_node(input, &b, prims, depth) {
+        Err(prims) => push_leaf(out, prims, depth),
+        Ok((axis, s, l, r)) => {
+            let i = out.nodes.len();
+            out.nodes.push([s.to_bits(), axis as u32]);
+            let (lb, rb) = halves(&b, axis, s);
+            build_into(input, lb, l, depth + 1, out);
+            out.nodes[i][1] |= (out.nodes.len() as u32) << 2;
+            build_into(input, rb, r, depth + 1, out);
+        }
+    }
+}
+
+/// Builds a subtree, its two children on two threads while they are large;
+/// below PARALLEL_PRIMS one thread appends the whole subtree in place.
+fn build_node(input: &Input, b: Aabb, prims: Vec<u32>, depth: usize) -> Sub {
+    let mut out = Sub {
+        nodes: Vec::new(),
+        refs: Vec::new(),
+        leaves: 0,
+        max_depth: 0,
+    };
+    if prims.len() < PARALLEL_PRIMS {
+        build_into(input, b, prims, depth, &mut out);
+        return out;
+    }
+    match split_node(input, &b, prims, depth) {
+        Err(prims) => {
+            push_leaf(&mut out, prims, depth);
+            out
+        }
+        Ok((axis, s, l, r)) => {
+            let (lb, rb) = halves(&b, axis, s);
+            let (left, right) = rayon::join(
+                || build_node(input, lb, l, depth + 1),
+                || build_node(input, rb, r, depth + 1),
+            );
+            join(axis, s, left, right)
+        }
+    }
+}
+
+/// An inner node over two built subtrees: the left one right after it, the
+/// right one after the left, indices and reference offsets moved along.
+fn join(axis: usize, s: f32, left: Sub, right: Sub) -> Sub {
+    let mut nodes = Vec::with_capacity(1 + left.nodes.len() + right.nodes.len());
+    let right_at = 1 + left.nodes.len();
+    nodes.push([s.to_bits(), axis as u32 | (right_at as u32) << 2]);
+    let moved = |n: &[u32; 2], by_node: usize, by_ref: usize| {
+        if n[1] & 3 == KD_LEAF {
+            [n[0] + by_ref as u32, n[1]]
+        } else {
+            [n[0], (n[1] & 3) | ((n[1] >> 2) + by_node as u32) << 2]
+        }
+    };
+    nodes.extend(left.nodes.iter().map(|n| moved(n, 1, 0)));
+    nodes.extend(
+        right
+            .nodes
+            .iter()
+            .map(|n| moved(n, right_at, left.refs.len())),
+    );
+    let mut refs = left.refs;
+    refs.extend_from_slice(&right.refs);
+    Sub {
+        nodes,
+        refs,
+        leaves: left.leaves + right.leaves,
+        max_depth: left.max_depth.max(right.max_depth),
+    }
+}
+
+/// Builds the kd-tree over `bounds` (primitive i is leaf slot i; the first
+/// `tris.len()` are triangles with those corners, clipped exactly).
+pub fn build(bounds: &[Aabb], tris: &[[Vec3; 3]]) -> (Vec<u32>, AccelStats) {
     let start = Instant::now();
     let root = super::grid::grid_box(bounds);
-    let depth_limit =
-        KD_MAX_DEPTH.min(8 + (1.3 * (bounds.len().max(1) as f32).log2()).round() as usize);
-    let mut nodes: Vec<[u32; 2]> = Vec::new();
-    let mut refs: Vec<u32> = Vec::new();
-    let mut leaf_nodes = Vec::new();
-    let (mut leaves, mut max_depth) = (0usize, 0usize);
-    let mut work = vec![Work {
-        bounds: root,
-        prims: (0..bounds.len() as u32).collect(),
-        depth: 0,
-        parent: None,
-    }];
-    while let Some(w) = work.pop() {
-        let i = nodes.len();
-        nodes.push([0, 0]);
-        if let Some(p) = w.parent {
-            nodes[p][1] |= (i as u32) << 2;
-        }
-        let n = w.prims.len();
-        let split = if n > 1 && w.depth < depth_limit {
-            best_split(bounds, &w.bounds, &w.prims)
-                .filter(|&(cost, _, _)| cost < C_INTERSECT * n as f32)
-        } else {
-            None
-        };
-        let parts = split.map(|(_, axis, s)| {
-            let (mut l, mut r) = (Vec::new(), Vec::new());
-            for &p in &w.prims {
-                let c = clip(&bounds[p as usize], &w.bounds);
-                if c.min[axis] < s {
-                    l.push(p);
-                }
-                if c.max[axis] >= s {
-                    r.push(p);
-                }
-            }
-            (axis, s, l, r)
-        });
-        match parts {
-            Some((axis, s, l, r)) if l.len() < n || r.len() < n => {
-                nodes[i] = [s.to_bits(), axis as u32];
-                let (mut lb, mut rb) = (w.bounds, w.bounds);
-                lb.max[axis] = s;
-                rb.min[axis] = s;
-                work.push(Work {
-                    bounds: rb,
-                    prims: r,
-                    depth: w.depth + 1,
-                    parent: Some(i),
-                });
-                work.push(Work {
-                    bounds: lb,
-                    prims: l,
-                    depth: w.depth + 1,
-                    parent: None,
-                });
-            }
-            _ => {
-                leaves += 1;
-                max_depth = max_depth.max(w.depth);
-                nodes[i] = [refs.len() as u32, KD_LEAF | (n as u32) << 2];
-                leaf_nodes.push(i);
-                refs.extend_from_slice(&w.prims);
-            }
-        }
-    }
-    let refs_base = KD_HEADER_WORDS + 2 * nodes.len();
-    for i in leaf_nodes {
-        nodes[i][0] += refs_base as u32;
-    }
-    let mut words = Vec::with_capacity(refs_base + refs.len() + 4);
+    let input = Input {
+        bounds,
+        tris,
+        depth_limit: KD_MAX_DEPTH
+            .min(8 + (1.3 * (bounds.len().max(1) as f32).log2()).round() as usize),
+    };
+    let sub = build_node(&input, root, (0..bounds.len() as u32).collect(), 0);
+    let refs_base = KD_HEADER_WORDS + 2 * sub.nodes.len();
+    let mut words = Vec::with_capacity(refs_base + sub.refs.len() + 4);
     push_vec3(&mut words, root.min);
     words.push(KD_HEADER_WORDS as u32);
     push_vec3(&mut words, root.max);
     words.push(refs_base as u32);
-    for n in &nodes {
-        words.extend_from_slice(n);
+    for n in &sub.nodes {
+        if n[1] & 3 == KD_LEAF {
+            words.extend([n[0] + refs_base as u32, n[1]]);
+        } else {
+            words.extend_from_slice(n);
+        }
     }
-    words.extend_from_slice(&refs);
+    words.extend_from_slice(&sub.refs);
     while words.len() % 4 != 0 {
         words.push(0);
     }
     let stats = AccelStats {
         kind: AccelKind::Kdtree,
         prims: bounds.len(),
-        nodes: nodes.len(),
-        leaves,
-        refs: refs.len(),
-        max_depth,
+        nodes: sub.nodes.len(),
+        leaves: sub.leaves,
+        refs: sub.refs.len(),
+        max_depth: sub.max_depth,
         bytes: words.len() as u64 * 4,
         build_ms: start.elapsed().as_secs_f64() * 1e3,
     };

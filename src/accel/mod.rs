@@ -286,7 +286,20 @@ impl GpuGeometry {
                 let (words, a) = match accel {
                     AccelKind::Grid => grid::build(&bounds),
                     AccelKind::Octree => octree::build(&bounds),
-                    _ => kdtree::build(&bounds),
+                    _ => {
+                        let corners: Vec<[Vec3; 3]> = triangles
+                            .iter()
+                            .map(|t| {
+                                let v0 = Vec3::from(t.v0);
+                                [
+                                    v0,
+                                    v0 + Vec3::from_slice(&t.e1[..3]),
+                                    v0 + Vec3::from_slice(&t.e2[..3]),
+                                ]
+                            })
+                            .collect();
+                        kdtree::build(&bounds, &corners)
+                    }
                 };
                 let stats = BvhStats {
                     prims: bounds.len(),

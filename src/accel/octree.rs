@@ -1,6 +1,7 @@
 //! Adaptive octree: a cube around the scene split at its centre into eight children,
-//! recursively, while a node holds more than OCTREE_MAX_LEAF primitives and
-//! is shallower than OCTREE_MAX_DEPTH. A primitive is in every child its
+//! recursively, while a node holds more than OCTREE_MAX_LEAF primitives, is
+//! shallower than OCTREE_MAX_DEPTH, and splitting it lowers the expected
+//! primitive tests of a ray through it ([`worth_splitting`]). A primitive is in every child its
 //! bounds overlap (closed boxes); empty children are not stored.
 //!
 //! Traversal is front to back with a stack: a node's box is slab-tested, and
@@ -107,6 +108,20 @@ impl OctreeNode {
     }
 }
 
+/// Whether a node of `n` primitives should become its children of `counts`
+/// primitives: when that lowers the expected primitive tests of a ray
+/// through it, counting a node visit as one test. A random ray through a
+/// cube meets each child cube with probability 1/4 (surface area ratio), so
+/// the split pays when `1 + sum(counts) / 4 < n`. It does not where the
+/// primitives all span the centre (many bounds meet around one point, as at
+/// a mesh vertex, where boxes overlap however small the cells get): split
+/// regardless, those nodes would go down to the depth limit copying the
+/// same primitives.
+pub fn worth_splitting(n: usize, counts: impl Iterator<Item = usize>) -> bool {
+    let total: usize = counts.sum();
+    1.0 + total as f64 / 4.0 < n as f64
+}
+
 struct Work {
     node: usize,
     bounds: Aabb,
@@ -163,9 +178,7 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
                     children.push((k, list));
                 }
             }
-            // Splitting that leaves every child with all of the primitives
-            // gains nothing (they all span the centre): make a leaf.
-            if children.iter().all(|(_, l)| l.len() == w.prims.len()) {
+            if !worth_splitting(w.prims.len(), children.iter().map(|(_, l)| l.len())) {
                 children.clear();
             }
         }
