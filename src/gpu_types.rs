@@ -128,6 +128,18 @@ pub struct GpuTriangle {
 }
 const _: () = assert!(std::mem::size_of::<GpuTriangle>() == 48);
 
+impl GpuTriangle {
+    /// The corners as intersected: v0, v0 + e1, v0 + e2.
+    pub fn corners(&self) -> [glam::Vec3; 3] {
+        let v0 = glam::Vec3::from(self.v0);
+        [
+            v0,
+            v0 + glam::Vec3::from_slice(&self.e1[..3]),
+            v0 + glam::Vec3::from_slice(&self.e2[..3]),
+        ]
+    }
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuTriNormals {

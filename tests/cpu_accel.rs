@@ -285,13 +285,8 @@ fn every_structure_traces_analytic_shapes_and_the_built_in_scenes() {
 fn prim_bounds(g: &GpuGeometry, scene: &Scene) -> Vec<Aabb> {
     let mut out = Vec::new();
     for t in &g.triangles {
-        let v0 = Vec3::from(t.v0);
         let mut b = Aabb::EMPTY;
-        for p in [
-            v0,
-            v0 + Vec3::from_slice(&t.e1[..3]),
-            v0 + Vec3::from_slice(&t.e2[..3]),
-        ] {
+        for p in t.corners() {
             b.grow(p);
         }
         out.push(b);

@@ -61,13 +61,7 @@ fn prim_bounds(g: &GpuGeometry, r: u32) -> Aabb {
     let i = (r & PRIM_INDEX_MASK) as usize;
     let mut b = Aabb::EMPTY;
     if r >> PRIM_KIND_SHIFT == PRIM_TRIANGLE {
-        let t = &g.triangles[i];
-        let v0 = Vec3::from(t.v0);
-        for p in [
-            v0,
-            v0 + Vec3::from_slice(&t.e1[..3]),
-            v0 + Vec3::from_slice(&t.e2[..3]),
-        ] {
+        for p in g.triangles[i].corners() {
             b.grow(p);
         }
     } else {

@@ -24,7 +24,7 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
 use crate::scene::Aabb;
 use glam::{IVec3, Vec3};
 use std::time::Instant;
@@ -204,20 +204,19 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
             }
         }
     }
-    while words.len() % 4 != 0 {
-        words.push(0);
-    }
-    let stats = AccelStats {
-        kind: AccelKind::Grid,
-        prims: bounds.len(),
-        nodes: cells,
-        leaves: cells,
-        refs: total as usize,
-        max_depth: 0,
-        bytes: words.len() as u64 * 4,
-        build_ms: start.elapsed().as_secs_f64() * 1e3,
-    };
-    (words, stats)
+    finish(
+        words,
+        AccelStats {
+            kind: AccelKind::Grid,
+            prims: bounds.len(),
+            nodes: cells,
+            leaves: cells,
+            refs: total as usize,
+            max_depth: 0,
+            ..Default::default()
+        },
+        start,
+    )
 }
 
 /// The CPU twin of traverse.glsl's `trace_grid`.

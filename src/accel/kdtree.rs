@@ -28,7 +28,7 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
 use crate::scene::Aabb;
 use glam::Vec3;
 use std::time::Instant;
@@ -384,20 +384,19 @@ pub fn build(bounds: &[Aabb], tris: &[[Vec3; 3]]) -> (Vec<u32>, AccelStats) {
         }
     }
     words.extend_from_slice(&sub.refs);
-    while words.len() % 4 != 0 {
-        words.push(0);
-    }
-    let stats = AccelStats {
-        kind: AccelKind::Kdtree,
-        prims: bounds.len(),
-        nodes: sub.nodes.len(),
-        leaves: sub.leaves,
-        refs: sub.refs.len(),
-        max_depth: sub.max_depth,
-        bytes: words.len() as u64 * 4,
-        build_ms: start.elapsed().as_secs_f64() * 1e3,
-    };
-    (words, stats)
+    finish(
+        words,
+        AccelStats {
+            kind: AccelKind::Kdtree,
+            prims: bounds.len(),
+            nodes: sub.nodes.len(),
+            leaves: sub.leaves,
+            refs: sub.refs.len(),
+            max_depth: sub.max_depth,
+            ..Default::default()
+        },
+        start,
+    )
 }
 
 /// The CPU twin of traverse.glsl's `trace_kdtree`. Returns whether the

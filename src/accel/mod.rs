@@ -82,6 +82,24 @@ impl AccelStats {
     }
 }
 
+/// Pads a built structure's `words` to whole uvec4 rows and completes its
+/// report (`bytes`, `build_ms` since `start`).
+pub(crate) fn finish(
+    mut words: Vec<u32>,
+    stats: AccelStats,
+    start: std::time::Instant,
+) -> (Vec<u32>, AccelStats) {
+    while words.len() % 4 != 0 {
+        words.push(0);
+    }
+    let stats = AccelStats {
+        bytes: words.len() as u64 * 4,
+        build_ms: start.elapsed().as_secs_f64() * 1e3,
+        ..stats
+    };
+    (words, stats)
+}
+
 /// Word `w` of a structure laid out as u32 words (read as uvec4 rows on the GPU).
 #[inline]
 pub(crate) fn word_f(words: &[u32], w: usize) -> f32 {
@@ -244,13 +262,8 @@ impl GpuGeometry {
         // Boxes come from the GPU representation (v0, v0 + e1, v0 + e2), which
         // is what gets intersected, padded by a few ulps against rounding.
         for (i, t) in triangles.iter().enumerate() {
-            let v0 = Vec3::from(t.v0);
             let mut b = Aabb::EMPTY;
-            for p in [
-                v0,
-                v0 + Vec3::from_slice(&t.e1[..3]),
-                v0 + Vec3::from_slice(&t.e2[..3]),
-            ] {
+            for p in t.corners() {
                 b.grow(p);
             }
             bounds.push(pad(b));
@@ -287,17 +300,8 @@ impl GpuGeometry {
                     AccelKind::Grid => grid::build(&bounds),
                     AccelKind::Octree => octree::build(&bounds),
                     _ => {
-                        let corners: Vec<[Vec3; 3]> = triangles
-                            .iter()
-                            .map(|t| {
-                                let v0 = Vec3::from(t.v0);
-                                [
-                                    v0,
-                                    v0 + Vec3::from_slice(&t.e1[..3]),
-                                    v0 + Vec3::from_slice(&t.e2[..3]),
-                                ]
-                            })
-                            .collect();
+                        let corners: Vec<[Vec3; 3]> =
+                            triangles.iter().map(GpuTriangle::corners).collect();
                         kdtree::build(&bounds, &corners)
                     }
                 };

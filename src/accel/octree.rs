@@ -24,7 +24,7 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, slab, word_f, AccelKind, AccelStats, GpuGeometry};
 use crate::scene::Aabb;
 use glam::Vec3;
 use std::time::Instant;
@@ -218,20 +218,19 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
         words.extend_from_slice(n);
     }
     words.extend_from_slice(&refs);
-    while words.len() % 4 != 0 {
-        words.push(0);
-    }
-    let stats = AccelStats {
-        kind: AccelKind::Octree,
-        prims: bounds.len(),
-        nodes: nodes.len(),
-        leaves,
-        refs: refs.len(),
-        max_depth,
-        bytes: words.len() as u64 * 4,
-        build_ms: start.elapsed().as_secs_f64() * 1e3,
-    };
-    (words, stats)
+    finish(
+        words,
+        AccelStats {
+            kind: AccelKind::Octree,
+            prims: bounds.len(),
+            nodes: nodes.len(),
+            leaves,
+            refs: refs.len(),
+            max_depth,
+            ..Default::default()
+        },
+        start,
+    )
 }
 
 /// The children of an inner node the ray passes through, nearest first:
