@@ -118,6 +118,58 @@ pub struct GpuLeafPrim {
 }
 const _: () = assert!(std::mem::size_of::<GpuLeafPrim>() == 48);
 
+/// Uniform grid header (64 bytes: rows 0-3 of the node binding; then the
+/// cell table at `cells_base` and the references at `refs_base`, both word
+/// offsets; src/accel/grid.rs).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuGridHeader {
+    pub min: [f32; 3],
+    pub cells_base: u32,
+    pub cell: [f32; 3],
+    pub refs_base: u32,
+    pub inv_cell: [f32; 3],
+    pub cell_count: u32,
+    pub res: [u32; 3],
+    pub pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuGridHeader>() == 64);
+
+/// Octree node (32 bytes, two rows after a one-row header; src/accel/octree.rs):
+/// its box, and info0 / info1 (inner: child mask / first child; leaf:
+/// OCTREE_LEAF | count / word offset of its first reference).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuOctreeNode {
+    pub min: [f32; 3],
+    pub info0: u32,
+    pub max: [f32; 3],
+    pub info1: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuOctreeNode>() == 32);
+
+/// kd-tree header (32 bytes, rows 0-1: the tree's box, the nodes' and the
+/// references' word offsets; src/accel/kdtree.rs).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuKdHeader {
+    pub min: [f32; 3],
+    pub nodes_base: u32,
+    pub max: [f32; 3],
+    pub refs_base: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuKdHeader>() == 32);
+
+/// kd-tree node (8 bytes): inner (split f32 bits, axis | right child << 2),
+/// leaf (first reference's word offset, KD_LEAF | count << 2).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuKdNode {
+    pub w0: u32,
+    pub w1: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuKdNode>() == 8);
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuTriangle {

@@ -320,6 +320,10 @@ fn gpu_struct_sizes_match_the_shader_comments() {
     use std::mem::size_of;
     let rust: &[(&str, usize)] = &[
         ("GpuBvhNode", size_of::<GpuBvhNode>()),
+        ("GpuGridHeader", size_of::<GpuGridHeader>()),
+        ("GpuOctreeNode", size_of::<GpuOctreeNode>()),
+        ("GpuKdHeader", size_of::<GpuKdHeader>()),
+        ("GpuKdNode", size_of::<GpuKdNode>()),
         ("GpuLeafPrim", size_of::<GpuLeafPrim>()),
         ("GpuTriangle", size_of::<GpuTriangle>()),
         ("GpuTriNormals", size_of::<GpuTriNormals>()),

@@ -92,6 +92,19 @@
 // The entry of an unused child slot (gpu_types.rs: EMPTY_CHILD).
 #define EMPTY_ENTRY 0xFFFFFFFFu
 
+// The other structures (--accel) are u32 words in node_rows (traverse.glsl:
+// accel_word), laid out as:
+// Rust: GpuGridHeader (64 bytes), rows 0-3: min.xyz + cell table offset,
+// cell size.xyz + reference offset, 1 / cell size.xyz + cell count,
+// resolution.xyz; cell c's references are words [start[c], start[c + 1]).
+// Rust: GpuOctreeNode (32 bytes), node i at rows 1 + 2i, 2 + 2i: min.xyz +
+// info0, max.xyz + info1 (inner: child mask / first child; leaf:
+// OCTREE_LEAF | count / first reference's word offset).
+// Rust: GpuKdHeader (32 bytes), rows 0-1: min.xyz + node offset (8), max.xyz
+// + reference offset.
+// Rust: GpuKdNode (8 bytes), node i at word 8 + 2i: inner (split bits, axis |
+// right << 2; left is i + 1), leaf (first reference, KD_LEAF | count << 2).
+
 // Rust: GpuLeafPrim (48 bytes), read as three uvec4 rows (leaf_rows), in BVH
 // leaf order: v0.xyz + prim ref, e1, e2 for a triangle; centre + ref, radius
 // in row 1 x for a sphere; only the ref for a shape.

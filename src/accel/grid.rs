@@ -24,7 +24,8 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{finish, push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
+use crate::gpu_types::GpuGridHeader;
 use crate::scene::Aabb;
 use glam::{IVec3, Vec3};
 use std::time::Instant;
@@ -41,7 +42,7 @@ pub const GRID_LAMBDA: f32 = 2.0;
 pub const GRID_MAX_RES: i32 = 1024;
 /// Most cells in all.
 pub const GRID_MAX_CELLS: usize = 1 << 24;
-pub const GRID_HEADER_WORDS: usize = 16;
+pub const GRID_HEADER_WORDS: usize = std::mem::size_of::<GpuGridHeader>() / 4;
 
 /// The grid's box: the primitives' bounds grown by 1e-4 of its largest side,
 /// so that a hit on the outermost surfaces lies inside the last cell.
@@ -97,14 +98,15 @@ pub struct GridView {
 
 impl GridView {
     pub fn new(words: &[u32]) -> GridView {
-        let v = |w: usize| Vec3::new(word_f(words, w), word_f(words, w + 1), word_f(words, w + 2));
+        let h: GpuGridHeader =
+            bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words[..GRID_HEADER_WORDS]));
         GridView {
-            min: v(0),
-            cell: v(4),
-            inv_cell: v(8),
-            res: IVec3::new(words[12] as i32, words[13] as i32, words[14] as i32),
-            cells_base: words[3] as usize,
-            refs_base: words[7] as usize,
+            min: h.min.into(),
+            cell: h.cell.into(),
+            inv_cell: h.inv_cell.into(),
+            res: IVec3::new(h.res[0] as i32, h.res[1] as i32, h.res[2] as i32),
+            cells_base: h.cells_base as usize,
+            refs_base: h.refs_base as usize,
         }
     }
 
@@ -150,13 +152,17 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
     let cells = res.x as usize * res.y as usize * res.z as usize;
     let mut words = Vec::with_capacity(GRID_HEADER_WORDS + cells + 1);
     let cells_base = GRID_HEADER_WORDS;
-    push_vec3(&mut words, b.min);
-    words.push(cells_base as u32);
-    push_vec3(&mut words, cell);
-    words.push(0); // refs base, below
-    push_vec3(&mut words, inv_cell);
-    words.push(cells as u32);
-    words.extend([res.x as u32, res.y as u32, res.z as u32, 0]);
+    let mut header = GpuGridHeader {
+        min: b.min.to_array(),
+        cells_base: cells_base as u32,
+        cell: cell.to_array(),
+        refs_base: 0, // below
+        inv_cell: inv_cell.to_array(),
+        cell_count: cells as u32,
+        res: [res.x as u32, res.y as u32, res.z as u32],
+        pad: 0,
+    };
+    words.resize(GRID_HEADER_WORDS, 0);
     let view = GridView {
         min: b.min,
         cell,
@@ -189,7 +195,8 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
     }
     words.extend_from_slice(&count);
     let refs_base = words.len();
-    words[7] = refs_base as u32;
+    header.refs_base = refs_base as u32;
+    words[..GRID_HEADER_WORDS].copy_from_slice(bytemuck::cast_slice(&[header]));
     words.resize(refs_base + total as usize, 0);
     let mut fill = count;
     for (i, pb) in bounds.iter().enumerate() {

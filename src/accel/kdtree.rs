@@ -28,7 +28,8 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{finish, push_vec3, slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
+use crate::gpu_types::{GpuKdHeader, GpuKdNode};
 use crate::scene::Aabb;
 use glam::Vec3;
 use std::time::Instant;
@@ -38,7 +39,7 @@ pub const KD_MAX_DEPTH: usize = 40;
 pub const KD_STACK_SIZE: usize = KD_MAX_DEPTH + 1;
 /// The axis field of a leaf.
 pub const KD_LEAF: u32 = 3;
-pub const KD_HEADER_WORDS: usize = 8;
+pub const KD_HEADER_WORDS: usize = std::mem::size_of::<GpuKdHeader>() / 4;
 const KD_BINS: usize = 32;
 const C_TRAVERSAL: f32 = 1.0;
 const C_INTERSECT: f32 = 1.5;
@@ -62,10 +63,9 @@ pub enum KdNode {
 
 impl KdNode {
     pub fn read(words: &[u32], i: usize) -> KdNode {
-        let (w0, w1) = (
-            words[KD_HEADER_WORDS + 2 * i],
-            words[KD_HEADER_WORDS + 2 * i + 1],
-        );
+        let w = KD_HEADER_WORDS + 2 * i;
+        let GpuKdNode { w0, w1 } =
+            bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words[w..w + 2]));
         if w1 & 3 == KD_LEAF {
             KdNode::Leaf {
                 first: w0 as usize,
@@ -84,10 +84,11 @@ impl KdNode {
 
 /// The scene box of a built tree.
 pub fn tree_box(words: &[u32]) -> Aabb {
-    let v = |w: usize| Vec3::new(word_f(words, w), word_f(words, w + 1), word_f(words, w + 2));
+    let h: GpuKdHeader =
+        bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words[..KD_HEADER_WORDS]));
     Aabb {
-        min: v(0),
-        max: v(4),
+        min: h.min.into(),
+        max: h.max.into(),
     }
 }
 
@@ -372,10 +373,12 @@ pub fn build(bounds: &[Aabb], tris: &[[Vec3; 3]]) -> (Vec<u32>, AccelStats) {
     let sub = build_node(&input, root, (0..bounds.len() as u32).collect(), 0);
     let refs_base = KD_HEADER_WORDS + 2 * sub.nodes.len();
     let mut words = Vec::with_capacity(refs_base + sub.refs.len() + 4);
-    push_vec3(&mut words, root.min);
-    words.push(KD_HEADER_WORDS as u32);
-    push_vec3(&mut words, root.max);
-    words.push(refs_base as u32);
+    words.extend_from_slice(bytemuck::cast_slice(&[GpuKdHeader {
+        min: root.min.to_array(),
+        nodes_base: KD_HEADER_WORDS as u32,
+        max: root.max.to_array(),
+        refs_base: refs_base as u32,
+    }]));
     for n in &sub.nodes {
         if n[1] & 3 == KD_LEAF {
             words.extend([n[0] + refs_base as u32, n[1]]);

@@ -100,17 +100,6 @@ pub(crate) fn finish(
     (words, stats)
 }
 
-/// Word `w` of a structure laid out as u32 words (read as uvec4 rows on the GPU).
-#[inline]
-pub(crate) fn word_f(words: &[u32], w: usize) -> f32 {
-    f32::from_bits(words[w])
-}
-
-/// Appends `v` to `words` as three float words.
-pub(crate) fn push_vec3(words: &mut Vec<u32>, v: Vec3) {
-    words.extend([v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]);
-}
-
 /// The slab test of `o + t d` against [lo, hi], clipped to [tmin, tmax]; as
 /// the shaders do it (per-axis near / far by multiplication with 1/d).
 #[inline]

@@ -24,7 +24,8 @@
 
 use super::intersect::safe_inverse;
 use super::traverse::{test_slot, Hit, TraceCost};
-use super::{finish, slab, word_f, AccelKind, AccelStats, GpuGeometry};
+use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
+use crate::gpu_types::GpuOctreeNode;
 use crate::scene::Aabb;
 use glam::Vec3;
 use std::time::Instant;
@@ -35,7 +36,7 @@ pub const OCTREE_LEAF: u32 = 1 << 31;
 /// A node pushes at most three children more than it pops.
 pub const OCTREE_STACK_SIZE: usize = 3 * OCTREE_MAX_DEPTH + 2;
 pub const OCTREE_HEADER_WORDS: usize = 4;
-pub const OCTREE_NODE_WORDS: usize = 8;
+pub const OCTREE_NODE_WORDS: usize = std::mem::size_of::<GpuOctreeNode>() / 4;
 
 /// Closed-box overlap.
 pub fn overlaps(a: &Aabb, b: &Aabb) -> bool {
@@ -68,12 +69,13 @@ pub struct OctreeNode {
 impl OctreeNode {
     pub fn read(words: &[u32], i: usize) -> OctreeNode {
         let w = OCTREE_HEADER_WORDS + OCTREE_NODE_WORDS * i;
-        let v = |w: usize| Vec3::new(word_f(words, w), word_f(words, w + 1), word_f(words, w + 2));
+        let n: GpuOctreeNode =
+            bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words[w..w + OCTREE_NODE_WORDS]));
         OctreeNode {
-            min: v(w),
-            info0: words[w + 3],
-            max: v(w + 4),
-            info1: words[w + 7],
+            min: n.min.into(),
+            info0: n.info0,
+            max: n.max.into(),
+            info1: n.info1,
         }
     }
 
@@ -141,7 +143,7 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
         max: b.center() + half,
     };
     // Nodes as (centre, info0, half, info1), references apart until the end.
-    let mut nodes: Vec<[u32; 8]> = vec![[0; 8]];
+    let mut nodes: Vec<GpuOctreeNode> = vec![GpuOctreeNode::default()];
     let mut refs: Vec<u32> = Vec::new();
     let mut leaf_refs: Vec<(usize, usize)> = Vec::new(); // (node, first ref)
     let mut work = vec![Work {
@@ -151,17 +153,13 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
         depth: 0,
     }];
     let (mut leaves, mut max_depth) = (0usize, 0usize);
-    let write = |n: &mut [u32; 8], b: &Aabb, info0: u32, info1: u32| {
-        *n = [
-            b.min.x.to_bits(),
-            b.min.y.to_bits(),
-            b.min.z.to_bits(),
+    let write = |n: &mut GpuOctreeNode, b: &Aabb, info0: u32, info1: u32| {
+        *n = GpuOctreeNode {
+            min: b.min.to_array(),
             info0,
-            b.max.x.to_bits(),
-            b.max.y.to_bits(),
-            b.max.z.to_bits(),
+            max: b.max.to_array(),
             info1,
-        ];
+        };
     };
     while let Some(w) = work.pop() {
         let mut children: Vec<(usize, Vec<u32>)> = Vec::new();
@@ -198,7 +196,7 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
         let first = nodes.len();
         let mask = children.iter().fold(0u32, |m, (k, _)| m | 1 << k);
         write(&mut nodes[w.node], &w.bounds, mask, first as u32);
-        nodes.resize(first + children.len(), [0; 8]);
+        nodes.resize(first + children.len(), GpuOctreeNode::default());
         for (i, (k, list)) in children.into_iter().enumerate() {
             work.push(Work {
                 node: first + i,
@@ -210,13 +208,11 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
     }
     let refs_base = OCTREE_HEADER_WORDS + OCTREE_NODE_WORDS * nodes.len();
     for (node, first) in leaf_refs {
-        nodes[node][7] = (refs_base + first) as u32;
+        nodes[node].info1 = (refs_base + first) as u32;
     }
     let mut words = Vec::with_capacity(refs_base + refs.len() + 4);
     words.extend([nodes.len() as u32, refs_base as u32, 0, 0]);
-    for n in &nodes {
-        words.extend_from_slice(n);
-    }
+    words.extend_from_slice(bytemuck::cast_slice(&nodes));
     words.extend_from_slice(&refs);
     finish(
         words,
