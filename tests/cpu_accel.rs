@@ -555,3 +555,16 @@ fn structure_constants_match_the_shaders() {
         assert_eq!(define(name), kind.index() as u64);
     }
 }
+
+#[test]
+fn every_structure_of_nothing_misses() {
+    let empty = Scene::default();
+    for accel in AccelKind::ALL {
+        let g = GpuGeometry::build_with(&empty, accel);
+        assert_eq!(g.node_bytes().len() % 16, 0);
+        for d in [Vec3::X, -Vec3::Y, Vec3::new(0.3, 0.4, -0.5)] {
+            let (h, overflow, _) = trace_cost(&g, Vec3::splat(0.5), d, 0.0, 1e30, false);
+            assert!(!h.is_hit() && !overflow, "{accel:?}");
+        }
+    }
+}
