@@ -362,45 +362,41 @@ fn every_acceleration_structure_makes_the_bvh_image() {
     // The same seed through each structure: the same primitives hit at the
     // same t, so the same image in both architectures (float rounding only).
     // Every scene path traced; Whitted (each pipeline is compiled per
-    // structure, minutes on lavapipe) on the mirrors-and-glass scene.
-    for integrator in [Integrator::Path, Integrator::Whitted] {
-        for name in builtin::NAMES {
-            if integrator == Integrator::Whitted && *name != "spheres" {
-                continue;
-            }
-            let scene = builtin::by_name(name).unwrap();
-            let mut opts = RenderOptions {
-                integrator,
-                width: 32,
-                height: 24,
-                ..small_opts(Arch::Megakernel)
-            };
-            if *name == "heavy" {
-                opts.width = 16;
-                opts.height = 16;
-            }
-            for arch in [Arch::Megakernel, Arch::Wavefront] {
-                let opts = RenderOptions {
-                    arch,
-                    ..opts.clone()
-                };
-                let images = with_gpu(|gpu| {
-                    AccelKind::ALL.map(|accel| {
-                        let gs = gpu.upload_with(&scene, accel).unwrap();
-                        gpu.render(&gs, &opts, &mut |_| {}).unwrap()
-                    })
-                });
-                for (accel, img) in AccelKind::ALL.iter().zip(&images).skip(1) {
-                    let what = format!(
-                        "{name} ({}, {}): {} against bvh",
-                        integrator.name(),
-                        arch.name(),
-                        accel.name()
-                    );
-                    assert_same_image(&images[0], img, &what);
+    // structure, minutes on lavapipe) on the mirrors-and-glass scene. Each
+    // scene is uploaded once per structure.
+    for name in builtin::NAMES {
+        let scene = builtin::by_name(name).unwrap();
+        let size = if *name == "heavy" { (16, 16) } else { (32, 24) };
+        let integrators: &[Integrator] = if *name == "spheres" {
+            &[Integrator::Path, Integrator::Whitted]
+        } else {
+            &[Integrator::Path]
+        };
+        with_gpu(|gpu| {
+            let uploaded = AccelKind::ALL.map(|accel| gpu.upload_with(&scene, accel).unwrap());
+            for &integrator in integrators {
+                for arch in [Arch::Megakernel, Arch::Wavefront] {
+                    let opts = RenderOptions {
+                        integrator,
+                        width: size.0,
+                        height: size.1,
+                        ..small_opts(arch)
+                    };
+                    let images = uploaded
+                        .each_ref()
+                        .map(|gs| gpu.render(gs, &opts, &mut |_| {}).unwrap());
+                    for (accel, img) in AccelKind::ALL.iter().zip(&images).skip(1) {
+                        let what = format!(
+                            "{name} ({}, {}): {} against bvh",
+                            integrator.name(),
+                            arch.name(),
+                            accel.name()
+                        );
+                        assert_same_image(&images[0], img, &what);
+                    }
                 }
             }
-        }
+        });
     }
 }
 
