@@ -31,7 +31,13 @@ use glam::Vec3;
 use std::time::Instant;
 
 pub const OCTREE_MAX_DEPTH: usize = 12;
-pub const OCTREE_MAX_LEAF: usize = 8;
+/// Leaves hold up to this many primitives. 16 rather than 8: half the
+/// memory and build time (heavy: 81 -> 38 MiB, 4.4 instead of 7.4
+/// references per primitive; lavapipe binds at most 128 MiB per buffer) at
+/// the same throughput within this VM's noise (bench --accels octree, two
+/// rounds each, diffuse rays: cornell 2.4 / 2.4 -> 3.1 / 4.1 Mrays/s,
+/// spheres 2.1 / 2.8 -> 2.0 / 2.5, heavy 0.52 / 0.53 -> 0.49 / 0.60).
+pub const OCTREE_MAX_LEAF: usize = 16;
 pub const OCTREE_LEAF: u32 = 1 << 31;
 /// A node pushes at most three children more than it pops.
 pub const OCTREE_STACK_SIZE: usize = 3 * OCTREE_MAX_DEPTH + 2;
