@@ -158,7 +158,6 @@ pub struct TraversalTest {
 pub struct AccelTest {
     pub scene: String,
     pub stats: AccelStats,
-    pub refs_per_prim: f64,
     /// Closest hit of camera rays (pixel centres).
     pub camera_mrays: f64,
     /// Closest hit of one cosine bounce from each camera hit (incoherent).
@@ -544,7 +543,6 @@ fn accel_tests(
         .map(|((gs, mut m), (nodes, prims))| AccelTest {
             scene: gs.name.clone(),
             stats: gs.accel.clone(),
-            refs_per_prim: gs.accel.refs_per_prim(),
             camera_mrays: median(&mut m[0]),
             diffuse_mrays: median(&mut m[1]),
             shadow_mrays: median(&mut m[2]),
@@ -966,7 +964,7 @@ impl BenchReport {
                     t.stats.build_ms,
                     t.stats.bytes as f64 / 1048576.0,
                     t.stats.nodes,
-                    t.refs_per_prim,
+                    t.stats.refs_per_prim(),
                     sig3(t.camera_mrays),
                     sig3(t.diffuse_mrays),
                     sig3(t.shadow_mrays),
