@@ -48,16 +48,51 @@ impl Display {
     }
 }
 
-/// First-hit arbitrary output values, per pixel (row-major, top row first),
-/// averaged over the pixel's samples.
+/// Arbitrary output values, per pixel (row-major, top row first), averaged
+/// over the pixel's samples. They describe each sample's guide vertex: the
+/// camera ray's hit, or, past perfect mirrors (and, for the path tracer,
+/// smooth glass), the first surface the chain of them shows
+/// (shaders/common/integrator.glsl: record_aov).
 #[derive(Clone, Debug)]
 pub struct Aovs {
-    /// Base colour at the first hit (0 where camera rays miss).
+    /// Base colour at the guide vertex times the specular chain's weight
+    /// (0 where camera rays miss).
     pub albedo: Vec<[f32; 3]>,
-    /// World-space shading normal at the first hit, facing the camera.
+    /// World-space shading normal at the guide vertex, facing its ray.
     pub normal: Vec<[f32; 3]>,
-    /// Distance from the camera to the first hit (infinity on a miss).
+    /// Length of the ray segment that reached the guide vertex (for a camera
+    /// hit: the distance from the camera; infinity when no sample had one).
     pub depth: Vec<f32>,
+    /// Mean of the samples' radiance luminance and of its square.
+    pub moments: Vec<[f32; 2]>,
+    /// Fraction of the samples that had a guide vertex (1 - misses).
+    pub coverage: Vec<f32>,
+    /// Fraction of the samples whose guide vertex emits light.
+    pub emitter: Vec<f32>,
+}
+
+impl Aovs {
+    /// `n` pixels of nothing hit.
+    pub fn new(n: usize) -> Aovs {
+        Aovs {
+            albedo: vec![[0.0; 3]; n],
+            normal: vec![[0.0; 3]; n],
+            depth: vec![f32::INFINITY; n],
+            moments: vec![[0.0; 2]; n],
+            coverage: vec![0.0; n],
+            emitter: vec![0.0; n],
+        }
+    }
+
+    /// The per-sample variance of pixel i's luminance (unbiased, from the
+    /// moments of `samples` samples; 0 for one sample).
+    pub fn variance(&self, i: usize, samples: f32) -> f32 {
+        let [m1, m2] = self.moments[i];
+        if samples < 2.0 {
+            return 0.0;
+        }
+        ((m2 - m1 * m1) * samples / (samples - 1.0)).max(0.0)
+    }
 }
 
 #[derive(Clone, Debug)]

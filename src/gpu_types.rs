@@ -277,6 +277,10 @@ const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 192);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;
+/// vec4 rows of the AOV buffer per batch pixel (types.glsl: AOV_ROWS), each
+/// summed over samples: (albedo rgb, distance), (shading normal, guide hits),
+/// (luminance, luminance squared, emitter hits, 0).
+pub const AOV_ROWS: u32 = 3;
 /// GpuFrame.counts.w: one ray per pixel at every depth (the path tracer: one
 /// path per pixel per sample pass; Whitted has that at depth 0 only), so a
 /// shade pass's radiance adds need no atomics (types.glsl: FRAME_ONE_PATH).

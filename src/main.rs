@@ -97,7 +97,8 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
         /// Also write first-hit AOVs as linear EXR next to the output:
-        /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr.
+        /// <stem>.albedo.exr, <stem>.normal.exr, <stem>.depth.exr (through
+        /// perfect mirrors and smooth glass: what they show).
         #[arg(long)]
         aov: bool,
         /// Which of a glTF file's cameras to render through: its index in the

@@ -357,6 +357,104 @@ fn aovs_are_the_same_across_batches_and_architectures() {
         for (x, y) in a.normal.iter().zip(&all[0].normal) {
             assert!((Vec3::from(*x) - Vec3::from(*y)).length() < 1e-4);
         }
+        assert_eq!(a.coverage, all[0].coverage);
+        assert_eq!(a.emitter, all[0].emitter);
+        for (i, (x, y)) in a.moments.iter().zip(&all[0].moments).enumerate() {
+            for k in 0..2 {
+                let tol = 1e-4 * y[k].abs().max(1e-3);
+                assert!(
+                    (x[k] - y[k]).abs() <= tol,
+                    "moments of pixel {i}: {x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+    // The light is seen directly: its pixels say so, and the walls' do not.
+    let a = &all[0];
+    let lit = a.emitter.iter().filter(|&&e| e > 0.99).count();
+    assert!(lit > 0 && lit < a.emitter.len() / 4, "{lit} emitter pixels");
+}
+
+/// A perfect mirror's AOVs are those of what it reflects: a mirror sphere in
+/// front of the camera reflects an emissive green quad behind the camera
+/// (nothing else in the scene), so its centre pixel's albedo is green, its
+/// normal the quad's (facing the reflected ray, +z towards -z), its distance
+/// the reflected segment's (sphere at z = 1 to quad at z = 4), and it is an
+/// emitter pixel. Pixels off the sphere see nothing: no coverage.
+#[test]
+fn a_mirror_shows_the_aovs_of_what_it_reflects() {
+    let green = Vec3::new(0.1, 0.8, 0.2);
+    let quad = |z: f32| {
+        let c = [
+            Vec3::new(-20.0, -20.0, z),
+            Vec3::new(20.0, -20.0, z),
+            Vec3::new(20.0, 20.0, z),
+            Vec3::new(-20.0, 20.0, z),
+        ];
+        [
+            Triangle::flat([c[0], c[2], c[1]], 1),
+            Triangle::flat([c[0], c[3], c[2]], 1),
+        ]
+    };
+    let scene = Scene {
+        name: "mirror and quad".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            yfov: 30f32.to_radians(),
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        spheres: vec![Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            material: 0,
+        }],
+        triangles: quad(4.0).to_vec(),
+        materials: vec![
+            Material {
+                metallic: 1.0,
+                roughness: 0.0,
+                ..Material::diffuse("mirror", Vec3::ONE)
+            },
+            Material {
+                double_sided: true,
+                ..Material::emissive("green light", green, Vec3::splat(2.0))
+            },
+        ],
+        ..Default::default()
+    };
+    for integrator in [Integrator::Path, Integrator::Whitted] {
+        for arch in [Arch::Megakernel, Arch::Wavefront] {
+            let opts = RenderOptions {
+                aov: true,
+                integrator,
+                ..path_opts(arch, 16, 4)
+            };
+            let r = render(&scene, &opts);
+            let a = r.aov.as_ref().unwrap();
+            let what = format!("{} {}", integrator.name(), arch.name());
+            let c = 8 * 16 + 8;
+            let albedo = Vec3::from(a.albedo[c]);
+            assert!(
+                (albedo - green).abs().max_element() < 1e-3,
+                "{what}: albedo {albedo}"
+            );
+            let n = Vec3::from(a.normal[c]);
+            assert!((n - Vec3::NEG_Z).length() < 1e-3, "{what}: normal {n}");
+            assert!(
+                (a.depth[c] - 3.0).abs() < 0.05,
+                "{what}: depth {}",
+                a.depth[c]
+            );
+            assert_eq!((a.coverage[c], a.emitter[c]), (1.0, 1.0), "{what}");
+            assert_eq!(
+                (a.coverage[0], a.albedo[0]),
+                (0.0, [0.0; 3]),
+                "{what}: corner"
+            );
+        }
     }
 }
 

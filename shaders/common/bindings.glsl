@@ -43,8 +43,11 @@ layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 poly
 // geometric normal at each hit (one vec4 per ray), bsdf_probe.comp reads and
 // answers GpuBsdfProbe queries (six vec4 per query).
 layout(set = 0, binding = 25, std430) buffer ProbeBuf { vec4 probe_io[]; };
-// Per batch pixel, summed over samples: first-hit albedo (rgb) and distance
-// (w), then its shading normal (xyz).
+// Per batch pixel, AOV_ROWS vec4s summed over samples: the guide vertex's
+// albedo (rgb) and distance (w); its shading normal (xyz) and a hit count
+// (w); the sample's radiance luminance and its square (the moments a
+// denoiser's variance estimate needs) and a count of guide vertices that
+// were emitters (integrator.glsl: record_aov, film.glsl: film_add).
 layout(set = 0, binding = 26, std430) buffer AovBuf { vec4 aov[]; };
 // The GGX albedo tables of the renderer as half2 words (principled.glsl: ggx_e2).
 layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { uint ggx_albedo[]; };

@@ -3,13 +3,20 @@
 #define VKWAVE_FILM_GLSL
 #include "counters.glsl"
 
-// Adds one sample; a NaN or infinite sample is dropped and counted.
+// Adds one sample; a NaN or infinite sample is dropped and counted. With
+// AOVs on, the sample's luminance and its square are summed too (the first
+// and second moments behind a per-pixel variance). A dropped sample counts
+// in neither, so the moments' sample count is accum's w.
 void film_add(uint batch_pixel, vec3 radiance) {
     if (any(isnan(radiance)) || any(isinf(radiance))) {
         atomicAdd(stats[STAT_NAN_SAMPLES], 1u);
         return;
     }
     accum[batch_pixel] += vec4(radiance, 1.0);
+    if ((frame.counts.w & FRAME_AOV) != 0u) {
+        float l = dot(radiance, vec3(0.2126, 0.7152, 0.0722));
+        aov[AOV_ROWS * batch_pixel + 2u].xy += vec2(l, l * l);
+    }
 }
 
 #endif

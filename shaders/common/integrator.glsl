@@ -60,13 +60,47 @@ void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 weight, uint kind, fl
     on_secondary_ray(c, kind);
 }
 
-// First-hit AOVs of camera rays (when the frame asks for them): base colour
-// and distance, shading normal and a hit count. Plain adds are safe: each
-// pixel's camera ray is shaded once per sample pass.
-void record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m) {
-    if (r.id != 1u || (frame.counts.w & FRAME_AOV) == 0u) return;
-    aov[2u * r.pixel] += vec4(m.base_color.rgb, t);
-    aov[2u * r.pixel + 1u] += vec4(s.ns, 1.0);
+// AOVs (when the frame asks for them), recorded at each sample's guide
+// vertex: the camera ray's hit, or, when that is a surface the eye sees
+// through to something else (aov_see_through), the first hit after the chain
+// of such surfaces. What a denoiser filters there is what the chain shows,
+// so it must be guided by that, not by the mirror or the pane (OIDN's rule
+// for its albedo and normal inputs). Recorded: the base colour times the
+// chain's throughput (averaged over samples, the specular colour times the
+// albedo seen) and the segment's length; the shading normal and a hit
+// count; whether the vertex emits. Plain adds are safe: each pixel has one
+// ray in a chain per sample pass (the path tracer follows one path; Whitted
+// chains go through mirrors only, which make one child).
+//
+// A ray is in the chain when it is the camera ray or when its pdf is
+// AOV_CHAIN_PDF (a delta child of a see-through vertex of the chain:
+// negative, so the MIS tests, which ask for pdf > 0, read it as delta).
+#define AOV_CHAIN_PDF -1.0
+
+bool aov_chain(RayWorkItem r) { return r.id == 1u || r.pdf < 0.0; }
+
+// Scattering that is all ideal reflection or transmission, for the integrator
+// at hand: the path tracer's delta mirror or glass; Whitted's mirror (its
+// glass makes two children, so its chains stop at glass).
+bool aov_see_through(GpuMaterial m) {
+    if (INTEGRATOR_PATH) {
+        bool smooth_ = m.params.y * m.params.y < ALPHA_DELTA;
+        return smooth_ && (m.params.x >= 1.0 || m.params.w >= 1.0);
+    }
+    return is_mirror(m);
+}
+
+// True when r's children continue the AOV chain (their pdf is to be
+// AOV_CHAIN_PDF). `children` says whether r may have any (depth limit): if
+// not, r's own hit is the guide vertex.
+bool record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m, bool children) {
+    if ((frame.counts.w & FRAME_AOV) == 0u || !aov_chain(r)) return false;
+    if (children && aov_see_through(m)) return true;
+    uint base = AOV_ROWS * r.pixel;
+    aov[base] += vec4(m.base_color.rgb * r.throughput, t);
+    aov[base + 1u] += vec4(s.ns, 1.0);
+    if (max3(emitted(m, s.front)) > 0.0) aov[base + 2u].z += 1.0;
+    return false;
 }
 
 // KHR_materials_unlit: the base colour is what the ray sees, and the path
@@ -89,12 +123,12 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     Surface s = surface_at(h, r.origin, r.dir);
     GpuMaterial m = material_at(materials[s.material], s.p);
     apply_textures(s, m);
-    record_aov(r, h.t, s, m);
+    bool children = ray_depth(r.id) + 1u < max_depth;
+    float child_pdf = record_aov(r, h.t, s, m, children) ? AOV_CHAIN_PDF : 0.0;
     if (shade_unlit(r, m)) return;
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
-    bool children = ray_depth(r.id) + 1u < max_depth;
     vec3 wo = -r.dir;
     float cos_i = max(dot(s.ns, wo), 0.0);
     float transmission = clamp(m.params.w, 0.0, 1.0);
@@ -114,7 +148,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
         if (transmission >= 1.0) return;
     } else if (is_mirror(m)) {
         if (children) {
-            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT, 0.0);
+            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT, child_pdf);
         }
         return;
     }
@@ -192,7 +226,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     GpuMaterial m0 = materials[s.material];
     GpuMaterial m = material_at(m0, s.p);
     apply_textures(s, m);
-    record_aov(r, h.t, s, m);
+    bool chain = record_aov(r, h.t, s, m, !last);
     if (shade_unlit(r, m)) return;
     // A ray that leaves a solid dielectric through its back face travelled
     // h.t inside it: Beer-Lambert absorption.
@@ -255,7 +289,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         weight /= survive;
     }
     spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
-          bs.transmit ? RAY_REFRACT : RAY_REFLECT, bs.pdf);
+          bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

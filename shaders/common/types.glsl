@@ -36,6 +36,8 @@
 
 // GpuFrame.counts.w bits.
 #define FRAME_AOV 1u
+// vec4 rows of the AOV buffer per batch pixel (src/gpu_types.rs: AOV_ROWS).
+#define AOV_ROWS 3u
 #define FRAME_ONE_PATH 2u
 #define FRAME_ONE_LIGHT_SAMPLE 4u
 

@@ -53,8 +53,8 @@ pub(super) fn render(
     r.ensure(Kernel::Megakernel, features)?;
     let (w, h) = (opts.width, opts.height);
     let info = &r.device.info;
-    // The film is 16 bytes a pixel, the AOVs 32: no buffer may pass the range.
-    let per_pixel = if opts.aov { 32 } else { 16 };
+    // The film is 16 bytes a pixel, the AOVs 48: no buffer may pass the range.
+    let per_pixel = if opts.aov { AOV_BYTES } else { 16 };
     let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * per_pixel);
     let max_rows_by_groups = info.max_compute_work_group_count[1] as u64 * 8;
     let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_groups) as u32;

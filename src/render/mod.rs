@@ -503,6 +503,9 @@ pub struct Renderer {
     ggx_table: Buffer,
 }
 
+/// Bytes of the AOV buffer per batch pixel (AOV_ROWS vec4s).
+const AOV_BYTES: u64 = AOV_ROWS as u64 * 16;
+
 /// Nodes per axis of the GGX albedo table (principled.glsl: GGX_TABLE_N).
 pub const GGX_TABLE_N: usize = 32;
 
@@ -885,7 +888,7 @@ impl Renderer {
             accum: self.storage("accum", pixels * 16)?,
             stats: self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?,
             aov: if opts.aov {
-                Some(self.storage("aov", pixels * 32)?)
+                Some(self.storage("aov", pixels * AOV_BYTES)?)
             } else {
                 None
             },
@@ -963,20 +966,26 @@ impl Renderer {
         let w = report.film.width;
         self.read_film_rows(c, report, first_row, batch_rows)?;
         if let (Some(buf), Some(aovs)) = (&c.aov, report.aov.as_mut()) {
-            let bytes = self.ctx.download(buf, batch_rows as u64 * w as u64 * 32)?;
-            let data: &[[f32; 8]] = bytemuck::cast_slice(&bytes);
+            let bytes = self
+                .ctx
+                .download(buf, batch_rows as u64 * w as u64 * AOV_BYTES)?;
+            let data: &[[f32; 12]] = bytemuck::cast_slice(&bytes);
             let first = first_row as usize * w as usize;
             for (i, px) in data.iter().enumerate() {
                 let samples = report.film.pixels[first + i][3].max(1.0);
                 let hits = px[7];
-                aovs.albedo[first + i] = [px[0] / samples, px[1] / samples, px[2] / samples];
+                let j = first + i;
+                aovs.albedo[j] = [px[0] / samples, px[1] / samples, px[2] / samples];
                 let n = glam::Vec3::new(px[4], px[5], px[6]).normalize_or_zero();
-                aovs.normal[first + i] = n.to_array();
-                aovs.depth[first + i] = if hits > 0.0 {
+                aovs.normal[j] = n.to_array();
+                aovs.depth[j] = if hits > 0.0 {
                     px[3] / hits
                 } else {
                     f32::INFINITY
                 };
+                aovs.moments[j] = [px[8] / samples, px[9] / samples];
+                aovs.coverage[j] = hits / samples;
+                aovs.emitter[j] = px[10] / samples;
             }
         }
         report.primary_rays += totals.primary;
@@ -1194,11 +1203,7 @@ impl RenderReport {
     fn new(width: u32, height: u32, rows: u32, aov: bool) -> RenderReport {
         let n = width as usize * height as usize;
         RenderReport {
-            aov: aov.then(|| Aovs {
-                albedo: vec![[0.0; 3]; n],
-                normal: vec![[0.0; 3]; n],
-                depth: vec![f32::INFINITY; n],
-            }),
+            aov: aov.then(|| Aovs::new(n)),
             film: Film::new(width, height),
             primary_rays: 0,
             shadow_rays: 0,

@@ -275,8 +275,8 @@ pub(super) fn render(
         plan.shadow_capacity = plan.shadow_capacity.min(cap.max(1));
     }
     if opts.aov {
-        // The AOV buffer (32 bytes a pixel) must stay within the buffer range.
-        let max_rows = (r.device.info.max_buffer_bytes() / (w as u64 * 32)).max(1) as u32;
+        // The AOV buffer (48 bytes a pixel) must stay within the buffer range.
+        let max_rows = (r.device.info.max_buffer_bytes() / (w as u64 * AOV_BYTES)).max(1) as u32;
         plan.rows = plan.rows.min(max_rows);
     }
     let c = r.common(scene, opts, plan.rows)?;
