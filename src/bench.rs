@@ -42,6 +42,9 @@ pub struct BenchOptions {
     /// Acceleration structures to compare on each scene (`--accels`; empty:
     /// no comparison).
     pub accels: Vec<AccelKind>,
+    /// The denoiser's quality table against the references (`--denoise`):
+    /// these sample counts, raw and denoised (empty: skipped).
+    pub denoise_spp: Vec<u32>,
 }
 
 impl Default for BenchOptions {
@@ -61,6 +64,7 @@ impl Default for BenchOptions {
             sphere_methods: false,
             traversal_only: false,
             accels: Vec::new(),
+            denoise_spp: Vec::new(),
         }
     }
 }
@@ -182,6 +186,28 @@ pub struct Convergence {
     pub gpu_ms: f64,
 }
 
+/// One row of the denoiser's quality table: a render of a reference scene
+/// at `spp`, raw or denoised, against the reference.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct DenoiseTest {
+    pub scene: String,
+    pub size: u32,
+    pub spp: u32,
+    /// "raw" or "denoised".
+    pub method: String,
+    /// Relative RMSE over every pixel, and over the pixels that do not see
+    /// an emitter (normalised by those pixels' mean).
+    pub rel_rmse: f64,
+    pub rel_rmse_off_emitters: f64,
+    /// SSIM of the displayed luminance, every pixel and off the emitters.
+    pub ssim: f64,
+    pub ssim_off_emitters: f64,
+    /// GPU time of the render (sample passes and, denoised, the filter).
+    pub gpu_ms: f64,
+    /// GPU time of the denoise passes alone.
+    pub denoise_ms: f64,
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchReport {
     pub device: String,
@@ -200,6 +226,8 @@ pub struct BenchReport {
     pub traversal: Vec<TraversalTest>,
     /// `--accels`: every structure on every scene.
     pub accel_tests: Vec<AccelTest>,
+    /// `--denoise`: the denoiser's quality table.
+    pub denoise_tests: Vec<DenoiseTest>,
     /// The ray sets of `traversal`, for peers to trace the very same rays
     /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
     #[serde(skip)]
@@ -685,6 +713,11 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         ));
         convergence = converge(r, o.rmse_target)?;
     }
+    let mut denoise_tests = Vec::new();
+    if !o.denoise_spp.is_empty() {
+        log("cornell: denoiser quality against the Mitsuba 3 reference");
+        denoise_tests = denoise_quality(r, &o.denoise_spp)?;
+    }
     let info = &r.device.info;
     Ok(BenchReport {
         device: format!("{} ({})", info.name, info.type_name()),
@@ -705,6 +738,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         sphere_tests,
         traversal,
         accel_tests: accel_results,
+        denoise_tests,
         ray_sets,
     })
 }
@@ -713,26 +747,80 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
 /// max depth 9 = vkwave's 8), made by tests/reference/compare_mitsuba.py.
 const CORNELL_REFERENCE: &[u8] = include_bytes!("../tests/reference/cornell_mitsuba_128.exr");
 
-/// sqrt(mean((x - ref)^2)) / mean(ref) over every pixel and channel.
-pub fn relative_rmse(film: &crate::film::Film, reference: &[[f32; 3]]) -> f64 {
-    let (mut se, mut sum) = (0f64, 0f64);
-    for (p, r) in film.pixels.iter().zip(reference) {
-        for c in 0..3 {
-            let d = p[c] as f64 - r[c] as f64;
-            se += d * d;
-            sum += r[c] as f64;
-        }
-    }
-    let n = (reference.len() * 3) as f64;
-    (se / n).sqrt() / (sum / n).max(1e-30)
-}
-
-fn converge(r: &mut Renderer, target: f64) -> Result<Vec<Convergence>> {
+/// The built-in Cornell reference as rgb pixels, and its size.
+fn cornell_reference() -> Result<(u32, Vec<[f32; 3]>)> {
     let img = image::load_from_memory_with_format(CORNELL_REFERENCE, image::ImageFormat::OpenExr)
         .map_err(|e| Error::Invalid(format!("the built-in Cornell reference: {e}")))?
         .to_rgb32f();
-    let size = img.width();
-    let reference: Vec<[f32; 3]> = img.pixels().map(|p| p.0).collect();
+    Ok((img.width(), img.pixels().map(|p| p.0).collect()))
+}
+
+/// Raw and denoised path-traced Cornell boxes at each of `spp` against the
+/// Mitsuba reference (wavefront, max depth 8, seed 7). The emitter mask is
+/// the pixels any camera sample of a 64-spp render saw the light in.
+fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
+    let (size, reference) = cornell_reference()?;
+    let gs = r.upload(&crate::scene::builtin::cornell())?;
+    let base = RenderOptions {
+        width: size,
+        height: size,
+        seed: 7,
+        arch: Arch::Wavefront,
+        integrator: Integrator::Path,
+        max_depth: 8,
+        ..Default::default()
+    };
+    let probe = r.render(
+        &gs,
+        &RenderOptions {
+            spp: 64,
+            aov: true,
+            ..base.clone()
+        },
+        &mut |_| {},
+    )?;
+    let off: Vec<bool> = probe
+        .aov
+        .as_ref()
+        .expect("AOVs asked for")
+        .emitter
+        .iter()
+        .map(|&e| e == 0.0)
+        .collect();
+    let mut out = Vec::new();
+    for &n in spp {
+        let opts = RenderOptions {
+            spp: n,
+            denoise: Some(Default::default()),
+            ..base.clone()
+        };
+        let rep = r.render(&gs, &opts, &mut |_| {})?;
+        let all_ms = rep.gpu_ns_all() / 1e6;
+        let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
+        let denoised = rep.denoised.as_ref().expect("denoise asked for");
+        for (method, film, ms, d) in [
+            ("raw", &rep.film, all_ms - dn_ms, 0.0),
+            ("denoised", denoised, all_ms, dn_ms),
+        ] {
+            out.push(DenoiseTest {
+                scene: gs.name.clone(),
+                size,
+                spp: n,
+                method: method.into(),
+                rel_rmse: crate::quality::relative_rmse(film, &reference, None),
+                rel_rmse_off_emitters: crate::quality::relative_rmse(film, &reference, Some(&off)),
+                ssim: crate::quality::ssim(film, &reference, None),
+                ssim_off_emitters: crate::quality::ssim(film, &reference, Some(&off)),
+                gpu_ms: ms,
+                denoise_ms: d,
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn converge(r: &mut Renderer, target: f64) -> Result<Vec<Convergence>> {
+    let (size, reference) = cornell_reference()?;
     let gs = r.upload(&crate::scene::builtin::cornell())?;
     let mut out = Vec::new();
     for &(name, arch, _) in &VARIANTS[..2] {
@@ -754,7 +842,7 @@ fn converge(r: &mut Renderer, target: f64) -> Result<Vec<Convergence>> {
                 ..Default::default()
             };
             let rep = r.render(&gs, &opts, &mut |_| {})?;
-            let e = relative_rmse(&rep.film, &reference);
+            let e = crate::quality::relative_rmse(&rep.film, &reference, None);
             let ms = rep.gpu_ns_all() / 1e6;
             c.curve.push((spp, e, ms));
             if e <= target {
@@ -991,6 +1079,26 @@ impl BenchReport {
                     c.spp,
                     c.gpu_ms / 1e3,
                     curve.join(", ")
+                );
+            }
+        }
+        if !self.denoise_tests.is_empty() {
+            let t0 = &self.denoise_tests[0];
+            let _ = writeln!(s, "\nDenoiser against the Mitsuba 3 reference ({}, {}x{}, path tracer, max depth 8; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; GPU time of the render, and of the filter alone):\n", t0.scene, t0.size, t0.size);
+            let _ = writeln!(s, "| spp | image | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
+            let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|");
+            for t in &self.denoise_tests {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    t.spp,
+                    t.method,
+                    t.rel_rmse,
+                    t.rel_rmse_off_emitters,
+                    t.ssim,
+                    t.ssim_off_emitters,
+                    t.gpu_ms,
+                    t.denoise_ms
                 );
             }
         }

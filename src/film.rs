@@ -228,6 +228,12 @@ impl Film {
     }
 }
 
+/// Where `--keep-noisy` writes the raw image of a denoised render:
+/// `<stem>.noisy.exr` next to `path`.
+pub fn noisy_path(path: &Path) -> PathBuf {
+    beside(path, "noisy.exr")
+}
+
 /// The traversal-cost heatmap's files next to `path`: <stem>.cost.exr and
 /// <stem>.cost.png.
 pub fn cost_paths(path: &Path) -> [PathBuf; 2] {

@@ -376,6 +376,24 @@ pub struct GpuPush {
 }
 const _: () = assert!(std::mem::size_of::<GpuPush>() == 32);
 
+/// Push constants of the denoise passes (shaders/denoise/denoise.glsl:
+/// DenoisePush; the same size as GpuPush, the layout's push range).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuDenoisePush {
+    pub width: u32,
+    pub height: u32,
+    /// À-trous tap spacing in pixels.
+    pub step: u32,
+    pub pad: u32,
+    pub sigma_luminance: f32,
+    pub sigma_normal: f32,
+    pub sigma_depth: f32,
+    /// This level's factor on sigma_luminance.
+    pub level_scale: f32,
+}
+const _: () = assert!(std::mem::size_of::<GpuDenoisePush>() == std::mem::size_of::<GpuPush>());
+
 /// Ray kinds of the ray tree (RAY_* in types.glsl).
 pub const RAY_PRIMARY: u32 = 0;
 pub const RAY_REFLECT: u32 = 1;

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod error;
 pub mod film;
 pub mod gpu_types;
+pub mod quality;
 pub mod render;
 pub mod scene;
 pub mod vk;

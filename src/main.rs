@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use vkwave::accel::AccelKind;
 use vkwave::film::{Display, Film, Tonemap};
-use vkwave::render::{Arch, Integrator, RenderOptions};
+use vkwave::render::{Arch, DenoiseOptions, Integrator, RenderOptions};
 use vkwave::scene::Scene;
 use vkwave::vk::instance::InstanceOptions;
 
@@ -101,6 +101,17 @@ enum Command {
         /// perfect mirrors and smooth glass: what they show).
         #[arg(long)]
         aov: bool,
+        /// Denoise the image on the device before writing it (an edge-avoiding
+        /// a-trous filter guided by the AOVs and a per-pixel variance; see
+        /// README: Denoising). Checkpoints stay raw.
+        #[arg(long)]
+        denoise: bool,
+        /// With --denoise, also write the raw image as <stem>.noisy.exr.
+        #[arg(long, requires = "denoise")]
+        keep_noisy: bool,
+        /// With --denoise: a-trous levels (taps 1, 2, 4, .. pixels apart).
+        #[arg(long, default_value_t = DenoiseOptions::default().iterations, requires = "denoise")]
+        denoise_iterations: u32,
         /// Which of a glTF file's cameras to render through: its index in the
         /// file's cameras, or its name (default: the first a node uses).
         #[arg(long)]
@@ -180,6 +191,11 @@ enum Command {
         /// convergence run must reach (0 skips it).
         #[arg(long)]
         rmse: Option<f64>,
+        /// The denoiser's quality table: raw and denoised Cornell boxes
+        /// against the Mitsuba reference at these sample counts (comma
+        /// separated; README: Denoising uses 4,16,64,256).
+        #[arg(long, value_delimiter = ',')]
+        denoise: Option<Vec<u32>>,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -258,12 +274,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             tonemap,
             exposure,
             aov,
+            denoise,
+            keep_noisy,
+            denoise_iterations,
             camera,
             variant,
             strict,
             cost,
             dev,
         } => {
+            let denoise = denoise.then_some(DenoiseOptions {
+                iterations: denoise_iterations,
+                ..Default::default()
+            });
+            if let Some(d) = &denoise {
+                d.check()?;
+            }
             if !exposure.is_finite() {
                 anyhow::bail!("--exposure {exposure} is not a finite number");
             }
@@ -321,6 +347,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 for p in vkwave::film::cost_paths(&output) {
                     Film::check_output_path(&p)?;
                 }
+            }
+            if keep_noisy {
+                Film::check_output_path(&vkwave::film::noisy_path(&output))?;
             }
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
             eprintln!(
@@ -383,6 +412,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 wave_bytes: wave_size << 20,
                 naive_appends: false,
                 shadow_queue_items: None,
+                denoise,
             };
             let display = Display { tonemap, exposure };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
@@ -427,10 +457,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(e) = checkpoint_error {
                 return Err(e).context("writing a checkpoint");
             }
-            report
-                .film
-                .write_with(&output, &display)
-                .with_context(|| format!("writing {}", output.display()))?;
+            if let Some(clean) = &report.denoised {
+                if keep_noisy {
+                    let noisy = vkwave::film::noisy_path(&output);
+                    report
+                        .film
+                        .write(&noisy)
+                        .with_context(|| format!("writing {}", noisy.display()))?;
+                    eprintln!("wrote the raw image {}", noisy.display());
+                }
+                clean
+                    .write_with(&output, &display)
+                    .with_context(|| format!("writing {}", output.display()))?;
+            } else {
+                report
+                    .film
+                    .write_with(&output, &display)
+                    .with_context(|| format!("writing {}", output.display()))?;
+            }
             if let Some(aovs) = &report.aov {
                 report.film.write_aovs(aovs, &output)?;
                 let [a, n, d] = Film::aov_paths(&output);
@@ -480,6 +524,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report.batches,
                 t0.elapsed().as_secs_f64()
             );
+            if report.denoised.is_some() {
+                eprintln!(
+                    "denoised ({} a-trous levels): GPU {:.1} ms of the total",
+                    denoise_iterations,
+                    report.gpu_ns(&vkwave::render::DENOISE_PASSES) / 1e6
+                );
+            }
             if report.nan_samples > 0 {
                 eprintln!(
                     "warning: {} NaN/inf samples were dropped",
@@ -502,6 +553,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             integrators,
             path_depth,
             rmse,
+            denoise,
             dev,
         } => {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
@@ -523,6 +575,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 sphere_methods: base.sphere_methods && !traversal_only,
                 traversal_only,
                 accels: accels.unwrap_or_default(),
+                denoise_spp: denoise.unwrap_or_default(),
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());

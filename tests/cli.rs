@@ -794,3 +794,72 @@ fn blended_surfaces_are_stochastically_transparent() {
         );
     }
 }
+
+/// `--denoise` writes the denoised image at the output path and, with
+/// `--keep-noisy`, the raw one beside it: the two differ, and the denoised
+/// one is smoother. `--keep-noisy` alone and `--denoise-iterations 0` are
+/// refused.
+#[test]
+fn denoise_writes_the_clean_and_the_noisy_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.exr");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        out.to_str().unwrap(),
+        "--integrator",
+        "path",
+        "--width",
+        "32",
+        "--spp",
+        "4",
+        "--denoise",
+        "--keep-noisy",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("denoised (5 a-trous levels)"),
+        "{}",
+        stderr(&o)
+    );
+    let clean = image::open(&out).unwrap().to_rgb32f();
+    let noisy = image::open(dir.path().join("box.noisy.exr"))
+        .unwrap()
+        .to_rgb32f();
+    let rough = |img: &image::Rgb32FImage| -> f32 {
+        (8..14)
+            .flat_map(|y| (10..22).map(move |x| (x, y)))
+            .map(|(x, y)| (img.get_pixel(x + 1, y).0[0] - img.get_pixel(x, y).0[0]).abs())
+            .sum()
+    };
+    assert!(
+        rough(&clean) < 0.5 * rough(&noisy),
+        "back wall roughness: denoised {} vs raw {}",
+        rough(&clean),
+        rough(&noisy)
+    );
+    let bad = dir.path().join("bad.png");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        bad.to_str().unwrap(),
+        "--keep-noisy",
+    ]);
+    assert!(!o.status.success() && stderr(&o).contains("--denoise"));
+    assert_fails_cleanly(
+        &[
+            "render",
+            "cornell",
+            "-o",
+            bad.to_str().unwrap(),
+            "--denoise",
+            "--denoise-iterations",
+            "0",
+        ],
+        &bad,
+        "iterations 0",
+    );
+}

@@ -7,10 +7,12 @@
 
 mod batches;
 pub mod bindings;
+mod denoise;
 mod megakernel;
 mod scene_upload;
 mod wavefront;
 
+pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
 pub use scene_upload::{check_limits, GpuScene};
 pub use wavefront::{Plan as WavefrontPlan, QUEUE_FACTOR};
 
@@ -57,10 +59,14 @@ pub enum Kernel {
     MisuseProbe,
     BsdfProbe,
     GgxAlbedo,
+    DenoisePrepare,
+    DenoisePrefilter,
+    DenoiseAtrous,
+    DenoiseFinish,
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 14] = [
+    pub const ALL: [Kernel; 18] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -75,6 +81,10 @@ impl Kernel {
         Kernel::MisuseProbe,
         Kernel::BsdfProbe,
         Kernel::GgxAlbedo,
+        Kernel::DenoisePrepare,
+        Kernel::DenoisePrefilter,
+        Kernel::DenoiseAtrous,
+        Kernel::DenoiseFinish,
     ];
 
     /// The pass name: debug label, timestamp scope and error reports.
@@ -94,6 +104,10 @@ impl Kernel {
             Kernel::MisuseProbe => "misuse probe",
             Kernel::BsdfProbe => "bsdf probe",
             Kernel::GgxAlbedo => "ggx albedo table",
+            Kernel::DenoisePrepare => denoise::PREPARE,
+            Kernel::DenoisePrefilter => denoise::PREFILTER,
+            Kernel::DenoiseAtrous => denoise::ATROUS,
+            Kernel::DenoiseFinish => denoise::FINISH,
         }
     }
 
@@ -114,6 +128,10 @@ impl Kernel {
             Kernel::MisuseProbe => MISUSE_PROBE,
             Kernel::BsdfProbe => BSDF_PROBE,
             Kernel::GgxAlbedo => GGX_ALBEDO,
+            Kernel::DenoisePrepare => DENOISE_PREPARE,
+            Kernel::DenoisePrefilter => DENOISE_PREFILTER,
+            Kernel::DenoiseAtrous => DENOISE_ATROUS,
+            Kernel::DenoiseFinish => DENOISE_FINISH,
         }
     }
 
@@ -265,6 +283,9 @@ pub struct RenderOptions {
     pub naive_appends: bool,
     /// Wavefront: caps the shadow queue (tests use it to force overflows).
     pub shadow_queue_items: Option<u32>,
+    /// Denoise the finished image on the device (RenderReport::denoised; the
+    /// AOVs it needs are recorded whether or not `aov` asks for them).
+    pub denoise: Option<DenoiseOptions>,
 }
 
 impl RenderOptions {
@@ -309,6 +330,7 @@ impl Default for RenderOptions {
             wave_bytes: DEFAULT_WAVE_MIB << 20,
             naive_appends: false,
             shadow_queue_items: None,
+            denoise: None,
         }
     }
 }
@@ -441,6 +463,9 @@ pub struct RenderReport {
     pub wall: Duration,
     /// First-hit AOVs, when RenderOptions::aov asked for them.
     pub aov: Option<Aovs>,
+    /// The denoised image, when RenderOptions::denoise asked for it (`film`
+    /// keeps the raw accumulation); its passes are in `pass_times`.
+    pub denoised: Option<Film>,
 }
 
 impl RenderReport {
@@ -904,10 +929,27 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
-        match opts.arch {
-            Arch::Megakernel => megakernel::render(self, scene, opts, progress),
-            Arch::Wavefront => wavefront::render(self, scene, opts, progress),
+        let Some(dn) = opts.denoise else {
+            return match opts.arch {
+                Arch::Megakernel => megakernel::render(self, scene, opts, progress),
+                Arch::Wavefront => wavefront::render(self, scene, opts, progress),
+            };
+        };
+        dn.check()?;
+        let with_aov = RenderOptions {
+            aov: true,
+            denoise: None,
+            ..opts.clone()
+        };
+        let mut report = self.render(scene, &with_aov, progress)?;
+        let aovs = report.aov.as_ref().expect("AOVs recorded for the denoiser");
+        let out = self.denoise(&report.film, aovs, &dn)?;
+        add_times(&mut report.pass_times, out.pass_times);
+        report.denoised = Some(out.film);
+        if !opts.aov {
+            report.aov = None;
         }
+        Ok(report)
     }
 
     /// After a sample pass: faults become errors, the pass's counters join
@@ -1204,6 +1246,7 @@ impl RenderReport {
         let n = width as usize * height as usize;
         RenderReport {
             aov: aov.then(|| Aovs::new(n)),
+            denoised: None,
             film: Film::new(width, height),
             primary_rays: 0,
             shadow_rays: 0,

@@ -1,0 +1,253 @@
+//! The denoiser: an edge-avoiding à-trous wavelet filter (Dammertz et al.
+//! 2010) with the spatial weights of SVGF (Schied et al. 2017), run as
+//! compute passes (`shaders/denoise/`) over the whole image after its last
+//! sample pass. It filters illumination, not radiance: each pixel is divided
+//! by its albedo AOV first and multiplied back after, so texture and colour
+//! edges stay sharp. Taps are weighted by the shading normal, by depth
+//! against the pixel's own depth gradient, and by luminance in units of the
+//! standard deviation, estimated from the samples' first and second moments
+//! and filtered along with the image. Before each level, a prefilter pass
+//! takes 3x3 means of luminance and variance, which the level compares. Pixels that see an emitter or
+//! the environment keep their radiance and give none to their neighbours.
+//!
+//! Through mirrors and smooth glass the AOVs describe what the mirror or
+//! pane shows (integrator.glsl: record_aov), so the filter follows the
+//! reflected or refracted picture, not the surface it is seen in.
+
+use super::*;
+
+/// The denoise passes, in order, with their pass names.
+pub(super) const PREPARE: &str = "denoise prepare";
+pub(super) const PREFILTER: &str = "denoise prefilter";
+pub(super) const ATROUS: &str = "denoise a-trous";
+pub(super) const FINISH: &str = "denoise finish";
+/// Every denoise pass name (RenderReport::gpu_ns of these: the filter's time).
+pub const DENOISE_PASSES: [&str; 4] = [PREPARE, PREFILTER, ATROUS, FINISH];
+
+/// The filter's parameters. SVGF uses 5 levels, luminance 4, normal 128,
+/// depth 1; these defaults were measured on the Cornell box at 4, 16 and 64
+/// spp against the Mitsuba reference (README: Denoising).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DenoiseOptions {
+    /// À-trous levels; level k spaces its taps 2^k pixels apart, so 5 levels
+    /// reach 2 + 4 + ... + 32 = 62 pixels.
+    pub iterations: u32,
+    /// Luminance edge-stopping: a tap whose illumination differs from the
+    /// centre's by this many standard deviations weighs 1/e.
+    pub sigma_luminance: f32,
+    /// Normal edge-stopping: the weight is max(0, n_p . n_q)^sigma_normal.
+    pub sigma_normal: f32,
+    /// Depth edge-stopping, in steps of the pixel's depth gradient.
+    pub sigma_depth: f32,
+    /// Level k's luminance tolerance is sigma_luminance * level_falloff^k:
+    /// the wider levels, whose taps lie farther away, are stricter.
+    pub level_falloff: f32,
+}
+
+impl Default for DenoiseOptions {
+    fn default() -> Self {
+        DenoiseOptions {
+            iterations: 5,
+            sigma_luminance: 3.0,
+            sigma_normal: 16.0,
+            sigma_depth: 2.0,
+            level_falloff: 0.7,
+        }
+    }
+}
+
+/// Most à-trous levels (taps 2^9 = 512 pixels apart).
+pub const MAX_DENOISE_ITERATIONS: u32 = 10;
+
+impl DenoiseOptions {
+    pub fn check(&self) -> Result<()> {
+        if self.iterations == 0 || self.iterations > MAX_DENOISE_ITERATIONS {
+            return Err(Error::Invalid(format!(
+                "denoise iterations {} (must be 1..={MAX_DENOISE_ITERATIONS})",
+                self.iterations
+            )));
+        }
+        for (name, v) in [
+            ("luminance", self.sigma_luminance),
+            ("normal", self.sigma_normal),
+            ("depth", self.sigma_depth),
+            ("level falloff", self.level_falloff),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Invalid(format!(
+                    "denoise sigma {name} {v} (must be a positive number)"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What [`Renderer::denoise`] returns.
+#[derive(Clone, Debug)]
+pub struct Denoised {
+    pub film: Film,
+    /// GPU time of each denoise pass.
+    pub pass_times: Vec<PassTime>,
+}
+
+impl Renderer {
+    /// Denoises `film` guided by `aovs` (of the same render) on the device.
+    /// The input is not changed; the result has the same sample counts.
+    pub fn denoise(&mut self, film: &Film, aovs: &Aovs, o: &DenoiseOptions) -> Result<Denoised> {
+        o.check()?;
+        let (w, h) = (film.width, film.height);
+        let n = w as usize * h as usize;
+        if aovs.albedo.len() != n || film.pixels.len() != n {
+            return Err(Error::Invalid(format!(
+                "denoise: a {w}x{h} film needs {n} pixels of AOVs, got {}",
+                aovs.albedo.len()
+            )));
+        }
+        let bytes = n as u64 * 16;
+        let limit = self.device.info.max_buffer_bytes();
+        if bytes > limit {
+            return Err(Error::OverLimits(format!(
+                "denoising a {w}x{h} image needs {} MiB per buffer, over the device's {} MiB",
+                bytes >> 20,
+                limit >> 20
+            )));
+        }
+        for k in [
+            Kernel::DenoisePrepare,
+            Kernel::DenoisePrefilter,
+            Kernel::DenoiseAtrous,
+            Kernel::DenoiseFinish,
+        ] {
+            self.ensure(k, SceneFeatures::default())?;
+        }
+        let rows = |f: &dyn Fn(usize) -> [f32; 4]| -> Vec<[f32; 4]> { (0..n).map(f).collect() };
+        let albedo = rows(&|i| {
+            let a = aovs.albedo[i];
+            [a[0], a[1], a[2], aovs.depth[i]]
+        });
+        let normal = rows(&|i| {
+            let v = aovs.normal[i];
+            [v[0], v[1], v[2], aovs.coverage[i]]
+        });
+        let moments = rows(&|i| {
+            let m = aovs.moments[i];
+            [m[0], m[1], aovs.emitter[i], 0.0]
+        });
+        let color_in = self
+            .ctx
+            .upload("denoise color", bytemuck::cast_slice(&film.pixels))?;
+        let albedo_in = self
+            .ctx
+            .upload("denoise albedo", bytemuck::cast_slice(&albedo))?;
+        let normal_in = self
+            .ctx
+            .upload("denoise normal", bytemuck::cast_slice(&normal))?;
+        let moments_in = self
+            .ctx
+            .upload("denoise moments", bytemuck::cast_slice(&moments))?;
+        let illum = [
+            self.storage("denoise illumination a", bytes)?,
+            self.storage("denoise illumination b", bytes)?,
+        ];
+        let guide = self.storage("denoise guide", bytes)?;
+        let grad = self.storage("denoise gradient", bytes)?;
+        let color_out = self.storage("denoise output", bytes)?;
+        let prefiltered = self.storage("denoise prefiltered", bytes)?;
+        let frame = self.frame_buffer(&GpuFrame::default())?;
+        let common = [
+            (Binding::Frame, &frame),
+            (DENOISE_COLOR_IN, &color_in),
+            (DENOISE_ALBEDO_IN, &albedo_in),
+            (DENOISE_NORMAL_IN, &normal_in),
+            (DENOISE_MOMENTS_IN, &moments_in),
+            (DENOISE_GUIDE, &guide),
+            (DENOISE_GRADIENT, &grad),
+            (DENOISE_COLOR_OUT, &color_out),
+            (DENOISE_PREFILTERED, &prefiltered),
+        ];
+        // Set k reads illumination buffer k and writes the other.
+        let sets = [0usize, 1].map(|k| {
+            let mut list = common.to_vec();
+            list.push((DENOISE_ILLUM_IN, &illum[k]));
+            list.push((DENOISE_ILLUM_OUT, &illum[1 - k]));
+            self.set_with(&list)
+        });
+        let [set_a, set_b] = sets;
+        let sets = [set_a?, set_b?];
+        let mut push = GpuDenoisePush {
+            width: w,
+            height: h,
+            step: 1,
+            pad: 0,
+            sigma_luminance: o.sigma_luminance,
+            sigma_normal: o.sigma_normal,
+            sigma_depth: o.sigma_depth,
+            level_scale: 1.0,
+        };
+        let groups = [w.div_ceil(8), h.div_ceil(8), 1];
+        let f = SceneFeatures::default();
+        let mut rec = self.ctx.record()?;
+        // Prepare writes buffer 0 (set 1 writes illum[0]).
+        rec.dispatch(
+            PREPARE,
+            pipe(&self.pipelines, Kernel::DenoisePrepare, f),
+            &sets[1],
+            bytemuck::bytes_of(&push),
+            groups,
+        );
+        let mut current = 0;
+        for k in 0..o.iterations {
+            rec.compute_barrier();
+            rec.dispatch(
+                PREFILTER,
+                pipe(&self.pipelines, Kernel::DenoisePrefilter, f),
+                &sets[current],
+                bytemuck::bytes_of(&push),
+                groups,
+            );
+            rec.compute_barrier();
+            push.step = 1 << k;
+            push.level_scale = o.level_falloff.powi(k as i32);
+            rec.dispatch(
+                ATROUS,
+                pipe(&self.pipelines, Kernel::DenoiseAtrous, f),
+                &sets[current],
+                bytemuck::bytes_of(&push),
+                groups,
+            );
+            current = 1 - current;
+        }
+        rec.compute_barrier();
+        rec.dispatch(
+            FINISH,
+            pipe(&self.pipelines, Kernel::DenoiseFinish, f),
+            &sets[current],
+            bytemuck::bytes_of(&push),
+            groups,
+        );
+        let pass_times = rec.submit_and_wait()?;
+        let out = self.ctx.download(&color_out, bytes)?;
+        let mut denoised = Film::new(w, h);
+        denoised
+            .pixels
+            .copy_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(&out));
+        Ok(Denoised {
+            film: denoised,
+            pass_times,
+        })
+    }
+}
+
+// The denoiser's buffers, on bindings of the renderer's layout that its
+// passes do not otherwise use (shaders/denoise/denoise.glsl).
+const DENOISE_COLOR_IN: Binding = Binding::Accum;
+const DENOISE_ALBEDO_IN: Binding = Binding::Aov;
+const DENOISE_NORMAL_IN: Binding = Binding::Probe;
+const DENOISE_MOMENTS_IN: Binding = Binding::Hits;
+const DENOISE_ILLUM_IN: Binding = Binding::QueueInA;
+const DENOISE_ILLUM_OUT: Binding = Binding::QueueInB;
+const DENOISE_GUIDE: Binding = Binding::ReflectQueue;
+const DENOISE_GRADIENT: Binding = Binding::RefractQueue;
+const DENOISE_COLOR_OUT: Binding = Binding::ShadowRayQueue;
+const DENOISE_PREFILTERED: Binding = Binding::DispatchArgs;
