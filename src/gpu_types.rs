@@ -345,8 +345,10 @@ pub struct GpuFrame {
     pub up: [f32; 4],
     /// width, height, spp, seed.
     pub film: [u32; 4],
-    /// lights, emitters, 0, flags.
+    /// lights, emitters, planes, flags.
     pub counts: [u32; 4],
+    /// Radiance of rays that miss (rgb); w: the per-sample radiance clamp
+    /// (`--clamp`; 0: off).
     pub background: [f32; 4],
     /// x: lens radius (0: pinhole); y: focus distance; z: total emitter
     /// power (luminance x area x sides).

@@ -106,6 +106,11 @@ enum Command {
         /// README: Denoising). Checkpoints stay raw.
         #[arg(long)]
         denoise: bool,
+        /// Clamp each sample's radiance to at most L in its largest channel
+        /// (hue kept): removes fireflies, but loses energy (biased). Off by
+        /// default.
+        #[arg(long, value_name = "L")]
+        clamp: Option<f32>,
         /// With --denoise, also write the raw image as <stem>.noisy.exr.
         #[arg(long, requires = "denoise")]
         keep_noisy: bool,
@@ -275,6 +280,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             exposure,
             aov,
             denoise,
+            clamp,
             keep_noisy,
             denoise_iterations,
             camera,
@@ -412,6 +418,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 wave_bytes: wave_size << 20,
                 naive_appends: false,
                 shadow_queue_items: None,
+                clamp,
                 denoise,
             };
             let display = Display { tonemap, exposure };

@@ -490,3 +490,33 @@ fn rough_metal_furnace_noise_stays_low() {
         assert!(sd < bound, "roughness {r}: pixel sd {sd:.4}, above {bound}");
     }
 }
+
+/// `clamp` caps every sample's largest channel, so no pixel's mean passes
+/// it (the light does without it), in both architectures.
+#[test]
+fn the_sample_clamp_caps_every_pixel() {
+    let scene = vkwave::scene::builtin::cornell();
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        let peak = |clamp: Option<f32>| {
+            let r = render(
+                &scene,
+                &RenderOptions {
+                    clamp,
+                    ..path_opts(arch, 16, 4)
+                },
+            );
+            r.film
+                .pixels
+                .iter()
+                .map(|p| p[0].max(p[1]).max(p[2]))
+                .fold(0f32, f32::max)
+        };
+        let (free, capped) = (peak(None), peak(Some(0.5)));
+        assert!(free > 1.0, "{}: the light is bright ({free})", arch.name());
+        assert!(
+            capped <= 0.5 + 1e-5,
+            "{}: clamped peak {capped}",
+            arch.name()
+        );
+    }
+}

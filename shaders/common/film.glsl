@@ -12,6 +12,11 @@ void film_add(uint batch_pixel, vec3 radiance) {
         atomicAdd(stats[STAT_NAN_SAMPLES], 1u);
         return;
     }
+    // --clamp: a sample brighter than the limit (largest channel) is scaled
+    // down to it, hue kept. Biased (energy is lost), off by default.
+    float limit = frame.background.w;
+    float peak = max(radiance.r, max(radiance.g, radiance.b));
+    if (limit > 0.0 && peak > limit) radiance *= limit / peak;
     accum[batch_pixel] += vec4(radiance, 1.0);
     if ((frame.counts.w & FRAME_AOV) != 0u) {
         float l = dot(radiance, vec3(0.2126, 0.7152, 0.0722));

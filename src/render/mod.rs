@@ -283,6 +283,10 @@ pub struct RenderOptions {
     pub naive_appends: bool,
     /// Wavefront: caps the shadow queue (tests use it to force overflows).
     pub shadow_queue_items: Option<u32>,
+    /// Per-sample radiance clamp (`--clamp`): a sample whose largest channel
+    /// is above this is scaled down to it. Removes fireflies, loses energy
+    /// (biased); None: off.
+    pub clamp: Option<f32>,
     /// Denoise the finished image on the device (RenderReport::denoised; the
     /// AOVs it needs are recorded whether or not `aov` asks for them).
     pub denoise: Option<DenoiseOptions>,
@@ -330,6 +334,7 @@ impl Default for RenderOptions {
             wave_bytes: DEFAULT_WAVE_MIB << 20,
             naive_appends: false,
             shadow_queue_items: None,
+            clamp: None,
             denoise: None,
         }
     }
@@ -853,6 +858,13 @@ impl Renderer {
         if opts.spp == 0 {
             return Err(Error::Invalid("--spp must be at least 1".into()));
         }
+        if let Some(c) = opts.clamp {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(Error::Invalid(format!(
+                    "--clamp {c} (must be a positive number)"
+                )));
+            }
+        }
         if opts.max_depth == 0 || opts.max_depth > MAX_DEPTH_LIMIT {
             return Err(Error::Invalid(format!(
                 "--max-depth {} (must be 1..={MAX_DEPTH_LIMIT})",
@@ -873,6 +885,7 @@ impl Renderer {
         if let Some(bg) = opts.background {
             frame.background = [bg.x, bg.y, bg.z, 0.0];
         }
+        frame.background[3] = opts.clamp.unwrap_or(0.0);
         let pixels = rows as u64 * opts.width as u64;
         if opts.aov {
             frame.counts[3] |= FRAME_AOV;
