@@ -20,17 +20,22 @@ fn path_opts(arch: Arch, size: u32, spp: u32) -> RenderOptions {
     }
 }
 
+/// A square camera at z = 3 looking at the origin, `yfov` degrees.
+fn camera_on_z(yfov: f32) -> Camera {
+    Camera {
+        eye: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        yfov: yfov.to_radians(),
+        aspect: Some(1.0),
+        ortho: None,
+    }
+}
+
 fn sphere_in_furnace(m: Material) -> Scene {
     Scene {
         name: format!("furnace: {}", m.name),
-        camera: Some(Camera {
-            eye: Vec3::new(0.0, 0.0, 3.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            yfov: 45f32.to_radians(),
-            aspect: Some(1.0),
-            ortho: None,
-        }),
+        camera: Some(camera_on_z(45.0)),
         spheres: vec![Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
@@ -398,14 +403,7 @@ fn a_mirror_shows_the_aovs_of_what_it_reflects() {
     };
     let scene = Scene {
         name: "mirror and quad".into(),
-        camera: Some(Camera {
-            eye: Vec3::new(0.0, 0.0, 3.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            yfov: 30f32.to_radians(),
-            aspect: Some(1.0),
-            ortho: None,
-        }),
+        camera: Some(camera_on_z(30.0)),
         spheres: vec![Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
