@@ -42,6 +42,7 @@ const VARIANTS: &[(&str, &str, Defines)] = &[
     ("MISUSE_PROBE", "misuse_probe.comp", &[]),
     ("BSDF_PROBE", "bsdf_probe.comp", &[]),
     ("GGX_ALBEDO", "ggx_albedo.comp", &[]),
+    ("ADAPTIVE", "adaptive.comp", &[]),
     ("DENOISE_PREPARE", "denoise/prepare.comp", &[]),
     ("DENOISE_PREFILTER", "denoise/prefilter.comp", &[]),
     ("DENOISE_ATROUS", "denoise/atrous.comp", &[]),

@@ -37,6 +37,10 @@ void on_secondary_ray(RayWorkItem item, uint kind) {
 void main() {
     uvec2 gid = gl_GlobalInvocationID.xy;
     bool in_batch = gid.x < frame.film.x && gid.y < pc.rows;
+    // Adaptive sampling: a pixel the adaptive pass did not list has converged.
+    if (in_batch && (frame.counts.w & FRAME_ADAPTIVE) != 0u) {
+        in_batch = adaptive[gid.y * frame.film.x + gid.x] != 0u;
+    }
     uint rays_by_kind[3] = uint[3](0u, 0u, 0u);
     g_shadow_rays = 0u;
     if (in_batch) {

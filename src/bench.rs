@@ -45,6 +45,9 @@ pub struct BenchOptions {
     /// The denoiser's quality table against the references (`--denoise`):
     /// these sample counts, raw and denoised (empty: skipped).
     pub denoise_spp: Vec<u32>,
+    /// Adaptive sampling against uniform 256 spp (`--adaptive`): these
+    /// thresholds, each with up to ADAPTIVE_MAX_SPP spp (empty: skipped).
+    pub adaptive_thresholds: Vec<f32>,
 }
 
 impl Default for BenchOptions {
@@ -65,6 +68,7 @@ impl Default for BenchOptions {
             traversal_only: false,
             accels: Vec::new(),
             denoise_spp: Vec::new(),
+            adaptive_thresholds: Vec::new(),
         }
     }
 }
@@ -186,6 +190,27 @@ pub struct Convergence {
     pub gpu_ms: f64,
 }
 
+/// One render of the adaptive-sampling comparison: the Cornell box (path
+/// tracer, wavefront) uniform, or adaptive at a threshold, against the
+/// reference.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct AdaptiveTest {
+    /// 0 for the uniform render.
+    pub threshold: f32,
+    /// The most a pixel gets (the uniform render: what every pixel gets).
+    pub max_spp: u32,
+    pub mean_spp: f64,
+    pub rel_rmse: f64,
+    pub rel_rmse_off_emitters: f64,
+    /// GPU time of the whole render (the adaptive pass included).
+    pub gpu_ms: f64,
+}
+
+/// Adaptive renders take up to this many spp in the comparison.
+pub const ADAPTIVE_MAX_SPP: u32 = 1024;
+/// ... and are compared with uniform sampling at this many.
+pub const ADAPTIVE_UNIFORM_SPP: u32 = 256;
+
 /// One row of the denoiser's quality table: a render of a reference scene
 /// at `spp`, raw or denoised, against the reference.
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -228,6 +253,8 @@ pub struct BenchReport {
     pub accel_tests: Vec<AccelTest>,
     /// `--denoise`: the denoiser's quality table.
     pub denoise_tests: Vec<DenoiseTest>,
+    /// `--adaptive`: uniform 256 spp, then adaptive at each threshold.
+    pub adaptive_tests: Vec<AdaptiveTest>,
     /// The ray sets of `traversal`, for peers to trace the very same rays
     /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
     #[serde(skip)]
@@ -718,6 +745,11 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         log("cornell: denoiser quality against the Mitsuba 3 reference");
         denoise_tests = denoise_quality(r, &o.denoise_spp)?;
     }
+    let mut adaptive_tests = Vec::new();
+    if !o.adaptive_thresholds.is_empty() {
+        log("cornell: adaptive sampling against uniform sampling");
+        adaptive_tests = adaptive_sweep(r, &o.adaptive_thresholds)?;
+    }
     let info = &r.device.info;
     Ok(BenchReport {
         device: format!("{} ({})", info.name, info.type_name()),
@@ -739,6 +771,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         traversal,
         accel_tests: accel_results,
         denoise_tests,
+        adaptive_tests,
         ray_sets,
     })
 }
@@ -761,32 +794,7 @@ fn cornell_reference() -> Result<(u32, Vec<[f32; 3]>)> {
 fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
     let (size, reference) = cornell_reference()?;
     let gs = r.upload(&crate::scene::builtin::cornell())?;
-    let base = RenderOptions {
-        width: size,
-        height: size,
-        seed: 7,
-        arch: Arch::Wavefront,
-        integrator: Integrator::Path,
-        max_depth: 8,
-        ..Default::default()
-    };
-    let probe = r.render(
-        &gs,
-        &RenderOptions {
-            spp: 64,
-            aov: true,
-            ..base.clone()
-        },
-        &mut |_| {},
-    )?;
-    let off: Vec<bool> = probe
-        .aov
-        .as_ref()
-        .expect("AOVs asked for")
-        .emitter
-        .iter()
-        .map(|&e| e == 0.0)
-        .collect();
+    let (base, off) = cornell_setup(r, &gs, size)?;
     let mut out = Vec::new();
     for &n in spp {
         let opts = RenderOptions {
@@ -815,6 +823,73 @@ fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
                 denoise_ms: d,
             });
         }
+    }
+    Ok(out)
+}
+
+/// The reference Cornell box's render options (path tracer, wavefront, max
+/// depth 8, seed 7) and its emitter mask: the pixels no camera sample of a
+/// 64-spp render saw the light in.
+fn cornell_setup(r: &mut Renderer, gs: &GpuScene, size: u32) -> Result<(RenderOptions, Vec<bool>)> {
+    let base = RenderOptions {
+        width: size,
+        height: size,
+        seed: 7,
+        arch: Arch::Wavefront,
+        integrator: Integrator::Path,
+        max_depth: 8,
+        ..Default::default()
+    };
+    let probe = r.render(
+        gs,
+        &RenderOptions {
+            spp: 64,
+            aov: true,
+            ..base.clone()
+        },
+        &mut |_| {},
+    )?;
+    let off = probe
+        .aov
+        .as_ref()
+        .expect("AOVs asked for")
+        .emitter
+        .iter()
+        .map(|&e| e == 0.0)
+        .collect();
+    Ok((base, off))
+}
+
+/// Uniform sampling at ADAPTIVE_UNIFORM_SPP, then adaptive sampling at each
+/// threshold with up to ADAPTIVE_MAX_SPP, on the reference Cornell box.
+fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTest>> {
+    let (size, reference) = cornell_reference()?;
+    let gs = r.upload(&crate::scene::builtin::cornell())?;
+    let (base, off) = cornell_setup(r, &gs, size)?;
+    let mut out = Vec::new();
+    for t in std::iter::once(None).chain(thresholds.iter().map(Some)) {
+        let opts = RenderOptions {
+            spp: if t.is_some() {
+                ADAPTIVE_MAX_SPP
+            } else {
+                ADAPTIVE_UNIFORM_SPP
+            },
+            adaptive: t.map(|&threshold| crate::render::AdaptiveOptions {
+                threshold,
+                min_spp: None,
+            }),
+            ..base.clone()
+        };
+        let rep = r.render(&gs, &opts, &mut |_| {})?;
+        let map = rep.film.spp_map();
+        out.push(AdaptiveTest {
+            threshold: t.copied().unwrap_or(0.0),
+            max_spp: opts.spp,
+            mean_spp: map.iter().map(|&n| n as f64).sum::<f64>() / map.len() as f64,
+            rel_rmse: crate::quality::relative_rmse(&rep.film, &reference, None),
+            rel_rmse_off_emitters: crate::quality::relative_rmse(&rep.film, &reference, Some(&off)),
+            gpu_ms: rep.gpu_ns_all() / 1e6,
+        });
     }
     Ok(out)
 }
@@ -1099,6 +1174,28 @@ impl BenchReport {
                     t.ssim_off_emitters,
                     t.gpu_ms,
                     t.denoise_ms
+                );
+            }
+        }
+        if let Some((u, rest)) = self.adaptive_tests.split_first() {
+            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (cornell, 128x128, path tracer, wavefront, max depth 8; relative RMSE against the Mitsuba 3 reference; GPU time of the whole render):\n");
+            let _ = writeln!(s, "| sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
+            let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
+            for t in std::iter::once(u).chain(rest) {
+                let name = if t.threshold > 0.0 {
+                    format!("adaptive {}", t.threshold)
+                } else {
+                    "uniform".to_string()
+                };
+                let _ = writeln!(
+                    s,
+                    "| {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    t.max_spp,
+                    t.mean_spp,
+                    t.rel_rmse,
+                    t.rel_rmse_off_emitters,
+                    t.gpu_ms,
+                    t.gpu_ms / u.gpu_ms
                 );
             }
         }

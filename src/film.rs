@@ -217,6 +217,20 @@ impl Film {
         ["albedo.exr", "normal.exr", "depth.exr"].map(|k| beside(path, k))
     }
 
+    /// Samples each pixel took (the film's fourth channel): the spp map of
+    /// an adaptive render.
+    pub fn spp_map(&self) -> Vec<u32> {
+        self.pixels.iter().map(|p| p[3] as u32).collect()
+    }
+
+    /// Writes the spp map as `<stem>.spp.exr` next to `path` (spp_path).
+    pub fn write_spp(&self, path: &Path) -> Result<PathBuf> {
+        let out = spp_path(path);
+        let data: Vec<[f32; 3]> = self.pixels.iter().map(|p| [p[3]; 3]).collect();
+        write_exr_rgb(&out, self.width, self.height, &data)?;
+        Ok(out)
+    }
+
     /// Writes the AOVs as linear EXR files next to `path` (see `aov_paths`);
     /// depth is written to all three channels.
     pub fn write_aovs(&self, aovs: &Aovs, path: &Path) -> Result<()> {
@@ -232,6 +246,12 @@ impl Film {
 /// `<stem>.noisy.exr` next to `path`.
 pub fn noisy_path(path: &Path) -> PathBuf {
     beside(path, "noisy.exr")
+}
+
+/// Where `--adaptive` writes the spp map (samples each pixel took, in all
+/// three channels): `<stem>.spp.exr` next to `path`.
+pub fn spp_path(path: &Path) -> PathBuf {
+    beside(path, "spp.exr")
 }
 
 /// The traversal-cost heatmap's files next to `path`: <stem>.cost.exr and

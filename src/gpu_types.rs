@@ -289,6 +289,9 @@ pub const FRAME_ONE_PATH: u32 = 2;
 /// whose shade pass had one ray per pixel has one shadow ray per pixel too
 /// (types.glsl: FRAME_ONE_LIGHT_SAMPLE).
 pub const FRAME_ONE_LIGHT_SAMPLE: u32 = 4;
+/// GpuFrame.counts.w: adaptive sampling; only the pixels the adaptive pass
+/// lists take the next sample (types.glsl: FRAME_ADAPTIVE).
+pub const FRAME_ADAPTIVE: u32 = 8;
 
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;
@@ -351,7 +354,8 @@ pub struct GpuFrame {
     /// (`--clamp`; 0: off).
     pub background: [f32; 4],
     /// x: lens radius (0: pinhole); y: focus distance; z: total emitter
-    /// power (luminance x area x sides).
+    /// power (luminance x area x sides); w: adaptive sampling's
+    /// relative-error threshold (with FRAME_ADAPTIVE).
     pub lens: [f32; 4],
     /// Environment map width, height, 1 when there is one, unused.
     pub env: [u32; 4],
@@ -464,8 +468,11 @@ pub struct GpuStats {
     pub refract_rays: u32,
     pub queue_overflows: u32,
     pub ray_stack_overflows: u32,
+    /// Pixels that took this pass's sample (adaptive sampling's live list).
+    pub live_pixels: u32,
+    pub pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<GpuStats>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuStats>() == 48);
 
 /// One query of `shaders/bsdf_probe.comp` (the BSDF tests): wo and wi in the
 /// local shading frame, three random numbers and the side, then the kernel's

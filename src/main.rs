@@ -111,6 +111,16 @@ enum Command {
         /// default.
         #[arg(long, value_name = "L")]
         clamp: Option<f32>,
+        /// Adaptive sampling: a pixel stops taking samples (--spp is then the
+        /// most it gets) once the standard error of its mean luminance,
+        /// relative to the mean, is under REL_ERROR for it and its
+        /// neighbours (0.05: 5 %). Writes the spp map as <stem>.spp.exr.
+        #[arg(long, value_name = "REL_ERROR", allow_negative_numbers = true)]
+        adaptive: Option<f32>,
+        /// With --adaptive: samples every pixel takes before the first check
+        /// (default: the square root of --spp, at least 2).
+        #[arg(long, value_name = "N", requires = "adaptive")]
+        adaptive_min_spp: Option<u32>,
         /// With --denoise, also write the raw image as <stem>.noisy.exr.
         #[arg(long, requires = "denoise")]
         keep_noisy: bool,
@@ -201,6 +211,11 @@ enum Command {
         /// separated; README: Denoising uses 4,16,64,256).
         #[arg(long, value_delimiter = ',')]
         denoise: Option<Vec<u32>>,
+        /// Adaptive sampling against uniform sampling: the Cornell box at
+        /// 256 uniform spp, then adaptive at these relative-error thresholds
+        /// with up to 1024 spp (comma separated; README: Adaptive sampling).
+        #[arg(long, value_delimiter = ',', value_name = "REL_ERROR")]
+        adaptive: Option<Vec<f32>>,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -281,6 +296,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             aov,
             denoise,
             clamp,
+            adaptive,
+            adaptive_min_spp,
             keep_noisy,
             denoise_iterations,
             camera,
@@ -296,6 +313,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(d) = &denoise {
                 d.check()?;
             }
+            let adaptive = adaptive.map(|threshold| vkwave::render::AdaptiveOptions {
+                threshold,
+                min_spp: adaptive_min_spp,
+            });
             if !exposure.is_finite() {
                 anyhow::bail!("--exposure {exposure} is not a finite number");
             }
@@ -356,6 +377,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             if keep_noisy {
                 Film::check_output_path(&vkwave::film::noisy_path(&output))?;
+            }
+            if let Some(a) = &adaptive {
+                a.check(spp)?;
+                Film::check_output_path(&vkwave::film::spp_path(&output))?;
             }
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
             eprintln!(
@@ -420,6 +445,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 shadow_queue_items: None,
                 clamp,
                 denoise,
+                adaptive,
             };
             let display = Display { tonemap, exposure };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
@@ -492,6 +518,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     d.display()
                 );
             }
+            if adaptive.is_some() {
+                let map = report.film.write_spp(&output)?;
+                eprintln!("wrote the spp map {}", map.display());
+            }
             if cost {
                 let c = r.traversal_cost(&gs, width, height)?;
                 let max = vkwave::film::write_cost(&output, width, height, &c)?;
@@ -531,6 +561,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report.batches,
                 t0.elapsed().as_secs_f64()
             );
+            if let Some(a) = &adaptive {
+                let map = report.film.spp_map();
+                let total: u64 = map.iter().map(|&n| n as u64).sum();
+                let mean = total as f64 / map.len().max(1) as f64;
+                eprintln!(
+                    "adaptive (relative error {}, at least {} spp): {:.1} spp on average, at most {}; {:.0} % of the {spp} spp a uniform render takes",
+                    a.threshold,
+                    a.min_spp(spp),
+                    mean,
+                    map.iter().max().copied().unwrap_or(0),
+                    100.0 * mean / spp as f64
+                );
+            }
             if report.denoised.is_some() {
                 eprintln!(
                     "denoised ({} a-trous levels): GPU {:.1} ms of the total",
@@ -561,6 +604,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             path_depth,
             rmse,
             denoise,
+            adaptive,
             dev,
         } => {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
@@ -583,6 +627,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 traversal_only,
                 accels: accels.unwrap_or_default(),
                 denoise_spp: denoise.unwrap_or_default(),
+                adaptive_thresholds: adaptive.unwrap_or_default(),
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());

@@ -863,3 +863,65 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
         "iterations 0",
     );
 }
+
+/// `--adaptive` writes the spp map beside the image (values between the
+/// minimum and --spp, not all equal on the Cornell box) and says how many
+/// samples it took; a negative threshold and a minimum over --spp are
+/// refused before anything is written.
+#[test]
+fn adaptive_writes_the_spp_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.png");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        out.to_str().unwrap(),
+        "--integrator",
+        "path",
+        "--arch",
+        "wavefront",
+        "--width",
+        "32",
+        "--spp",
+        "16",
+        "--adaptive",
+        "0.3",
+        "--adaptive-min-spp",
+        "4",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("spp on average, at most 16"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(out.exists());
+    let map = image::open(dir.path().join("box.spp.exr"))
+        .unwrap()
+        .to_rgb32f();
+    let v: Vec<f32> = map.pixels().map(|p| p.0[0]).collect();
+    assert!(v.iter().all(|&n| (4.0..=16.0).contains(&n)), "{v:?}");
+    assert!(v.contains(&4.0) && v.contains(&16.0), "{v:?}");
+    let bad = dir.path().join("bad.png");
+    for (args, what) in [
+        (&["--adaptive", "-0.5"][..], "--adaptive -0.5"),
+        (
+            &["--adaptive", "0.1", "--adaptive-min-spp", "64"][..],
+            "--adaptive-min-spp 64",
+        ),
+    ] {
+        let mut all = vec![
+            "render",
+            "cornell",
+            "-o",
+            bad.to_str().unwrap(),
+            "--spp",
+            "16",
+        ];
+        all.extend_from_slice(args);
+        assert_fails_cleanly(&all, &bad, what);
+    }
+    assert!(!dir.path().join("bad.spp.exr").exists());
+}

@@ -59,6 +59,9 @@ layout(set = 0, binding = 28, std430) readonly buffer EnvBuf { float env_data[];
 // uints each: GpuTextureView) followed by every image's RGBA8 texels.
 layout(set = 0, binding = 29, std430) readonly buffer TriExtraBuf { GpuTriExtra tri_extra[]; };
 layout(set = 0, binding = 30, std430) readonly buffer TextureBuf { uint texture_data[]; };
+// Adaptive sampling (adaptive.comp), per batch of n pixels: a live flag per
+// pixel at [0, n), then the live pixels' indices at [n, n + live count).
+layout(set = 0, binding = 31, std430) buffer AdaptiveBuf { uint adaptive[]; };
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 

@@ -40,6 +40,9 @@
 #define AOV_ROWS 3u
 #define FRAME_ONE_PATH 2u
 #define FRAME_ONE_LIGHT_SAMPLE 4u
+// Adaptive sampling (--adaptive): only the pixels adaptive.comp lists take
+// the next sample; GpuFrame.lens.w is the relative-error threshold.
+#define FRAME_ADAPTIVE 8u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u
@@ -54,6 +57,8 @@
 #define STAT_REFRACT_RAYS 5
 #define STAT_QUEUE_OVERFLOW 6
 #define STAT_RAY_STACK_OVERFLOW 7
+// Pixels that take this pass's sample (adaptive.comp; the live-list length).
+#define STAT_LIVE_PIXELS 8
 
 // Ray kinds of the ray tree (src/gpu_types.rs: RAY_*).
 #define RAY_PRIMARY 0u
@@ -195,7 +200,8 @@ struct GpuFrame {
     uvec4 film;        // width, height, spp (total), seed
     uvec4 counts;      // lights, emitters, planes, flags
     vec4 background;   // linear rgb radiance of rays that miss
-    vec4 lens;         // x lens radius (0: pinhole), y focus distance, z total emitter power
+    vec4 lens;         // x lens radius (0: pinhole), y focus distance, z total emitter power,
+                       // w adaptive sampling's relative-error threshold (FRAME_ADAPTIVE)
     uvec4 env;         // environment map width, height, 1 when there is one
 };
 

@@ -10,6 +10,8 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.rows * frame.film.x) return;
+    // A converged pixel (adaptive sampling) took no sample in this pass.
+    if ((frame.counts.w & FRAME_ADAPTIVE) != 0u && adaptive[i] == 0u) return;
     vec3 v = vec3(uintBitsToFloat(radiance_bits[4u * i]),
                   uintBitsToFloat(radiance_bits[4u * i + 1u]),
                   uintBitsToFloat(radiance_bits[4u * i + 2u]));

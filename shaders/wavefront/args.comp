@@ -25,7 +25,8 @@ void main() {
     if (pc.count == 0u) {
         uint na, nb;
         if (pc.depth == 0u) {
-            na = pc.rows * frame.film.x;
+            bool adaptive = (frame.counts.w & FRAME_ADAPTIVE) != 0u;
+            na = adaptive ? stats[STAT_LIVE_PIXELS] : pc.rows * frame.film.x;
             nb = 0u;
         } else {
             na = min(counters[CTR_REFLECT0 + 2u * in_pair], cap);

@@ -1,5 +1,7 @@
 #version 460
-// Wavefront pass "generate": one camera ray per batch pixel into input queue A.
+// Wavefront pass "generate": one camera ray per batch pixel into input queue A;
+// with adaptive sampling, one per live pixel (adaptive.comp's list), so every
+// queue after it shrinks as pixels converge.
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -14,6 +16,12 @@ void on_secondary_ray(RayWorkItem item, uint kind) {}
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
+    if ((frame.counts.w & FRAME_ADAPTIVE) != 0u) {
+        uint n = pc.rows * frame.film.x;
+        if (i >= stats[STAT_LIVE_PIXELS]) return;
+        queue_in_a_store(i, pc.capacity, camera_ray(adaptive[n + i]));
+        return;
+    }
     if (i >= pc.rows * frame.film.x) return;
     queue_in_a_store(i, pc.capacity, camera_ray(i));
 }

@@ -16,6 +16,9 @@ pub(super) trait SamplePass {
     /// Rows per batch (the last batch may have fewer).
     fn rows(&self) -> u32;
 
+    /// A descriptor set with the per-render buffers (the adaptive pass's).
+    fn set(&self) -> &DescriptorSet;
+
     /// Push constants the driver completes per pass (sample, rows, depth).
     fn base_push(&self) -> GpuPush {
         GpuPush::default()
@@ -72,6 +75,10 @@ pub(super) fn run(
                 c.clear(&mut rec);
             }
             rec.fill_zero(&c.stats);
+            if let Some(a) = &c.adaptive_opts {
+                let step = a.step(s, opts.spp);
+                record_adaptive(&r.pipelines, &mut rec, arch.set(), &push, step, w);
+            }
             arch.record(&r.pipelines, &mut rec, &push, s == 0);
             times.extend(rec.submit_and_wait()?);
             // Counters are read between submissions only, never between passes.
@@ -88,6 +95,10 @@ pub(super) fn run(
                 name: arch.name(),
             };
             if !r.end_pass(c, report, &mut pacer, &mut batch_stats, &st, pass)? {
+                break;
+            }
+            // Adaptive sampling: every pixel of the batch has converged.
+            if c.adaptive_opts.is_some() && st.live_pixels == 0 {
                 break;
             }
         }
@@ -110,4 +121,28 @@ pub(super) fn run(
         report.batches += 1;
     }
     Ok(())
+}
+
+/// The adaptive pass before a sample pass (shaders/adaptive.comp): lists the
+/// batch pixels that take its sample.
+fn record_adaptive(
+    pipelines: &[Option<ComputePipeline>],
+    rec: &mut Recorder<'_>,
+    set: &DescriptorSet,
+    push: &GpuPush,
+    step: adaptive::Step,
+    width: u32,
+) {
+    let push = GpuPush {
+        count: step as u32,
+        ..*push
+    };
+    rec.compute_barrier();
+    rec.dispatch(
+        Kernel::Adaptive.name(),
+        pipe(pipelines, Kernel::Adaptive, SceneFeatures::default()),
+        set,
+        bytemuck::bytes_of(&push),
+        [(push.rows * width).div_ceil(64), 1, 1],
+    );
 }

@@ -37,9 +37,10 @@ pub enum Binding {
     Env = 28,
     TriExtra = 29,
     Textures = 30,
+    Adaptive = 31,
 }
 
-pub const ALL: [Binding; 31] = [
+pub const ALL: [Binding; 32] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::LeafPrims,
@@ -71,6 +72,7 @@ pub const ALL: [Binding; 31] = [
     Binding::Env,
     Binding::TriExtra,
     Binding::Textures,
+    Binding::Adaptive,
 ];
 
 // Every binding but the frame uniform is a storage buffer; the device check

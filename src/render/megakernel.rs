@@ -23,6 +23,10 @@ impl SamplePass for Megakernel {
         self.rows
     }
 
+    fn set(&self) -> &DescriptorSet {
+        &self.set
+    }
+
     fn record(
         &self,
         pipelines: &[Option<ComputePipeline>],

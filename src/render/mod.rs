@@ -5,6 +5,7 @@
 //! over the same `shaders/common`, inside one batch / sample-pass loop
 //! (`batches.rs`).
 
+mod adaptive;
 mod batches;
 pub mod bindings;
 mod denoise;
@@ -12,6 +13,7 @@ mod megakernel;
 mod scene_upload;
 mod wavefront;
 
+pub use adaptive::AdaptiveOptions;
 pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
 pub use scene_upload::{check_limits, GpuScene};
 pub use wavefront::{Plan as WavefrontPlan, QUEUE_FACTOR};
@@ -59,6 +61,7 @@ pub enum Kernel {
     MisuseProbe,
     BsdfProbe,
     GgxAlbedo,
+    Adaptive,
     DenoisePrepare,
     DenoisePrefilter,
     DenoiseAtrous,
@@ -66,7 +69,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 18] = [
+    pub const ALL: [Kernel; 19] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -81,6 +84,7 @@ impl Kernel {
         Kernel::MisuseProbe,
         Kernel::BsdfProbe,
         Kernel::GgxAlbedo,
+        Kernel::Adaptive,
         Kernel::DenoisePrepare,
         Kernel::DenoisePrefilter,
         Kernel::DenoiseAtrous,
@@ -104,6 +108,7 @@ impl Kernel {
             Kernel::MisuseProbe => "misuse probe",
             Kernel::BsdfProbe => "bsdf probe",
             Kernel::GgxAlbedo => "ggx albedo table",
+            Kernel::Adaptive => "adaptive",
             Kernel::DenoisePrepare => denoise::PREPARE,
             Kernel::DenoisePrefilter => denoise::PREFILTER,
             Kernel::DenoiseAtrous => denoise::ATROUS,
@@ -128,6 +133,7 @@ impl Kernel {
             Kernel::MisuseProbe => MISUSE_PROBE,
             Kernel::BsdfProbe => BSDF_PROBE,
             Kernel::GgxAlbedo => GGX_ALBEDO,
+            Kernel::Adaptive => ADAPTIVE,
             Kernel::DenoisePrepare => DENOISE_PREPARE,
             Kernel::DenoisePrefilter => DENOISE_PREFILTER,
             Kernel::DenoiseAtrous => DENOISE_ATROUS,
@@ -290,6 +296,10 @@ pub struct RenderOptions {
     /// Denoise the finished image on the device (RenderReport::denoised; the
     /// AOVs it needs are recorded whether or not `aov` asks for them).
     pub denoise: Option<DenoiseOptions>,
+    /// Adaptive sampling: converged pixels stop before `spp` (the film's
+    /// per-pixel sample count is the spp map; the moments it needs are
+    /// recorded whether or not `aov` asks for AOVs).
+    pub adaptive: Option<AdaptiveOptions>,
 }
 
 impl RenderOptions {
@@ -336,6 +346,7 @@ impl Default for RenderOptions {
             shadow_queue_items: None,
             clamp: None,
             denoise: None,
+            adaptive: None,
         }
     }
 }
@@ -596,6 +607,9 @@ struct Common {
     aov: Option<Buffer>,
     /// Environment map texels and sampling distribution.
     env: Option<Buffer>,
+    /// Adaptive sampling's live flags and list (two u32 per batch pixel).
+    adaptive: Option<Buffer>,
+    adaptive_opts: Option<AdaptiveOptions>,
 }
 
 impl Common {
@@ -611,6 +625,9 @@ impl Common {
         }
         if let Some(env) = &self.env {
             b.push((Binding::Env, env));
+        }
+        if let Some(a) = &self.adaptive {
+            b.push((Binding::Adaptive, a));
         }
         b
     }
@@ -858,6 +875,9 @@ impl Renderer {
         if opts.spp == 0 {
             return Err(Error::Invalid("--spp must be at least 1".into()));
         }
+        if let Some(a) = &opts.adaptive {
+            a.check(opts.spp)?;
+        }
         if let Some(c) = opts.clamp {
             if !(c.is_finite() && c > 0.0) {
                 return Err(Error::Invalid(format!(
@@ -881,6 +901,9 @@ impl Renderer {
     }
 
     fn common(&mut self, scene: &GpuScene, opts: &RenderOptions, rows: u32) -> Result<Common> {
+        if opts.adaptive.is_some() {
+            self.ensure(Kernel::Adaptive, SceneFeatures::default())?;
+        }
         let mut frame = scene.frame(opts.width, opts.height, opts.spp, opts.seed);
         if let Some(bg) = opts.background {
             frame.background = [bg.x, bg.y, bg.z, 0.0];
@@ -889,6 +912,11 @@ impl Renderer {
         let pixels = rows as u64 * opts.width as u64;
         if opts.aov {
             frame.counts[3] |= FRAME_AOV;
+        }
+        if let Some(a) = &opts.adaptive {
+            debug_assert!(opts.aov, "adaptive sampling reads the AOV moments");
+            frame.counts[3] |= FRAME_ADAPTIVE;
+            frame.lens[3] = a.threshold;
         }
         // Where the wavefront's passes see each pixel at most once, their
         // radiance adds need no atomics (queue.glsl: radiance_add).
@@ -930,6 +958,11 @@ impl Renderer {
             } else {
                 None
             },
+            adaptive: match opts.adaptive {
+                Some(_) => Some(self.storage("adaptive live pixels", pixels * 8)?),
+                None => None,
+            },
+            adaptive_opts: opts.adaptive,
         })
     }
 
@@ -942,6 +975,16 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
+        if opts.adaptive.is_some() && !opts.aov {
+            // Adaptive sampling reads the moments in the AOV buffer.
+            let with_aov = RenderOptions {
+                aov: true,
+                ..opts.clone()
+            };
+            let mut report = self.render(scene, &with_aov, progress)?;
+            report.aov = None;
+            return Ok(report);
+        }
         let Some(dn) = opts.denoise else {
             return match opts.arch {
                 Arch::Megakernel => megakernel::render(self, scene, opts, progress),

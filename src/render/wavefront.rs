@@ -148,6 +148,10 @@ impl SamplePass for Wavefront {
         self.plan.rows
     }
 
+    fn set(&self) -> &DescriptorSet {
+        &self.sets[0]
+    }
+
     fn base_push(&self) -> GpuPush {
         GpuPush {
             capacity: self.plan.capacity,
