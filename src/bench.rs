@@ -195,6 +195,7 @@ pub struct Convergence {
 /// reference.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct AdaptiveTest {
+    pub arch: String,
     /// 0 for the uniform render.
     pub threshold: f32,
     /// The most a pixel gets (the uniform render: what every pixel gets).
@@ -218,8 +219,12 @@ pub struct DenoiseTest {
     pub scene: String,
     pub size: u32,
     pub spp: u32,
-    /// "raw" or "denoised".
+    /// "raw", "denoised", "adaptive" or "adaptive + denoised" (adaptive: up
+    /// to 4 spp, the threshold tuned for a mean of `spp`).
     pub method: String,
+    /// Adaptive sampling's threshold (0: uniform).
+    pub threshold: f32,
+    pub mean_spp: f64,
     /// Relative RMSE over every pixel, and over the pixels that do not see
     /// an emitter (normalised by those pixels' mean).
     pub rel_rmse: f64,
@@ -797,34 +802,92 @@ fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
     let (base, off) = cornell_setup(r, &gs, size)?;
     let mut out = Vec::new();
     for &n in spp {
-        let opts = RenderOptions {
+        let uniform = RenderOptions {
             spp: n,
             denoise: Some(Default::default()),
             ..base.clone()
         };
-        let rep = r.render(&gs, &opts, &mut |_| {})?;
-        let all_ms = rep.gpu_ns_all() / 1e6;
-        let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
-        let denoised = rep.denoised.as_ref().expect("denoise asked for");
-        for (method, film, ms, d) in [
-            ("raw", &rep.film, all_ms - dn_ms, 0.0),
-            ("denoised", denoised, all_ms, dn_ms),
-        ] {
-            out.push(DenoiseTest {
-                scene: gs.name.clone(),
-                size,
-                spp: n,
-                method: method.into(),
-                rel_rmse: crate::quality::relative_rmse(film, &reference, None),
-                rel_rmse_off_emitters: crate::quality::relative_rmse(film, &reference, Some(&off)),
-                ssim: crate::quality::ssim(film, &reference, None),
-                ssim_off_emitters: crate::quality::ssim(film, &reference, Some(&off)),
-                gpu_ms: ms,
-                denoise_ms: d,
-            });
+        let rep = r.render(&gs, &uniform, &mut |_| {})?;
+        let (adaptive, threshold) = adaptive_at_mean_spp(r, &gs, &uniform, n)?;
+        for (rep, kind, t) in [(&rep, "", 0.0), (&adaptive, "adaptive", threshold)] {
+            let all_ms = rep.gpu_ns_all() / 1e6;
+            let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
+            let denoised = rep.denoised.as_ref().expect("denoise asked for");
+            let map = rep.film.spp_map();
+            let mean_spp = map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
+            let names = if kind.is_empty() {
+                ["raw", "denoised"]
+            } else {
+                ["adaptive", "adaptive + denoised"]
+            };
+            for (method, film, ms, d) in [
+                (names[0], &rep.film, all_ms - dn_ms, 0.0),
+                (names[1], denoised, all_ms, dn_ms),
+            ] {
+                out.push(DenoiseTest {
+                    scene: gs.name.clone(),
+                    size,
+                    spp: n,
+                    method: method.into(),
+                    threshold: t,
+                    mean_spp,
+                    rel_rmse: crate::quality::relative_rmse(film, &reference, None),
+                    rel_rmse_off_emitters: crate::quality::relative_rmse(
+                        film,
+                        &reference,
+                        Some(&off),
+                    ),
+                    ssim: crate::quality::ssim(film, &reference, None),
+                    ssim_off_emitters: crate::quality::ssim(film, &reference, Some(&off)),
+                    gpu_ms: ms,
+                    denoise_ms: d,
+                });
+            }
         }
     }
     Ok(out)
+}
+
+/// An adaptive render of `opts` with up to 4 `n` spp whose threshold is
+/// tuned (up to five renders; the spp a pixel needs goes as 1 / threshold^2)
+/// until the mean spp is within 10% of `n`: adaptive sampling at the
+/// uniform render's sample count. Returns the render closest to `n` and its
+/// threshold.
+fn adaptive_at_mean_spp(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    opts: &RenderOptions,
+    n: u32,
+) -> Result<(crate::render::RenderReport, f32)> {
+    let mut threshold = 0.8 / (n as f32).sqrt();
+    let mut best: Option<(f64, crate::render::RenderReport, f32)> = None;
+    for _ in 0..5 {
+        let rep = r.render(
+            gs,
+            &RenderOptions {
+                spp: 4 * n,
+                adaptive: Some(crate::render::AdaptiveOptions {
+                    threshold,
+                    min_spp: None,
+                }),
+                ..opts.clone()
+            },
+            &mut |_| {},
+        )?;
+        let map = rep.film.spp_map();
+        let mean = map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
+        let miss = (mean / n as f64).ln().abs();
+        let step = ((mean / n as f64).sqrt() as f32).clamp(0.5, 2.0);
+        if best.as_ref().is_none_or(|b| miss < b.0) {
+            best = Some((miss, rep, threshold));
+        }
+        if miss < 0.1 {
+            break;
+        }
+        threshold *= step;
+    }
+    let (_, rep, t) = best.expect("at least one render");
+    Ok((rep, t))
 }
 
 /// The reference Cornell box's render options (path tracer, wavefront, max
@@ -867,29 +930,37 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
     let gs = r.upload(&crate::scene::builtin::cornell())?;
     let (base, off) = cornell_setup(r, &gs, size)?;
     let mut out = Vec::new();
-    for t in std::iter::once(None).chain(thresholds.iter().map(Some)) {
-        let opts = RenderOptions {
-            spp: if t.is_some() {
-                ADAPTIVE_MAX_SPP
-            } else {
-                ADAPTIVE_UNIFORM_SPP
-            },
-            adaptive: t.map(|&threshold| crate::render::AdaptiveOptions {
-                threshold,
-                min_spp: None,
-            }),
-            ..base.clone()
-        };
-        let rep = r.render(&gs, &opts, &mut |_| {})?;
-        let map = rep.film.spp_map();
-        out.push(AdaptiveTest {
-            threshold: t.copied().unwrap_or(0.0),
-            max_spp: opts.spp,
-            mean_spp: map.iter().map(|&n| n as f64).sum::<f64>() / map.len() as f64,
-            rel_rmse: crate::quality::relative_rmse(&rep.film, &reference, None),
-            rel_rmse_off_emitters: crate::quality::relative_rmse(&rep.film, &reference, Some(&off)),
-            gpu_ms: rep.gpu_ns_all() / 1e6,
-        });
+    for arch in [Arch::Megakernel, Arch::Wavefront] {
+        for t in std::iter::once(None).chain(thresholds.iter().map(Some)) {
+            let opts = RenderOptions {
+                arch,
+                spp: if t.is_some() {
+                    ADAPTIVE_MAX_SPP
+                } else {
+                    ADAPTIVE_UNIFORM_SPP
+                },
+                adaptive: t.map(|&threshold| crate::render::AdaptiveOptions {
+                    threshold,
+                    min_spp: None,
+                }),
+                ..base.clone()
+            };
+            let rep = r.render(&gs, &opts, &mut |_| {})?;
+            let map = rep.film.spp_map();
+            out.push(AdaptiveTest {
+                arch: arch.name().into(),
+                threshold: t.copied().unwrap_or(0.0),
+                max_spp: opts.spp,
+                mean_spp: map.iter().map(|&n| n as f64).sum::<f64>() / map.len() as f64,
+                rel_rmse: crate::quality::relative_rmse(&rep.film, &reference, None),
+                rel_rmse_off_emitters: crate::quality::relative_rmse(
+                    &rep.film,
+                    &reference,
+                    Some(&off),
+                ),
+                gpu_ms: rep.gpu_ns_all() / 1e6,
+            });
+        }
     }
     Ok(out)
 }
@@ -1160,14 +1231,19 @@ impl BenchReport {
         if !self.denoise_tests.is_empty() {
             let t0 = &self.denoise_tests[0];
             let _ = writeln!(s, "\nDenoiser against the Mitsuba 3 reference ({}, {}x{}, path tracer, max depth 8; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; GPU time of the render, and of the filter alone):\n", t0.scene, t0.size, t0.size);
-            let _ = writeln!(s, "| spp | image | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
-            let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "| spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
+            let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---:|");
             for t in &self.denoise_tests {
+                let method = if t.threshold > 0.0 {
+                    format!("{} ({:.3})", t.method, t.threshold)
+                } else {
+                    t.method.clone()
+                };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    "| {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
                     t.spp,
-                    t.method,
+                    t.mean_spp,
                     t.rel_rmse,
                     t.rel_rmse_off_emitters,
                     t.ssim,
@@ -1177,11 +1253,16 @@ impl BenchReport {
                 );
             }
         }
-        if let Some((u, rest)) = self.adaptive_tests.split_first() {
-            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (cornell, 128x128, path tracer, wavefront, max depth 8; relative RMSE against the Mitsuba 3 reference; GPU time of the whole render):\n");
-            let _ = writeln!(s, "| sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
-            let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
-            for t in std::iter::once(u).chain(rest) {
+        if !self.adaptive_tests.is_empty() {
+            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (cornell, 128x128, path tracer, max depth 8; relative RMSE against the Mitsuba 3 reference; GPU time of the whole render, and against the same architecture's uniform render):\n");
+            let _ = writeln!(s, "| architecture | sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
+            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+            for t in &self.adaptive_tests {
+                let uniform = self
+                    .adaptive_tests
+                    .iter()
+                    .find(|u| u.arch == t.arch && u.threshold == 0.0)
+                    .map_or(f64::NAN, |u| u.gpu_ms);
                 let name = if t.threshold > 0.0 {
                     format!("adaptive {}", t.threshold)
                 } else {
@@ -1189,13 +1270,14 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    "| {} | {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    t.arch,
                     t.max_spp,
                     t.mean_spp,
                     t.rel_rmse,
                     t.rel_rmse_off_emitters,
                     t.gpu_ms,
-                    t.gpu_ms / u.gpu_ms
+                    t.gpu_ms / uniform
                 );
             }
         }
