@@ -205,6 +205,11 @@ pub struct AdaptiveTest {
     pub rel_rmse_off_emitters: f64,
     /// GPU time of the whole render (the adaptive pass included).
     pub gpu_ms: f64,
+    /// The uniform render: the fewest samples, as a fraction of uniform
+    /// sampling's, that any per-pixel allocation needs for the same squared
+    /// error off the light, mean(sigma)^2 / mean(sigma^2) (sigma: a pixel's
+    /// per-sample luminance deviation; the optimum takes n ~ sigma).
+    pub best_fraction: Option<f64>,
 }
 
 /// Adaptive renders take up to this many spp in the comparison.
@@ -945,9 +950,32 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
                 }),
                 ..base.clone()
             };
-            let rep = r.render(&gs, &opts, &mut |_| {})?;
+            // The uniform render records the AOV moments too, as adaptive
+            // sampling does: the same per-sample cost, and sigma per pixel.
+            let with_aov = RenderOptions {
+                aov: true,
+                ..opts.clone()
+            };
+            let rep = r.render(&gs, &with_aov, &mut |_| {})?;
+            let best_fraction = match (t, &rep.aov) {
+                (None, Some(a)) => {
+                    let sigma: Vec<f64> = a
+                        .moments
+                        .iter()
+                        .zip(&off)
+                        .filter(|(_, &o)| o)
+                        .map(|(m, _)| ((m[1] - m[0] * m[0]) as f64).max(0.0).sqrt())
+                        .collect();
+                    let k = sigma.len().max(1) as f64;
+                    let m1 = sigma.iter().sum::<f64>() / k;
+                    let m2 = sigma.iter().map(|x| x * x).sum::<f64>() / k;
+                    Some(m1 * m1 / m2.max(1e-30))
+                }
+                _ => None,
+            };
             let map = rep.film.spp_map();
             out.push(AdaptiveTest {
+                best_fraction,
                 arch: arch.name().into(),
                 threshold: t.copied().unwrap_or(0.0),
                 max_spp: opts.spp,
@@ -1278,6 +1306,18 @@ impl BenchReport {
                     t.rel_rmse_off_emitters,
                     t.gpu_ms,
                     t.gpu_ms / uniform
+                );
+            }
+            for t in self
+                .adaptive_tests
+                .iter()
+                .filter(|t| t.best_fraction.is_some())
+            {
+                let _ = writeln!(
+                    s,
+                    "\n{}: the best any per-pixel allocation can need for uniform sampling's squared error off the light, mean(sigma)^2 / mean(sigma^2) from its per-pixel deviations: {:.2} of the samples.",
+                    t.arch,
+                    t.best_fraction.unwrap_or(f64::NAN)
                 );
             }
         }
