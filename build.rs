@@ -43,6 +43,7 @@ const VARIANTS: &[(&str, &str, Defines)] = &[
     ("BSDF_PROBE", "bsdf_probe.comp", &[]),
     ("GGX_ALBEDO", "ggx_albedo.comp", &[]),
     ("ADAPTIVE", "adaptive.comp", &[]),
+    ("UPSCALE", "upscale.comp", &[]),
     ("DENOISE_PREPARE", "denoise/prepare.comp", &[]),
     ("DENOISE_PREFILTER", "denoise/prefilter.comp", &[]),
     ("DENOISE_ATROUS", "denoise/atrous.comp", &[]),

@@ -224,8 +224,9 @@ pub struct DenoiseTest {
     pub scene: String,
     pub size: u32,
     pub spp: u32,
-    /// "raw", "denoised", "adaptive" or "adaptive + denoised" (adaptive: up
-    /// to 4 spp, the threshold tuned for a mean of `spp`).
+    /// "raw", "denoised", "adaptive", "upscaled x2" (`spp` at half the
+    /// width and height), "upscaled x2, 4x spp", each also "+ denoised"
+    /// (adaptive: up to 4 spp, the threshold tuned for a mean of `spp`).
     pub method: String,
     /// Adaptive sampling's threshold (0: uniform).
     pub threshold: f32,
@@ -754,6 +755,8 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
     if !o.denoise_spp.is_empty() {
         log("cornell: denoiser quality against the Mitsuba 3 reference");
         denoise_tests = denoise_quality(r, &o.denoise_spp)?;
+        log("textured: denoised and upscaled against a 2048-spp render");
+        denoise_tests.extend(texture_quality(r)?);
     }
     let mut adaptive_tests = Vec::new();
     if !o.adaptive_thresholds.is_empty() {
@@ -814,41 +817,144 @@ fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
         };
         let rep = r.render(&gs, &uniform, &mut |_| {})?;
         let (adaptive, threshold) = adaptive_at_mean_spp(r, &gs, &uniform, n)?;
-        for (rep, kind, t) in [(&rep, "", 0.0), (&adaptive, "adaptive", threshold)] {
-            let all_ms = rep.gpu_ns_all() / 1e6;
-            let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
-            let denoised = rep.denoised.as_ref().expect("denoise asked for");
-            let map = rep.film.spp_map();
-            let mean_spp = map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
-            let names = if kind.is_empty() {
-                ["raw", "denoised"]
-            } else {
-                ["adaptive", "adaptive + denoised"]
+        // Upscaled x2: a quarter of the path samples at n spp, as many as
+        // the full-resolution render at 4 n.
+        let up = |spp: u32| RenderOptions {
+            spp,
+            upscale: Some(2),
+            ..uniform.clone()
+        };
+        let upscaled = r.render(&gs, &up(n), &mut |_| {})?;
+        let upscaled4 = r.render(&gs, &up(4 * n), &mut |_| {})?;
+        for (rep, kind, t) in [
+            (&rep, "", 0.0),
+            (&adaptive, "adaptive", threshold),
+            (&upscaled, "upscaled x2", 0.0),
+            (&upscaled4, "upscaled x2, 4x spp", 0.0),
+        ] {
+            let q = Quality {
+                scene: &gs.name,
+                size,
+                spp: n,
+                reference: &reference,
+                off: Some(&off),
             };
-            for (method, film, ms, d) in [
-                (names[0], &rep.film, all_ms - dn_ms, 0.0),
-                (names[1], denoised, all_ms, dn_ms),
-            ] {
-                out.push(DenoiseTest {
-                    scene: gs.name.clone(),
-                    size,
-                    spp: n,
-                    method: method.into(),
-                    threshold: t,
-                    mean_spp,
-                    rel_rmse: crate::quality::relative_rmse(film, &reference, None),
-                    rel_rmse_off_emitters: crate::quality::relative_rmse(
-                        film,
-                        &reference,
-                        Some(&off),
-                    ),
-                    ssim: crate::quality::ssim(film, &reference, None),
-                    ssim_off_emitters: crate::quality::ssim(film, &reference, Some(&off)),
-                    gpu_ms: ms,
-                    denoise_ms: d,
-                });
-            }
+            out.extend(q.rows(rep, kind, t));
         }
+    }
+    Ok(out)
+}
+
+/// What one render of a quality table is measured against.
+struct Quality<'a> {
+    scene: &'a str,
+    size: u32,
+    spp: u32,
+    reference: &'a [[f32; 3]],
+    /// The pixels off the emitters (None: all).
+    off: Option<&'a [bool]>,
+}
+
+impl Quality<'_> {
+    /// The raw and denoised rows of a render made with `denoise`: `kind`
+    /// names the method ("" is plain sampling; "upscaled .." counts path
+    /// samples per output pixel, a quarter of the traced pixels').
+    fn rows(
+        &self,
+        rep: &crate::render::RenderReport,
+        kind: &str,
+        threshold: f32,
+    ) -> Vec<DenoiseTest> {
+        let all_ms = rep.gpu_ns_all() / 1e6;
+        let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
+        let denoised = rep.denoised.as_ref().expect("denoise asked for");
+        let map = rep.film.spp_map();
+        let share = if kind.starts_with("upscaled") {
+            0.25
+        } else {
+            1.0
+        };
+        let mean_spp = share * map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
+        let names = if kind.is_empty() {
+            ["raw".to_string(), "denoised".to_string()]
+        } else {
+            [kind.to_string(), format!("{kind} + denoised")]
+        };
+        let [raw_name, denoised_name] = names;
+        let r = self.reference;
+        [
+            (raw_name, &rep.film, all_ms - dn_ms, 0.0),
+            (denoised_name, denoised, all_ms, dn_ms),
+        ]
+        .into_iter()
+        .map(|(method, film, ms, d)| DenoiseTest {
+            scene: self.scene.to_string(),
+            size: self.size,
+            spp: self.spp,
+            method,
+            threshold,
+            mean_spp,
+            rel_rmse: crate::quality::relative_rmse(film, r, None),
+            rel_rmse_off_emitters: crate::quality::relative_rmse(film, r, self.off),
+            ssim: crate::quality::ssim(film, r, None),
+            ssim_off_emitters: crate::quality::ssim(film, r, self.off),
+            gpu_ms: ms,
+            denoise_ms: d,
+        })
+        .collect()
+    }
+}
+
+/// The textured example scene (tests/scenes/textured.toml) at 16 spp, raw,
+/// denoised, upscaled x2 and upscaled + denoised, against a 2048-spp render
+/// of vkwave's own (no independent reference: it measures what filtering
+/// and upscaling lose against more samples, texture detail above all).
+fn texture_quality(r: &mut Renderer) -> Result<Vec<DenoiseTest>> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/textured.toml");
+    let scene = crate::scene::Scene::load(path)?;
+    let gs = r.upload(&scene)?;
+    let size = 128;
+    let base = quality_options(size);
+    let reference: Vec<[f32; 3]> = r
+        .render(
+            &gs,
+            &RenderOptions {
+                spp: 2048,
+                seed: 1,
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?
+        .film
+        .pixels
+        .iter()
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let n = 16;
+    let mut out = Vec::new();
+    for upscale in [None, Some(2)] {
+        let rep = r.render(
+            &gs,
+            &RenderOptions {
+                spp: n,
+                upscale,
+                denoise: Some(Default::default()),
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?;
+        let q = Quality {
+            scene: &gs.name,
+            size,
+            spp: n,
+            reference: &reference,
+            off: None,
+        };
+        out.extend(q.rows(
+            &rep,
+            if upscale.is_some() { "upscaled x2" } else { "" },
+            0.0,
+        ));
     }
     Ok(out)
 }
@@ -895,11 +1001,10 @@ fn adaptive_at_mean_spp(
     Ok((rep, t))
 }
 
-/// The reference Cornell box's render options (path tracer, wavefront, max
-/// depth 8, seed 7) and its emitter mask: the pixels no camera sample of a
-/// 64-spp render saw the light in.
-fn cornell_setup(r: &mut Renderer, gs: &GpuScene, size: u32) -> Result<(RenderOptions, Vec<bool>)> {
-    let base = RenderOptions {
+/// The quality tables' render options: a `size` x `size` image, path
+/// tracer, wavefront, max depth 8, seed 7.
+fn quality_options(size: u32) -> RenderOptions {
+    RenderOptions {
         width: size,
         height: size,
         seed: 7,
@@ -907,7 +1012,14 @@ fn cornell_setup(r: &mut Renderer, gs: &GpuScene, size: u32) -> Result<(RenderOp
         integrator: Integrator::Path,
         max_depth: 8,
         ..Default::default()
-    };
+    }
+}
+
+/// The reference Cornell box's render options (quality_options) and its
+/// emitter mask: the pixels no camera sample of a
+/// 64-spp render saw the light in.
+fn cornell_setup(r: &mut Renderer, gs: &GpuScene, size: u32) -> Result<(RenderOptions, Vec<bool>)> {
+    let base = quality_options(size);
     let probe = r.render(
         gs,
         &RenderOptions {
@@ -1258,9 +1370,9 @@ impl BenchReport {
         }
         if !self.denoise_tests.is_empty() {
             let t0 = &self.denoise_tests[0];
-            let _ = writeln!(s, "\nDenoiser against the Mitsuba 3 reference ({}, {}x{}, path tracer, max depth 8; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; GPU time of the render, and of the filter alone):\n", t0.scene, t0.size, t0.size);
-            let _ = writeln!(s, "| spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
-            let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references ({}x{}, path tracer, max depth 8, wavefront, seed 7; cornell: the Mitsuba 3 reference, textured: a 2048-spp vkwave render; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n", t0.size, t0.size);
+            let _ = writeln!(s, "| scene | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
+            let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
             for t in &self.denoise_tests {
                 let method = if t.threshold > 0.0 {
                     format!("{} ({:.3})", t.method, t.threshold)
@@ -1269,7 +1381,8 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    "| {} | {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    t.scene,
                     t.spp,
                     t.mean_spp,
                     t.rel_rmse,

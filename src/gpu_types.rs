@@ -292,6 +292,9 @@ pub const FRAME_ONE_LIGHT_SAMPLE: u32 = 4;
 /// GpuFrame.counts.w: adaptive sampling; only the pixels the adaptive pass
 /// lists take the next sample (types.glsl: FRAME_ADAPTIVE).
 pub const FRAME_ADAPTIVE: u32 = 8;
+/// GpuFrame.counts.w: the guide pass of upscaling, first-hit AOVs and visible
+/// emission only (types.glsl: FRAME_GUIDE_ONLY).
+pub const FRAME_GUIDE_ONLY: u32 = 16;
 
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;
@@ -399,6 +402,26 @@ pub struct GpuDenoisePush {
     pub level_scale: f32,
 }
 const _: () = assert!(std::mem::size_of::<GpuDenoisePush>() == std::mem::size_of::<GpuPush>());
+
+/// Push constants of the upscale pass (shaders/upscale.comp: UpscalePush;
+/// the same size as GpuPush).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuUpscalePush {
+    /// The low-resolution render's size.
+    pub low_width: u32,
+    pub low_height: u32,
+    /// The output's size (factor times the low one).
+    pub width: u32,
+    pub height: u32,
+    pub factor: u32,
+    pub pad: u32,
+    /// Normal weight: max(0, n_p . n_q)^sigma_normal.
+    pub sigma_normal: f32,
+    /// Depth weight: exp(-|z_p - z_q| / (sigma_depth z_p)).
+    pub sigma_depth: f32,
+}
+const _: () = assert!(std::mem::size_of::<GpuUpscalePush>() == std::mem::size_of::<GpuPush>());
 
 /// Ray kinds of the ray tree (RAY_* in types.glsl).
 pub const RAY_PRIMARY: u32 = 0;

@@ -121,6 +121,13 @@ enum Command {
         /// (default: the square root of --spp, at least 2).
         #[arg(long, value_name = "N", requires = "adaptive")]
         adaptive_min_spp: Option<u32>,
+        /// Guided upscaling: trace the paths at 1/F of the width and height
+        /// (F = 2 or 4), camera rays at full resolution for the albedo,
+        /// normal and depth guides, and rebuild the full image by
+        /// joint-bilateral upsampling of the illumination (README: Guided
+        /// upscaling). With --denoise, the small image is denoised first.
+        #[arg(long, value_name = "F")]
+        upscale: Option<u32>,
         /// With --denoise, also write the raw image as <stem>.noisy.exr.
         #[arg(long, requires = "denoise")]
         keep_noisy: bool,
@@ -298,6 +305,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             clamp,
             adaptive,
             adaptive_min_spp,
+            upscale,
             keep_noisy,
             denoise_iterations,
             camera,
@@ -446,6 +454,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 clamp,
                 denoise,
                 adaptive,
+                upscale,
+                guide_only: false,
             };
             let display = Display { tonemap, exposure };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
@@ -572,6 +582,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     mean,
                     map.iter().max().copied().unwrap_or(0),
                     100.0 * mean / spp as f64
+                );
+            }
+            if let Some(f) = upscale {
+                let guide: f64 = report
+                    .pass_times
+                    .iter()
+                    .filter(|p| p.name.starts_with(vkwave::render::GUIDE_PREFIX))
+                    .map(|p| p.ns)
+                    .sum();
+                eprintln!(
+                    "upscaled x{f}: paths at {}x{}; GPU {:.1} ms for the full-resolution guide pass, {:.1} ms to upscale",
+                    width / f,
+                    height / f,
+                    guide / 1e6,
+                    report.gpu_ns(&[vkwave::render::UPSCALE_PASS]) / 1e6
                 );
             }
             if report.denoised.is_some() {

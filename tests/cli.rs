@@ -925,3 +925,46 @@ fn adaptive_writes_the_spp_map() {
     }
     assert!(!dir.path().join("bad.spp.exr").exists());
 }
+
+/// `--upscale 2` writes a full-size image from paths traced at half the
+/// width and height and says what the guide pass and the upsampling cost;
+/// a factor of 3 and an odd width are refused before anything is written.
+#[test]
+fn upscale_writes_a_full_size_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("box.png");
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "-o",
+        out.to_str().unwrap(),
+        "--integrator",
+        "path",
+        "--width",
+        "32",
+        "--spp",
+        "4",
+        "--upscale",
+        "2",
+        "--denoise",
+        "--validate",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("upscaled x2: paths at 16x16"),
+        "{}",
+        stderr(&o)
+    );
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (32, 32));
+    let bad = dir.path().join("bad.png");
+    let base = ["render", "cornell", "-o", bad.to_str().unwrap()];
+    for (args, what) in [
+        (&["--upscale", "3"][..], "--upscale 3"),
+        (&["--width", "33", "--upscale", "2"][..], "divisible by 2"),
+    ] {
+        let mut all = base.to_vec();
+        all.extend_from_slice(args);
+        assert_fails_cleanly(&all, &bad, what);
+    }
+}

@@ -416,8 +416,11 @@ fn a_mirror_shows_the_aovs_of_what_it_reflects() {
                 roughness: 0.0,
                 ..Material::diffuse("mirror", Vec3::ONE)
             },
+            // Lambertian (no specular layer), so that its AOV albedo is its
+            // base colour for both integrators.
             Material {
                 double_sided: true,
+                specular: 0.0,
                 ..Material::emissive("green light", green, Vec3::splat(2.0))
             },
         ],

@@ -674,3 +674,73 @@ fn extension_textures_multiply_their_factors() {
         assert!(d > 0.05, "{what} changes nothing: {d}");
     }
 }
+
+/// Guided upscaling brings texture detail back at full resolution: a quad
+/// with a one-texel-per-pixel red / blue checker, lit by a point light, at
+/// 64 x 64 from paths traced at 32 x 32 (where each pixel averages four
+/// texels to purple). The upscaled image is close to the full-resolution
+/// render; blowing up the small render pixel by pixel is not.
+#[test]
+fn upscaling_restores_texture_detail() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 64u32;
+    let texels: Vec<u8> = (0..n * n)
+        .flat_map(|i| {
+            if (i % n + i / n) % 2 == 0 {
+                [255, 0, 0, 255]
+            } else {
+                [0, 0, 255, 255]
+            }
+        })
+        .collect();
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
+    let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+    let mut scene = quad_gltf(dir.path(), material, &[(n, n, texels)], false, sampler);
+    scene.lights.push(Light {
+        kind: LightKind::Point,
+        position: Vec3::new(0.6, 0.4, 1.5),
+        direction: Vec3::ZERO,
+        intensity: Vec3::splat(4.0),
+        range: None,
+    });
+    let opts = RenderOptions {
+        width: n,
+        height: n,
+        spp: 4,
+        integrator: Integrator::Whitted,
+        ..Default::default()
+    };
+    let full = common::render(&scene, &opts);
+    let up = common::render(
+        &scene,
+        &RenderOptions {
+            upscale: Some(2),
+            ..opts.clone()
+        },
+    );
+    let small = common::render(
+        &scene,
+        &RenderOptions {
+            width: n / 2,
+            height: n / 2,
+            ..opts.clone()
+        },
+    );
+    let mean: f32 = full.film.pixels.iter().map(|p| p[0] + p[2]).sum::<f32>();
+    let error = |f: &dyn Fn(u32, u32) -> [f32; 4]| -> f32 {
+        let mut e = 0.0;
+        for y in 0..n {
+            for x in 0..n {
+                let (p, q) = (f(x, y), full.film.pixels[(y * n + x) as usize]);
+                e += (p[0] - q[0]).abs() + (p[2] - q[2]).abs();
+            }
+        }
+        e / mean
+    };
+    let up_error = error(&|x, y| up.film.pixels[(y * n + x) as usize]);
+    let blown_up = error(&|x, y| small.film.pixels[(y / 2 * (n / 2) + x / 2) as usize]);
+    assert!(
+        up_error < 0.1 && blown_up > 0.4,
+        "relative error against full resolution: upscaled {up_error}, blown up {blown_up}"
+    );
+}

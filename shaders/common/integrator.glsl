@@ -90,6 +90,21 @@ bool aov_see_through(GpuMaterial m) {
     return is_mirror(m);
 }
 
+// The albedo the AOV records (what a denoiser divides by and multiplies
+// back): the base colour, and for the path tracer's opaque dielectrics what
+// the surface reflects in all, seen from wo: the base under the specular
+// layer plus the layer's own directional albedo (OIDN's convention). On dark
+// texture the layer dominates, and dividing by the base colour alone would
+// blow its reflection up.
+vec3 aov_albedo(GpuMaterial m, Surface s, vec3 wo) {
+    vec3 base = m.base_color.rgb;
+    float metallic = clamp(m.params.x, 0.0, 1.0);
+    if (!INTEGRATOR_PATH || metallic >= 1.0 || m.params.w > 0.0) return base;
+    Principled p = principled_from(m, s.front, vec3(0.0, 0.0, 1.0), vec3(0.0, 0.0, 1.0));
+    vec3 el = layer_albedo(p, vec3(0.0, 0.0, clamp(dot(s.ns, wo), 0.0, 1.0)));
+    return mix(base * (1.0 - el) + el, base, metallic);
+}
+
 // True when r's children continue the AOV chain (their pdf is to be
 // AOV_CHAIN_PDF). `children` says whether r may have any (depth limit): if
 // not, r's own hit is the guide vertex.
@@ -97,7 +112,7 @@ bool record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m, bool children)
     if ((frame.counts.w & FRAME_AOV) == 0u || !aov_chain(r)) return false;
     if (children && aov_see_through(m)) return true;
     uint base = AOV_ROWS * r.pixel;
-    aov[base] += vec4(m.base_color.rgb * r.throughput, t);
+    aov[base] += vec4(aov_albedo(m, s, -r.dir) * r.throughput, t);
     aov[base + 1u] += vec4(s.ns, 1.0);
     if (max3(emitted(m, s.front)) > 0.0) aov[base + 2u].z += 1.0;
     return false;
@@ -128,6 +143,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     if (shade_unlit(r, m)) return;
     vec3 le = emitted(m, s.front);
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
+    if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && child_pdf == 0.0) return;
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
     vec3 wo = -r.dir;
     float cos_i = max(dot(s.ns, wo), 0.0);
@@ -242,6 +258,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         }
         on_radiance(r.pixel, r.throughput * le * w);
     }
+    if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
     Frame fr = shading_frame(s);
     vec3 wo = to_local(fr, -r.dir);

@@ -43,6 +43,10 @@
 // Adaptive sampling (--adaptive): only the pixels adaptive.comp lists take
 // the next sample; GpuFrame.lens.w is the relative-error threshold.
 #define FRAME_ADAPTIVE 8u
+// The guide pass of --upscale: a camera ray's first hit records its AOVs and
+// what it sees emitted, and the path ends (mirror chains go on to the
+// surface they show).
+#define FRAME_GUIDE_ONLY 16u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u

@@ -83,6 +83,27 @@ impl DenoiseOptions {
     }
 }
 
+/// The AOVs as the denoise and upscale passes read them, one vec4 per
+/// pixel each: (albedo, depth), (normal, coverage), (m1, m2, emitter, 0).
+pub(super) fn aov_rows(aovs: &Aovs) -> [Vec<[f32; 4]>; 3] {
+    let n = aovs.albedo.len();
+    let rows = |f: &dyn Fn(usize) -> [f32; 4]| -> Vec<[f32; 4]> { (0..n).map(f).collect() };
+    [
+        rows(&|i| {
+            let a = aovs.albedo[i];
+            [a[0], a[1], a[2], aovs.depth[i]]
+        }),
+        rows(&|i| {
+            let v = aovs.normal[i];
+            [v[0], v[1], v[2], aovs.coverage[i]]
+        }),
+        rows(&|i| {
+            let m = aovs.moments[i];
+            [m[0], m[1], aovs.emitter[i], 0.0]
+        }),
+    ]
+}
+
 /// What [`Renderer::denoise`] returns.
 #[derive(Clone, Debug)]
 pub struct Denoised {
@@ -121,19 +142,7 @@ impl Renderer {
         ] {
             self.ensure(k, SceneFeatures::default())?;
         }
-        let rows = |f: &dyn Fn(usize) -> [f32; 4]| -> Vec<[f32; 4]> { (0..n).map(f).collect() };
-        let albedo = rows(&|i| {
-            let a = aovs.albedo[i];
-            [a[0], a[1], a[2], aovs.depth[i]]
-        });
-        let normal = rows(&|i| {
-            let v = aovs.normal[i];
-            [v[0], v[1], v[2], aovs.coverage[i]]
-        });
-        let moments = rows(&|i| {
-            let m = aovs.moments[i];
-            [m[0], m[1], aovs.emitter[i], 0.0]
-        });
+        let [albedo, normal, moments] = aov_rows(aovs);
         let color_in = self
             .ctx
             .upload("denoise color", bytemuck::cast_slice(&film.pixels))?;

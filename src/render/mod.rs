@@ -11,11 +11,13 @@ pub mod bindings;
 mod denoise;
 mod megakernel;
 mod scene_upload;
+mod upscale;
 mod wavefront;
 
 pub use adaptive::AdaptiveOptions;
 pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
 pub use scene_upload::{check_limits, GpuScene};
+pub use upscale::{GUIDE_PREFIX, MAX_GUIDE_SPP, UPSCALE_FACTORS, UPSCALE_PASS};
 pub use wavefront::{Plan as WavefrontPlan, QUEUE_FACTOR};
 
 /// The wavefront batch and queue sizes for an image on a device (one shadow
@@ -62,6 +64,7 @@ pub enum Kernel {
     BsdfProbe,
     GgxAlbedo,
     Adaptive,
+    Upscale,
     DenoisePrepare,
     DenoisePrefilter,
     DenoiseAtrous,
@@ -69,7 +72,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 19] = [
+    pub const ALL: [Kernel; 20] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -85,6 +88,7 @@ impl Kernel {
         Kernel::BsdfProbe,
         Kernel::GgxAlbedo,
         Kernel::Adaptive,
+        Kernel::Upscale,
         Kernel::DenoisePrepare,
         Kernel::DenoisePrefilter,
         Kernel::DenoiseAtrous,
@@ -109,6 +113,7 @@ impl Kernel {
             Kernel::BsdfProbe => "bsdf probe",
             Kernel::GgxAlbedo => "ggx albedo table",
             Kernel::Adaptive => "adaptive",
+            Kernel::Upscale => upscale::UPSCALE_PASS,
             Kernel::DenoisePrepare => denoise::PREPARE,
             Kernel::DenoisePrefilter => denoise::PREFILTER,
             Kernel::DenoiseAtrous => denoise::ATROUS,
@@ -134,6 +139,7 @@ impl Kernel {
             Kernel::BsdfProbe => BSDF_PROBE,
             Kernel::GgxAlbedo => GGX_ALBEDO,
             Kernel::Adaptive => ADAPTIVE,
+            Kernel::Upscale => UPSCALE,
             Kernel::DenoisePrepare => DENOISE_PREPARE,
             Kernel::DenoisePrefilter => DENOISE_PREFILTER,
             Kernel::DenoiseAtrous => DENOISE_ATROUS,
@@ -300,6 +306,13 @@ pub struct RenderOptions {
     /// per-pixel sample count is the spp map; the moments it needs are
     /// recorded whether or not `aov` asks for AOVs).
     pub adaptive: Option<AdaptiveOptions>,
+    /// Guided upscaling by this factor (2 or 4): paths at 1/factor of the
+    /// width and height, a full-resolution guide pass, joint-bilateral
+    /// upsampling (render/upscale.rs).
+    pub upscale: Option<u32>,
+    /// The guide pass of upscaling: camera rays record their first hit's
+    /// AOVs and what they see emitted, and go no further.
+    pub guide_only: bool,
 }
 
 impl RenderOptions {
@@ -347,6 +360,8 @@ impl Default for RenderOptions {
             clamp: None,
             denoise: None,
             adaptive: None,
+            upscale: None,
+            guide_only: false,
         }
     }
 }
@@ -878,6 +893,9 @@ impl Renderer {
         if let Some(a) = &opts.adaptive {
             a.check(opts.spp)?;
         }
+        if let Some(f) = opts.upscale {
+            upscale::check(opts, f)?;
+        }
         if let Some(c) = opts.clamp {
             if !(c.is_finite() && c > 0.0) {
                 return Err(Error::Invalid(format!(
@@ -917,6 +935,9 @@ impl Renderer {
             debug_assert!(opts.aov, "adaptive sampling reads the AOV moments");
             frame.counts[3] |= FRAME_ADAPTIVE;
             frame.lens[3] = a.threshold;
+        }
+        if opts.guide_only {
+            frame.counts[3] |= FRAME_GUIDE_ONLY;
         }
         // Where the wavefront's passes see each pixel at most once, their
         // radiance adds need no atomics (queue.glsl: radiance_add).
@@ -975,6 +996,9 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
+        if let Some(f) = opts.upscale {
+            return self.render_upscaled(scene, opts, f, progress);
+        }
         if opts.adaptive.is_some() && !opts.aov {
             // Adaptive sampling reads the moments in the AOV buffer.
             let with_aov = RenderOptions {
