@@ -118,7 +118,7 @@ enum Command {
         #[arg(long, value_name = "REL_ERROR", allow_negative_numbers = true)]
         adaptive: Option<f32>,
         /// With --adaptive: samples every pixel takes before the first check
-        /// (default: the square root of --spp, at least 2).
+        /// (default: the square root of --spp, at least 2 and at most 32).
         #[arg(long, value_name = "N", requires = "adaptive")]
         adaptive_min_spp: Option<u32>,
         /// Guided upscaling: trace the paths at 1/F of the width and height
@@ -575,13 +575,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let map = report.film.spp_map();
                 let total: u64 = map.iter().map(|&n| n as u64).sum();
                 let mean = total as f64 / map.len().max(1) as f64;
+                let most = map.iter().max().copied().unwrap_or(0);
+                // Under --time, --spp is only a cap: compare with what the
+                // busiest pixel took.
+                let (base, of) = if time_limit.is_some() {
+                    (most, "the most any pixel took")
+                } else {
+                    (spp, "--spp")
+                };
                 eprintln!(
-                    "adaptive (relative error {}, at least {} spp): {:.1} spp on average, at most {}; {:.0} % of the {spp} spp a uniform render takes",
+                    "adaptive (relative error {}, at least {} spp): {:.1} spp on average, at most {most}; {:.0} % of {base} spp ({of})",
                     a.threshold,
                     a.min_spp(spp),
                     mean,
-                    map.iter().max().copied().unwrap_or(0),
-                    100.0 * mean / spp as f64
+                    100.0 * mean / base.max(1) as f64
                 );
             }
             if let Some(f) = upscale {

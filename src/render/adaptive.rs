@@ -12,6 +12,10 @@
 
 use crate::error::{Error, Result};
 
+/// The default minimum spp is at most this (a `--time` render's `spp` is
+/// 2^20, whose square root would put the first check out of reach).
+pub const DEFAULT_MAX_MIN_SPP: u32 = 32;
+
 /// Adaptive sampling's settings; `RenderOptions::spp` is the most a pixel gets.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptiveOptions {
@@ -19,7 +23,7 @@ pub struct AdaptiveOptions {
     /// stops (0.05: within 5 % at one sigma).
     pub threshold: f32,
     /// Samples every pixel takes before the first check; None: the square
-    /// root of `spp`, at least 2.
+    /// root of `spp`, at least 2 and at most DEFAULT_MAX_MIN_SPP.
     pub min_spp: Option<u32>,
 }
 
@@ -64,7 +68,7 @@ impl AdaptiveOptions {
     /// Samples every pixel takes before the first convergence check.
     pub fn min_spp(&self, spp: u32) -> u32 {
         self.min_spp
-            .unwrap_or_else(|| ((spp as f64).sqrt().ceil() as u32).max(2))
+            .unwrap_or_else(|| ((spp as f64).sqrt().ceil() as u32).clamp(2, DEFAULT_MAX_MIN_SPP))
             .clamp(1, spp)
     }
 
@@ -96,6 +100,7 @@ mod tests {
         assert_eq!(a.min_spp(4), 2);
         assert_eq!(a.min_spp(64), 8);
         assert_eq!(a.min_spp(1), 1);
+        assert_eq!(a.min_spp(1 << 20), DEFAULT_MAX_MIN_SPP);
         assert_eq!(a.check_every(64), 4);
         let steps: Vec<Step> = (0..16).map(|s| a.step(s, 16)).collect();
         assert_eq!(steps[0], Step::Start);

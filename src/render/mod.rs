@@ -14,7 +14,7 @@ mod scene_upload;
 mod upscale;
 mod wavefront;
 
-pub use adaptive::AdaptiveOptions;
+pub use adaptive::{AdaptiveOptions, DEFAULT_MAX_MIN_SPP};
 pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
 pub use scene_upload::{check_limits, GpuScene};
 pub use upscale::{GUIDE_PREFIX, MAX_GUIDE_SPP, UPSCALE_FACTORS, UPSCALE_PASS};
