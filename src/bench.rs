@@ -195,6 +195,7 @@ pub struct Convergence {
 /// reference.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct AdaptiveTest {
+    pub scene: String,
     pub arch: String,
     /// 0 for the uniform render.
     pub threshold: f32,
@@ -1046,6 +1047,40 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
     let (size, reference) = cornell_reference()?;
     let gs = r.upload(&crate::scene::builtin::cornell())?;
     let (base, off) = cornell_setup(r, &gs, size)?;
+    let mut out = adaptive_runs(r, &gs, &base, thresholds, &reference, &off)?;
+    // The spheres under a sky: where much of the image converges early.
+    let gs = r.upload(&crate::scene::builtin::spheres())?;
+    let base = quality_options(size);
+    let reference: Vec<[f32; 3]> = r
+        .render(
+            &gs,
+            &RenderOptions {
+                spp: 4096,
+                seed: 1,
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?
+        .film
+        .pixels
+        .iter()
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let all = vec![true; reference.len()];
+    out.extend(adaptive_runs(r, &gs, &base, thresholds, &reference, &all)?);
+    Ok(out)
+}
+
+/// Uniform and adaptive renders of one scene in both architectures, against
+/// `reference`, `off` the pixels of the masked figures.
+fn adaptive_runs(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    base: &RenderOptions,
+    thresholds: &[f32],
+    reference: &[[f32; 3]],
+    off: &[bool],
+) -> Result<Vec<AdaptiveTest>> {
     let mut out = Vec::new();
     for arch in [Arch::Megakernel, Arch::Wavefront] {
         for t in std::iter::once(None).chain(thresholds.iter().map(Some)) {
@@ -1068,13 +1103,13 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
                 aov: true,
                 ..opts.clone()
             };
-            let rep = r.render(&gs, &with_aov, &mut |_| {})?;
+            let rep = r.render(gs, &with_aov, &mut |_| {})?;
             let best_fraction = match (t, &rep.aov) {
                 (None, Some(a)) => {
                     let sigma: Vec<f64> = a
                         .moments
                         .iter()
-                        .zip(&off)
+                        .zip(off)
                         .filter(|(_, &o)| o)
                         .map(|(m, _)| ((m[1] - m[0] * m[0]) as f64).max(0.0).sqrt())
                         .collect();
@@ -1088,15 +1123,16 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
             let map = rep.film.spp_map();
             out.push(AdaptiveTest {
                 best_fraction,
+                scene: gs.name.clone(),
                 arch: arch.name().into(),
                 threshold: t.copied().unwrap_or(0.0),
                 max_spp: opts.spp,
                 mean_spp: map.iter().map(|&n| n as f64).sum::<f64>() / map.len() as f64,
-                rel_rmse: crate::quality::relative_rmse(&rep.film, &reference, None),
+                rel_rmse: crate::quality::relative_rmse(&rep.film, reference, None),
                 rel_rmse_off_emitters: crate::quality::relative_rmse(
                     &rep.film,
-                    &reference,
-                    Some(&off),
+                    reference,
+                    Some(off),
                 ),
                 gpu_ms: rep.gpu_ns_all() / 1e6,
             });
@@ -1395,14 +1431,14 @@ impl BenchReport {
             }
         }
         if !self.adaptive_tests.is_empty() {
-            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (cornell, 128x128, path tracer, max depth 8; relative RMSE against the Mitsuba 3 reference; GPU time of the whole render, and against the same architecture's uniform render):\n");
-            let _ = writeln!(s, "| architecture | sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
-            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (128x128, path tracer, max depth 8, seed 7; relative RMSE against cornell's Mitsuba 3 reference, and a 4096-spp vkwave render of spheres, which has no light in view; GPU time of the whole render, and against the same architecture's uniform render):\n");
+            let _ = writeln!(s, "| scene | architecture | sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
+            let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---:|---:|");
             for t in &self.adaptive_tests {
                 let uniform = self
                     .adaptive_tests
                     .iter()
-                    .find(|u| u.arch == t.arch && u.threshold == 0.0)
+                    .find(|u| u.scene == t.scene && u.arch == t.arch && u.threshold == 0.0)
                     .map_or(f64::NAN, |u| u.gpu_ms);
                 let name = if t.threshold > 0.0 {
                     format!("adaptive {}", t.threshold)
@@ -1411,7 +1447,8 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {} | {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    "| {} | {} | {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    t.scene,
                     t.arch,
                     t.max_spp,
                     t.mean_spp,
@@ -1428,7 +1465,8 @@ impl BenchReport {
             {
                 let _ = writeln!(
                     s,
-                    "\n{}: the best any per-pixel allocation can need for uniform sampling's squared error off the light, mean(sigma)^2 / mean(sigma^2) from its per-pixel deviations: {:.2} of the samples.",
+                    "\n{}, {}: the best any per-pixel allocation can need for uniform sampling's squared error off the light, mean(sigma)^2 / mean(sigma^2) from its per-pixel deviations: {:.2} of the samples.",
+                    t.scene,
                     t.arch,
                     t.best_fraction.unwrap_or(f64::NAN)
                 );
