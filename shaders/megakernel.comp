@@ -36,11 +36,9 @@ void on_secondary_ray(RayWorkItem item, uint kind) {
 
 void main() {
     uvec2 gid = gl_GlobalInvocationID.xy;
-    bool in_batch = gid.x < frame.film.x && gid.y < pc.rows;
-    // Adaptive sampling: a pixel the adaptive pass did not list has converged.
-    if (in_batch && (frame.counts.w & FRAME_ADAPTIVE) != 0u) {
-        in_batch = adaptive[gid.y * frame.film.x + gid.x] != 0u;
-    }
+    // A converged pixel (adaptive sampling) exits at once.
+    bool in_batch = gid.x < frame.film.x && gid.y < pc.rows
+        && pixel_takes_sample(gid.y * frame.film.x + gid.x);
     uint rays_by_kind[3] = uint[3](0u, 0u, 0u);
     g_shadow_rays = 0u;
     if (in_batch) {

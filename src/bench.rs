@@ -846,6 +846,23 @@ fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
     Ok(out)
 }
 
+/// A reference of vkwave's own: `base` at `spp` with another seed (rgb
+/// pixels), for scenes without an independent one.
+fn own_reference(
+    r: &mut Renderer,
+    gs: &GpuScene,
+    base: &RenderOptions,
+    spp: u32,
+) -> Result<Vec<[f32; 3]>> {
+    let opts = RenderOptions {
+        spp,
+        seed: 1,
+        ..base.clone()
+    };
+    let film = r.render(gs, &opts, &mut |_| {})?.film;
+    Ok(film.pixels.iter().map(|p| [p[0], p[1], p[2]]).collect())
+}
+
 /// What one render of a quality table is measured against.
 struct Quality<'a> {
     scene: &'a str,
@@ -869,13 +886,12 @@ impl Quality<'_> {
         let all_ms = rep.gpu_ns_all() / 1e6;
         let dn_ms = rep.gpu_ns(&crate::render::DENOISE_PASSES) / 1e6;
         let denoised = rep.denoised.as_ref().expect("denoise asked for");
-        let map = rep.film.spp_map();
         let share = if kind.starts_with("upscaled") {
             0.25
         } else {
             1.0
         };
-        let mean_spp = share * map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
+        let mean_spp = share * rep.film.mean_spp();
         let names = if kind.is_empty() {
             ["raw".to_string(), "denoised".to_string()]
         } else {
@@ -916,21 +932,7 @@ fn texture_quality(r: &mut Renderer) -> Result<Vec<DenoiseTest>> {
     let gs = r.upload(&scene)?;
     let size = 128;
     let base = quality_options(size);
-    let reference: Vec<[f32; 3]> = r
-        .render(
-            &gs,
-            &RenderOptions {
-                spp: 2048,
-                seed: 1,
-                ..base.clone()
-            },
-            &mut |_| {},
-        )?
-        .film
-        .pixels
-        .iter()
-        .map(|p| [p[0], p[1], p[2]])
-        .collect();
+    let reference = own_reference(r, &gs, &base, 2048)?;
     let n = 16;
     let mut out = Vec::new();
     for upscale in [None, Some(2)] {
@@ -986,8 +988,7 @@ fn adaptive_at_mean_spp(
             },
             &mut |_| {},
         )?;
-        let map = rep.film.spp_map();
-        let mean = map.iter().map(|&k| k as f64).sum::<f64>() / map.len() as f64;
+        let mean = rep.film.mean_spp();
         let miss = (mean / n as f64).ln().abs();
         let step = ((mean / n as f64).sqrt() as f32).clamp(0.5, 2.0);
         if best.as_ref().is_none_or(|b| miss < b.0) {
@@ -1051,21 +1052,7 @@ fn adaptive_sweep(r: &mut Renderer, thresholds: &[f32]) -> Result<Vec<AdaptiveTe
     // The spheres under a sky: where much of the image converges early.
     let gs = r.upload(&crate::scene::builtin::spheres())?;
     let base = quality_options(size);
-    let reference: Vec<[f32; 3]> = r
-        .render(
-            &gs,
-            &RenderOptions {
-                spp: 4096,
-                seed: 1,
-                ..base.clone()
-            },
-            &mut |_| {},
-        )?
-        .film
-        .pixels
-        .iter()
-        .map(|p| [p[0], p[1], p[2]])
-        .collect();
+    let reference = own_reference(r, &gs, &base, 4096)?;
     let all = vec![true; reference.len()];
     out.extend(adaptive_runs(r, &gs, &base, thresholds, &reference, &all)?);
     Ok(out)
@@ -1120,14 +1107,13 @@ fn adaptive_runs(
                 }
                 _ => None,
             };
-            let map = rep.film.spp_map();
             out.push(AdaptiveTest {
                 best_fraction,
                 scene: gs.name.clone(),
                 arch: arch.name().into(),
                 threshold: t.copied().unwrap_or(0.0),
                 max_spp: opts.spp,
-                mean_spp: map.iter().map(|&n| n as f64).sum::<f64>() / map.len() as f64,
+                mean_spp: rep.film.mean_spp(),
                 rel_rmse: crate::quality::relative_rmse(&rep.film, reference, None),
                 rel_rmse_off_emitters: crate::quality::relative_rmse(
                     &rep.film,

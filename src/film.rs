@@ -223,6 +223,12 @@ impl Film {
         self.pixels.iter().map(|p| p[3] as u32).collect()
     }
 
+    /// Mean samples per pixel over the film (0 for an empty film).
+    pub fn mean_spp(&self) -> f64 {
+        let total: f64 = self.pixels.iter().map(|p| p[3] as f64).sum();
+        total / self.pixels.len().max(1) as f64
+    }
+
     /// Writes the spp map as `<stem>.spp.exr` next to `path` (spp_path).
     pub fn write_spp(&self, path: &Path) -> Result<PathBuf> {
         let out = spp_path(path);

@@ -572,10 +572,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 t0.elapsed().as_secs_f64()
             );
             if let Some(a) = &adaptive {
-                let map = report.film.spp_map();
-                let total: u64 = map.iter().map(|&n| n as u64).sum();
-                let mean = total as f64 / map.len().max(1) as f64;
-                let most = map.iter().max().copied().unwrap_or(0);
+                let mean = report.film.mean_spp();
+                let most = report.film.spp_map().into_iter().max().unwrap_or(0);
                 // Under --time, --spp is only a cap: compare with what the
                 // busiest pixel took.
                 let (base, of) = if time_limit.is_some() {

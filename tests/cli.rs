@@ -15,6 +15,13 @@ fn vkwave(args: &[&str]) -> Output {
         .expect("run vkwave")
 }
 
+/// Runs vkwave and fails the test, with its stderr, unless it succeeds.
+fn vkwave_ok(args: &[&str]) -> Output {
+    let o = vkwave(args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -23,7 +30,7 @@ fn stderr(o: &Output) -> String {
 fn render_cornell_png_under_validation() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cornell.png");
-    let o = vkwave(&[
+    let o = vkwave_ok(&[
         "render",
         "cornell",
         "-o",
@@ -34,7 +41,6 @@ fn render_cornell_png_under_validation() {
         "2",
         "--validate",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         !stderr(&o).contains("vulkan:"),
         "validation messages: {}",
@@ -61,7 +67,7 @@ fn render_cornell_png_under_validation() {
 fn render_exr_is_linear_float() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("spheres.exr");
-    let o = vkwave(&[
+    vkwave_ok(&[
         "render",
         "spheres",
         "-o",
@@ -71,7 +77,6 @@ fn render_exr_is_linear_float() {
         "--spp",
         "1",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let img = image::open(&out).unwrap().to_rgb32f();
     assert_eq!(img.dimensions(), (40, 30));
     let max = img.pixels().flat_map(|p| p.0).fold(0.0f32, f32::max);
@@ -165,8 +170,7 @@ fn scenes_and_info_list_what_is_there() {
     for name in ["cornell", "spheres", "heavy"] {
         assert!(s.contains(name), "{s}");
     }
-    let o = vkwave(&["info"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = vkwave_ok(&["info"]);
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(
         s.contains("maxStorageBufferRange") && s.contains('*'),
@@ -181,7 +185,7 @@ fn scenes_and_info_list_what_is_there() {
 fn path_render_with_time_limit_checkpoints_and_aovs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.exr");
-    let o = vkwave(&[
+    let o = vkwave_ok(&[
         "render",
         "cornell",
         "-o",
@@ -197,7 +201,6 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
         "--aov",
         "--validate",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let spp: u32 = err
         .split(" spp, path")
@@ -284,7 +287,7 @@ fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
         .save(&sky)
         .unwrap();
     let out = dir.path().join("lit.exr");
-    let o = vkwave(&[
+    vkwave_ok(&[
         "render",
         "spheres",
         "-o",
@@ -298,7 +301,6 @@ fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
         "--spp",
         "2",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let img = image::open(&out).unwrap().to_rgb32f();
     // The top rows see the sky itself.
     let top = img.get_pixel(12, 0).0;
@@ -374,7 +376,7 @@ fn cost_heatmap_counts_the_traversal_work() {
 #[test]
 fn bench_traversal_only_writes_its_rays() {
     let dir = tempfile::tempdir().unwrap();
-    let o = vkwave(&[
+    vkwave_ok(&[
         "bench",
         "--traversal-only",
         "--scenes",
@@ -386,7 +388,6 @@ fn bench_traversal_only_writes_its_rays() {
         "-o",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("bench.json")).unwrap()).unwrap();
     let rows = json["traversal"].as_array().unwrap();
@@ -803,7 +804,7 @@ fn blended_surfaces_are_stochastically_transparent() {
 fn denoise_writes_the_clean_and_the_noisy_image() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.exr");
-    let o = vkwave(&[
+    let o = vkwave_ok(&[
         "render",
         "cornell",
         "-o",
@@ -818,7 +819,6 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
         "--keep-noisy",
         "--validate",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("denoised (5 a-trous levels)"),
         "{}",
@@ -872,7 +872,7 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
 fn adaptive_writes_the_spp_map() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = vkwave(&[
+    let o = vkwave_ok(&[
         "render",
         "cornell",
         "-o",
@@ -891,7 +891,6 @@ fn adaptive_writes_the_spp_map() {
         "4",
         "--validate",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("spp on average, at most 16"),
         "{}",
@@ -933,7 +932,7 @@ fn adaptive_writes_the_spp_map() {
 fn upscale_writes_a_full_size_image() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = vkwave(&[
+    let o = vkwave_ok(&[
         "render",
         "cornell",
         "-o",
@@ -949,7 +948,6 @@ fn upscale_writes_a_full_size_image() {
         "--denoise",
         "--validate",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("upscaled x2: paths at 16x16"),
         "{}",

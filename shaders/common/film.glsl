@@ -3,6 +3,12 @@
 #define VKWAVE_FILM_GLSL
 #include "counters.glsl"
 
+// Adaptive sampling: whether batch pixel p takes this pass's sample (every
+// pixel without --adaptive; adaptive.comp keeps the live flags).
+bool pixel_takes_sample(uint batch_pixel) {
+    return (frame.counts.w & FRAME_ADAPTIVE) == 0u || adaptive[batch_pixel] != 0u;
+}
+
 // Adds one sample; a NaN or infinite sample is dropped and counted. With
 // AOVs on, the sample's luminance and its square are summed too (the first
 // and second moments behind a per-pixel variance). A dropped sample counts

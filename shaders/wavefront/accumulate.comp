@@ -11,7 +11,7 @@ void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.rows * frame.film.x) return;
     // A converged pixel (adaptive sampling) took no sample in this pass.
-    if ((frame.counts.w & FRAME_ADAPTIVE) != 0u && adaptive[i] == 0u) return;
+    if (!pixel_takes_sample(i)) return;
     vec3 v = vec3(uintBitsToFloat(radiance_bits[4u * i]),
                   uintBitsToFloat(radiance_bits[4u * i + 1u]),
                   uintBitsToFloat(radiance_bits[4u * i + 2u]));

@@ -89,14 +89,16 @@ impl Renderer {
         let guide = self.render(scene, &guide_opts, &mut |_| {})?;
         let low_aovs = low.aov.take().expect("AOVs recorded for upscaling");
         let guide_aovs = guide.aov.as_ref().expect("AOVs recorded for the guide");
-        let (film, t) = self.upscale(&low.film, &low_aovs, &guide.film, guide_aovs, factor)?;
+        // The raw image and, when there is one, the denoised one: one
+        // submission, the guides uploaded once.
+        let mut films = vec![&low.film];
+        films.extend(low.denoised.as_ref());
+        let (mut out, t) = self.upscale(&films, &low_aovs, &guide.film, guide_aovs, factor)?;
         add_times(&mut low.pass_times, t);
-        low.film = film;
-        if let Some(d) = low.denoised.take() {
-            let (film, t) = self.upscale(&d, &low_aovs, &guide.film, guide_aovs, factor)?;
-            add_times(&mut low.pass_times, t);
-            low.denoised = Some(film);
+        if low.denoised.is_some() {
+            low.denoised = out.pop();
         }
+        low.film = out.pop().expect("one upscaled image per input");
         low.pass_times
             .extend(guide.pass_times.iter().map(|p| PassTotal {
                 name: format!("{GUIDE_PREFIX}{}", p.name),
@@ -112,19 +114,31 @@ impl Renderer {
         Ok(low)
     }
 
-    /// Rebuilds a full-resolution image from `low` (a render at 1/factor of
-    /// the size, with its AOVs) and the full-resolution guide pass (`guide`,
-    /// its film holding what the camera rays saw emitted). The result's
-    /// sample counts are those of the nearest low-resolution pixel.
+    /// Rebuilds full-resolution images from `lows` (images of one render at
+    /// 1/factor of the size, e.g. raw and denoised, with that render's AOVs)
+    /// and the full-resolution guide pass (`guide`, its film holding what
+    /// the camera rays saw emitted), in one submission. The results' sample
+    /// counts are those of the nearest low-resolution pixel.
     pub fn upscale(
         &mut self,
-        low: &Film,
+        lows: &[&Film],
         low_aovs: &Aovs,
         guide: &Film,
         guide_aovs: &Aovs,
         factor: u32,
-    ) -> Result<(Film, Vec<PassTime>)> {
+    ) -> Result<(Vec<Film>, Vec<PassTime>)> {
         let (w, h) = (guide.width, guide.height);
+        let Some(low) = lows.first() else {
+            return Ok((Vec::new(), Vec::new()));
+        };
+        if lows
+            .iter()
+            .any(|l| (l.width, l.height) != (low.width, low.height))
+        {
+            return Err(Error::Invalid(
+                "upscale: the low-resolution images differ in size".into(),
+            ));
+        }
         if low.width * factor != w || low.height * factor != h {
             return Err(Error::Invalid(format!(
                 "upscale: a {}x{} image times {factor} is not the guide's {w}x{h}",
@@ -145,7 +159,6 @@ impl Renderer {
         let [ga, gn, gm] = aov_rows(guide_aovs);
         let mut up =
             |name: &str, rows: &[[f32; 4]]| self.ctx.upload(name, bytemuck::cast_slice(rows));
-        let low_color = up("upscale low color", &low.pixels)?;
         let low_albedo = up("upscale low albedo", &la)?;
         let low_normal = up("upscale low normal", &ln)?;
         let low_moments = up("upscale low moments", &lm)?;
@@ -153,20 +166,33 @@ impl Renderer {
         let guide_albedo = up("upscale guide albedo", &ga)?;
         let guide_normal = up("upscale guide normal", &gn)?;
         let guide_moments = up("upscale guide moments", &gm)?;
-        let out = self.storage("upscale output", n * 16)?;
+        let colors = lows
+            .iter()
+            .map(|l| up("upscale low color", &l.pixels))
+            .collect::<Result<Vec<_>>>()?;
+        let outs = lows
+            .iter()
+            .map(|_| self.storage("upscale output", n * 16))
+            .collect::<Result<Vec<_>>>()?;
         let frame = self.frame_buffer(&GpuFrame::default())?;
-        let set = self.set_with(&[
-            (Binding::Frame, &frame),
-            (Binding::Accum, &low_color),
-            (Binding::Aov, &low_albedo),
-            (Binding::Probe, &low_normal),
-            (Binding::Hits, &low_moments),
-            (Binding::QueueInA, &guide_color),
-            (Binding::QueueInB, &guide_albedo),
-            (Binding::ReflectQueue, &guide_normal),
-            (Binding::RefractQueue, &guide_moments),
-            (Binding::ShadowRayQueue, &out),
-        ])?;
+        let sets = colors
+            .iter()
+            .zip(&outs)
+            .map(|(color, out)| {
+                self.set_with(&[
+                    (Binding::Frame, &frame),
+                    (Binding::Accum, color),
+                    (Binding::Aov, &low_albedo),
+                    (Binding::Probe, &low_normal),
+                    (Binding::Hits, &low_moments),
+                    (Binding::QueueInA, &guide_color),
+                    (Binding::QueueInB, &guide_albedo),
+                    (Binding::ReflectQueue, &guide_normal),
+                    (Binding::RefractQueue, &guide_moments),
+                    (Binding::ShadowRayQueue, out),
+                ])
+            })
+            .collect::<Result<Vec<_>>>()?;
         let push = GpuUpscalePush {
             low_width: low.width,
             low_height: low.height,
@@ -178,18 +204,24 @@ impl Renderer {
             sigma_depth: SIGMA_DEPTH,
         };
         let mut rec = self.ctx.record()?;
-        rec.dispatch(
-            UPSCALE_PASS,
-            pipe(&self.pipelines, Kernel::Upscale, SceneFeatures::default()),
-            &set,
-            bytemuck::bytes_of(&push),
-            [w.div_ceil(8), h.div_ceil(8), 1],
-        );
+        for set in &sets {
+            rec.dispatch(
+                UPSCALE_PASS,
+                pipe(&self.pipelines, Kernel::Upscale, SceneFeatures::default()),
+                set,
+                bytemuck::bytes_of(&push),
+                [w.div_ceil(8), h.div_ceil(8), 1],
+            );
+        }
         let times = rec.submit_and_wait()?;
-        let bytes = self.ctx.download(&out, n * 16)?;
-        let mut film = Film::new(w, h);
-        film.pixels
-            .copy_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes));
-        Ok((film, times))
+        let mut films = Vec::with_capacity(outs.len());
+        for out in &outs {
+            let bytes = self.ctx.download(out, n * 16)?;
+            let mut film = Film::new(w, h);
+            film.pixels
+                .copy_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes));
+            films.push(film);
+        }
+        Ok((films, times))
     }
 }
