@@ -44,6 +44,8 @@ const VARIANTS: &[(&str, &str, Defines)] = &[
     ("GGX_ALBEDO", "ggx_albedo.comp", &[]),
     ("ADAPTIVE", "adaptive.comp", &[]),
     ("UPSCALE", "upscale.comp", &[]),
+    ("RADIOSITY_SELECT", "radiosity/select.comp", &[]),
+    ("RADIOSITY_SHOOT", "radiosity/shoot.comp", &[]),
     ("DENOISE_PREPARE", "denoise/prepare.comp", &[]),
     ("DENOISE_PREFILTER", "denoise/prefilter.comp", &[]),
     ("DENOISE_ATROUS", "denoise/atrous.comp", &[]),

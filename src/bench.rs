@@ -213,6 +213,37 @@ pub struct AdaptiveTest {
     pub best_fraction: Option<f64>,
 }
 
+/// `--integrators radiosity`: one solver setting on the built-in Cornell box
+/// (128 x 128), against the Mitsuba 3 reference off the light, and the
+/// path tracer's time to the same error.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct RadiosityTest {
+    pub patch_size: f32,
+    pub epsilon: f32,
+    pub elements: usize,
+    pub shooters: usize,
+    pub iterations: u32,
+    pub solve_gpu_ms: f64,
+    /// The whole solve on the host's clock (meshing, uploads, readbacks).
+    pub solve_wall_ms: f64,
+    /// Visibility rays of the form factors per second of solve GPU time.
+    pub mrays: f64,
+    /// GPU time of one displayed frame (RADIOSITY_DISPLAY_SPP spp).
+    pub display_ms: f64,
+    /// Mean luminance off the light over the reference's.
+    pub mean_ratio: f64,
+    pub rel_rmse_off_emitters: f64,
+    /// The path tracer's first power-of-two spp at or under this error off
+    /// the light, and its GPU time (0: not reached by PATH_MAX_SPP).
+    pub path_spp: u32,
+    pub path_ms: f64,
+}
+
+/// Samples per pixel of the radiosity display in the bench (anti-aliasing).
+pub const RADIOSITY_DISPLAY_SPP: u32 = 4;
+/// The path tracer's curve in the radiosity comparison stops here.
+const PATH_MAX_SPP: u32 = 4096;
+
 /// Adaptive renders take up to this many spp in the comparison.
 pub const ADAPTIVE_MAX_SPP: u32 = 1024;
 /// ... and are compared with uniform sampling at this many.
@@ -267,6 +298,8 @@ pub struct BenchReport {
     pub denoise_tests: Vec<DenoiseTest>,
     /// `--adaptive`: uniform 256 spp, then adaptive at each threshold.
     pub adaptive_tests: Vec<AdaptiveTest>,
+    /// `--integrators radiosity`: the solver against the path tracer.
+    pub radiosity_tests: Vec<RadiosityTest>,
     /// The ray sets of `traversal`, for peers to trace the very same rays
     /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
     #[serde(skip)]
@@ -764,6 +797,11 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         log("cornell: adaptive sampling against uniform sampling");
         adaptive_tests = adaptive_sweep(r, &o.adaptive_thresholds)?;
     }
+    let mut radiosity_tests = Vec::new();
+    if o.integrators.contains(&Integrator::Radiosity) && !o.traversal_only {
+        log("cornell: radiosity against the path tracer");
+        radiosity_tests = radiosity_bench(r)?;
+    }
     let info = &r.device.info;
     Ok(BenchReport {
         device: format!("{} ({})", info.name, info.type_name()),
@@ -786,6 +824,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         accel_tests: accel_results,
         denoise_tests,
         adaptive_tests,
+        radiosity_tests,
         ray_sets,
     })
 }
@@ -1040,6 +1079,96 @@ fn cornell_setup(r: &mut Renderer, gs: &GpuScene, size: u32) -> Result<(RenderOp
         .map(|&e| e == 0.0)
         .collect();
     Ok((base, off))
+}
+
+/// Radiosity on the Cornell box at the default patch size and epsilon, and
+/// at half the patch size and a tenth of the epsilon; then the path tracer
+/// at 1, 2, 4, .. spp until it is as close to the reference off the light
+/// as the closer of the two.
+fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
+    use crate::radiosity::{default_patch_size, prepare, RadiosityMesh, RadiosityOptions};
+    let (size, reference) = cornell_reference()?;
+    let scene = prepare(&crate::scene::builtin::cornell());
+    let mut gs = r.upload(&scene)?;
+    let (base, off) = cornell_setup(r, &gs, size)?;
+    let mean_off = |px: &mut dyn Iterator<Item = [f32; 3]>| -> f64 {
+        let (mut sum, mut n) = (0.0, 0.0);
+        for (p, &o) in px.zip(&off) {
+            if o {
+                sum += 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
+                n += 1.0;
+            }
+        }
+        sum / n
+    };
+    let ref_mean = mean_off(&mut reference.iter().copied());
+    let d = default_patch_size(&scene);
+    let mut out = Vec::new();
+    for (patch_size, epsilon) in [(d, crate::radiosity::DEFAULT_EPSILON), (0.5 * d, 0.001)] {
+        let start = std::time::Instant::now();
+        let mesh = RadiosityMesh::build(&scene, patch_size)?;
+        let opts = RadiosityOptions {
+            patch_size: Some(patch_size),
+            epsilon,
+            ..Default::default()
+        };
+        let s = r.solve_radiosity(&gs, &mesh, &opts, &mut |_| {})?;
+        let wall = start.elapsed();
+        r.attach_radiosity(&mut gs, &mesh, &s, true, false)?;
+        let rep = r.render(
+            &gs,
+            &RenderOptions {
+                spp: RADIOSITY_DISPLAY_SPP,
+                integrator: Integrator::Radiosity,
+                arch: Arch::Megakernel,
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?;
+        out.push(RadiosityTest {
+            patch_size,
+            epsilon,
+            elements: mesh.elements.len(),
+            shooters: mesh.shooters.len(),
+            iterations: s.iterations,
+            solve_gpu_ms: s.gpu_ns / 1e6,
+            solve_wall_ms: wall.as_secs_f64() * 1e3,
+            mrays: s.rays as f64 / s.gpu_ns.max(1.0) * 1e3,
+            display_ms: rep.gpu_ns_all() / 1e6,
+            mean_ratio: mean_off(&mut rep.film.pixels.iter().map(|p| [p[0], p[1], p[2]]))
+                / ref_mean,
+            rel_rmse_off_emitters: crate::quality::relative_rmse(&rep.film, &reference, Some(&off)),
+            ..Default::default()
+        });
+    }
+    let goal = out
+        .iter()
+        .map(|t| t.rel_rmse_off_emitters)
+        .fold(f64::INFINITY, f64::min);
+    let mut spp = 1;
+    while spp <= PATH_MAX_SPP {
+        let rep = r.render(
+            &gs,
+            &RenderOptions {
+                spp,
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?;
+        let e = crate::quality::relative_rmse(&rep.film, &reference, Some(&off));
+        let ms = rep.gpu_ns_all() / 1e6;
+        for t in out.iter_mut() {
+            if t.path_spp == 0 && e <= t.rel_rmse_off_emitters {
+                t.path_spp = spp;
+                t.path_ms = ms;
+            }
+        }
+        if e <= goal {
+            break;
+        }
+        spp *= 2;
+    }
+    Ok(out)
 }
 
 /// Uniform sampling at ADAPTIVE_UNIFORM_SPP, then adaptive sampling at each
@@ -1455,6 +1584,36 @@ impl BenchReport {
                     t.scene,
                     t.arch,
                     t.best_fraction.unwrap_or(f64::NAN)
+                );
+            }
+        }
+        if !self.radiosity_tests.is_empty() {
+            let _ = writeln!(s, "\nRadiosity against the path tracer (the built-in Cornell box, 128x128; relative to the Mitsuba 3 reference off the light; display: {RADIOSITY_DISPLAY_SPP} spp, megakernel, with the ambient term; path tracer: wavefront, max depth 8, seed 7, 1, 2, 4, .. spp):\n");
+            let _ = writeln!(s, "| patch size | epsilon | elements | shooting patches | shots | solve GPU ms | solve wall ms | form-factor Mrays/s | display GPU ms | mean vs reference | rel. RMSE off the light | path tracer to the same error |");
+            let _ = writeln!(
+                s,
+                "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+            );
+            for t in &self.radiosity_tests {
+                let path = if t.path_spp > 0 {
+                    format!("{} spp, {:.0} GPU ms", t.path_spp, t.path_ms)
+                } else {
+                    format!("not within {PATH_MAX_SPP} spp")
+                };
+                let _ = writeln!(
+                    s,
+                    "| {:.3} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {:.3} | {:.4} | {path} |",
+                    t.patch_size,
+                    t.epsilon,
+                    t.elements,
+                    t.shooters,
+                    t.iterations,
+                    t.solve_gpu_ms,
+                    t.solve_wall_ms,
+                    t.mrays,
+                    t.display_ms,
+                    t.mean_ratio,
+                    t.rel_rmse_off_emitters
                 );
             }
         }

@@ -296,6 +296,11 @@ pub const FRAME_ADAPTIVE: u32 = 8;
 /// emission only (types.glsl: FRAME_GUIDE_ONLY).
 pub const FRAME_GUIDE_ONLY: u32 = 16;
 
+/// GpuFrame.counts.w: the radiosity integrator shows each element's own
+/// radiosity (`--radiosity-flat`) instead of the Gouraud-interpolated vertex
+/// values (types.glsl: FRAME_RADIOSITY_FLAT).
+pub const FRAME_RADIOSITY_FLAT: u32 = 32;
+
 /// GpuMaterial.flags.w: a thin-walled transmissive surface (no refraction).
 pub const MATERIAL_THIN: u32 = 1;
 /// KHR_materials_unlit (types.glsl: MATERIAL_UNLIT).
@@ -555,3 +560,64 @@ pub const VIEW_NEAREST: u32 = 16;
 pub const VIEW_SRGB: u32 = 32;
 /// The view samples TEXCOORD_1 (glTF textureInfo.texCoord 1).
 pub const VIEW_UV1: u32 = 64;
+
+/// One radiosity element (src/radiosity: a receiving patch): a triangle of
+/// the subdivided mesh, its area, the shooting patch it belongs to and its
+/// diffuse reflectance.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuRadiosityElement {
+    pub v0: [f32; 3],
+    pub area: f32,
+    pub e1: [f32; 3],
+    pub shooter: u32,
+    pub e2: [f32; 3],
+    pub pad: u32,
+    pub rho: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuRadiosityElement>() == 64);
+
+/// One shooting patch: a triangle made of `element_count` elements stored
+/// from `first_element` on.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuRadiosityShooter {
+    pub v0: [f32; 3],
+    pub area: f32,
+    pub e1: [f32; 3],
+    pub first_element: u32,
+    pub e2: [f32; 3],
+    pub element_count: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuRadiosityShooter>() == 48);
+
+/// The solver's control block, the first rows of the radiosity state buffer
+/// (shaders/radiosity): which patch shoots next and what, the totals the
+/// select pass found, and the stop level the host set.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuRadiosityControl {
+    /// The shooter of the current iteration (RADIOSITY_NO_SHOOTER: none).
+    pub shooter: u32,
+    /// Iterations shot so far.
+    pub iterations: u32,
+    /// Visibility rays per receiver and shooter (a square: m x m strata).
+    pub rays: u32,
+    pub pad: u32,
+    /// The shooter's unshot radiosity (rgb) and its unshot power (luminance).
+    pub shot: [f32; 4],
+    /// Unshot power over all elements when the shooter was picked (rgb, luminance).
+    pub unshot: [f32; 4],
+    /// Power shot so far (rgb), and in w the unshot luminance power below
+    /// which the select pass picks no shooter.
+    pub shot_total: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuRadiosityControl>() == 64);
+
+/// `GpuRadiosityControl::shooter` when nothing is left to shoot.
+pub const RADIOSITY_NO_SHOOTER: u32 = u32::MAX;
+/// vec4 rows per element in the radiosity state buffer, after the control
+/// block: radiosity B (rgb), unshot radiosity (rgb), received irradiance (rgb).
+pub const RADIOSITY_STATE_ROWS: u32 = 3;
+/// vec4 rows the control block takes at the start of the state buffer.
+pub const RADIOSITY_CONTROL_ROWS: u32 = 4;

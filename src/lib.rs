@@ -7,6 +7,7 @@ pub mod error;
 pub mod film;
 pub mod gpu_types;
 pub mod quality;
+pub mod radiosity;
 pub mod render;
 pub mod scene;
 pub mod vk;

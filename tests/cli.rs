@@ -966,3 +966,104 @@ fn upscale_writes_a_full_size_image() {
         assert_fails_cleanly(&all, &bad, what);
     }
 }
+
+/// `--integrator radiosity` solves and shows the Cornell box (colour
+/// bleeding: the floor by the red wall is redder than by the green one);
+/// `--radiosity-save` then `--radiosity-load` gives the same image without
+/// solving; bad radiosity input fails cleanly.
+#[test]
+fn radiosity_renders_saves_and_reloads() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, again, sol) = (
+        dir.path().join("rad.exr"),
+        dir.path().join("again.exr"),
+        dir.path().join("cornell.rad"),
+    );
+    let p = |x: &Path| x.to_str().unwrap().to_string();
+    let common = [
+        "render",
+        "cornell",
+        "--integrator",
+        "radiosity",
+        "--width",
+        "32",
+        "--spp",
+        "2",
+        "--patch-size",
+        "0.6",
+        "--validate",
+    ];
+    let mut args: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+    args.extend(["-o".into(), p(&out), "--radiosity-save".into(), p(&sol)]);
+    let o = vkwave_ok(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    let e = stderr(&o);
+    assert!(
+        e.contains("shooting patches") && e.contains("unshot"),
+        "{e}"
+    );
+    assert!(sol.exists());
+    let mut args: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+    args.retain(|a| a != "--patch-size" && a != "0.6");
+    args.extend(["-o".into(), p(&again), "--radiosity-load".into(), p(&sol)]);
+    let o = vkwave_ok(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    assert!(stderr(&o).contains("loaded"), "{}", stderr(&o));
+    let a = image::open(&out).unwrap().to_rgb32f();
+    let b = image::open(&again).unwrap().to_rgb32f();
+    assert_eq!(a.as_raw(), b.as_raw());
+    let (w, h) = a.dimensions();
+    let (l, r) = (a.get_pixel(4, h - 3), a.get_pixel(w - 5, h - 3));
+    assert!(
+        l[0] / l[1] > r[0] / r[1],
+        "floor by the red wall {l:?}, by the green {r:?}"
+    );
+    // Bad input: radiosity options without the integrator, a file that is
+    // not a solution, a solution for another patch size, a bad epsilon.
+    let bad = dir.path().join("bad.png");
+    let junk = dir.path().join("junk.rad");
+    std::fs::write(&junk, b"junk").unwrap();
+    for (extra, needle) in [
+        (
+            vec!["--integrator", "path", "--patch-size", "0.5"],
+            "need --integrator radiosity",
+        ),
+        (
+            vec![
+                "--integrator",
+                "radiosity",
+                "--radiosity-load",
+                junk.to_str().unwrap(),
+            ],
+            "not a vkwave radiosity solution",
+        ),
+        (
+            vec![
+                "--integrator",
+                "radiosity",
+                "--radiosity-load",
+                sol.to_str().unwrap(),
+                "--patch-size",
+                "0.5",
+            ],
+            "leave --patch-size out",
+        ),
+        (
+            vec!["--integrator", "radiosity", "--radiosity-epsilon", "2"],
+            "--radiosity-epsilon",
+        ),
+        (
+            vec!["--integrator", "radiosity", "--radiosity-rays", "5"],
+            "--radiosity-rays",
+        ),
+    ] {
+        let mut args = vec![
+            "render",
+            "cornell",
+            "--width",
+            "16",
+            "-o",
+            bad.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        assert_fails_cleanly(&args, &bad, needle);
+    }
+}

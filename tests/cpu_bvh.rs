@@ -342,6 +342,9 @@ fn gpu_struct_sizes_match_the_shader_comments() {
         ("GpuBsdfProbe", size_of::<GpuBsdfProbe>()),
         ("GpuTriExtra", size_of::<GpuTriExtra>()),
         ("GpuTextureView", size_of::<GpuTextureView>()),
+        ("GpuRadiosityElement", size_of::<GpuRadiosityElement>()),
+        ("GpuRadiosityShooter", size_of::<GpuRadiosityShooter>()),
+        ("GpuRadiosityControl", size_of::<GpuRadiosityControl>()),
     ];
     let glsl = include_str!("../shaders/common/types.glsl");
     let mut seen = Vec::new();

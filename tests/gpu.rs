@@ -227,6 +227,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         let f = match integrator {
             Integrator::Whitted => (0.96 * albedo + 0.04) / std::f32::consts::PI,
             Integrator::Path => albedo / std::f32::consts::PI,
+            Integrator::Radiosity => unreachable!("this test runs Whitted and path"),
         };
         let frame = camera.frame(1.0);
         let mut max_rel = 0.0f32;

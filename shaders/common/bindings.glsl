@@ -62,6 +62,18 @@ layout(set = 0, binding = 30, std430) readonly buffer TextureBuf { uint texture_
 // Adaptive sampling (adaptive.comp), per batch of n pixels: a live flag per
 // pixel at [0, n), then the live pixels' indices at [n, n + live count).
 layout(set = 0, binding = 31, std430) buffer AdaptiveBuf { uint adaptive[]; };
+// Radiosity display (integrator.glsl: shade_radiosity; src/radiosity): per
+// scene triangle a uvec4 (subdivision n, first vertex slot, first element
+// slot, 0), then the slot tables: local grid vertex -> row of
+// radiosity_values (a welded vertex), local element -> row (an element's
+// own value). radiosity_values: rgb radiosity B per row.
+layout(set = 0, binding = 32, std430) readonly buffer RadiosityMapBuf { uint radiosity_map[]; };
+layout(set = 0, binding = 33, std430) readonly buffer RadiosityValueBuf { vec4 radiosity_values[]; };
+// The radiosity solver (shaders/radiosity): elements, shooting patches, and
+// the state (control block, then RADIOSITY_STATE_ROWS rows per element).
+layout(set = 0, binding = 34, std430) readonly buffer RadiosityElementBuf { GpuRadiosityElement rad_elements[]; };
+layout(set = 0, binding = 35, std430) readonly buffer RadiosityShooterBuf { GpuRadiosityShooter rad_shooters[]; };
+layout(set = 0, binding = 36, std430) buffer RadiosityStateBuf { vec4 rad_state[]; };
 
 layout(push_constant) uniform PushBlock { GpuPush pc; };
 
@@ -78,5 +90,8 @@ layout(constant_id = 3) const bool SCENE_HAS_TEXTURES = false;
 layout(constant_id = 4) const bool SCENE_HAS_MASKS = false;
 // The acceleration structure in the node binding (--accel; types.glsl ACCEL_*).
 layout(constant_id = 5) const uint ACCEL_KIND = 0u;
+// The radiosity integrator (--integrator radiosity): camera rays show the
+// solved radiosity at their hit.
+layout(constant_id = 6) const bool INTEGRATOR_RADIOSITY = false;
 
 #endif

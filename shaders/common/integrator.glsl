@@ -11,6 +11,7 @@
 #include "lights.glsl"
 #include "principled.glsl"
 #include "env.glsl"
+#include "radiosity.glsl"
 
 void on_radiance(uint pixel, vec3 value);
 void on_secondary_ray(RayWorkItem item, uint kind);
@@ -309,8 +310,44 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
           bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
 }
 
+// ---- Radiosity display -----------------------------------------------------
+// A camera ray shows the solved radiosity where it hits (radiance B / pi of
+// a diffuse surface): the welded vertices' values of the element it is in,
+// interpolated with the barycentrics there (Gouraud), or the element's own
+// with FRAME_RADIOSITY_FLAT. What radiosity did not mesh (planes, holed
+// polygons) is black; a miss sees the background.
+vec3 radiosity_at(Hit h) {
+    if ((h.prim >> PRIM_KIND_SHIFT) != PRIM_TRIANGLE) return vec3(0.0);
+    uint base = 4u * (h.prim & PRIM_INDEX_MASK);
+    uvec3 t = uvec3(radiosity_map[base], radiosity_map[base + 1u], radiosity_map[base + 2u]);
+    if (t.x == 0u) return vec3(0.0);
+    uvec3 corners;
+    vec3 w;
+    uint local = rad_locate(t.x, h.u, h.v, corners, w);
+    if ((frame.counts.w & FRAME_RADIOSITY_FLAT) != 0u) {
+        return radiosity_values[radiosity_map[t.z + local]].rgb;
+    }
+    return w.x * radiosity_values[radiosity_map[t.y + corners.x]].rgb
+         + w.y * radiosity_values[radiosity_map[t.y + corners.y]].rgb
+         + w.z * radiosity_values[radiosity_map[t.y + corners.z]].rgb;
+}
+
+void shade_radiosity(RayWorkItem r, Hit h) {
+    if (h.prim == NO_HIT) {
+        on_radiance(r.pixel, r.throughput * env_radiance(r.dir));
+        return;
+    }
+    if ((frame.counts.w & FRAME_AOV) != 0u && aov_chain(r)) {
+        Surface s = surface_at(h, r.origin, r.dir);
+        GpuMaterial m = material_at(materials[s.material], s.p);
+        record_aov(r, h.t, s, m, false);
+    }
+    on_radiance(r.pixel, r.throughput * radiosity_at(h) * (1.0 / 3.14159265358979));
+}
+
 void shade(RayWorkItem r, Hit h, uint max_depth) {
-    if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
+    if (INTEGRATOR_RADIOSITY) shade_radiosity(r, h);
+    else if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
     else shade_whitted(r, h, max_depth);
 }
 

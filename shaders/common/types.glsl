@@ -47,6 +47,8 @@
 // what it sees emitted, and the path ends (mirror chains go on to the
 // surface they show).
 #define FRAME_GUIDE_ONLY 16u
+// The radiosity integrator shows the elements' own values (--radiosity-flat).
+#define FRAME_RADIOSITY_FLAT 32u
 
 #define LIGHT_POINT 0u
 #define LIGHT_SPOT 1u
@@ -286,5 +288,36 @@ struct GpuTextureView {
     vec4 row0;         // KHR_texture_transform: s = dot(row0.xyz, (u, v, 1))
     vec4 row1;         //                        t = dot(row1.xyz, (u, v, 1))
 };
+
+// ---- Radiosity (src/radiosity, shaders/radiosity) ----
+// Rust: GpuRadiosityElement (64 bytes). A receiving element: corner v0, edges
+// e1 and e2, its area, the shooting patch it belongs to, its reflectance.
+struct GpuRadiosityElement {
+    vec3 v0;
+    float area;
+    vec3 e1;
+    uint shooter;
+    vec3 e2;
+    uint pad;
+    vec4 rho;
+};
+
+// Rust: GpuRadiosityShooter (48 bytes). A shooting patch: a triangle whose
+// elements are first_element .. first_element + element_count - 1.
+struct GpuRadiosityShooter {
+    vec3 v0;
+    float area;
+    vec3 e1;
+    uint first_element;
+    vec3 e2;
+    uint element_count;
+};
+
+// Rust: GpuRadiosityControl (64 bytes), the first RADIOSITY_CONTROL_ROWS rows
+// of the state buffer: shooter, iterations, rays; the shot (rgb radiosity,
+// luminance power); the unshot total; the shot total and the stop level (w).
+#define RADIOSITY_NO_SHOOTER 0xffffffffu
+#define RADIOSITY_CONTROL_ROWS 4u
+#define RADIOSITY_STATE_ROWS 3u
 
 #endif

@@ -38,9 +38,14 @@ pub enum Binding {
     TriExtra = 29,
     Textures = 30,
     Adaptive = 31,
+    RadiosityMap = 32,
+    RadiosityValues = 33,
+    RadiosityElements = 34,
+    RadiosityShooters = 35,
+    RadiosityState = 36,
 }
 
-pub const ALL: [Binding; 32] = [
+pub const ALL: [Binding; 37] = [
     Binding::Frame,
     Binding::Nodes,
     Binding::LeafPrims,
@@ -73,6 +78,11 @@ pub const ALL: [Binding; 32] = [
     Binding::TriExtra,
     Binding::Textures,
     Binding::Adaptive,
+    Binding::RadiosityMap,
+    Binding::RadiosityValues,
+    Binding::RadiosityElements,
+    Binding::RadiosityShooters,
+    Binding::RadiosityState,
 ];
 
 // Every binding but the frame uniform is a storage buffer; the device check

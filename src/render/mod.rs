@@ -10,12 +10,14 @@ mod batches;
 pub mod bindings;
 mod denoise;
 mod megakernel;
+mod radiosity;
 mod scene_upload;
 mod upscale;
 mod wavefront;
 
 pub use adaptive::{AdaptiveOptions, DEFAULT_MAX_MIN_SPP};
 pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
+pub use radiosity::{SELECT_PASS as RADIOSITY_SELECT_PASS, SHOOT_PASS as RADIOSITY_SHOOT_PASS};
 pub use scene_upload::{check_limits, GpuScene};
 pub use upscale::{GUIDE_PREFIX, MAX_GUIDE_SPP, UPSCALE_FACTORS, UPSCALE_PASS};
 pub use wavefront::{Plan as WavefrontPlan, QUEUE_FACTOR};
@@ -65,6 +67,8 @@ pub enum Kernel {
     GgxAlbedo,
     Adaptive,
     Upscale,
+    RadiositySelect,
+    RadiosityShoot,
     DenoisePrepare,
     DenoisePrefilter,
     DenoiseAtrous,
@@ -72,7 +76,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 20] = [
+    pub const ALL: [Kernel; 22] = [
         Kernel::Megakernel,
         Kernel::WfGenerate,
         Kernel::WfArgs,
@@ -89,6 +93,8 @@ impl Kernel {
         Kernel::GgxAlbedo,
         Kernel::Adaptive,
         Kernel::Upscale,
+        Kernel::RadiositySelect,
+        Kernel::RadiosityShoot,
         Kernel::DenoisePrepare,
         Kernel::DenoisePrefilter,
         Kernel::DenoiseAtrous,
@@ -114,6 +120,8 @@ impl Kernel {
             Kernel::GgxAlbedo => "ggx albedo table",
             Kernel::Adaptive => "adaptive",
             Kernel::Upscale => upscale::UPSCALE_PASS,
+            Kernel::RadiositySelect => radiosity::SELECT_PASS,
+            Kernel::RadiosityShoot => radiosity::SHOOT_PASS,
             Kernel::DenoisePrepare => denoise::PREPARE,
             Kernel::DenoisePrefilter => denoise::PREFILTER,
             Kernel::DenoiseAtrous => denoise::ATROUS,
@@ -140,6 +148,8 @@ impl Kernel {
             Kernel::GgxAlbedo => GGX_ALBEDO,
             Kernel::Adaptive => ADAPTIVE,
             Kernel::Upscale => UPSCALE,
+            Kernel::RadiositySelect => RADIOSITY_SELECT,
+            Kernel::RadiosityShoot => RADIOSITY_SHOOT,
             Kernel::DenoisePrepare => DENOISE_PREPARE,
             Kernel::DenoisePrefilter => DENOISE_PREFILTER,
             Kernel::DenoiseAtrous => DENOISE_ATROUS,
@@ -178,7 +188,7 @@ impl Arch {
         let _ = info;
         match integrator {
             Integrator::Path => Arch::Wavefront,
-            Integrator::Whitted => Arch::Megakernel,
+            Integrator::Whitted | Integrator::Radiosity => Arch::Megakernel,
         }
     }
 
@@ -192,7 +202,8 @@ impl Arch {
 
 /// Which optional geometry a scene has and which integrator runs: picks the
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
-/// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS) of the pipelines, so
+/// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
+/// INTEGRATOR_RADIOSITY) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -204,10 +215,12 @@ pub struct SceneFeatures {
     pub masks: bool,
     /// The structure traversal walks (ACCEL_KIND).
     pub accel: crate::accel::AccelKind,
+    /// The radiosity integrator (INTEGRATOR_RADIOSITY).
+    pub radiosity: bool,
 }
 
 /// Specializations per kernel (one per combination of SceneFeatures).
-const SPECIALIZATIONS: usize = 32 * crate::accel::AccelKind::ALL.len();
+const SPECIALIZATIONS: usize = 64 * crate::accel::AccelKind::ALL.len();
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
@@ -217,6 +230,7 @@ impl SceneFeatures {
         textures: true,
         masks: true,
         accel: crate::accel::AccelKind::Bvh,
+        radiosity: false,
     };
 
     fn index(self) -> usize {
@@ -225,10 +239,11 @@ impl SceneFeatures {
             | (self.path as usize) << 2
             | (self.textures as usize) << 3
             | (self.masks as usize) << 4
-            | (self.accel.index() as usize) << 5
+            | (self.radiosity as usize) << 5
+            | (self.accel.index() as usize) << 6
     }
 
-    fn constants(self) -> [u32; 6] {
+    fn constants(self) -> [u32; 7] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -236,6 +251,7 @@ impl SceneFeatures {
             self.textures as u32,
             self.masks as u32,
             self.accel.index(),
+            self.radiosity as u32,
         ]
     }
 }
@@ -250,6 +266,10 @@ pub enum Integrator {
     /// Unidirectional path tracing: next-event estimation with multiple
     /// importance sampling, GGX materials, Russian roulette.
     Path,
+    /// Progressive-refinement radiosity: diffuse inter-reflection solved
+    /// per surface element on the device (Renderer::solve_radiosity), shown
+    /// by camera rays with Gouraud interpolation.
+    Radiosity,
 }
 
 impl Integrator {
@@ -257,6 +277,7 @@ impl Integrator {
         match self {
             Integrator::Whitted => "whitted",
             Integrator::Path => "path",
+            Integrator::Radiosity => "radiosity",
         }
     }
 }
@@ -320,6 +341,7 @@ impl RenderOptions {
     pub fn features(&self, scene: &GpuScene) -> SceneFeatures {
         SceneFeatures {
             path: self.integrator == Integrator::Path,
+            radiosity: self.integrator == Integrator::Radiosity,
             ..scene.features()
         }
     }
@@ -939,6 +961,11 @@ impl Renderer {
         if opts.guide_only {
             frame.counts[3] |= FRAME_GUIDE_ONLY;
         }
+        if opts.integrator == Integrator::Radiosity
+            && scene.radiosity.as_ref().is_some_and(|r| r.flat)
+        {
+            frame.counts[3] |= FRAME_RADIOSITY_FLAT;
+        }
         // Where the wavefront's passes see each pixel at most once, their
         // radiance adds need no atomics (queue.glsl: radiance_add).
         if opts.integrator == Integrator::Path {
@@ -996,6 +1023,11 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
+        if opts.integrator == Integrator::Radiosity && !scene.has_radiosity() {
+            return Err(Error::Invalid(
+                "the radiosity integrator shows a solution: solve one (Renderer::solve_radiosity) or load one, and attach it to the scene first".into(),
+            ));
+        }
         if let Some(f) = opts.upscale {
             return self.render_upscaled(scene, opts, f, progress);
         }

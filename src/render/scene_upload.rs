@@ -44,6 +44,8 @@ pub struct GpuScene {
     pub plane_count: u32,
     pub shape_count: usize,
     lens: crate::scene::Lens,
+    /// What the radiosity integrator shows (Renderer::attach_radiosity).
+    pub(super) radiosity: Option<super::radiosity::RadiosityDisplay>,
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -464,6 +466,7 @@ impl GpuScene {
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
             lens: scene.lens,
+            radiosity: None,
             upload_time: start.elapsed(),
         };
         Ok(scene_gpu)
@@ -471,7 +474,7 @@ impl GpuScene {
 
     /// The scene's buffers by binding.
     pub(super) fn bindings(&self) -> Vec<(u32, &Buffer)> {
-        vec![
+        let mut b = vec![
             (Binding::Nodes as u32, &self.nodes),
             (Binding::LeafPrims as u32, &self.leaf_prims),
             (Binding::Triangles as u32, &self.triangles),
@@ -485,7 +488,18 @@ impl GpuScene {
             (Binding::PolygonVerts as u32, &self.polygon_verts),
             (Binding::TriExtra as u32, &self.tri_extra),
             (Binding::Textures as u32, &self.textures),
-        ]
+        ];
+        if let Some(r) = &self.radiosity {
+            b.push((Binding::RadiosityMap as u32, &r.map));
+            b.push((Binding::RadiosityValues as u32, &r.values));
+        }
+        b
+    }
+
+    /// Whether a radiosity solution is attached (the radiosity integrator
+    /// needs one).
+    pub fn has_radiosity(&self) -> bool {
+        self.radiosity.is_some()
     }
 
     /// The optional geometry present, for pipeline specialization.
@@ -497,6 +511,7 @@ impl GpuScene {
             textures: self.has_textures,
             masks: self.has_masks,
             accel: self.accel.kind,
+            radiosity: false,
         }
     }
 

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// that shape batching and dispatches.
 /// Storage buffers every kernel's descriptor set holds (render/bindings.rs
 /// checks it); lavapipe allows 32 per stage.
-pub const REQUIRED_STORAGE_BUFFERS: u32 = 31;
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 36;
 
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
