@@ -332,8 +332,21 @@ fn film_mean_at(film: &vkwave::film::Film, pixels: &[usize]) -> Vec3 {
 /// gives it back bit for bit.
 #[test]
 fn cornell_radiosity_matches_the_path_tracer() {
-    let scene = vkwave::scene::builtin::cornell();
-    let prepared = vkwave::radiosity::prepare(&scene);
+    cornell_against_the_path_tracer(&vkwave::scene::builtin::cornell(), true);
+}
+
+/// The same Cornell box as an external glTF file (tests/scenes/cornell.gltf,
+/// made by tests/scenes/make_cornell_gltf.py): the loader's materials and
+/// normals solve to the same agreement.
+#[test]
+fn cornell_gltf_radiosity_matches_the_path_tracer() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/cornell.gltf");
+    cornell_against_the_path_tracer(&Scene::load(path).unwrap(), false);
+}
+
+/// `extras`: also both architectures, save and reload, flat shading.
+fn cornell_against_the_path_tracer(scene: &Scene, extras: bool) {
+    let prepared = vkwave::radiosity::prepare(scene);
     let mesh =
         RadiosityMesh::build(&prepared, vkwave::radiosity::default_patch_size(&prepared)).unwrap();
     let (w, h) = (48u32, 48u32);
@@ -426,6 +439,9 @@ fn cornell_radiosity_matches_the_path_tracer() {
             left[0] / left[1] > 1.2 * right[0] / right[1],
             "floor by the red wall {left:?}, by the green {right:?}"
         );
+        if !extras {
+            return;
+        }
         // Reloaded: the same image, bit for bit.
         let loaded = RadiositySolution::load(&mesh, &saved).unwrap();
         assert_eq!(loaded.radiosity, s.radiosity);
@@ -568,4 +584,135 @@ fn mesh_elements_tile_triangles_and_weld_across_flat_edges() {
             "a vertex welded across a crease"
         );
     }
+}
+
+/// Analytic shapes become meshes of about their area (32 segments around),
+/// facing outwards; an infinite plane and a holed polygon are left as they
+/// are, with warnings.
+#[test]
+fn shapes_are_tessellated_to_their_area_facing_out() {
+    use glam::{Mat4, Vec2};
+    use vkwave::scene::{Plane, Shape, ShapeKind, Sphere};
+    let shape = |kind: ShapeKind, m: Mat4| Shape {
+        name: format!("{kind:?}"),
+        kind,
+        object_to_world: m,
+        material: 0,
+    };
+    let at = Mat4::from_translation(Vec3::new(5.0, 0.0, 0.0));
+    let square = vec![
+        Vec2::new(-1.0, -1.0),
+        Vec2::new(1.0, -1.0),
+        Vec2::new(1.0, 1.0),
+        Vec2::new(-1.0, 1.0),
+    ];
+    let pi = std::f32::consts::PI;
+    let cases: Vec<(Option<Shape>, f32, &str)> = vec![
+        (None, 4.0 * pi * 4.0, "sphere r 2"),
+        (
+            Some(shape(
+                ShapeKind::Box,
+                at * Mat4::from_scale(Vec3::new(1.0, 2.0, 3.0)),
+            )),
+            8.0 * (2.0 + 6.0 + 3.0),
+            "box",
+        ),
+        (
+            Some(shape(ShapeKind::Cylinder, at)),
+            2.0 * pi * 2.0 + 2.0 * pi,
+            "cylinder",
+        ),
+        (
+            Some(shape(ShapeKind::Cone, at)),
+            pi * 5f32.sqrt() + pi,
+            "cone",
+        ),
+        (
+            Some(shape(ShapeKind::Disk { inner: 0.5 }, at)),
+            pi * 0.75,
+            "disk with a hole",
+        ),
+        (
+            Some(shape(
+                ShapeKind::Polygon {
+                    rings: vec![square.clone()],
+                    convex: true,
+                },
+                at,
+            )),
+            4.0,
+            "convex polygon",
+        ),
+    ];
+    for (s, want, what) in cases {
+        let scene = Scene {
+            spheres: if s.is_none() {
+                vec![Sphere {
+                    center: Vec3::new(1.0, 2.0, 3.0),
+                    radius: 2.0,
+                    material: 0,
+                }]
+            } else {
+                Vec::new()
+            },
+            shapes: s.into_iter().collect(),
+            materials: vec![Material::lambert("grey", Vec3::splat(0.5))],
+            ..Default::default()
+        };
+        let p = vkwave::radiosity::prepare(&scene);
+        assert!(p.spheres.is_empty() && p.shapes.is_empty(), "{what}");
+        let area: f32 = p.triangles.iter().map(|t| t.area()).sum();
+        assert!(
+            (area / want - 1.0).abs() < 0.02,
+            "{what}: area {area}, analytic {want}"
+        );
+        let centre = p.bounds().center();
+        if what != "disk with a hole" && what != "convex polygon" {
+            for t in &p.triangles {
+                let c = (t.p[0] + t.p[1] + t.p[2]) / 3.0;
+                let ng = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]);
+                assert!(ng.dot(c - centre) > 0.0, "{what}: a facet faces in");
+                assert!(
+                    ng.dot(t.n[0] + t.n[1] + t.n[2]) > 0.0,
+                    "{what}: normals disagree"
+                );
+            }
+        }
+    }
+    let holed = Scene {
+        shapes: vec![shape(
+            ShapeKind::Polygon {
+                rings: vec![
+                    square,
+                    vec![
+                        Vec2::new(-0.5, -0.5),
+                        Vec2::new(0.5, -0.5),
+                        Vec2::new(0.0, 0.5),
+                    ],
+                ],
+                convex: false,
+            },
+            Mat4::IDENTITY,
+        )],
+        planes: vec![Plane {
+            normal: Vec3::Y,
+            offset: 0.0,
+            material: 0,
+        }],
+        materials: vec![Material::lambert("grey", Vec3::splat(0.5))],
+        ..Default::default()
+    };
+    let p = vkwave::radiosity::prepare(&holed);
+    assert_eq!(p.shapes.len(), 1);
+    assert_eq!(p.planes.len(), 1);
+    assert!(
+        p.warnings.iter().any(|w| w.contains("holed polygon")),
+        "{:?}",
+        p.warnings
+    );
+    assert!(
+        p.warnings.iter().any(|w| w.contains("infinite planes")),
+        "{:?}",
+        p.warnings
+    );
 }
