@@ -237,6 +237,11 @@ pub struct RadiosityTest {
     /// the light, and its GPU time (0: not reached by PATH_MAX_SPP).
     pub path_spp: u32,
     pub path_ms: f64,
+    /// The fewest shots (of 1, 2, 4, ..) whose image, with the ambient
+    /// term, has its mean off the light within 3% of the reference's, and
+    /// that solve's GPU time (the default setting only; 0: not measured).
+    pub shots_to_mean: u32,
+    pub ms_to_mean: f64,
 }
 
 /// Samples per pixel of the radiosity display in the bench (anti-aliasing).
@@ -1103,6 +1108,12 @@ fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
     };
     let ref_mean = mean_off(&mut reference.iter().copied());
     let d = default_patch_size(&scene);
+    let display = RenderOptions {
+        spp: RADIOSITY_DISPLAY_SPP,
+        integrator: Integrator::Radiosity,
+        arch: Arch::Megakernel,
+        ..base.clone()
+    };
     let mut out = Vec::new();
     for (patch_size, epsilon) in [(d, crate::radiosity::DEFAULT_EPSILON), (0.5 * d, 0.001)] {
         let start = std::time::Instant::now();
@@ -1115,16 +1126,7 @@ fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
         let s = r.solve_radiosity(&gs, &mesh, &opts, &mut |_| {})?;
         let wall = start.elapsed();
         r.attach_radiosity(&mut gs, &mesh, &s, true, false)?;
-        let rep = r.render(
-            &gs,
-            &RenderOptions {
-                spp: RADIOSITY_DISPLAY_SPP,
-                integrator: Integrator::Radiosity,
-                arch: Arch::Megakernel,
-                ..base.clone()
-            },
-            &mut |_| {},
-        )?;
+        let rep = r.render(&gs, &display, &mut |_| {})?;
         out.push(RadiosityTest {
             patch_size,
             epsilon,
@@ -1140,6 +1142,27 @@ fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
             rel_rmse_off_emitters: crate::quality::relative_rmse(&rep.film, &reference, Some(&off)),
             ..Default::default()
         });
+    }
+    // How soon the default setting's image has the right mean: solves of
+    // 1, 2, 4, .. shots, each shown with the ambient term.
+    let mesh = RadiosityMesh::build(&scene, d)?;
+    let mut shots = 1;
+    while shots <= out[0].iterations {
+        let opts = RadiosityOptions {
+            max_iterations: shots,
+            ..Default::default()
+        };
+        let s = r.solve_radiosity(&gs, &mesh, &opts, &mut |_| {})?;
+        r.attach_radiosity(&mut gs, &mesh, &s, true, false)?;
+        let rep = r.render(&gs, &display, &mut |_| {})?;
+        let px = &mut rep.film.pixels.iter().map(|p| [p[0], p[1], p[2]]);
+        let ratio = mean_off(px) / ref_mean;
+        if (ratio - 1.0).abs() < 0.03 {
+            out[0].shots_to_mean = shots;
+            out[0].ms_to_mean = s.gpu_ns / 1e6;
+            break;
+        }
+        shots *= 2;
     }
     let goal = out
         .iter()
@@ -1589,10 +1612,10 @@ impl BenchReport {
         }
         if !self.radiosity_tests.is_empty() {
             let _ = writeln!(s, "\nRadiosity against the path tracer (the built-in Cornell box, 128x128; relative to the Mitsuba 3 reference off the light; display: {RADIOSITY_DISPLAY_SPP} spp, megakernel, with the ambient term; path tracer: wavefront, max depth 8, seed 7, 1, 2, 4, .. spp):\n");
-            let _ = writeln!(s, "| patch size | epsilon | elements | shooting patches | shots | solve GPU ms | solve wall ms | form-factor Mrays/s | display GPU ms | mean vs reference | rel. RMSE off the light | path tracer to the same error |");
+            let _ = writeln!(s, "| patch size | epsilon | elements | shooting patches | shots | solve GPU ms | solve wall ms | form-factor Mrays/s | display GPU ms | mean vs reference | rel. RMSE off the light | path tracer to the same error | mean within 3% after |");
             let _ = writeln!(
                 s,
-                "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+                "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|"
             );
             for t in &self.radiosity_tests {
                 let path = if t.path_spp > 0 {
@@ -1602,7 +1625,7 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {:.3} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {:.3} | {:.4} | {path} |",
+                    "| {:.3} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {:.3} | {:.4} | {path} | {} |",
                     t.patch_size,
                     t.epsilon,
                     t.elements,
@@ -1613,7 +1636,12 @@ impl BenchReport {
                     t.mrays,
                     t.display_ms,
                     t.mean_ratio,
-                    t.rel_rmse_off_emitters
+                    t.rel_rmse_off_emitters,
+                    if t.shots_to_mean > 0 {
+                        format!("{} shots, {:.0} GPU ms", t.shots_to_mean, t.ms_to_mean)
+                    } else {
+                        "-".to_string()
+                    }
                 );
             }
         }

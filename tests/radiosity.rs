@@ -456,6 +456,34 @@ fn cornell_against_the_path_tracer(scene: &Scene, extras: bool) {
         assert_ne!(flat.pixels, mega.pixels);
         let fm = film_mean_at(&flat, &off_light);
         assert!((fm.y / m.y - 1.0).abs() < 0.03, "flat {fm} vs Gouraud {m}");
+        // The open box's ambient term (kappa-corrected): 8 shots in, the
+        // image's mean is within 5 % of the converged one, much closer than
+        // without it.
+        let early = gpu
+            .solve_radiosity(
+                &gs,
+                &mesh,
+                &RadiosityOptions {
+                    max_iterations: 8,
+                    ..Default::default()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        let mut shown = |ambient: bool| {
+            gpu.attach_radiosity(&mut gs, &mesh, &early, ambient, false)
+                .unwrap();
+            film_mean_at(
+                &gpu.render(&gs, &opts, &mut |_| {}).unwrap().film,
+                &off_light,
+            )
+            .y / m.y
+        };
+        let (with, without) = (shown(true), shown(false));
+        assert!(
+            (with - 1.0).abs() < 0.05 && (with - 1.0).abs() < 0.5 * (without - 1.0).abs(),
+            "8 shots: mean {with:.3} of the converged with the ambient term, {without:.3} without"
+        );
     });
 }
 

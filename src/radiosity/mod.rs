@@ -168,9 +168,14 @@ impl RadiositySolution {
 
     /// The ambient term of progressive refinement (Cohen et al. 1988): the
     /// unshot power spread over the scene's area, times the inter-reflection
-    /// factor 1 / (1 - mean reflectance). Added as rho x ambient, it stands in
-    /// for the light not yet shot, so an early image has the final
-    /// brightness.
+    /// factor; added as rho x ambient, it stands in for the light not yet
+    /// shot, so an early image has about the final brightness. Cohen's
+    /// factor, 1 / (1 - mean reflectance), assumes a closed scene, whose
+    /// form factors sum to 1; in an open one (the Cornell box's open front)
+    /// a shot only lands its fraction kappa on surfaces, so the factor here
+    /// is kappa / (1 - rho kappa), kappa measured from the shots so far
+    /// (received over shot power; 1 before the first shot). The Cornell
+    /// box's mean after 8 shots: 1.30 of the converged with Cohen's factor.
     pub fn ambient(&self, mesh: &RadiosityMesh) -> Vec3 {
         let mut unshot = Vec3::ZERO;
         let mut rho = Vec3::ZERO;
@@ -183,8 +188,14 @@ impl RadiositySolution {
         if area <= 0.0 {
             return Vec3::ZERO;
         }
+        let shot = lum(self.shot_power);
+        let kappa = if shot > 0.0 {
+            (1.0 - self.ledger(mesh).escaped / shot).clamp(0.0, 1.0) as f32
+        } else {
+            1.0
+        };
         let rho = rho / area;
-        unshot / area / (Vec3::ONE - rho).max(Vec3::splat(1e-3))
+        unshot / area * kappa / (Vec3::ONE - rho * kappa).max(Vec3::splat(1e-3))
     }
 
     /// Rows of the display's value buffer (bindings.glsl: radiosity_values):
