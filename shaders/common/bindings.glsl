@@ -28,7 +28,8 @@ layout(set = 0, binding = 16, std430) buffer RefractQueue { vec4 refract_queue[]
 layout(set = 0, binding = 17, std430) buffer ShadowRayQueue { vec4 shadow_queue[]; };
 layout(set = 0, binding = 18, std430) buffer CounterBuf { uint counters[]; };
 layout(set = 0, binding = 19, std430) buffer ArgsBuf { uint dispatch_args[]; };
-// Per-pixel radiance of the current sample pass, float bits (rgb, pad).
+// Per-pixel radiance of the current sample pass, 32.32 fixed point
+// (queue.glsl: radiance_add, RADIANCE_WORDS words a pixel).
 layout(set = 0, binding = 20, std430) buffer RadianceBuf { uint radiance_bits[]; };
 // Queue occupancy per depth: rays in, shadow rays, reflected out, refracted out.
 layout(set = 0, binding = 21, std430) buffer DepthStatsBuf { uint depth_stats[]; };

@@ -82,33 +82,66 @@ bool shadow_exclusive() {
     return shade_exclusive() && (frame.counts.w & FRAME_ONE_LIGHT_SAMPLE) != 0u;
 }
 
-// Adds to a pixel's radiance for this sample pass. Where many rays of one
-// pixel may add at once (Whitted's ray tree below depth 0; several light
-// samples per hit): a compare-and-swap loop per channel, so no float-atomics
-// feature is needed. Where the pass sees each pixel at most once
-// (`exclusive`), a plain read-add-write: lavapipe runs every atomic as a loop
-// over the lanes.
+// Adds to a pixel's radiance for this sample pass, in 32.32 fixed point
+// (per channel a 64-bit integer as two words, RADIANCE_WORDS words a pixel:
+// r lo, r hi, g lo, g hi, b lo, b hi, a non-finite flag, pad). Integer sums
+// do not depend on the order of the adds, so a pixel's radiance is the same
+// bits however the passes' invocations were scheduled: a tile renders the
+// same pixels as the whole image (--tile), and a render is reproducible.
+// Where many rays of one pixel may add at once (Whitted's ray tree below
+// depth 0; several light samples per hit) the low word is an atomic add and
+// its carry goes into the high word's; where the pass sees each pixel at
+// most once (`exclusive`), a plain read-add-write: lavapipe runs every
+// atomic as a loop over the lanes. A contribution is clamped to [0, 2^31]
+// per channel (fixed point's range; radiance is never negative); a NaN or
+// infinity sets the flag, and accumulate hands the film a NaN sample.
+#define RADIANCE_WORDS 8u
+#define RADIANCE_ONE 4294967296.0
+
 void radiance_add(uint pixel, vec3 v, bool exclusive) {
-    if (exclusive) {
-        uint idx = pixel * 4u;
-        vec3 old = uintBitsToFloat(uvec3(radiance_bits[idx], radiance_bits[idx + 1u], radiance_bits[idx + 2u]));
-        uvec3 sum = floatBitsToUint(old + v);
-        radiance_bits[idx] = sum.x;
-        radiance_bits[idx + 1u] = sum.y;
-        radiance_bits[idx + 2u] = sum.z;
+    uint base = pixel * RADIANCE_WORDS;
+    if (any(isnan(v)) || any(isinf(v))) {
+        if (exclusive) radiance_bits[base + 6u] = 1u;
+        else atomicOr(radiance_bits[base + 6u], 1u);
         return;
     }
     for (uint c = 0u; c < 3u; ++c) {
-        if (v[c] == 0.0) continue;
-        uint idx = pixel * 4u + c;
-        uint old = radiance_bits[idx];
-        while (true) {
-            uint desired = floatBitsToUint(uintBitsToFloat(old) + v[c]);
-            uint seen = atomicCompSwap(radiance_bits[idx], old, desired);
-            if (seen == old) break;
-            old = seen;
+        float x = clamp(v[c], 0.0, 2147483648.0);
+        if (x == 0.0) continue;
+        float whole = floor(x);
+        uint hi = uint(whole);
+        uint lo = uint((x - whole) * RADIANCE_ONE);
+        uint i = base + 2u * c;
+        if (exclusive) {
+            uint old = radiance_bits[i];
+            uint sum = old + lo;
+            radiance_bits[i] = sum;
+            radiance_bits[i + 1u] += hi + (sum < old ? 1u : 0u);
+        } else {
+            uint old = atomicAdd(radiance_bits[i], lo);
+            uint carry = old + lo < old ? 1u : 0u;
+            if (hi + carry != 0u) atomicAdd(radiance_bits[i + 1u], hi + carry);
         }
     }
+}
+
+// The pixel's radiance so far as floats (NaN if a contribution was not
+// finite), and its words cleared for the next pass.
+vec3 radiance_take(uint pixel) {
+    uint base = pixel * RADIANCE_WORDS;
+    vec3 v;
+    for (uint c = 0u; c < 3u; ++c) {
+        uint lo = radiance_bits[base + 2u * c];
+        uint hi = radiance_bits[base + 2u * c + 1u];
+        v[c] = float(hi) + float(lo) * (1.0 / RADIANCE_ONE);
+        radiance_bits[base + 2u * c] = 0u;
+        radiance_bits[base + 2u * c + 1u] = 0u;
+    }
+    if (radiance_bits[base + 6u] != 0u) {
+        v = vec3(uintBitsToFloat(0x7fc00000u));
+        radiance_bits[base + 6u] = 0u;
+    }
+    return v;
 }
 
 #endif

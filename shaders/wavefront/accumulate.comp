@@ -6,17 +6,12 @@
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 #include "film.glsl"
+#include "queue.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.rows * frame.film.x) return;
     // A converged pixel (adaptive sampling) took no sample in this pass.
     if (!pixel_takes_sample(i)) return;
-    vec3 v = vec3(uintBitsToFloat(radiance_bits[4u * i]),
-                  uintBitsToFloat(radiance_bits[4u * i + 1u]),
-                  uintBitsToFloat(radiance_bits[4u * i + 2u]));
-    radiance_bits[4u * i] = 0u;
-    radiance_bits[4u * i + 1u] = 0u;
-    radiance_bits[4u * i + 2u] = 0u;
-    film_add(i, v);
+    film_add(i, radiance_take(i));
 }

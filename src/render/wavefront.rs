@@ -19,6 +19,10 @@ pub const QUEUE_FACTOR: u64 = 2;
 const ROW_BYTES: u64 = 16;
 const WORKGROUP: u64 = 64;
 
+/// Bytes of the per-pass radiance buffer per pixel: three 64-bit fixed-point
+/// channels and a flag (queue.glsl: RADIANCE_WORDS).
+const RADIANCE_BYTES: u64 = 32;
+
 /// Batch and queue sizes for one render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Plan {
@@ -44,7 +48,8 @@ pub fn plan(
     let max_buf = info.max_buffer_bytes();
     let max_items = info.max_compute_work_group_count[0] as u64 * WORKGROUP;
     // accum + radiance + hits (2k) + four ray queues (k each) + shadow (2 k s)
-    let per_pixel = 2 * ROW_BYTES + 2 * k * ROW_BYTES + 4 * k * item + 2 * k * s * item;
+    let per_pixel =
+        ROW_BYTES + RADIANCE_BYTES + 2 * k * ROW_BYTES + 4 * k * item + 2 * k * s * item;
     let mut pixels = (budget / per_pixel)
         .min(max_buf / (k * item))
         .min(max_buf / (2 * k * ROW_BYTES))
@@ -88,7 +93,7 @@ impl Queues {
         let batch = plan.rows as u64 * width as u64;
         let q = |name: &str| r.storage(name, cap * item);
         Ok(Queues {
-            radiance: r.storage("radiance", batch * ROW_BYTES)?,
+            radiance: r.storage("radiance", batch * RADIANCE_BYTES)?,
             hits: r.storage(
                 "extend hits",
                 2 * cap * std::mem::size_of::<GpuHit>() as u64,
