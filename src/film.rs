@@ -340,7 +340,7 @@ fn write_exr_rgb(path: &Path, width: u32, height: u32, data: &[[f32; 3]]) -> Res
 
 /// Runs `save` on a temporary file in `path`'s folder and renames it into
 /// place; on any failure the temporary file is removed and nothing is left.
-fn save_atomically(
+pub(crate) fn save_atomically(
     path: &Path,
     save: impl FnOnce(&Path) -> std::result::Result<(), String>,
 ) -> Result<()> {

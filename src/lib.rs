@@ -4,6 +4,7 @@
 pub mod accel;
 pub mod bench;
 pub mod error;
+pub mod farm;
 pub mod film;
 pub mod gpu_types;
 pub mod quality;

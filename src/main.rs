@@ -3,7 +3,7 @@
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use vkwave::accel::AccelKind;
@@ -151,10 +151,43 @@ enum Command {
         /// their sum) and <stem>.cost.png (false colour).
         #[arg(long)]
         cost: bool,
+        /// Render only tile I of N (row bands, I from 0): writes an EXR of the
+        /// tile's rows, placed in the whole image, with what `vkwave merge`
+        /// checks. Its pixels are bit-identical to a whole render's.
+        #[arg(long, value_name = "I/N", conflicts_with = "tiles")]
+        tile: Option<String>,
+        /// With --tile-index-env: the number of tiles.
+        #[arg(long, value_name = "N", requires = "tile_index_env")]
+        tiles: Option<u32>,
+        /// With --tiles N: read the tile index from this environment
+        /// variable (JOB_COMPLETION_INDEX, SLURM_ARRAY_TASK_ID).
+        #[arg(long, value_name = "VAR", requires = "tiles")]
+        tile_index_env: Option<String>,
         #[command(flatten)]
         radiosity: RadiosityArgs,
         #[command(flatten)]
         dev: DeviceArgs,
+    },
+    /// Assemble tiles (`render --tile`) into the image, or average sample
+    /// passes of the same pixels made with different seeds (--average).
+    /// Refuses a missing, repeated or mismatched input, and names it.
+    Merge {
+        /// The merged image: `.exr` (with the merged metadata) or `.png`.
+        output: PathBuf,
+        /// EXR files written by `vkwave render` (tiles, or whole images with
+        /// --average).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Average whole images rendered with different seeds, weighted by
+        /// their spp: one image of the summed spp, in expectation.
+        #[arg(long)]
+        average: bool,
+        /// PNG tonemapper.
+        #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
+        tonemap: Tonemap,
+        /// PNG exposure in stops.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
     },
     /// List the Vulkan devices and the limits that matter to vkwave.
     Info {
@@ -286,6 +319,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Info { dev } => info(&dev),
+        Command::Merge {
+            output,
+            inputs,
+            average,
+            tonemap,
+            exposure,
+        } => merge(&output, &inputs, average, Display { tonemap, exposure }),
         Command::Render {
             scene,
             output,
@@ -316,9 +356,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             variant,
             strict,
             cost,
+            tile,
+            tiles,
+            tile_index_env,
             radiosity,
             dev,
         } => {
+            let tile = match (tile, tiles, tile_index_env) {
+                (Some(t), _, _) => Some(vkwave::farm::Tile::parse(&t)?),
+                (None, Some(n), Some(var)) => {
+                    let v = std::env::var(&var).map_err(|_| {
+                        anyhow::anyhow!("--tile-index-env {var}: the variable is not set")
+                    })?;
+                    Some(vkwave::farm::Tile::parse(&format!("{}/{n}", v.trim()))?)
+                }
+                _ => None,
+            };
             let denoise = denoise.then_some(DenoiseOptions {
                 iterations: denoise_iterations,
                 ..Default::default()
@@ -343,12 +396,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             // With a time limit and no --spp, the clock alone decides.
             let spp = spp.unwrap_or(if time_limit.is_some() { 1 << 20 } else { 16 });
             let t0 = Instant::now();
+            let env_name = env.as_ref().map(|p| p.display().to_string());
             let env = match env {
                 Some(p) => Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::load(&p)?)),
                 None => None,
             };
-            let opts = vkwave::scene::LoadOptions { camera, variant };
-            let loaded = Scene::load_with(&scene, &opts)?;
+            let load_opts = vkwave::scene::LoadOptions { camera, variant };
+            let loaded = Scene::load_with(&scene, &load_opts)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }
@@ -399,7 +453,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .unwrap_or_else(|| "render".into());
                 PathBuf::from(format!("{stem}.png"))
             });
-            Film::check_output_path(&output)?;
+            let format = Film::check_output_path(&output)?;
+            if tile.is_some() {
+                if format != image::ImageFormat::OpenExr {
+                    anyhow::bail!(
+                        "--tile writes the tile's rows with their place in the image as EXR: use -o NAME.exr (then vkwave merge OUT.png TILES...)"
+                    );
+                }
+                if aov || cost || checkpoint.is_some() || keep_noisy {
+                    anyhow::bail!(
+                        "--tile does not combine with --aov, --cost, --checkpoint or --keep-noisy"
+                    );
+                }
+            }
             if aov {
                 for p in Film::aov_paths(&output) {
                     Film::check_output_path(&p)?;
@@ -480,8 +546,51 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 adaptive,
                 upscale,
                 guide_only: false,
+                tile_rows: tile.map(|t| t.rows(height)),
             };
             let display = Display { tonemap, exposure };
+            // An EXR records how it was made, for `vkwave merge` (farm.rs).
+            let key = (format == image::ImageFormat::OpenExr).then(|| {
+                vkwave::farm::render_key(
+                    &loaded,
+                    &format!(
+                        "{} {} depth {max_depth} {width}x{height} background {background:?} env {env_name:?} clamp {clamp:?} accel {} camera {:?} variant {:?} radiosity {radiosity:?} denoise {:?} adaptive {:?} upscale {upscale:?}",
+                        integrator.name(),
+                        arch.name(),
+                        accel.name(),
+                        load_opts.camera,
+                        load_opts.variant,
+                        opts.denoise,
+                        opts.adaptive
+                    ),
+                )
+            });
+            let write_output = |film: &Film| -> anyhow::Result<()> {
+                let Some(key) = &key else {
+                    return film
+                        .write_with(&output, &display)
+                        .with_context(|| format!("writing {}", output.display()));
+                };
+                let (first, rows) = opts.tile_rows.unwrap_or((0, height));
+                let w = width as usize;
+                let spp = film.pixels[first as usize * w..(first + rows) as usize * w]
+                    .iter()
+                    .map(|p| p[3] as u32);
+                let meta = vkwave::farm::RenderMeta {
+                    width,
+                    height,
+                    first_row: first,
+                    rows,
+                    tile: tile.unwrap_or(vkwave::farm::Tile { index: 0, count: 1 }),
+                    seed,
+                    spp_min: spp.clone().min().unwrap_or(0),
+                    spp_max: spp.max().unwrap_or(0),
+                    key: key.clone(),
+                    seeds: vec![seed],
+                };
+                vkwave::farm::write_exr(&output, film, &meta)
+                    .with_context(|| format!("writing {}", output.display()))
+            };
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
             bar.set_style(
                 ProgressStyle::with_template(
@@ -533,14 +642,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         .with_context(|| format!("writing {}", noisy.display()))?;
                     eprintln!("wrote the raw image {}", noisy.display());
                 }
-                clean
-                    .write_with(&output, &display)
-                    .with_context(|| format!("writing {}", output.display()))?;
+                write_output(clean)?;
             } else {
-                report
-                    .film
-                    .write_with(&output, &display)
-                    .with_context(|| format!("writing {}", output.display()))?;
+                write_output(&report.film)?;
             }
             if let Some(aovs) = &report.aov {
                 report.film.write_aovs(aovs, &output)?;
@@ -937,5 +1041,41 @@ fn solve_radiosity(
         }
     };
     r.attach_radiosity(gs, &mesh, &solution, !args.no_ambient, args.radiosity_flat)?;
+    Ok(())
+}
+
+/// `vkwave merge`: tiles into the image, or seed passes into one average.
+fn merge(output: &Path, inputs: &[PathBuf], average: bool, display: Display) -> anyhow::Result<()> {
+    let format = Film::check_output_path(output)?;
+    let start = Instant::now();
+    let parts = inputs
+        .iter()
+        .map(|p| vkwave::farm::read_exr(p))
+        .collect::<vkwave::Result<Vec<_>>>()?;
+    let (film, meta) = if average {
+        vkwave::farm::average(&parts)?
+    } else {
+        vkwave::farm::merge_tiles(&parts)?
+    };
+    if format == image::ImageFormat::OpenExr {
+        vkwave::farm::write_exr(output, &film, &meta)?;
+    } else {
+        film.write_with(output, &display)?;
+    }
+    eprintln!(
+        "wrote {} ({}x{}, {} spp{}) from {} {} in {:.2} s",
+        output.display(),
+        meta.width,
+        meta.height,
+        meta.spp_min,
+        if average {
+            format!(", seeds {:?}", meta.seeds)
+        } else {
+            String::new()
+        },
+        parts.len(),
+        if average { "passes" } else { "tiles" },
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -41,7 +41,8 @@ pub(super) trait SamplePass {
     }
 }
 
-/// Renders `opts.height` rows in batches of `arch.rows()` through `arch`.
+/// Renders `opts.height` rows (or the tile's, `opts.tile_rows`) in batches
+/// of `arch.rows()` through `arch`.
 pub(super) fn run(
     r: &mut Renderer,
     c: &Common,
@@ -50,10 +51,11 @@ pub(super) fn run(
     report: &mut RenderReport,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<()> {
-    let (w, h) = (opts.width, opts.height);
+    let w = opts.width;
+    let (top, h) = opts.tile_rows.unwrap_or((0, opts.height));
     let rows = arch.rows();
     let mut work: VecDeque<(u32, u32)> = (0..h.div_ceil(rows))
-        .map(|b| (b * rows, rows.min(h - b * rows)))
+        .map(|b| (top + b * rows, rows.min(h - b * rows)))
         .collect();
     let mut pacer = Pacer::new(opts, work.len() as u32, progress);
     let mut batch = 0;

@@ -334,6 +334,10 @@ pub struct RenderOptions {
     /// The guide pass of upscaling: camera rays record their first hit's
     /// AOVs and what they see emitted, and go no further.
     pub guide_only: bool,
+    /// Render only rows first .. first + count of the image (a tile,
+    /// farm::Tile); the film keeps the whole image's size, its other rows
+    /// black. The pixels are those a whole render makes, bit for bit.
+    pub tile_rows: Option<(u32, u32)>,
 }
 
 impl RenderOptions {
@@ -384,6 +388,7 @@ impl Default for RenderOptions {
             adaptive: None,
             upscale: None,
             guide_only: false,
+            tile_rows: None,
         }
     }
 }
@@ -917,6 +922,27 @@ impl Renderer {
         }
         if let Some(f) = opts.upscale {
             upscale::check(opts, f)?;
+        }
+        if let Some((first, rows)) = opts.tile_rows {
+            if rows == 0 || first as u64 + rows as u64 > opts.height as u64 {
+                return Err(Error::Invalid(format!(
+                    "tile rows {first}..{} are not inside the image's {} rows",
+                    first as u64 + rows as u64,
+                    opts.height
+                )));
+            }
+            // Their pixels depend on neighbours, which a tile does not have.
+            for (on, what) in [
+                (opts.adaptive.is_some(), "--adaptive"),
+                (opts.denoise.is_some(), "--denoise"),
+                (opts.upscale.is_some(), "--upscale"),
+            ] {
+                if on {
+                    return Err(Error::Invalid(format!(
+                        "{what} does not combine with tiles (it filters across tile edges); merge the tiles, then filter"
+                    )));
+                }
+            }
         }
         if let Some(c) = opts.clamp {
             if !(c.is_finite() && c > 0.0) {
