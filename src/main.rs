@@ -35,6 +35,9 @@ struct DeviceArgs {
 }
 
 #[derive(Subcommand)]
+// The render variant carries every render option; the enum is parsed once,
+// so its size does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Command {
     /// Render a built-in scene, a glTF file or a TOML scene to PNG (sRGB) or EXR (linear).
     Render {
@@ -151,6 +154,21 @@ enum Command {
         /// their sum) and <stem>.cost.png (false colour).
         #[arg(long)]
         cost: bool,
+        /// Which of a glTF file's animations --frame and --frames play: its
+        /// index or name (default: the first).
+        #[arg(long, value_name = "N|NAME")]
+        animation: Option<String>,
+        /// Render the animation at time N / --fps.
+        #[arg(long, value_name = "N", conflicts_with = "frames")]
+        frame: Option<u32>,
+        /// Render frames A to B (both included) in one process, reusing the
+        /// device and the pipelines; -o must hold a #### pattern (the frame
+        /// number, zero-padded to the #s).
+        #[arg(long, value_name = "A..B", value_parser = parse_frames)]
+        frames: Option<(u32, u32)>,
+        /// Frames per second of --frame and --frames.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f32,
         /// Render only tile I of N (row bands, I from 0): writes an EXR of the
         /// tile's rows, placed in the whole image, with what `vkwave merge`
         /// checks. Its pixels are bit-identical to a whole render's.
@@ -356,12 +374,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             variant,
             strict,
             cost,
+            animation,
+            frame,
+            frames,
+            fps,
             tile,
             tiles,
             tile_index_env,
             radiosity,
             dev,
         } => {
+            if !(fps.is_finite() && fps > 0.0) {
+                anyhow::bail!("--fps {fps} must be a positive number");
+            }
+            let frame_list: Vec<Option<u32>> = match (frame, frames) {
+                (Some(f), _) => vec![Some(f)],
+                (None, Some((a, b))) => (a..=b).map(Some).collect(),
+                (None, None) => vec![None],
+            };
+            if frames.is_some()
+                && !output
+                    .as_ref()
+                    .is_some_and(|o| o.to_string_lossy().contains('#'))
+            {
+                anyhow::bail!("--frames writes one image per frame: give -o a #### pattern (e.g. -o shot_####.png)");
+            }
+            let mut renderer: Option<vkwave::render::Renderer> = None;
+            let sequence = Instant::now();
+            let mut first_frame = None;
             let tile = match (tile, tiles, tile_index_env) {
                 (Some(t), _, _) => Some(vkwave::farm::Tile::parse(&t)?),
                 (None, Some(n), Some(var)) => {
@@ -395,122 +435,139 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             // With a time limit and no --spp, the clock alone decides.
             let spp = spp.unwrap_or(if time_limit.is_some() { 1 << 20 } else { 16 });
-            let t0 = Instant::now();
             let env_name = env.as_ref().map(|p| p.display().to_string());
             let env = match env {
                 Some(p) => Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::load(&p)?)),
                 None => None,
             };
-            let load_opts = vkwave::scene::LoadOptions { camera, variant };
-            let loaded = Scene::load_with(&scene, &load_opts)?;
-            for w in &loaded.warnings {
-                eprintln!("warning: {w}");
-            }
-            let is_gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
-            let integrator = integrator.unwrap_or(if is_gltf {
-                Integrator::Path
-            } else {
-                Integrator::Whitted
-            });
-            let radiosity_on = integrator == Integrator::Radiosity;
-            if !radiosity_on && radiosity.given() {
-                anyhow::bail!("the radiosity options (--patch-size, --radiosity-*) need --integrator radiosity");
-            }
-            let loaded = if radiosity_on {
-                radiosity_scene(
-                    &loaded,
-                    env.is_some() || background.is_some_and(|b| b.max_element() > 0.0),
-                )
-            } else {
-                loaded
-            };
-            if strict && loaded.is_empty() {
-                anyhow::bail!("'{scene}' has no geometry to render (--strict)");
-            }
-            // A scene that brings no light (most downloadable glTF models)
-            // would render black: light it with the built-in studio.
-            let env = if env.is_none()
-                && background.is_none()
-                && !loaded.has_light()
-                && !radiosity_on
-            {
-                eprintln!(
+            for frame in frame_list.iter().copied() {
+                let t0 = Instant::now();
+                let load_opts = vkwave::scene::LoadOptions {
+                    camera: camera.clone(),
+                    variant: variant.clone(),
+                    animation: animation.clone(),
+                    time: frame.map(|f| f as f32 / fps),
+                };
+                let loaded = Scene::load_with(&scene, &load_opts)?;
+                let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+                for w in &loaded.warnings {
+                    eprintln!("warning: {w}");
+                }
+                let is_gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
+                let integrator = integrator.unwrap_or(if is_gltf {
+                    Integrator::Path
+                } else {
+                    Integrator::Whitted
+                });
+                let radiosity_on = integrator == Integrator::Radiosity;
+                if !radiosity_on && radiosity.given() {
+                    anyhow::bail!("the radiosity options (--patch-size, --radiosity-*) need --integrator radiosity");
+                }
+                let loaded = if radiosity_on {
+                    radiosity_scene(
+                        &loaded,
+                        env.is_some() || background.is_some_and(|b| b.max_element() > 0.0),
+                    )
+                } else {
+                    loaded
+                };
+                if strict && loaded.is_empty() {
+                    anyhow::bail!("'{scene}' has no geometry to render (--strict)");
+                }
+                // A scene that brings no light (most downloadable glTF models)
+                // would render black: light it with the built-in studio.
+                let env = if env.is_none()
+                    && background.is_none()
+                    && !loaded.has_light()
+                    && !radiosity_on
+                {
+                    eprintln!(
                     "note: '{scene}' has no lights; lighting it with the built-in studio environment (--background 0,0,0 renders it unlit)"
                 );
-                Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::studio()))
-            } else {
-                env
-            };
-            let camera = loaded.camera_or_default();
-            let height = height.unwrap_or_else(|| {
-                let aspect = camera.aspect.unwrap_or(1.0).max(1e-3);
-                ((width as f32 / aspect).round() as u32).max(1)
-            });
-            let output = output.unwrap_or_else(|| {
-                let stem = std::path::Path::new(&scene)
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "render".into());
-                PathBuf::from(format!("{stem}.png"))
-            });
-            let format = Film::check_output_path(&output)?;
-            if tile.is_some() {
-                if format != image::ImageFormat::OpenExr {
-                    anyhow::bail!(
+                    Some(std::sync::Arc::new(vkwave::scene::env::EnvMap::studio()))
+                } else {
+                    env.clone()
+                };
+                let camera = loaded.camera_or_default();
+                let height = height.unwrap_or_else(|| {
+                    let aspect = camera.aspect.unwrap_or(1.0).max(1e-3);
+                    ((width as f32 / aspect).round() as u32).max(1)
+                });
+                let output = output.clone().unwrap_or_else(|| {
+                    let stem = std::path::Path::new(&scene)
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_else(|| "render".into());
+                    PathBuf::from(format!("{stem}.png"))
+                });
+                let output = match frame {
+                    Some(f) => frame_path(&output, f),
+                    None => output,
+                };
+                let format = Film::check_output_path(&output)?;
+                if tile.is_some() {
+                    if format != image::ImageFormat::OpenExr {
+                        anyhow::bail!(
                         "--tile writes the tile's rows with their place in the image as EXR: use -o NAME.exr (then vkwave merge OUT.png TILES...)"
                     );
-                }
-                if aov || cost || checkpoint.is_some() || keep_noisy {
-                    anyhow::bail!(
+                    }
+                    if aov || cost || checkpoint.is_some() || keep_noisy {
+                        anyhow::bail!(
                         "--tile does not combine with --aov, --cost, --checkpoint or --keep-noisy"
                     );
+                    }
                 }
-            }
-            if aov {
-                for p in Film::aov_paths(&output) {
-                    Film::check_output_path(&p)?;
+                if aov {
+                    for p in Film::aov_paths(&output) {
+                        Film::check_output_path(&p)?;
+                    }
                 }
-            }
-            if cost {
-                for p in vkwave::film::cost_paths(&output) {
-                    Film::check_output_path(&p)?;
+                if cost {
+                    for p in vkwave::film::cost_paths(&output) {
+                        Film::check_output_path(&p)?;
+                    }
                 }
-            }
-            if keep_noisy {
-                Film::check_output_path(&vkwave::film::noisy_path(&output))?;
-            }
-            if let Some(a) = &adaptive {
-                a.check(spp)?;
-                Film::check_output_path(&vkwave::film::spp_path(&output))?;
-            }
-            let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
-            eprintln!(
-                "device: {} ({})",
-                r.device.info.name,
-                r.device.info.type_name()
-            );
-            let mut gs = r.upload_with(&loaded, accel)?;
-            let a = &gs.accel;
-            let shape = match accel {
-                AccelKind::Bvh => format!(
-                    "BVH {} nodes, depth {}, SAH cost {:.1}",
-                    a.nodes, a.max_depth, gs.bvh.sah_cost
-                ),
-                AccelKind::Grid => format!(
-                    "grid {} cells, {:.2} references per primitive",
-                    a.nodes,
-                    a.refs_per_prim()
-                ),
-                _ => format!(
-                    "{} {} nodes, {} leaves, depth {}, {:.2} references per primitive",
-                    accel.name(),
-                    a.nodes,
-                    a.leaves,
-                    a.max_depth,
-                    a.refs_per_prim()
-                ),
-            };
-            eprintln!(
+                if keep_noisy {
+                    Film::check_output_path(&vkwave::film::noisy_path(&output))?;
+                }
+                if let Some(a) = &adaptive {
+                    a.check(spp)?;
+                    Film::check_output_path(&vkwave::film::spp_path(&output))?;
+                }
+                if renderer.is_none() {
+                    let r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
+                    eprintln!(
+                        "device: {} ({})",
+                        r.device.info.name,
+                        r.device.info.type_name()
+                    );
+                    renderer = Some(r);
+                }
+                let r = renderer.as_mut().expect("opened above");
+                let upload_start = Instant::now();
+                let mut gs = r.upload_with(&loaded, accel)?;
+                let upload_ms = upload_start.elapsed().as_secs_f64() * 1e3;
+                let a = &gs.accel;
+                let shape = match accel {
+                    AccelKind::Bvh => format!(
+                        "BVH {} nodes, depth {}, SAH cost {:.1}",
+                        a.nodes, a.max_depth, gs.bvh.sah_cost
+                    ),
+                    AccelKind::Grid => format!(
+                        "grid {} cells, {:.2} references per primitive",
+                        a.nodes,
+                        a.refs_per_prim()
+                    ),
+                    _ => format!(
+                        "{} {} nodes, {} leaves, depth {}, {:.2} references per primitive",
+                        accel.name(),
+                        a.nodes,
+                        a.leaves,
+                        a.max_depth,
+                        a.refs_per_prim()
+                    ),
+                };
+                eprintln!(
                 "scene '{}': {} triangles, {} spheres, {} lights, {} emissive triangles; {shape}, {:.1} MiB, built in {:.0} ms",
                 gs.name,
                 gs.triangle_count,
@@ -520,37 +577,37 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 a.bytes as f64 / 1048576.0,
                 a.build_ms
             );
-            if radiosity_on {
-                solve_radiosity(&mut r, &mut gs, &loaded, &radiosity, seed)?;
-            }
-            let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info, integrator));
-            let opts = RenderOptions {
-                width,
-                height,
-                spp,
-                seed,
-                arch,
-                integrator,
-                background,
-                env,
-                aov,
-                time_limit,
-                checkpoint_every: checkpoint,
-                max_depth,
-                max_batch_rows: None,
-                wave_bytes: wave_size << 20,
-                naive_appends: false,
-                shadow_queue_items: None,
-                clamp,
-                denoise,
-                adaptive,
-                upscale,
-                guide_only: false,
-                tile_rows: tile.map(|t| t.rows(height)),
-            };
-            let display = Display { tonemap, exposure };
-            // An EXR records how it was made, for `vkwave merge` (farm.rs).
-            let key = (format == image::ImageFormat::OpenExr).then(|| {
+                if radiosity_on {
+                    solve_radiosity(r, &mut gs, &loaded, &radiosity, seed)?;
+                }
+                let arch = arch.unwrap_or_else(|| Arch::default_for(&r.device.info, integrator));
+                let opts = RenderOptions {
+                    width,
+                    height,
+                    spp,
+                    seed,
+                    arch,
+                    integrator,
+                    background,
+                    env,
+                    aov,
+                    time_limit,
+                    checkpoint_every: checkpoint,
+                    max_depth,
+                    max_batch_rows: None,
+                    wave_bytes: wave_size << 20,
+                    naive_appends: false,
+                    shadow_queue_items: None,
+                    clamp,
+                    denoise,
+                    adaptive,
+                    upscale,
+                    guide_only: false,
+                    tile_rows: tile.map(|t| t.rows(height)),
+                };
+                let display = Display { tonemap, exposure };
+                // An EXR records how it was made, for `vkwave merge` (farm.rs).
+                let key = (format == image::ImageFormat::OpenExr).then(|| {
                 vkwave::farm::render_key(
                     &loaded,
                     &format!(
@@ -565,107 +622,107 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     ),
                 )
             });
-            let write_output = |film: &Film| -> anyhow::Result<()> {
-                let Some(key) = &key else {
-                    return film
-                        .write_with(&output, &display)
-                        .with_context(|| format!("writing {}", output.display()));
+                let write_output = |film: &Film| -> anyhow::Result<()> {
+                    let Some(key) = &key else {
+                        return film
+                            .write_with(&output, &display)
+                            .with_context(|| format!("writing {}", output.display()));
+                    };
+                    let (first, rows) = opts.tile_rows.unwrap_or((0, height));
+                    let w = width as usize;
+                    let spp = film.pixels[first as usize * w..(first + rows) as usize * w]
+                        .iter()
+                        .map(|p| p[3] as u32);
+                    let meta = vkwave::farm::RenderMeta {
+                        width,
+                        height,
+                        first_row: first,
+                        rows,
+                        tile: tile.unwrap_or(vkwave::farm::Tile { index: 0, count: 1 }),
+                        seed,
+                        spp_min: spp.clone().min().unwrap_or(0),
+                        spp_max: spp.max().unwrap_or(0),
+                        key: key.clone(),
+                        seeds: vec![seed],
+                    };
+                    vkwave::farm::write_exr(&output, film, &meta)
+                        .with_context(|| format!("writing {}", output.display()))
                 };
-                let (first, rows) = opts.tile_rows.unwrap_or((0, height));
-                let w = width as usize;
-                let spp = film.pixels[first as usize * w..(first + rows) as usize * w]
-                    .iter()
-                    .map(|p| p[3] as u32);
-                let meta = vkwave::farm::RenderMeta {
-                    width,
-                    height,
-                    first_row: first,
-                    rows,
-                    tile: tile.unwrap_or(vkwave::farm::Tile { index: 0, count: 1 }),
-                    seed,
-                    spp_min: spp.clone().min().unwrap_or(0),
-                    spp_max: spp.max().unwrap_or(0),
-                    key: key.clone(),
-                    seeds: vec![seed],
-                };
-                vkwave::farm::write_exr(&output, film, &meta)
-                    .with_context(|| format!("writing {}", output.display()))
-            };
-            let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
-            bar.set_style(
-                ProgressStyle::with_template(
-                    "{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            let started = Instant::now();
-            let mut shown = false;
-            let mut checkpoint_error = None;
-            let report = r.render(&gs, &opts, &mut |p| {
-                match time_limit {
-                    Some(limit) => {
-                        bar.set_length(limit.as_millis() as u64);
-                        bar.set_position(p.elapsed.as_millis() as u64);
-                    }
-                    None => {
-                        bar.set_length(p.passes_total);
-                        bar.set_position(p.passes);
-                    }
-                }
-                let mrays = p.rays as f64 / p.elapsed.as_secs_f64().max(1e-9) / 1e6;
-                let batch = if p.batches > 1 {
-                    format!(" (batch {}/{})", p.batch + 1, p.batches)
-                } else {
-                    String::new()
-                };
-                bar.set_message(format!("{} spp{batch}, {mrays:.2} Mrays/s", p.samples));
-                if let Some(film) = p.snapshot {
-                    if let Err(e) = film.write_with(&output, &display) {
-                        checkpoint_error.get_or_insert(e);
-                    }
-                }
-                if !shown && started.elapsed() > Duration::from_millis(500) {
-                    bar.set_draw_target(ProgressDrawTarget::stderr());
-                    shown = true;
-                }
-            })?;
-            bar.finish_and_clear();
-            if let Some(e) = checkpoint_error {
-                return Err(e).context("writing a checkpoint");
-            }
-            if let Some(clean) = &report.denoised {
-                if keep_noisy {
-                    let noisy = vkwave::film::noisy_path(&output);
-                    report
-                        .film
-                        .write(&noisy)
-                        .with_context(|| format!("writing {}", noisy.display()))?;
-                    eprintln!("wrote the raw image {}", noisy.display());
-                }
-                write_output(clean)?;
-            } else {
-                write_output(&report.film)?;
-            }
-            if let Some(aovs) = &report.aov {
-                report.film.write_aovs(aovs, &output)?;
-                let [a, n, d] = Film::aov_paths(&output);
-                eprintln!(
-                    "wrote AOVs {}, {}, {}",
-                    a.display(),
-                    n.display(),
-                    d.display()
+                let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
                 );
-            }
-            if adaptive.is_some() {
-                let map = report.film.write_spp(&output)?;
-                eprintln!("wrote the spp map {}", map.display());
-            }
-            if cost {
-                let c = r.traversal_cost(&gs, width, height)?;
-                let max = vkwave::film::write_cost(&output, width, height, &c)?;
-                let n = c.len().max(1) as f64;
-                let [exr, png] = vkwave::film::cost_paths(&output);
-                eprintln!(
+                let started = Instant::now();
+                let mut shown = false;
+                let mut checkpoint_error = None;
+                let report = r.render(&gs, &opts, &mut |p| {
+                    match time_limit {
+                        Some(limit) => {
+                            bar.set_length(limit.as_millis() as u64);
+                            bar.set_position(p.elapsed.as_millis() as u64);
+                        }
+                        None => {
+                            bar.set_length(p.passes_total);
+                            bar.set_position(p.passes);
+                        }
+                    }
+                    let mrays = p.rays as f64 / p.elapsed.as_secs_f64().max(1e-9) / 1e6;
+                    let batch = if p.batches > 1 {
+                        format!(" (batch {}/{})", p.batch + 1, p.batches)
+                    } else {
+                        String::new()
+                    };
+                    bar.set_message(format!("{} spp{batch}, {mrays:.2} Mrays/s", p.samples));
+                    if let Some(film) = p.snapshot {
+                        if let Err(e) = film.write_with(&output, &display) {
+                            checkpoint_error.get_or_insert(e);
+                        }
+                    }
+                    if !shown && started.elapsed() > Duration::from_millis(500) {
+                        bar.set_draw_target(ProgressDrawTarget::stderr());
+                        shown = true;
+                    }
+                })?;
+                bar.finish_and_clear();
+                if let Some(e) = checkpoint_error {
+                    return Err(e).context("writing a checkpoint");
+                }
+                if let Some(clean) = &report.denoised {
+                    if keep_noisy {
+                        let noisy = vkwave::film::noisy_path(&output);
+                        report
+                            .film
+                            .write(&noisy)
+                            .with_context(|| format!("writing {}", noisy.display()))?;
+                        eprintln!("wrote the raw image {}", noisy.display());
+                    }
+                    write_output(clean)?;
+                } else {
+                    write_output(&report.film)?;
+                }
+                if let Some(aovs) = &report.aov {
+                    report.film.write_aovs(aovs, &output)?;
+                    let [a, n, d] = Film::aov_paths(&output);
+                    eprintln!(
+                        "wrote AOVs {}, {}, {}",
+                        a.display(),
+                        n.display(),
+                        d.display()
+                    );
+                }
+                if adaptive.is_some() {
+                    let map = report.film.write_spp(&output)?;
+                    eprintln!("wrote the spp map {}", map.display());
+                }
+                if cost {
+                    let c = r.traversal_cost(&gs, width, height)?;
+                    let max = vkwave::film::write_cost(&output, width, height, &c)?;
+                    let n = c.len().max(1) as f64;
+                    let [exr, png] = vkwave::film::cost_paths(&output);
+                    eprintln!(
                     "wrote cost heatmap {}, {} (camera rays: {:.2} nodes and {:.2} primitives per ray on average; white = {} at the 99th percentile)",
                     exr.display(),
                     png.display(),
@@ -673,16 +730,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     c.iter().map(|c| c.prims as f64).sum::<f64>() / n,
                     max
                 );
-            }
-            let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
-            let taken = report
-                .film
-                .pixels
-                .iter()
-                .map(|p| p[3] as u32)
-                .min()
-                .unwrap_or(0);
-            eprintln!(
+                }
+                let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
+                let taken = report
+                    .film
+                    .pixels
+                    .iter()
+                    .map(|p| p[3] as u32)
+                    .min()
+                    .unwrap_or(0);
+                eprintln!(
                 "wrote {} ({}x{}, {} spp, {} {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
                 output.display(),
                 width,
@@ -699,53 +756,74 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report.batches,
                 t0.elapsed().as_secs_f64()
             );
-            if let Some(a) = &adaptive {
-                let mean = report.film.mean_spp();
-                let most = report.film.spp_map().into_iter().max().unwrap_or(0);
-                // Under --time, --spp is only a cap: compare with what the
-                // busiest pixel took.
-                let (base, of) = if time_limit.is_some() {
-                    (most, "the most any pixel took")
-                } else {
-                    (spp, "--spp")
-                };
-                eprintln!(
+                if let Some(a) = &adaptive {
+                    let mean = report.film.mean_spp();
+                    let most = report.film.spp_map().into_iter().max().unwrap_or(0);
+                    // Under --time, --spp is only a cap: compare with what the
+                    // busiest pixel took.
+                    let (base, of) = if time_limit.is_some() {
+                        (most, "the most any pixel took")
+                    } else {
+                        (spp, "--spp")
+                    };
+                    eprintln!(
                     "adaptive (relative error {}, at least {} spp): {:.1} spp on average, at most {most}; {:.0} % of {base} spp ({of})",
                     a.threshold,
                     a.min_spp(spp),
                     mean,
                     100.0 * mean / base.max(1) as f64
                 );
-            }
-            if let Some(f) = upscale {
-                let guide: f64 = report
-                    .pass_times
-                    .iter()
-                    .filter(|p| p.name.starts_with(vkwave::render::GUIDE_PREFIX))
-                    .map(|p| p.ns)
-                    .sum();
-                eprintln!(
+                }
+                if let Some(f) = upscale {
+                    let guide: f64 = report
+                        .pass_times
+                        .iter()
+                        .filter(|p| p.name.starts_with(vkwave::render::GUIDE_PREFIX))
+                        .map(|p| p.ns)
+                        .sum();
+                    eprintln!(
                     "upscaled x{f}: paths at {}x{}; GPU {:.1} ms for the full-resolution guide pass, {:.1} ms to upscale",
                     width / f,
                     height / f,
                     guide / 1e6,
                     report.gpu_ns(&[vkwave::render::UPSCALE_PASS]) / 1e6
                 );
+                }
+                if report.denoised.is_some() {
+                    eprintln!(
+                        "denoised ({} a-trous levels): GPU {:.1} ms of the total",
+                        denoise_iterations,
+                        report.gpu_ns(&vkwave::render::DENOISE_PASSES) / 1e6
+                    );
+                }
+                if report.nan_samples > 0 {
+                    eprintln!(
+                        "warning: {} NaN/inf samples were dropped",
+                        report.nan_samples
+                    );
+                }
+                check_validation(r)?;
+                if let Some(f) = frame {
+                    let total = t0.elapsed().as_secs_f64();
+                    eprintln!(
+                    "frame {f} (t = {:.4} s): load {load_ms:.0} ms, upload and {} build {:.0} ms, render GPU {gpu_ms:.1} ms, {total:.2} s in all",
+                    f as f32 / fps,
+                    accel.name(),
+                    upload_ms
+                );
+                    first_frame.get_or_insert(total);
+                }
             }
-            if report.denoised.is_some() {
+            if frame_list.len() > 1 {
+                let all = sequence.elapsed().as_secs_f64();
+                let first = first_frame.unwrap_or(0.0);
                 eprintln!(
-                    "denoised ({} a-trous levels): GPU {:.1} ms of the total",
-                    denoise_iterations,
-                    report.gpu_ns(&vkwave::render::DENOISE_PASSES) / 1e6
+                    "{} frames in {all:.2} s: the first {first:.2} s (device, pipelines), then {:.2} s a frame",
+                    frame_list.len(),
+                    (all - first) / (frame_list.len() - 1) as f64
                 );
             }
-            if report.nan_samples > 0 {
-                eprintln!(
-                    "warning: {} NaN/inf samples were dropped",
-                    report.nan_samples
-                );
-            }
-            check_validation(&r)
+            Ok(())
         }
         Command::Bench {
             output,
@@ -1078,4 +1156,39 @@ fn merge(output: &Path, inputs: &[PathBuf], average: bool, display: Display) -> 
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `A..B` for --frames (both included, A <= B).
+fn parse_frames(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("'{s}' is not a range A..B"))?;
+    let a: u32 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{a}' is not a frame number"))?;
+    let b: u32 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{b}' is not a frame number"))?;
+    if b < a {
+        return Err(format!("{a}..{b} is empty (B must be at least A)"));
+    }
+    Ok((a, b))
+}
+
+/// `pattern` with its last run of '#' in the file name replaced by `frame`,
+/// zero-padded to the run's length (shot_####.png, 7: shot_0007.png).
+fn frame_path(pattern: &Path, frame: u32) -> PathBuf {
+    let name = pattern
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let Some(end) = name.rfind('#') else {
+        return pattern.to_path_buf();
+    };
+    let start = name[..=end].trim_end_matches('#').len();
+    let width = end + 1 - start;
+    let named = format!("{}{frame:0width$}{}", &name[..start], &name[end + 1..]);
+    pattern.with_file_name(named)
 }

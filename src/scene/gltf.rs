@@ -35,6 +35,9 @@ struct Loader<'a> {
     warnings: Vec<String>,
     /// Every node's global transform (skin joints may be anywhere).
     globals: Vec<Mat4>,
+    /// The nodes' local transforms and morph weights at the animation time
+    /// asked for (LoadOptions::time), instead of the file's static pose.
+    anim: Option<super::gltf_anim::AnimatedPose>,
 }
 
 /// The file's own pose of a mesh on one node: morph target weights
@@ -305,13 +308,17 @@ fn decode_meshopt(
     Ok(())
 }
 
-/// Every node's global transform: its ancestors' local transforms times its
+/// Every node's global transform (from `animated` local transforms when
+/// given): its ancestors' local transforms times its
 /// own (the JSON pre-pass has rejected cycles and nodes with two parents).
-fn global_transforms(document: &gltf::Document) -> Vec<Mat4> {
-    let local: Vec<Mat4> = document
-        .nodes()
-        .map(|n| Mat4::from_cols_array_2d(&n.transform().matrix()))
-        .collect();
+fn global_transforms(document: &gltf::Document, animated: Option<&[Mat4]>) -> Vec<Mat4> {
+    let local: Vec<Mat4> = match animated {
+        Some(a) => a.to_vec(),
+        None => document
+            .nodes()
+            .map(|n| Mat4::from_cols_array_2d(&n.transform().matrix()))
+            .collect(),
+    };
     let mut has_parent = vec![false; local.len()];
     for node in document.nodes() {
         for c in node.children() {
@@ -353,7 +360,8 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         path: path.to_path_buf(),
         source: e,
     })?;
-    let prepared = super::gltf_json::prepare(&bytes, opts.variant.as_deref()).map_err(&err)?;
+    let prepared = super::gltf_json::prepare(&bytes, opts.variant.as_deref(), opts.time.is_some())
+        .map_err(&err)?;
     let root: gltf::json::Root = gltf::json::deserialize::from_slice(&prepared.json)
         .map_err(|e| err(format!("cannot parse: {e}")))?;
     // The crate's validation, less the rules stricter than the
@@ -449,6 +457,25 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
             Some(c.index())
         }
     };
+    let anim = match opts.time {
+        None if opts.animation.is_some() => {
+            return Err(err(
+                "--animation plays at a time: give --frame or --frames too".into(),
+            ))
+        }
+        None => None,
+        Some(t) if !t.is_finite() => return Err(err(format!("animation time {t} is not finite"))),
+        Some(t) => match super::gltf_anim::pick(&document, opts.animation.as_deref())
+            .map_err(&err)?
+        {
+            Some(i) => Some(super::gltf_anim::evaluate(&document, &buffers, i, t).map_err(&err)?),
+            None => {
+                warnings
+                    .push("the file has no animations: every frame shows its static pose".into());
+                None
+            }
+        },
+    };
     let mut loader = Loader {
         path,
         camera,
@@ -460,7 +487,8 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         },
         default_material: None,
         warnings,
-        globals: global_transforms(&document),
+        globals: global_transforms(&document, anim.as_ref().map(|a| &a.locals[..])),
+        anim,
     };
     // Images that a texture reaches only through DDS / KTX2 may fail to
     // decode: their textures are then dropped (the factors remain).
@@ -888,7 +916,10 @@ impl<'a> Loader<'a> {
         if depth > 256 {
             return Err(self.err(format!("{node_name}: node hierarchy deeper than 256")));
         }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let local = match &self.anim {
+            Some(a) => a.locals[node.index()],
+            None => Mat4::from_cols_array_2d(&node.transform().matrix()),
+        };
         if !local.is_finite() {
             return Err(self.err(format!("{node_name} has a non-finite transform")));
         }
@@ -1054,14 +1085,20 @@ impl<'a> Loader<'a> {
         })
     }
 
-    /// The pose `node` shows its mesh in (the file's static pose: no
-    /// animation is played).
+    /// The pose `node` shows its mesh in: the file's, or the animation's at
+    /// the time asked for (morph weights; skin joints follow the animated
+    /// globals).
     fn pose(&self, node: &gltf::Node<'_>, mesh: &gltf::Mesh<'_>, node_name: &str) -> Result<Pose> {
-        let weights = node
-            .weights()
-            .or(mesh.weights())
-            .map(<[f32]>::to_vec)
-            .unwrap_or_default();
+        let animated = self
+            .anim
+            .as_ref()
+            .and_then(|a| a.weights[node.index()].clone());
+        let weights = animated.unwrap_or_else(|| {
+            node.weights()
+                .or(mesh.weights())
+                .map(<[f32]>::to_vec)
+                .unwrap_or_default()
+        });
         if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
             return Err(self.err(format!("{node_name}: morph weight {i} is not finite")));
         }

@@ -23,8 +23,8 @@
 //!   not decode (`Prepared::fallible_images`). A texture with no image at
 //!   all is dropped from the materials that use it, with a warning.
 //! - Animation channels without a target node (`KHR_animation_pointer`) are
-//!   removed (the crate requires a node); animations are not played, and
-//!   one warning says so.
+//!   removed (the crate requires a node), with a warning; so is the fact
+//!   that animations are not played when no time is asked for (`playing`).
 
 use serde_json::{Map, Number, Value};
 
@@ -61,8 +61,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "MSFT_texture_dds",
     // Transcoded with the basisu crate (gltf.rs: decode_ktx2).
     "KHR_texture_basisu",
-    // Animations are not played (the static pose is rendered), so channels
-    // that target through a JSON pointer change nothing either.
+    // Channels that target through a JSON pointer are dropped (node
+    // transforms and morph weights are played, gltf_anim.rs), with a warning.
     "KHR_animation_pointer",
 ];
 
@@ -103,7 +103,7 @@ const CHUNK_BIN: u32 = 0x004E_4942;
 /// Prepares the bytes of a `.gltf` or `.glb` file, with the primitives'
 /// materials of KHR_materials_variants variant `variant` (a name or an
 /// index), if one is named.
-pub fn prepare(bytes: &[u8], variant: Option<&str>) -> Result<Prepared, String> {
+pub fn prepare(bytes: &[u8], variant: Option<&str>, playing: bool) -> Result<Prepared, String> {
     let (json, blob) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(bytes)?
     } else {
@@ -120,7 +120,7 @@ pub fn prepare(bytes: &[u8], variant: Option<&str>) -> Result<Prepared, String> 
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
     let fallible_images = choose_texture_sources(&mut root, &mut warnings)?;
-    drop_pointer_channels(&mut root, &mut warnings);
+    drop_pointer_channels(&mut root, &mut warnings, playing);
     apply_variant(&mut root, variant, &mut warnings)?;
     // Every required extension is one vkwave implements (checked above);
     // the gltf crate refuses those it does not know itself.
@@ -275,27 +275,37 @@ fn apply_variant(
 }
 
 /// Removes animation channels that target no node (KHR_animation_pointer's
-/// `"path": "pointer"`), and animations left without channels; says once
-/// that animations are not played.
-fn drop_pointer_channels(root: &mut Value, warnings: &mut Vec<String>) {
+/// `"path": "pointer"`), and animations left without channels, saying how
+/// many; unless `playing`, says once that animations are not played.
+fn drop_pointer_channels(root: &mut Value, warnings: &mut Vec<String>, playing: bool) {
     let Some(anims) = root.get_mut("animations").and_then(Value::as_array_mut) else {
         return;
     };
     if anims.is_empty() {
         return;
     }
-    warnings.push(format!(
-        "the file's {} animation(s) are not played: vkwave renders its static pose",
-        anims.len()
-    ));
+    if !playing {
+        warnings.push(format!(
+            "the file's {} animation(s) are not played (--frame or --frames plays them): vkwave renders its static pose",
+            anims.len()
+        ));
+    }
+    let mut dropped = 0;
     for a in anims.iter_mut() {
         if let Some(ch) = a.get_mut("channels").and_then(Value::as_array_mut) {
+            let before = ch.len();
             ch.retain(|c| {
                 let t = c.get("target");
                 t.and_then(|t| t.get("node")).is_some_and(|n| !n.is_null())
                     && t.and_then(|t| t.get("path")).and_then(Value::as_str) != Some("pointer")
             });
+            dropped += before - ch.len();
         }
+    }
+    if dropped > 0 {
+        warnings.push(format!(
+            "{dropped} animation channel(s) target a JSON pointer (KHR_animation_pointer) and are not played"
+        ));
     }
     anims.retain(|a| {
         a.get("channels")

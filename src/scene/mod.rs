@@ -6,6 +6,7 @@ pub mod camera;
 pub mod env;
 pub mod export;
 pub mod gltf;
+pub mod gltf_anim;
 pub mod gltf_draco;
 pub mod gltf_json;
 pub mod toml_scene;
@@ -330,6 +331,11 @@ pub struct LoadOptions {
     /// A KHR_materials_variants variant by name or index (the default
     /// materials otherwise).
     pub variant: Option<String>,
+    /// A glTF animation by index or name (default: the first); played at
+    /// `time`.
+    pub animation: Option<String>,
+    /// Seconds into the animation (None: the file's static pose).
+    pub time: Option<f32>,
 }
 
 impl Scene {
@@ -554,10 +560,14 @@ impl Scene {
     /// [`Scene::load`] with options (which of a glTF file's cameras).
     pub fn load_with(name_or_path: &str, opts: &LoadOptions) -> Result<Scene> {
         if let Some(scene) = builtin::by_name(name_or_path) {
-            if opts.camera.is_some() || opts.variant.is_some() {
+            if opts.camera.is_some()
+                || opts.variant.is_some()
+                || opts.animation.is_some()
+                || opts.time.is_some()
+            {
                 return Err(Error::Scene {
                     scene: name_or_path.into(),
-                    detail: "--camera and --variant pick a camera and a material variant of a glTF file; built-in scenes have one of each".into(),
+                    detail: "--camera, --variant, --animation and --frame(s) pick a camera, a material variant and an animation time of a glTF file; built-in scenes have one camera and no variants or animations".into(),
                 });
             }
             return Ok(scene);
@@ -569,6 +579,10 @@ impl Scene {
             .map(str::to_lowercase);
         match ext.as_deref() {
             Some("gltf") | Some("glb") => gltf::load_with(path, opts),
+            Some("toml") if opts.animation.is_some() || opts.time.is_some() => Err(Error::Scene {
+                scene: name_or_path.into(),
+                detail: "--animation and --frame(s) play a glTF file's animations; a TOML scene has none".into(),
+            }),
             Some("toml") => toml_scene::load(path),
             _ if !path.exists() => Err(Error::Scene {
                 scene: name_or_path.into(),

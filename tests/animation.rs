@@ -1,0 +1,218 @@
+//! glTF animation (src/scene/gltf_anim.rs, --frame, --frames): the scene of
+//! tests/scenes/animated.gltf at several times has each channel's expected
+//! value (LINEAR translation, slerped rotation, STEP scale and light,
+//! LINEAR morph weights, a CUBICSPLINE camera); animations are picked by
+//! index or name; a frame range renders one file per frame in one process,
+//! each the same as that frame rendered alone.
+
+use glam::Vec3;
+use std::path::Path;
+use std::process::Command;
+use vkwave::scene::{LoadOptions, Scene};
+
+const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/animated.gltf");
+
+fn at(time: Option<f32>, animation: Option<&str>) -> vkwave::Result<Scene> {
+    Scene::load_with(
+        FILE,
+        &LoadOptions {
+            time,
+            animation: animation.map(String::from),
+            ..Default::default()
+        },
+    )
+}
+
+/// The centroid and the extent along y of material `m`'s triangles.
+fn part(s: &Scene, m: u32) -> (Vec3, f32, f32) {
+    let ps: Vec<Vec3> = s
+        .triangles
+        .iter()
+        .filter(|t| t.material == m)
+        .flat_map(|t| t.p)
+        .collect();
+    let c = ps.iter().copied().sum::<Vec3>() / ps.len() as f32;
+    let lo = ps.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let hi = ps.iter().map(|p| p.y).fold(f32::NEG_INFINITY, f32::max);
+    (c, lo, hi)
+}
+
+fn close(a: f32, b: f32, what: &str) {
+    assert!((a - b).abs() < 1e-4, "{what}: {a} vs {b}");
+}
+
+#[test]
+fn channels_play_with_their_interpolation() {
+    for (t, red_x, blue_size, lift, eye_z, light_y) in [
+        (0.0f32, -1.5f32, 0.8f32, 0.0f32, 8.0f32, 4.0f32),
+        (
+            0.25,
+            -0.75,
+            0.8,
+            0.2,
+            8.0 - 2.0 * (3.0 * 0.0625 - 2.0 * 0.015625),
+            4.0,
+        ),
+        (0.5, 0.0, 1.6, 0.4, 7.0, 6.0),
+        (1.0, 1.5, 1.6, 0.8, 6.0, 6.0),
+        (3.0, 1.5, 1.6, 0.8, 6.0, 6.0),
+    ] {
+        let s = at(Some(t), None).unwrap();
+        let (red, _, _) = part(&s, 1);
+        close(red.x, red_x, &format!("t {t}: red cube x (LINEAR)"));
+        let (_, lo, hi) = part(&s, 2);
+        close(
+            hi - lo,
+            blue_size,
+            &format!("t {t}: blue cube height (STEP scale)"),
+        );
+        let (_, _, top) = part(&s, 3);
+        close(
+            top - 0.01,
+            lift,
+            &format!("t {t}: green quad's lifted edge (LINEAR weights)"),
+        );
+        let cam = s.camera.unwrap();
+        close(
+            cam.eye.z,
+            eye_z,
+            &format!("t {t}: camera z (CUBICSPLINE, flat tangents)"),
+        );
+        close(
+            s.lights[0].position.y,
+            light_y,
+            &format!("t {t}: light y (STEP)"),
+        );
+    }
+    // The quarter turn about y, slerped: at 0.5 the cube is turned 45
+    // degrees, so its footprint's corner reaches 0.4 sqrt 2 from its axis.
+    let s = at(Some(0.5), None).unwrap();
+    let reach = s
+        .triangles
+        .iter()
+        .filter(|t| t.material == 2)
+        .flat_map(|t| t.p)
+        .map(|p| (p - Vec3::new(0.0, p.y, -1.5)).length())
+        .fold(0.0f32, f32::max);
+    close(
+        reach,
+        0.8 * 2f32.sqrt(),
+        "blue cube's corner at 45 degrees (scale 2)",
+    );
+    // Without a time: the file's static pose, and a warning.
+    let s = at(None, None).unwrap();
+    close(part(&s, 1).0.x, -1.5, "static pose");
+    assert!(
+        s.warnings.iter().any(|w| w.contains("not played")),
+        "{:?}",
+        s.warnings
+    );
+    // By name and index; bad picks are errors naming what exists.
+    close(
+        part(&at(Some(1.0), Some("move")).unwrap(), 1).0.x,
+        1.5,
+        "by name",
+    );
+    close(
+        part(&at(Some(1.0), Some("0")).unwrap(), 1).0.x,
+        1.5,
+        "by index",
+    );
+    let e = at(Some(1.0), Some("walk")).unwrap_err().to_string();
+    assert!(
+        e.contains("no animation 'walk'") && e.contains("0 'move'"),
+        "{e}"
+    );
+    let e = at(None, Some("move")).unwrap_err().to_string();
+    assert!(e.contains("--frame"), "{e}");
+    let e = at(Some(f32::NAN), None).unwrap_err().to_string();
+    assert!(e.contains("not finite"), "{e}");
+    let e = Scene::load_with(
+        "cornell",
+        &LoadOptions {
+            time: Some(0.0),
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("animation"), "{e}");
+}
+
+fn vkwave(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_vkwave"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_frame_range_renders_each_frame_as_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let pattern = d.join("shot_##.exr");
+    let common = ["--width", "48", "--spp", "2", "--fps", "4", "--validate"];
+    let mut args = vec![
+        "render",
+        FILE,
+        "--frames",
+        "1..3",
+        "-o",
+        pattern.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let o = vkwave(&args);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("3 frames in"), "{e}");
+    let frames: Vec<_> = (1..=3)
+        .map(|f| vkwave::farm::read_exr(&d.join(format!("shot_{f:02}.exr"))).unwrap())
+        .collect();
+    assert_ne!(frames[0].pixels, frames[2].pixels, "the animation moves");
+    // Frame 2 alone, in its own process: the same bits.
+    let alone = d.join("alone.exr");
+    let mut args = vec![
+        "render",
+        FILE,
+        "--frame",
+        "2",
+        "-o",
+        alone.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let o = vkwave(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        vkwave::farm::read_exr(&alone).unwrap().pixels,
+        frames[1].pixels
+    );
+    // A range needs a pattern; frames need a glTF file.
+    let o = vkwave(&[
+        "render",
+        FILE,
+        "--frames",
+        "0..1",
+        "-o",
+        d.join("x.png").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("#### pattern"));
+    let o = vkwave(&[
+        "render",
+        "cornell",
+        "--frame",
+        "1",
+        "-o",
+        d.join("x.png").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("animation"));
+    let o = vkwave(&[
+        "render",
+        FILE,
+        "--frames",
+        "3..1",
+        "-o",
+        d.join("x_#.png").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("empty"));
+    assert!(!Path::new(&d.join("x.png")).exists());
+}
