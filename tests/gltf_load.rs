@@ -889,6 +889,42 @@ fn skinned_meshes_take_their_joints_pose() {
     assert!(e.contains("JOINTS_0 of vertex 2 names joint 5"), "{e}");
 }
 
+/// The skinned quad with joint 1 animated (translation LINEAR, z 2 -> 4 over
+/// a second): at 0.5 s the skin follows the animated joint, re-skinned on
+/// the CPU (vertex 2 wholly, vertex 3 half).
+#[test]
+fn skins_follow_animated_joints() {
+    use common::gltf_builder::f32s;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut d, mut bin) = skinned_quad(1);
+    let mut p = Parts::new();
+    p.bin = std::mem::take(&mut bin);
+    p.accessors = d["accessors"].as_array().unwrap().clone();
+    p.views = d["bufferViews"].as_array().unwrap().clone();
+    let times = p.add(&f32s(&[0.0, 1.0]), 5126, "SCALAR", 2);
+    let values = p.add(&f32s(&[0.0, 1.0, 2.0, 0.0, 1.0, 4.0]), 5126, "VEC3", 2);
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    d["animations"] = json!([{
+        "channels": [{"sampler": 0, "target": {"node": 2, "path": "translation"}}],
+        "samplers": [{"input": times, "output": values, "interpolation": "LINEAR"}]
+    }]);
+    let path = write(dir.path(), "skin-anim.gltf", &d, &p.bin);
+    let s = Scene::load_with(
+        path.to_str().unwrap(),
+        &vkwave::scene::LoadOptions {
+            time: Some(0.5),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let v2 = s.triangles[0].p[2];
+    let v3 = s.triangles[1].p[2];
+    assert!((v2 - Vec3::new(1.0, 1.0, 3.0)).length() < 1e-5, "{v2}");
+    assert!((v3 - Vec3::new(0.0, 1.0, 1.5)).length() < 1e-5, "{v3}");
+}
+
 /// KHR_animation_pointer channels have no target node, which the `gltf`
 /// crate refuses: the file loads (its static pose), and a warning says that
 /// animations are not played.
