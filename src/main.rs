@@ -400,6 +400,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("--frames writes one image per frame: give -o a #### pattern (e.g. -o shot_####.png)");
             }
             let mut renderer: Option<vkwave::render::Renderer> = None;
+            let mut previous: Option<vkwave::render::GpuScene> = None;
             let sequence = Instant::now();
             let mut first_frame = None;
             let tile = match (tile, tiles, tile_index_env) {
@@ -545,7 +546,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
                 let r = renderer.as_mut().expect("opened above");
                 let upload_start = Instant::now();
-                let mut gs = r.upload_with(&loaded, accel)?;
+                // A later frame of the same scene: the BVH refitted, only
+                // what moved uploaded again.
+                let refit = match previous.take() {
+                    Some(mut g) => r.refit(&mut g, &loaded)?.then_some(g),
+                    None => None,
+                };
+                let refitted = refit.is_some();
+                let mut gs = match refit {
+                    Some(g) => g,
+                    None => r.upload_with(&loaded, accel)?,
+                };
                 let upload_ms = upload_start.elapsed().as_secs_f64() * 1e3;
                 let a = &gs.accel;
                 let shape = match accel {
@@ -806,13 +817,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 if let Some(f) = frame {
                     let total = t0.elapsed().as_secs_f64();
                     eprintln!(
-                    "frame {f} (t = {:.4} s): load {load_ms:.0} ms, upload and {} build {:.0} ms, render GPU {gpu_ms:.1} ms, {total:.2} s in all",
-                    f as f32 / fps,
-                    accel.name(),
+                    "frame {f} (t = {:.4} s): load {load_ms:.0} ms, {} {:.0} ms, render GPU {gpu_ms:.1} ms, {total:.2} s in all",
+                        f as f32 / fps,
+                        if refitted {
+                            "BVH refit and moved buffers"
+                        } else {
+                            "upload and build"
+                        },
                     upload_ms
                 );
                     first_frame.get_or_insert(total);
                 }
+                previous = Some(gs);
             }
             if frame_list.len() > 1 {
                 let all = sequence.elapsed().as_secs_f64();

@@ -2,8 +2,9 @@
 //! tests/scenes/animated.gltf at several times has each channel's expected
 //! value (LINEAR translation, slerped rotation, STEP scale and light,
 //! LINEAR morph weights, a CUBICSPLINE camera); animations are picked by
-//! index or name; a frame range renders one file per frame in one process,
-//! each the same as that frame rendered alone.
+//! index or name; a frame range renders one file per frame in one process
+//! (later frames refit the BVH and re-upload what moved), each the same as
+//! that frame rendered alone.
 
 use glam::Vec3;
 use std::path::Path;
@@ -165,6 +166,8 @@ fn a_frame_range_renders_each_frame_as_alone() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{e}");
     assert!(e.contains("3 frames in"), "{e}");
+    // Frames after the first move the uploaded scene: a BVH refit.
+    assert_eq!(e.matches("BVH refit").count(), 2, "{e}");
     let frames: Vec<_> = (1..=3)
         .map(|f| vkwave::farm::read_exr(&d.join(format!("shot_{f:02}.exr"))).unwrap())
         .collect();

@@ -382,3 +382,59 @@ fn heavy_scene_has_a_million_triangles_and_a_sane_bvh() {
     assert!(scene.triangles.len() >= 1_000_000);
     scene.validate().unwrap();
 }
+
+/// A refit (an animation frame of constant topology): after every
+/// primitive moved (half of the soup swirled about the y axis, spheres
+/// shifted), the refitted BVH keeps the invariants and traces like brute
+/// force, for closest and any hit.
+#[test]
+fn refitted_bvh_matches_brute_force_after_the_primitives_move() {
+    let scene = random_soup(21, 3000, 40);
+    let g0 = GpuGeometry::build(&scene);
+    let mut moved = scene.clone();
+    for (i, t) in moved.triangles.iter_mut().enumerate() {
+        let turn = glam::Quat::from_rotation_y(if i % 2 == 0 { 1.3 } else { -0.4 });
+        for p in t.p.iter_mut() {
+            *p = turn * *p + Vec3::new(0.0, 2.0, 0.0);
+        }
+        for n in t.n.iter_mut() {
+            *n = turn * *n;
+        }
+    }
+    for s in moved.spheres.iter_mut() {
+        s.center += Vec3::new(3.0, -1.0, 0.5);
+    }
+    let g = GpuGeometry::refit(&moved, g0.bvh.clone().unwrap());
+    check_invariants(&g);
+    // The binary build tree is kept (its leaves); the wide layout is made
+    // again from the new boxes.
+    assert_eq!(g.stats.leaves, g0.stats.leaves, "the build tree is kept");
+    let mut r = common::rng(22);
+    let mut hits = 0;
+    for _ in 0..3000 {
+        let o = Vec3::new(
+            r.random_range(-15.0..15.0),
+            r.random_range(-15.0..15.0),
+            r.random_range(-15.0..15.0),
+        );
+        let d = Vec3::new(
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+        );
+        if d.length_squared() < 1e-6 {
+            continue;
+        }
+        let (bvh, _) = trace(&g, o, d, 0.0, 1e30, false);
+        let brute = brute_force(&g, o, d, 0.0, 1e30);
+        assert_eq!(bvh.prim, brute.prim, "ray {o:?} {d:?}");
+        hits += brute.is_hit() as u32;
+        let (any, _) = trace(&g, o, d, 0.0, 1e30, true);
+        assert_eq!(any.is_hit(), brute.is_hit());
+    }
+    assert!(hits > 300, "{hits} hits");
+    // The refit tree is worse than a fresh build over the moved soup (its
+    // SAH cost says by how much), never invalid.
+    let fresh = GpuGeometry::build(&moved);
+    assert!(g.stats.sah_cost >= 0.9 * fresh.stats.sah_cost);
+}

@@ -42,18 +42,23 @@ pub struct BvhStats {
     pub build_ms: f64,
 }
 
+#[derive(Clone, Debug)]
 pub struct Bvh {
     pub nodes: Vec<GpuBvhNode>,
     /// Leaf order: `order[slot]` is the input primitive index.
     pub order: Vec<u32>,
     pub stats: BvhStats,
+    /// The binary build tree, kept for [`Bvh::refit`].
+    tree: Vec<BuildNode>,
 }
 
+#[derive(Clone, Copy, Debug)]
 enum Kind {
     Leaf { first: u32, count: u32 },
     Inner { left: usize, right: usize },
 }
 
+#[derive(Clone, Copy, Debug)]
 struct BuildNode {
     bounds: Aabb,
     kind: Kind,
@@ -94,7 +99,46 @@ impl Bvh {
             },
             nodes,
             order,
+            tree: build,
         }
+    }
+
+    /// Refits to new bounds of the same primitives (an animation frame of
+    /// constant topology): the build tree and leaf order stay, every node's
+    /// box is recomputed bottom-up (children follow their parents in the
+    /// tree, so one backward sweep does it), and the wide nodes are laid
+    /// out and quantised again. O(n), no SAH search; the tree's quality
+    /// degrades as primitives move away from where it was built (its SAH
+    /// cost is in the stats).
+    pub fn refit(&mut self, bounds: &[Aabb]) {
+        assert_eq!(
+            bounds.len(),
+            self.stats.prims,
+            "a refit keeps the primitives"
+        );
+        let start = Instant::now();
+        for i in (0..self.tree.len()).rev() {
+            let b = match self.tree[i].kind {
+                Kind::Leaf { first, count } => self.order[first as usize..(first + count) as usize]
+                    .iter()
+                    .fold(Aabb::EMPTY, |b, &p| b.union(&bounds[p as usize])),
+                Kind::Inner { left, right } => {
+                    debug_assert!(left > i && right > i);
+                    self.tree[left].bounds.union(&self.tree[right].bounds)
+                }
+            };
+            self.tree[i].bounds = b;
+        }
+        let (nodes, leaves, sah_cost, stack_need) = flatten(&self.tree);
+        self.stats = BvhStats {
+            nodes: nodes.len(),
+            leaves,
+            sah_cost,
+            stack_need,
+            build_ms: start.elapsed().as_secs_f64() * 1e3,
+            ..self.stats.clone()
+        };
+        self.nodes = nodes;
     }
 }
 

@@ -135,6 +135,9 @@ pub struct GpuGeometry {
     /// Infinite planes, tested after the BVH.
     pub planes: Vec<GpuPlane>,
     pub stats: BvhStats,
+    /// The BVH itself (with its build tree), for refits; None for the
+    /// other structures.
+    pub bvh: Option<Bvh>,
 }
 
 /// GPU form of a shape; polygon vertices are appended to `verts`.
@@ -199,6 +202,16 @@ impl GpuGeometry {
 
     /// [`GpuGeometry::build`] into the acceleration structure `accel`.
     pub fn build_with(scene: &Scene, accel: AccelKind) -> GpuGeometry {
+        GpuGeometry::make(scene, accel, None)
+    }
+
+    /// The geometry of `scene`, whose primitives are those `bvh` was built
+    /// over, moved (an animation frame): the BVH refitted, not rebuilt.
+    pub fn refit(scene: &Scene, bvh: Bvh) -> GpuGeometry {
+        GpuGeometry::make(scene, AccelKind::Bvh, Some(bvh))
+    }
+
+    fn make(scene: &Scene, accel: AccelKind, refit: Option<Bvh>) -> GpuGeometry {
         let triangles: Vec<GpuTriangle> = scene
             .triangles
             .iter()
@@ -269,9 +282,16 @@ impl GpuGeometry {
             bounds.push(pad(s.world_bounds()));
             refs.push(prim_ref(PRIM_SHAPE, i as u32));
         }
+        let mut kept = None;
         let (nodes, order, accel_words, stats, accel_stats) = match accel {
             AccelKind::Bvh => {
-                let bvh = Bvh::build(&bounds);
+                let bvh = match refit {
+                    Some(mut b) => {
+                        b.refit(&bounds);
+                        b
+                    }
+                    None => Bvh::build(&bounds),
+                };
                 let a = AccelStats {
                     kind: accel,
                     prims: bounds.len(),
@@ -282,7 +302,18 @@ impl GpuGeometry {
                     bytes: std::mem::size_of_val(&bvh.nodes[..]) as u64,
                     build_ms: bvh.stats.build_ms,
                 };
-                (bvh.nodes, bvh.order, Vec::new(), bvh.stats, a)
+                // The nodes move out (a refit lays them out again); the kept
+                // BVH holds the build tree and the leaf order.
+                let mut bvh = bvh;
+                let out = (
+                    std::mem::take(&mut bvh.nodes),
+                    bvh.order.clone(),
+                    Vec::new(),
+                    bvh.stats.clone(),
+                    a,
+                );
+                kept = Some(bvh);
+                out
             }
             _ => {
                 let (words, a) = match accel {
@@ -347,6 +378,7 @@ impl GpuGeometry {
             polygon_verts,
             planes,
             stats,
+            bvh: kept,
         }
     }
 

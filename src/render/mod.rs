@@ -863,6 +863,13 @@ impl Renderer {
         GpuScene::new(&mut self.ctx, scene)
     }
 
+    /// Moves `gs` to `scene`, an animation frame of the scene it was
+    /// uploaded from, by a BVH refit and re-uploading what moved
+    /// (GpuScene::refit); false when `scene` is not such a frame.
+    pub fn refit(&mut self, gs: &mut GpuScene, scene: &crate::scene::Scene) -> Result<bool> {
+        gs.refit(&mut self.ctx, scene)
+    }
+
     /// [`Renderer::upload`] into the acceleration structure `accel`.
     pub fn upload_with(
         &mut self,

@@ -46,6 +46,52 @@ pub struct GpuScene {
     lens: crate::scene::Lens,
     /// What the radiosity integrator shows (Renderer::attach_radiosity).
     pub(super) radiosity: Option<super::radiosity::RadiosityDisplay>,
+    /// The BVH and its build tree (for GpuScene::refit), and what the scene
+    /// must keep for a refit: everything but where its primitives are.
+    refit_bvh: Option<crate::accel::Bvh>,
+    fixed: Fixed,
+}
+
+/// What an animation frame must share with the uploaded scene to be
+/// refitted rather than uploaded anew: the primitives (counts, shape kinds,
+/// materials per triangle), the planes, materials, images and the number
+/// and kinds of lights.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Fixed {
+    triangle_materials: Vec<u32>,
+    spheres: usize,
+    shapes: Vec<crate::scene::ShapeKind>,
+    planes: Vec<crate::scene::Plane>,
+    materials: Vec<crate::scene::Material>,
+    images: Vec<(u32, u32, u64)>,
+    lights: Vec<String>,
+}
+
+impl Fixed {
+    fn of(scene: &Scene) -> Fixed {
+        Fixed {
+            triangle_materials: scene.triangles.iter().map(|t| t.material).collect(),
+            spheres: scene.spheres.len(),
+            shapes: scene.shapes.iter().map(|s| s.kind.clone()).collect(),
+            planes: scene.planes.clone(),
+            materials: scene.materials.clone(),
+            images: scene
+                .images
+                .iter()
+                .map(|i| {
+                    let h = i.rgba8.iter().fold(0xcbf29ce484222325u64, |h, &b| {
+                        (h ^ b as u64).wrapping_mul(0x100000001b3)
+                    });
+                    (i.width, i.height, h)
+                })
+                .collect(),
+            lights: scene
+                .lights
+                .iter()
+                .map(|l| format!("{:?}", l.kind))
+                .collect(),
+        }
+    }
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -374,7 +420,7 @@ impl GpuScene {
         let info = &ctx.device.info;
         check_limits(scene, info)?;
         let start = std::time::Instant::now();
-        let geometry = GpuGeometry::build_with(scene, accel);
+        let mut geometry = GpuGeometry::build_with(scene, accel);
         if geometry.node_bytes().len() as u64 > info.max_buffer_bytes() {
             return Err(Error::OverLimits(format!(
                 "the {} over {} primitives needs {} MiB, over the {} MiB one buffer may hold on {}",
@@ -465,8 +511,10 @@ impl GpuScene {
                 .any(|m| m.alpha_cutoff.is_some() || m.alpha_blend),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
+            refit_bvh: geometry.bvh.take(),
             lens: scene.lens,
             radiosity: None,
+            fixed: Fixed::of(scene),
             upload_time: start.elapsed(),
         };
         Ok(scene_gpu)
@@ -494,6 +542,58 @@ impl GpuScene {
             b.push((Binding::RadiosityValues as u32, &r.values));
         }
         b
+    }
+
+    /// Moves the uploaded scene to `scene`, an animation frame of it: when
+    /// its primitives, materials, images, planes and lights are the same but
+    /// for where they are, the BVH is refitted (not rebuilt) and only what
+    /// moved is uploaded again (the BVH, leaf records, triangles, normals,
+    /// spheres, shapes, uvs and tangents, lights, emitters), and the camera
+    /// follows; true. False, with nothing changed, when the scene is not such
+    /// a frame (upload it instead).
+    pub fn refit(&mut self, ctx: &mut CommandContext, scene: &Scene) -> Result<bool> {
+        let Some(bvh) = self.refit_bvh.take() else {
+            return Ok(false);
+        };
+        if Fixed::of(scene) != self.fixed {
+            self.refit_bvh = Some(bvh);
+            return Ok(false);
+        }
+        scene.validate()?;
+        let start = std::time::Instant::now();
+        let mut geometry = GpuGeometry::refit(scene, bvh);
+        let tex = gpu_textures(scene);
+        let lights = gpu_lights(scene);
+        let (emitters, emitter_power) = emitters(scene);
+        let up = |ctx: &mut CommandContext, name: &str, b: &[u8]| ctx.upload(name, b);
+        self.nodes = up(ctx, "acceleration structure", geometry.node_bytes())?;
+        self.leaf_prims = up(
+            ctx,
+            "bvh leaf primitives",
+            bytemuck::cast_slice(&geometry.leaf_prims),
+        )?;
+        self.triangles = up(ctx, "triangles", bytemuck::cast_slice(&geometry.triangles))?;
+        self.normals = up(
+            ctx,
+            "triangle normals",
+            bytemuck::cast_slice(&geometry.normals),
+        )?;
+        self.spheres = up(ctx, "spheres", bytemuck::cast_slice(&geometry.spheres))?;
+        self.shapes = up(ctx, "shapes", bytemuck::cast_slice(&geometry.shapes))?;
+        if self.has_textures {
+            self.tri_extra = up(ctx, "triangle uvs", bytemuck::cast_slice(&tex.extra))?;
+        }
+        self.lights = up(ctx, "lights", bytemuck::cast_slice(&lights))?;
+        self.emitters = up(ctx, "emitters", bytemuck::cast_slice(&emitters))?;
+        self.emitter_power = emitter_power;
+        self.camera = scene.camera_or_default();
+        self.background = scene.background;
+        self.lens = scene.lens;
+        self.accel = geometry.accel_stats.clone();
+        self.bvh = geometry.stats.clone();
+        self.refit_bvh = geometry.bvh.take();
+        self.upload_time = start.elapsed();
+        Ok(true)
     }
 
     /// Whether a radiosity solution is attached (the radiosity integrator
