@@ -242,13 +242,13 @@ fn bvh_of_nothing_is_a_root_that_misses() {
     assert!(!hit.is_hit() && !overflow);
 }
 
-#[test]
-fn cpu_traversal_matches_brute_force() {
-    let scene = random_soup(7, 3000, 40);
-    let g = GpuGeometry::build(&scene);
-    let mut r = common::rng(8);
+/// Traces `rays` random rays (seed `seed`) through `g` against brute force:
+/// the same closest primitive and t, the same any-hit answer, no stack
+/// overflow. Returns how many hit.
+fn matches_brute_force(g: &GpuGeometry, seed: u64, rays: usize) -> usize {
+    let mut r = common::rng(seed);
     let mut hits = 0;
-    for _ in 0..4000 {
+    for _ in 0..rays {
         let o = Vec3::new(
             r.random_range(-15.0..15.0),
             r.random_range(-15.0..15.0),
@@ -262,8 +262,8 @@ fn cpu_traversal_matches_brute_force() {
         if d.length_squared() < 1e-6 {
             continue;
         }
-        let (bvh, overflow) = trace(&g, o, d, 0.0, 1e30, false);
-        let brute = brute_force(&g, o, d, 0.0, 1e30);
+        let (bvh, overflow) = trace(g, o, d, 0.0, 1e30, false);
+        let brute = brute_force(g, o, d, 0.0, 1e30);
         assert!(!overflow);
         assert_eq!(bvh.prim, brute.prim, "ray {o:?} {d:?}");
         if brute.is_hit() {
@@ -271,9 +271,17 @@ fn cpu_traversal_matches_brute_force() {
             assert_eq!(bvh.t, brute.t);
         }
         // Any-hit agrees on occlusion.
-        let (any, _) = trace(&g, o, d, 0.0, 1e30, true);
+        let (any, _) = trace(g, o, d, 0.0, 1e30, true);
         assert_eq!(any.is_hit(), brute.is_hit());
     }
+    hits
+}
+
+#[test]
+fn cpu_traversal_matches_brute_force() {
+    let scene = random_soup(7, 3000, 40);
+    let g = GpuGeometry::build(&scene);
+    let hits = matches_brute_force(&g, 8, 4000);
     assert!(hits > 500, "too few hits ({hits}) to mean anything");
 }
 
@@ -409,29 +417,7 @@ fn refitted_bvh_matches_brute_force_after_the_primitives_move() {
     // The binary build tree is kept (its leaves); the wide layout is made
     // again from the new boxes.
     assert_eq!(g.stats.leaves, g0.stats.leaves, "the build tree is kept");
-    let mut r = common::rng(22);
-    let mut hits = 0;
-    for _ in 0..3000 {
-        let o = Vec3::new(
-            r.random_range(-15.0..15.0),
-            r.random_range(-15.0..15.0),
-            r.random_range(-15.0..15.0),
-        );
-        let d = Vec3::new(
-            r.random_range(-1.0..1.0),
-            r.random_range(-1.0..1.0),
-            r.random_range(-1.0..1.0),
-        );
-        if d.length_squared() < 1e-6 {
-            continue;
-        }
-        let (bvh, _) = trace(&g, o, d, 0.0, 1e30, false);
-        let brute = brute_force(&g, o, d, 0.0, 1e30);
-        assert_eq!(bvh.prim, brute.prim, "ray {o:?} {d:?}");
-        hits += brute.is_hit() as u32;
-        let (any, _) = trace(&g, o, d, 0.0, 1e30, true);
-        assert_eq!(any.is_hit(), brute.is_hit());
-    }
+    let hits = matches_brute_force(&g, 22, 3000);
     assert!(hits > 300, "{hits} hits");
     // The refit tree is worse than a fresh build over the moved soup (its
     // SAH cost says by how much), never invalid.

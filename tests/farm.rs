@@ -119,36 +119,21 @@ fn tiles_in_any_order_merge_into_the_whole_render_bit_for_bit() {
         twice.push(s(&tiles[0]));
         twice.push(s(&tiles[4]));
         fails(&twice, "given twice");
-        let other_seed = render(
-            d,
-            "seed.exr",
-            &[
-                "--arch", arch, "--spp", "3", "--seed", "12", "--tile", "0/5",
-            ],
-        );
-        let mut args = missing.clone();
-        args.push(s(&other_seed));
-        fails(&args, "seed");
-        let other_split = render(
-            d,
-            "split.exr",
-            &[
-                "--arch", arch, "--spp", "3", "--seed", "11", "--tile", "0/4",
-            ],
-        );
-        let mut args = missing.clone();
-        args.push(s(&other_split));
-        fails(&args, "different splits");
-        let other_spp = render(
-            d,
-            "spp.exr",
-            &[
-                "--arch", arch, "--spp", "2", "--seed", "11", "--tile", "0/5",
-            ],
-        );
-        let mut args = missing.clone();
-        args.push(s(&other_spp));
-        fails(&args, "spp");
+        // A fifth tile that does not belong: another seed, split or spp.
+        for (name, seed, tile, spp, needle) in [
+            ("seed.exr", "12", "0/5", "3", "seed"),
+            ("split.exr", "11", "0/4", "3", "different splits"),
+            ("spp.exr", "11", "0/5", "2", "spp"),
+        ] {
+            let odd = render(
+                d,
+                name,
+                &["--arch", arch, "--spp", spp, "--seed", seed, "--tile", tile],
+            );
+            let mut args = missing.clone();
+            args.push(s(&odd));
+            fails(&args, needle);
+        }
         assert!(!out.exists());
     }
     let png = d.join("plain.png");

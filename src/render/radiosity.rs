@@ -100,19 +100,26 @@ impl Renderer {
             ..Default::default()
         };
         let groups = [(n as u32).div_ceil(64), 1, 1];
+        // One shoot pass (from the punctual lights, or from the control
+        // block's shooter) and the barrier after it.
+        let shoot = |pipelines: &[Option<ComputePipeline>],
+                     rec: &mut crate::vk::Recorder<'_>,
+                     lights: bool| {
+            rec.dispatch(
+                SHOOT_PASS,
+                pipe(pipelines, Kernel::RadiosityShoot, features),
+                &set,
+                bytemuck::bytes_of(&push(n as u32, lights)),
+                groups,
+            );
+            rec.compute_barrier();
+        };
         let mut gpu_ns = 0.0;
         let mut rays = 0u64;
         // The punctual lights shoot first.
         if scene.light_count > 0 {
             let mut rec = self.ctx.record()?;
-            rec.dispatch(
-                SHOOT_PASS,
-                pipe(&self.pipelines, Kernel::RadiosityShoot, features),
-                &set,
-                bytemuck::bytes_of(&push(n as u32, true)),
-                groups,
-            );
-            rec.compute_barrier();
+            shoot(&self.pipelines, &mut rec, true);
             gpu_ns += rec.submit_and_wait()?.iter().map(|t| t.ns).sum::<f64>();
             rays += n as u64 * scene.light_count as u64;
         }
@@ -168,14 +175,7 @@ impl Renderer {
                     [1, 1, 1],
                 );
                 rec.compute_barrier();
-                rec.dispatch(
-                    SHOOT_PASS,
-                    pipe(&self.pipelines, Kernel::RadiosityShoot, features),
-                    &set,
-                    bytemuck::bytes_of(&push(n as u32, false)),
-                    groups,
-                );
-                rec.compute_barrier();
+                shoot(&self.pipelines, &mut rec, false);
             }
             gpu_ns += rec.submit_and_wait()?.iter().map(|t| t.ns).sum::<f64>();
             let bytes = self.ctx.download(&state, 64)?;
