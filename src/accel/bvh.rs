@@ -175,47 +175,85 @@ fn split_node(input: &Input<'_>, range: &mut [u32], depth: usize) -> (Aabb, Opti
     (nb, mid)
 }
 
+/// A subtree built in parallel: the split nodes near the root, each with
+/// its two halves, down to the serially built subtrees. Laid out into one
+/// vector once at the end (`assemble`), so no node is copied per level.
+enum Sub {
+    Serial(Vec<BuildNode>),
+    Split(Aabb, Box<Sub>, Box<Sub>),
+}
+
+impl Sub {
+    fn len(&self) -> usize {
+        match self {
+            Sub::Serial(v) => v.len(),
+            Sub::Split(_, l, r) => 1 + l.len() + r.len(),
+        }
+    }
+
+    /// Appends the subtree root first (children after their parent, the
+    /// left subtree before the right), child indices made absolute.
+    fn assemble(self, out: &mut Vec<BuildNode>) {
+        match self {
+            Sub::Serial(v) => {
+                let base = out.len();
+                out.extend(v.into_iter().map(|mut n| {
+                    if let Kind::Inner { left, right } = &mut n.kind {
+                        *left += base;
+                        *right += base;
+                    }
+                    n
+                }));
+            }
+            Sub::Split(bounds, l, r) => {
+                let me = out.len();
+                out.push(BuildNode {
+                    bounds,
+                    kind: Kind::Leaf { first: 0, count: 0 },
+                });
+                let left = out.len();
+                l.assemble(out);
+                let right = out.len();
+                r.assemble(out);
+                out[me].kind = Kind::Inner { left, right };
+            }
+        }
+    }
+}
+
 /// Builds the subtree over `order` (whose first slot is `first` overall):
-/// its nodes with the root first and child indices local to the returned
-/// vector, and its deepest level. Large subtrees split across threads.
+/// its nodes with the root first, and its deepest level. Large subtrees
+/// split across threads.
 fn build_parallel(
     input: &Input<'_>,
     order: &mut [u32],
     first: usize,
     depth: usize,
 ) -> (Vec<BuildNode>, usize) {
+    let (sub, depth) = build_sub(input, order, first, depth);
+    let mut nodes = Vec::with_capacity(sub.len());
+    sub.assemble(&mut nodes);
+    (nodes, depth)
+}
+
+fn build_sub(input: &Input<'_>, order: &mut [u32], first: usize, depth: usize) -> (Sub, usize) {
+    let serial = |order: &mut [u32]| {
+        let (nodes, d) = build_serial(input, order, first, depth);
+        (Sub::Serial(nodes), d)
+    };
     if order.len() < PARALLEL_MIN {
-        return build_serial(input, order, first, depth);
+        return serial(order);
     }
     let (nb, mid) = split_node(input, order, depth);
     let Some(mid) = mid else {
-        return build_serial(input, order, first, depth);
+        return serial(order);
     };
     let (lo, hi) = order.split_at_mut(mid);
     let ((ln, ld), (rn, rd)) = rayon::join(
-        || build_parallel(input, lo, first, depth + 1),
-        || build_parallel(input, hi, first + mid, depth + 1),
+        || build_sub(input, lo, first, depth + 1),
+        || build_sub(input, hi, first + mid, depth + 1),
     );
-    let mut nodes = Vec::with_capacity(1 + ln.len() + rn.len());
-    nodes.push(BuildNode {
-        bounds: nb,
-        kind: Kind::Inner {
-            left: 1,
-            right: 1 + ln.len(),
-        },
-    });
-    // Children follow the root: the left subtree at 1, the right after it.
-    for sub in [ln, rn] {
-        let base = nodes.len();
-        nodes.extend(sub.into_iter().map(|mut n| {
-            if let Kind::Inner { left, right } = &mut n.kind {
-                *left += base;
-                *right += base;
-            }
-            n
-        }));
-    }
-    (nodes, ld.max(rd))
+    (Sub::Split(nb, Box::new(ln), Box::new(rn)), ld.max(rd))
 }
 
 /// The same on one thread, with an explicit work list instead of recursion.
