@@ -500,7 +500,10 @@ fn collapse(build: &[BuildNode], width: usize) -> (Vec<GpuBvhNode>, usize) {
         Kind::Inner { .. } => Pending::Build(i),
         Kind::Leaf { first, count } => Pending::Range(first, count, build[i].bounds),
     };
-    let mut nodes = vec![GpuBvhNode::default()];
+    // Per wide node: its children's boxes and entries, quantised on all
+    // threads once the layout is known (quantize is most of the time).
+    let mut nodes: Vec<([(Aabb, u32); BVH_WIDTH], usize)> =
+        vec![([(Aabb::EMPTY, EMPTY_CHILD); BVH_WIDTH], 0)];
     // Per wide node: its child count and its inner children's slots, for
     // the stack bound.
     let mut shape: Vec<(usize, [u32; BVH_WIDTH], usize)> = vec![(0, [0; BVH_WIDTH], 0)];
@@ -563,7 +566,7 @@ fn collapse(build: &[BuildNode], width: usize) -> (Vec<GpuBvhNode>, usize) {
                         Pending::Build(i) => build[i].bounds,
                         Pending::Range(_, _, b) => b,
                     };
-                    nodes.push(GpuBvhNode::default());
+                    nodes.push(([(Aabb::EMPTY, EMPTY_CHILD); BVH_WIDTH], 0));
                     shape.push((0, [0; BVH_WIDTH], 0));
                     let s = nodes.len() - 1;
                     work.push((s, *c));
@@ -573,9 +576,13 @@ fn collapse(build: &[BuildNode], width: usize) -> (Vec<GpuBvhNode>, usize) {
                 }
             };
         }
-        nodes[slot] = quantize(&entries[..n]);
+        nodes[slot] = (entries, n);
         shape[slot] = (n, inner, n_inner);
     }
+    let nodes: Vec<GpuBvhNode> = {
+        use rayon::prelude::*;
+        nodes.par_iter().map(|(e, n)| quantize(&e[..*n])).collect()
+    };
     // Entering the nearest child pushes the other hit children: at most
     // (children - 1) entries per node on the way down. Children come after
     // their parents, so one backwards sweep has every child's figure ready.
