@@ -743,9 +743,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
                 }
                 let gpu_ms: f64 = report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
-                let taken = report
-                    .film
-                    .pixels
+                // The fewest samples a rendered pixel took (a tile's rows only).
+                let (first, rows) = opts.tile_rows.unwrap_or((0, height));
+                let taken = report.film.pixels
+                    [(first * width) as usize..((first + rows) * width) as usize]
                     .iter()
                     .map(|p| p[3] as u32)
                     .min()

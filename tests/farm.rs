@@ -215,7 +215,10 @@ fn the_tile_index_comes_from_the_environment() {
         .env("JOB_COMPLETION_INDEX", "3")
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    // The summary counts the tile's pixels' samples, not the black rest.
+    assert!(e.contains("16x16, 1 spp"), "{e}");
     let t = read_exr(&out).unwrap();
     assert_eq!((t.meta.tile.index, t.meta.tile.count), (3, 4));
     assert_eq!((t.meta.first_row, t.meta.rows), (12, 4));
