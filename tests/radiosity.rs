@@ -744,3 +744,65 @@ fn shapes_are_tessellated_to_their_area_facing_out() {
         p.warnings
     );
 }
+
+/// Two-pass display: mirrors and glass, which the solve treats by their
+/// diffuse albedo (black for a mirror), show what they reflect and refract
+/// by ray tracing in both architectures, the same image; with the ray
+/// depth at 1 they are black.
+#[test]
+fn mirrors_and_glass_show_the_radiosity_they_reflect() {
+    let scene = vkwave::radiosity::prepare(&vkwave::scene::builtin::spheres());
+    let mesh = RadiosityMesh::build(&scene, 1.5).unwrap();
+    with_gpu(|gpu| {
+        let mut gs = gpu.upload(&scene).unwrap();
+        let s = gpu
+            .solve_radiosity(&gs, &mesh, &RadiosityOptions::default(), &mut |_| {})
+            .unwrap();
+        gpu.attach_radiosity(&mut gs, &mesh, &s, true, false)
+            .unwrap();
+        let opts = RenderOptions {
+            width: 48,
+            height: 36,
+            spp: 2,
+            integrator: Integrator::Radiosity,
+            ..Default::default()
+        };
+        let deep = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
+        assert!(deep.reflect_rays > 0 && deep.refract_rays > 0);
+        let wave = gpu
+            .render(
+                &gs,
+                &RenderOptions {
+                    arch: Arch::Wavefront,
+                    ..opts.clone()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        for (a, b) in deep.film.pixels.iter().zip(&wave.film.pixels) {
+            for c in 0..3 {
+                assert!(
+                    (a[c] - b[c]).abs() <= 1e-4 * a[c].abs().max(1.0),
+                    "{a:?} vs {b:?}"
+                );
+            }
+        }
+        let flat = gpu
+            .render(
+                &gs,
+                &RenderOptions {
+                    max_depth: 1,
+                    ..opts.clone()
+                },
+                &mut |_| {},
+            )
+            .unwrap();
+        assert_eq!(flat.reflect_rays, 0);
+        let all: Vec<usize> = (0..deep.film.pixels.len()).collect();
+        let (d, f) = (
+            film_mean_at(&deep.film, &all),
+            film_mean_at(&flat.film, &all),
+        );
+        assert!(d.y > 1.05 * f.y, "with reflections {d}, without {f}");
+    });
+}

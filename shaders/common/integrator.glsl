@@ -127,6 +127,37 @@ bool shade_unlit(RayWorkItem r, GpuMaterial m) {
     return true;
 }
 
+// The ideal specular part of Whitted's shading, shared with the radiosity
+// display: a dielectric's exact Fresnel split into a reflected and a
+// refracted ray, a mirror's reflection (children only while the tree is
+// shallower than the limit). Returns the weight left for the surface's own
+// shading: 1 - transmission, 0 for a mirror.
+float spawn_ideal_specular(RayWorkItem r, Surface s, GpuMaterial m, bool children, float child_pdf) {
+    float cos_i = max(dot(s.ns, -r.dir), 0.0);
+    float transmission = clamp(m.params.w, 0.0, 1.0);
+    if (transmission > 0.0) {
+        float ior = max(m.params.z, 1.0001);
+        float eta = s.front ? ior : 1.0 / ior;
+        float f = fresnel_dielectric(cos_i, eta);
+        if (children) {
+            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), vec3(transmission * f), RAY_REFLECT, 0.0);
+            if (f < 1.0) {
+                vec3 tint = m.base_color.rgb;
+                spawn(r, offset_ray(s.p, -s.ng), refract_dir(r.dir, s.ns, eta),
+                      tint * (transmission * (1.0 - f)), RAY_REFRACT, 0.0);
+            }
+        }
+        return 1.0 - transmission;
+    }
+    if (is_mirror(m)) {
+        if (children) {
+            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT, child_pdf);
+        }
+        return 0.0;
+    }
+    return 1.0;
+}
+
 // Whitted: shades ray r with its closest hit h: background on a miss;
 // otherwise the emission, direct light through shadow rays for the opaque
 // part, and the mirror / dielectric children while the tree is shallower than
@@ -146,30 +177,9 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
     if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && child_pdf == 0.0) return;
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
-    vec3 wo = -r.dir;
-    float cos_i = max(dot(s.ns, wo), 0.0);
-    float transmission = clamp(m.params.w, 0.0, 1.0);
-    if (transmission > 0.0) {
-        // Dielectric: exact Fresnel split into a reflected and a refracted ray.
-        float ior = max(m.params.z, 1.0001);
-        float eta = s.front ? ior : 1.0 / ior;
-        float f = fresnel_dielectric(cos_i, eta);
-        if (children) {
-            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), vec3(transmission * f), RAY_REFLECT, 0.0);
-            if (f < 1.0) {
-                vec3 tint = m.base_color.rgb;
-                spawn(r, offset_ray(s.p, -s.ng), refract_dir(r.dir, s.ns, eta),
-                      tint * (transmission * (1.0 - f)), RAY_REFRACT, 0.0);
-            }
-        }
-        if (transmission >= 1.0) return;
-    } else if (is_mirror(m)) {
-        if (children) {
-            spawn(r, offset_ray(s.p, s.ng), reflect(r.dir, s.ns), fresnel_schlick(m.base_color.rgb, cos_i), RAY_REFLECT, child_pdf);
-        }
-        return;
-    }
-    direct_light(s, m, wo, r.throughput * (1.0 - transmission), r.pixel, rng);
+    float rest = spawn_ideal_specular(r, s, m, children, child_pdf);
+    if (rest <= 0.0) return;
+    direct_light(s, m, -r.dir, r.throughput * rest, r.pixel, rng);
 }
 
 // ---- Path tracing ----------------------------------------------------------
@@ -332,21 +342,26 @@ vec3 radiosity_at(Hit h) {
          + w.z * radiosity_values[radiosity_map[t.y + corners.z]].rgb;
 }
 
-void shade_radiosity(RayWorkItem r, Hit h) {
+// Mirrors and glass, which the solve treats by their diffuse albedo, show
+// what they reflect and transmit by ray tracing, as Whitted's do (the
+// classic two-pass method: radiosity for the diffuse transport, rays for
+// the view-dependent specular part).
+void shade_radiosity(RayWorkItem r, Hit h, uint max_depth) {
     if (h.prim == NO_HIT) {
         on_radiance(r.pixel, r.throughput * env_radiance(r.dir));
         return;
     }
-    if ((frame.counts.w & FRAME_AOV) != 0u && aov_chain(r)) {
-        Surface s = surface_at(h, r.origin, r.dir);
-        GpuMaterial m = material_at(materials[s.material], s.p);
-        record_aov(r, h.t, s, m, false);
-    }
-    on_radiance(r.pixel, r.throughput * radiosity_at(h) * (1.0 / 3.14159265358979));
+    Surface s = surface_at(h, r.origin, r.dir);
+    GpuMaterial m = material_at(materials[s.material], s.p);
+    bool children = ray_depth(r.id) + 1u < max_depth;
+    float child_pdf = record_aov(r, h.t, s, m, children) ? AOV_CHAIN_PDF : 0.0;
+    float rest = spawn_ideal_specular(r, s, m, children, child_pdf);
+    if (rest <= 0.0) return;
+    on_radiance(r.pixel, r.throughput * (rest / 3.14159265358979) * radiosity_at(h));
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {
-    if (INTEGRATOR_RADIOSITY) shade_radiosity(r, h);
+    if (INTEGRATOR_RADIOSITY) shade_radiosity(r, h, max_depth);
     else if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
     else shade_whitted(r, h, max_depth);
 }
