@@ -1115,6 +1115,8 @@ fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
         ..base.clone()
     };
     let mut out = Vec::new();
+    // The default setting's mesh, kept for the shots-to-mean sweep below.
+    let mut default_mesh = None;
     for (patch_size, epsilon) in [(d, crate::radiosity::DEFAULT_EPSILON), (0.5 * d, 0.001)] {
         let start = std::time::Instant::now();
         let mesh = RadiosityMesh::build(&scene, patch_size)?;
@@ -1142,10 +1144,11 @@ fn radiosity_bench(r: &mut Renderer) -> Result<Vec<RadiosityTest>> {
             rel_rmse_off_emitters: crate::quality::relative_rmse(&rep.film, &reference, Some(&off)),
             ..Default::default()
         });
+        default_mesh.get_or_insert(mesh);
     }
     // How soon the default setting's image has the right mean: solves of
     // 1, 2, 4, .. shots, each shown with the ambient term.
-    let mesh = RadiosityMesh::build(&scene, d)?;
+    let mesh = default_mesh.expect("the default setting ran first");
     let mut shots = 1;
     while shots <= out[0].iterations {
         let opts = RadiosityOptions {

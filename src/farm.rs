@@ -71,18 +71,24 @@ pub struct RenderMeta {
     pub seeds: Vec<u32>,
 }
 
-/// FNV-1a, fed through fmt::Write so large scenes hash without a string.
-struct Fnv(u64);
+/// FNV-1a (64-bit), the crate's content hash (render keys, radiosity mesh
+/// fingerprints, the refit check's images); also a fmt::Write, so large
+/// scenes hash without a string.
+pub(crate) struct Fnv(pub(crate) u64);
 
 impl Fnv {
-    fn bytes(&mut self, bytes: &[u8]) {
+    pub(crate) fn new() -> Fnv {
+        Fnv(0xcbf29ce484222325)
+    }
+
+    pub(crate) fn bytes(&mut self, bytes: &[u8]) {
         for &b in bytes {
             self.0 ^= b as u64;
             self.0 = self.0.wrapping_mul(0x100000001b3);
         }
     }
 
-    fn floats(&mut self, v: &[f32]) {
+    pub(crate) fn floats(&mut self, v: &[f32]) {
         for x in v {
             self.bytes(&x.to_bits().to_le_bytes());
         }
@@ -101,7 +107,7 @@ impl std::fmt::Write for Fnv {
 /// (integrator, architecture, depth, ...: what the caller says changes
 /// pixels, the seed and spp excepted), hashed.
 pub fn render_key(scene: &Scene, options: &str) -> String {
-    let mut h = Fnv(0xcbf29ce484222325);
+    let mut h = Fnv::new();
     for t in &scene.triangles {
         for v in t.p.iter().chain(&t.n) {
             h.floats(&v.to_array());

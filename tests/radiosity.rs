@@ -46,6 +46,16 @@ fn received_power(mesh: &RadiosityMesh, s: &RadiositySolution, pick: impl Fn(Vec
         .sum()
 }
 
+/// A scene of triangles only (radiosity's test rooms).
+fn of_triangles(name: &str, triangles: Vec<Triangle>, materials: Vec<Material>) -> Scene {
+    Scene {
+        name: name.into(),
+        triangles,
+        materials,
+        ..Default::default()
+    }
+}
+
 fn black(name: &str) -> Material {
     Material::lambert(name, Vec3::ZERO)
 }
@@ -87,15 +97,14 @@ fn parallel_squares_form_factor_matches_the_closed_form() {
         let mut t = Vec::new();
         square(&mut t, Vec3::ZERO, 1.0, 0, Vec3::Y);
         square(&mut t, Vec3::new(0.0, d, 0.0), 1.0, 1, Vec3::ZERO);
-        let scene = Scene {
-            name: "two squares".into(),
-            triangles: t,
-            materials: vec![
+        let scene = of_triangles(
+            "two squares",
+            t,
+            vec![
                 Material::emissive("light", Vec3::ZERO, Vec3::ONE),
                 black("receiver"),
             ],
-            ..Default::default()
-        };
+        );
         let (mesh, s) = solve(&scene, 0.05, RadiosityOptions::default());
         let emitted = lum(s.emitted_power);
         assert!((emitted - PI).abs() < 1e-4, "emitted {emitted}");
@@ -135,15 +144,14 @@ fn a_patch_inside_a_sphere_of_patches_sends_it_all() {
         })
         .collect();
     square(&mut t, Vec3::ZERO, 0.1, 0, Vec3::new(0.3, 1.0, 0.2));
-    let scene = Scene {
-        name: "patch in a sphere".into(),
-        triangles: t,
-        materials: vec![
+    let scene = of_triangles(
+        "patch in a sphere",
+        t,
+        vec![
             Material::emissive("light", Vec3::ZERO, Vec3::ONE),
             black("shell"),
         ],
-        ..Default::default()
-    };
+    );
     let (mesh, s) = solve(&scene, 0.1, RadiosityOptions::default());
     let f = received_power(&mesh, &s, |c| c.length() > 0.5) / lum(s.emitted_power);
     assert!((f - 1.0).abs() < 0.01, "sum of form factors {f:.5}");
@@ -185,15 +193,14 @@ fn closed_box_converges_to_the_geometric_series() {
             );
         }
     }
-    let scene = Scene {
-        name: "closed box".into(),
-        triangles: t,
-        materials: vec![
+    let scene = of_triangles(
+        "closed box",
+        t,
+        vec![
             Material::lambert("white", Vec3::splat(rho)),
             Material::emissive("light", Vec3::splat(rho), Vec3::ONE),
         ],
-        ..Default::default()
-    };
+    );
     let mesh = RadiosityMesh::build(&scene, 0.1).unwrap();
     let phi = PI / 9.0;
     with_gpu(|gpu| {
@@ -278,15 +285,14 @@ fn parallel_planes_match_the_infinite_closed_form() {
     let mut t = Vec::new();
     square(&mut t, Vec3::ZERO, 40.0, 0, Vec3::Y);
     square(&mut t, Vec3::Y, 40.0, 1, Vec3::ZERO);
-    let scene = Scene {
-        name: "parallel planes".into(),
-        triangles: t,
-        materials: vec![
+    let scene = of_triangles(
+        "parallel planes",
+        t,
+        vec![
             Material::emissive("lower", Vec3::splat(rho1), Vec3::splat(le)),
             Material::lambert("upper", Vec3::splat(rho2)),
         ],
-        ..Default::default()
-    };
+    );
     let opts = RadiosityOptions {
         epsilon: 1e-3,
         rays: 1,

@@ -127,6 +127,31 @@ bool shade_unlit(RayWorkItem r, GpuMaterial m) {
     return true;
 }
 
+// ---- Radiosity display -----------------------------------------------------
+// The radiosity integrator is Whitted's ray tree with the solved radiosity
+// in place of direct light (the classic two-pass method: radiosity for the
+// diffuse transport, rays for the view-dependent specular part, so mirrors
+// and glass, which the solve treats by their diffuse albedo, show what they
+// reflect and transmit). A hit shows radiance B / pi: the welded vertices'
+// values of the element it is in, interpolated with the barycentrics there
+// (Gouraud), or the element's own with FRAME_RADIOSITY_FLAT. What radiosity
+// did not mesh (planes, holed polygons) is black.
+vec3 radiosity_at(Hit h) {
+    if ((h.prim >> PRIM_KIND_SHIFT) != PRIM_TRIANGLE) return vec3(0.0);
+    uint base = 4u * (h.prim & PRIM_INDEX_MASK);
+    uvec3 t = uvec3(radiosity_map[base], radiosity_map[base + 1u], radiosity_map[base + 2u]);
+    if (t.x == 0u) return vec3(0.0);
+    uvec3 corners;
+    vec3 w;
+    uint local = rad_locate(t.x, h.u, h.v, corners, w);
+    if ((frame.counts.w & FRAME_RADIOSITY_FLAT) != 0u) {
+        return radiosity_values[radiosity_map[t.z + local]].rgb;
+    }
+    return w.x * radiosity_values[radiosity_map[t.y + corners.x]].rgb
+         + w.y * radiosity_values[radiosity_map[t.y + corners.y]].rgb
+         + w.z * radiosity_values[radiosity_map[t.y + corners.z]].rgb;
+}
+
 // The ideal specular part of Whitted's shading, shared with the radiosity
 // display: a dielectric's exact Fresnel split into a reflected and a
 // refracted ray, a mirror's reflection (children only while the tree is
@@ -160,8 +185,8 @@ float spawn_ideal_specular(RayWorkItem r, Surface s, GpuMaterial m, bool childre
 
 // Whitted: shades ray r with its closest hit h: background on a miss;
 // otherwise the emission, direct light through shadow rays for the opaque
-// part, and the mirror / dielectric children while the tree is shallower than
-// max_depth.
+// part (the radiosity integrator: the solution instead of both), and the
+// mirror / dielectric children while the tree is shallower than max_depth.
 void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     if (h.prim == NO_HIT) {
         on_radiance(r.pixel, r.throughput * env_radiance(r.dir));
@@ -173,12 +198,17 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
     bool children = ray_depth(r.id) + 1u < max_depth;
     float child_pdf = record_aov(r, h.t, s, m, children) ? AOV_CHAIN_PDF : 0.0;
     if (shade_unlit(r, m)) return;
+    // Radiosity's solution holds what a surface emits (B = pi Le + ...).
     vec3 le = emitted(m, s.front);
-    if (max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
+    if (!INTEGRATOR_RADIOSITY && max(le.r, max(le.g, le.b)) > 0.0) on_radiance(r.pixel, r.throughput * le);
     if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && child_pdf == 0.0) return;
-    uint rng = ray_rng(global_pixel(r.pixel), r.id);
     float rest = spawn_ideal_specular(r, s, m, children, child_pdf);
     if (rest <= 0.0) return;
+    if (INTEGRATOR_RADIOSITY) {
+        on_radiance(r.pixel, r.throughput * (rest / 3.14159265358979) * radiosity_at(h));
+        return;
+    }
+    uint rng = ray_rng(global_pixel(r.pixel), r.id);
     direct_light(s, m, -r.dir, r.throughput * rest, r.pixel, rng);
 }
 
@@ -320,49 +350,8 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
           bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
 }
 
-// ---- Radiosity display -----------------------------------------------------
-// A camera ray shows the solved radiosity where it hits (radiance B / pi of
-// a diffuse surface): the welded vertices' values of the element it is in,
-// interpolated with the barycentrics there (Gouraud), or the element's own
-// with FRAME_RADIOSITY_FLAT. What radiosity did not mesh (planes, holed
-// polygons) is black; a miss sees the background.
-vec3 radiosity_at(Hit h) {
-    if ((h.prim >> PRIM_KIND_SHIFT) != PRIM_TRIANGLE) return vec3(0.0);
-    uint base = 4u * (h.prim & PRIM_INDEX_MASK);
-    uvec3 t = uvec3(radiosity_map[base], radiosity_map[base + 1u], radiosity_map[base + 2u]);
-    if (t.x == 0u) return vec3(0.0);
-    uvec3 corners;
-    vec3 w;
-    uint local = rad_locate(t.x, h.u, h.v, corners, w);
-    if ((frame.counts.w & FRAME_RADIOSITY_FLAT) != 0u) {
-        return radiosity_values[radiosity_map[t.z + local]].rgb;
-    }
-    return w.x * radiosity_values[radiosity_map[t.y + corners.x]].rgb
-         + w.y * radiosity_values[radiosity_map[t.y + corners.y]].rgb
-         + w.z * radiosity_values[radiosity_map[t.y + corners.z]].rgb;
-}
-
-// Mirrors and glass, which the solve treats by their diffuse albedo, show
-// what they reflect and transmit by ray tracing, as Whitted's do (the
-// classic two-pass method: radiosity for the diffuse transport, rays for
-// the view-dependent specular part).
-void shade_radiosity(RayWorkItem r, Hit h, uint max_depth) {
-    if (h.prim == NO_HIT) {
-        on_radiance(r.pixel, r.throughput * env_radiance(r.dir));
-        return;
-    }
-    Surface s = surface_at(h, r.origin, r.dir);
-    GpuMaterial m = material_at(materials[s.material], s.p);
-    bool children = ray_depth(r.id) + 1u < max_depth;
-    float child_pdf = record_aov(r, h.t, s, m, children) ? AOV_CHAIN_PDF : 0.0;
-    float rest = spawn_ideal_specular(r, s, m, children, child_pdf);
-    if (rest <= 0.0) return;
-    on_radiance(r.pixel, r.throughput * (rest / 3.14159265358979) * radiosity_at(h));
-}
-
 void shade(RayWorkItem r, Hit h, uint max_depth) {
-    if (INTEGRATOR_RADIOSITY) shade_radiosity(r, h, max_depth);
-    else if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
+    if (INTEGRATOR_PATH) shade_path(r, h, max_depth);
     else shade_whitted(r, h, max_depth);
 }
 

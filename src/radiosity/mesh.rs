@@ -338,19 +338,13 @@ impl RadiosityMesh {
     /// A hash of the mesh (element geometry, reflectance, emission), which a
     /// saved solution must match to be loaded for a scene.
     pub fn fingerprint(&self) -> u64 {
-        let mut h: u64 = 0xcbf29ce484222325;
-        let mut eat = |bytes: &[u8]| {
-            for &b in bytes {
-                h ^= b as u64;
-                h = h.wrapping_mul(0x100000001b3);
-            }
-        };
-        eat(bytemuck::cast_slice(&self.elements));
-        eat(bytemuck::cast_slice(&self.shooters));
+        let mut h = crate::farm::Fnv::new();
+        h.bytes(bytemuck::cast_slice(&self.elements));
+        h.bytes(bytemuck::cast_slice(&self.shooters));
         for e in &self.emission {
-            eat(bytemuck::bytes_of(&e.to_array()));
+            h.floats(&e.to_array());
         }
-        h
+        h.0
     }
 }
 

@@ -110,7 +110,8 @@ pub struct RadiositySolution {
     pub wall: std::time::Duration,
 }
 
-fn lum(c: Vec3) -> f64 {
+/// Rec. 709 luminance in f64 (power sums over many elements).
+pub(crate) fn lum(c: Vec3) -> f64 {
     (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) as f64
 }
 

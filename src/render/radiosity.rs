@@ -25,9 +25,7 @@ pub struct RadiosityDisplay {
     pub flat: bool,
 }
 
-fn lum(c: Vec3) -> f64 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) as f64
-}
+use crate::radiosity::lum;
 
 impl Renderer {
     /// Solves radiosity for `mesh` (made from the scene `scene` was uploaded

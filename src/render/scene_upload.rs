@@ -79,10 +79,9 @@ impl Fixed {
                 .images
                 .iter()
                 .map(|i| {
-                    let h = i.rgba8.iter().fold(0xcbf29ce484222325u64, |h, &b| {
-                        (h ^ b as u64).wrapping_mul(0x100000001b3)
-                    });
-                    (i.width, i.height, h)
+                    let mut h = crate::farm::Fnv::new();
+                    h.bytes(&i.rgba8);
+                    (i.width, i.height, h.0)
                 })
                 .collect(),
             lights: scene

@@ -121,20 +121,6 @@ pub fn pick(document: &gltf::Document, want: Option<&str>) -> Result<Option<usiz
     }
 }
 
-/// The end of an animation: its latest key time, seconds.
-pub fn duration(document: &gltf::Document, buffers: &[gltf::buffer::Data], index: usize) -> f32 {
-    let Some(anim) = document.animations().nth(index) else {
-        return 0.0;
-    };
-    anim.channels()
-        .filter_map(|c| {
-            let r = c.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            r.read_inputs()
-                .and_then(|i| i.fold(None, |m: Option<f32>, x| Some(m.map_or(x, |m| m.max(x)))))
-        })
-        .fold(0.0, f32::max)
-}
-
 /// Samples animation `index` at time `t` (seconds) over every node.
 pub fn evaluate(
     document: &gltf::Document,
