@@ -21,6 +21,7 @@ void main() {
     out_hit.prim = h.prim;
     out_hit.u = h.u;
     out_hit.v = h.v;
+    out_hit.inst = h.inst;
     if (i < pc.count) hits[i] = out_hit;
     vec3 n = vec3(0.0);
     if (h.prim != NO_HIT) n = surface_at(h, r.origin, r.dir).ng;

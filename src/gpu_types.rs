@@ -118,6 +118,32 @@ pub struct GpuLeafPrim {
 }
 const _: () = assert!(std::mem::size_of::<GpuLeafPrim>() == 48);
 
+/// One placement of a mesh in a two-level BVH (128 bytes, eight `uvec4`
+/// rows). The records sit in the node buffer right after the top-level
+/// nodes, two node-sized slots each; a top-level leaf's `first` is its
+/// record's node index, and the same index is a hit's `inst`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuInstance {
+    /// World to object: rows of the 3 x 4 affine matrix.
+    pub w2o: [[f32; 4]; 3],
+    /// Object to world: rows of the 3 x 4 affine matrix.
+    pub o2w: [[f32; 4]; 3],
+    /// The bottom-level root entry, INSTANCE_* flags, the scene's mesh
+    /// index and instance index (NO_HIT for the world geometry's record).
+    pub info: [u32; 4],
+    pub pad: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuInstance>() == 2 * std::mem::size_of::<GpuBvhNode>());
+/// `GpuInstance::info[1]`: the world geometry, whose transform is the
+/// identity (its hits need no transform, and have `inst` NO_INST).
+pub const INSTANCE_IDENTITY: u32 = 1;
+/// `GpuInstance::info[1]`: the transform mirrors (negative determinant).
+pub const INSTANCE_MIRRORED: u32 = 2;
+/// A hit's `inst` when it is not inside a placed mesh.
+pub const NO_INST: u32 = u32::MAX;
+
 /// Uniform grid header (64 bytes: rows 0-3 of the node binding; then the
 /// cell table at `cells_base` and the references at `refs_base`, both word
 /// offsets; src/accel/grid.rs).
@@ -481,8 +507,10 @@ pub struct GpuHit {
     pub prim: u32,
     pub u: f32,
     pub v: f32,
+    /// The instance record's node index (two-level BVH), or NO_INST.
+    pub inst: u32,
 }
-const _: () = assert!(std::mem::size_of::<GpuHit>() == 16);
+const _: () = assert!(std::mem::size_of::<GpuHit>() == 20);
 
 /// Slots of the stats buffer (`STAT_*` in types.glsl).
 #[repr(C)]

@@ -75,6 +75,11 @@ enum Command {
         /// each; see README: Acceleration structures).
         #[arg(long, value_enum, default_value_t = AccelKind::Bvh)]
         accel: AccelKind,
+        /// Store every instance's triangles separately (one single-level
+        /// structure) instead of each mesh once under a two-level BVH: for
+        /// comparison; refused when the copies would not fit.
+        #[arg(long)]
+        flatten: bool,
         /// Background radiance of rays that miss, linear R,G,B (overrides the
         /// scene's; default black for glTF). The path tracer samples it as a
         /// light.
@@ -356,6 +361,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             arch,
             integrator,
             accel,
+            flatten,
             background,
             env,
             max_depth,
@@ -464,6 +470,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 if !radiosity_on && radiosity.given() {
                     anyhow::bail!("the radiosity options (--patch-size, --radiosity-*) need --integrator radiosity");
                 }
+                // Radiosity meshes every placed copy; --flatten asks for them.
+                let loaded = if (flatten || radiosity_on) && loaded.is_instanced() {
+                    loaded.flattened()?
+                } else {
+                    loaded
+                };
                 let loaded = if radiosity_on {
                     radiosity_scene(
                         &loaded,
@@ -559,12 +571,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 };
                 let upload_ms = upload_start.elapsed().as_secs_f64() * 1e3;
                 let a = &gs.accel;
-                let shape = match accel {
-                    AccelKind::Bvh => format!(
+                let shape = match (accel, &gs.two_level) {
+                    (AccelKind::Bvh, Some(t)) => format!(
+                        "two-level BVH: {} instances of {} meshes ({} triangles placed), {} top-level and {} bottom-level nodes (top {:.0} ms, meshes {:.0} ms)",
+                        t.instances, t.meshes, t.placed_triangles, t.tlas_nodes, t.blas_nodes, t.tlas_ms, t.blas_ms
+                    ),
+                    (AccelKind::Bvh, None) => format!(
                         "BVH {} nodes, depth {}, SAH cost {:.1}",
                         a.nodes, a.max_depth, gs.bvh.sah_cost
                     ),
-                    AccelKind::Grid => format!(
+                    (AccelKind::Grid, _) => format!(
                         "grid {} cells, {:.2} references per primitive",
                         a.nodes,
                         a.refs_per_prim()

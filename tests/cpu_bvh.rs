@@ -347,6 +347,7 @@ fn gpu_struct_sizes_match_the_shader_comments() {
         ("ShadowRayWorkItem", size_of::<ShadowRayWorkItem>()),
         ("GpuRay", size_of::<GpuRay>()),
         ("GpuHit", size_of::<GpuHit>()),
+        ("GpuInstance", size_of::<GpuInstance>()),
         ("GpuBsdfProbe", size_of::<GpuBsdfProbe>()),
         ("GpuTriExtra", size_of::<GpuTriExtra>()),
         ("GpuTextureView", size_of::<GpuTextureView>()),

@@ -103,7 +103,7 @@ fn compare_in(scene: &Scene, rays: &[GpuRay], any_hit: bool, accel: AccelKind) {
             }
             continue;
         }
-        if gh.prim == ch.prim {
+        if gh.prim == ch.prim && gh.inst == ch.inst {
             same += 1;
             if ch.is_hit() {
                 hits += 1;
@@ -146,6 +146,85 @@ fn gpu_closest_hits_match_cpu_on_random_rays() {
 #[test]
 fn gpu_any_hit_matches_cpu_occlusion() {
     compare(&soup(3), &random_rays(4, 20000), true);
+}
+
+#[test]
+fn gpu_two_level_bvh_matches_its_cpu_twin() {
+    // Instances under rotation, non-uniform scale and mirroring: the same
+    // hits (primitive and instance), the same work at both levels.
+    let scene = common::instanced_scene(21);
+    compare(&scene, &random_rays(22, 20000), false);
+    compare(&scene, &random_rays(23, 20000), true);
+}
+
+#[test]
+fn two_level_bvh_makes_the_flattened_image() {
+    // The same scene through its two-level BVH and with every instance's
+    // triangles copied into world space (and through the grid, which takes
+    // the copies): the same image in both architectures, for Whitted and
+    // the path tracer, up to the rounding of object- against world-space
+    // intersection (a ray that grazes an edge may go either way).
+    let mut scene = common::instanced_scene(31);
+    scene.camera = Some(Camera {
+        eye: Vec3::new(0.0, 4.0, 16.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        yfov: 50f32.to_radians(),
+        aspect: None,
+        ortho: None,
+    });
+    scene.lights.push(Light {
+        kind: LightKind::Directional,
+        position: Vec3::ZERO,
+        direction: Vec3::new(-0.3, -1.0, -0.4).normalize(),
+        intensity: Vec3::splat(2.0),
+        range: None,
+    });
+    scene.background = Vec3::new(0.3, 0.4, 0.5);
+    let flat = scene.flattened().unwrap();
+    for integrator in [Integrator::Whitted, Integrator::Path] {
+        for arch in [Arch::Megakernel, Arch::Wavefront] {
+            let opts = RenderOptions {
+                integrator,
+                width: 64,
+                height: 48,
+                ..small_opts(arch)
+            };
+            let (a, b, c) = with_gpu(|gpu| {
+                let gs = gpu.upload(&scene).unwrap();
+                assert!(gs.two_level.is_some());
+                let a = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
+                let fs = gpu.upload(&flat).unwrap();
+                assert!(fs.two_level.is_none());
+                let b = gpu.render(&fs, &opts, &mut |_| {}).unwrap();
+                let gg = gpu.upload_with(&scene, AccelKind::Grid).unwrap();
+                let c = gpu.render(&gg, &opts, &mut |_| {}).unwrap();
+                (a, b, c)
+            });
+            let what = format!("{} {}", integrator.name(), arch.name());
+            for (other, name) in [(&b, "flattened"), (&c, "grid")] {
+                let (mut sum, mut off) = (0.0f64, 0);
+                for (pa, pb) in a.film.pixels.iter().zip(&other.film.pixels) {
+                    let d = (0..3)
+                        .map(|k| (pa[k] - pb[k]).abs() / (1.0 + pa[k].abs()))
+                        .fold(0.0f32, f32::max);
+                    sum += d as f64;
+                    off += (d > 1e-3) as usize;
+                }
+                let n = a.film.pixels.len();
+                let mean = sum / n as f64;
+                assert!(
+                    off * 100 <= n && mean < 1e-3,
+                    "{what}: two-level against {name}: {off} of {n} pixels differ, mean {mean}"
+                );
+            }
+            let lit = a.film.pixels.iter().filter(|p| p[0] > 0.05).count();
+            assert!(
+                lit > a.film.pixels.len() / 4,
+                "{what}: the image is mostly dark"
+            );
+        }
+    }
 }
 
 #[test]
@@ -367,6 +446,23 @@ fn every_acceleration_structure_makes_the_bvh_image() {
     // scene is uploaded once per structure.
     for name in builtin::NAMES {
         let scene = builtin::by_name(name).unwrap();
+        if *name == "forest" {
+            // Single-level structures take an instanced scene's copies:
+            // the forest's would be 4 x 10^8 triangles, refused by name.
+            with_gpu(|gpu| {
+                for accel in &AccelKind::ALL[1..] {
+                    let e = match gpu.upload_with(&scene, *accel) {
+                        Err(e) => e.to_string(),
+                        Ok(_) => panic!("the flattened forest cannot fit"),
+                    };
+                    assert!(
+                        e.contains(accel.name()) && e.contains("two-level BVH"),
+                        "{e}"
+                    );
+                }
+            });
+            continue;
+        }
         let size = if *name == "heavy" { (16, 16) } else { (32, 24) };
         let integrators: &[Integrator] = if *name == "spheres" {
             &[Integrator::Path, Integrator::Whitted]

@@ -94,5 +94,7 @@ layout(constant_id = 5) const uint ACCEL_KIND = 0u;
 // The radiosity integrator (--integrator radiosity): camera rays show the
 // solved radiosity at their hit.
 layout(constant_id = 6) const bool INTEGRATOR_RADIOSITY = false;
+// A two-level BVH in the node binding (an instanced scene; ACCEL_BVH only).
+layout(constant_id = 7) const bool SCENE_HAS_INSTANCES = false;
 
 #endif

@@ -45,6 +45,29 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         }
         // Barycentric position is more accurate than o + t d far from the origin.
         s.p = tri.v0 + h.u * tri.e1.xyz + h.v * tri.e2.xyz;
+        if (SCENE_HAS_INSTANCES && h.inst != NO_INST) {
+            // A placed mesh's triangle (src/accel/two_level.rs): the point
+            // and tangent go to world space by the object-to-world rows,
+            // normals by the inverse transpose (the world-to-object rows,
+            // transposed), as Scene::flattened places its copies; a
+            // mirroring transform turns the geometric normal over (the
+            // copy's edges cross the other way) and flips the bitangent.
+            uint r = 4u * h.inst;
+            vec4 w0 = uintBitsToFloat(node_rows[r]), w1 = uintBitsToFloat(node_rows[r + 1u]);
+            vec4 w2 = uintBitsToFloat(node_rows[r + 2u]);
+            vec4 m0 = uintBitsToFloat(node_rows[r + 3u]), m1 = uintBitsToFloat(node_rows[r + 4u]);
+            vec4 m2 = uintBitsToFloat(node_rows[r + 5u]);
+            bool mirrored = (node_rows[r + 6u].y & INSTANCE_MIRRORED) != 0u;
+            vec3 ng = normalize(s.ng.x * w0.xyz + s.ng.y * w1.xyz + s.ng.z * w2.xyz);
+            s.ng = mirrored ? -ng : ng;
+            vec3 ns = s.ns.x * w0.xyz + s.ns.y * w1.xyz + s.ns.z * w2.xyz;
+            float l2 = dot(ns, ns);
+            s.ns = l2 > 1e-20 ? ns * inversesqrt(l2) : s.ng;
+            s.p = vec3(dot(m0.xyz, s.p) + m0.w, dot(m1.xyz, s.p) + m1.w, dot(m2.xyz, s.p) + m2.w);
+            vec3 tg = s.tangent.xyz;
+            s.tangent.xyz = vec3(dot(m0.xyz, tg), dot(m1.xyz, tg), dot(m2.xyz, tg));
+            if (mirrored) s.tangent.w = -s.tangent.w;
+        }
     } else if (kind == PRIM_SPHERE) {
         GpuSphere sp = spheres[index];
         s.ng = normalize(s.p - sp.center);

@@ -15,6 +15,7 @@ struct Hit {
     float v;
     uint nodes;  // inner nodes fetched (cost heatmap, bench)
     uint prims;  // primitives tested
+    uint inst;   // instance record (two-level BVH) of the hit mesh, NO_INST outside one
 };
 
 // Tests leaf slot `slot`; shrinks hit.t on a closer hit. The slot holds what
@@ -69,13 +70,22 @@ void sort_pair(inout float ta, inout uint ea, inout float tb, inout uint eb) {
 // (a five-comparator network on registers), goes on with the nearest and
 // pushes the others farthest first. Nothing in the loop touches an atomic:
 // a stack overflow is a flag, counted once at the end.
-bool trace_bvh(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
+// With SCENE_HAS_INSTANCES the tree is a two-level BVH (src/accel/two_level.rs):
+// a top-level leaf names instance records; the ray moves into the record's
+// object space (direction not normalised: t is the same parameter) and walks
+// its mesh's tree on the same stack, and the world ray comes back when the
+// stack falls back to the depth it had there.
+bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit hit) {
+    vec3 o = world_o, d = world_d;
     vec3 inv_d = safe_inverse(d);
     bvec3 neg = lessThan(inv_d, vec3(0.0));
     uint stack[BVH_STACK_SIZE];
     uint sp = 0u;
     uint entry = 0u;
     bool overflow = false;
+    // Inside an instance: the stack depth it started at (NO_INST: at the top
+    // level) and the inst its hits get.
+    uint inst_base = NO_INST, cur_inst = NO_INST;
     // While-while (Aila & Laine 2009): the lanes of a vector walk inner nodes
     // together until each holds a leaf (or is done), then test their leaves
     // together, so a mixed vector does not pay for both kinds every step.
@@ -120,21 +130,65 @@ bool trace_bvh(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
                 }
                 entry = c0;
             } else {
+                if (SCENE_HAS_INSTANCES && sp == inst_base) {
+                    inst_base = NO_INST;
+                    cur_inst = NO_INST;
+                    o = world_o;
+                    d = world_d;
+                    inv_d = safe_inverse(d);
+                    neg = lessThan(inv_d, vec3(0.0));
+                }
                 entry = sp == 0u ? DONE : stack[--sp];
             }
         }
         if (entry == DONE) break;
         uint first = entry & LEAF_FIRST_MASK;
         uint count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1u;
+        if (SCENE_HAS_INSTANCES && inst_base == NO_INST) {
+            // A top-level leaf: consecutive records of two node slots; the
+            // rest of the leaf waits on the stack.
+            if (count > 1u) {
+                if (sp == uint(BVH_STACK_SIZE)) {
+                    overflow = true;
+                } else {
+                    stack[sp++] = LEAF_BIT | ((count - 2u) << LEAF_COUNT_SHIFT) | (first + 2u);
+                }
+            }
+            uvec4 info = node_rows[4u * first + 6u];
+            inst_base = sp;
+            if ((info.y & INSTANCE_IDENTITY) == 0u) {
+                vec4 m0 = uintBitsToFloat(node_rows[4u * first]);
+                vec4 m1 = uintBitsToFloat(node_rows[4u * first + 1u]);
+                vec4 m2 = uintBitsToFloat(node_rows[4u * first + 2u]);
+                o = vec3(dot(m0.xyz, world_o) + m0.w, dot(m1.xyz, world_o) + m1.w, dot(m2.xyz, world_o) + m2.w);
+                d = vec3(dot(m0.xyz, world_d), dot(m1.xyz, world_d), dot(m2.xyz, world_d));
+                inv_d = safe_inverse(d);
+                neg = lessThan(inv_d, vec3(0.0));
+                cur_inst = first;
+            }
+            entry = info.x;
+            continue;
+        }
         hit.prims += count;
         bool done = false;
         for (uint slot = first; slot < first + count; ++slot) {
-            if (intersect_slot(slot, o, d, tmin, hit) && any_hit) {
-                done = true;
-                break;
+            if (intersect_slot(slot, o, d, tmin, hit)) {
+                hit.inst = cur_inst;
+                if (any_hit) {
+                    done = true;
+                    break;
+                }
             }
         }
         if (done) break;
+        if (SCENE_HAS_INSTANCES && sp == inst_base) {
+            inst_base = NO_INST;
+            cur_inst = NO_INST;
+            o = world_o;
+            d = world_d;
+            inv_d = safe_inverse(d);
+            neg = lessThan(inv_d, vec3(0.0));
+        }
         entry = sp == 0u ? DONE : stack[--sp];
     }
     return overflow;
@@ -369,6 +423,7 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
     hit.v = 0.0;
     hit.nodes = 0u;
     hit.prims = 0u;
+    hit.inst = NO_INST;
     bool overflow = false;
     if (ACCEL_KIND == ACCEL_GRID) {
         trace_grid(o, d, tmin, any_hit, hit);
@@ -391,6 +446,7 @@ Hit trace(vec3 o, vec3 d, float tmin, float tmax, bool any_hit) {
         if (t > tmin && t < hit.t) {
             hit.t = t;
             hit.prim = (PRIM_PLANE << PRIM_KIND_SHIFT) | i;
+            hit.inst = NO_INST;
             hit.u = 0.0;
             hit.v = 0.0;
             if (any_hit) return hit;

@@ -20,6 +20,9 @@
 #define KD_LEAF 3u
 
 #define NO_HIT 0xFFFFFFFFu
+#define NO_INST 0xFFFFFFFFu
+#define INSTANCE_IDENTITY 1u
+#define INSTANCE_MIRRORED 2u
 #define PRIM_KIND_SHIFT 28u
 #define PRIM_INDEX_MASK 0x0FFFFFFFu
 #define PRIM_TRIANGLE 0u
@@ -249,12 +252,23 @@ struct GpuRay {
     vec3 dir; float tmax;
 };
 
-// Rust: GpuHit (16 bytes). prim = NO_HIT on a miss.
+// Rust: GpuHit (20 bytes). prim = NO_HIT on a miss; inst = NO_INST outside
+// a placed mesh.
 struct GpuHit {
     float t;
     uint prim;
     float u;
     float v;
+    uint inst;
+};
+
+// Rust: GpuInstance (128 bytes). A two-level BVH's placement of a mesh, in
+// the node buffer after the top-level nodes (two node slots each).
+struct GpuInstance {
+    vec4 w2o[3];
+    vec4 o2w[3];
+    uvec4 info;   // bottom-level root entry, INSTANCE_* flags, mesh, instance
+    uvec4 pad;
 };
 
 // Rust: GpuBsdfProbe (96 bytes). One query of shaders/bsdf_probe.comp (the

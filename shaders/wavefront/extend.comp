@@ -25,6 +25,7 @@ void main() {
         out_hit.prim = h.prim;
         out_hit.u = h.u;
         out_hit.v = h.v;
+        out_hit.inst = h.inst;
         hits[i] = out_hit;
     }
     count_add(STAT_PRIMARY_RAYS, rays_by_kind[RAY_PRIMARY]);

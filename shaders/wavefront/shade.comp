@@ -40,5 +40,6 @@ void main() {
     h.prim = g.prim;
     h.u = g.u;
     h.v = g.v;
+    h.inst = g.inst;
     shade(input_ray(i), h, pc.max_depth);
 }

@@ -74,6 +74,13 @@ impl Bvh {
     /// Builds over `bounds` (one box per primitive). Empty boxes are allowed
     /// and end up in leaves that no ray can reach.
     pub fn build(bounds: &[Aabb]) -> Bvh {
+        Bvh::build_with_leaf(bounds, MAX_LEAF)
+    }
+
+    /// [`Bvh::build`] with leaves of at most `max_leaf` primitives where
+    /// they can be split (a two-level BVH's top level takes 1: an instance
+    /// costs a transform and a whole traversal, so each gets its own box).
+    pub fn build_with_leaf(bounds: &[Aabb], max_leaf: usize) -> Bvh {
         let start = Instant::now();
         let centroids: Vec<Vec3> = bounds.iter().map(|b| b.center()).collect();
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
@@ -83,6 +90,7 @@ impl Bvh {
             let input = Input {
                 bounds,
                 centroids: &centroids,
+                max_leaf: max_leaf.max(1),
             };
             build_parallel(&input, &mut order, 0, 0)
         };
@@ -101,6 +109,11 @@ impl Bvh {
             order,
             tree: build,
         }
+    }
+
+    /// The box around every primitive (empty for an empty tree).
+    pub fn bounds(&self) -> Aabb {
+        self.tree.first().map_or(Aabb::EMPTY, |n| n.bounds)
     }
 
     /// Refits to new bounds of the same primitives (an animation frame of
@@ -148,6 +161,7 @@ const PARALLEL_MIN: usize = 16 * 1024;
 struct Input<'a> {
     bounds: &'a [Aabb],
     centroids: &'a [Vec3],
+    max_leaf: usize,
 }
 
 /// The bounds of `range` and where to split it (an offset into `range`, which
@@ -164,12 +178,12 @@ fn split_node(input: &Input<'_>, range: &mut [u32], depth: usize) -> (Aabb, Opti
     let split = if deep_enough || count <= 1 {
         None
     } else {
-        choose_split(range, input.bounds, input.centroids, &nb, &cb)
+        choose_split(range, input, &nb, &cb)
     };
     let mid = match split {
         Some(m) => Some(m),
         // No useful SAH split but too many for a leaf: object median.
-        None if count > MAX_LEAF && !deep_enough => Some(count / 2),
+        None if count > input.max_leaf && !deep_enough => Some(count / 2),
         None => None,
     };
     (nb, mid)
@@ -360,12 +374,12 @@ const PARALLEL_BINNING: usize = 64 * 1024;
 /// position when splitting beats a leaf (or the range is too big for one).
 fn choose_split(
     range: &mut [u32],
-    bounds: &[Aabb],
-    centroids: &[Vec3],
+    input: &Input<'_>,
     node_bounds: &Aabb,
     cb: &Aabb,
 ) -> Option<usize> {
     use rayon::prelude::*;
+    let (bounds, centroids) = (input.bounds, input.centroids);
     let count = range.len();
     let nb = bins_for(count);
     let extent = cb.max - cb.min;
@@ -427,7 +441,7 @@ fn choose_split(
     }
     let (cost, axis, split_bin) = best?;
     let leaf_cost = C_INTERSECT * count as f32;
-    if cost >= leaf_cost && count <= MAX_LEAF {
+    if cost >= leaf_cost && count <= input.max_leaf {
         return None;
     }
     let scale = scale[axis];

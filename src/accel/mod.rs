@@ -9,9 +9,11 @@ pub mod kdtree;
 pub mod octree;
 pub mod shapes;
 pub mod traverse;
+pub mod two_level;
 
 pub use bvh::{Bvh, BvhStats, BVH_STACK_SIZE};
 pub use traverse::{brute_force, child_hits, trace, trace_cost, TraceCost};
+pub use two_level::TwoLevelStats;
 
 use crate::gpu_types::*;
 use crate::scene::{Aabb, Scene};
@@ -136,8 +138,16 @@ pub struct GpuGeometry {
     pub planes: Vec<GpuPlane>,
     pub stats: BvhStats,
     /// The BVH itself (with its build tree), for refits; None for the
-    /// other structures.
+    /// other structures and the two-level BVH.
     pub bvh: Option<Bvh>,
+    /// Two-level BVH (an instanced scene): the top-level node count (the
+    /// records follow it in `nodes`), the records, and the build's report.
+    /// `tlas_nodes` is 0 for a single-level structure.
+    pub tlas_nodes: usize,
+    pub instances: Vec<GpuInstance>,
+    /// Each mesh's range of `triangles` (the scene's instancing meshes).
+    pub meshes: Vec<std::ops::Range<usize>>,
+    pub two_level: Option<TwoLevelStats>,
 }
 
 /// GPU form of a shape; polygon vertices are appended to `verts`.
@@ -212,6 +222,15 @@ impl GpuGeometry {
     }
 
     fn make(scene: &Scene, accel: AccelKind, refit: Option<Bvh>) -> GpuGeometry {
+        if scene.is_instanced() && (accel != AccelKind::Bvh || refit.is_some()) {
+            // The grid, the octree and the kd-tree are single-level, and a
+            // refit keeps a single-level tree: they take the placed copies.
+            // (GpuScene flattens with its limit check before it gets here.)
+            let flat = scene
+                .flattened()
+                .expect("an instanced scene small enough to flatten");
+            return GpuGeometry::make(&flat, accel, refit);
+        }
         let triangles: Vec<GpuTriangle> = scene
             .triangles
             .iter()
@@ -283,7 +302,38 @@ impl GpuGeometry {
             refs.push(prim_ref(PRIM_SHAPE, i as u32));
         }
         let mut kept = None;
+        let mut two_level = None;
         let (nodes, order, accel_words, stats, accel_stats) = match accel {
+            AccelKind::Bvh if scene.is_instanced() => {
+                let start = std::time::Instant::now();
+                let world_tris = scene.world_triangle_count() as u32;
+                let world: Vec<u32> = (0..world_tris)
+                    .chain(triangles.len() as u32..bounds.len() as u32)
+                    .collect();
+                let built = two_level::build(scene, &bounds, &world);
+                let build_ms = start.elapsed().as_secs_f64() * 1e3;
+                let stats = BvhStats {
+                    prims: bounds.len(),
+                    nodes: built.nodes.len(),
+                    leaves: built.leaves,
+                    max_depth: built.max_depth,
+                    sah_cost: built.sah_cost,
+                    stack_need: built.stack_need,
+                    build_ms,
+                };
+                let a = AccelStats {
+                    kind: accel,
+                    prims: bounds.len(),
+                    nodes: built.nodes.len(),
+                    leaves: built.leaves,
+                    refs: bounds.len(),
+                    max_depth: built.max_depth,
+                    bytes: std::mem::size_of_val(&built.nodes[..]) as u64,
+                    build_ms,
+                };
+                two_level = Some((built.tlas_nodes, built.instances, built.stats));
+                (built.nodes, built.order, Vec::new(), stats, a)
+            }
             AccelKind::Bvh => {
                 let bvh = match refit {
                     Some(mut b) => {
@@ -379,6 +429,10 @@ impl GpuGeometry {
             planes,
             stats,
             bvh: kept,
+            tlas_nodes: two_level.as_ref().map_or(0, |t| t.0),
+            two_level: two_level.as_ref().map(|t| t.2.clone()),
+            instances: two_level.map(|t| t.1).unwrap_or_default(),
+            meshes: scene.instancing.meshes.clone(),
         }
     }
 
@@ -389,6 +443,11 @@ impl GpuGeometry {
             AccelKind::Bvh => bytemuck::cast_slice(&self.nodes),
             _ => bytemuck::cast_slice(&self.accel_words),
         }
+    }
+
+    /// The instance record at node index `node` (two-level BVH).
+    pub fn instance_record(&self, node: u32) -> &GpuInstance {
+        &self.instances[(node as usize - self.tlas_nodes) / 2]
     }
 
     /// The primitive reference of leaf slot `slot`.

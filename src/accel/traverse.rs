@@ -16,6 +16,8 @@ pub struct Hit {
     pub prim: u32,
     pub u: f32,
     pub v: f32,
+    /// The instance record (two-level BVH) whose mesh was hit, or NO_INST.
+    pub inst: u32,
 }
 
 impl Hit {
@@ -25,6 +27,7 @@ impl Hit {
             prim: NO_HIT,
             u: 0.0,
             v: 0.0,
+            inst: NO_INST,
         }
     }
 
@@ -68,7 +71,13 @@ fn intersect_prim(g: &GpuGeometry, r: u32, o: Vec3, d: Vec3, tmin: f32, hit: &mu
         .map(|t| (t, 0.0, 0.0))
     };
     if let Some((t, u, v)) = found {
-        *hit = Hit { t, prim: r, u, v };
+        *hit = Hit {
+            t,
+            prim: r,
+            u,
+            v,
+            inst: NO_INST,
+        };
         true
     } else {
         false
@@ -181,20 +190,28 @@ pub fn trace_cost(
 }
 
 /// The BVH's loop of [`trace_cost`]; returns whether the stack overflowed.
+/// In a two-level BVH (src/accel/two_level.rs) a top-level leaf moves the
+/// ray into its instance's object space and walks the mesh's tree on the
+/// same stack; the world ray comes back when the stack falls back to the
+/// depth it had at the instance.
 fn trace_bvh(
     g: &GpuGeometry,
-    o: Vec3,
-    d: Vec3,
+    world_o: Vec3,
+    world_d: Vec3,
     tmin: f32,
     any_hit: bool,
     hit: &mut Hit,
     cost: &mut TraceCost,
 ) -> bool {
-    let inv_d = safe_inverse(d);
+    let two_level = g.tlas_nodes > 0;
+    let (mut o, mut d) = (world_o, world_d);
+    let mut inv_d = safe_inverse(d);
     let mut stack = [0u32; BVH_STACK_SIZE];
     let mut sp = 0usize;
     let mut entry = 0u32;
     let mut overflow = false;
+    // Inside an instance: the stack depth it started at, and the hits' inst.
+    let mut inside: Option<(usize, u32)> = None;
     loop {
         if entry & LEAF_BIT == 0 {
             let n = &g.nodes[entry as usize];
@@ -224,14 +241,47 @@ fn trace_bvh(
                 entry = nearest;
                 continue;
             }
+        } else if two_level && inside.is_none() {
+            // A top-level leaf: consecutive instance records, two node
+            // slots each; the rest of the leaf waits on the stack.
+            let first = entry & LEAF_FIRST_MASK;
+            let count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1;
+            if count > 1 {
+                if sp == BVH_STACK_SIZE {
+                    overflow = true;
+                } else {
+                    stack[sp] = leaf_entry(first + 2, count - 1);
+                    sp += 1;
+                }
+            }
+            let rec = g.instance_record(first);
+            if rec.info[1] & INSTANCE_IDENTITY != 0 {
+                inside = Some((sp, NO_INST));
+            } else {
+                (o, d) = to_object(rec, world_o, world_d);
+                inv_d = safe_inverse(d);
+                inside = Some((sp, first));
+            }
+            entry = rec.info[0];
+            continue;
         } else {
             let first = entry & LEAF_FIRST_MASK;
             let count = ((entry >> LEAF_COUNT_SHIFT) & LEAF_COUNT_MASK) + 1;
             cost.prims += count;
             for slot in first..first + count {
-                if intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, hit) && any_hit {
-                    return overflow;
+                if intersect_prim(g, g.prim_ref(slot as usize), o, d, tmin, hit) {
+                    hit.inst = inside.map_or(NO_INST, |i| i.1);
+                    if any_hit {
+                        return overflow;
+                    }
                 }
+            }
+        }
+        if let Some((base, _)) = inside {
+            if sp == base {
+                inside = None;
+                (o, d) = (world_o, world_d);
+                inv_d = safe_inverse(d);
             }
         }
         if sp == 0 {
@@ -241,6 +291,24 @@ fn trace_bvh(
         entry = stack[sp];
     }
     overflow
+}
+
+/// A world ray in an instance's object space, as traverse.glsl moves it:
+/// the origin by the world-to-object rows, the direction by their linear
+/// part (not normalised, so t is the same parameter in both spaces).
+pub fn to_object(rec: &GpuInstance, o: Vec3, d: Vec3) -> (Vec3, Vec3) {
+    let r = rec.w2o.map(glam::Vec4::from);
+    let oo = Vec3::new(
+        r[0].truncate().dot(o) + r[0].w,
+        r[1].truncate().dot(o) + r[1].w,
+        r[2].truncate().dot(o) + r[2].w,
+    );
+    let dd = Vec3::new(
+        r[0].truncate().dot(d),
+        r[1].truncate().dot(d),
+        r[2].truncate().dot(d),
+    );
+    (oo, dd)
 }
 
 /// The infinite planes, after the BVH (as traverse.glsl does).
@@ -259,6 +327,7 @@ fn planes_hit(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, any_hit: bool, hit: 
                 prim: prim_ref(PRIM_PLANE, i as u32),
                 u: 0.0,
                 v: 0.0,
+                inst: NO_INST,
             };
             found = true;
             if any_hit {
@@ -272,8 +341,21 @@ fn planes_hit(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, any_hit: bool, hit: 
 /// Closest hit by testing every primitive (the reference for `trace`).
 pub fn brute_force(g: &GpuGeometry, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> Hit {
     let mut hit = Hit::miss(tmax);
-    for i in 0..g.triangles.len() {
+    let world_triangles = g.meshes.first().map_or(g.triangles.len(), |m| m.start);
+    for i in 0..world_triangles {
         intersect_prim(g, prim_ref(PRIM_TRIANGLE, i as u32), o, d, tmin, &mut hit);
+    }
+    // Every instance's mesh, in its object space.
+    for (k, rec) in g.instances.iter().enumerate() {
+        if rec.info[1] & INSTANCE_IDENTITY != 0 {
+            continue;
+        }
+        let (oo, dd) = to_object(rec, o, d);
+        for i in g.meshes[rec.info[2] as usize].clone() {
+            if intersect_prim(g, prim_ref(PRIM_TRIANGLE, i as u32), oo, dd, tmin, &mut hit) {
+                hit.inst = (g.tlas_nodes + 2 * k) as u32;
+            }
+        }
     }
     for i in 0..g.spheres.len() {
         intersect_prim(g, prim_ref(PRIM_SPHERE, i as u32), o, d, tmin, &mut hit);

@@ -14,9 +14,17 @@ const SEGMENTS: u32 = 32;
 
 /// The scene radiosity solves and shows: `scene` with its spheres and
 /// analytic shapes replaced by triangles. What could not be meshed is named
-/// in the returned scene's warnings.
+/// in the returned scene's warnings. An instanced scene's placed copies
+/// are meshed one by one: it panics on one too large to flatten, so flatten
+/// it first ([`Scene::flattened`] says why it cannot).
 pub fn prepare(scene: &Scene) -> Scene {
-    let mut out = scene.clone();
+    let mut out = if scene.is_instanced() {
+        scene
+            .flattened()
+            .expect("an instanced scene small enough to flatten (Scene::flattened first)")
+    } else {
+        scene.clone()
+    };
     out.spheres.clear();
     out.shapes.clear();
     let mut tris = Vec::new();

@@ -217,10 +217,12 @@ pub struct SceneFeatures {
     pub accel: crate::accel::AccelKind,
     /// The radiosity integrator (INTEGRATOR_RADIOSITY).
     pub radiosity: bool,
+    /// A two-level BVH (SCENE_HAS_INSTANCES).
+    pub instances: bool,
 }
 
 /// Specializations per kernel (one per combination of SceneFeatures).
-const SPECIALIZATIONS: usize = 64 * crate::accel::AccelKind::ALL.len();
+const SPECIALIZATIONS: usize = 128 * crate::accel::AccelKind::ALL.len();
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
@@ -231,6 +233,7 @@ impl SceneFeatures {
         masks: true,
         accel: crate::accel::AccelKind::Bvh,
         radiosity: false,
+        instances: false,
     };
 
     fn index(self) -> usize {
@@ -240,10 +243,11 @@ impl SceneFeatures {
             | (self.textures as usize) << 3
             | (self.masks as usize) << 4
             | (self.radiosity as usize) << 5
-            | (self.accel.index() as usize) << 6
+            | (self.instances as usize) << 6
+            | (self.accel.index() as usize) << 7
     }
 
-    fn constants(self) -> [u32; 7] {
+    fn constants(self) -> [u32; 8] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -252,6 +256,7 @@ impl SceneFeatures {
             self.masks as u32,
             self.accel.index(),
             self.radiosity as u32,
+            self.instances as u32,
         ]
     }
 }

@@ -17,6 +17,8 @@ pub struct GpuScene {
     pub bvh: BvhStats,
     /// The acceleration structure the geometry was uploaded in, and its build.
     pub accel: crate::accel::AccelStats,
+    /// The two-level BVH's report (an instanced scene), None otherwise.
+    pub two_level: Option<crate::accel::TwoLevelStats>,
     pub triangle_count: usize,
     pub sphere_count: usize,
     pub light_count: u32,
@@ -378,6 +380,16 @@ pub fn check_limits(scene: &Scene, info: &DeviceInfo) -> Result<()> {
             "{prims} primitives, more than the {limit} a BVH leaf entry can name"
         )));
     }
+    // A top-level leaf names its record's node index: the top-level nodes
+    // (fewer than the instances) and two slots per record must fit.
+    let instances = scene.instancing.instances.len() as u64 + 1;
+    if 3 * instances > LEAF_FIRST_MASK as u64 + 1 {
+        return Err(Error::OverLimits(format!(
+            "{} instances, more than the {} a two-level BVH's leaf entries can name",
+            instances - 1,
+            (LEAF_FIRST_MASK as u64 + 1) / 3 - 1
+        )));
+    }
     let max = info.max_buffer_bytes();
     let per_tri = std::mem::size_of::<GpuTriangle>() as u64;
     let tri_bytes = scene.triangles.len() as u64 * per_tri;
@@ -416,10 +428,30 @@ impl GpuScene {
         accel: crate::accel::AccelKind,
     ) -> Result<GpuScene> {
         scene.validate()?;
+        // The grid, the octree and the kd-tree are single-level: they take
+        // the instances' copies (refused, with a hint, when too many).
+        let flat;
+        let scene = if scene.is_instanced() && accel != crate::accel::AccelKind::Bvh {
+            flat = scene.flattened().map_err(|e| match e {
+                Error::OverLimits(m) => Error::OverLimits(format!("--accel {}: {m}", accel.name())),
+                e => e,
+            })?;
+            &flat
+        } else {
+            scene
+        };
         let info = &ctx.device.info;
         check_limits(scene, info)?;
         let start = std::time::Instant::now();
         let mut geometry = GpuGeometry::build_with(scene, accel);
+        if geometry.stats.stack_need > crate::accel::BVH_STACK_SIZE {
+            return Err(Error::OverLimits(format!(
+                "the two-level BVH of '{}' may need {} traversal stack entries (top level and deepest mesh together), more than the shaders' {}",
+                scene.name,
+                geometry.stats.stack_need,
+                crate::accel::BVH_STACK_SIZE
+            )));
+        }
         if geometry.node_bytes().len() as u64 > info.max_buffer_bytes() {
             return Err(Error::OverLimits(format!(
                 "the {} over {} primitives needs {} MiB, over the {} MiB one buffer may hold on {}",
@@ -472,6 +504,7 @@ impl GpuScene {
             background: scene.background,
             bvh: geometry.stats.clone(),
             accel: geometry.accel_stats.clone(),
+            two_level: geometry.two_level.clone(),
             triangle_count: scene.triangles.len(),
             sphere_count: scene.spheres.len(),
             light_count: lights.len() as u32,
@@ -611,6 +644,7 @@ impl GpuScene {
             masks: self.has_masks,
             accel: self.accel.kind,
             radiosity: false,
+            instances: self.two_level.is_some(),
         }
     }
 

@@ -11,6 +11,7 @@ pub const NAMES: &[&str] = &[
     "primitives",
     "heavy",
     "stadium",
+    "forest",
 ];
 pub const DESCRIPTIONS: &[(&str, &str)] = &[
     (
@@ -37,6 +38,10 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
         "stadium",
         "the teapot in a stadium: a 1 m torus knot of 115,200 smooth triangles on the centre spot of a 300 m bowl of 8,000 large ones, in the sun (where uniform grids fail)",
     ),
+    (
+        "forest",
+        "12,100 instances of four plant meshes (16k to 62k triangles each, stored once) on rolling ground, turned, leant, non-uniformly scaled and half of them mirrored: about 4 x 10^8 triangles through the two-level BVH",
+    ),
 ];
 
 pub fn by_name(name: &str) -> Option<Scene> {
@@ -47,6 +52,7 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "primitives" => Some(primitives()),
         "heavy" => Some(heavy()),
         "stadium" => Some(stadium()),
+        "forest" => Some(super::forest::forest()),
         _ => None,
     }
 }

@@ -5,6 +5,7 @@ pub mod builtin;
 pub mod camera;
 pub mod env;
 pub mod export;
+pub mod forest;
 pub mod gltf;
 pub mod gltf_anim;
 pub mod gltf_draco;
@@ -502,6 +503,35 @@ pub struct Scene {
     pub background: Vec3,
     /// What the loader skipped or replaced (unsupported modes, cameras, ...).
     pub warnings: Vec<String>,
+    /// Meshes stored once and placed many times (a two-level BVH); empty
+    /// for a scene whose triangles are all in world space.
+    pub instancing: Instancing,
+}
+
+/// Triangle meshes stored once and placed by transforms: the tail of
+/// `Scene::triangles` from `meshes[0].start` on is object-space mesh
+/// triangles, one contiguous range per mesh; everything before it is in
+/// world space. Render builds a bottom-level BVH per mesh and a top-level
+/// BVH over the instances' world boxes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Instancing {
+    /// Each mesh's range of `Scene::triangles`, in order, ending at the end.
+    pub meshes: Vec<std::ops::Range<usize>>,
+    pub instances: Vec<Instance>,
+}
+
+/// One placement of a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Instance {
+    /// Index into `Instancing::meshes`.
+    pub mesh: u32,
+    pub object_to_world: glam::Mat4,
+}
+
+impl Instancing {
+    pub fn is_empty(&self) -> bool {
+        self.instances.is_empty() && self.meshes.is_empty()
+    }
 }
 
 /// Axis-aligned bounds.
@@ -600,10 +630,13 @@ impl Scene {
 
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
-        for t in &self.triangles {
+        for t in &self.triangles[..self.world_triangle_count()] {
             for p in t.p {
                 b.grow(p);
             }
+        }
+        for i in &self.instancing.instances {
+            b = b.union(&self.instance_bounds(i));
         }
         for s in &self.spheres {
             b.grow(s.center - Vec3::splat(s.radius));
@@ -613,6 +646,101 @@ impl Scene {
             b = b.union(&s.world_bounds());
         }
         b
+    }
+
+    /// How many of `triangles` are in world space (the rest are instanced
+    /// meshes' object-space triangles).
+    pub fn world_triangle_count(&self) -> usize {
+        self.instancing
+            .meshes
+            .first()
+            .map_or(self.triangles.len(), |m| m.start.min(self.triangles.len()))
+    }
+
+    /// Whether some triangles are stored once and placed by instances.
+    pub fn is_instanced(&self) -> bool {
+        !self.instancing.is_empty()
+    }
+
+    /// Object-space bounds of mesh `mesh`.
+    pub fn mesh_bounds(&self, mesh: u32) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for t in &self.triangles[self.instancing.meshes[mesh as usize].clone()] {
+            for p in t.p {
+                b.grow(p);
+            }
+        }
+        b
+    }
+
+    /// World bounds of an instance: its mesh's box, transformed.
+    pub fn instance_bounds(&self, i: &Instance) -> Aabb {
+        transform_box(&self.mesh_bounds(i.mesh), &i.object_to_world)
+    }
+
+    /// Triangles the scene shows: the world ones plus every instance's mesh.
+    pub fn placed_triangle_count(&self) -> u64 {
+        let m = &self.instancing.meshes;
+        self.world_triangle_count() as u64
+            + self
+                .instancing
+                .instances
+                .iter()
+                .map(|i| m[i.mesh as usize].len() as u64)
+                .sum::<u64>()
+    }
+
+    /// The scene with every instance's triangles copied into world space
+    /// (what the grid, the octree, the kd-tree and radiosity take), in
+    /// order: the world triangles, then each instance's mesh. Refused when
+    /// the copies would be more triangles than a primitive reference can
+    /// name, before anything is allocated.
+    pub fn flattened(&self) -> Result<Scene> {
+        if !self.is_instanced() {
+            return Ok(self.clone());
+        }
+        let placed = self.placed_triangle_count();
+        let limit = crate::gpu_types::LEAF_FIRST_MASK as u64 + 1;
+        if placed > limit {
+            return Err(Error::OverLimits(format!(
+                "scene '{}': its {} instances place {placed} triangles; stored one by one (the grid, octree, kd-tree, radiosity and --flatten need that) they are more than the {limit} a primitive reference can name; use the two-level BVH (--accel bvh, without --flatten)",
+                self.name,
+                self.instancing.instances.len()
+            )));
+        }
+        let world = self.world_triangle_count();
+        let mut triangles = Vec::with_capacity(placed as usize);
+        triangles.extend_from_slice(&self.triangles[..world]);
+        for inst in &self.instancing.instances {
+            let placed = Placement::new(inst.object_to_world);
+            for t in &self.triangles[self.instancing.meshes[inst.mesh as usize].clone()] {
+                triangles.push(placed.triangle(t));
+            }
+        }
+        Ok(Scene {
+            triangles,
+            instancing: Instancing::default(),
+            ..self.clone_without_triangles()
+        })
+    }
+
+    /// A copy of everything but the triangles (which can be most of it).
+    fn clone_without_triangles(&self) -> Scene {
+        Scene {
+            name: self.name.clone(),
+            camera: self.camera.clone(),
+            triangles: Vec::new(),
+            spheres: self.spheres.clone(),
+            shapes: self.shapes.clone(),
+            planes: self.planes.clone(),
+            lens: self.lens,
+            materials: self.materials.clone(),
+            images: self.images.clone(),
+            lights: self.lights.clone(),
+            background: self.background,
+            warnings: self.warnings.clone(),
+            instancing: self.instancing.clone(),
+        }
     }
 
     /// The camera to render with: the scene's own, or one framing the bounds.
@@ -742,6 +870,7 @@ impl Scene {
                 )));
             }
         }
+        self.validate_instancing().map_err(err)?;
         let lens_ok = self.lens.radius.is_finite()
             && self.lens.radius >= 0.0
             && self.lens.focus_distance.is_finite()
@@ -777,6 +906,123 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The instancing's own rules: mesh ranges contiguous up to the end of
+    /// the triangles, instances naming a mesh, finite and invertible
+    /// transforms, and no emissive mesh (lights are sampled from world
+    /// triangles: a loader keeps emissive meshes flat).
+    fn validate_instancing(&self) -> std::result::Result<(), String> {
+        let inst = &self.instancing;
+        if inst.is_empty() {
+            return Ok(());
+        }
+        let mut at = self.world_triangle_count();
+        for (i, m) in inst.meshes.iter().enumerate() {
+            if m.start != at || m.end < m.start || m.end > self.triangles.len() {
+                return Err(format!(
+                    "instanced mesh {i} covers triangles {m:?}; meshes must follow each other from {at} to the end ({})",
+                    self.triangles.len()
+                ));
+            }
+            if let Some(t) = self.triangles[m.clone()]
+                .iter()
+                .find(|t| self.materials[t.material as usize].is_emissive())
+            {
+                return Err(format!(
+                    "instanced mesh {i} uses the emissive material '{}'; emitters must be world triangles (flatten the mesh)",
+                    self.materials[t.material as usize].name
+                ));
+            }
+            at = m.end;
+        }
+        if at != self.triangles.len() {
+            return Err(format!(
+                "instanced meshes end at triangle {at} of {}",
+                self.triangles.len()
+            ));
+        }
+        for (k, i) in inst.instances.iter().enumerate() {
+            if i.mesh as usize >= inst.meshes.len() {
+                return Err(format!(
+                    "instance {k} names mesh {} of {}",
+                    i.mesh,
+                    inst.meshes.len()
+                ));
+            }
+            if !i.object_to_world.is_finite() {
+                return Err(format!("instance {k} has a non-finite transform"));
+            }
+            let m = i.object_to_world;
+            let det = glam::Mat3::from_mat4(m).determinant();
+            let scale = m.x_axis.truncate().length()
+                + m.y_axis.truncate().length()
+                + m.z_axis.truncate().length();
+            if det.abs() <= 1e-12 * scale.powi(3).max(1e-30) || m.row(3) != glam::Vec4::W {
+                return Err(format!(
+                    "instance {k} has a singular or projective transform"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A triangle's vertices, normals and tangents moved by an affine
+/// transform (normals by the inverse transpose; a mirroring transform
+/// flips the tangents' bitangent sign). Normals and tangents are not
+/// renormalised: the shaders normalise after interpolating, so a copy
+/// shades exactly as its instance does (which transforms the interpolated
+/// object-space normal) also under non-uniform scale.
+pub struct Placement {
+    point: glam::Mat4,
+    normal: glam::Mat3,
+    linear: glam::Mat3,
+    mirrored: bool,
+}
+
+impl Placement {
+    pub fn new(object_to_world: glam::Mat4) -> Placement {
+        let linear = glam::Mat3::from_mat4(object_to_world);
+        Placement {
+            point: object_to_world,
+            normal: linear.inverse().transpose(),
+            linear,
+            mirrored: linear.determinant() < 0.0,
+        }
+    }
+
+    pub fn triangle(&self, t: &Triangle) -> Triangle {
+        let mut out = *t;
+        for k in 0..3 {
+            out.p[k] = self.point.transform_point3(t.p[k]);
+            out.n[k] = self.normal * t.n[k];
+            if t.tangent[k] != Vec4::ZERO {
+                let v = self.linear * t.tangent[k].truncate();
+                let w = t.tangent[k].w;
+                out.tangent[k] = v.extend(if self.mirrored { -w } else { w });
+            }
+        }
+        out
+    }
+}
+
+/// The box around `b`'s eight corners moved by `m`.
+pub fn transform_box(b: &Aabb, m: &glam::Mat4) -> Aabb {
+    let mut out = Aabb::EMPTY;
+    if b.is_empty() {
+        return out;
+    }
+    for i in 0..8 {
+        let c = Vec3::new(
+            if i & 1 == 0 { b.min.x } else { b.max.x },
+            if i & 2 == 0 { b.min.y } else { b.max.y },
+            if i & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        out.grow(m.transform_point3(c));
+    }
+    out
+}
+
 impl Shape {
     /// Object-space bounds of the canonical shape.
     pub fn object_bounds(&self) -> Aabb {
@@ -801,17 +1047,7 @@ impl Shape {
 
     /// World bounds: the transformed corners of the object bounds.
     pub fn world_bounds(&self) -> Aabb {
-        let o = self.object_bounds();
-        let mut b = Aabb::EMPTY;
-        for i in 0..8 {
-            let c = Vec3::new(
-                if i & 1 == 0 { o.min.x } else { o.max.x },
-                if i & 2 == 0 { o.min.y } else { o.max.y },
-                if i & 4 == 0 { o.min.z } else { o.max.z },
-            );
-            b.grow(self.object_to_world.transform_point3(c));
-        }
-        b
+        transform_box(&self.object_bounds(), &self.object_to_world)
     }
 
     /// Rejects non-finite or singular transforms and degenerate shapes.

@@ -109,3 +109,115 @@ pub fn render(
         gpu.render(&gs, opts, &mut |_| {}).unwrap()
     })
 }
+
+/// An instanced scene for the two-level BVH's tests: world triangles (a
+/// floor), spheres and a box shape, and three meshes (a random soup, a
+/// smooth-shaded tube, a single triangle) placed 48 times under random
+/// rotations, non-uniform scales (some mirroring) and translations over
+/// [-6, 6]^3. A grey world; mesh triangles use a second material.
+pub fn instanced_scene(seed: u64) -> vkwave::scene::Scene {
+    use glam::{Mat4, Quat, Vec3};
+    use rand::Rng;
+    use vkwave::scene::{
+        Instance, Instancing, Material, Scene, Shape, ShapeKind, Sphere, Triangle,
+    };
+    let mut r = rng(seed);
+    let mut s = Scene {
+        name: "instanced".into(),
+        materials: vec![
+            Material::diffuse("grey", Vec3::splat(0.5)),
+            Material::diffuse("orange", Vec3::new(0.8, 0.4, 0.1)),
+        ],
+        ..Default::default()
+    };
+    let floor = [
+        Vec3::new(-9.0, -6.5, -9.0),
+        Vec3::new(9.0, -6.5, -9.0),
+        Vec3::new(9.0, -6.5, 9.0),
+        Vec3::new(-9.0, -6.5, 9.0),
+    ];
+    s.triangles
+        .push(Triangle::flat([floor[0], floor[2], floor[1]], 0));
+    s.triangles
+        .push(Triangle::flat([floor[0], floor[3], floor[2]], 0));
+    for _ in 0..6 {
+        s.spheres.push(Sphere {
+            center: random_vec3(&mut r, 6.0),
+            radius: r.random_range(0.2..0.8),
+            material: 0,
+        });
+    }
+    s.shapes.push(Shape {
+        name: "box".into(),
+        kind: ShapeKind::Box,
+        object_to_world: Mat4::from_translation(Vec3::new(2.0, -5.0, 1.0))
+            * Mat4::from_scale(Vec3::new(1.0, 0.5, 2.0)),
+        material: 0,
+    });
+    let mut meshes = Vec::new();
+    // Mesh 0: a soup of 200 triangles in [-1, 1]^3.
+    let start = s.triangles.len();
+    for _ in 0..200 {
+        let c = random_vec3(&mut r, 0.8);
+        let p = [0, 1, 2].map(|_| c + random_vec3(&mut r, 0.25));
+        s.triangles.push(Triangle::flat(p, 1));
+    }
+    meshes.push(start..s.triangles.len());
+    // Mesh 1: a smooth tube, radius 0.5, y in [-1, 1].
+    let start = s.triangles.len();
+    let (around, along) = (24, 6);
+    let at = |i: usize, j: usize| {
+        let a = std::f32::consts::TAU * i as f32 / around as f32;
+        (
+            Vec3::new(
+                0.5 * a.cos(),
+                -1.0 + 2.0 * j as f32 / along as f32,
+                0.5 * a.sin(),
+            ),
+            Vec3::new(a.cos(), 0.0, a.sin()),
+        )
+    };
+    for j in 0..along {
+        for i in 0..around {
+            let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+            for tri in [[0, 2, 1], [0, 3, 2]] {
+                let mut t = Triangle::flat(tri.map(|k| q[k].0), 1);
+                t.n = tri.map(|k| q[k].1);
+                s.triangles.push(t);
+            }
+        }
+    }
+    meshes.push(start..s.triangles.len());
+    // Mesh 2: one triangle.
+    let start = s.triangles.len();
+    s.triangles.push(Triangle::flat(
+        [
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(1.0, 0.0, -1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ],
+        1,
+    ));
+    meshes.push(start..s.triangles.len());
+    let mut instances = Vec::new();
+    for k in 0..48u32 {
+        let axis = random_vec3(&mut r, 1.0).normalize_or(Vec3::Y);
+        let rot = Quat::from_axis_angle(axis, r.random_range(0.0..std::f32::consts::TAU));
+        let mut scale = Vec3::new(
+            r.random_range(0.3..1.6),
+            r.random_range(0.3..1.6),
+            r.random_range(0.3..1.6),
+        );
+        if k % 3 == 0 {
+            scale.x = -scale.x;
+        }
+        instances.push(Instance {
+            mesh: k % 3,
+            object_to_world: Mat4::from_translation(random_vec3(&mut r, 6.0))
+                * Mat4::from_quat(rot)
+                * Mat4::from_scale(scale),
+        });
+    }
+    s.instancing = Instancing { meshes, instances };
+    s
+}
