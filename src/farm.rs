@@ -119,7 +119,8 @@ pub fn render_key(scene: &Scene, options: &str) -> String {
     }
     let _ = write!(
         h,
-        "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+        "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+        scene.instancing,
         scene.spheres,
         scene.shapes,
         scene.planes,

@@ -330,7 +330,8 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scenes { dump: Some(name) } => {
-            let scene = Scene::load(&name)?;
+            // Other renderers get every instance's copy.
+            let scene = Scene::load(&name)?.flattened()?;
             let json = vkwave::scene::export::to_json(&scene);
             println!("{}", serde_json::to_string_pretty(&json)?);
             Ok(())

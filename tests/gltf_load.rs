@@ -574,9 +574,14 @@ fn gpu_instancing_places_every_instance_and_hidden_nodes_are_skipped() {
         json!({"extensionsUsed": ["EXT_mesh_gpu_instancing", "KHR_node_visibility"],
                "extensionsRequired": ["EXT_mesh_gpu_instancing"]}),
     );
-    let scene = load_ok(dir.path(), "inst.gltf", &d, &p.bin);
-    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
-    // Three instances of two triangles; the hidden node adds none.
+    let instanced = load_ok(dir.path(), "inst.gltf", &d, &p.bin);
+    assert!(instanced.warnings.is_empty(), "{:?}", instanced.warnings);
+    // The mesh is stored once and placed three times (a two-level BVH);
+    // the hidden node adds none.
+    assert_eq!(instanced.triangles.len(), 2);
+    assert_eq!(instanced.instancing.meshes, vec![0..2]);
+    assert_eq!(instanced.instancing.instances.len(), 3);
+    let scene = instanced.flattened().unwrap();
     assert_eq!(scene.triangles.len(), 6);
     let corner = |i: usize| scene.triangles[2 * i].p[1]; // QUAD[1] = (1, 0, 0)
     assert!((corner(0) - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-5);
@@ -1417,4 +1422,49 @@ fn normals_against_the_winding_are_named() {
             .any(|w| w.contains("against their winding"));
         assert_eq!(found, warned, "normal z {z}: {:?}", s.warnings);
     }
+}
+
+#[test]
+fn meshes_used_by_several_nodes_are_instanced_unless_they_emit() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([
+        {"primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 0}]},
+        {"primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 1}]}
+    ]);
+    let materials = json!([
+        {"name": "grey"},
+        {"name": "lamp", "emissiveFactor": [1.0, 1.0, 1.0]}
+    ]);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let nodes = json!([
+        {"mesh": 0},
+        {"mesh": 0, "translation": [3.0, 0.0, 0.0], "scale": [1.0, 2.0, -1.0]},
+        {"mesh": 0, "rotation": [0.0, 0.0, h, h], "translation": [0.0, 5.0, 0.0]},
+        {"mesh": 1, "translation": [0.0, 0.0, 4.0]},
+        {"mesh": 1, "translation": [0.0, 0.0, 8.0]}
+    ]);
+    let mut d = doc(&p, meshes, nodes, json!({}));
+    d["materials"] = materials;
+    d["scenes"] = json!([{"nodes": [0, 1, 2, 3, 4]}]);
+    let s = load_ok(dir.path(), "shared.gltf", &d, &p.bin);
+    // The grey quad once in object space, placed three times; the lamp,
+    // an emitter, copied twice into world space (lights are sampled from
+    // world triangles).
+    assert_eq!(s.instancing.instances.len(), 3);
+    assert_eq!(s.instancing.meshes.len(), 1);
+    assert_eq!(s.world_triangle_count(), 4);
+    assert_eq!(s.triangles.len(), 6);
+    assert!(s.triangles[..4].iter().all(|t| t.material == 1));
+    assert_eq!(s.placed_triangle_count(), 10);
+    // The copies sit where the nodes put them.
+    let flat = s.flattened().unwrap();
+    let b = flat.bounds();
+    assert!(
+        (b.max.y - 6.0).abs() < 1e-5 && (b.max.x - 4.0).abs() < 1e-5,
+        "{b:?}"
+    );
+    assert_eq!(s.bounds(), b);
 }

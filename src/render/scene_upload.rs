@@ -60,6 +60,8 @@ pub struct GpuScene {
 /// and kinds of lights.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Fixed {
+    /// A two-level BVH is rebuilt, never refitted.
+    instanced: bool,
     triangle_materials: Vec<u32>,
     spheres: usize,
     shapes: Vec<crate::scene::ShapeKind>,
@@ -72,6 +74,7 @@ struct Fixed {
 impl Fixed {
     fn of(scene: &Scene) -> Fixed {
         Fixed {
+            instanced: scene.is_instanced(),
             triangle_materials: scene.triangles.iter().map(|t| t.material).collect(),
             spheres: scene.spheres.len(),
             shapes: scene.shapes.iter().map(|s| s.kind.clone()).collect(),

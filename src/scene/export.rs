@@ -1,7 +1,9 @@
 //! A scene as JSON for other renderers (the reference comparison in
 //! tests/reference/ builds a Mitsuba 3 scene from it): the camera, the
 //! triangle meshes grouped by material, spheres, lights and materials, in
-//! scene units and linear rgb. Shapes and planes are not exported.
+//! scene units and linear rgb. Shapes and planes are not exported. An
+//! instanced scene is exported flattened (`Scene::flattened` first: its
+//! mesh triangles are in object space).
 
 use super::{LightKind, Scene};
 use serde_json::{json, Value};

@@ -11,9 +11,12 @@
 //! panic. Lights are converted from photometric to radiometric units by
 //! dividing by 683 lm/W (candela -> W/sr, lux -> W/m^2), as Blender's importer does.
 
-use super::{Camera, Image, Light, LightKind, Material, Scene, TextureRef, Triangle, Wrap};
+use super::{
+    Camera, Image, Instance, Instancing, Light, LightKind, Material, Placement, Scene, TextureRef,
+    Triangle, Wrap,
+};
 use crate::error::{Error, Result};
-use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
@@ -38,6 +41,13 @@ struct Loader<'a> {
     /// The nodes' local transforms and morph weights at the animation time
     /// asked for (LoadOptions::time), instead of the file's static pose.
     anim: Option<super::gltf_anim::AnimatedPose>,
+    /// How many times the scene places each mesh (nodes using it); a rigid
+    /// mesh placed more than once is stored once and instanced.
+    uses: Vec<usize>,
+    /// The instanced meshes in object space, by glTF mesh index.
+    shared: std::collections::HashMap<usize, u32>,
+    shared_meshes: Vec<Vec<Triangle>>,
+    instances: Vec<Instance>,
 }
 
 /// The file's own pose of a mesh on one node: morph target weights
@@ -47,28 +57,6 @@ struct Loader<'a> {
 struct Pose {
     weights: Vec<f32>,
     joints: Option<Vec<Mat4>>,
-}
-
-/// How a vertex reaches world space: points by `point`, normals by its
-/// inverse transpose, tangents by its linear part; det < 0 mirrors.
-#[derive(Clone, Copy)]
-struct Placed {
-    point: Mat4,
-    normal: Mat3,
-    linear: Mat3,
-    det: f32,
-}
-
-impl Placed {
-    fn new(point: Mat4) -> Placed {
-        let linear = Mat3::from_mat4(point);
-        Placed {
-            point,
-            normal: linear.inverse().transpose(),
-            linear,
-            det: linear.determinant(),
-        }
-    }
 }
 
 /// The bytes and media type of a data URI (after its `data:`), base64 or
@@ -489,6 +477,10 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         warnings,
         globals: global_transforms(&document, anim.as_ref().map(|a| &a.locals[..])),
         anim,
+        uses: vec![0; document.meshes().len()],
+        shared: Default::default(),
+        shared_meshes: Vec::new(),
+        instances: Vec::new(),
     };
     // Images that a texture reaches only through DDS / KTX2 may fail to
     // decode: their textures are then dropped (the factors remain).
@@ -532,9 +524,23 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         .or_else(|| document.scenes().next())
     {
         Some(gscene) => {
+            // Mesh uses over the scene's node tree (a node may sit in it
+            // once only: glTF forbids cycles and shared children).
+            let mut stack: Vec<gltf::Node<'_>> = gscene.nodes().collect();
+            let mut seen = vec![false; document.nodes().len()];
+            while let Some(n) = stack.pop() {
+                if std::mem::replace(&mut seen[n.index()], true) {
+                    continue;
+                }
+                if let Some(m) = n.mesh() {
+                    loader.uses[m.index()] += 1;
+                }
+                stack.extend(n.children());
+            }
             for node in gscene.nodes() {
                 loader.visit(&node, Mat4::IDENTITY, 0, true)?;
             }
+            loader.finish_instancing();
             if loader.scene.triangles.is_empty() {
                 loader
                     .warnings
@@ -932,20 +938,55 @@ impl<'a> Loader<'a> {
                 .unwrap_or(true);
         if let (Some(mesh), true) = (node.mesh(), visible) {
             let pose = self.pose(node, &mesh, &node_name)?;
-            match node.extension_value("EXT_mesh_gpu_instancing") {
-                Some(inst) if pose.joints.is_none() => {
-                    for (i, m) in self.instances(inst, &node_name)?.iter().enumerate() {
-                        let name = format!("{node_name} instance {i}");
-                        self.add_mesh(&mesh, world * *m, &name, &pose)?;
-                    }
-                }
+            let rigid = pose.joints.is_none();
+            let placements: Vec<Mat4> = match node.extension_value("EXT_mesh_gpu_instancing") {
+                Some(inst) if rigid => self
+                    .instances(inst, &node_name)?
+                    .iter()
+                    .map(|m| world * *m)
+                    .collect(),
                 Some(_) => {
                     self.warnings.push(format!(
                         "{node_name}: EXT_mesh_gpu_instancing on a skinned mesh is not defined; one skinned copy is rendered"
                     ));
-                    self.add_mesh(&mesh, world, &node_name, &pose)?;
+                    vec![world]
                 }
-                None => self.add_mesh(&mesh, world, &node_name, &pose)?,
+                None => vec![world],
+            };
+            // A rigid mesh placed more than once is stored once (a two-level
+            // BVH), unless it emits (lights are sampled from world
+            // triangles), has morph targets (each node may weigh them its
+            // own way), an animation is played (frames refit one
+            // single-level tree) or a placement is not affine.
+            let share = rigid
+                && pose.weights.is_empty()
+                && self.anim.is_none()
+                && (placements.len() > 1 || self.uses[mesh.index()] > 1)
+                && placements.iter().all(|m| m.row(3) == Vec4::W)
+                && !self.emits(&mesh);
+            if share {
+                let id = self.shared_mesh(&mesh, &pose, &node_name)?;
+                for (i, m) in placements.into_iter().enumerate() {
+                    let p = Placement::new(m);
+                    if p.det.abs() < 1e-20 || !p.normal.is_finite() {
+                        self.warnings.push(format!(
+                            "{node_name}: instance {i} of mesh {} has a singular transform and is skipped",
+                            mesh.index()
+                        ));
+                        continue;
+                    }
+                    self.instances.push(Instance {
+                        mesh: id,
+                        object_to_world: m,
+                    });
+                }
+            } else if placements.len() == 1 {
+                self.add_mesh(&mesh, world, &node_name, &pose)?;
+            } else {
+                for (i, m) in placements.iter().enumerate() {
+                    let name = format!("{node_name} instance {i}");
+                    self.add_mesh(&mesh, *m, &name, &pose)?;
+                }
             }
         }
         if let Some(cam) = node.camera() {
@@ -1536,6 +1577,48 @@ impl<'a> Loader<'a> {
         i
     }
 
+    /// Whether a primitive of `mesh` has an emissive material.
+    fn emits(&mut self, mesh: &gltf::Mesh<'_>) -> bool {
+        mesh.primitives().any(|p| {
+            let m = self.material_index(&p.material());
+            self.scene.materials[m as usize].is_emissive()
+        })
+    }
+
+    /// The shared (instanced) copy of `mesh` (rigid, without morph
+    /// targets), in object space: made on first use.
+    fn shared_mesh(&mut self, mesh: &gltf::Mesh<'_>, pose: &Pose, node_name: &str) -> Result<u32> {
+        let key = mesh.index();
+        if let Some(&id) = self.shared.get(&key) {
+            return Ok(id);
+        }
+        let start = self.scene.triangles.len();
+        self.add_mesh(mesh, Mat4::IDENTITY, node_name, pose)?;
+        let triangles = self.scene.triangles.split_off(start);
+        let id = self.shared_meshes.len() as u32;
+        self.shared_meshes.push(triangles);
+        self.shared.insert(key, id);
+        Ok(id)
+    }
+
+    /// Appends the shared meshes after the world triangles and records the
+    /// instances (Scene::instancing).
+    fn finish_instancing(&mut self) {
+        if self.instances.is_empty() {
+            return;
+        }
+        let mut meshes = Vec::with_capacity(self.shared_meshes.len());
+        for m in std::mem::take(&mut self.shared_meshes) {
+            let start = self.scene.triangles.len();
+            self.scene.triangles.extend(m);
+            meshes.push(start..self.scene.triangles.len());
+        }
+        self.scene.instancing = Instancing {
+            meshes,
+            instances: std::mem::take(&mut self.instances),
+        };
+    }
+
     /// Adds `mesh` in `pose`: morphed, then placed by the node's `world`
     /// transform, or by linear blend skinning, which replaces it (glTF: the
     /// transform of a skinned mesh's node is ignored).
@@ -1547,7 +1630,7 @@ impl<'a> Loader<'a> {
         pose: &Pose,
     ) -> Result<()> {
         let mesh_name = mesh.name().unwrap_or("unnamed");
-        let rigid = Placed::new(world);
+        let rigid = Placement::new(world);
         // Warnings gathered while `read` borrows self.
         let mut unskinned = Vec::new();
         if pose.joints.is_none() && (rigid.det.abs() < 1e-20 || !rigid.normal.is_finite()) {
@@ -1641,8 +1724,8 @@ impl<'a> Loader<'a> {
                 }
                 None => None,
             };
-            let placed: Vec<Placed> = match skinned {
-                Some(m) => m.into_iter().map(Placed::new).collect(),
+            let placed: Vec<Placement> = match skinned {
+                Some(m) => m.into_iter().map(Placement::new).collect(),
                 None => vec![rigid],
             };
             let at = |i: usize| &placed[if placed.len() == 1 { 0 } else { i }];

@@ -973,11 +973,16 @@ impl Scene {
 /// renormalised: the shaders normalise after interpolating, so a copy
 /// shades exactly as its instance does (which transforms the interpolated
 /// object-space normal) also under non-uniform scale.
+#[derive(Clone, Copy)]
 pub struct Placement {
-    point: glam::Mat4,
-    normal: glam::Mat3,
-    linear: glam::Mat3,
-    mirrored: bool,
+    /// Points: the transform itself.
+    pub point: glam::Mat4,
+    /// Normals: the inverse transpose of its linear part.
+    pub normal: glam::Mat3,
+    /// Tangents: its linear part.
+    pub linear: glam::Mat3,
+    /// The linear part's determinant (< 0: the transform mirrors).
+    pub det: f32,
 }
 
 impl Placement {
@@ -987,7 +992,7 @@ impl Placement {
             point: object_to_world,
             normal: linear.inverse().transpose(),
             linear,
-            mirrored: linear.determinant() < 0.0,
+            det: linear.determinant(),
         }
     }
 
@@ -999,7 +1004,7 @@ impl Placement {
             if t.tangent[k] != Vec4::ZERO {
                 let v = self.linear * t.tangent[k].truncate();
                 let w = t.tangent[k].w;
-                out.tangent[k] = v.extend(if self.mirrored { -w } else { w });
+                out.tangent[k] = v.extend(if self.det < 0.0 { -w } else { w });
             }
         }
         out
