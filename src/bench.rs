@@ -48,6 +48,10 @@ pub struct BenchOptions {
     /// Adaptive sampling against uniform 256 spp (`--adaptive`): these
     /// thresholds, each with up to ADAPTIVE_MAX_SPP spp (empty: skipped).
     pub adaptive_thresholds: Vec<f32>,
+    /// The two-level BVH against the same scene flattened (`--instancing`):
+    /// forest patches of these sides (side^2 instances), both ways, then
+    /// the full forest two-level only (empty: skipped).
+    pub instancing_sides: Vec<usize>,
 }
 
 impl Default for BenchOptions {
@@ -69,6 +73,7 @@ impl Default for BenchOptions {
             accels: Vec::new(),
             denoise_spp: Vec::new(),
             adaptive_thresholds: Vec::new(),
+            instancing_sides: Vec::new(),
         }
     }
 }
@@ -173,6 +178,28 @@ pub struct AccelTest {
     /// Any hit of a shadow ray from each camera hit to the scene's light.
     pub shadow_mrays: f64,
     /// Work per diffuse ray: nodes or cells visited, primitives tested.
+    pub diffuse_nodes_per_ray: f64,
+    pub diffuse_prims_per_ray: f64,
+}
+
+/// `--instancing`: one forest patch stored one way.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct InstancingTest {
+    pub scene: String,
+    /// "two-level" or "flattened".
+    pub layout: String,
+    pub instances: usize,
+    /// Triangles stored (each mesh once, or every copy).
+    pub stored_triangles: usize,
+    /// Triangles shown.
+    pub placed_triangles: u64,
+    /// BVH build (both levels), ms.
+    pub build_ms: f64,
+    /// Every scene buffer uploaded (geometry, structure, materials).
+    pub bytes: u64,
+    pub camera_mrays: f64,
+    pub diffuse_mrays: f64,
+    pub shadow_mrays: f64,
     pub diffuse_nodes_per_ray: f64,
     pub diffuse_prims_per_ray: f64,
 }
@@ -299,6 +326,8 @@ pub struct BenchReport {
     pub traversal: Vec<TraversalTest>,
     /// `--accels`: every structure on every scene.
     pub accel_tests: Vec<AccelTest>,
+    /// `--instancing`: the two-level BVH against flattened copies.
+    pub instancing_tests: Vec<InstancingTest>,
     /// `--denoise`: the denoiser's quality table.
     pub denoise_tests: Vec<DenoiseTest>,
     /// `--adaptive`: uniform 256 spp, then adaptive at each threshold.
@@ -598,25 +627,55 @@ fn accel_tests(
         log(&format!("{}: building the {}", scene.name, a.name()));
         uploaded.push(r.upload_with(scene, a)?);
     }
-    let Some(first) = uploaded.first() else {
-        return Ok(Vec::new());
-    };
-    let camera = crate::render::camera_rays(&first.camera, o.size, o.size);
-    let camera_hits = r.trace_with(first, &camera, Kernel::TraceClosest)?;
-    let sets = [
-        (diffuse_rays(&camera, &camera_hits), Kernel::TraceClosest),
-        (shadow_rays(scene, &camera, &camera_hits), Kernel::TraceAny),
-    ];
-    let sets = [
-        (camera, Kernel::TraceClosest),
-        sets[0].clone(),
-        sets[1].clone(),
-    ];
     log(&format!(
         "{}: tracing through {} structures",
         scene.name,
         uploaded.len()
     ));
+    let raced = race(r, scene, &uploaded, o)?;
+    Ok(uploaded
+        .iter()
+        .zip(raced)
+        .map(|(gs, t)| AccelTest {
+            scene: gs.name.clone(),
+            stats: gs.accel.clone(),
+            camera_mrays: t.mrays[0],
+            diffuse_mrays: t.mrays[1],
+            shadow_mrays: t.mrays[2],
+            diffuse_nodes_per_ray: t.work.0,
+            diffuse_prims_per_ray: t.work.1,
+        })
+        .collect())
+}
+
+/// One uploaded scene's figures in [`race`]: camera, diffuse and shadow
+/// Mrays/s (medians), and nodes / primitives per diffuse ray.
+struct Raced {
+    mrays: [f64; 3],
+    work: (f64, f64),
+}
+
+/// The same camera, diffuse and shadow rays (from the first upload's hits;
+/// shadow rays towards `scene`'s light) through each of `uploaded` (the
+/// same scene stored different ways), taking turns run by run.
+fn race(
+    r: &mut Renderer,
+    scene: &Scene,
+    uploaded: &[GpuScene],
+    o: &BenchOptions,
+) -> Result<Vec<Raced>> {
+    let Some(first) = uploaded.first() else {
+        return Ok(Vec::new());
+    };
+    let camera = crate::render::camera_rays(&first.camera, o.size, o.size);
+    let camera_hits = r.trace_with(first, &camera, Kernel::TraceClosest)?;
+    let diffuse = diffuse_rays(&camera, &camera_hits);
+    let shadow = shadow_rays(scene, &camera, &camera_hits);
+    let sets = [
+        (camera, Kernel::TraceClosest),
+        (diffuse, Kernel::TraceClosest),
+        (shadow, Kernel::TraceAny),
+    ];
     let mut mrays = vec![[Vec::new(), Vec::new(), Vec::new()]; uploaded.len()];
     let mut work = vec![(0.0, 0.0); uploaded.len()];
     for run in 0..=o.runs {
@@ -641,20 +700,61 @@ fn accel_tests(
             }
         }
     }
-    Ok(uploaded
-        .iter()
-        .zip(mrays)
+    Ok(mrays
+        .into_iter()
         .zip(work)
-        .map(|((gs, mut m), (nodes, prims))| AccelTest {
-            scene: gs.name.clone(),
-            stats: gs.accel.clone(),
-            camera_mrays: median(&mut m[0]),
-            diffuse_mrays: median(&mut m[1]),
-            shadow_mrays: median(&mut m[2]),
-            diffuse_nodes_per_ray: nodes,
-            diffuse_prims_per_ray: prims,
+        .map(|(m, work)| Raced {
+            mrays: m.map(|mut v| median(&mut v)),
+            work,
         })
         .collect())
+}
+
+/// `--instancing`: each forest patch through its two-level BVH and
+/// flattened (every instance's triangles copied into one single-level
+/// BVH), on the same rays, taking turns; then the full forest, which only
+/// the two-level BVH can hold.
+fn instancing_tests(
+    r: &mut Renderer,
+    o: &BenchOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<Vec<InstancingTest>> {
+    use crate::scene::forest;
+    let mut out = Vec::new();
+    let mut sides = o.instancing_sides.clone();
+    sides.retain(|&s| s != forest::FOREST_SIDE);
+    sides.push(forest::FOREST_SIDE);
+    for side in sides {
+        let scene = forest::forest_with(side);
+        let mut layouts = vec![("two-level", scene.clone())];
+        if side != forest::FOREST_SIDE {
+            layouts.push(("flattened", scene.flattened()?));
+        }
+        let mut uploaded = Vec::new();
+        for (name, s) in &layouts {
+            log(&format!("{}: building the {name} BVH", scene.name));
+            uploaded.push(r.upload(s)?);
+        }
+        log(&format!("{}: tracing", scene.name));
+        let raced = race(r, &scene, &uploaded, o)?;
+        for (((layout, s), gs), t) in layouts.iter().zip(&uploaded).zip(raced) {
+            out.push(InstancingTest {
+                scene: scene.name.clone(),
+                layout: layout.to_string(),
+                instances: scene.instancing.instances.len(),
+                stored_triangles: s.triangles.len(),
+                placed_triangles: scene.placed_triangle_count(),
+                build_ms: gs.accel.build_ms,
+                bytes: gs.bytes,
+                camera_mrays: t.mrays[0],
+                diffuse_mrays: t.mrays[1],
+                shadow_mrays: t.mrays[2],
+                diffuse_nodes_per_ray: t.work.0,
+                diffuse_prims_per_ray: t.work.1,
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// The traversal table of one scene: camera rays, diffuse bounces, and the
@@ -802,6 +902,10 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         log("cornell: adaptive sampling against uniform sampling");
         adaptive_tests = adaptive_sweep(r, &o.adaptive_thresholds)?;
     }
+    let mut instancing = Vec::new();
+    if !o.instancing_sides.is_empty() {
+        instancing = instancing_tests(r, o, log)?;
+    }
     let mut radiosity_tests = Vec::new();
     if o.integrators.contains(&Integrator::Radiosity) && !o.traversal_only {
         log("cornell: radiosity against the path tracer");
@@ -827,6 +931,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         sphere_tests,
         traversal,
         accel_tests: accel_results,
+        instancing_tests: instancing,
         denoise_tests,
         adaptive_tests,
         radiosity_tests,
@@ -1516,6 +1621,40 @@ impl BenchReport {
                     t.stats.bytes as f64 / 1048576.0,
                     t.stats.nodes,
                     t.stats.refs_per_prim(),
+                    sig3(t.camera_mrays),
+                    sig3(t.diffuse_mrays),
+                    sig3(t.shadow_mrays),
+                    t.diffuse_nodes_per_ray,
+                    t.diffuse_prims_per_ray,
+                    ratio
+                );
+            }
+        }
+        if !self.instancing_tests.is_empty() {
+            let _ = writeln!(s, "\nInstancing (`--instancing`): forest patches through the two-level BVH and flattened (every instance's triangles copied into one BVH), the same rays, taking turns; median of {} runs; MiB = every scene buffer:\n", self.runs);
+            let _ = writeln!(s, "| scene | layout | instances | triangles stored | triangles placed | build ms | MiB | camera Mrays/s | diffuse Mrays/s | shadow Mrays/s | nodes / ray | prims / ray | diffuse vs flattened |");
+            let _ = writeln!(
+                s,
+                "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+            );
+            for t in &self.instancing_tests {
+                let flat = self
+                    .instancing_tests
+                    .iter()
+                    .find(|f| f.scene == t.scene && f.layout == "flattened");
+                let ratio = flat
+                    .map(|f| sig3(t.diffuse_mrays / f.diffuse_mrays.max(1e-9)))
+                    .unwrap_or_else(|| "-".into());
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {} | {} | {} | {:.1} | {:.1} | {} |",
+                    t.scene,
+                    t.layout,
+                    t.instances,
+                    t.stored_triangles,
+                    t.placed_triangles,
+                    t.build_ms,
+                    t.bytes as f64 / 1048576.0,
                     sig3(t.camera_mrays),
                     sig3(t.diffuse_mrays),
                     sig3(t.shadow_mrays),

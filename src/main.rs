@@ -269,6 +269,12 @@ enum Command {
         /// throughput of each on the same rays (bench.md, bench-accel.svg).
         #[arg(long, value_enum, value_delimiter = ',')]
         accels: Option<Vec<AccelKind>>,
+        /// The two-level BVH against flattened copies: forest patches of
+        /// these sides (side x side instances, comma separated), each both
+        /// ways on the same rays, then the full forest (12,100 instances)
+        /// two-level only (README: Instancing uses 4,12).
+        #[arg(long, value_delimiter = ',', value_name = "SIDES")]
+        instancing: Option<Vec<usize>>,
         /// Relative RMSE against the Mitsuba reference that the Cornell
         /// convergence run must reach (0 skips it).
         #[arg(long)]
@@ -864,6 +870,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             full,
             traversal_only,
             accels,
+            instancing,
             scenes,
             size,
             runs,
@@ -898,6 +905,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 accels: accels.unwrap_or_default(),
                 denoise_spp: denoise.unwrap_or_default(),
                 adaptive_thresholds: adaptive.unwrap_or_default(),
+                instancing_sides: instancing.unwrap_or_default(),
             };
             let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
             println!("{}", report.markdown());
