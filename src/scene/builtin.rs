@@ -40,7 +40,7 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
     ),
     (
         "forest",
-        "12,100 instances of four plant meshes (16k to 62k triangles each, stored once) on rolling ground, turned, leant, non-uniformly scaled and half of them mirrored: about 4 x 10^8 triangles through the two-level BVH",
+        "12,100 instances of four plant meshes (16k to 73k triangles each, stored once) on rolling ground, turned, leant, non-uniformly scaled and half of them mirrored: about 4 x 10^8 triangles through the two-level BVH",
     ),
 ];
 

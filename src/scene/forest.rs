@@ -1,4 +1,4 @@
-//! The `forest` built-in: four procedural plant meshes of 16k to 62k
+//! The `forest` built-in: four procedural plant meshes of 16k to 73k
 //! triangles, each stored once and placed 12,100 times over rolling ground
 //! (about 4 x 10^8 triangles shown), for the two-level BVH. Every placement
 //! turns about the vertical, leans a few degrees, scales non-uniformly and,
@@ -132,9 +132,8 @@ fn materials() -> Vec<Material> {
     ]
 }
 
-/// The four species, in object space (ground at y = 0, about 1 m across
-/// per metre of height): conifer (~19k triangles), broadleaf (~37k), oak
-/// (~62k) and bush (~16k).
+/// The four species, in object space (ground at y = 0): conifer (18,432
+/// triangles), broadleaf (37,639), oak (72,956) and bush (16,128).
 fn species() -> Vec<Vec<Triangle>> {
     let mut conifer = Vec::new();
     limb(&mut conifer, Vec3::ZERO, Vec3::Y * 7.0, 0.25, 0.06, 0);
@@ -287,7 +286,7 @@ pub fn forest_with(side: usize) -> Scene {
         },
         camera: Some(Camera {
             eye,
-            target: Vec3::new(0.1 * half, 0.0, -0.1 * half),
+            target: Vec3::new(0.1 * half, -0.05 * half, -0.1 * half),
             up: Vec3::Y,
             yfov: 50f32.to_radians(),
             aspect: Some(16.0 / 9.0),
