@@ -892,7 +892,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
     }
     let mut denoise_tests = Vec::new();
     if !o.denoise_spp.is_empty() {
-        log("cornell: denoiser quality against the Mitsuba 3 reference");
+        log("cornell, cornell-glass, textured_lambert: denoiser quality against the Mitsuba 3 references");
         denoise_tests = denoise_quality(r, &o.denoise_spp)?;
         log("textured: denoised and upscaled against a 2048-spp render");
         denoise_tests.extend(texture_quality(r)?);
@@ -943,20 +943,64 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
 /// max depth 9 = vkwave's 8), made by tests/reference/compare_mitsuba.py.
 const CORNELL_REFERENCE: &[u8] = include_bytes!("../tests/reference/cornell_mitsuba_128.exr");
 
+/// The Mitsuba 3 reference of the built-in `cornell-glass` (a mirror and a
+/// glass sphere; the same size, samples and depth), made by
+/// `compare_mitsuba.py --scene cornell-glass`.
+const CORNELL_GLASS_REFERENCE: &[u8] =
+    include_bytes!("../tests/reference/cornell-glass_mitsuba_128.exr");
+
+/// The Mitsuba 3 reference of `tests/scenes/textured_lambert.toml` (the
+/// textured scene with Lambertian materials; the same size, samples and
+/// depth), made by `compare_mitsuba.py --scene
+/// tests/scenes/textured_lambert.toml`.
+const TEXTURED_REFERENCE: &[u8] =
+    include_bytes!("../tests/reference/textured_lambert_mitsuba_128.exr");
+
 /// The built-in Cornell reference as rgb pixels, and its size.
 fn cornell_reference() -> Result<(u32, Vec<[f32; 3]>)> {
-    let img = image::load_from_memory_with_format(CORNELL_REFERENCE, image::ImageFormat::OpenExr)
-        .map_err(|e| Error::Invalid(format!("the built-in Cornell reference: {e}")))?
+    exr_reference(CORNELL_REFERENCE, "cornell")
+}
+
+/// A built-in reference EXR as rgb pixels, and its size.
+fn exr_reference(bytes: &[u8], what: &str) -> Result<(u32, Vec<[f32; 3]>)> {
+    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::OpenExr)
+        .map_err(|e| Error::Invalid(format!("the built-in {what} reference: {e}")))?
         .to_rgb32f();
     Ok((img.width(), img.pixels().map(|p| p.0).collect()))
 }
 
-/// Raw and denoised path-traced Cornell boxes at each of `spp` against the
-/// Mitsuba reference (wavefront, max depth 8, seed 7). The emitter mask is
+/// Raw and denoised path-traced Cornell boxes (the blocks, and the mirror
+/// and glass spheres of `cornell-glass`) and the Lambertian textured scene
+/// at each of `spp` against their Mitsuba references (wavefront, max depth 8, seed 7). The emitter mask is
 /// the pixels any camera sample of a 64-spp render saw the light in.
 fn denoise_quality(r: &mut Renderer, spp: &[u32]) -> Result<Vec<DenoiseTest>> {
-    let (size, reference) = cornell_reference()?;
-    let gs = r.upload(&crate::scene::builtin::cornell())?;
+    let mut out = Vec::new();
+    let textured = Scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/textured_lambert.toml"
+    ))?;
+    for (scene, bytes) in [
+        (crate::scene::builtin::cornell(), CORNELL_REFERENCE),
+        (
+            crate::scene::builtin::cornell_glass(),
+            CORNELL_GLASS_REFERENCE,
+        ),
+        (textured, TEXTURED_REFERENCE),
+    ] {
+        out.extend(denoise_quality_of(r, &scene, bytes, spp)?);
+    }
+    Ok(out)
+}
+
+/// [`denoise_quality`] on one scene against its Mitsuba reference.
+fn denoise_quality_of(
+    r: &mut Renderer,
+    scene: &Scene,
+    reference: &[u8],
+    spp: &[u32],
+) -> Result<Vec<DenoiseTest>> {
+    let (size, reference) = exr_reference(reference, &scene.name)?;
+    let gs = r.upload(scene)?;
     let (base, off) = cornell_setup(r, &gs, size)?;
     let mut out = Vec::new();
     for &n in spp {
@@ -1686,7 +1730,7 @@ impl BenchReport {
         }
         if !self.denoise_tests.is_empty() {
             let t0 = &self.denoise_tests[0];
-            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references ({}x{}, path tracer, max depth 8, wavefront, seed 7; cornell: the Mitsuba 3 reference, textured: a 2048-spp vkwave render; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n", t0.size, t0.size);
+            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references ({}x{}, path tracer, max depth 8, wavefront, seed 7; cornell, cornell-glass and textured_lambert: Mitsuba 3 references, textured: a 2048-spp vkwave render; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n", t0.size, t0.size);
             let _ = writeln!(s, "| scene | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
             let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
             for t in &self.denoise_tests {

@@ -521,3 +521,68 @@ fn the_sample_clamp_caps_every_pixel() {
         );
     }
 }
+
+#[test]
+fn path_tracer_agrees_with_the_mitsuba_references() {
+    // The three Mitsuba 3 references (tests/reference/compare_mitsuba.py:
+    // 128 x 128, 16384 spp, the same scenes exported): the Lambertian
+    // Cornell box, the one with a perfect mirror and a glass sphere (delta
+    // lobes, a caustic), and nearest-sampled tiled textures under a point
+    // light. At 64 spp the image's mean is within 3% per channel and the
+    // relative RMSE is that of 64 samples' noise (0.12, 0.33 and 0.08
+    // measured; an integrator, a BSDF or a texture lookup that is off by a
+    // few percent anywhere shows).
+    for (scene, file, max_rmse) in [
+        (
+            vkwave::scene::builtin::cornell(),
+            "cornell_mitsuba_128.exr",
+            0.2,
+        ),
+        (
+            vkwave::scene::builtin::cornell_glass(),
+            "cornell-glass_mitsuba_128.exr",
+            0.45,
+        ),
+        (
+            Scene::load(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/tests/scenes/textured_lambert.toml"
+            ))
+            .unwrap(),
+            "textured_lambert_mitsuba_128.exr",
+            0.15,
+        ),
+    ] {
+        let path = format!("{}/tests/reference/{file}", env!("CARGO_MANIFEST_DIR"));
+        let reference = image::open(&path).unwrap().to_rgb32f();
+        let opts = RenderOptions {
+            max_depth: 8,
+            ..path_opts(Arch::Wavefront, reference.width(), 64)
+        };
+        let img = render(&scene, &opts).film;
+        let n = img.pixels.len() as f64;
+        let mut mean = [0.0f64; 3];
+        let mut ref_mean = [0.0f64; 3];
+        let mut sq = 0.0f64;
+        for (p, q) in img.pixels.iter().zip(reference.pixels()) {
+            for c in 0..3 {
+                mean[c] += p[c] as f64 / n;
+                ref_mean[c] += q.0[c] as f64 / n;
+                sq += ((p[c] - q.0[c]) as f64).powi(2) / (3.0 * n);
+            }
+        }
+        for c in 0..3 {
+            let rel = (mean[c] - ref_mean[c]).abs() / ref_mean[c];
+            assert!(
+                rel < 0.03,
+                "{}: channel {c} mean {} against Mitsuba's {}",
+                scene.name,
+                mean[c],
+                ref_mean[c]
+            );
+        }
+        let grand = ref_mean.iter().sum::<f64>() / 3.0;
+        let rmse = sq.sqrt() / grand;
+        assert!(rmse < max_rmse, "{}: relative RMSE {rmse}", scene.name);
+    }
+}

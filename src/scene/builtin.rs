@@ -6,6 +6,7 @@ use glam::Vec3;
 /// Names accepted by [`by_name`], with a line about each.
 pub const NAMES: &[&str] = &[
     "cornell",
+    "cornell-glass",
     "spheres",
     "materials",
     "primitives",
@@ -17,6 +18,10 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
     (
         "cornell",
         "the Cornell box (original dimensions, scaled to 0.01): area light under the ceiling, red left wall, green right wall, a short and a tall block",
+    ),
+    (
+        "cornell-glass",
+        "the Cornell box with a perfect mirror sphere and a smooth glass sphere (ior 1.5) in place of the blocks: delta lobes and a caustic, with a Mitsuba 3 reference",
     ),
     (
         "spheres",
@@ -47,6 +52,7 @@ pub const DESCRIPTIONS: &[(&str, &str)] = &[
 pub fn by_name(name: &str) -> Option<Scene> {
     match name {
         "cornell" => Some(cornell()),
+        "cornell-glass" => Some(cornell_glass()),
         "spheres" => Some(spheres()),
         "materials" => Some(materials()),
         "primitives" => Some(primitives()),
@@ -89,6 +95,71 @@ pub fn push_quad(out: &mut Vec<Triangle>, q: [Vec3; 4], material: u32, towards: 
 /// of Computer Graphics), millimetres scaled by 0.01; Lambertian surfaces. Camera at (278, 273, -800)
 /// looking down +z; x = 0 (green) is on the right of the image.
 pub fn cornell() -> Scene {
+    let mut scene = cornell_room("cornell");
+    let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.01;
+    let white = 0;
+    let t = &mut scene.triangles;
+    // short block and tall block, from their top faces
+    push_block(
+        t,
+        [
+            v(130.0, 165.0, 65.0),
+            v(82.0, 165.0, 225.0),
+            v(240.0, 165.0, 272.0),
+            v(290.0, 165.0, 114.0),
+        ],
+        white,
+    );
+    push_block(
+        t,
+        [
+            v(423.0, 330.0, 247.0),
+            v(265.0, 330.0, 296.0),
+            v(314.0, 330.0, 456.0),
+            v(472.0, 330.0, 406.0),
+        ],
+        white,
+    );
+    scene
+}
+
+/// The Cornell box with a perfect mirror sphere (metallic, white: a
+/// reflectance of exactly 1) at the back left and a smooth glass sphere
+/// (ior 1.5, no tint) at the front right in place of the blocks, as in
+/// Jensen's photon-mapping pictures: a scene of delta lobes and caustics
+/// for the denoiser's reference (tests/reference/cornell-glass_mitsuba_128.exr).
+pub fn cornell_glass() -> Scene {
+    let mut scene = cornell_room("cornell-glass");
+    let mirror = scene.materials.len() as u32;
+    scene.materials.push(Material {
+        metallic: 1.0,
+        roughness: 0.0,
+        ..Material::diffuse("mirror", Vec3::ONE)
+    });
+    scene.materials.push(Material {
+        roughness: 0.0,
+        transmission: 1.0,
+        ior: 1.5,
+        ..Material::diffuse("glass", Vec3::ONE)
+    });
+    let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.01;
+    scene.spheres = vec![
+        Sphere {
+            center: v(370.0, 100.0, 360.0),
+            radius: 1.0,
+            material: mirror,
+        },
+        Sphere {
+            center: v(180.0, 100.0, 170.0),
+            radius: 1.0,
+            material: mirror + 1,
+        },
+    ];
+    scene
+}
+
+/// The Cornell box's walls and light (cornell() adds the blocks).
+fn cornell_room(name: &str) -> Scene {
     let s = 0.01;
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * s;
     let materials = vec![
@@ -172,29 +243,8 @@ pub fn cornell() -> Scene {
         light,
         v(278.0, 0.0, 280.0),
     );
-    // short block and tall block, from their top faces
-    push_block(
-        &mut t,
-        [
-            v(130.0, 165.0, 65.0),
-            v(82.0, 165.0, 225.0),
-            v(240.0, 165.0, 272.0),
-            v(290.0, 165.0, 114.0),
-        ],
-        white,
-    );
-    push_block(
-        &mut t,
-        [
-            v(423.0, 330.0, 247.0),
-            v(265.0, 330.0, 296.0),
-            v(314.0, 330.0, 456.0),
-            v(472.0, 330.0, 406.0),
-        ],
-        white,
-    );
     Scene {
-        name: "cornell".into(),
+        name: name.into(),
         camera: Some(Camera {
             eye: v(278.0, 273.0, -800.0),
             target: v(278.0, 273.0, 0.0),

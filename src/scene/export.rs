@@ -1,7 +1,10 @@
 //! A scene as JSON for other renderers (the reference comparison in
 //! tests/reference/ builds a Mitsuba 3 scene from it): the camera, the
 //! triangle meshes grouped by material, spheres, lights and materials, in
-//! scene units and linear rgb. Shapes and planes are not exported. An
+//! scene units and linear rgb, with the base colour textures (their images
+//! as base64 RGBA8, the triangles' first uv set). Shapes, planes and the
+//! other texture slots are not exported (counted in `unexported_shapes` and
+//! each material's `other_textures`). An
 //! instanced scene is exported flattened (`Scene::flattened` first: its
 //! mesh triangles are in object space).
 
@@ -16,12 +19,23 @@ pub fn to_json(scene: &Scene) -> Value {
         .iter()
         .enumerate()
         .map(|(i, m)| {
-            let tris: Vec<Value> = scene
-                .triangles
-                .iter()
-                .filter(|t| t.material as usize == i)
+            let mine = || scene.triangles.iter().filter(|t| t.material as usize == i);
+            let tris: Vec<Value> = mine()
                 .map(|t| json!([v3(t.p[0]), v3(t.p[1]), v3(t.p[2])]))
                 .collect();
+            // TEXCOORD slot 0 per corner, beside the triangles.
+            let uvs: Vec<Value> = mine()
+                .map(|t| json!(t.uv.map(|uv| [uv.x, uv.y])))
+                .collect();
+            let texture = m.base_color_texture.as_ref().map(|t| {
+                json!({
+                    "image": t.image,
+                    "nearest": t.nearest,
+                    "wrap": t.wrap.map(|w| format!("{w:?}").to_lowercase()),
+                    "transform": t.transform,
+                    "tex_coord": t.tex_coord,
+                })
+            });
             json!({
                 "name": m.name,
                 "base_color": [m.base_color.x, m.base_color.y, m.base_color.z],
@@ -34,6 +48,9 @@ pub fn to_json(scene: &Scene) -> Value {
                 "specular": m.specular,
                 "double_sided": m.double_sided,
                 "triangles": tris,
+                "uvs": uvs,
+                "base_color_texture": texture,
+                "other_textures": m.texture_slots().iter().skip(1).filter(|t| t.0.is_some()).count(),
             })
         })
         .collect();
@@ -67,6 +84,16 @@ pub fn to_json(scene: &Scene) -> Value {
         "background": v3(scene.background),
         "materials": materials,
         "spheres": spheres,
+        "images": scene.images.iter().map(|img| {
+            use base64::Engine;
+            json!({
+                "name": img.name,
+                "width": img.width,
+                "height": img.height,
+                // sRGB-encoded RGBA8 rows, top first.
+                "rgba8_base64": base64::engine::general_purpose::STANDARD.encode(&img.rgba8),
+            })
+        }).collect::<Vec<_>>(),
         "lights": lights,
         "unexported_shapes": scene.shapes.len() + scene.planes.len(),
     })

@@ -1,10 +1,17 @@
 #!/usr/bin/env python3
-"""Compares vkwave's path tracer with Mitsuba 3 on the built-in Cornell box.
+"""Compares vkwave's path tracer with Mitsuba 3 on a built-in scene.
 
-The scene comes from `vkwave scenes --dump cornell` (the same triangles,
-camera and Lambertian materials), so both renderers see one scene. Mitsuba
-renders a high-sample reference once (kept as cornell_mitsuba_<size>.exr next
-to this script); vkwave then renders at 16, 64, 256 and 1024 spp, and the
+The scene comes from `vkwave scenes --dump SCENE` (the same triangles,
+spheres, camera and materials), so both renderers see one scene: `cornell`
+(Lambertian; the default) or `cornell-glass` (Lambertian walls, a perfect
+mirror sphere and a smooth glass sphere). Materials must be Lambertian, a
+white perfect mirror (metallic 1, roughness 0: vkwave's Fresnel is then 1 at
+every angle, Mitsuba's `conductor` with material "none") or smooth clear
+glass (transmission 1, roughness 0: both use the exact dielectric Fresnel
+and Snell's law, Mitsuba's `dielectric`); base colour textures (nearest or
+bilinear, one wrap mode, no transform) and point lights are exported too, as
+in `tests/scenes/textured_lambert.toml`. Mitsuba renders a high-sample
+reference once (kept as <scene>_mitsuba_<size>.exr next to this script); vkwave then renders at 16, 64, 256 and 1024 spp, and the
 relative RMSE against the reference, sqrt(mean((x - ref)^2)) / mean(ref) over
 all pixels and channels, is printed and written to compare_mitsuba.json.
 An unbiased renderer's error falls as 1/sqrt(spp) until the reference's own
@@ -12,7 +19,8 @@ noise floor: each 4x more samples should halve it.
 
     python3 -m venv /tmp/mi && /tmp/mi/bin/pip install mitsuba numpy
     cargo build --release
-    /tmp/mi/bin/python tests/reference/compare_mitsuba.py
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py [--scene cornell-glass]
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py --scene tests/scenes/textured_lambert.toml
 
 Depth: vkwave's --max-depth D traces D path segments and samples a light at
 each vertex, so its longest path has D + 1 segments: Mitsuba's max_depth D + 1.
@@ -32,15 +40,24 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
-def write_ply(path, triangles):
+def write_ply(path, triangles, uvs=None):
     with open(path, "w") as f:
         n = len(triangles)
         f.write("ply\nformat ascii 1.0\n")
         f.write(f"element vertex {3 * n}\nproperty float x\nproperty float y\nproperty float z\n")
+        if uvs is not None:
+            f.write("property float u\nproperty float v\n")
         f.write(f"element face {n}\nproperty list uchar int vertex_indices\nend_header\n")
-        for t in triangles:
-            for p in t:
-                f.write(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}\n")
+        for k, t in enumerate(triangles):
+            for j, p in enumerate(t):
+                uv = ""
+                if uvs is not None:
+                    # As glTF has it: v = 0 is the image's top row for
+                    # Mitsuba's bitmap too (checked: flipping v moves every
+                    # texel of the textured scene, relative RMSE 1.56 at
+                    # 256 spp against 0.040 unflipped).
+                    uv = f" {uvs[k][j][0]:.9g} {uvs[k][j][1]:.9g}"
+                f.write(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}{uv}\n")
         for i in range(n):
             f.write(f"3 {3 * i} {3 * i + 1} {3 * i + 2}\n")
 
@@ -63,23 +80,68 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir):
     }
     if any(scene["background"]):
         d["env"] = {"type": "constant", "radiance": {"type": "rgb", "value": scene["background"]}}
+    bsdfs = [bsdf(m, scene["images"], workdir) for m in scene["materials"]]
     for i, m in enumerate(scene["materials"]):
         if not m["triangles"]:
             continue
-        if m["metallic"] or m["transmission"] or m["specular"]:
-            sys.exit(f"material '{m['name']}' is not Lambertian; this script compares Lambertian scenes")
         path = os.path.join(workdir, f"m{i}.ply")
-        write_ply(path, m["triangles"])
-        shape = {
-            "type": "ply", "filename": path, "face_normals": True,
-            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": m["base_color"]}},
-        }
+        write_ply(path, m["triangles"], m["uvs"] if m["base_color_texture"] else None)
+        shape = {"type": "ply", "filename": path, "face_normals": True, "bsdf": bsdfs[i]}
         if any(m["emission"]):
             if m["double_sided"]:
                 sys.exit("double-sided emitters are not exported")
             shape["emitter"] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
         d[f"mesh{i}"] = shape
+    for k, sp in enumerate(scene["spheres"]):
+        m = scene["materials"][sp["material"]]
+        if any(m["emission"]):
+            sys.exit("emissive spheres are not exported")
+        d[f"sphere{k}"] = {"type": "sphere", "center": sp["center"], "radius": sp["radius"],
+                           "bsdf": bsdfs[sp["material"]]}
+    for k, l in enumerate(scene["lights"]):
+        if l["type"] != "point":
+            sys.exit("only point lights are exported")
+        d[f"light{k}"] = {"type": "point", "position": l["position"],
+                          "intensity": {"type": "rgb", "value": l["intensity"]}}
+    if scene["unexported_shapes"]:
+        sys.exit("analytic shapes and planes are not exported")
     return d
+
+
+def texture(t, images, workdir):
+    """A base colour texture as a Mitsuba bitmap (sRGB, as glTF stores it)."""
+    import base64
+    if t["transform"] != [[1, 0, 0], [0, 1, 0]] or t["tex_coord"] != 0:
+        sys.exit("texture transforms and second uv sets are not exported")
+    wraps = set(t["wrap"])
+    if len(wraps) != 1:
+        sys.exit("a texture with two wrap modes is not exported")
+    wrap = {"repeat": "repeat", "clamp": "clamp", "mirror": "mirror"}[wraps.pop()]
+    img = images[t["image"]]
+    px = np.frombuffer(base64.b64decode(img["rgba8_base64"]), dtype=np.uint8)
+    path = os.path.join(workdir, f"image{t['image']}.png")
+    rgb = px.reshape(img["height"], img["width"], 4)[..., :3].copy()
+    mi.Bitmap(rgb, pixel_format=mi.Bitmap.PixelFormat.RGB).write(path)
+    return {"type": "bitmap", "filename": path, "raw": False, "wrap_mode": wrap,
+            "filter_type": "nearest" if t["nearest"] else "bilinear"}
+
+
+def bsdf(m, images, workdir):
+    """The Mitsuba BSDF of a vkwave material this script can compare."""
+    if m["other_textures"]:
+        sys.exit(f"material '{m['name']}' has textures other than the base colour")
+    white = all(abs(c - 1.0) < 1e-6 for c in m["base_color"])
+    if m["metallic"] == 1 and m["roughness"] == 0 and white and not m["transmission"]:
+        return {"type": "conductor", "material": "none"}
+    if m["transmission"] == 1 and m["roughness"] == 0 and white and not m["metallic"]:
+        return {"type": "dielectric", "int_ior": m["ior"], "ext_ior": 1.0}
+    if m["metallic"] or m["transmission"] or m["specular"]:
+        sys.exit(f"material '{m['name']}' is neither Lambertian, a white perfect mirror nor clear glass")
+    if m["base_color_texture"]:
+        if any(abs(c - 1.0) > 1e-6 for c in m["base_color"]):
+            sys.exit(f"material '{m['name']}': a texture times a colour is not exported")
+        return {"type": "diffuse", "reflectance": texture(m["base_color_texture"], images, workdir)}
+    return {"type": "diffuse", "reflectance": {"type": "rgb", "value": m["base_color"]}}
 
 
 def rel_rmse(img, ref):
@@ -93,6 +155,7 @@ def read_exr(path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--vkwave", default=os.path.join(ROOT, "target", "release", "vkwave"))
+    ap.add_argument("--scene", default="cornell")
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--ref-spp", type=int, default=16384)
     ap.add_argument("--spp", default="16,64,256,1024")
@@ -105,10 +168,11 @@ def main():
     mi.set_variant(args.variant)
     print(f"mitsuba {mi.__version__}, variant {mi.variant()}", file=sys.stderr)
 
-    dump = subprocess.run([args.vkwave, "scenes", "--dump", "cornell"], check=True,
+    dump = subprocess.run([args.vkwave, "scenes", "--dump", args.scene], check=True,
                           capture_output=True, text=True).stdout
     scene = json.loads(dump)
-    ref_path = os.path.join(HERE, f"cornell_mitsuba_{args.size}.exr")
+    stem = os.path.splitext(os.path.basename(args.scene))[0]
+    ref_path = os.path.join(HERE, f"{stem}_mitsuba_{args.size}.exr")
     with tempfile.TemporaryDirectory() as work:
         if not os.path.exists(ref_path):
             t0 = time.time()
@@ -129,7 +193,7 @@ def main():
         for spp in [int(s) for s in args.spp.split(",")]:
             out = os.path.join(work, f"vk{spp}.exr")
             t0 = time.time()
-            subprocess.run([args.vkwave, "render", "cornell", "--integrator", "path", "--arch", args.arch,
+            subprocess.run([args.vkwave, "render", args.scene, "--integrator", "path", "--arch", args.arch,
                             "--spp", str(spp), "--width", str(args.size), "--height", str(args.size),
                             "--max-depth", str(args.max_depth), "--seed", "1", "-o", out],
                            check=True, capture_output=True)
@@ -145,7 +209,8 @@ def main():
         "arch": args.arch,
         "rows": rows,
     }
-    with open(os.path.join(HERE, "compare_mitsuba.json"), "w") as f:
+    name = "compare_mitsuba.json" if args.scene == "cornell" else f"compare_mitsuba_{stem}.json"
+    with open(os.path.join(HERE, name), "w") as f:
         json.dump(result, f, indent=2)
     print("| spp | relative RMSE | ratio to previous |\n|---:|---:|---:|")
     prev = None
