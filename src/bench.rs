@@ -340,6 +340,24 @@ pub struct BenchReport {
     pub ray_sets: Vec<(String, String, Vec<GpuRay>)>,
 }
 
+/// The table cells [`race`] measured: camera, diffuse and shadow Mrays/s,
+/// nodes and primitives per diffuse ray, and the diffuse rate against a
+/// baseline's ("-" without one), ending the row.
+fn race_cells(mrays: [f64; 3], work: (f64, f64), baseline_diffuse: Option<f64>) -> String {
+    let ratio = baseline_diffuse
+        .map(|b| sig3(mrays[1] / b.max(1e-9)))
+        .unwrap_or_else(|| "-".into());
+    format!(
+        "{} | {} | {} | {:.1} | {:.1} | {} |",
+        sig3(mrays[0]),
+        sig3(mrays[1]),
+        sig3(mrays[2]),
+        work.0,
+        work.1,
+        ratio
+    )
+}
+
 /// `x` with two decimals, or three significant digits below 0.1 (a grid on
 /// the stadium runs at thousandths of a Mray/s).
 fn sig3(x: f64) -> String {
@@ -1653,24 +1671,20 @@ impl BenchReport {
                     .accel_tests
                     .iter()
                     .find(|b| b.scene == t.scene && b.stats.kind == AccelKind::Bvh);
-                let ratio = bvh
-                    .map(|b| sig3(t.diffuse_mrays / b.diffuse_mrays.max(1e-9)))
-                    .unwrap_or_else(|| "-".into());
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.0} | {:.1} | {} | {:.2} | {} | {} | {} | {:.1} | {:.1} | {} |",
+                    "| {} | {} | {:.0} | {:.1} | {} | {:.2} | {}",
                     t.scene,
                     t.stats.kind.name(),
                     t.stats.build_ms,
                     t.stats.bytes as f64 / 1048576.0,
                     t.stats.nodes,
                     t.stats.refs_per_prim(),
-                    sig3(t.camera_mrays),
-                    sig3(t.diffuse_mrays),
-                    sig3(t.shadow_mrays),
-                    t.diffuse_nodes_per_ray,
-                    t.diffuse_prims_per_ray,
-                    ratio
+                    race_cells(
+                        [t.camera_mrays, t.diffuse_mrays, t.shadow_mrays],
+                        (t.diffuse_nodes_per_ray, t.diffuse_prims_per_ray),
+                        bvh.map(|b| b.diffuse_mrays)
+                    )
                 );
             }
         }
@@ -1686,12 +1700,9 @@ impl BenchReport {
                     .instancing_tests
                     .iter()
                     .find(|f| f.scene == t.scene && f.layout == "flattened");
-                let ratio = flat
-                    .map(|f| sig3(t.diffuse_mrays / f.diffuse_mrays.max(1e-9)))
-                    .unwrap_or_else(|| "-".into());
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {} | {} | {} | {:.1} | {:.1} | {} |",
+                    "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {}",
                     t.scene,
                     t.layout,
                     t.instances,
@@ -1699,12 +1710,11 @@ impl BenchReport {
                     t.placed_triangles,
                     t.build_ms,
                     t.bytes as f64 / 1048576.0,
-                    sig3(t.camera_mrays),
-                    sig3(t.diffuse_mrays),
-                    sig3(t.shadow_mrays),
-                    t.diffuse_nodes_per_ray,
-                    t.diffuse_prims_per_ray,
-                    ratio
+                    race_cells(
+                        [t.camera_mrays, t.diffuse_mrays, t.shadow_mrays],
+                        (t.diffuse_nodes_per_ray, t.diffuse_prims_per_ray),
+                        flat.map(|f| f.diffuse_mrays)
+                    )
                 );
             }
         }

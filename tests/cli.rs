@@ -112,6 +112,24 @@ fn missing_scene_file_fails_cleanly() {
 }
 
 #[test]
+fn flattening_the_forest_is_refused_by_name() {
+    // 4 x 10^8 placed triangles: only the two-level BVH holds them, and
+    // every way of asking for copies says so before anything is allocated.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("forest.png");
+    let o = out.to_str().unwrap();
+    for extra in [
+        &["--flatten"][..],
+        &["--accel", "kdtree"][..],
+        &["--integrator", "radiosity"][..],
+    ] {
+        let mut args = vec!["render", "forest", "--width", "16", "-o", o];
+        args.extend_from_slice(extra);
+        assert_fails_cleanly(&args, &out, "two-level BVH");
+    }
+}
+
+#[test]
 fn malformed_gltf_fails_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.gltf");

@@ -70,6 +70,19 @@ void sort_pair(inout float ta, inout uint ea, inout float tb, inout uint eb) {
 // (a five-comparator network on registers), goes on with the nearest and
 // pushes the others farthest first. Nothing in the loop touches an atomic:
 // a stack overflow is a flag, counted once at the end.
+// Two-level BVH: before an entry is popped, the world ray comes back if the
+// stack is at the depth the current instance started at.
+void leave_instance(uint sp, inout uint inst_base, inout uint cur_inst, inout vec3 o, inout vec3 d,
+                    inout vec3 inv_d, inout bvec3 neg, vec3 world_o, vec3 world_d) {
+    if (!SCENE_HAS_INSTANCES || sp != inst_base) return;
+    inst_base = NO_INST;
+    cur_inst = NO_INST;
+    o = world_o;
+    d = world_d;
+    inv_d = safe_inverse(d);
+    neg = lessThan(inv_d, vec3(0.0));
+}
+
 // With SCENE_HAS_INSTANCES the tree is a two-level BVH (src/accel/two_level.rs):
 // a top-level leaf names instance records; the ray moves into the record's
 // object space (direction not normalised: t is the same parameter) and walks
@@ -130,14 +143,7 @@ bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit h
                 }
                 entry = c0;
             } else {
-                if (SCENE_HAS_INSTANCES && sp == inst_base) {
-                    inst_base = NO_INST;
-                    cur_inst = NO_INST;
-                    o = world_o;
-                    d = world_d;
-                    inv_d = safe_inverse(d);
-                    neg = lessThan(inv_d, vec3(0.0));
-                }
+                leave_instance(sp, inst_base, cur_inst, o, d, inv_d, neg, world_o, world_d);
                 entry = sp == 0u ? DONE : stack[--sp];
             }
         }
@@ -181,14 +187,7 @@ bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit h
             }
         }
         if (done) break;
-        if (SCENE_HAS_INSTANCES && sp == inst_base) {
-            inst_base = NO_INST;
-            cur_inst = NO_INST;
-            o = world_o;
-            d = world_d;
-            inv_d = safe_inverse(d);
-            neg = lessThan(inv_d, vec3(0.0));
-        }
+        leave_instance(sp, inst_base, cur_inst, o, d, inv_d, neg, world_o, world_d);
         entry = sp == 0u ? DONE : stack[--sp];
     }
     return overflow;

@@ -98,28 +98,23 @@ pub fn cornell() -> Scene {
     let mut scene = cornell_room("cornell");
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.01;
     let white = 0;
-    let t = &mut scene.triangles;
     // short block and tall block, from their top faces
-    push_block(
-        t,
+    for top in [
         [
             v(130.0, 165.0, 65.0),
             v(82.0, 165.0, 225.0),
             v(240.0, 165.0, 272.0),
             v(290.0, 165.0, 114.0),
         ],
-        white,
-    );
-    push_block(
-        t,
         [
             v(423.0, 330.0, 247.0),
             v(265.0, 330.0, 296.0),
             v(314.0, 330.0, 456.0),
             v(472.0, 330.0, 406.0),
         ],
-        white,
-    );
+    ] {
+        push_block(&mut scene.triangles, top, white);
+    }
     scene
 }
 
