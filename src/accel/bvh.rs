@@ -116,6 +116,27 @@ impl Bvh {
         self.tree.first().map_or(Aabb::EMPTY, |n| n.bounds)
     }
 
+    /// The boxes of the build tree's nodes `depth` levels below the root
+    /// (and of the leaves above that): together they cover every
+    /// primitive, more tightly than the root's box.
+    pub fn frontier(&self, depth: usize) -> Vec<Aabb> {
+        let mut out = Vec::new();
+        if self.tree.is_empty() {
+            return out;
+        }
+        let mut work = vec![(0usize, 0usize)];
+        while let Some((i, d)) = work.pop() {
+            match self.tree[i].kind {
+                Kind::Inner { left, right } if d < depth => {
+                    work.push((left, d + 1));
+                    work.push((right, d + 1));
+                }
+                _ => out.push(self.tree[i].bounds),
+            }
+        }
+        out
+    }
+
     /// Refits to new bounds of the same primitives (an animation frame of
     /// constant topology): the build tree and leaf order stay, every node's
     /// box is recomputed bottom-up (children follow their parents in the

@@ -114,14 +114,18 @@ pub(crate) fn build(scene: &Scene, bounds: &[Aabb], world: &[u32]) -> Built {
         top_bounds.push(trees[0].bounds());
         top_items.push((0, glam::Mat4::IDENTITY, NO_HIT));
     }
+    // Each mesh's tree cut 3 levels down: up to 8 boxes that cover its
+    // triangles (as intersected, padded).
+    let frontiers: Vec<Vec<Aabb>> = trees[1..].iter().map(|t| t.frontier(3)).collect();
     for (k, i) in inst.instances.iter().enumerate() {
-        // The mesh tree's root box (its triangles as intersected, padded),
-        // moved to world space and padded again against the transform's
-        // rounding.
-        top_bounds.push(super::pad(crate::scene::transform_box(
-            &trees[1 + i.mesh as usize].bounds(),
-            &i.object_to_world,
-        )));
+        // The union of those boxes moved to world space, padded against
+        // the transform's rounding: tighter than the moved root box when
+        // the instance turns (a box rotated 45 degrees about y grows by
+        // up to sqrt 2 across).
+        let moved = frontiers[i.mesh as usize].iter().fold(Aabb::EMPTY, |b, f| {
+            b.union(&crate::scene::transform_box(f, &i.object_to_world))
+        });
+        top_bounds.push(super::pad(moved));
         top_items.push((1 + i.mesh as usize, i.object_to_world, k as u32));
     }
     let tlas = Bvh::build_with_leaf(&top_bounds, 1);
