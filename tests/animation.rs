@@ -6,9 +6,11 @@
 //! (later frames refit the BVH and re-upload what moved), each the same as
 //! that frame rendered alone.
 
+mod common;
+
+use common::vkwave;
 use glam::Vec3;
 use std::path::Path;
-use std::process::Command;
 use vkwave::scene::{LoadOptions, Scene};
 
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/animated.gltf");
@@ -138,13 +140,6 @@ fn channels_play_with_their_interpolation() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("animation"), "{e}");
-}
-
-fn vkwave(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vkwave"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 #[test]

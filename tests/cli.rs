@@ -3,24 +3,11 @@
 //! exits non-zero with a clear message and leaves no output file behind.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 mod common;
 
-fn vkwave(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vkwave"))
-        .args(args)
-        .env_remove("VKWAVE_DEVICE")
-        .output()
-        .expect("run vkwave")
-}
-
-/// Runs vkwave and fails the test, with its stderr, unless it succeeds.
-fn vkwave_ok(args: &[&str]) -> Output {
-    let o = vkwave(args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    o
-}
+use common::{vkwave, vkwave_ok};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -5,26 +5,12 @@
 //! wrong; seed passes average with their spp as weights; the Kubernetes and
 //! Slurm files parse and ask for what vkwave needs.
 
+mod common;
+
+use common::{vkwave, vkwave_ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use vkwave::farm::{read_exr, ExrPart};
-
-fn vkwave(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vkwave"))
-        .args(args)
-        .output()
-        .expect("vkwave runs")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let o = vkwave(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
 
 fn fails(args: &[&str], needle: &str) {
     let o = vkwave(args);
@@ -50,7 +36,7 @@ fn render(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     args.extend(SCENE);
     args.extend(extra);
     args.extend(["-o", s(&out)]);
-    ok(&args);
+    vkwave_ok(&args);
     out
 }
 
@@ -94,7 +80,7 @@ fn tiles_in_any_order_merge_into_the_whole_render_bit_for_bit() {
         let tiles: Vec<PathBuf> = (0..n).rev().map(tile).collect();
         let mut args = vec!["merge", s(&merged)];
         args.extend(tiles.iter().map(|p| s(p)));
-        ok(&args);
+        vkwave_ok(&args);
         let (a, b) = (read_exr(&whole).unwrap(), read_exr(&merged).unwrap());
         assert_eq!(a.meta, b.meta, "{arch}");
         let bits =
@@ -137,7 +123,7 @@ fn tiles_in_any_order_merge_into_the_whole_render_bit_for_bit() {
         assert!(!out.exists());
     }
     let png = d.join("plain.png");
-    ok(&[
+    vkwave_ok(&[
         "render",
         "cornell",
         "--width",
@@ -251,7 +237,7 @@ fn seed_passes_average_by_their_spp() {
     let a = render(d, "a.exr", &opts("1", "2"));
     let b = render(d, "b.exr", &opts("2", "6"));
     let avg = d.join("avg.exr");
-    ok(&["merge", "--average", s(&avg), s(&a), s(&b)]);
+    vkwave_ok(&["merge", "--average", s(&avg), s(&a), s(&b)]);
     let (pa, pb, m) = (
         read_exr(&a).unwrap(),
         read_exr(&b).unwrap(),

@@ -412,18 +412,7 @@ fn architectures_make_the_same_image_on_every_builtin_scene() {
             }
             let (a, b) = with_gpu(|gpu| {
                 let gs = gpu.upload(&scene).unwrap();
-                let a = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
-                let b = gpu
-                    .render(
-                        &gs,
-                        &RenderOptions {
-                            arch: Arch::Wavefront,
-                            ..opts.clone()
-                        },
-                        &mut |_| {},
-                    )
-                    .unwrap();
-                (a, b)
+                common::render_both_archs(gpu, &gs, &opts)
             });
             let what = format!("{name} ({})", integrator.name());
             assert_same_image(&a, &b, &what);

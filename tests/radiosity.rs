@@ -391,18 +391,8 @@ fn cornell_against_the_path_tracer(scene: &Scene, extras: bool) {
             integrator: Integrator::Radiosity,
             ..base.clone()
         };
-        let mega = gpu.render(&gs, &opts, &mut |_| {}).unwrap().film;
-        let wave = gpu
-            .render(
-                &gs,
-                &RenderOptions {
-                    arch: Arch::Wavefront,
-                    ..opts.clone()
-                },
-                &mut |_| {},
-            )
-            .unwrap()
-            .film;
+        let (mega, wave) = common::render_both_archs(gpu, &gs, &opts);
+        let (mega, wave) = (mega.film, wave.film);
         for (a, b) in mega.pixels.iter().zip(&wave.pixels) {
             for c in 0..3 {
                 assert!(
@@ -773,18 +763,8 @@ fn mirrors_and_glass_show_the_radiosity_they_reflect() {
             integrator: Integrator::Radiosity,
             ..Default::default()
         };
-        let deep = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
+        let (deep, wave) = common::render_both_archs(gpu, &gs, &opts);
         assert!(deep.reflect_rays > 0 && deep.refract_rays > 0);
-        let wave = gpu
-            .render(
-                &gs,
-                &RenderOptions {
-                    arch: Arch::Wavefront,
-                    ..opts.clone()
-                },
-                &mut |_| {},
-            )
-            .unwrap();
         for (a, b) in deep.film.pixels.iter().zip(&wave.film.pixels) {
             for c in 0..3 {
                 assert!(

@@ -221,3 +221,43 @@ pub fn instanced_scene(seed: u64) -> vkwave::scene::Scene {
     s.instancing = Instancing { meshes, instances };
     s
 }
+
+/// `opts` rendered by the megakernel, then by the wavefront, on the scene
+/// `gs` (inside [`with_gpu`]): what the architecture-agreement tests compare.
+pub fn render_both_archs(
+    gpu: &mut Gpu,
+    gs: &vkwave::render::GpuScene,
+    opts: &vkwave::render::RenderOptions,
+) -> (vkwave::render::RenderReport, vkwave::render::RenderReport) {
+    use vkwave::render::{Arch, RenderOptions};
+    let mut run = |arch| {
+        let o = RenderOptions {
+            arch,
+            ..opts.clone()
+        };
+        gpu.render(gs, &o, &mut |_| {}).unwrap()
+    };
+    (run(Arch::Megakernel), run(Arch::Wavefront))
+}
+
+/// Runs the vkwave binary with `args` (on the default device: VKWAVE_DEVICE
+/// is cleared).
+pub fn vkwave(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vkwave"))
+        .args(args)
+        .env_remove("VKWAVE_DEVICE")
+        .output()
+        .expect("run vkwave")
+}
+
+/// [`vkwave`], failing the test with the arguments and stderr unless it
+/// succeeds.
+pub fn vkwave_ok(args: &[&str]) -> std::process::Output {
+    let o = vkwave(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
