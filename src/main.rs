@@ -212,6 +212,20 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
     },
+    /// Compile the kernels that renders of these scenes use (both
+    /// integrators, both architectures) into the driver's shader cache, so
+    /// that later renders start at once; prints each pipeline's compile time.
+    Warmup {
+        /// Built-in scene names or scene files (default: cornell).
+        scenes: Vec<String>,
+        /// Measure instead: compile into a new, empty shader cache
+        /// (MESA_SHADER_CACHE_DIR in a temporary folder, removed after), as
+        /// on a fresh machine.
+        #[arg(long)]
+        cold: bool,
+        #[command(flatten)]
+        dev: DeviceArgs,
+    },
     /// List the Vulkan devices and the limits that matter to vkwave.
     Info {
         #[command(flatten)]
@@ -349,6 +363,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Info { dev } => info(&dev),
+        Command::Warmup { scenes, cold, dev } => warmup(&scenes, cold, &dev),
         Command::Merge {
             output,
             inputs,
@@ -562,6 +577,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         r.device.info.type_name()
                     );
                     renderer = Some(r);
+                    renderer
+                        .as_mut()
+                        .expect("set above")
+                        .set_compile_hook(report_compile);
                 }
                 let r = renderer.as_mut().expect("opened above");
                 let upload_start = Instant::now();
@@ -945,6 +964,96 @@ fn check_validation(r: &vkwave::render::Renderer) -> anyhow::Result<()> {
         anyhow::bail!("the validation layers reported {n} message(s) (printed above)");
     }
     Ok(())
+}
+
+/// The render's progress line while pipelines compile: a cold driver
+/// compile takes seconds per kernel, which would otherwise look like a hang.
+fn report_compile(p: &vkwave::render::CompileProgress) {
+    let (kernel, features) = p.variant;
+    if p.done == p.total {
+        eprintln!(
+            "compiled {} pipeline(s) in {:.1} s",
+            p.total,
+            p.elapsed.as_secs_f64()
+        );
+    } else {
+        eprintln!(
+            "compiling pipeline {}/{}: {} ({features}), {:.1} s so far",
+            p.done + 1,
+            p.total,
+            kernel.name(),
+            p.elapsed.as_secs_f64()
+        );
+    }
+}
+
+fn warmup(scenes: &[String], cold: bool, dev: &DeviceArgs) -> anyhow::Result<()> {
+    let cache = if cold {
+        let dir = std::env::temp_dir().join(format!("vkwave-cold-cache-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        // Read by Mesa when the instance is created, below; nothing else
+        // runs yet.
+        std::env::set_var("MESA_SHADER_CACHE_DIR", &dir);
+        Some(dir)
+    } else {
+        None
+    };
+    let result = warmup_in(scenes, dev);
+    if let Some(dir) = cache {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    result
+}
+
+fn warmup_in(scenes: &[String], dev: &DeviceArgs) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(dev))?;
+    eprintln!(
+        "device: {} ({})",
+        r.device.info.name,
+        r.device.info.type_name()
+    );
+    let names: Vec<String> = if scenes.is_empty() {
+        vec!["cornell".into()]
+    } else {
+        scenes.to_vec()
+    };
+    let mut list = Vec::new();
+    for name in &names {
+        let scene = Scene::load(name)?;
+        let gs = r.upload(&scene)?;
+        for integrator in [Integrator::Path, Integrator::Whitted] {
+            for arch in [Arch::Wavefront, Arch::Megakernel] {
+                let opts = RenderOptions {
+                    integrator,
+                    arch,
+                    ..RenderOptions::default()
+                };
+                list.extend(vkwave::render::render_pipelines(&opts, gs.features()));
+            }
+        }
+    }
+    r.set_compile_hook(report_compile);
+    r.prepare(&list)?;
+    println!("{:<24} {:<40} {:>10}", "kernel", "variant", "compile s");
+    let mut total = Duration::ZERO;
+    for (k, f, t) in r.created_pipelines() {
+        println!(
+            "{:<24} {:<40} {:>10.2}",
+            k.name(),
+            f.to_string(),
+            t.as_secs_f64()
+        );
+        total += *t;
+    }
+    println!(
+        "{} pipelines, {:.2} s compiling, {:.2} s in all",
+        r.created_pipelines().len(),
+        total.as_secs_f64(),
+        start.elapsed().as_secs_f64()
+    );
+    check_validation(&r)
 }
 
 fn info(dev: &DeviceArgs) -> anyhow::Result<()> {

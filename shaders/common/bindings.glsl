@@ -96,5 +96,16 @@ layout(constant_id = 5) const uint ACCEL_KIND = 0u;
 layout(constant_id = 6) const bool INTEGRATOR_RADIOSITY = false;
 // A two-level BVH in the node binding (an instanced scene; ACCEL_BVH only).
 layout(constant_id = 7) const bool SCENE_HAS_INSTANCES = false;
+// The principled BSDF's parts that some material of the scene uses
+// (src/render/mod.rs: MaterialFeatures): the others are compiled out (each
+// is zero in every material, so that changes no result).
+layout(constant_id = 8) const uint MATERIAL_FEATURES = 127u;
+#define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
+#define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
+#define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)
+#define MAT_COAT ((MATERIAL_FEATURES & 8u) != 0u)
+#define MAT_SHEEN ((MATERIAL_FEATURES & 16u) != 0u)
+#define MAT_IRIDESCENCE ((MATERIAL_FEATURES & 32u) != 0u)
+#define MAT_ANISOTROPY ((MATERIAL_FEATURES & 64u) != 0u)
 
 #endif

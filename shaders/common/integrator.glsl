@@ -265,8 +265,40 @@ void nee_shadow(Surface s, Principled p, Frame fr, vec3 wo, vec3 wi_world, vec3 
     float w = use_mis ? power_heuristic(pdf_light, pdf_bsdf) : 1.0;
     vec3 c = throughput * f * li * (abs(wi.z) * w / (pdf_light > 0.0 ? pdf_light : 1.0));
     vec3 o = offset_ray(s.p, below ? -s.ng : s.ng);
-    if (to_point) emit_shadow_ray(o, target - o, 1.0 - 1e-4, c, pixel);
-    else emit_shadow_ray(o, wi_world, tmax, c, pixel);
+    // One call site: the megakernel inlines a whole any-hit traversal here.
+    emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, pixel);
+}
+
+// Next-event estimation at a path vertex: one shadow ray per punctual light,
+// then one to a power-sampled point on the emitters, then one to the
+// environment when it is sampled, in that order (the random numbers are
+// drawn in that order too). One loop with one nee_shadow call, so the BSDF
+// evaluation (and the megakernel's shadow traversal) is compiled once.
+void next_event(Surface s, Principled p, Frame fr, vec3 wo, bool mis, vec3 throughput, uint pixel,
+                inout uint rng) {
+    uint punctual = frame.counts.x;
+    uint samples = punctual + 2u;
+    for (uint i = 0u; i < samples; ++i) {
+        vec3 wi, li, target = vec3(0.0);
+        float tmax = 1e30, pdf_l = 0.0;
+        bool to_point = false, use_mis = false;
+        if (i < punctual) {
+            if (!punctual_light(i, s.p, wi, tmax, li)) continue;
+        } else if (i == punctual) {
+            if (frame.counts.y == 0u) continue;
+            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            if (!sample_emitter(s.p, u, wi, li, pdf_l, target)) continue;
+            to_point = true;
+            use_mis = mis;
+        } else {
+            if (!env_sampled()) continue;
+            vec2 u = vec2(rng_next(rng), rng_next(rng));
+            li = env_sample(u, wi, pdf_l);
+            if (!(pdf_l > 0.0 && max3(li) > 0.0)) continue;
+            use_mis = mis;
+        }
+        nee_shadow(s, p, fr, wo, wi, li, pdf_l, use_mis, throughput, target, to_point, tmax, pixel);
+    }
 }
 
 void shade_path(RayWorkItem r, Hit h, uint max_depth) {
@@ -306,31 +338,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));
     bool mis = !last;
 
-    // Next-event estimation.
-    for (uint i = 0u; i < frame.counts.x; ++i) {
-        vec3 wi, li;
-        float tmax;
-        if (punctual_light(i, s.p, wi, tmax, li)) {
-            nee_shadow(s, p, fr, wo, wi, li, 0.0, false, r.throughput, vec3(0.0), false, tmax, r.pixel);
-        }
-    }
-    if (frame.counts.y > 0u) {
-        vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
-        vec3 wi, lev, target;
-        float pdf_l;
-        if (sample_emitter(s.p, u, wi, lev, pdf_l, target)) {
-            nee_shadow(s, p, fr, wo, wi, lev, pdf_l, mis, r.throughput, target, true, 0.0, r.pixel);
-        }
-    }
-    if (env_sampled()) {
-        vec2 u = vec2(rng_next(rng), rng_next(rng));
-        vec3 wi;
-        float pdf_l;
-        vec3 lenv = env_sample(u, wi, pdf_l);
-        if (pdf_l > 0.0 && max3(lenv) > 0.0) {
-            nee_shadow(s, p, fr, wo, wi, lenv, pdf_l, mis, r.throughput, vec3(0.0), false, 1e30, r.pixel);
-        }
-    }
+    next_event(s, p, fr, wo, mis, r.throughput, r.pixel, rng);
     if (last) return;
 
     // Continuation by BSDF sampling.

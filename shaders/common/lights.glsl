@@ -117,26 +117,30 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
 void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, inout uint rng) {
     vec3 o = offset_ray(s.p, s.ng);
     uint light_count = frame.counts.x;
-    for (uint i = 0u; i < light_count; ++i) {
-        vec3 wi, li;
+    // One loop over the punctual lights and then the emitter sample, with
+    // one emit_shadow_ray call: the megakernel inlines a traversal there.
+    uint samples = light_count + (frame.counts.y > 0u ? 1u : 0u);
+    for (uint i = 0u; i < samples; ++i) {
+        vec3 wi, li, dir;
         float tmax;
-        if (!punctual_light(i, s.p, wi, tmax, li)) continue;
+        bool emitter = i >= light_count;
+        float pdf_solid = 1.0;
+        if (!emitter) {
+            if (!punctual_light(i, s.p, wi, tmax, li)) continue;
+            dir = wi;
+        } else {
+            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            vec3 target;
+            if (!sample_emitter(s.p, u, wi, li, pdf_solid, target)) continue;
+            // Shadow ray to just short of the sampled point (parameter 1 - eps of target - o).
+            dir = target - o;
+            tmax = 1.0 - 1e-4;
+        }
         float cos_s = dot(s.ns, wi);
         if (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0) continue;
-        emit_shadow_ray(o, wi, tmax, weight * phong_eval(m, s.ns, wo, wi) * li * cos_s, pixel);
-    }
-    if (frame.counts.y > 0u) {
-        vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
-        vec3 wi, le, target;
-        float pdf_solid;
-        if (sample_emitter(s.p, u, wi, le, pdf_solid, target)) {
-            float cos_s = dot(s.ns, wi);
-            if (cos_s > 0.0 && dot(s.ng, wi) > 0.0) {
-                // Shadow ray to just short of the sampled point (parameter 1 - eps of target - o).
-                emit_shadow_ray(o, target - o, 1.0 - 1e-4,
-                                weight * phong_eval(m, s.ns, wo, wi) * le * cos_s / pdf_solid, pixel);
-            }
-        }
+        vec3 c = weight * phong_eval(m, s.ns, wo, wi) * li * cos_s;
+        if (emitter) c = c / pdf_solid;
+        emit_shadow_ray(o, dir, tmax, c, pixel);
     }
 }
 

@@ -247,9 +247,9 @@ bool principled_lambert(Principled p);
 Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     Principled p;
     p.base = m.base_color.rgb;
-    float metallic = clamp(m.params.x, 0.0, 1.0);
+    float metallic = MAT_METAL ? clamp(m.params.x, 0.0, 1.0) : 0.0;
     float roughness = clamp(m.params.y, 0.0, 1.0);
-    float transmission = clamp(m.params.w, 0.0, 1.0);
+    float transmission = MAT_GLASS ? clamp(m.params.w, 0.0, 1.0) : 0.0;
     p.alpha = roughness * roughness;
     // KHR_materials_anisotropy: alpha_t = mix(alpha, 1, strength^2) along the
     // frame's tangent, alpha across. The albedo tables are isotropic and are
@@ -257,7 +257,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     // +2.5% at full strength; an anisotropic table would be exact).
     // (Their rows are read only by materials whose flags say they have one.)
     p.a = vec2(p.alpha);
-    if ((m.flags.w & MATERIAL_ANISOTROPIC) != 0u) {
+    if (MAT_ANISOTROPY && (m.flags.w & MATERIAL_ANISOTROPIC) != 0u) {
         float aniso = clamp(uintBitsToFloat(m.aniso.x), 0.0, 1.0);
         p.a.x = mix(p.alpha, 1.0, aniso * aniso);
         if (aniso > 0.0 && p.a.x >= ALPHA_DELTA) {
@@ -268,7 +268,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     p.irid = 0.0;
     p.irid_ior = 1.0;
     p.irid_nm = 0.0;
-    if ((m.flags.w & MATERIAL_IRIDESCENT) != 0u) {
+    if (MAT_IRIDESCENCE && (m.flags.w & MATERIAL_IRIDESCENT) != 0u) {
         vec2 irid = unpackHalf2x16(m.irid.x);
         p.irid = clamp(irid.x, 0.0, 1.0);
         p.irid_ior = max(irid.y, 1.0);
@@ -279,7 +279,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     p.w_plastic = (1.0 - metallic) * (1.0 - transmission);
     p.ior = max(m.params.z, 1.0);
     float r0 = (p.ior - 1.0) / (p.ior + 1.0);
-    float spec = clamp(m.specular.w, 0.0, 1.0);
+    float spec = MAT_SPECULAR ? clamp(m.specular.w, 0.0, 1.0) : 0.0;
     p.layer_f0 = min(vec3(r0 * r0) * m.specular.rgb, vec3(1.0)) * spec;
     p.layer_f90 = spec;
     p.thin = (m.flags.w & MATERIAL_THIN) != 0u;
@@ -298,7 +298,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
             : ggx_e2_avg(p.alpha);
         p.layer_e_avg = p.layer_f0 * (avg.x - avg.y) + vec3(p.layer_f90 * avg.y);
     }
-    p.cc = clamp(uintBitsToFloat(m.coat.x), 0.0, 1.0);
+    p.cc = MAT_COAT ? clamp(uintBitsToFloat(m.coat.x), 0.0, 1.0) : 0.0;
     float cc_rough = clamp(uintBitsToFloat(m.coat.y), 0.0, 1.0);
     p.cc_alpha = cc_rough * cc_rough;
     p.cc_e_o = 0.0;
@@ -324,7 +324,7 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
     }
     vec2 sh_rg = unpackHalf2x16(m.sheen.x);
     vec2 sh_ba = unpackHalf2x16(m.sheen.y);
-    p.sh_color = clamp(vec3(sh_rg, sh_ba.x), vec3(0.0), vec3(1.0));
+    p.sh_color = MAT_SHEEN ? clamp(vec3(sh_rg, sh_ba.x), vec3(0.0), vec3(1.0)) : vec3(0.0);
     p.sh_rough = clamp(sh_ba.y, 0.0, 1.0);
     p.sh_e_o = 0.0;
     p.sh_p = 0.0;
@@ -692,6 +692,7 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
     s.transmit = false;
     if (wo.z <= 1e-7) return false;
     vec3 wi;
+    bool coat_pick = false;
     if (p.cc > 0.0) {
         if (u.x < p.cc_p) {
             // The coat's lobe, about its own normal.
@@ -708,81 +709,80 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
             if (wic.z <= 0.0) return false;
             wi = to_world(p.cc_fr, wic);
             if (wi.z <= 1e-7) return false;
-            float pdf;
-            vec3 f = principled_eval(p, wo, wi, pdf);
-            if (pdf <= 0.0) return false;
-            s.wi = wi;
-            s.pdf = pdf;
-            s.weight = f * (wi.z / pdf);
-            return true;
-        }
-        // The layers under it, with u.x reused.
-        u.x = (u.x - p.cc_p) / (1.0 - p.cc_p);
-    }
-    // The sheen's lobe, by cosine sampling; else the layers under it.
-    bool sheen_pick = false;
-    if (p.sh_e_o > 0.0) {
-        if (u.x < p.sh_p) sheen_pick = true;
-        else u.x = (u.x - p.sh_p) / (1.0 - p.sh_p);
-    }
-    // A delta lobe under the coat and the sheen passes through them twice.
-    float coat_delta = (p.cc > 0.0 ? 1.0 / (1.0 - p.cc_p) : 1.0)
-                     * (p.sh_e_o > 0.0 ? 1.0 / (1.0 - p.sh_p) : 1.0);
-    if (principled_lambert(p)) {
-        wi = cosine_hemisphere(u.yz);
-        if (wi.z <= 1e-7 || luminance(p.base) <= 0.0) return false;
-        s.wi = wi;
-        s.pdf = wi.z * INV_PI;
-        s.weight = p.base;  // f cos / pdf = (base / pi) cos / (cos / pi)
-        return true;
-    }
-    vec4 probs = p.probs;
-    bool delta = principled_delta(p);
-    if (sheen_pick) {
-        wi = cosine_hemisphere(u.yz);
-        if (wi.z <= 1e-7) return false;
-    } else if (u.x < probs.x) {
-        if (delta) {
-            s.wi = vec3(-wo.x, -wo.y, wo.z);
-            s.weight = reflect_fresnel(p, wo.z)
-                     * (coat_delta * coat_through(p, s.wi) * sheen_through(p, wo.z) / probs.x);
-            return true;
-        }
-        vec3 h = ggx_sample_reflection(wo, p.a, u.yz);
-        wi = reflect(-wo, h);
-        if (wi.z <= 0.0) return false;
-    } else if (u.x < probs.x + probs.y) {
-        // The diffuse base: cosine.
-        wi = cosine_hemisphere(u.yz);
-    } else if (u.x >= probs.x + probs.y + probs.z) {
-        // The metal's multiple scattering.
-        wi = ms_sample(p, u.yz);
-    } else {
-        if (probs.z <= 0.0) return false;
-        s.transmit = true;
-        if (delta) {
-            float fr = glass_fresnel(p, wo.z);
-            if (p.thin) {
-                s.wi = -wo;
-                s.weight = p.base * (p.w_glass * (1.0 - fr) / probs.z);
-            } else {
-                if (fr >= 1.0) return false;
-                s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
-                s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
-            }
-            s.weight *= coat_delta * coat_through(p, s.wi) * sheen_through(p, abs(s.wi.z));
-            return true;
-        }
-        if (p.thin) {
-            vec3 wr = reflect(-wo, ggx_sample_reflection(wo, p.a, u.yz));
-            if (wr.z <= 0.0) return false;
-            wi = vec3(wr.xy, -wr.z);
+            coat_pick = true;
         } else {
-            vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
-            float oh = dot(wo, h);
-            if (fresnel_dielectric(oh, p.eta) >= 1.0) return false;
-            wi = refract_dir(-wo, h, p.eta);
-            if (wi.z >= 0.0) return false;
+            // The layers under it, with u.x reused.
+            u.x = (u.x - p.cc_p) / (1.0 - p.cc_p);
+        }
+    }
+    // Every non-delta pick ends in the one principled_eval call below
+    // (each call site is a whole inlined copy of the BSDF).
+    if (!coat_pick) {
+        // The sheen's lobe, by cosine sampling; else the layers under it.
+        bool sheen_pick = false;
+        if (p.sh_e_o > 0.0) {
+            if (u.x < p.sh_p) sheen_pick = true;
+            else u.x = (u.x - p.sh_p) / (1.0 - p.sh_p);
+        }
+        // A delta lobe under the coat and the sheen passes through them twice.
+        float coat_delta = (p.cc > 0.0 ? 1.0 / (1.0 - p.cc_p) : 1.0)
+                         * (p.sh_e_o > 0.0 ? 1.0 / (1.0 - p.sh_p) : 1.0);
+        if (principled_lambert(p)) {
+            wi = cosine_hemisphere(u.yz);
+            if (wi.z <= 1e-7 || luminance(p.base) <= 0.0) return false;
+            s.wi = wi;
+            s.pdf = wi.z * INV_PI;
+            s.weight = p.base;  // f cos / pdf = (base / pi) cos / (cos / pi)
+            return true;
+        }
+        vec4 probs = p.probs;
+        bool delta = principled_delta(p);
+        if (sheen_pick) {
+            wi = cosine_hemisphere(u.yz);
+            if (wi.z <= 1e-7) return false;
+        } else if (u.x < probs.x) {
+            if (delta) {
+                s.wi = vec3(-wo.x, -wo.y, wo.z);
+                s.weight = reflect_fresnel(p, wo.z)
+                         * (coat_delta * coat_through(p, s.wi) * sheen_through(p, wo.z) / probs.x);
+                return true;
+            }
+            vec3 h = ggx_sample_reflection(wo, p.a, u.yz);
+            wi = reflect(-wo, h);
+            if (wi.z <= 0.0) return false;
+        } else if (u.x < probs.x + probs.y) {
+            // The diffuse base: cosine.
+            wi = cosine_hemisphere(u.yz);
+        } else if (u.x >= probs.x + probs.y + probs.z) {
+            // The metal's multiple scattering.
+            wi = ms_sample(p, u.yz);
+        } else {
+            if (probs.z <= 0.0) return false;
+            s.transmit = true;
+            if (delta) {
+                float fr = glass_fresnel(p, wo.z);
+                if (p.thin) {
+                    s.wi = -wo;
+                    s.weight = p.base * (p.w_glass * (1.0 - fr) / probs.z);
+                } else {
+                    if (fr >= 1.0) return false;
+                    s.wi = refract_dir(-wo, vec3(0.0, 0.0, 1.0), p.eta);
+                    s.weight = p.base * (p.w_glass * (1.0 - fr) / (probs.z * p.eta * p.eta));
+                }
+                s.weight *= coat_delta * coat_through(p, s.wi) * sheen_through(p, abs(s.wi.z));
+                return true;
+            }
+            if (p.thin) {
+                vec3 wr = reflect(-wo, ggx_sample_reflection(wo, p.a, u.yz));
+                if (wr.z <= 0.0) return false;
+                wi = vec3(wr.xy, -wr.z);
+            } else {
+                vec3 h = ggx_sample_vndf(wo, p.a, u.yz);
+                float oh = dot(wo, h);
+                if (fresnel_dielectric(oh, p.eta) >= 1.0) return false;
+                wi = refract_dir(-wo, h, p.eta);
+                if (wi.z >= 0.0) return false;
+            }
         }
     }
     float pdf;

@@ -27,13 +27,7 @@ pub(super) trait SamplePass {
     /// Records one sample pass (`push.sample_index`) of the batch in `push`,
     /// after the driver's clears (the batch's film at its first pass, the
     /// stats every pass). `first` is the batch's first pass.
-    fn record(
-        &self,
-        pipelines: &[Option<ComputePipeline>],
-        rec: &mut Recorder<'_>,
-        push: &GpuPush,
-        first: bool,
-    );
+    fn record(&self, pipelines: &Pipelines, rec: &mut Recorder<'_>, push: &GpuPush, first: bool);
 
     /// After a finished batch (the wavefront adds its queue occupancy).
     fn after_batch(&self, _r: &mut Renderer, _report: &mut RenderReport) -> Result<()> {
@@ -128,7 +122,7 @@ pub(super) fn run(
 /// The adaptive pass before a sample pass (shaders/adaptive.comp): lists the
 /// batch pixels that take its sample.
 fn record_adaptive(
-    pipelines: &[Option<ComputePipeline>],
+    pipelines: &Pipelines,
     rec: &mut Recorder<'_>,
     set: &DescriptorSet,
     push: &GpuPush,

@@ -134,12 +134,7 @@ impl Renderer {
                 limit >> 20
             )));
         }
-        for k in [
-            Kernel::DenoisePrepare,
-            Kernel::DenoisePrefilter,
-            Kernel::DenoiseAtrous,
-            Kernel::DenoiseFinish,
-        ] {
+        for k in super::DENOISE_KERNELS {
             self.ensure(k, SceneFeatures::default())?;
         }
         let [albedo, normal, moments] = aov_rows(aovs);

@@ -27,13 +27,7 @@ impl SamplePass for Megakernel {
         &self.set
     }
 
-    fn record(
-        &self,
-        pipelines: &[Option<ComputePipeline>],
-        rec: &mut Recorder<'_>,
-        push: &GpuPush,
-        _first: bool,
-    ) {
+    fn record(&self, pipelines: &Pipelines, rec: &mut Recorder<'_>, push: &GpuPush, _first: bool) {
         rec.compute_barrier();
         rec.dispatch(
             Kernel::Megakernel.name(),

@@ -49,7 +49,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Every compute kernel, one per shader variant of `build.rs`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Kernel {
     Megakernel,
     WfGenerate,
@@ -156,10 +156,6 @@ impl Kernel {
             Kernel::DenoiseFinish => DENOISE_FINISH,
         }
     }
-
-    fn index(self) -> usize {
-        Kernel::ALL.iter().position(|&k| k == self).unwrap()
-    }
 }
 
 /// How a frame's work is split into dispatches. Both run the same integrator
@@ -206,7 +202,7 @@ impl Arch {
 /// INTEGRATOR_RADIOSITY) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct SceneFeatures {
     pub shapes: bool,
     pub planes: bool,
@@ -219,10 +215,127 @@ pub struct SceneFeatures {
     pub radiosity: bool,
     /// A two-level BVH (SCENE_HAS_INSTANCES).
     pub instances: bool,
+    /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
+    pub materials: MaterialFeatures,
 }
 
-/// Specializations per kernel (one per combination of SceneFeatures).
-const SPECIALIZATIONS: usize = 128 * crate::accel::AccelKind::ALL.len();
+/// Which parts of the principled BSDF a scene's materials use: the
+/// MATERIAL_FEATURES specialization constant (bindings.glsl: MAT_*). The
+/// shaders compile only those, so a plain scene's kernels hold no coat,
+/// sheen or thin-film code (compile time, and registers), and a scene of
+/// Lambertian materials none of the GGX lobes. Every part a material turns
+/// on with a non-zero factor is here, and textures only scale factors, so
+/// a part that is off is zero everywhere: leaving its code out changes no
+/// result. The default (every part) is what kernels without a scene use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialFeatures(pub u32);
+
+impl MaterialFeatures {
+    /// Metallic factor above 0.
+    pub const METAL: u32 = 1;
+    /// Transmission above 0 (glass, thin or solid).
+    pub const GLASS: u32 = 2;
+    /// A dielectric specular layer (specular factor above 0).
+    pub const SPECULAR: u32 = 4;
+    /// KHR_materials_clearcoat.
+    pub const COAT: u32 = 8;
+    /// KHR_materials_sheen.
+    pub const SHEEN: u32 = 16;
+    /// KHR_materials_iridescence.
+    pub const IRIDESCENCE: u32 = 32;
+    /// KHR_materials_anisotropy.
+    pub const ANISOTROPY: u32 = 64;
+    pub const ALL: MaterialFeatures = MaterialFeatures(127);
+    const NAMES: [(u32, &'static str); 7] = [
+        (Self::METAL, "metal"),
+        (Self::GLASS, "glass"),
+        (Self::SPECULAR, "specular"),
+        (Self::COAT, "coat"),
+        (Self::SHEEN, "sheen"),
+        (Self::IRIDESCENCE, "iridescence"),
+        (Self::ANISOTROPY, "anisotropy"),
+    ];
+
+    /// The parts `materials` use (as the device reads them).
+    pub fn of(materials: &[GpuMaterial]) -> MaterialFeatures {
+        let mut bits = 0;
+        for m in materials {
+            let f = |u: u32| f32::from_bits(u);
+            let (rg, ba) = (unpack_half2(m.sheen[0]), unpack_half2(m.sheen[1]));
+            for (on, bit) in [
+                (m.params[0] > 0.0, Self::METAL),
+                (m.params[3] > 0.0, Self::GLASS),
+                (m.specular[3] > 0.0, Self::SPECULAR),
+                (f(m.coat[0]) > 0.0, Self::COAT),
+                (rg[0] > 0.0 || rg[1] > 0.0 || ba[0] > 0.0, Self::SHEEN),
+                (m.flags[3] & MATERIAL_IRIDESCENT != 0, Self::IRIDESCENCE),
+                (m.flags[3] & MATERIAL_ANISOTROPIC != 0, Self::ANISOTROPY),
+            ] {
+                if on {
+                    bits |= bit;
+                }
+            }
+        }
+        MaterialFeatures(bits)
+    }
+}
+
+impl Default for MaterialFeatures {
+    fn default() -> Self {
+        MaterialFeatures::ALL
+    }
+}
+
+/// The two halves of a packHalf2x16 word, as f32.
+fn unpack_half2(w: u32) -> [f32; 2] {
+    [
+        half::f16::from_bits(w as u16).to_f32(),
+        half::f16::from_bits((w >> 16) as u16).to_f32(),
+    ]
+}
+
+/// The pipelines made so far, by kernel and specialization.
+pub(crate) type Pipelines = std::collections::HashMap<Variant, ComputePipeline>;
+
+impl std::fmt::Display for SceneFeatures {
+    /// The integrator, the optional geometry and the structure, e.g.
+    /// `path+textures+masks/bvh`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let integrator = if self.radiosity {
+            "radiosity"
+        } else if self.path {
+            "path"
+        } else {
+            "whitted"
+        };
+        write!(f, "{integrator}")?;
+        for (on, name) in [
+            (self.shapes, "shapes"),
+            (self.planes, "planes"),
+            (self.textures, "textures"),
+            (self.masks, "masks"),
+            (self.instances, "instances"),
+        ] {
+            if on {
+                write!(f, "+{name}")?;
+            }
+        }
+        if self.materials != MaterialFeatures::ALL {
+            let names: Vec<&str> = MaterialFeatures::NAMES
+                .iter()
+                .filter(|(bit, _)| self.materials.0 & bit != 0)
+                .map(|(_, n)| *n)
+                .collect();
+            let names = if names.is_empty() {
+                "lambert".to_string()
+            } else {
+                names.join(",")
+            };
+            write!(f, "[{names}]")?;
+        }
+        write!(f, "/{}", self.accel.name())
+    }
+}
 
 impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
@@ -234,20 +347,10 @@ impl SceneFeatures {
         accel: crate::accel::AccelKind::Bvh,
         radiosity: false,
         instances: false,
+        materials: MaterialFeatures::ALL,
     };
 
-    fn index(self) -> usize {
-        self.shapes as usize
-            | (self.planes as usize) << 1
-            | (self.path as usize) << 2
-            | (self.textures as usize) << 3
-            | (self.masks as usize) << 4
-            | (self.radiosity as usize) << 5
-            | (self.instances as usize) << 6
-            | (self.accel.index() as usize) << 7
-    }
-
-    fn constants(self) -> [u32; 8] {
+    fn constants(self) -> [u32; 9] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -257,8 +360,79 @@ impl SceneFeatures {
             self.accel.index(),
             self.radiosity as u32,
             self.instances as u32,
+            self.materials.0,
         ]
     }
+}
+
+/// A pipeline: a kernel specialised for a scene's features.
+pub type Variant = (Kernel, SceneFeatures);
+
+/// The sample-pass kernels of `arch` for `features` (what one frame
+/// dispatches; megakernel.rs and wavefront.rs create these).
+pub fn arch_kernels(arch: Arch, naive_appends: bool, features: SceneFeatures) -> Vec<Variant> {
+    let kernels: &[Kernel] = match (arch, naive_appends) {
+        (Arch::Megakernel, _) => &[Kernel::Megakernel],
+        (Arch::Wavefront, naive) => &[
+            Kernel::WfGenerate,
+            Kernel::WfArgs,
+            Kernel::WfExtend,
+            if naive {
+                Kernel::WfShadeNaive
+            } else {
+                Kernel::WfShade
+            },
+            Kernel::WfShadow,
+            Kernel::WfAccumulate,
+        ],
+    };
+    kernels.iter().map(|&k| (k, features)).collect()
+}
+
+/// Every pipeline a render of a scene with `features` under `opts` uses:
+/// the sample-pass kernels, then adaptive sampling, denoising and
+/// upscaling where `opts` asks for them (those do not depend on the scene).
+pub fn render_pipelines(opts: &RenderOptions, features: SceneFeatures) -> Vec<Variant> {
+    let features = SceneFeatures {
+        path: opts.integrator == Integrator::Path,
+        radiosity: opts.integrator == Integrator::Radiosity,
+        ..features
+    };
+    let mut list = arch_kernels(opts.arch, opts.naive_appends, features);
+    let plain = SceneFeatures::default();
+    if opts.adaptive.is_some() {
+        list.push((Kernel::Adaptive, plain));
+    }
+    if opts.denoise.is_some() || opts.upscale.is_some() {
+        list.extend(DENOISE_KERNELS.iter().map(|&k| (k, plain)));
+    }
+    if opts.upscale.is_some() {
+        list.push((Kernel::Upscale, plain));
+    }
+    list
+}
+
+/// The denoiser's kernels, in dispatch order.
+pub(crate) const DENOISE_KERNELS: [Kernel; 4] = [
+    Kernel::DenoisePrepare,
+    Kernel::DenoisePrefilter,
+    Kernel::DenoiseAtrous,
+    Kernel::DenoiseFinish,
+];
+
+/// Renderer::set_compile_hook's callback.
+type CompileHook = Box<dyn FnMut(&CompileProgress) + Send>;
+
+/// What [`Renderer::prepare`] reports before each pipeline it compiles, and
+/// once more when all are done (`done == total`, `variant` the last one).
+pub struct CompileProgress {
+    /// The pipeline about to be compiled.
+    pub variant: Variant,
+    /// Pipelines already compiled in this call, and how many it will compile.
+    pub done: usize,
+    pub total: usize,
+    /// Since the call began.
+    pub elapsed: Duration,
 }
 
 /// The light transport algorithm (`--integrator`).
@@ -584,7 +758,13 @@ pub struct Renderer {
     pub device: Arc<Device>,
     ctx: CommandContext,
     layout: DescriptorSetLayout,
-    pipelines: Vec<Option<ComputePipeline>>,
+    pipelines: Pipelines,
+    /// Every pipeline created so far, in creation order, with its time
+    /// (vkCreateComputePipelines plus the first dispatch: the driver's
+    /// shader compile).
+    created: Vec<(Kernel, SceneFeatures, Duration)>,
+    /// Told before each pipeline `prepare` compiles (the CLI's progress line).
+    compile_hook: Option<CompileHook>,
     /// Bound to every binding a kernel does not use.
     dummy: Buffer,
     /// GGX albedo table for the BSDF's multiple scattering (ggx_albedo.comp).
@@ -593,6 +773,11 @@ pub struct Renderer {
 
 /// Bytes of the AOV buffer per batch pixel (AOV_ROWS vec4s).
 const AOV_BYTES: u64 = AOV_ROWS as u64 * 16;
+
+/// How long one pipeline's compile (its warm-up dispatch) may take before it
+/// fails as stuck. Cold compiles on lavapipe take up to seconds per kernel;
+/// this is far past any of them, and shorter than a CI run.
+pub const COMPILE_TIMEOUT: Duration = Duration::from_secs(20 * 60);
 
 /// Nodes per axis of the GGX albedo table (principled.glsl: GGX_TABLE_N).
 pub const GGX_TABLE_N: usize = 32;
@@ -723,9 +908,9 @@ impl Renderer {
             device: Arc::clone(device),
             ctx,
             layout,
-            pipelines: (0..Kernel::ALL.len() * SPECIALIZATIONS)
-                .map(|_| None)
-                .collect(),
+            pipelines: Pipelines::new(),
+            created: Vec::new(),
+            compile_hook: None,
             dummy,
             ggx_table,
         };
@@ -806,8 +991,7 @@ impl Renderer {
     /// pipeline is dispatched once, with no workgroups, here; its
     /// `create_time` includes that.
     pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
-        let i = kernel.index() * SPECIALIZATIONS + features.index();
-        if self.pipelines[i].is_none() {
+        if !self.pipelines.contains_key(&(kernel, features)) {
             let mut p = ComputePipeline::new(
                 &self.device,
                 kernel.name(),
@@ -819,6 +1003,10 @@ impl Renderer {
             let start = Instant::now();
             let frame = self.frame_buffer(&GpuFrame::default())?;
             let set = self.set_with(&[(Binding::Frame, &frame)])?;
+            // The driver compiles here, which is not a stuck shader: the
+            // submission gets the compile limit, not the pass timeout.
+            let pass_timeout = self.ctx.timeout;
+            self.ctx.timeout = pass_timeout.max(COMPILE_TIMEOUT);
             let mut rec = self.ctx.record()?;
             rec.dispatch(
                 "pipeline warm-up",
@@ -827,11 +1015,56 @@ impl Renderer {
                 &[0u8; std::mem::size_of::<GpuPush>()],
                 [0, 0, 0],
             );
-            rec.submit_and_wait()?;
+            let waited = rec.submit_and_wait();
+            self.ctx.timeout = pass_timeout;
+            waited?;
             p.create_time += start.elapsed();
-            self.pipelines[i] = Some(p);
+            self.created.push((kernel, features, p.create_time));
+            self.pipelines.insert((kernel, features), p);
         }
-        Ok(self.pipelines[i].as_ref().unwrap())
+        Ok(&self.pipelines[&(kernel, features)])
+    }
+
+    /// Whether the pipeline of `kernel` for `features` exists already.
+    pub fn has_pipeline(&self, kernel: Kernel, features: SceneFeatures) -> bool {
+        self.pipelines.contains_key(&(kernel, features))
+    }
+
+    /// Calls `hook` before each pipeline that [`Renderer::prepare`] compiles.
+    pub fn set_compile_hook(&mut self, hook: impl FnMut(&CompileProgress) + Send + 'static) {
+        self.compile_hook = Some(Box::new(hook));
+    }
+
+    /// Creates every pipeline of `list` that does not exist yet, telling the
+    /// compile hook before each one.
+    pub fn prepare(&mut self, list: &[Variant]) -> Result<()> {
+        let mut todo: Vec<Variant> = Vec::new();
+        for &(k, f) in list {
+            if !self.has_pipeline(k, f) && !todo.contains(&(k, f)) {
+                todo.push((k, f));
+            }
+        }
+        let start = Instant::now();
+        for (done, &variant) in todo.iter().enumerate() {
+            if let Some(hook) = self.compile_hook.as_mut() {
+                hook(&CompileProgress {
+                    variant,
+                    done,
+                    total: todo.len(),
+                    elapsed: start.elapsed(),
+                });
+            }
+            self.ensure(variant.0, variant.1)?;
+        }
+        if let (Some(hook), Some(&last)) = (self.compile_hook.as_mut(), todo.last()) {
+            hook(&CompileProgress {
+                variant: last,
+                done: todo.len(),
+                total: todo.len(),
+                elapsed: start.elapsed(),
+            });
+        }
+        Ok(())
     }
 
     /// A descriptor set with `list` bound (it must hold the uniform Frame
@@ -851,14 +1084,24 @@ impl Renderer {
         self.ctx.timeout = timeout;
     }
 
+    /// Every pipeline created so far, in order, with its creation time
+    /// (driver compile, first dispatch included).
+    pub fn created_pipelines(&self) -> &[(Kernel, SceneFeatures, Duration)] {
+        &self.created
+    }
+
     /// Pipeline creation times so far, by kernel (summed over its
     /// specializations).
     pub fn pipeline_times(&self) -> Vec<(&'static str, Duration)> {
         Kernel::ALL
             .iter()
-            .zip(self.pipelines.chunks(SPECIALIZATIONS))
-            .filter_map(|(k, ps)| {
-                let t: Duration = ps.iter().flatten().map(|p| p.create_time).sum();
+            .filter_map(|&k| {
+                let t: Duration = self
+                    .created
+                    .iter()
+                    .filter(|(c, _, _)| *c == k)
+                    .map(|(_, _, t)| *t)
+                    .sum();
                 (t > Duration::ZERO).then_some((k.name(), t))
             })
             .collect()
@@ -1061,6 +1304,7 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
+        self.prepare(&render_pipelines(opts, scene.features()))?;
         if opts.integrator == Integrator::Radiosity && !scene.has_radiosity() {
             return Err(Error::Invalid(
                 "the radiosity integrator shows a solution: solve one (Renderer::solve_radiosity) or load one, and attach it to the scene first".into(),
@@ -1415,13 +1659,9 @@ impl RenderReport {
 
 /// A pipeline made by [`Renderer::ensure`] (a free function, so that it can
 /// borrow the pipelines while the command context records).
-fn pipe(
-    pipelines: &[Option<ComputePipeline>],
-    kernel: Kernel,
-    features: SceneFeatures,
-) -> &ComputePipeline {
-    pipelines[kernel.index() * SPECIALIZATIONS + features.index()]
-        .as_ref()
+fn pipe(pipelines: &Pipelines, kernel: Kernel, features: SceneFeatures) -> &ComputePipeline {
+    pipelines
+        .get(&(kernel, features))
         .expect("pipeline created by ensure()")
 }
 

@@ -100,9 +100,7 @@ impl Renderer {
         let groups = [(n as u32).div_ceil(64), 1, 1];
         // One shoot pass (from the punctual lights, or from the control
         // block's shooter) and the barrier after it.
-        let shoot = |pipelines: &[Option<ComputePipeline>],
-                     rec: &mut crate::vk::Recorder<'_>,
-                     lights: bool| {
+        let shoot = |pipelines: &Pipelines, rec: &mut crate::vk::Recorder<'_>, lights: bool| {
             rec.dispatch(
                 SHOOT_PASS,
                 pipe(pipelines, Kernel::RadiosityShoot, features),

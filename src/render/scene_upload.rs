@@ -43,6 +43,8 @@ pub struct GpuScene {
     textures: Buffer,
     has_textures: bool,
     has_masks: bool,
+    /// The BSDF parts its materials use (the MATERIAL_FEATURES constant).
+    material_features: super::MaterialFeatures,
     pub plane_count: u32,
     pub shape_count: usize,
     lens: crate::scene::Lens,
@@ -544,6 +546,7 @@ impl GpuScene {
                 .materials
                 .iter()
                 .any(|m| m.alpha_cutoff.is_some() || m.alpha_blend),
+            material_features: super::MaterialFeatures::of(&materials),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
             refit_bvh: geometry.bvh.take(),
@@ -648,6 +651,7 @@ impl GpuScene {
             accel: self.accel.kind,
             radiosity: false,
             instances: self.two_level.is_some(),
+            materials: self.material_features,
         }
     }
 

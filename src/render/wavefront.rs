@@ -165,13 +165,7 @@ impl SamplePass for Wavefront {
         }
     }
 
-    fn record(
-        &self,
-        pipelines: &[Option<ComputePipeline>],
-        rec: &mut Recorder<'_>,
-        push: &GpuPush,
-        first: bool,
-    ) {
+    fn record(&self, pipelines: &Pipelines, rec: &mut Recorder<'_>, push: &GpuPush, first: bool) {
         let q = &self.queues;
         let mut push = *push;
         if first {
@@ -254,22 +248,10 @@ pub(super) fn render(
     progress: &mut dyn FnMut(&super::Progress),
 ) -> Result<RenderReport> {
     let start = Instant::now();
-    let shade = if opts.naive_appends {
-        Kernel::WfShadeNaive
-    } else {
-        Kernel::WfShade
-    };
     let features = opts.features(scene);
-    for k in [
-        Kernel::WfGenerate,
-        Kernel::WfArgs,
-        Kernel::WfExtend,
-        shade,
-        Kernel::WfShadow,
-        Kernel::WfAccumulate,
-    ] {
-        r.ensure(k, features)?;
-    }
+    let kernels = super::arch_kernels(Arch::Wavefront, opts.naive_appends, features);
+    r.prepare(&kernels)?;
+    let shade = kernels[3].0;
     let (w, h) = (opts.width, opts.height);
     let shadow_per_hit = opts.shadow_rays_per_hit(scene);
     let mut plan = plan(
