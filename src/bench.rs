@@ -937,9 +937,9 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         spp: o.spp,
         runs: o.runs,
         pipeline_ms: r
-            .pipeline_times()
-            .into_iter()
-            .map(|(n, d)| (n.to_string(), d.as_secs_f64() * 1e3))
+            .created_pipelines()
+            .iter()
+            .map(|(k, f, d)| (format!("{} ({f})", k.name()), d.as_secs_f64() * 1e3))
             .collect(),
         scenes,
         results,

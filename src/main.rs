@@ -298,6 +298,11 @@ enum Command {
         /// separated; README: Denoising uses 4,16,64,256).
         #[arg(long, value_delimiter = ',')]
         denoise: Option<Vec<u32>>,
+        /// Start from an empty driver shader cache (as a fresh machine) and
+        /// compile one pipeline at a time: the pipeline table then shows
+        /// each kernel variant's cold compile time.
+        #[arg(long)]
+        cold: bool,
         /// Adaptive sampling against uniform sampling: the Cornell box at
         /// 256 uniform spp, then adaptive at these relative-error thresholds
         /// with up to 1024 spp (comma separated; README: Adaptive sampling).
@@ -901,8 +906,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             rmse,
             denoise,
             adaptive,
+            cold,
             dev,
-        } => {
+        } => maybe_cold(cold, || {
             let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
             let base = if full {
                 vkwave::bench::BenchOptions::full()
@@ -933,7 +939,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 eprintln!("wrote {}/bench.json, bench.md and bench.svg", dir.display());
             }
             check_validation(&r)
-        }
+        }),
     }
 }
 
@@ -987,23 +993,26 @@ fn report_compile(p: &vkwave::render::CompileProgress) {
     }
 }
 
-fn warmup(scenes: &[String], cold: bool, dev: &DeviceArgs) -> anyhow::Result<()> {
-    let cache = if cold {
-        let dir = std::env::temp_dir().join(format!("vkwave-cold-cache-{}", std::process::id()));
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create {}", dir.display()))?;
-        // Read by Mesa when the instance is created, below; nothing else
-        // runs yet.
-        std::env::set_var("MESA_SHADER_CACHE_DIR", &dir);
-        Some(dir)
-    } else {
-        None
-    };
-    let result = warmup_in(scenes, dev);
-    if let Some(dir) = cache {
-        let _ = std::fs::remove_dir_all(dir);
+/// Runs `f` on a new, empty driver shader cache when `cold` (a fresh
+/// machine's first run), with pipelines compiled one at a time so that each
+/// one's time is its own compile; the cache folder is removed after.
+fn maybe_cold<T>(cold: bool, f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<T> {
+    if !cold {
+        return f();
     }
+    let dir = std::env::temp_dir().join(format!("vkwave-cold-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // Read by Mesa when the instance is created, inside f; no other thread
+    // runs yet.
+    std::env::set_var("MESA_SHADER_CACHE_DIR", &dir);
+    std::env::set_var("VKWAVE_COMPILE_THREADS", "1");
+    let result = f();
+    let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+fn warmup(scenes: &[String], cold: bool, dev: &DeviceArgs) -> anyhow::Result<()> {
+    maybe_cold(cold, || warmup_in(scenes, dev))
 }
 
 fn warmup_in(scenes: &[String], dev: &DeviceArgs) -> anyhow::Result<()> {

@@ -128,95 +128,133 @@ void turn_frame(GpuTextureView view, inout vec3 t, inout vec3 b) {
     }
 }
 
-// The normal that normal texture `index` (strength `scale`) gives at s in
-// its tangent frame (t, b), on the side the ray came from; `fallback` where
-// it gives none.
-vec3 mapped_normal(Surface s, vec3 t, vec3 b, uint index, float scale, vec3 fallback) {
-    GpuTextureView view = texture_view(index);
-    turn_frame(view, t, b);
-    vec3 tn = sample_view_of(view, s.uv).xyz * 2.0 - 1.0;
-    tn.xy *= scale;
-    vec3 mapped = normalize(t * tn.x + b * tn.y + s.n_interp * max(tn.z, 1e-4));
-    if (!s.front) mapped = -mapped;
-    // A mapped normal must stay on the side the ray came from.
-    return dot(mapped, s.ng) > 1e-4 ? mapped : fallback;
+// The texture view of value slot `slot` of m (apply_textures), NO_TEXTURE
+// when it has none or the scene's materials never use what it scales.
+#define TEXTURE_SLOTS 12u
+uint texture_slot(GpuMaterial m, uint slot) {
+    switch (slot) {
+    case 0u: return m.textures.x;                      // base colour
+    case 1u: return m.textures.y;                      // metallic-roughness
+    case 2u: return m.textures.w;                      // emission
+    case 3u: return MAT_COAT ? m.coat.z : NO_TEXTURE;  // coat weight
+    case 4u: return MAT_COAT ? m.coat.w : NO_TEXTURE;  // coat roughness
+    case 5u: return MAT_SHEEN ? m.sheen.z : NO_TEXTURE;  // sheen colour
+    case 6u: return MAT_SHEEN ? m.sheen.w : NO_TEXTURE;  // sheen roughness
+    case 7u: return MAT_SPECULAR ? m.ext_textures.x : NO_TEXTURE;  // specular strength
+    case 8u: return MAT_SPECULAR ? m.ext_textures.y : NO_TEXTURE;  // specular colour
+    case 9u: return MAT_GLASS ? m.ext_textures.z : NO_TEXTURE;     // transmission
+    default:
+        // KHR_materials_iridescence's factor (10) and thickness (11).
+        if (!MAT_IRIDESCENCE || (m.flags.w & MATERIAL_IRIDESCENT) == 0u) return NO_TEXTURE;
+        return slot == 10u ? m.irid.z : m.irid.w;
+    }
+}
+
+// Applies texel t of value slot `slot` (texture_slot) to m.
+void apply_texel(inout GpuMaterial m, uint slot, vec4 t) {
+    switch (slot) {
+    case 0u: m.base_color *= t; break;
+    // glTF: metallic in blue, roughness in green.
+    case 1u: m.params.x *= t.b; m.params.y *= t.g; break;
+    case 2u: m.emission.rgb *= t.rgb; break;
+    // KHR_materials_clearcoat: weight x red, roughness x green.
+    case 3u: m.coat.x = floatBitsToUint(uintBitsToFloat(m.coat.x) * t.r); break;
+    case 4u: m.coat.y = floatBitsToUint(uintBitsToFloat(m.coat.y) * t.g); break;
+    // KHR_materials_sheen: colour x rgb (sRGB view), roughness x alpha
+    // (half words: each round trip of the other half is exact).
+    case 5u: {
+        vec2 rg = unpackHalf2x16(m.sheen.x);
+        vec2 ba = unpackHalf2x16(m.sheen.y);
+        vec3 c = vec3(rg, ba.x) * t.rgb;
+        m.sheen.x = packHalf2x16(c.rg);
+        m.sheen.y = packHalf2x16(vec2(c.b, ba.y));
+        break;
+    }
+    case 6u: {
+        vec2 ba = unpackHalf2x16(m.sheen.y);
+        m.sheen.y = packHalf2x16(vec2(ba.x, ba.y * t.a));
+        break;
+    }
+    // KHR_materials_specular: strength x alpha, colour x rgb (sRGB view);
+    // KHR_materials_transmission: x red.
+    case 7u: m.specular.w *= t.a; break;
+    case 8u: m.specular.rgb *= t.rgb; break;
+    case 9u: m.params.w *= t.r; break;
+    // KHR_materials_iridescence: factor x red; thickness from min to max by
+    // green (the maximum without a texture, as the extension says).
+    case 10u: {
+        vec2 fi = unpackHalf2x16(m.irid.x);
+        m.irid.x = packHalf2x16(vec2(fi.x * t.r, fi.y));
+        break;
+    }
+    default: {
+        vec2 th = unpackHalf2x16(m.irid.y);
+        m.irid.y = packHalf2x16(vec2(th.x, mix(th.x, th.y, t.g)));
+        break;
+    }
+    }
 }
 
 // Applies the material's textures at s: base colour and alpha, metallic and
 // roughness (glTF: blue and green channels), emission, the extensions'
 // factors, the anisotropy direction, and the normal maps of the base and
-// the coat (in the tangent frame).
+// the coat (in the tangent frame). Each texture is sampled at one call site
+// in a loop over the slots (sample_view is a bilinear fetch with wrapping
+// and sRGB decoding: inlined per slot, it made this the largest part of
+// the shading kernels).
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
     m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
-    if (m.textures.x != NO_TEXTURE) m.base_color *= sample_view(m.textures.x, s.uv);
-    if (m.textures.y != NO_TEXTURE) {
-        vec4 mr = sample_view(m.textures.y, s.uv);
-        m.params.x *= mr.b;
-        m.params.y *= mr.g;
-    }
-    if (m.textures.w != NO_TEXTURE) m.emission.rgb *= sample_view(m.textures.w, s.uv).rgb;
-    // KHR_materials_clearcoat: weight x red, roughness x green.
-    if (m.coat.z != NO_TEXTURE) {
-        m.coat.x = floatBitsToUint(uintBitsToFloat(m.coat.x) * sample_view(m.coat.z, s.uv).r);
-    }
-    if (m.coat.w != NO_TEXTURE) {
-        m.coat.y = floatBitsToUint(uintBitsToFloat(m.coat.y) * sample_view(m.coat.w, s.uv).g);
-    }
-    // KHR_materials_sheen: colour x rgb (sRGB view), roughness x alpha.
-    if (m.sheen.z != NO_TEXTURE || m.sheen.w != NO_TEXTURE) {
-        vec2 rg = unpackHalf2x16(m.sheen.x);
-        vec2 ba = unpackHalf2x16(m.sheen.y);
-        vec3 c = vec3(rg, ba.x);
-        if (m.sheen.z != NO_TEXTURE) c *= sample_view(m.sheen.z, s.uv).rgb;
-        if (m.sheen.w != NO_TEXTURE) ba.y *= sample_view(m.sheen.w, s.uv).a;
-        m.sheen.x = packHalf2x16(c.rg);
-        m.sheen.y = packHalf2x16(vec2(c.b, ba.y));
-    }
-    // KHR_materials_specular: strength x alpha, colour x rgb (sRGB view);
-    // KHR_materials_transmission: x red.
-    if (m.ext_textures.x != NO_TEXTURE) m.specular.w *= sample_view(m.ext_textures.x, s.uv).a;
-    if (m.ext_textures.y != NO_TEXTURE) m.specular.rgb *= sample_view(m.ext_textures.y, s.uv).rgb;
-    if (m.ext_textures.z != NO_TEXTURE) m.params.w *= sample_view(m.ext_textures.z, s.uv).r;
-    // KHR_materials_iridescence: factor x red; thickness from min to max by
-    // green (the maximum without a texture, as the extension says).
-    if ((m.flags.w & MATERIAL_IRIDESCENT) != 0u && (m.irid.z != NO_TEXTURE || m.irid.w != NO_TEXTURE)) {
-        vec2 fi = unpackHalf2x16(m.irid.x);
-        vec2 th = unpackHalf2x16(m.irid.y);
-        if (m.irid.z != NO_TEXTURE) fi.x *= sample_view(m.irid.z, s.uv).r;
-        if (m.irid.w != NO_TEXTURE) th.y = mix(th.x, th.y, sample_view(m.irid.w, s.uv).g);
-        m.irid.x = packHalf2x16(fi);
-        m.irid.y = packHalf2x16(th);
+    for (uint slot = 0u; slot < TEXTURE_SLOTS; ++slot) {
+        uint view = texture_slot(m, slot);
+        if (view != NO_TEXTURE) apply_texel(m, slot, sample_view(view, s.uv));
     }
     // What needs the tangent frame, which is built once for all of it.
-    float aniso = (m.flags.w & MATERIAL_ANISOTROPIC) != 0u ? uintBitsToFloat(m.aniso.x) : 0.0;
-    bool framed = m.textures.z != NO_TEXTURE || m.ext_textures.w != NO_TEXTURE || aniso > 0.0;
+    float aniso = MAT_ANISOTROPY && (m.flags.w & MATERIAL_ANISOTROPIC) != 0u ? uintBitsToFloat(m.aniso.x) : 0.0;
+    uint coat_normal = MAT_COAT ? m.ext_textures.w : NO_TEXTURE;
+    bool framed = m.textures.z != NO_TEXTURE || coat_normal != NO_TEXTURE || aniso > 0.0;
     vec3 t, b;
     if (!framed || !tangent_frame(s, t, b)) return;
-    // The clearcoat's own normal map (none: the coat follows the
-    // interpolated normal, not the base's normal map, as the extension says).
-    if (m.ext_textures.w != NO_TEXTURE) {
-        s.nc = mapped_normal(s, t, b, m.ext_textures.w, uintBitsToFloat(m.aniso.w), s.nc);
-    }
-    // KHR_materials_anisotropy: the direction (the rotation applied to the
-    // texture's red-green, or to the tangent) in the tangent frame, turned
-    // with the texture's transform; strength x blue.
-    if (aniso > 0.0) {
-        vec2 rot = unpackHalf2x16(m.aniso.y);
-        vec3 dir = vec3(1.0, 0.0, 1.0);
-        vec3 ta = t;
-        vec3 ba = b;
-        if (m.aniso.z != NO_TEXTURE) {
-            GpuTextureView view = texture_view(m.aniso.z);
-            turn_frame(view, ta, ba);
-            dir = sample_view_of(view, s.uv).rgb;
-            dir.xy = dir.xy * 2.0 - 1.0;
-            m.aniso.x = floatBitsToUint(aniso * dir.z);
+    // In turn: the clearcoat's own normal map (none: the coat follows the
+    // interpolated normal, not the base's normal map, as the extension
+    // says); KHR_materials_anisotropy's direction (the rotation applied to
+    // the texture's red-green, or to the tangent) in the tangent frame,
+    // turned with the texture's transform, strength x blue; the base's
+    // normal map. Each texture view turns the frame by its own transform.
+    for (uint k = 0u; k < 3u; ++k) {
+        uint index = k == 0u ? coat_normal : (k == 1u ? m.aniso.z : m.textures.z);
+        if (k == 1u ? aniso <= 0.0 : index == NO_TEXTURE) continue;
+        vec3 tk = t;
+        vec3 bk = b;
+        vec4 texel = vec4(1.0, 0.0, 1.0, 0.0);
+        if (index != NO_TEXTURE) {
+            GpuTextureView view = texture_view(index);
+            turn_frame(view, tk, bk);
+            texel = sample_view_of(view, s.uv);
         }
-        vec2 d = vec2(rot.x * dir.x - rot.y * dir.y, rot.y * dir.x + rot.x * dir.y);
-        if (dot(d, d) > 1e-12) s.aniso = ta * d.x + ba * d.y;
+        if (k == 1u) {
+            vec3 dir = texel.rgb;
+            if (index != NO_TEXTURE) {
+                dir.xy = dir.xy * 2.0 - 1.0;
+                m.aniso.x = floatBitsToUint(aniso * dir.z);
+            }
+            vec2 rot = unpackHalf2x16(m.aniso.y);
+            vec2 d = vec2(rot.x * dir.x - rot.y * dir.y, rot.y * dir.x + rot.x * dir.y);
+            if (dot(d, d) > 1e-12) s.aniso = tk * d.x + bk * d.y;
+            continue;
+        }
+        // The normal the texture gives in its frame, on the side the ray
+        // came from; it must stay on that side.
+        vec3 tn = texel.xyz * 2.0 - 1.0;
+        tn.xy *= k == 0u ? uintBitsToFloat(m.aniso.w) : m.emission.w;
+        vec3 mapped = normalize(tk * tn.x + bk * tn.y + s.n_interp * max(tn.z, 1e-4));
+        if (!s.front) mapped = -mapped;
+        if (k == 0u) {
+            if (dot(mapped, s.ng) > 1e-4) s.nc = mapped;
+        } else if (dot(mapped, s.ng) > 1e-4) {
+            s.ns = mapped;
+        }
     }
-    if (m.textures.z != NO_TEXTURE) s.ns = mapped_normal(s, t, b, m.textures.z, m.emission.w, s.ns);
 }
 
 // Moves a ray origin off the surface by a few ULPs along n (Waechter & Binder,

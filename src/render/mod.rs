@@ -101,6 +101,22 @@ impl Kernel {
         Kernel::DenoiseFinish,
     ];
 
+    /// A rough rank of cold compile cost (from `vkwave warmup --cold`),
+    /// for starting the longest compiles first.
+    fn compile_weight(self) -> u32 {
+        match self {
+            Kernel::Megakernel => 4,
+            Kernel::WfShade | Kernel::WfShadeNaive | Kernel::BsdfProbe => 3,
+            Kernel::RadiosityShoot => 2,
+            Kernel::WfExtend
+            | Kernel::WfShadow
+            | Kernel::TraceClosest
+            | Kernel::TraceAny
+            | Kernel::TraceClosestGeometric => 1,
+            _ => 0,
+        }
+    }
+
     /// The pass name: debug label, timestamp scope and error reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -774,6 +790,38 @@ pub struct Renderer {
 /// Bytes of the AOV buffer per batch pixel (AOV_ROWS vec4s).
 const AOV_BYTES: u64 = AOV_ROWS as u64 * 16;
 
+/// The last word of Renderer::prepare to its hook: all `total` compiled.
+fn tell_done(hook: &mut Option<CompileHook>, last: Variant, total: usize, start: Instant) {
+    if let Some(h) = hook.as_mut() {
+        h(&CompileProgress {
+            variant: last,
+            done: total,
+            total,
+            elapsed: start.elapsed(),
+        });
+    }
+}
+
+/// Helper threads for compiling `n` pipelines: one per core beyond this
+/// thread's (VKWAVE_COMPILE_THREADS caps the whole count, 1 turns helpers
+/// off), none when the driver's shader cache, which carries their work
+/// back, is switched off.
+fn compile_helpers(n: usize) -> usize {
+    let cache_off = ["MESA_SHADER_CACHE_DISABLE", "MESA_DISK_CACHE_DISABLE"]
+        .iter()
+        .any(|v| std::env::var(v).is_ok_and(|x| x == "1" || x.eq_ignore_ascii_case("true")));
+    if cache_off || n < 2 {
+        return 0;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = std::env::var("VKWAVE_COMPILE_THREADS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(cores)
+        .clamp(1, 8);
+    threads.min(n) - 1
+}
+
 /// How long one pipeline's compile (its warm-up dispatch) may take before it
 /// fails as stuck. Cold compiles on lavapipe take up to seconds per kernel;
 /// this is far past any of them, and shorter than a CI run.
@@ -1037,6 +1085,15 @@ impl Renderer {
 
     /// Creates every pipeline of `list` that does not exist yet, telling the
     /// compile hook before each one.
+    ///
+    /// Lavapipe compiles a pipeline through LLVM on its device's one queue
+    /// thread, one at a time. With two or more to make and cores to spare,
+    /// helper threads open devices of their own on the same physical
+    /// device and compile from the same work list (largest kernels first);
+    /// the driver's disk shader cache carries what they compiled to this
+    /// device, whose own creation of those pipelines is then a cache hit.
+    /// Helpers only ever save time: one that fails leaves its share to
+    /// this thread.
     pub fn prepare(&mut self, list: &[Variant]) -> Result<()> {
         let mut todo: Vec<Variant> = Vec::new();
         for &(k, f) in list {
@@ -1044,26 +1101,62 @@ impl Renderer {
                 todo.push((k, f));
             }
         }
+        if todo.is_empty() {
+            return Ok(());
+        }
+        // Longest first, so the last one to finish is short.
+        todo.sort_by_key(|(k, _)| std::cmp::Reverse(k.compile_weight()));
         let start = Instant::now();
-        for (done, &variant) in todo.iter().enumerate() {
-            if let Some(hook) = self.compile_hook.as_mut() {
-                hook(&CompileProgress {
+        let total = todo.len();
+        let hook = std::sync::Mutex::new(self.compile_hook.take());
+        let tell = |variant: Variant, done: usize| {
+            if let Some(h) = hook.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
+                h(&CompileProgress {
                     variant,
                     done,
-                    total: todo.len(),
+                    total,
                     elapsed: start.elapsed(),
                 });
             }
-            self.ensure(variant.0, variant.1)?;
+        };
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let take = || {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            todo.get(i).map(|&v| (i, v))
+        };
+        let helpers = compile_helpers(total);
+        let device_index = self.device.info.index;
+        let result = std::thread::scope(|scope| {
+            for _ in 0..helpers {
+                scope.spawn(|| {
+                    let options = crate::vk::instance::InstanceOptions {
+                        validation: false,
+                        echo_messages: false,
+                    };
+                    let Ok(mut helper) = open(Some(&device_index.to_string()), options) else {
+                        return;
+                    };
+                    while let Some((i, v)) = take() {
+                        tell(v, i);
+                        if helper.ensure(v.0, v.1).is_err() {
+                            return;
+                        }
+                    }
+                });
+            }
+            while let Some((i, v)) = take() {
+                tell(v, i);
+                self.ensure(v.0, v.1)?;
+            }
+            Ok::<(), Error>(())
+        });
+        self.compile_hook = hook.into_inner().unwrap_or_else(|e| e.into_inner());
+        result?;
+        // The helpers' share, from the disk cache now that they are closed.
+        for &(k, f) in &todo {
+            self.ensure(k, f)?;
         }
-        if let (Some(hook), Some(&last)) = (self.compile_hook.as_mut(), todo.last()) {
-            hook(&CompileProgress {
-                variant: last,
-                done: todo.len(),
-                total: todo.len(),
-                elapsed: start.elapsed(),
-            });
-        }
+        tell_done(&mut self.compile_hook, todo[total - 1], total, start);
         Ok(())
     }
 
@@ -1088,23 +1181,6 @@ impl Renderer {
     /// (driver compile, first dispatch included).
     pub fn created_pipelines(&self) -> &[(Kernel, SceneFeatures, Duration)] {
         &self.created
-    }
-
-    /// Pipeline creation times so far, by kernel (summed over its
-    /// specializations).
-    pub fn pipeline_times(&self) -> Vec<(&'static str, Duration)> {
-        Kernel::ALL
-            .iter()
-            .filter_map(|&k| {
-                let t: Duration = self
-                    .created
-                    .iter()
-                    .filter(|(c, _, _)| *c == k)
-                    .map(|(_, _, t)| *t)
-                    .sum();
-                (t > Duration::ZERO).then_some((k.name(), t))
-            })
-            .collect()
     }
 
     pub fn upload(&mut self, scene: &crate::scene::Scene) -> Result<GpuScene> {
