@@ -223,6 +223,12 @@ enum Command {
         /// on a fresh machine.
         #[arg(long)]
         cold: bool,
+        /// Only this integrator (default: path and whitted).
+        #[arg(long, value_enum)]
+        integrator: Option<Integrator>,
+        /// Only this architecture (default: both).
+        #[arg(long, value_enum)]
+        arch: Option<Arch>,
         #[command(flatten)]
         dev: DeviceArgs,
     },
@@ -368,7 +374,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Info { dev } => info(&dev),
-        Command::Warmup { scenes, cold, dev } => warmup(&scenes, cold, &dev),
+        Command::Warmup {
+            scenes,
+            cold,
+            integrator,
+            arch,
+            dev,
+        } => maybe_cold(cold, || warmup(&scenes, integrator, arch, &dev)),
         Command::Merge {
             output,
             inputs,
@@ -1011,11 +1023,12 @@ fn maybe_cold<T>(cold: bool, f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::R
     result
 }
 
-fn warmup(scenes: &[String], cold: bool, dev: &DeviceArgs) -> anyhow::Result<()> {
-    maybe_cold(cold, || warmup_in(scenes, dev))
-}
-
-fn warmup_in(scenes: &[String], dev: &DeviceArgs) -> anyhow::Result<()> {
+fn warmup(
+    scenes: &[String],
+    integrator: Option<Integrator>,
+    arch: Option<Arch>,
+    dev: &DeviceArgs,
+) -> anyhow::Result<()> {
     let start = Instant::now();
     let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(dev))?;
     eprintln!(
@@ -1032,8 +1045,11 @@ fn warmup_in(scenes: &[String], dev: &DeviceArgs) -> anyhow::Result<()> {
     for name in &names {
         let scene = Scene::load(name)?;
         let gs = r.upload(&scene)?;
-        for integrator in [Integrator::Path, Integrator::Whitted] {
-            for arch in [Arch::Wavefront, Arch::Megakernel] {
+        let integrators =
+            integrator.map_or(vec![Integrator::Path, Integrator::Whitted], |i| vec![i]);
+        let archs = arch.map_or(vec![Arch::Wavefront, Arch::Megakernel], |a| vec![a]);
+        for &integrator in &integrators {
+            for &arch in &archs {
                 let opts = RenderOptions {
                     integrator,
                     arch,

@@ -205,7 +205,7 @@ void apply_texel(inout GpuMaterial m, uint slot, vec4 t) {
 void apply_textures(inout Surface s, inout GpuMaterial m) {
     if (!SCENE_HAS_TEXTURES) return;
     m.base_color *= s.color;  // glTF COLOR_0 multiplies the base colour
-    for (uint slot = 0u; slot < TEXTURE_SLOTS; ++slot) {
+    [[dont_unroll]] for (uint slot = 0u; slot < TEXTURE_SLOTS; ++slot) {
         uint view = texture_slot(m, slot);
         if (view != NO_TEXTURE) apply_texel(m, slot, sample_view(view, s.uv));
     }
@@ -221,7 +221,7 @@ void apply_textures(inout Surface s, inout GpuMaterial m) {
     // the texture's red-green, or to the tangent) in the tangent frame,
     // turned with the texture's transform, strength x blue; the base's
     // normal map. Each texture view turns the frame by its own transform.
-    for (uint k = 0u; k < 3u; ++k) {
+    [[dont_unroll]] for (uint k = 0u; k < 3u; ++k) {
         uint index = k == 0u ? coat_normal : (k == 1u ? m.aniso.z : m.textures.z);
         if (k == 1u ? aniso <= 0.0 : index == NO_TEXTURE) continue;
         vec3 tk = t;

@@ -2,6 +2,7 @@
 // (same name, same field order, vec4-sized rows); a Rust test checks the sizes.
 #ifndef VKWAVE_TYPES_GLSL
 #define VKWAVE_TYPES_GLSL
+#extension GL_EXT_control_flow_attributes : require
 
 // Traversal stack depth; the BVH builder never makes a tree deeper than this
 // (src/accel/bvh.rs: BVH_STACK_SIZE, checked against this line by a test).
