@@ -254,51 +254,80 @@ Frame shading_frame(Surface s) {
     return f;
 }
 
-void nee_shadow(Surface s, Principled p, Frame fr, vec3 wo, vec3 wi_world, vec3 li, float pdf_light,
-                bool use_mis, vec3 throughput, vec3 target, bool to_point, float tmax, uint pixel) {
-    vec3 wi = to_local(fr, wi_world);
-    bool below = dot(wi_world, s.ng) < 0.0;
-    if ((wi.z < 0.0) != below) return;
-    float pdf_bsdf;
-    vec3 f = principled_eval(p, wo, wi, pdf_bsdf);
-    if (max3(f) <= 0.0) return;
-    float w = use_mis ? power_heuristic(pdf_light, pdf_bsdf) : 1.0;
-    vec3 c = throughput * f * li * (abs(wi.z) * w / (pdf_light > 0.0 ? pdf_light : 1.0));
-    vec3 o = offset_ray(s.p, below ? -s.ng : s.ng);
-    // One call site: the megakernel inlines a whole any-hit traversal here.
-    emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, pixel);
-}
-
-// Next-event estimation at a path vertex: one shadow ray per punctual light,
-// then one to a power-sampled point on the emitters, then one to the
-// environment when it is sampled, in that order (the random numbers are
-// drawn in that order too). One loop with one nee_shadow call, so the BSDF
-// evaluation (and the megakernel's shadow traversal) is compiled once.
-void next_event(Surface s, Principled p, Frame fr, vec3 wo, bool mis, vec3 throughput, uint pixel,
-                inout uint rng) {
+// Next-event estimation and the path's continuation at a path vertex, in
+// this order (the random numbers are drawn in it too): one shadow ray per
+// punctual light, one to a power-sampled point on the emitters, one to the
+// environment when it is sampled, each f cos L / pdf, MIS-weighted; then,
+// unless this vertex is the last, the continuation by BSDF sampling with
+// Russian roulette. One loop with one principled_eval call for all of them
+// (each call site is a whole inlined copy of the BSDF, and in the
+// megakernel each shadow-ray site one of the any-hit traversal). A shadow
+// direction must leave on the side (geometric and shading) its local z
+// says.
+void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool last, bool chain,
+             inout uint rng) {
     uint punctual = frame.counts.x;
-    uint samples = punctual + 2u;
-    for (uint i = 0u; i < samples; ++i) {
-        vec3 wi, li, target = vec3(0.0);
+    uint nee = punctual + 2u;
+    bool mis = !last;
+    BsdfSample bs;
+    bool continued = false;
+    for (uint i = 0u; i < nee + (last ? 0u : 1u); ++i) {
+        vec3 wi_world, li, wi, target = vec3(0.0);
         float tmax = 1e30, pdf_l = 0.0;
         bool to_point = false, use_mis = false;
         if (i < punctual) {
-            if (!punctual_light(i, s.p, wi, tmax, li)) continue;
+            if (!punctual_light(i, s.p, wi_world, tmax, li)) continue;
         } else if (i == punctual) {
             if (frame.counts.y == 0u) continue;
             vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
-            if (!sample_emitter(s.p, u, wi, li, pdf_l, target)) continue;
+            if (!sample_emitter(s.p, u, wi_world, li, pdf_l, target)) continue;
             to_point = true;
             use_mis = mis;
-        } else {
+        } else if (i < nee) {
             if (!env_sampled()) continue;
             vec2 u = vec2(rng_next(rng), rng_next(rng));
-            li = env_sample(u, wi, pdf_l);
+            li = env_sample(u, wi_world, pdf_l);
             if (!(pdf_l > 0.0 && max3(li) > 0.0)) continue;
             use_mis = mis;
+        } else {
+            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            bool eval;
+            if (!principled_pick(p, wo, u, bs, eval)) return;
+            continued = !eval;
+            if (!eval) break;
         }
-        nee_shadow(s, p, fr, wo, wi, li, pdf_l, use_mis, throughput, target, to_point, tmax, pixel);
+        if (i < nee) {
+            wi = to_local(fr, wi_world);
+            if ((wi.z < 0.0) != (dot(wi_world, s.ng) < 0.0)) continue;
+        } else {
+            wi = bs.wi;
+        }
+        float pdf_bsdf;
+        vec3 f = principled_eval(p, wo, wi, pdf_bsdf);
+        if (i == nee) {
+            continued = principled_sample_finish(bs, f, pdf_bsdf);
+            break;
+        }
+        if (max3(f) <= 0.0) continue;
+        bool below = dot(wi_world, s.ng) < 0.0;
+        float w = use_mis ? power_heuristic(pdf_l, pdf_bsdf) : 1.0;
+        vec3 c = r.throughput * f * li * (abs(wi.z) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
+        vec3 o = offset_ray(s.p, below ? -s.ng : s.ng);
+        // One call site: the megakernel inlines a whole any-hit traversal here.
+        emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, r.pixel);
     }
+    if (!continued) return;
+    vec3 wi = to_world(fr, bs.wi);
+    bool below = dot(wi, s.ng) < 0.0;
+    if (below != bs.transmit) return;
+    vec3 weight = bs.weight;
+    if (ray_depth(r.id) + 1u >= RR_DEPTH) {
+        float survive = min(max3(r.throughput * weight), 1.0);
+        if (rng_next(rng) >= survive) return;
+        weight /= survive;
+    }
+    spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
+          bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
 }
 
 void shade_path(RayWorkItem r, Hit h, uint max_depth) {
@@ -336,26 +365,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     Frame fr = shading_frame(s);
     vec3 wo = to_local(fr, -r.dir);
     Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));
-    bool mis = !last;
-
-    next_event(s, p, fr, wo, mis, r.throughput, r.pixel, rng);
-    if (last) return;
-
-    // Continuation by BSDF sampling.
-    BsdfSample bs;
-    vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
-    if (!principled_sample(p, wo, u, bs)) return;
-    vec3 wi = to_world(fr, bs.wi);
-    bool below = dot(wi, s.ng) < 0.0;
-    if (below != bs.transmit) return;
-    vec3 weight = bs.weight;
-    if (ray_depth(r.id) + 1u >= RR_DEPTH) {
-        float survive = min(max3(r.throughput * weight), 1.0);
-        if (rng_next(rng) >= survive) return;
-        weight /= survive;
-    }
-    spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
-          bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
+    scatter(r, s, p, fr, wo, last, chain, rng);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

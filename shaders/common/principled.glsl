@@ -683,9 +683,13 @@ struct BsdfSample {
     bool transmit;  // wi went through the surface
 };
 
-// Samples wi for wo with u in [0,1)^3; false when no direction results (the
-// path ends). The estimator stays unbiased: a failed draw is a zero sample.
-bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
+// Picks wi for wo with u in [0,1)^3: principled_sample without its closing
+// evaluation. True with `eval` false when s is complete (a delta lobe, or
+// the Lambertian fast path); true with `eval` true when s.wi is picked and
+// its weight and density are principled_eval's at s.wi (finish with
+// principled_sample_finish); false when no direction results.
+bool principled_pick(Principled p, vec3 wo, vec3 u, out BsdfSample s, out bool eval) {
+    eval = false;
     s.wi = vec3(0.0, 0.0, 1.0);
     s.weight = vec3(0.0);
     s.pdf = 0.0;
@@ -715,8 +719,8 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
             u.x = (u.x - p.cc_p) / (1.0 - p.cc_p);
         }
     }
-    // Every non-delta pick ends in the one principled_eval call below
-    // (each call site is a whole inlined copy of the BSDF).
+    // Every non-delta pick ends in the one evaluation (each call site of
+    // principled_eval is a whole inlined copy of the BSDF).
     if (!coat_pick) {
         // The sheen's lobe, by cosine sampling; else the layers under it.
         bool sheen_pick = false;
@@ -785,14 +789,30 @@ bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
             }
         }
     }
-    float pdf;
-    vec3 f = principled_eval(p, wo, wi, pdf);
-    if (pdf <= 0.0) return false;
     s.wi = wi;
-    s.pdf = pdf;
-    s.weight = f * (abs(wi.z) / pdf);
-    s.transmit = wi.z < 0.0;
+    eval = true;
     return true;
+}
+
+// Completes a picked sample from f and pdf, principled_eval at s.wi; false
+// when the density is zero.
+bool principled_sample_finish(inout BsdfSample s, vec3 f, float pdf) {
+    if (pdf <= 0.0) return false;
+    s.pdf = pdf;
+    s.weight = f * (abs(s.wi.z) / pdf);
+    s.transmit = s.wi.z < 0.0;
+    return true;
+}
+
+// Samples wi for wo with u in [0,1)^3; false when no direction results (the
+// path ends). The estimator stays unbiased: a failed draw is a zero sample.
+bool principled_sample(Principled p, vec3 wo, vec3 u, out BsdfSample s) {
+    bool eval;
+    if (!principled_pick(p, wo, u, s, eval)) return false;
+    if (!eval) return true;
+    float pdf;
+    vec3 f = principled_eval(p, wo, s.wi, pdf);
+    return principled_sample_finish(s, f, pdf);
 }
 
 #endif
