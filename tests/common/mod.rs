@@ -229,14 +229,16 @@ pub fn render_both_archs(
     gs: &vkwave::render::GpuScene,
     opts: &vkwave::render::RenderOptions,
 ) -> (vkwave::render::RenderReport, vkwave::render::RenderReport) {
-    use vkwave::render::{Arch, RenderOptions};
-    let mut run = |arch| {
-        let o = RenderOptions {
-            arch,
-            ..opts.clone()
-        };
-        gpu.render(gs, &o, &mut |_| {}).unwrap()
+    use vkwave::render::{render_pipelines, Arch, RenderOptions};
+    let with = |arch| RenderOptions {
+        arch,
+        ..opts.clone()
     };
+    // Both architectures' pipelines in one list: compiled side by side.
+    let mut list = render_pipelines(&with(Arch::Megakernel), gs.features());
+    list.extend(render_pipelines(&with(Arch::Wavefront), gs.features()));
+    gpu.prepare(&list).unwrap();
+    let mut run = |arch| gpu.render(gs, &with(arch), &mut |_| {}).unwrap();
     (run(Arch::Megakernel), run(Arch::Wavefront))
 }
 
