@@ -65,14 +65,14 @@ enum Command {
         /// both architectures.
         #[arg(long, default_value_t = 0)]
         seed: u32,
-        /// Render architecture. Default: the faster one on the device (see README).
+        /// Render architecture. Default: the faster one on the device (see docs/architecture.md).
         #[arg(long, value_enum)]
         arch: Option<Arch>,
         /// Integrator. Default: path for glTF files, whitted otherwise.
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
         /// Acceleration structure the rays traverse (the same image from
-        /// each; see README: Acceleration structures).
+        /// each; see docs/acceleration.md).
         #[arg(long, value_enum, default_value_t = AccelKind::Bvh)]
         accel: AccelKind,
         /// Store every instance's triangles separately (one single-level
@@ -111,7 +111,7 @@ enum Command {
         aov: bool,
         /// Denoise the image on the device before writing it (an edge-avoiding
         /// a-trous filter guided by the AOVs and a per-pixel variance; see
-        /// README: Denoising). Checkpoints stay raw.
+        /// docs/denoising.md). Checkpoints stay raw.
         #[arg(long)]
         denoise: bool,
         /// Clamp each sample's radiance to at most L in its largest channel
@@ -132,7 +132,7 @@ enum Command {
         /// Guided upscaling: trace the paths at 1/F of the width and height
         /// (F = 2 or 4), camera rays at full resolution for the albedo,
         /// normal and depth guides, and rebuild the full image by
-        /// joint-bilateral upsampling of the illumination (README: Guided
+        /// joint-bilateral upsampling of the illumination (docs/denoising.md: Guided
         /// upscaling). With --denoise, the small image is denoised first.
         #[arg(long, value_name = "F")]
         upscale: Option<u32>,
@@ -292,7 +292,7 @@ enum Command {
         /// The two-level BVH against flattened copies: forest patches of
         /// these sides (side x side instances, comma separated), each both
         /// ways on the same rays, then the full forest (12,100 instances)
-        /// two-level only (README: Instancing uses 4,12).
+        /// two-level only (docs/acceleration.md: Instancing uses 4,12).
         #[arg(long, value_delimiter = ',', value_name = "SIDES")]
         instancing: Option<Vec<usize>>,
         /// Relative RMSE against the Mitsuba reference that the Cornell
@@ -301,7 +301,7 @@ enum Command {
         rmse: Option<f64>,
         /// The denoiser's quality table: raw and denoised Cornell boxes
         /// against the Mitsuba reference at these sample counts (comma
-        /// separated; README: Denoising uses 4,16,64,256).
+        /// separated; docs/denoising.md uses 4,16,64,256).
         #[arg(long, value_delimiter = ',')]
         denoise: Option<Vec<u32>>,
         /// Start from an empty driver shader cache (as a fresh machine) and
@@ -311,7 +311,7 @@ enum Command {
         cold: bool,
         /// Adaptive sampling against uniform sampling: the Cornell box at
         /// 256 uniform spp, then adaptive at these relative-error thresholds
-        /// with up to 1024 spp (comma separated; README: Adaptive sampling).
+        /// with up to 1024 spp (comma separated; docs/denoising.md: Adaptive sampling).
         #[arg(long, value_delimiter = ',', value_name = "REL_ERROR")]
         adaptive: Option<Vec<f32>>,
         #[command(flatten)]

@@ -203,16 +203,15 @@ fn invalid_values_name_the_object_and_line() {
 }
 
 #[test]
-fn the_readme_example_is_a_valid_scene() {
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
-    let start = readme
+fn the_documented_example_is_a_valid_scene() {
+    let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/scene-files.md");
+    let text = std::fs::read_to_string(&doc).unwrap();
+    let start = text
         .find("```toml\n")
-        .expect("a toml example in the README")
+        .expect("a toml example in docs/scene-files.md")
         + 8;
-    let end = start + readme[start..].find("```").unwrap();
-    let scene =
-        vkwave::scene::toml_scene::from_str(&readme[start..end], Path::new("README.md")).unwrap();
+    let end = start + text[start..].find("```").unwrap();
+    let scene = vkwave::scene::toml_scene::from_str(&text[start..end], &doc).unwrap();
     assert_eq!(scene.shapes.len(), 1);
     assert_eq!(scene.planes.len(), 1);
     assert!(scene.lens.radius > 0.0);

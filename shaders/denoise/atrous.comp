@@ -5,7 +5,7 @@
 // by the standard deviation of the illumination, so noise is smoothed and
 // edges of real contrast stay. The variance is filtered along (by the
 // squared weights). Two departures from SVGF, each measured on the Cornell
-// box against the reference (README: Denoising): the luminances compared
+// box against the reference (docs/denoising.md): the luminances compared
 // are 3x3 means of centre and tap, and the deviation is that of both
 // (sqrt(var_p + var_q)), not the centre's alone.
 #extension GL_GOOGLE_include_directive : require

@@ -26,7 +26,7 @@ pub const DENOISE_PASSES: [&str; 4] = [PREPARE, PREFILTER, ATROUS, FINISH];
 
 /// The filter's parameters. SVGF uses 5 levels, luminance 4, normal 128,
 /// depth 1; these defaults were measured on the Cornell box at 4, 16 and 64
-/// spp against the Mitsuba reference (README: Denoising).
+/// spp against the Mitsuba reference (docs/denoising.md).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct DenoiseOptions {
     /// À-trous levels; level k spaces its taps 2^k pixels apart, so 5 levels

@@ -189,7 +189,7 @@ pub enum Arch {
 
 impl Arch {
     /// The default for an integrator on a device, from the benchmark on
-    /// lavapipe (README): the path tracer's paths diverge from the first
+    /// lavapipe (docs/benchmark.md): the path tracer's paths diverge from the first
     /// bounce, and the wavefront's compaction makes it 20-34% faster on every
     /// scene; Whitted's shallow, coherent ray trees gain little from it, and
     /// on a CPU device the queue traffic between passes costs about what the
@@ -314,9 +314,14 @@ fn unpack_half2(w: u32) -> [f32; 2] {
 pub(crate) type Pipelines = std::collections::HashMap<Variant, ComputePipeline>;
 
 impl std::fmt::Display for SceneFeatures {
-    /// The integrator, the optional geometry and the structure, e.g.
-    /// `path+textures+masks/bvh`.
+    /// The integrator, the optional geometry, the material parts and the
+    /// structure, e.g. `path+textures[metal,coat]/bvh`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The specialization of kernels that read no scene (denoiser,
+        // tables, adaptive sampling).
+        if *self == SceneFeatures::default() {
+            return write!(f, "any scene");
+        }
         let integrator = if self.radiosity {
             "radiosity"
         } else if self.path {

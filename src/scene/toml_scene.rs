@@ -1,7 +1,7 @@
 //! The TOML scene format: what glTF cannot say — camera with depth of field,
 //! analytic primitives with transforms, punctual and area lights, materials by
 //! name — plus glTF files included by relative path with a transform.
-//! `tests/scenes/` holds a documented example of every feature; the README
+//! `tests/scenes/` holds a documented example of every feature; docs/scene-files.md
 //! shows how to write one. Unknown keys, keys that do not apply to an object's
 //! type, NaN or infinite numbers, negative sizes, polygons with fewer than 3
 //! vertices or off their plane are errors naming the object and its line.
