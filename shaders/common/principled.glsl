@@ -531,9 +531,11 @@ vec3 thin_film(Principled p, float c, vec3 f0) {
     vec3 rs = t121 * t121 * r23 / (vec3(1.0) - r123);
     vec3 i = vec3(r12) + rs;
     vec3 cm = (rs - vec3(t121)) * sqrt(r123);
-    i += cm * 2.0 * film_spectral(opd, phi);
-    cm *= sqrt(r123);
-    i += cm * 2.0 * film_spectral(2.0 * opd, 2.0 * phi);
+    // The first two orders, through one film_spectral call site.
+    [[dont_unroll]] for (uint order = 1u; order <= 2u; ++order) {
+        if (order == 2u) cm *= sqrt(r123);
+        i += cm * 2.0 * film_spectral(float(order) * opd, float(order) * phi);
+    }
     return max(i, vec3(0.0));
 }
 
@@ -556,10 +558,14 @@ vec3 reflect_fresnel(Principled p, float c) {
     vec3 fm = schlick3(p.base, vec3(1.0), c);
     vec3 fl = schlick3(p.layer_f0, vec3(p.layer_f90), c);
     if (p.irid > 0.0) {
-        if (p.w_metal > 0.0) fm = mix(fm, thin_film(p, c, p.base), p.irid);
-        if (p.w_plastic > 0.0 && p.layer_f90 > 0.0) {
-            vec3 film = thin_film(p, c, p.layer_f0 / p.layer_f90) * p.layer_f90;
-            fl = mix(fl, film, p.irid);
+        // The metal's film, then the dielectric layer's: one thin_film call
+        // site (it is inlined wherever it is called).
+        [[dont_unroll]] for (uint k = 0u; k < 2u; ++k) {
+            bool metal = k == 0u;
+            if (metal ? !(p.w_metal > 0.0) : !(p.w_plastic > 0.0 && p.layer_f90 > 0.0)) continue;
+            vec3 film = thin_film(p, c, metal ? p.base : p.layer_f0 / p.layer_f90);
+            if (metal) fm = mix(fm, film, p.irid);
+            else fl = mix(fl, film * p.layer_f90, p.irid);
         }
     }
     return p.w_metal * fm + p.w_plastic * fl + vec3(p.w_glass * glass_fresnel(p, c));
