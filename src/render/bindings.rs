@@ -89,6 +89,52 @@ pub const ALL: [Binding; 37] = [
 // (vk/device.rs) asks for this many per stage.
 const _: () = assert!(ALL.len() - 1 == crate::vk::device::REQUIRED_STORAGE_BUFFERS as usize);
 
+impl Binding {
+    /// The block's name in `shaders/common/bindings.glsl` (tests/layout.rs
+    /// checks every kernel's SPIR-V against it, number and type).
+    pub fn glsl_block(self) -> &'static str {
+        match self {
+            Binding::Frame => "FrameBlock",
+            Binding::Nodes => "NodeBuf",
+            Binding::LeafPrims => "LeafPrimBuf",
+            Binding::Triangles => "TriangleBuf",
+            Binding::TriNormals => "TriNormalBuf",
+            Binding::Spheres => "SphereBuf",
+            Binding::Materials => "MaterialBuf",
+            Binding::Lights => "LightBuf",
+            Binding::Emitters => "EmitterBuf",
+            Binding::Accum => "AccumBuf",
+            Binding::Stats => "StatsBuf",
+            Binding::Rays => "RayBuf",
+            Binding::Hits => "HitBuf",
+            Binding::QueueInA => "QueueInA",
+            Binding::QueueInB => "QueueInB",
+            Binding::ReflectQueue => "ReflectQueue",
+            Binding::RefractQueue => "RefractQueue",
+            Binding::ShadowRayQueue => "ShadowRayQueue",
+            Binding::Counters => "CounterBuf",
+            Binding::DispatchArgs => "ArgsBuf",
+            Binding::Radiance => "RadianceBuf",
+            Binding::DepthStats => "DepthStatsBuf",
+            Binding::Shapes => "ShapeBuf",
+            Binding::Planes => "PlaneBuf",
+            Binding::PolygonVerts => "PolygonVertBuf",
+            Binding::Probe => "ProbeBuf",
+            Binding::Aov => "AovBuf",
+            Binding::GgxAlbedo => "GgxAlbedoBuf",
+            Binding::Env => "EnvBuf",
+            Binding::TriExtra => "TriExtraBuf",
+            Binding::Textures => "TextureBuf",
+            Binding::Adaptive => "AdaptiveBuf",
+            Binding::RadiosityMap => "RadiosityMapBuf",
+            Binding::RadiosityValues => "RadiosityValueBuf",
+            Binding::RadiosityElements => "RadiosityElementBuf",
+            Binding::RadiosityShooters => "RadiosityShooterBuf",
+            Binding::RadiosityState => "RadiosityStateBuf",
+        }
+    }
+}
+
 /// (binding, type) for the descriptor set layout.
 pub fn layout() -> Vec<(u32, DescriptorType)> {
     ALL.iter()

@@ -145,7 +145,8 @@ impl Kernel {
         }
     }
 
-    fn spirv(self) -> &'static [u8] {
+    /// The kernel's SPIR-V (build.rs).
+    pub fn spirv(self) -> &'static [u8] {
         use crate::shaders::*;
         match self {
             Kernel::Megakernel => MEGAKERNEL,
@@ -310,6 +311,21 @@ fn unpack_half2(w: u32) -> [f32; 2] {
     ]
 }
 
+/// The name of each specialization constant in the shaders
+/// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
+/// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
+pub const SPEC_CONSTANTS: [&str; 9] = [
+    "SCENE_HAS_SHAPES",
+    "SCENE_HAS_PLANES",
+    "INTEGRATOR_PATH",
+    "SCENE_HAS_TEXTURES",
+    "SCENE_HAS_MASKS",
+    "ACCEL_KIND",
+    "INTEGRATOR_RADIOSITY",
+    "SCENE_HAS_INSTANCES",
+    "MATERIAL_FEATURES",
+];
+
 /// The pipelines made so far, by kernel and specialization.
 pub(crate) type Pipelines = std::collections::HashMap<Variant, ComputePipeline>;
 
@@ -371,7 +387,9 @@ impl SceneFeatures {
         materials: MaterialFeatures::ALL,
     };
 
-    fn constants(self) -> [u32; 9] {
+    /// The specialization constants, by constant_id: the values of
+    /// [`SPEC_CONSTANTS`] in that order.
+    pub fn constants(self) -> [u32; 9] {
         [
             self.shapes as u32,
             self.planes as u32,

@@ -1,0 +1,466 @@
+//! Rust and GLSL agree on every byte that crosses to the device, read from
+//! the compiled kernels' SPIR-V (tier 1: no device needed): each mirrored
+//! struct's field offsets (not only its size), each descriptor binding's
+//! number, block and type, each specialization constant's id, and the
+//! `#define` constants of `types.glsl` that name Rust constants.
+
+use std::collections::HashMap;
+use std::mem::offset_of;
+use vkwave::gpu_types::*;
+use vkwave::render::bindings::{self, Binding};
+use vkwave::render::{Kernel, SPEC_CONSTANTS};
+
+/// What the tests read from one SPIR-V module.
+#[derive(Default)]
+struct Reflection {
+    names: HashMap<u32, String>,
+    member_names: HashMap<(u32, u32), String>,
+    member_offsets: HashMap<(u32, u32), u32>,
+    bindings: HashMap<u32, u32>,
+    sets: HashMap<u32, u32>,
+    spec_ids: HashMap<u32, u32>,
+    /// variable id -> (pointer type id, storage class)
+    variables: HashMap<u32, (u32, u32)>,
+    /// pointer type id -> pointee type id
+    pointers: HashMap<u32, u32>,
+}
+
+fn literal_string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
+
+fn reflect(spirv: &[u8]) -> Reflection {
+    let words: Vec<u32> = spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
+    let mut r = Reflection::default();
+    let mut i = 5;
+    while i < words.len() {
+        let count = (words[i] >> 16) as usize;
+        let op = words[i] & 0xffff;
+        assert!(count > 0 && i + count <= words.len(), "malformed SPIR-V");
+        let a = &words[i + 1..i + count];
+        match op {
+            // OpName, OpMemberName
+            5 => {
+                r.names.insert(a[0], literal_string(&a[1..]));
+            }
+            6 => {
+                r.member_names.insert((a[0], a[1]), literal_string(&a[2..]));
+            }
+            // OpDecorate: SpecId 1, Binding 33, DescriptorSet 34
+            71 => match a[1] {
+                1 => {
+                    r.spec_ids.insert(a[0], a[2]);
+                }
+                33 => {
+                    r.bindings.insert(a[0], a[2]);
+                }
+                34 => {
+                    r.sets.insert(a[0], a[2]);
+                }
+                _ => {}
+            },
+            // OpMemberDecorate: Offset 35
+            72 if a[2] == 35 => {
+                r.member_offsets.insert((a[0], a[1]), a[3]);
+            }
+            // OpTypePointer
+            32 => {
+                r.pointers.insert(a[0], a[2]);
+            }
+            // OpVariable
+            59 => {
+                r.variables.insert(a[1], (a[0], a[2]));
+            }
+            _ => {}
+        }
+        i += count;
+    }
+    r
+}
+
+fn every_kernel() -> Vec<(Kernel, Reflection)> {
+    Kernel::ALL
+        .iter()
+        .map(|&k| (k, reflect(k.spirv())))
+        .collect()
+}
+
+/// The member offsets of every struct type named `name` that has them
+/// (the buffer-layout copies), by member name.
+fn offsets_of(r: &Reflection, name: &str) -> Vec<HashMap<String, u32>> {
+    r.names
+        .iter()
+        .filter(|(_, n)| n.as_str() == name)
+        .map(|(&id, _)| {
+            r.member_offsets
+                .iter()
+                .filter(|((t, _), _)| *t == id)
+                .map(|(&(t, m), &off)| {
+                    let member = r.member_names.get(&(t, m)).cloned().unwrap_or_default();
+                    (member, off)
+                })
+                .collect::<HashMap<_, _>>()
+        })
+        .filter(|m| !m.is_empty())
+        .collect()
+}
+
+macro_rules! fields {
+    ($t:ty { $($glsl:ident : $rust:ident $(+ $extra:literal)?),* $(,)? }) => {
+        (
+            stringify!($t),
+            std::mem::size_of::<$t>(),
+            vec![$((stringify!($glsl), offset_of!($t, $rust) $(+ $extra)?)),*],
+        )
+    };
+}
+
+#[test]
+fn struct_field_offsets_agree_with_the_shaders() {
+    let structs = vec![
+        fields!(GpuTriangle {
+            v0: v0,
+            material: material,
+            e1: e1,
+            e2: e2
+        }),
+        fields!(GpuTriNormals {
+            n0: n0,
+            n1: n1,
+            n2: n2
+        }),
+        fields!(GpuSphere {
+            center: center,
+            radius: radius,
+            material: material,
+            pad0: pad,
+            pad1: pad + 4,
+            pad2: pad + 8
+        }),
+        fields!(GpuShape {
+            w2o0: w2o,
+            w2o1: w2o + 16,
+            w2o2: w2o + 32,
+            info: info,
+            params: params
+        }),
+        fields!(GpuPlane {
+            normal_d: normal_d,
+            info: info
+        }),
+        fields!(GpuMaterial {
+            base_color: base_color,
+            emission: emission,
+            params: params,
+            flags: flags,
+            specular: specular,
+            volume: volume,
+            textures: textures,
+            coat: coat,
+            sheen: sheen,
+            ext_textures: ext_textures,
+            aniso: aniso,
+            irid: irid,
+        }),
+        fields!(GpuLight {
+            position: position,
+            direction: direction,
+            intensity: intensity,
+            kind: kind
+        }),
+        fields!(GpuEmitter {
+            prim: prim,
+            cdf: cdf,
+            area: area,
+            pdf: pdf
+        }),
+        fields!(GpuFrame {
+            eye: eye,
+            towards: towards,
+            right: right,
+            up: up,
+            film: film,
+            counts: counts,
+            background: background,
+            lens: lens,
+            env: env,
+        }),
+        fields!(GpuPush {
+            sample_index: sample_index,
+            first_row: first_row,
+            rows: rows,
+            count: count,
+            depth: depth,
+            max_depth: max_depth,
+            capacity: capacity,
+            shadow_capacity: shadow_capacity,
+        }),
+        fields!(GpuRay {
+            origin: origin,
+            tmin: tmin,
+            dir: dir,
+            tmax: tmax
+        }),
+        fields!(GpuHit {
+            t: t,
+            prim: prim,
+            u: u,
+            v: v,
+            inst: inst
+        }),
+        fields!(GpuTriExtra {
+            uv01: uv01,
+            uv2: uv2,
+            t0: t0,
+            t1: t1,
+            t2: t2,
+            c01: c01,
+            c2: c2,
+            uv1_01: uv1_01,
+        }),
+        fields!(GpuRadiosityElement {
+            v0: v0,
+            area: area,
+            e1: e1,
+            shooter: shooter,
+            e2: e2,
+            pad: pad,
+            rho: rho,
+        }),
+        fields!(GpuRadiosityShooter {
+            v0: v0,
+            area: area,
+            e1: e1,
+            first_element: first_element,
+            e2: e2,
+            element_count: element_count,
+        }),
+    ];
+    let kernels = every_kernel();
+    for (name, size, rust) in structs {
+        let layouts: Vec<(Kernel, HashMap<String, u32>)> = kernels
+            .iter()
+            .flat_map(|(k, r)| offsets_of(r, name).into_iter().map(move |m| (*k, m)))
+            .collect();
+        assert!(
+            !layouts.is_empty(),
+            "{name}: no kernel lays it out in a buffer (nothing to check against)"
+        );
+        for (kernel, glsl) in &layouts {
+            assert_eq!(
+                glsl.len(),
+                rust.len(),
+                "{name} in {}: GLSL members {glsl:?}, Rust fields {rust:?}",
+                kernel.name()
+            );
+            for &(field, offset) in &rust {
+                let got = glsl.get(field).unwrap_or_else(|| {
+                    panic!(
+                        "{name}.{field}: no such member in {} ({glsl:?})",
+                        kernel.name()
+                    )
+                });
+                assert_eq!(
+                    *got as usize,
+                    offset,
+                    "{name}.{field}: offset {got} in GLSL ({}), {offset} in Rust",
+                    kernel.name()
+                );
+            }
+            assert!(
+                glsl.values().all(|&o| (o as usize) < size),
+                "{name}: a GLSL member lies past the Rust size {size}"
+            );
+        }
+    }
+}
+
+#[test]
+fn descriptor_bindings_agree_with_the_shaders() {
+    let types: HashMap<u32, ash::vk::DescriptorType> = bindings::layout().into_iter().collect();
+    let by_number: HashMap<u32, Binding> = bindings::ALL.iter().map(|&b| (b as u32, b)).collect();
+    let mut seen = std::collections::HashSet::new();
+    for (kernel, r) in every_kernel() {
+        for (&var, &number) in &r.bindings {
+            assert_eq!(r.sets.get(&var), Some(&0), "{}: set 0 only", kernel.name());
+            let (ptr, class) = r.variables[&var];
+            let block = &r.names[&r.pointers[&ptr]];
+            let b = by_number.get(&number).unwrap_or_else(|| {
+                panic!(
+                    "{}: binding {number} ({block}) is not in render/bindings.rs",
+                    kernel.name()
+                )
+            });
+            // The denoiser's and the upscaler's kernels still reuse the
+            // renderer's layout under their own block names (DENOISE_* and
+            // the upscaler's bindings alias renderer bindings): number and
+            // type are checked for them, names for every other kernel.
+            let aliased = matches!(
+                kernel,
+                Kernel::Upscale
+                    | Kernel::DenoisePrepare
+                    | Kernel::DenoisePrefilter
+                    | Kernel::DenoiseAtrous
+                    | Kernel::DenoiseFinish
+            );
+            assert!(
+                aliased || block == b.glsl_block(),
+                "{}: binding {number} is {block} in GLSL, {b:?} ({}) in Rust",
+                kernel.name(),
+                b.glsl_block()
+            );
+            // Storage classes: Uniform 2, StorageBuffer 12.
+            let want = if class == 2 {
+                ash::vk::DescriptorType::UNIFORM_BUFFER
+            } else {
+                assert_eq!(class, 12, "{}: {block}'s storage class", kernel.name());
+                ash::vk::DescriptorType::STORAGE_BUFFER
+            };
+            assert_eq!(
+                types[&number],
+                want,
+                "{}: {block}'s descriptor type",
+                kernel.name()
+            );
+            seen.insert(number);
+        }
+    }
+    for b in bindings::ALL {
+        assert!(seen.contains(&(b as u32)), "{b:?}: no kernel reads it");
+    }
+}
+
+#[test]
+fn specialization_constants_agree_with_the_shaders() {
+    let mut checked = 0;
+    for (kernel, r) in every_kernel() {
+        for (&id, &spec) in &r.spec_ids {
+            let name = &r.names[&id];
+            let at = SPEC_CONSTANTS
+                .iter()
+                .position(|n| n == name)
+                .unwrap_or_else(|| panic!("{}: {name} is not in SPEC_CONSTANTS", kernel.name()));
+            assert_eq!(
+                at as u32,
+                spec,
+                "{}: {name} has constant_id {spec} in GLSL, {at} in Rust",
+                kernel.name()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= SPEC_CONSTANTS.len());
+    assert_eq!(
+        vkwave::render::SceneFeatures::default().constants().len(),
+        SPEC_CONSTANTS.len()
+    );
+}
+
+#[test]
+fn glsl_defines_agree_with_the_rust_constants() {
+    let glsl = include_str!("../shaders/common/types.glsl");
+    let define = |name: &str| -> u64 {
+        let line = glsl
+            .lines()
+            .find(|l| l.split_whitespace().take(2).eq(["#define", name]))
+            .unwrap_or_else(|| panic!("#define {name} in types.glsl"));
+        let v = line
+            .split_whitespace()
+            .nth(2)
+            .unwrap()
+            .trim_end_matches('u');
+        match v.strip_prefix("0x") {
+            Some(hex) => u64::from_str_radix(hex, 16).unwrap(),
+            None => v.parse().unwrap(),
+        }
+    };
+    let stat = |off: usize| (off / 4) as u64;
+    let pairs: Vec<(&str, u64)> = vec![
+        ("NO_HIT", NO_HIT as u64),
+        ("NO_INST", NO_INST as u64),
+        ("INSTANCE_IDENTITY", INSTANCE_IDENTITY as u64),
+        ("INSTANCE_MIRRORED", INSTANCE_MIRRORED as u64),
+        ("PRIM_KIND_SHIFT", PRIM_KIND_SHIFT as u64),
+        ("PRIM_INDEX_MASK", PRIM_INDEX_MASK as u64),
+        ("PRIM_TRIANGLE", PRIM_TRIANGLE as u64),
+        ("PRIM_SPHERE", PRIM_SPHERE as u64),
+        ("PRIM_SHAPE", PRIM_SHAPE as u64),
+        ("PRIM_PLANE", PRIM_PLANE as u64),
+        ("SHAPE_ELLIPSOID", SHAPE_ELLIPSOID as u64),
+        ("SHAPE_BOX", SHAPE_BOX as u64),
+        ("SHAPE_CYLINDER", SHAPE_CYLINDER as u64),
+        ("SHAPE_CONE", SHAPE_CONE as u64),
+        ("SHAPE_DISK", SHAPE_DISK as u64),
+        ("SHAPE_POLYGON", SHAPE_POLYGON as u64),
+        ("FRAME_AOV", FRAME_AOV as u64),
+        ("AOV_ROWS", AOV_ROWS as u64),
+        ("FRAME_ONE_PATH", FRAME_ONE_PATH as u64),
+        ("FRAME_ONE_LIGHT_SAMPLE", FRAME_ONE_LIGHT_SAMPLE as u64),
+        ("FRAME_ADAPTIVE", FRAME_ADAPTIVE as u64),
+        ("FRAME_GUIDE_ONLY", FRAME_GUIDE_ONLY as u64),
+        ("FRAME_RADIOSITY_FLAT", FRAME_RADIOSITY_FLAT as u64),
+        ("LIGHT_POINT", LIGHT_POINT as u64),
+        ("LIGHT_SPOT", LIGHT_SPOT as u64),
+        ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL as u64),
+        ("MATERIAL_THIN", MATERIAL_THIN as u64),
+        ("MATERIAL_UNLIT", MATERIAL_UNLIT as u64),
+        ("MATERIAL_BLEND", MATERIAL_BLEND as u64),
+        ("MATERIAL_ANISOTROPIC", MATERIAL_ANISOTROPIC as u64),
+        ("MATERIAL_IRIDESCENT", MATERIAL_IRIDESCENT as u64),
+        ("NO_TEXTURE", NO_TEXTURE as u64),
+        ("RAY_PRIMARY", RAY_PRIMARY as u64),
+        ("RAY_REFLECT", RAY_REFLECT as u64),
+        ("RAY_REFRACT", RAY_REFRACT as u64),
+        ("LEAF_BIT", LEAF_BIT as u64),
+        ("LEAF_COUNT_SHIFT", LEAF_COUNT_SHIFT as u64),
+        ("LEAF_COUNT_MASK", LEAF_COUNT_MASK as u64),
+        ("LEAF_FIRST_MASK", LEAF_FIRST_MASK as u64),
+        // The stats buffer's slots are GpuStats' fields.
+        (
+            "STAT_STACK_OVERFLOW",
+            stat(offset_of!(GpuStats, stack_overflows)),
+        ),
+        (
+            "STAT_PRIMARY_RAYS",
+            stat(offset_of!(GpuStats, primary_rays)),
+        ),
+        ("STAT_SHADOW_RAYS", stat(offset_of!(GpuStats, shadow_rays))),
+        ("STAT_NAN_SAMPLES", stat(offset_of!(GpuStats, nan_samples))),
+        (
+            "STAT_REFLECT_RAYS",
+            stat(offset_of!(GpuStats, reflect_rays)),
+        ),
+        (
+            "STAT_REFRACT_RAYS",
+            stat(offset_of!(GpuStats, refract_rays)),
+        ),
+        (
+            "STAT_QUEUE_OVERFLOW",
+            stat(offset_of!(GpuStats, queue_overflows)),
+        ),
+        (
+            "STAT_RAY_STACK_OVERFLOW",
+            stat(offset_of!(GpuStats, ray_stack_overflows)),
+        ),
+        ("STAT_LIVE_PIXELS", stat(offset_of!(GpuStats, live_pixels))),
+    ];
+    for (name, rust) in pairs {
+        assert_eq!(define(name), rust, "{name}: GLSL and Rust differ");
+    }
+}
+
+#[test]
+fn a_wrong_offset_is_caught() {
+    // The reflection reads real offsets: GpuMaterial's second row is at 16.
+    let r = reflect(Kernel::WfShade.spirv());
+    let m = offsets_of(&r, "GpuMaterial");
+    assert!(!m.is_empty());
+    assert_eq!(m[0]["emission"], 16);
+    assert_ne!(m[0]["emission"] as usize, offset_of!(GpuMaterial, params));
+}
