@@ -522,41 +522,6 @@ fn every_structure_reports_its_build() {
 }
 
 #[test]
-fn structure_constants_match_the_shaders() {
-    let glsl = include_str!("../shaders/common/types.glsl");
-    let define = |name: &str| -> u64 {
-        let line = glsl
-            .lines()
-            .find(|l| l.split_whitespace().nth(1) == Some(name) && l.starts_with("#define"))
-            .unwrap_or_else(|| panic!("{name} in types.glsl"));
-        let v = line
-            .split_whitespace()
-            .nth(2)
-            .unwrap()
-            .trim_end_matches('u');
-        match v.strip_prefix("0x") {
-            Some(hex) => u64::from_str_radix(hex, 16).unwrap(),
-            None => v.parse().unwrap(),
-        }
-    };
-    assert_eq!(
-        define("OCTREE_STACK_SIZE"),
-        octree::OCTREE_STACK_SIZE as u64
-    );
-    assert_eq!(define("OCTREE_LEAF"), octree::OCTREE_LEAF as u64);
-    assert_eq!(define("KD_STACK_SIZE"), kdtree::KD_STACK_SIZE as u64);
-    assert_eq!(define("KD_LEAF"), kdtree::KD_LEAF as u64);
-    for (name, kind) in [
-        ("ACCEL_BVH", AccelKind::Bvh),
-        ("ACCEL_GRID", AccelKind::Grid),
-        ("ACCEL_OCTREE", AccelKind::Octree),
-        ("ACCEL_KDTREE", AccelKind::Kdtree),
-    ] {
-        assert_eq!(define(name), kind.index() as u64);
-    }
-}
-
-#[test]
 fn every_structure_of_nothing_misses() {
     let empty = Scene::default();
     for accel in AccelKind::ALL {

@@ -310,17 +310,6 @@ fn traversal_respects_tmax_and_tmin() {
     }
 }
 
-#[test]
-fn stack_size_matches_the_shader() {
-    let glsl = include_str!("../shaders/common/types.glsl");
-    let line = glsl
-        .lines()
-        .find(|l| l.starts_with("#define BVH_STACK_SIZE"))
-        .expect("BVH_STACK_SIZE in types.glsl");
-    let value: usize = line.split_whitespace().nth(2).unwrap().parse().unwrap();
-    assert_eq!(value, BVH_STACK_SIZE);
-}
-
 /// Every struct in types.glsl names its Rust twin and size ("// Rust: Name (N
 /// bytes)"); the Rust sizes must agree, and every GPU struct must be listed.
 #[test]

@@ -6,6 +6,7 @@
 
 use std::collections::HashMap;
 use std::mem::offset_of;
+use vkwave::accel::{kdtree, octree, AccelKind};
 use vkwave::gpu_types::*;
 use vkwave::render::bindings::{self, Binding};
 use vkwave::render::{Kernel, SPEC_CONSTANTS};
@@ -421,6 +422,16 @@ fn glsl_defines_agree_with_the_rust_constants() {
         ("LEAF_COUNT_SHIFT", LEAF_COUNT_SHIFT as u64),
         ("LEAF_COUNT_MASK", LEAF_COUNT_MASK as u64),
         ("LEAF_FIRST_MASK", LEAF_FIRST_MASK as u64),
+        // The traversals' stacks and node encodings (src/accel).
+        ("BVH_STACK_SIZE", vkwave::accel::BVH_STACK_SIZE as u64),
+        ("OCTREE_STACK_SIZE", octree::OCTREE_STACK_SIZE as u64),
+        ("OCTREE_LEAF", octree::OCTREE_LEAF as u64),
+        ("KD_STACK_SIZE", kdtree::KD_STACK_SIZE as u64),
+        ("KD_LEAF", kdtree::KD_LEAF as u64),
+        ("ACCEL_BVH", AccelKind::Bvh.index() as u64),
+        ("ACCEL_GRID", AccelKind::Grid.index() as u64),
+        ("ACCEL_OCTREE", AccelKind::Octree.index() as u64),
+        ("ACCEL_KDTREE", AccelKind::Kdtree.index() as u64),
         // The stats buffer's slots are GpuStats' fields.
         (
             "STAT_STACK_OVERFLOW",
