@@ -34,7 +34,7 @@ pub(super) fn warmup(
                     arch,
                     ..RenderOptions::default()
                 };
-                list.extend(vkwave::render::render_pipelines(&opts, gs.features()));
+                list.extend(vkwave::render::render_pipelines(&opts, &gs));
             }
         }
     }

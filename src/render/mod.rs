@@ -428,16 +428,11 @@ pub fn arch_kernels(arch: Arch, naive_appends: bool, features: SceneFeatures) ->
     kernels.iter().map(|&k| (k, features)).collect()
 }
 
-/// Every pipeline a render of a scene with `features` under `opts` uses:
-/// the sample-pass kernels, then adaptive sampling, denoising and
-/// upscaling where `opts` asks for them (those do not depend on the scene).
-pub fn render_pipelines(opts: &RenderOptions, features: SceneFeatures) -> Vec<Variant> {
-    let features = SceneFeatures {
-        path: opts.integrator == Integrator::Path,
-        radiosity: opts.integrator == Integrator::Radiosity,
-        ..features
-    };
-    let mut list = arch_kernels(opts.arch, opts.naive_appends, features);
+/// Every pipeline a render of `scene` under `opts` uses: the sample-pass
+/// kernels, then adaptive sampling, denoising and upscaling where `opts`
+/// asks for them (those do not depend on the scene).
+pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> {
+    let mut list = arch_kernels(opts.arch, opts.naive_appends, opts.features(scene));
     let plain = SceneFeatures::default();
     if opts.adaptive.is_some() {
         list.push((Kernel::Adaptive, plain));
@@ -813,18 +808,6 @@ pub struct Renderer {
 /// Bytes of the AOV buffer per batch pixel (AOV_ROWS vec4s).
 const AOV_BYTES: u64 = AOV_ROWS as u64 * 16;
 
-/// The last word of Renderer::prepare to its hook: all `total` compiled.
-fn tell_done(hook: &mut Option<CompileHook>, last: Variant, total: usize, start: Instant) {
-    if let Some(h) = hook.as_mut() {
-        h(&CompileProgress {
-            variant: last,
-            done: total,
-            total,
-            elapsed: start.elapsed(),
-        });
-    }
-}
-
 /// Helper threads for compiling `n` pipelines: one per core beyond this
 /// thread's (VKWAVE_COMPILE_THREADS caps the whole count, 1 turns helpers
 /// off), none when the driver's shader cache, which carries their work
@@ -1173,14 +1156,16 @@ impl Renderer {
             }
             Ok::<(), Error>(())
         });
-        self.compile_hook = hook.into_inner().unwrap_or_else(|e| e.into_inner());
-        result?;
         // The helpers' share, from the disk cache now that they are closed.
-        for &(k, f) in &todo {
-            self.ensure(k, f)?;
+        let finished = result.and_then(|()| {
+            todo.iter()
+                .try_for_each(|&(k, f)| self.ensure(k, f).map(|_| ()))
+        });
+        if finished.is_ok() {
+            tell(todo[total - 1], total);
         }
-        tell_done(&mut self.compile_hook, todo[total - 1], total, start);
-        Ok(())
+        self.compile_hook = hook.into_inner().unwrap_or_else(|e| e.into_inner());
+        finished
     }
 
     /// A descriptor set with `list` bound (it must hold the uniform Frame
@@ -1403,7 +1388,7 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
-        self.prepare(&render_pipelines(opts, scene.features()))?;
+        self.prepare(&render_pipelines(opts, scene))?;
         if opts.integrator == Integrator::Radiosity && !scene.has_radiosity() {
             return Err(Error::Invalid(
                 "the radiosity integrator shows a solution: solve one (Renderer::solve_radiosity) or load one, and attach it to the scene first".into(),

@@ -235,8 +235,8 @@ pub fn render_both_archs(
         ..opts.clone()
     };
     // Both architectures' pipelines in one list: compiled side by side.
-    let mut list = render_pipelines(&with(Arch::Megakernel), gs.features());
-    list.extend(render_pipelines(&with(Arch::Wavefront), gs.features()));
+    let mut list = render_pipelines(&with(Arch::Megakernel), gs);
+    list.extend(render_pipelines(&with(Arch::Wavefront), gs));
     gpu.prepare(&list).unwrap();
     let mut run = |arch| gpu.render(gs, &with(arch), &mut |_| {}).unwrap();
     (run(Arch::Megakernel), run(Arch::Wavefront))
