@@ -2,7 +2,44 @@
 
 use super::*;
 
-pub(super) fn warmup(
+/// `vkwave info`'s options.
+#[derive(clap::Args)]
+pub(super) struct InfoArgs {
+    #[command(flatten)]
+    pub(super) dev: DeviceArgs,
+}
+
+/// `vkwave warmup`'s options.
+#[derive(clap::Args)]
+pub(super) struct WarmupArgs {
+    /// Built-in scene names or scene files (default: cornell).
+    scenes: Vec<String>,
+    /// Measure instead: compile into a new, empty shader cache
+    /// (MESA_SHADER_CACHE_DIR in a temporary folder, removed after), as
+    /// on a fresh machine.
+    #[arg(long)]
+    cold: bool,
+    /// Only this integrator (default: path and whitted).
+    #[arg(long, value_enum)]
+    integrator: Option<Integrator>,
+    /// Only this architecture (default: both).
+    #[arg(long, value_enum)]
+    arch: Option<Arch>,
+    #[command(flatten)]
+    dev: DeviceArgs,
+}
+
+/// `vkwave warmup`: compiles the pipelines renders of the scenes use, on an
+/// empty cache with --cold.
+pub(super) fn warmup(args: WarmupArgs) -> anyhow::Result<()> {
+    maybe_cold(args.cold, || {
+        compile_pipelines(&args.scenes, args.integrator, args.arch, &args.dev)
+    })
+}
+
+/// Compiles every pipeline a render of `scenes` uses and lists each one's
+/// compile time.
+fn compile_pipelines(
     scenes: &[String],
     integrator: Option<Integrator>,
     arch: Option<Arch>,

@@ -2,13 +2,38 @@
 
 use super::*;
 
-/// `vkwave merge`: tiles into the image, or seed passes into one average.
-pub(super) fn merge(
-    output: &Path,
-    inputs: &[PathBuf],
+/// `vkwave merge`'s options.
+#[derive(clap::Args)]
+pub(super) struct MergeArgs {
+    /// The merged image: `.exr` (with the merged metadata) or `.png`.
+    output: PathBuf,
+    /// EXR files written by `vkwave render` (tiles, or whole images with
+    /// --average).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Average whole images rendered with different seeds, weighted by
+    /// their spp: one image of the summed spp, in expectation.
+    #[arg(long)]
     average: bool,
-    display: Display,
-) -> anyhow::Result<()> {
+    /// PNG tonemapper.
+    #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
+    tonemap: Tonemap,
+    /// PNG exposure in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+}
+
+/// `vkwave merge`: tiles into the image, or seed passes into one average.
+pub(super) fn run(args: MergeArgs) -> anyhow::Result<()> {
+    let MergeArgs {
+        output,
+        inputs,
+        average,
+        tonemap,
+        exposure,
+    } = args;
+    let (output, inputs) = (output.as_path(), inputs.as_slice());
+    let display = Display { tonemap, exposure };
     let format = Film::check_output_path(output)?;
     let start = Instant::now();
     let parts = inputs

@@ -1,5 +1,5 @@
 //! The `vkwave` command line: a thin layer over the library. One module per
-//! command with its options (render, bench, merge, info and warmup); this
+//! command with its options (render, bench, merge, scenes, info and warmup); this
 //! one holds the command enum, the device options and what they share.
 
 use anyhow::Context as _;
@@ -18,9 +18,7 @@ mod bench;
 mod info;
 mod merge;
 mod render;
-
-use info::{info, warmup};
-use merge::merge;
+mod scenes;
 
 #[derive(Parser)]
 #[command(
@@ -34,6 +32,7 @@ struct Cli {
 }
 
 #[derive(clap::Args, Clone)]
+#[command(next_help_heading = "Device")]
 struct DeviceArgs {
     /// Device index or part of its name (see `vkwave info`); default: discrete
     /// GPU, then integrated, then CPU.
@@ -45,65 +44,21 @@ struct DeviceArgs {
 }
 
 #[derive(Subcommand)]
-// The render variant carries every render option; the enum is parsed once,
-// so its size does not matter.
-#[allow(clippy::large_enum_variant)]
 enum Command {
     /// Render a built-in scene, a glTF file or a TOML scene to PNG (sRGB) or EXR (linear).
     Render(render::RenderArgs),
     /// Assemble tiles (`render --tile`) into the image, or average sample
     /// passes of the same pixels made with different seeds (--average).
     /// Refuses a missing, repeated or mismatched input, and names it.
-    Merge {
-        /// The merged image: `.exr` (with the merged metadata) or `.png`.
-        output: PathBuf,
-        /// EXR files written by `vkwave render` (tiles, or whole images with
-        /// --average).
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Average whole images rendered with different seeds, weighted by
-        /// their spp: one image of the summed spp, in expectation.
-        #[arg(long)]
-        average: bool,
-        /// PNG tonemapper.
-        #[arg(long, value_enum, default_value_t = Tonemap::Clamp)]
-        tonemap: Tonemap,
-        /// PNG exposure in stops.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        exposure: f32,
-    },
+    Merge(merge::MergeArgs),
     /// Compile the kernels that renders of these scenes use (both
     /// integrators, both architectures) into the driver's shader cache, so
     /// that later renders start at once; prints each pipeline's compile time.
-    Warmup {
-        /// Built-in scene names or scene files (default: cornell).
-        scenes: Vec<String>,
-        /// Measure instead: compile into a new, empty shader cache
-        /// (MESA_SHADER_CACHE_DIR in a temporary folder, removed after), as
-        /// on a fresh machine.
-        #[arg(long)]
-        cold: bool,
-        /// Only this integrator (default: path and whitted).
-        #[arg(long, value_enum)]
-        integrator: Option<Integrator>,
-        /// Only this architecture (default: both).
-        #[arg(long, value_enum)]
-        arch: Option<Arch>,
-        #[command(flatten)]
-        dev: DeviceArgs,
-    },
+    Warmup(info::WarmupArgs),
     /// List the Vulkan devices and the limits that matter to vkwave.
-    Info {
-        #[command(flatten)]
-        dev: DeviceArgs,
-    },
+    Info(info::InfoArgs),
     /// List the built-in scenes, or print one scene as JSON (--dump).
-    Scenes {
-        /// Built-in scene name or scene file to print as JSON (for other
-        /// renderers, such as the reference comparison in tests/reference/).
-        #[arg(long)]
-        dump: Option<String>,
-    },
+    Scenes(scenes::ScenesArgs),
     /// Benchmark: frame time and ray throughput from GPU timestamps. The
     /// default run is quick (cornell, spheres, heavy at 512 x 512, Whitted
     /// depth 8, the path tracer, traversal alone, the Cornell convergence
@@ -121,8 +76,8 @@ fn instance_options(dev: &DeviceArgs) -> InstanceOptions {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let input = match &cli.command {
-        Command::Render(args) => format!(" rendering '{}'", args.scene),
-        Command::Scenes { dump: Some(s) } => format!(" loading '{s}'"),
+        Command::Render(args) => format!(" rendering '{}'", args.scene.scene),
+        Command::Scenes(scenes::ScenesArgs { dump: Some(s) }) => format!(" loading '{s}'"),
         _ => String::new(),
     };
     // Last resort: a panic (a bug, or a decoder's) becomes one line naming
@@ -152,35 +107,11 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Scenes { dump: Some(name) } => {
-            // Other renderers get every instance's copy.
-            let scene = Scene::load(&name)?.flattened()?;
-            let json = vkwave::scene::export::to_json(&scene);
-            println!("{}", serde_json::to_string_pretty(&json)?);
-            Ok(())
-        }
-        Command::Scenes { dump: None } => {
-            for (name, what) in vkwave::scene::builtin::DESCRIPTIONS {
-                println!("{name:10} {what}");
-            }
-            Ok(())
-        }
-        Command::Info { dev } => info(&dev),
-        Command::Warmup {
-            scenes,
-            cold,
-            integrator,
-            arch,
-            dev,
-        } => maybe_cold(cold, || warmup(&scenes, integrator, arch, &dev)),
-        Command::Merge {
-            output,
-            inputs,
-            average,
-            tonemap,
-            exposure,
-        } => merge(&output, &inputs, average, Display { tonemap, exposure }),
         Command::Render(args) => render::run(args),
+        Command::Merge(args) => merge::run(args),
+        Command::Warmup(args) => info::warmup(args),
+        Command::Info(args) => info::info(&args.dev),
+        Command::Scenes(args) => scenes::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }
