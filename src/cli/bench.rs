@@ -75,55 +75,44 @@ pub(super) struct BenchArgs {
 }
 
 /// `vkwave bench`.
-pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let BenchArgs {
-        output,
-        full,
-        traversal_only,
-        scenes,
-        size,
-        runs,
-        spp,
-        depths,
-        no_naive,
-        integrators,
-        path_depth,
-        accels,
-        instancing,
-        rmse,
-        denoise,
-        cold,
-        adaptive,
-        dev,
-    } = args;
-    maybe_cold(cold, || {
-        let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(&dev))?;
-        let base = if full {
+impl From<&BenchArgs> for vkwave::bench::BenchOptions {
+    /// The quick or the full run, with what the options override.
+    fn from(a: &BenchArgs) -> Self {
+        let base = if a.full {
             vkwave::bench::BenchOptions::full()
         } else {
             vkwave::bench::BenchOptions::default()
         };
-        let opts = vkwave::bench::BenchOptions {
-            scenes: scenes.unwrap_or(base.scenes),
-            size: size.unwrap_or(base.size),
-            runs: runs.unwrap_or(base.runs),
-            spp: spp.unwrap_or(base.spp),
-            depths: depths.unwrap_or(base.depths),
-            naive: base.naive && !no_naive,
-            integrators: integrators.unwrap_or(base.integrators),
-            path_depth: path_depth.unwrap_or(base.path_depth),
-            rmse_target: rmse.unwrap_or(base.rmse_target),
-            sphere_methods: base.sphere_methods && !traversal_only,
-            traversal_only,
-            accels: accels.unwrap_or_default(),
-            denoise_spp: denoise.unwrap_or_default(),
-            adaptive_thresholds: adaptive.unwrap_or_default(),
-            instancing_sides: instancing.unwrap_or_default(),
-        };
+        vkwave::bench::BenchOptions {
+            scenes: a.scenes.clone().unwrap_or(base.scenes),
+            size: a.size.unwrap_or(base.size),
+            runs: a.runs.unwrap_or(base.runs),
+            spp: a.spp.unwrap_or(base.spp),
+            depths: a.depths.clone().unwrap_or(base.depths),
+            naive: base.naive && !a.no_naive,
+            integrators: a.integrators.clone().unwrap_or(base.integrators),
+            path_depth: a.path_depth.unwrap_or(base.path_depth),
+            rmse_target: a.rmse.unwrap_or(base.rmse_target),
+            sphere_methods: base.sphere_methods && !a.traversal_only,
+            traversal_only: a.traversal_only,
+            accels: a.accels.clone().unwrap_or_default(),
+            denoise_spp: a.denoise.clone().unwrap_or_default(),
+            adaptive_thresholds: a.adaptive.clone().unwrap_or_default(),
+            instancing_sides: a.instancing.clone().unwrap_or_default(),
+        }
+    }
+}
+
+/// `vkwave bench`: runs the benchmarks, prints the tables, writes the files.
+pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
+    let opts = vkwave::bench::BenchOptions::from(&args);
+    maybe_cold(args.cold, || {
+        let dev = &args.dev;
+        let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(dev))?;
         let report = vkwave::bench::run(&mut r, &opts, &mut |m| eprintln!("{m}"))?;
         println!("{}", report.markdown());
-        if let Some(dir) = output {
-            report.write(&dir)?;
+        if let Some(dir) = &args.output {
+            report.write(dir)?;
             eprintln!("wrote {}/bench.json, bench.md and bench.svg", dir.display());
         }
         check_validation(&r)
