@@ -1,5 +1,6 @@
 //! `--accels` and `--instancing`: the same rays through structures built
 //! different ways, taking turns.
+
 use super::*;
 
 /// `--accels`: every structure on `scene`, built and uploaded side by side,

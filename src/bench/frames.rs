@@ -1,5 +1,6 @@
 //! Whole frames: every architecture at one depth, taking turns, summarised
 //! into medians.
+
 use super::*;
 
 pub(super) const VARIANTS: [(&str, Arch, bool); 3] = [

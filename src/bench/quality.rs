@@ -1,5 +1,6 @@
 //! Image quality against references: the denoiser's table, adaptive
 //! sampling against uniform, the path tracer's time to an RMSE.
+
 use super::*;
 
 /// The Mitsuba 3 reference of the built-in Cornell box (128 x 128, 16384 spp,

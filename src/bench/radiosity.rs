@@ -1,4 +1,5 @@
 //! `--integrators radiosity`: the solver against the path tracer.
+
 use super::*;
 
 /// Radiosity on the Cornell box at the default patch size and epsilon, and

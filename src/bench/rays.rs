@@ -1,5 +1,6 @@
 //! The trace kernel alone on ray sets: camera rays, diffuse bounces
 //! (sorted and not), shadow rays; the traversal table.
+
 use super::*;
 
 /// One cosine-distributed bounce from each camera ray's hit (an incoherent

@@ -1,4 +1,5 @@
 //! The report: Markdown tables, JSON, and the files `--output` writes.
+
 use super::*;
 
 /// The table cells [`race`] measured: camera, diffuse and shadow Mrays/s,

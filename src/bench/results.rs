@@ -1,4 +1,5 @@
 //! What the bench measures: one struct per table row, and the report.
+
 use super::*;
 
 /// One (scene, variant, depth) measurement: medians over the runs.

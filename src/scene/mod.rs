@@ -7,9 +7,6 @@ pub mod env;
 pub mod export;
 pub mod forest;
 pub mod gltf;
-pub mod gltf_anim;
-pub mod gltf_draco;
-pub mod gltf_json;
 pub mod toml_scene;
 
 pub use camera::{Camera, CameraFrame};

@@ -47,7 +47,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_iridescence",
     // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
     "EXT_meshopt_compression",
-    // Decoded with draco-core (gltf_draco.rs).
+    // Decoded with draco-core (draco.rs).
     "KHR_draco_mesh_compression",
     // The default materials, or the one `--variant` names.
     "KHR_materials_variants",
@@ -62,7 +62,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     // Transcoded with the basisu crate (gltf.rs: decode_ktx2).
     "KHR_texture_basisu",
     // Channels that target through a JSON pointer are dropped (node
-    // transforms and morph weights are played, gltf_anim.rs), with a warning.
+    // transforms and morph weights are played, anim.rs), with a warning.
     "KHR_animation_pointer",
 ];
 
