@@ -1,4 +1,4 @@
-//! glTF animation (src/scene/gltf_anim.rs, --frame, --frames): the scene of
+//! glTF animation (src/scene/gltf/anim.rs, --frame, --frames): the scene of
 //! tests/scenes/animated.gltf at several times has each channel's expected
 //! value (LINEAR translation, slerped rotation, STEP scale and light,
 //! LINEAR morph weights, a CUBICSPLINE camera); animations are picked by

@@ -1,7 +1,7 @@
 //! glTF animations played at a time: node translation, rotation and scale
 //! channels and morph-target weights, with STEP, LINEAR (quaternion slerp
 //! for rotations) and CUBICSPLINE interpolation (glTF 2.0 spec, appendix C).
-//! The loader (gltf.rs) builds the scene from the sampled local transforms
+//! The loader (mod.rs, mesh.rs, skin.rs) builds the scene from the sampled local transforms
 //! and weights instead of the file's static ones, so skins (linear blend
 //! skinning on the CPU), cameras and lights follow, being nodes too.
 

@@ -45,7 +45,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
-    // Decoded with meshoptimizer (gltf.rs: decode_meshopt).
+    // Decoded with meshoptimizer (compression.rs: decode_meshopt).
     "EXT_meshopt_compression",
     // Decoded with draco-core (draco.rs).
     "KHR_draco_mesh_compression",
@@ -55,11 +55,11 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     // transport).
     "KHR_materials_dispersion",
     // As the metallic-roughness model with KHR_materials_specular
-    // (gltf.rs: apply_spec_gloss).
+    // (materials.rs: apply_spec_gloss).
     "KHR_materials_pbrSpecularGlossiness",
     "EXT_texture_webp",
     "MSFT_texture_dds",
-    // Transcoded with the basisu crate (gltf.rs: decode_ktx2).
+    // Transcoded with the basisu crate (images.rs: decode_ktx2).
     "KHR_texture_basisu",
     // Channels that target through a JSON pointer are dropped (node
     // transforms and morph weights are played, anim.rs), with a warning.
