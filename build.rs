@@ -1,7 +1,8 @@
 //! Compiles every entry shader under `shaders/` to SPIR-V with shaderc (glslang)
 //! and writes `$OUT_DIR/shaders.rs`: one `pub const NAME: &[u8]` per variant.
 //!
-//! Variants come from the one table below (output name, entry file, defines).
+//! Variants come from src/render/kernel_table.rs, the one list of kernels
+//! (output name, entry file, defines).
 //! `#include "x.glsl"` resolves against the including file's folder, then
 //! `shaders/common/`. Every file read gets a `rerun-if-changed` line. A compile
 //! error fails the build with glslang's own `file:line: message`.
@@ -18,39 +19,15 @@ use vkwave_shaderc_link as _;
 /// Preprocessor defines of one variant: (name, value).
 type Defines = &'static [(&'static str, &'static str)];
 
-/// (output constant name, entry file relative to `shaders/`, defines)
-const VARIANTS: &[(&str, &str, Defines)] = &[
-    ("MEGAKERNEL", "megakernel.comp", &[]),
-    ("WF_GENERATE", "wavefront/generate.comp", &[]),
-    ("WF_ARGS", "wavefront/args.comp", &[]),
-    ("WF_EXTEND", "wavefront/extend.comp", &[]),
-    ("WF_SHADE", "wavefront/shade.comp", &[]),
-    (
-        "WF_SHADE_NAIVE",
-        "wavefront/shade.comp",
-        &[("QUEUE_APPEND_NAIVE", "1")],
-    ),
-    ("WF_SHADOW", "wavefront/shadow.comp", &[]),
-    ("WF_ACCUMULATE", "wavefront/accumulate.comp", &[]),
-    ("TRACE_CLOSEST", "trace_rays.comp", &[("ANY_HIT", "0")]),
-    ("TRACE_ANY", "trace_rays.comp", &[("ANY_HIT", "1")]),
-    (
-        "TRACE_CLOSEST_GEOMETRIC",
-        "trace_rays.comp",
-        &[("ANY_HIT", "0"), ("SPHERE_GEOMETRIC", "1")],
-    ),
-    ("MISUSE_PROBE", "misuse_probe.comp", &[]),
-    ("BSDF_PROBE", "bsdf_probe.comp", &[]),
-    ("GGX_ALBEDO", "ggx_albedo.comp", &[]),
-    ("ADAPTIVE", "adaptive.comp", &[]),
-    ("UPSCALE", "upscale.comp", &[]),
-    ("RADIOSITY_SELECT", "radiosity/select.comp", &[]),
-    ("RADIOSITY_SHOOT", "radiosity/shoot.comp", &[]),
-    ("DENOISE_PREPARE", "denoise/prepare.comp", &[]),
-    ("DENOISE_PREFILTER", "denoise/prefilter.comp", &[]),
-    ("DENOISE_ATROUS", "denoise/atrous.comp", &[]),
-    ("DENOISE_FINISH", "denoise/finish.comp", &[]),
-];
+/// (output constant name, entry file relative to `shaders/`, defines), one
+/// per kernel of src/render/kernel_table.rs (the one list of kernels).
+macro_rules! kernel_table {
+    ($($(#[$doc:meta])* $variant:ident => $spv:ident, $file:literal,
+       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal;)*) => {
+        const VARIANTS: &[(&str, &str, Defines)] = &[$((stringify!($spv), $file, &[$(($k, $v)),*]),)*];
+    };
+}
+include!("src/render/kernel_table.rs");
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap()).join("shaders");

@@ -530,7 +530,7 @@ pub struct GpuStats {
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 48);
 
-/// One query of `shaders/bsdf_probe.comp` (the BSDF tests): wo and wi in the
+/// One query of `shaders/probe/bsdf.comp` (the BSDF tests): wo and wi in the
 /// local shading frame, three random numbers and the side, then the kernel's
 /// answers.
 #[repr(C)]

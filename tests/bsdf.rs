@@ -1,5 +1,5 @@
 //! The path tracer's BSDF (shaders/common/principled.glsl), run on the GPU by
-//! shaders/bsdf_probe.comp: sampling matches the evaluated pdf (chi-square),
+//! shaders/probe/bsdf.comp: sampling matches the evaluated pdf (chi-square),
 //! sample weights equal f cos / pdf, reciprocity, and energy bounds.
 
 mod common;

@@ -475,3 +475,27 @@ fn a_wrong_offset_is_caught() {
     assert_eq!(m[0]["emission"], 16);
     assert_ne!(m[0]["emission"] as usize, offset_of!(GpuMaterial, params));
 }
+
+/// The kernel table (src/render/kernel_table.rs) is the one list: each row's
+/// entry shader exists, its SPIR-V was compiled from that file (the debug
+/// info names it), and no two kernels share a pass name.
+#[test]
+fn every_kernel_is_compiled_from_its_table_row() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut names = std::collections::HashSet::new();
+    for &k in Kernel::ALL {
+        let source = k.source();
+        assert!(root.join(source).is_file(), "{k:?}: no shaders/{source}");
+        let spv = k.spirv();
+        assert!(
+            spv.windows(source.len()).any(|w| w == source.as_bytes()),
+            "{k:?}'s SPIR-V does not name shaders/{source}"
+        );
+        assert!(
+            names.insert(k.name()),
+            "two kernels are named '{}'",
+            k.name()
+        );
+    }
+    assert!(Kernel::ALL.len() >= 22);
+}

@@ -40,8 +40,8 @@ layout(set = 0, binding = 23, std430) readonly buffer PlaneBuf { GpuPlane planes
 // next vertex of its ring (uint bits).
 layout(set = 0, binding = 24, std430) readonly buffer PolygonVertBuf { vec4 polygon_verts[]; };
 
-// Test and bench kernels' extra input / output: trace_rays.comp writes the
-// geometric normal at each hit (one vec4 per ray), bsdf_probe.comp reads and
+// Test and bench kernels' extra input / output: probe/trace_rays.comp writes the
+// geometric normal at each hit (one vec4 per ray), probe/bsdf.comp reads and
 // answers GpuBsdfProbe queries (six vec4 per query).
 layout(set = 0, binding = 25, std430) buffer ProbeBuf { vec4 probe_io[]; };
 // Per batch pixel, AOV_ROWS vec4s summed over samples: the guide vertex's

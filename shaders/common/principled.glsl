@@ -28,7 +28,7 @@
 // distribution of visible normals (Heitz 2018). Roughness below ~0.03 makes
 // the reflection and transmission lobes ideal (delta) ones. Transmission
 // carries radiance, so it is scaled by 1 / eta^2 (pbrt's convention).
-// Every function here is also run by shaders/bsdf_probe.comp for the tests.
+// Every function here is also run by shaders/probe/bsdf.comp for the tests.
 #ifndef VKWAVE_PRINCIPLED_GLSL
 #define VKWAVE_PRINCIPLED_GLSL
 #include "bsdf.glsl"

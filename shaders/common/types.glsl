@@ -272,7 +272,7 @@ struct GpuInstance {
     uvec4 pad;
 };
 
-// Rust: GpuBsdfProbe (96 bytes). One query of shaders/bsdf_probe.comp (the
+// Rust: GpuBsdfProbe (96 bytes). One query of shaders/probe/bsdf.comp (the
 // BSDF tests): inputs, then what the kernel wrote.
 struct GpuBsdfProbe {
     vec4 wo_u0;          // wo (local, z > 0), random number 0

@@ -1,0 +1,246 @@
+//! Specialization: the scene features a pipeline variant is compiled for
+//! (SceneFeatures, MaterialFeatures), their specialization constants, and
+//! which variants a render needs.
+
+use super::*;
+
+/// Which optional geometry a scene has and which integrator runs: picks the
+/// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
+/// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
+/// INTEGRATOR_RADIOSITY) of the pipelines, so
+/// scenes without shapes, planes, textures or cut-outs run without that code
+/// and each integrator is compiled alone.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct SceneFeatures {
+    pub shapes: bool,
+    pub planes: bool,
+    pub path: bool,
+    pub textures: bool,
+    pub masks: bool,
+    /// The structure traversal walks (ACCEL_KIND).
+    pub accel: crate::accel::AccelKind,
+    /// The radiosity integrator (INTEGRATOR_RADIOSITY).
+    pub radiosity: bool,
+    /// A two-level BVH (SCENE_HAS_INSTANCES).
+    pub instances: bool,
+    /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
+    pub materials: MaterialFeatures,
+}
+
+/// Which parts of the principled BSDF a scene's materials use: the
+/// MATERIAL_FEATURES specialization constant (bindings.glsl: MAT_*). The
+/// shaders compile only those, so a plain scene's kernels hold no coat,
+/// sheen or thin-film code (compile time, and registers), and a scene of
+/// Lambertian materials none of the GGX lobes. Every part a material turns
+/// on with a non-zero factor is here, and textures only scale factors, so
+/// a part that is off is zero everywhere: leaving its code out changes no
+/// result. The default (every part) is what kernels without a scene use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialFeatures(pub u32);
+
+impl MaterialFeatures {
+    /// Metallic factor above 0.
+    pub const METAL: u32 = 1;
+    /// Transmission above 0 (glass, thin or solid).
+    pub const GLASS: u32 = 2;
+    /// A dielectric specular layer (specular factor above 0).
+    pub const SPECULAR: u32 = 4;
+    /// KHR_materials_clearcoat.
+    pub const COAT: u32 = 8;
+    /// KHR_materials_sheen.
+    pub const SHEEN: u32 = 16;
+    /// KHR_materials_iridescence.
+    pub const IRIDESCENCE: u32 = 32;
+    /// KHR_materials_anisotropy.
+    pub const ANISOTROPY: u32 = 64;
+    pub const ALL: MaterialFeatures = MaterialFeatures(127);
+    const NAMES: [(u32, &'static str); 7] = [
+        (Self::METAL, "metal"),
+        (Self::GLASS, "glass"),
+        (Self::SPECULAR, "specular"),
+        (Self::COAT, "coat"),
+        (Self::SHEEN, "sheen"),
+        (Self::IRIDESCENCE, "iridescence"),
+        (Self::ANISOTROPY, "anisotropy"),
+    ];
+
+    /// The parts `materials` use (as the device reads them).
+    pub fn of(materials: &[GpuMaterial]) -> MaterialFeatures {
+        let mut bits = 0;
+        for m in materials {
+            let f = |u: u32| f32::from_bits(u);
+            let (rg, ba) = (unpack_half2(m.sheen[0]), unpack_half2(m.sheen[1]));
+            for (on, bit) in [
+                (m.params[0] > 0.0, Self::METAL),
+                (m.params[3] > 0.0, Self::GLASS),
+                (m.specular[3] > 0.0, Self::SPECULAR),
+                (f(m.coat[0]) > 0.0, Self::COAT),
+                (rg[0] > 0.0 || rg[1] > 0.0 || ba[0] > 0.0, Self::SHEEN),
+                (m.flags[3] & MATERIAL_IRIDESCENT != 0, Self::IRIDESCENCE),
+                (m.flags[3] & MATERIAL_ANISOTROPIC != 0, Self::ANISOTROPY),
+            ] {
+                if on {
+                    bits |= bit;
+                }
+            }
+        }
+        MaterialFeatures(bits)
+    }
+}
+
+impl Default for MaterialFeatures {
+    fn default() -> Self {
+        MaterialFeatures::ALL
+    }
+}
+
+/// The two halves of a packHalf2x16 word, as f32.
+pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
+    [
+        half::f16::from_bits(w as u16).to_f32(),
+        half::f16::from_bits((w >> 16) as u16).to_f32(),
+    ]
+}
+
+/// The name of each specialization constant in the shaders
+/// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
+/// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
+pub const SPEC_CONSTANTS: [&str; 9] = [
+    "SCENE_HAS_SHAPES",
+    "SCENE_HAS_PLANES",
+    "INTEGRATOR_PATH",
+    "SCENE_HAS_TEXTURES",
+    "SCENE_HAS_MASKS",
+    "ACCEL_KIND",
+    "INTEGRATOR_RADIOSITY",
+    "SCENE_HAS_INSTANCES",
+    "MATERIAL_FEATURES",
+];
+
+/// The pipelines made so far, by kernel and specialization.
+pub(crate) type Pipelines = std::collections::HashMap<Variant, ComputePipeline>;
+
+impl std::fmt::Display for SceneFeatures {
+    /// The integrator, the optional geometry, the material parts and the
+    /// structure, e.g. `path+textures[metal,coat]/bvh`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The specialization of kernels that read no scene (denoiser,
+        // tables, adaptive sampling).
+        if *self == SceneFeatures::default() {
+            return write!(f, "any scene");
+        }
+        let integrator = if self.radiosity {
+            "radiosity"
+        } else if self.path {
+            "path"
+        } else {
+            "whitted"
+        };
+        write!(f, "{integrator}")?;
+        for (on, name) in [
+            (self.shapes, "shapes"),
+            (self.planes, "planes"),
+            (self.textures, "textures"),
+            (self.masks, "masks"),
+            (self.instances, "instances"),
+        ] {
+            if on {
+                write!(f, "+{name}")?;
+            }
+        }
+        if self.materials != MaterialFeatures::ALL {
+            let names: Vec<&str> = MaterialFeatures::NAMES
+                .iter()
+                .filter(|(bit, _)| self.materials.0 & bit != 0)
+                .map(|(_, n)| *n)
+                .collect();
+            let names = if names.is_empty() {
+                "lambert".to_string()
+            } else {
+                names.join(",")
+            };
+            write!(f, "[{names}]")?;
+        }
+        write!(f, "/{}", self.accel.name())
+    }
+}
+
+impl SceneFeatures {
+    pub const ALL: SceneFeatures = SceneFeatures {
+        shapes: true,
+        planes: true,
+        path: false,
+        textures: true,
+        masks: true,
+        accel: crate::accel::AccelKind::Bvh,
+        radiosity: false,
+        instances: false,
+        materials: MaterialFeatures::ALL,
+    };
+
+    /// The specialization constants, by constant_id: the values of
+    /// [`SPEC_CONSTANTS`] in that order.
+    pub fn constants(self) -> [u32; 9] {
+        [
+            self.shapes as u32,
+            self.planes as u32,
+            self.path as u32,
+            self.textures as u32,
+            self.masks as u32,
+            self.accel.index(),
+            self.radiosity as u32,
+            self.instances as u32,
+            self.materials.0,
+        ]
+    }
+}
+
+/// A pipeline: a kernel specialised for a scene's features.
+pub type Variant = (Kernel, SceneFeatures);
+
+/// The sample-pass kernels of `arch` for `features` (what one frame
+/// dispatches; megakernel.rs and wavefront.rs create these).
+pub fn arch_kernels(arch: Arch, naive_appends: bool, features: SceneFeatures) -> Vec<Variant> {
+    let kernels: &[Kernel] = match (arch, naive_appends) {
+        (Arch::Megakernel, _) => &[Kernel::Megakernel],
+        (Arch::Wavefront, naive) => &[
+            Kernel::WfGenerate,
+            Kernel::WfArgs,
+            Kernel::WfExtend,
+            if naive {
+                Kernel::WfShadeNaive
+            } else {
+                Kernel::WfShade
+            },
+            Kernel::WfShadow,
+            Kernel::WfAccumulate,
+        ],
+    };
+    kernels.iter().map(|&k| (k, features)).collect()
+}
+
+/// Every pipeline a render of `scene` under `opts` uses: the sample-pass
+/// kernels, then adaptive sampling, denoising and upscaling where `opts`
+/// asks for them (those do not depend on the scene).
+pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> {
+    let mut list = arch_kernels(opts.arch, opts.naive_appends, opts.features(scene));
+    let plain = SceneFeatures::default();
+    if opts.adaptive.is_some() {
+        list.push((Kernel::Adaptive, plain));
+    }
+    if opts.denoise.is_some() || opts.upscale.is_some() {
+        list.extend(DENOISE_KERNELS.iter().map(|&k| (k, plain)));
+    }
+    if opts.upscale.is_some() {
+        list.push((Kernel::Upscale, plain));
+    }
+    list
+}
+
+/// The denoiser's kernels, in dispatch order.
+pub(crate) const DENOISE_KERNELS: [Kernel; 4] = [
+    Kernel::DenoisePrepare,
+    Kernel::DenoisePrefilter,
+    Kernel::DenoiseAtrous,
+    Kernel::DenoiseFinish,
+];

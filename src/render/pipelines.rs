@@ -1,0 +1,247 @@
+//! The kernels (one per shader variant of build.rs) and their compute
+//! pipelines: created on first use, or up front and in parallel
+//! (Renderer::prepare), with compile progress reported.
+
+use super::*;
+
+/// Makes the Kernel enum of the rows of kernel_table.rs.
+macro_rules! kernel_table {
+    ($($(#[$doc:meta])* $variant:ident => $spv:ident, $file:literal,
+       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal;)*) => {
+        /// Every compute kernel: one row of src/render/kernel_table.rs each,
+        /// which build.rs compiles.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Kernel {
+            $($(#[$doc])* $variant,)*
+        }
+
+        impl Kernel {
+            /// Every kernel, in the table's order.
+            pub const ALL: &'static [Kernel] = &[$(Kernel::$variant,)*];
+
+            /// The pass name: debug label, timestamp scope and error reports.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Kernel::$variant => $name,)*
+                }
+            }
+
+            /// The kernel's SPIR-V (build.rs).
+            pub fn spirv(self) -> &'static [u8] {
+                match self {
+                    $(Kernel::$variant => crate::shaders::$spv,)*
+                }
+            }
+
+            /// The entry shader, under shaders/.
+            pub fn source(self) -> &'static str {
+                match self {
+                    $(Kernel::$variant => $file,)*
+                }
+            }
+
+            /// A rough rank of cold compile cost, for starting the longest
+            /// compiles first.
+            pub(super) fn compile_weight(self) -> u32 {
+                match self {
+                    $(Kernel::$variant => $weight,)*
+                }
+            }
+        }
+    };
+}
+include!("kernel_table.rs");
+
+/// Renderer::set_compile_hook's callback.
+pub(super) type CompileHook = Box<dyn FnMut(&CompileProgress) + Send>;
+
+/// What [`Renderer::prepare`] reports before each pipeline it compiles, and
+/// once more when all are done (`done == total`, `variant` the last one).
+pub struct CompileProgress {
+    /// The pipeline about to be compiled.
+    pub variant: Variant,
+    /// Pipelines already compiled in this call, and how many it will compile.
+    pub done: usize,
+    pub total: usize,
+    /// Since the call began.
+    pub elapsed: Duration,
+}
+
+/// Helper threads for compiling `n` pipelines: one per core beyond this
+/// thread's (VKWAVE_COMPILE_THREADS caps the whole count, 1 turns helpers
+/// off), none when the driver's shader cache, which carries their work
+/// back, is switched off.
+pub(super) fn compile_helpers(n: usize) -> usize {
+    let cache_off = ["MESA_SHADER_CACHE_DISABLE", "MESA_DISK_CACHE_DISABLE"]
+        .iter()
+        .any(|v| std::env::var(v).is_ok_and(|x| x == "1" || x.eq_ignore_ascii_case("true")));
+    if cache_off || n < 2 {
+        return 0;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = std::env::var("VKWAVE_COMPILE_THREADS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(cores)
+        .clamp(1, 8);
+    threads.min(n) - 1
+}
+
+/// How long one pipeline's compile (its warm-up dispatch) may take before it
+/// fails as stuck. Cold compiles on lavapipe take up to seconds per kernel;
+/// this is far past any of them, and shorter than a CI run.
+pub const COMPILE_TIMEOUT: Duration = Duration::from_secs(20 * 60);
+
+impl Renderer {
+    /// Creates the kernel's pipeline for scenes with `features` if this
+    /// renderer has not yet (lavapipe compiles it through LLVM here, so only
+    /// once per process).
+    ///
+    /// Mesa 25's lavapipe compiles a compute shader to machine code at its
+    /// first dispatch, not at pipeline creation (seconds for the path
+    /// tracer's kernels without a warm shader cache), which would land in the
+    /// first sample pass's GPU time and eat a `--time` budget. So each new
+    /// pipeline is dispatched once, with no workgroups, here; its
+    /// `create_time` includes that.
+    pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
+        if !self.pipelines.contains_key(&(kernel, features)) {
+            let mut p = ComputePipeline::new(
+                &self.device,
+                kernel.name(),
+                kernel.spirv(),
+                self.layout.raw,
+                std::mem::size_of::<GpuPush>() as u32,
+                &features.constants(),
+            )?;
+            let start = Instant::now();
+            let frame = self.frame_buffer(&GpuFrame::default())?;
+            let set = self.set_with(&[(Binding::Frame, &frame)])?;
+            // The driver compiles here, which is not a stuck shader: the
+            // submission gets the compile limit, not the pass timeout.
+            let pass_timeout = self.ctx.timeout;
+            self.ctx.timeout = pass_timeout.max(COMPILE_TIMEOUT);
+            let mut rec = self.ctx.record()?;
+            rec.dispatch(
+                "pipeline warm-up",
+                &p,
+                &set,
+                &[0u8; std::mem::size_of::<GpuPush>()],
+                [0, 0, 0],
+            );
+            let waited = rec.submit_and_wait();
+            self.ctx.timeout = pass_timeout;
+            waited?;
+            p.create_time += start.elapsed();
+            self.created.push((kernel, features, p.create_time));
+            self.pipelines.insert((kernel, features), p);
+        }
+        Ok(&self.pipelines[&(kernel, features)])
+    }
+
+    /// Whether the pipeline of `kernel` for `features` exists already.
+    pub fn has_pipeline(&self, kernel: Kernel, features: SceneFeatures) -> bool {
+        self.pipelines.contains_key(&(kernel, features))
+    }
+
+    /// Calls `hook` before each pipeline that [`Renderer::prepare`] compiles.
+    pub fn set_compile_hook(&mut self, hook: impl FnMut(&CompileProgress) + Send + 'static) {
+        self.compile_hook = Some(Box::new(hook));
+    }
+
+    /// Creates every pipeline of `list` that does not exist yet, telling the
+    /// compile hook before each one.
+    ///
+    /// Lavapipe compiles a pipeline through LLVM on its device's one queue
+    /// thread, one at a time. With two or more to make and cores to spare,
+    /// helper threads open devices of their own on the same physical
+    /// device and compile from the same work list (largest kernels first);
+    /// the driver's disk shader cache carries what they compiled to this
+    /// device, whose own creation of those pipelines is then a cache hit.
+    /// Helpers only ever save time: one that fails leaves its share to
+    /// this thread.
+    pub fn prepare(&mut self, list: &[Variant]) -> Result<()> {
+        let mut todo: Vec<Variant> = Vec::new();
+        for &(k, f) in list {
+            if !self.has_pipeline(k, f) && !todo.contains(&(k, f)) {
+                todo.push((k, f));
+            }
+        }
+        if todo.is_empty() {
+            return Ok(());
+        }
+        // Longest first, so the last one to finish is short.
+        todo.sort_by_key(|(k, _)| std::cmp::Reverse(k.compile_weight()));
+        let start = Instant::now();
+        let total = todo.len();
+        let hook = std::sync::Mutex::new(self.compile_hook.take());
+        let tell = |variant: Variant, done: usize| {
+            if let Some(h) = hook.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
+                h(&CompileProgress {
+                    variant,
+                    done,
+                    total,
+                    elapsed: start.elapsed(),
+                });
+            }
+        };
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let take = || {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            todo.get(i).map(|&v| (i, v))
+        };
+        let helpers = compile_helpers(total);
+        let device_index = self.device.info.index;
+        let result = std::thread::scope(|scope| {
+            for _ in 0..helpers {
+                scope.spawn(|| {
+                    let options = crate::vk::instance::InstanceOptions {
+                        validation: false,
+                        echo_messages: false,
+                    };
+                    let Ok(mut helper) = open(Some(&device_index.to_string()), options) else {
+                        return;
+                    };
+                    while let Some((i, v)) = take() {
+                        tell(v, i);
+                        if helper.ensure(v.0, v.1).is_err() {
+                            return;
+                        }
+                    }
+                });
+            }
+            while let Some((i, v)) = take() {
+                tell(v, i);
+                self.ensure(v.0, v.1)?;
+            }
+            Ok::<(), Error>(())
+        });
+        // The helpers' share, from the disk cache now that they are closed.
+        let finished = result.and_then(|()| {
+            todo.iter()
+                .try_for_each(|&(k, f)| self.ensure(k, f).map(|_| ()))
+        });
+        if finished.is_ok() {
+            tell(todo[total - 1], total);
+        }
+        self.compile_hook = hook.into_inner().unwrap_or_else(|e| e.into_inner());
+        finished
+    }
+
+    /// Every pipeline created so far, in order, with its creation time
+    /// (driver compile, first dispatch included).
+    pub fn created_pipelines(&self) -> &[(Kernel, SceneFeatures, Duration)] {
+        &self.created
+    }
+}
+
+/// A pipeline made by [`Renderer::ensure`] (a free function, so that it can
+/// borrow the pipelines while the command context records).
+pub(super) fn pipe(
+    pipelines: &Pipelines,
+    kernel: Kernel,
+    features: SceneFeatures,
+) -> &ComputePipeline {
+    pipelines
+        .get(&(kernel, features))
+        .expect("pipeline created by ensure()")
+}
