@@ -41,7 +41,7 @@ fn part(s: &Scene, m: u32) -> (Vec3, f32, f32) {
 }
 
 fn close(a: f32, b: f32, what: &str) {
-    assert!((a - b).abs() < 1e-4, "{what}: {a} vs {b}");
+    assert!(common::close(a, b, 1e-4), "{what}: {a} vs {b}");
 }
 
 #[test]

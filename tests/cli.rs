@@ -7,7 +7,7 @@ use std::process::Output;
 
 mod common;
 
-use common::{vkwave, vkwave_ok};
+use common::{vkwave, vkwave_ok, Cli};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -17,17 +17,11 @@ fn stderr(o: &Output) -> String {
 fn render_cornell_png_under_validation() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cornell.png");
-    let o = vkwave_ok(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "64",
-        "--spp",
-        "2",
-        "--validate",
-    ]);
+    let o = Cli::render("cornell", &out)
+        .opt("--width", 64)
+        .opt("--spp", 2)
+        .arg("--validate")
+        .ok();
     assert!(
         !stderr(&o).contains("vulkan:"),
         "validation messages: {}",
@@ -54,16 +48,10 @@ fn render_cornell_png_under_validation() {
 fn render_exr_is_linear_float() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("spheres.exr");
-    vkwave_ok(&[
-        "render",
-        "spheres",
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "40",
-        "--spp",
-        "1",
-    ]);
+    Cli::render("spheres", &out)
+        .opt("--width", 40)
+        .opt("--spp", 1)
+        .ok();
     let img = image::open(&out).unwrap().to_rgb32f();
     assert_eq!(img.dimensions(), (40, 30));
     let max = img.pixels().flat_map(|p| p.0).fold(0.0f32, f32::max);
@@ -190,22 +178,14 @@ fn scenes_and_info_list_what_is_there() {
 fn path_render_with_time_limit_checkpoints_and_aovs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.exr");
-    let o = vkwave_ok(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--integrator",
-        "path",
-        "--width",
-        "32",
-        "--time",
-        "4",
-        "--checkpoint",
-        "2",
-        "--aov",
-        "--validate",
-    ]);
+    let o = Cli::render("cornell", &out)
+        .opt("--integrator", "path")
+        .opt("--width", 32)
+        .opt("--time", 4)
+        .opt("--checkpoint", 2)
+        .arg("--aov")
+        .arg("--validate")
+        .ok();
     let err = stderr(&o);
     let spp: u32 = err
         .split(" spp, path")
@@ -292,20 +272,12 @@ fn environment_maps_light_the_scene_and_bad_ones_fail_cleanly() {
         .save(&sky)
         .unwrap();
     let out = dir.path().join("lit.exr");
-    vkwave_ok(&[
-        "render",
-        "spheres",
-        "-o",
-        out.to_str().unwrap(),
-        "--integrator",
-        "path",
-        "--env",
-        sky.to_str().unwrap(),
-        "--width",
-        "24",
-        "--spp",
-        "2",
-    ]);
+    Cli::render("spheres", &out)
+        .opt("--integrator", "path")
+        .opt("--env", sky.to_str().unwrap())
+        .opt("--width", 24)
+        .opt("--spp", 2)
+        .ok();
     let img = image::open(&out).unwrap().to_rgb32f();
     // The top rows see the sky itself.
     let top = img.get_pixel(12, 0).0;
@@ -809,21 +781,11 @@ fn blended_surfaces_are_stochastically_transparent() {
 fn denoise_writes_the_clean_and_the_noisy_image() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.exr");
-    let o = vkwave_ok(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--integrator",
-        "path",
-        "--width",
-        "32",
-        "--spp",
-        "4",
-        "--denoise",
-        "--keep-noisy",
-        "--validate",
-    ]);
+    let o = Cli::render("cornell", &out)
+        .path(32, 4)
+        .arg("--denoise")
+        .arg("--keep-noisy")
+        .ok();
     assert!(
         stderr(&o).contains("denoised (5 a-trous levels)"),
         "{}",
@@ -846,13 +808,7 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
         rough(&noisy)
     );
     let bad = dir.path().join("bad.png");
-    let o = vkwave(&[
-        "render",
-        "cornell",
-        "-o",
-        bad.to_str().unwrap(),
-        "--keep-noisy",
-    ]);
+    let o = Cli::render("cornell", &bad).arg("--keep-noisy").run();
     assert!(!o.status.success() && stderr(&o).contains("--denoise"));
     assert_fails_cleanly(
         &[
@@ -877,25 +833,12 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
 fn adaptive_writes_the_spp_map() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = vkwave_ok(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--integrator",
-        "path",
-        "--arch",
-        "wavefront",
-        "--width",
-        "32",
-        "--spp",
-        "16",
-        "--adaptive",
-        "0.3",
-        "--adaptive-min-spp",
-        "4",
-        "--validate",
-    ]);
+    let o = Cli::render("cornell", &out)
+        .path(32, 16)
+        .opt("--arch", "wavefront")
+        .opt("--adaptive", "0.3")
+        .opt("--adaptive-min-spp", 4)
+        .ok();
     assert!(
         stderr(&o).contains("spp on average, at most 16"),
         "{}",
@@ -937,22 +880,11 @@ fn adaptive_writes_the_spp_map() {
 fn upscale_writes_a_full_size_image() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = vkwave_ok(&[
-        "render",
-        "cornell",
-        "-o",
-        out.to_str().unwrap(),
-        "--integrator",
-        "path",
-        "--width",
-        "32",
-        "--spp",
-        "4",
-        "--upscale",
-        "2",
-        "--denoise",
-        "--validate",
-    ]);
+    let o = Cli::render("cornell", &out)
+        .path(32, 4)
+        .opt("--upscale", 2)
+        .arg("--denoise")
+        .ok();
     assert!(
         stderr(&o).contains("upscaled x2: paths at 16x16"),
         "{}",

@@ -12,29 +12,12 @@ use vkwave::accel::kdtree::{self, KdNode};
 use vkwave::accel::octree::{self, OctreeNode};
 use vkwave::accel::{brute_force, trace_cost, AccelKind, GpuGeometry};
 use vkwave::gpu_types::*;
-use vkwave::scene::{builtin, Aabb, Material, Scene, Shape, ShapeKind, Sphere, Triangle};
+use vkwave::scene::{builtin, Aabb, Material, Scene, Shape, ShapeKind, Triangle};
 
+/// A soup of `tris` triangles (half-sizes from `size`) and `spheres`
+/// spheres in [-10, 10]^3.
 fn soup(seed: u64, tris: usize, spheres: usize, size: (f32, f32)) -> Scene {
-    let mut r = common::rng(seed);
-    let mut scene = Scene {
-        name: "soup".into(),
-        materials: vec![Material::diffuse("grey", Vec3::splat(0.5))],
-        ..Default::default()
-    };
-    for _ in 0..tris {
-        let c = common::random_vec3(&mut r, 10.0);
-        let s = r.random_range(size.0..size.1);
-        let p = [0, 1, 2].map(|_| c + common::random_vec3(&mut r, s));
-        scene.triangles.push(Triangle::flat(p, 0));
-    }
-    for _ in 0..spheres {
-        scene.spheres.push(Sphere {
-            center: common::random_vec3(&mut r, 10.0),
-            radius: r.random_range(0.1..1.0),
-            material: 0,
-        });
-    }
-    scene
+    common::soup(seed, tris, spheres, 10.0, size.0..size.1, 0.1..1.0)
 }
 
 /// Closest hits of `rays` through `accel` against brute force: the same
@@ -71,17 +54,7 @@ fn check_rays(scene: &Scene, accel: AccelKind, rays: &[(Vec3, Vec3)], tmax: f32)
 }
 
 fn random_rays(seed: u64, n: usize, half: f32) -> Vec<(Vec3, Vec3)> {
-    let mut r = common::rng(seed);
-    (0..n)
-        .map(|_| {
-            let o = common::random_vec3(&mut r, half);
-            let mut d = common::random_vec3(&mut r, 1.0);
-            if d.length_squared() < 1e-6 {
-                d = Vec3::X;
-            }
-            (o, d)
-        })
-        .collect()
+    common::random_rays(seed, n, half, None)
 }
 
 /// Rays along the six axis directions from random origins.

@@ -6,43 +6,11 @@ use glam::Vec3;
 use rand::Rng;
 use vkwave::accel::{brute_force, trace, Bvh, GpuGeometry, BVH_STACK_SIZE};
 use vkwave::gpu_types::*;
-use vkwave::scene::{Aabb, Material, Scene, Sphere, Triangle};
+use vkwave::scene::{Aabb, Material, Scene, Triangle};
 
+/// A soup of `tris` triangles and `spheres` spheres in [-10, 10]^3.
 fn random_soup(seed: u64, tris: usize, spheres: usize) -> Scene {
-    let mut r = common::rng(seed);
-    let mut scene = Scene {
-        name: "soup".into(),
-        materials: vec![Material::diffuse("grey", Vec3::splat(0.5))],
-        ..Default::default()
-    };
-    for _ in 0..tris {
-        let c = Vec3::new(
-            r.random_range(-10.0..10.0),
-            r.random_range(-10.0..10.0),
-            r.random_range(-10.0..10.0),
-        );
-        let s = r.random_range(0.05..1.5);
-        let p = [0, 1, 2].map(|_| {
-            c + Vec3::new(
-                r.random_range(-s..s),
-                r.random_range(-s..s),
-                r.random_range(-s..s),
-            )
-        });
-        scene.triangles.push(Triangle::flat(p, 0));
-    }
-    for _ in 0..spheres {
-        scene.spheres.push(Sphere {
-            center: Vec3::new(
-                r.random_range(-10.0..10.0),
-                r.random_range(-10.0..10.0),
-                r.random_range(-10.0..10.0),
-            ),
-            radius: r.random_range(0.1..1.0),
-            material: 0,
-        });
-    }
-    scene
+    common::soup(seed, tris, spheres, 10.0, 0.05..1.5, 0.1..1.0)
 }
 
 /// Child `i` of `n`: its box as the node stores it, and its entry.

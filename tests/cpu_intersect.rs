@@ -1,14 +1,12 @@
 //! Tier 1: ray-sphere (algebraic and geometric) and ray-triangle against
 //! analytic answers, including grazing rays, rays from inside and behind.
 
+mod common;
+
 use glam::Vec3;
 use vkwave::accel::intersect::*;
 
 const METHODS: [SphereMethod; 2] = [SphereMethod::Algebraic, SphereMethod::Geometric];
-
-fn close(a: f32, b: f32, tol: f32) -> bool {
-    (a - b).abs() <= tol * (1.0 + b.abs())
-}
 
 #[test]
 fn sphere_hit_twice_from_outside() {
@@ -16,7 +14,7 @@ fn sphere_hit_twice_from_outside() {
         let (t0, t1) =
             sphere_roots(Vec3::ZERO, 1.0, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, m).unwrap();
         assert!(
-            close(t0, 4.0, 1e-6) && close(t1, 6.0, 1e-6),
+            common::close(t0, 4.0, 1e-6) && common::close(t1, 6.0, 1e-6),
             "{m:?}: {t0} {t1}"
         );
         let t = intersect_sphere(
@@ -28,7 +26,7 @@ fn sphere_hit_twice_from_outside() {
             f32::MAX,
             m,
         );
-        assert!(close(t.unwrap(), 4.0, 1e-6));
+        assert!(common::close(t.unwrap(), 4.0, 1e-6));
     }
 }
 
@@ -46,7 +44,7 @@ fn sphere_off_centre_chord() {
             m,
         )
         .unwrap();
-        assert!(close(t, 3.0 - 0.8, 1e-5), "{m:?}: {t}");
+        assert!(common::close(t, 3.0 - 0.8, 1e-5), "{m:?}: {t}");
     }
 }
 
@@ -77,7 +75,7 @@ fn sphere_grazing_ray_touches_once() {
         let (t0, t1) =
             sphere_roots(Vec3::ZERO, 1.0, Vec3::new(-5.0, 0.9999, 0.0), Vec3::X, m).unwrap();
         assert!(
-            close(t0, 5.0, 1e-2) && close(t1, 5.0, 1e-2) && t0 <= t1,
+            common::close(t0, 5.0, 1e-2) && common::close(t1, 5.0, 1e-2) && t0 <= t1,
             "{m:?} {t0} {t1}"
         );
     }
@@ -96,7 +94,7 @@ fn sphere_ray_from_inside_hits_far_side() {
             m,
         )
         .unwrap();
-        assert!(close(t, 1.5, 1e-6), "{m:?}: {t}");
+        assert!(common::close(t, 1.5, 1e-6), "{m:?}: {t}");
     }
 }
 
@@ -131,7 +129,7 @@ fn sphere_unnormalised_direction_gives_parametric_t() {
             m,
         )
         .unwrap();
-        assert!(close(t, 2.0, 1e-6), "{m:?}: {t}");
+        assert!(common::close(t, 2.0, 1e-6), "{m:?}: {t}");
     }
 }
 
@@ -144,8 +142,8 @@ fn sphere_far_away_methods_agree() {
     let a = intersect_sphere(c, 1.0, o, -Vec3::Z, 0.0, 1e9, SphereMethod::Algebraic).unwrap();
     let g = intersect_sphere(c, 1.0, o, -Vec3::Z, 0.0, 1e9, SphereMethod::Geometric).unwrap();
     let exact = 1000.0 - (1.0f32 - 0.09).sqrt();
-    assert!(close(g, exact, 1e-5), "geometric {g} vs {exact}");
-    assert!(close(a, exact, 1e-4), "algebraic {a} vs {exact}");
+    assert!(common::close(g, exact, 1e-5), "geometric {g} vs {exact}");
+    assert!(common::close(a, exact, 1e-4), "algebraic {a} vs {exact}");
 }
 
 fn tri() -> (Vec3, Vec3, Vec3) {
@@ -158,11 +156,13 @@ fn triangle_hit_barycentrics() {
     let (v0, e1, e2) = tri();
     let (t, u, v) =
         intersect_triangle(v0, e1, e2, Vec3::new(0.25, 0.5, 2.0), -Vec3::Z, 0.0, 1e9).unwrap();
-    assert!(close(t, 2.0, 1e-6) && close(u, 0.25, 1e-6) && close(v, 0.5, 1e-6));
+    assert!(
+        common::close(t, 2.0, 1e-6) && common::close(u, 0.25, 1e-6) && common::close(v, 0.5, 1e-6)
+    );
     // From behind (the test is two-sided).
     let (t, _, _) =
         intersect_triangle(v0, e1, e2, Vec3::new(0.25, 0.25, -3.0), Vec3::Z, 0.0, 1e9).unwrap();
-    assert!(close(t, 3.0, 1e-6));
+    assert!(common::close(t, 3.0, 1e-6));
 }
 
 #[test]

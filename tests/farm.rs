@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{vkwave, vkwave_ok};
+use common::{vkwave, vkwave_ok, Cli};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use vkwave::farm::{read_exr, ExrPart};
@@ -123,16 +123,10 @@ fn tiles_in_any_order_merge_into_the_whole_render_bit_for_bit() {
         assert!(!out.exists());
     }
     let png = d.join("plain.png");
-    vkwave_ok(&[
-        "render",
-        "cornell",
-        "--width",
-        "8",
-        "--spp",
-        "1",
-        "-o",
-        s(&png),
-    ]);
+    Cli::render("cornell", &png)
+        .opt("--width", 8)
+        .opt("--spp", 1)
+        .ok();
     fails(
         &["merge", s(&d.join("m.exr")), s(&png)],
         "not a readable EXR",

@@ -7,59 +7,25 @@ mod common;
 
 use common::with_gpu;
 use glam::Vec3;
-use rand::Rng;
 use vkwave::accel::{trace_cost, AccelKind, GpuGeometry};
 use vkwave::gpu_types::*;
 use vkwave::render::{Arch, Integrator, Kernel, RenderOptions};
-use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Sphere, Triangle};
+use vkwave::scene::{builtin, Camera, Light, LightKind, Material, Scene, Triangle};
 
 /// Tolerance on t between GPU and CPU: relative 1e-4 (the same float ops, but
 /// the GPU compiler may contract multiply-adds).
 const T_TOL: f32 = 1e-4;
 
+/// 3000 triangles and 40 spheres in [-5, 5]^3.
 fn soup(seed: u64) -> Scene {
-    let mut r = common::rng(seed);
-    let mut s = Scene {
-        name: "soup".into(),
-        materials: vec![Material::diffuse("grey", Vec3::splat(0.5))],
-        ..Default::default()
-    };
-    for _ in 0..3000 {
-        let c = Vec3::new(
-            r.random_range(-5.0..5.0),
-            r.random_range(-5.0..5.0),
-            r.random_range(-5.0..5.0),
-        );
-        let p = [0, 1, 2].map(|_| {
-            c + Vec3::new(
-                r.random_range(-0.6..0.6),
-                r.random_range(-0.6..0.6),
-                r.random_range(-0.6..0.6),
-            )
-        });
-        s.triangles.push(Triangle::flat(p, 0));
-    }
-    for _ in 0..40 {
-        s.spheres.push(Sphere {
-            center: Vec3::new(
-                r.random_range(-5.0..5.0),
-                r.random_range(-5.0..5.0),
-                r.random_range(-5.0..5.0),
-            ),
-            radius: r.random_range(0.1..0.7),
-            material: 0,
-        });
-    }
-    s
+    common::soup(seed, 3000, 40, 5.0, 0.6..0.6001, 0.1..0.7)
 }
 
+/// Rays from [-8, 8]^3 aimed into [-4, 4]^3.
 fn random_rays(seed: u64, n: usize) -> Vec<GpuRay> {
-    let mut r = common::rng(seed);
-    (0..n)
-        .map(|_| {
-            let o = common::random_vec3(&mut r, 8.0);
-            common::ray_towards(o, common::random_vec3(&mut r, 4.0))
-        })
+    common::random_rays(seed, n, 8.0, Some(4.0))
+        .into_iter()
+        .map(|(o, d)| common::ray_towards(o, o + d))
         .collect()
 }
 

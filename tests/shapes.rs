@@ -39,38 +39,37 @@ fn cpu_hit(scene: &Scene, o: Vec3, d: Vec3) -> Option<(f32, Vec3)> {
     })
 }
 
-fn close(a: f32, b: f32) -> bool {
-    (a - b).abs() < 1e-4 * (1.0 + b.abs())
-}
-
 #[test]
 fn box_cylinder_cone_disk_analytic_cases() {
     let id = Mat4::IDENTITY;
     // Box [-1,1]^3 from +z: enters at z = 1, normal +z; from inside: exits.
     let b = one_shape(ShapeKind::Box, id);
     let (t, n) = cpu_hit(&b, Vec3::new(0.2, 0.3, 5.0), -Vec3::Z).unwrap();
-    assert!(close(t, 4.0) && n == Vec3::Z);
+    assert!(common::close(t, 4.0, 1e-4) && n == Vec3::Z);
     let (t, _) = cpu_hit(&b, Vec3::ZERO, Vec3::X).unwrap();
-    assert!(close(t, 1.0));
+    assert!(common::close(t, 1.0, 1e-4));
     assert!(cpu_hit(&b, Vec3::new(1.5, 0.0, 5.0), -Vec3::Z).is_none());
     // Cylinder: side from +x, cap from +y, miss above the cap's rim.
     let c = one_shape(ShapeKind::Cylinder, id);
     let (t, n) = cpu_hit(&c, Vec3::new(3.0, 0.5, 0.0), -Vec3::X).unwrap();
-    assert!(close(t, 2.0) && (n - Vec3::X).length() < 1e-5);
+    assert!(common::close(t, 2.0, 1e-4) && (n - Vec3::X).length() < 1e-5);
     let (t, n) = cpu_hit(&c, Vec3::new(0.3, 4.0, 0.2), -Vec3::Y).unwrap();
-    assert!(close(t, 3.0) && (n - Vec3::Y).length() < 1e-5);
+    assert!(common::close(t, 3.0, 1e-4) && (n - Vec3::Y).length() < 1e-5);
     assert!(cpu_hit(&c, Vec3::new(3.0, 1.5, 0.0), -Vec3::X).is_none());
     // Cone: apex at y = 1, radius 0.5 at y = 0: a ray along -x at y = 0 hits x = 0.5.
     let k = one_shape(ShapeKind::Cone, id);
     let (t, n) = cpu_hit(&k, Vec3::new(3.0, 0.0, 0.0), -Vec3::X).unwrap();
-    assert!(close(t, 2.5), "{t}");
+    assert!(common::close(t, 2.5, 1e-4), "{t}");
     // Side normal tilts up: (x, k^2 (1 - y), z) = (0.5, 0.25, 0) normalised.
     assert!(
         (n - Vec3::new(0.5, 0.25, 0.0).normalize()).length() < 1e-4,
         "{n:?}"
     );
     let (t, n) = cpu_hit(&k, Vec3::new(0.2, -4.0, 0.1), Vec3::Y).unwrap();
-    assert!(close(t, 3.0) && (n + Vec3::Y).length() < 1e-5, "base cap");
+    assert!(
+        common::close(t, 3.0, 1e-4) && (n + Vec3::Y).length() < 1e-5,
+        "base cap"
+    );
     assert!(
         cpu_hit(&k, Vec3::new(3.0, 1.2, 0.0), -Vec3::X).is_none(),
         "above the apex"
@@ -137,7 +136,7 @@ fn ellipsoid_normals_use_the_inverse_transpose() {
     let p = Vec3::new(2f32.sqrt(), 0.5f32.sqrt(), 0.0);
     let o = p + Vec3::new(0.0, 0.0, 3.0);
     let (t, n) = cpu_hit(&e, o, -Vec3::Z).unwrap();
-    assert!(close(t, 3.0), "{t}");
+    assert!(common::close(t, 3.0, 1e-4), "{t}");
     let _ = n; // faces the ray (+z) at this point
     let g = GpuGeometry::build(&e);
     let n = shapes::world_normal(&g.shapes[0], p);

@@ -97,10 +97,6 @@ fn checker() -> (u32, u32, Vec<u8>) {
     )
 }
 
-fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
-    (a - b).abs().max_element() <= tol
-}
-
 #[test]
 fn base_colour_texture_is_srgb_decoded_and_placed_by_uv() {
     let dir = tempfile::tempdir().unwrap();
@@ -119,7 +115,7 @@ fn base_colour_texture_is_srgb_decoded_and_placed_by_uv() {
     ] {
         let (albedo, _) = aov_at(a, x, y);
         assert!(
-            close(albedo, want, 0.01),
+            common::close3(albedo, want, 0.01),
             "pixel ({x}, {y}): albedo {albedo}, expected {want}"
         );
     }
@@ -182,8 +178,8 @@ fn texture_transform_offsets_and_wraps() {
     let r = render(&scene, Integrator::Whitted);
     let a = r.aov.as_ref().unwrap();
     // Shifted half a texture to the right in uv: the columns swap (repeat).
-    assert!(close(aov_at(a, 8, 8).0, Vec3::Y, 0.01));
-    assert!(close(aov_at(a, 24, 8).0, Vec3::X, 0.01));
+    assert!(common::close3(aov_at(a, 8, 8).0, Vec3::Y, 0.01));
+    assert!(common::close3(aov_at(a, 24, 8).0, Vec3::X, 0.01));
 }
 
 fn normal_texel(n: Vec3) -> Vec<u8> {
@@ -234,7 +230,7 @@ fn normal_maps_tilt_the_shading_normal_with_given_and_generated_tangents() {
         ] {
             let n = mapped_normal(dir.path(), ts, json!({ "scale": scale }), tangents);
             assert!(
-                close(n, world, 0.02),
+                common::close3(n, world, 0.02),
                 "tangents given {tangents}, map {ts}, scale {scale}: shading normal {n}, expected {world}"
             );
         }
@@ -263,7 +259,7 @@ fn normal_maps_follow_the_texture_transform() {
             let extra = json!({"extensions": {"KHR_texture_transform": tt.clone()}});
             let n = mapped_normal(dir.path(), ts, extra, tangents);
             assert!(
-                close(n, world, 0.02),
+                common::close3(n, world, 0.02),
                 "tangents given {tangents}, map {ts}, transform {tt}: shading normal {n}, expected {world}"
             );
         }
@@ -359,11 +355,11 @@ fn alpha_masked_quads_let_camera_and_shadow_rays_through() {
         let through = aov_at(a, 20, 16).0;
         let opaque = aov_at(a, 11, 16).0;
         assert!(
-            close(through, Vec3::ONE, 1e-3),
+            common::close3(through, Vec3::ONE, 1e-3),
             "through the cut-out: albedo {through}"
         );
         assert!(
-            close(opaque, Vec3::ZERO, 1e-3),
+            common::close3(opaque, Vec3::ZERO, 1e-3),
             "on the opaque half: albedo {opaque}"
         );
     }
@@ -436,7 +432,10 @@ fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back()
         json!([{"uri": red_webp}]),
         json!({"sampler": sampler, "extensions": {"EXT_texture_webp": {"source": 0}}}),
     );
-    assert!(close(a, Vec3::new(0.5, 0.0, 0.0), 0.01), "webp: albedo {a}");
+    assert!(
+        common::close3(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+        "webp: albedo {a}"
+    );
     // WebP preferred over a PNG fallback (the checker's top-left is red too,
     // so the fallback is a green image here).
     let green = png_data_uri(2, 2, &[0, 255, 0, 255].repeat(4));
@@ -445,7 +444,7 @@ fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back()
         json!({"source": 0, "sampler": 0, "extensions": {"EXT_texture_webp": {"source": 1}}}),
     );
     assert!(
-        close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+        common::close3(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
         "webp over png: albedo {a}"
     );
     // A (truncated) KTX2 with a PNG fallback: the fallback, which is
@@ -456,7 +455,7 @@ fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back()
         json!({"source": 0, "sampler": 0, "extensions": {"KHR_texture_basisu": {"source": 1}}}),
     );
     assert!(
-        close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+        common::close3(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
         "ktx2 + png: albedo {a}"
     );
     assert!(s.materials[0].base_color_texture.is_some());
@@ -483,7 +482,7 @@ fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back()
         );
         assert_eq!((s.images[0].width, s.images[0].height), (8, 8), "{file}");
         assert!(
-            close(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
+            common::close3(a, Vec3::new(0.5, 0.0, 0.0), 0.01),
             "{file}: albedo {a}"
         );
         let right = &s.images[0].rgba8[4 * 7..4 * 8];
@@ -508,7 +507,10 @@ fn texture_sources_from_extensions_webp_and_ktx2_decode_and_the_rest_fall_back()
             images,
             json!({"sampler": 0, "extensions": {ext: {"source": 0}}}),
         );
-        assert!(close(a, Vec3::splat(0.5), 0.01), "{ext}: albedo {a}");
+        assert!(
+            common::close3(a, Vec3::splat(0.5), 0.01),
+            "{ext}: albedo {a}"
+        );
         assert!(s.materials[0].base_color_texture.is_none(), "{ext}");
         assert!(
             s.warnings.iter().any(|w| w.contains(says)),

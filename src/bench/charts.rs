@@ -67,6 +67,19 @@ fn svg(
     out
 }
 
+/// A chart on `root` with the report's caption style and margins.
+fn builder<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: String,
+) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut b = ChartBuilder::on(root);
+    b.caption(caption, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(64);
+    b
+}
+
 impl BenchReport {
     /// Frame time by depth (log scale), one line per (scene, variant): the
     /// scene by colour, the variant by dash, as SVG.
@@ -78,14 +91,7 @@ impl BenchReport {
         let x = -0.25..(depths.len().max(1) as f64 - 0.75);
         svg((760, 440), |root| {
             let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-            let mut chart = ChartBuilder::on(root)
-                .caption(
-                    format!("Frame time by max depth — {}", self.device),
-                    ("sans-serif", 16),
-                )
-                .margin(12)
-                .x_label_area_size(36)
-                .y_label_area_size(64)
+            let mut chart = builder(root, format!("Frame time by max depth — {}", self.device))
                 .build_cartesian_2d(x, y)
                 .map_err(e)?;
             chart
@@ -160,19 +166,15 @@ impl BenchReport {
         let bar = 1.0 / (kinds.len() as f64 + 1.0);
         svg((760, 400), |root| {
             let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-            let mut chart = ChartBuilder::on(root)
-                .caption(
-                    format!(
-                        "Diffuse-bounce rays, Mrays/s by structure — {}",
-                        self.device
-                    ),
-                    ("sans-serif", 16),
-                )
-                .margin(12)
-                .x_label_area_size(36)
-                .y_label_area_size(64)
-                .build_cartesian_2d(x, y)
-                .map_err(e)?;
+            let mut chart = builder(
+                root,
+                format!(
+                    "Diffuse-bounce rays, Mrays/s by structure — {}",
+                    self.device
+                ),
+            )
+            .build_cartesian_2d(x, y)
+            .map_err(e)?;
             chart
                 .configure_mesh()
                 .disable_x_mesh()

@@ -89,6 +89,81 @@ pub fn random_vec3(r: &mut rand::rngs::StdRng, half: f32) -> glam::Vec3 {
     glam::Vec3::new(x, y, z)
 }
 
+/// A random soup of triangles and spheres (one grey material), every centre
+/// in the cube of half side `half`: `tris` triangles whose corners lie
+/// within a half-size drawn from `tri_size` of their centre, and `spheres`
+/// spheres with radii from `radius`.
+pub fn soup(
+    seed: u64,
+    tris: usize,
+    spheres: usize,
+    half: f32,
+    tri_size: std::ops::Range<f32>,
+    radius: std::ops::Range<f32>,
+) -> vkwave::scene::Scene {
+    use rand::Rng;
+    use vkwave::scene::{Material, Scene, Sphere, Triangle};
+    let mut r = rng(seed);
+    let mut scene = Scene {
+        name: "soup".into(),
+        materials: vec![Material::diffuse("grey", glam::Vec3::splat(0.5))],
+        ..Default::default()
+    };
+    for _ in 0..tris {
+        let c = random_vec3(&mut r, half);
+        let s = r.random_range(tri_size.clone());
+        let p = [0, 1, 2].map(|_| c + random_vec3(&mut r, s));
+        scene.triangles.push(Triangle::flat(p, 0));
+    }
+    for _ in 0..spheres {
+        scene.spheres.push(Sphere {
+            center: random_vec3(&mut r, half),
+            radius: r.random_range(radius.clone()),
+            material: 0,
+        });
+    }
+    scene
+}
+
+/// `n` random rays (origin, direction; not unit), origins in the cube of
+/// half side `half`: aimed at a point of the cube of half side `aim` when
+/// given, in a direction uniform over the cube's otherwise.
+pub fn random_rays(
+    seed: u64,
+    n: usize,
+    half: f32,
+    aim: Option<f32>,
+) -> Vec<(glam::Vec3, glam::Vec3)> {
+    let mut r = rng(seed);
+    (0..n)
+        .map(|_| {
+            let o = random_vec3(&mut r, half);
+            let d = match aim {
+                Some(a) => random_vec3(&mut r, a) - o,
+                None => random_vec3(&mut r, 1.0),
+            };
+            (
+                o,
+                if d.length_squared() < 1e-6 {
+                    glam::Vec3::X
+                } else {
+                    d
+                },
+            )
+        })
+        .collect()
+}
+
+/// Whether `a` is within `tol` of `b`, relative to 1 + |b|.
+pub fn close(a: f32, b: f32, tol: f32) -> bool {
+    (a - b).abs() <= tol * (1.0 + b.abs())
+}
+
+/// Whether every component of `a` is within `tol` of `b`'s.
+pub fn close3(a: glam::Vec3, b: glam::Vec3, tol: f32) -> bool {
+    (a - b).abs().max_element() <= tol
+}
+
 /// The unbounded ray from `origin` towards `target` (unit direction).
 pub fn ray_towards(origin: glam::Vec3, target: glam::Vec3) -> vkwave::gpu_types::GpuRay {
     vkwave::gpu_types::GpuRay {
@@ -262,4 +337,52 @@ pub fn vkwave_ok(args: &[&str]) -> std::process::Output {
         String::from_utf8_lossy(&o.stderr)
     );
     o
+}
+
+/// A `vkwave` command line, built up option by option:
+/// `Cli::render("cornell", &out).opt("--spp", 4).arg("--aov").ok()`.
+pub struct Cli(Vec<String>);
+
+impl Cli {
+    /// `vkwave WORDS...`.
+    pub fn new(words: &[&str]) -> Cli {
+        Cli(words.iter().map(|w| w.to_string()).collect())
+    }
+
+    /// `vkwave render SCENE -o OUT`.
+    pub fn render(scene: &str, out: &std::path::Path) -> Cli {
+        Cli::new(&["render", scene, "-o"]).arg(out.display())
+    }
+
+    /// One more word.
+    pub fn arg(mut self, word: impl std::fmt::Display) -> Cli {
+        self.0.push(word.to_string());
+        self
+    }
+
+    /// `NAME VALUE`.
+    pub fn opt(self, name: &str, value: impl std::fmt::Display) -> Cli {
+        self.arg(name).arg(value)
+    }
+
+    /// `--path` tracer at `width` pixels wide, `spp` samples, under the
+    /// validation layers: the options most render tests share.
+    pub fn path(self, width: u32, spp: u32) -> Cli {
+        self.opt("--integrator", "path")
+            .opt("--width", width)
+            .opt("--spp", spp)
+            .arg("--validate")
+    }
+
+    /// Runs it.
+    pub fn run(&self) -> std::process::Output {
+        let words: Vec<&str> = self.0.iter().map(String::as_str).collect();
+        vkwave(&words)
+    }
+
+    /// Runs it and fails the test, with what vkwave said, unless it succeeds.
+    pub fn ok(&self) -> std::process::Output {
+        let words: Vec<&str> = self.0.iter().map(String::as_str).collect();
+        vkwave_ok(&words)
+    }
 }
