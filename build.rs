@@ -23,7 +23,7 @@ type Defines = &'static [(&'static str, &'static str)];
 /// per kernel of src/render/kernel_table.rs (the one list of kernels).
 macro_rules! kernel_table {
     ($($(#[$doc:meta])* $variant:ident => $spv:ident, $file:literal,
-       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal;)*) => {
+       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal, $layout:ident;)*) => {
         const VARIANTS: &[(&str, &str, Defines)] = &[$((stringify!($spv), $file, &[$(($k, $v)),*]),)*];
     };
 }

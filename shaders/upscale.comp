@@ -7,24 +7,23 @@
 // the 4x4 low-resolution pixels around it, weighted by distance, by normal
 // and by depth against its own full-resolution guides, and multiplies its own
 // albedo back, so texture and silhouettes come back at full resolution.
-// Every buffer is one vec4 per pixel, row-major, top row first; the numbers
-// are bindings of the renderer's layout that this pass does not otherwise use.
+// Every buffer is one vec4 per pixel, row-major, top row first, in the
+// upscaler's own descriptor layout (Rust: bindings::UpscaleBinding).
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 // The low-resolution render: mean radiance and sample count; albedo and
 // depth; normal and coverage; luminance moments and emitter fraction.
-layout(set = 0, binding = 9, std430) readonly buffer LowColor { vec4 low_color[]; };
-layout(set = 0, binding = 26, std430) readonly buffer LowAlbedo { vec4 low_albedo[]; };
-layout(set = 0, binding = 25, std430) readonly buffer LowNormal { vec4 low_normal[]; };
-layout(set = 0, binding = 12, std430) readonly buffer LowMoments { vec4 low_moments[]; };
-// The full-resolution guide pass, the same four, and the output.
-layout(set = 0, binding = 13, std430) readonly buffer GuideColor { vec4 guide_color[]; };
-layout(set = 0, binding = 14, std430) readonly buffer GuideAlbedo { vec4 guide_albedo[]; };
-layout(set = 0, binding = 15, std430) readonly buffer GuideNormal { vec4 guide_normal[]; };
-layout(set = 0, binding = 16, std430) readonly buffer GuideMoments { vec4 guide_moments[]; };
-layout(set = 0, binding = 17, std430) writeonly buffer ColorOut { vec4 color_out[]; };
+layout(set = 0, binding = 0, std430) readonly buffer LowColor { vec4 low_color[]; };
+layout(set = 0, binding = 1, std430) readonly buffer LowAlbedo { vec4 low_albedo[]; };
+layout(set = 0, binding = 2, std430) readonly buffer LowNormal { vec4 low_normal[]; };
+layout(set = 0, binding = 3, std430) readonly buffer LowMoments { vec4 low_moments[]; };
+// The full-resolution guide pass (colour, albedo, normal), and the output.
+layout(set = 0, binding = 4, std430) readonly buffer GuideColor { vec4 guide_color[]; };
+layout(set = 0, binding = 5, std430) readonly buffer GuideAlbedo { vec4 guide_albedo[]; };
+layout(set = 0, binding = 6, std430) readonly buffer GuideNormal { vec4 guide_normal[]; };
+layout(set = 0, binding = 7, std430) writeonly buffer ColorOut { vec4 color_out[]; };
 
 // Rust: GpuUpscalePush (32 bytes).
 layout(push_constant) uniform UpscalePush {

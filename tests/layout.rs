@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::mem::offset_of;
 use vkwave::accel::{kdtree, octree, AccelKind};
 use vkwave::gpu_types::*;
-use vkwave::render::bindings::{self, Binding};
+use vkwave::render::bindings::LayoutKind;
 use vkwave::render::{Kernel, SPEC_CONSTANTS};
 
 /// What the tests read from one SPIR-V module.
@@ -284,37 +284,30 @@ fn struct_field_offsets_agree_with_the_shaders() {
 
 #[test]
 fn descriptor_bindings_agree_with_the_shaders() {
-    let types: HashMap<u32, ash::vk::DescriptorType> = bindings::layout().into_iter().collect();
-    let by_number: HashMap<u32, Binding> = bindings::ALL.iter().map(|&b| (b as u32, b)).collect();
+    // Every kernel's bindings against its own layout (the renderer's, the
+    // denoiser's or the upscaler's): number, block name and type.
     let mut seen = std::collections::HashSet::new();
     for (kernel, r) in every_kernel() {
+        let kind = kernel.layout();
+        let table = kind.bindings();
         for (&var, &number) in &r.bindings {
             assert_eq!(r.sets.get(&var), Some(&0), "{}: set 0 only", kernel.name());
             let (ptr, class) = r.variables[&var];
             let block = &r.names[&r.pointers[&ptr]];
-            let b = by_number.get(&number).unwrap_or_else(|| {
-                panic!(
-                    "{}: binding {number} ({block}) is not in render/bindings.rs",
-                    kernel.name()
-                )
-            });
-            // The denoiser's and the upscaler's kernels still reuse the
-            // renderer's layout under their own block names (DENOISE_* and
-            // the upscaler's bindings alias renderer bindings): number and
-            // type are checked for them, names for every other kernel.
-            let aliased = matches!(
-                kernel,
-                Kernel::Upscale
-                    | Kernel::DenoisePrepare
-                    | Kernel::DenoisePrefilter
-                    | Kernel::DenoiseAtrous
-                    | Kernel::DenoiseFinish
-            );
-            assert!(
-                aliased || block == b.glsl_block(),
-                "{}: binding {number} is {block} in GLSL, {b:?} ({}) in Rust",
-                kernel.name(),
-                b.glsl_block()
+            let &(_, ty, name) = table
+                .iter()
+                .find(|(n, _, _)| *n == number)
+                .unwrap_or_else(|| {
+                    panic!(
+                        "{}: binding {number} ({block}) is not in the {kind:?} layout (render/bindings.rs)",
+                        kernel.name()
+                    )
+                });
+            assert_eq!(
+                block,
+                name,
+                "{}: binding {number} is {block} in GLSL, {name} in the {kind:?} layout",
+                kernel.name()
             );
             // Storage classes: Uniform 2, StorageBuffer 12.
             let want = if class == 2 {
@@ -323,17 +316,17 @@ fn descriptor_bindings_agree_with_the_shaders() {
                 assert_eq!(class, 12, "{}: {block}'s storage class", kernel.name());
                 ash::vk::DescriptorType::STORAGE_BUFFER
             };
-            assert_eq!(
-                types[&number],
-                want,
-                "{}: {block}'s descriptor type",
-                kernel.name()
-            );
-            seen.insert(number);
+            assert_eq!(ty, want, "{}: {block}'s descriptor type", kernel.name());
+            seen.insert((kind, number));
         }
     }
-    for b in bindings::ALL {
-        assert!(seen.contains(&(b as u32)), "{b:?}: no kernel reads it");
+    for kind in LayoutKind::ALL {
+        for (number, _, name) in kind.bindings() {
+            assert!(
+                seen.contains(&(kind, number)),
+                "{kind:?} binding {number} ({name}): no kernel reads it"
+            );
+        }
     }
 }
 

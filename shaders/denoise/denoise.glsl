@@ -1,30 +1,29 @@
 // The denoiser's buffers and helpers (src/render/denoise.rs): an edge-avoiding
 // a-trous wavelet filter (Dammertz et al. 2010) with the spatial weights of
 // SVGF (Schied et al. 2017), over the whole image. Every buffer holds one
-// vec4 per pixel, row-major, top row first. The denoiser has its own
-// bindings in the renderer's descriptor layout (the numbers are the
-// renderer's; denoise.rs binds each buffer by its `Binding` alias).
+// vec4 per pixel, row-major, top row first, in the denoiser's own
+// descriptor layout (Rust: bindings::DenoiseBinding, the same numbers).
 #ifndef VKWAVE_DENOISE_GLSL
 #define VKWAVE_DENOISE_GLSL
 
 // Inputs: mean radiance and sample count; the AOVs (film.rs: Aovs).
-layout(set = 0, binding = 9, std430) readonly buffer ColorIn { vec4 color_in[]; };
-layout(set = 0, binding = 26, std430) readonly buffer AlbedoIn { vec4 albedo_in[]; };   // albedo, depth
-layout(set = 0, binding = 25, std430) readonly buffer NormalIn { vec4 normal_in[]; };   // normal, coverage
-layout(set = 0, binding = 12, std430) readonly buffer MomentsIn { vec4 moments_in[]; }; // m1, m2, emitter, 0
+layout(set = 0, binding = 0, std430) readonly buffer ColorIn { vec4 color_in[]; };
+layout(set = 0, binding = 1, std430) readonly buffer AlbedoIn { vec4 albedo_in[]; };   // albedo, depth
+layout(set = 0, binding = 2, std430) readonly buffer NormalIn { vec4 normal_in[]; };   // normal, coverage
+layout(set = 0, binding = 3, std430) readonly buffer MomentsIn { vec4 moments_in[]; }; // m1, m2, emitter, 0
 // Demodulated illumination (rgb) and the variance of its luminance (w):
 // each a-trous pass reads one and writes the other (two descriptor sets).
-layout(set = 0, binding = 13, std430) buffer IllumIn { vec4 illum_in[]; };
-layout(set = 0, binding = 14, std430) buffer IllumOut { vec4 illum_out[]; };
+layout(set = 0, binding = 4, std430) buffer IllumIn { vec4 illum_in[]; };
+layout(set = 0, binding = 5, std430) buffer IllumOut { vec4 illum_out[]; };
 // The filter's guide: shading normal and depth; depth gradient (per pixel,
 // x and y), albedo used for demodulation's luminance, and 1 where the pixel
 // is filtered (0: it keeps its radiance and no neighbour reads it).
-layout(set = 0, binding = 15, std430) buffer GuideBuf { vec4 guide[]; };
-layout(set = 0, binding = 16, std430) buffer GradBuf { vec4 grad[]; };
-layout(set = 0, binding = 17, std430) buffer ColorOut { vec4 color_out[]; };
+layout(set = 0, binding = 6, std430) buffer GuideBuf { vec4 guide[]; };
+layout(set = 0, binding = 7, std430) buffer GradBuf { vec4 grad[]; };
+layout(set = 0, binding = 8, std430) buffer ColorOut { vec4 color_out[]; };
 // Per level: 3x3 means of the luminance and the variance of illum_in
 // (prefilter.comp).
-layout(set = 0, binding = 19, std430) buffer Prefiltered { vec4 prefiltered[]; };
+layout(set = 0, binding = 9, std430) buffer Prefiltered { vec4 prefiltered[]; };
 
 // Rust: GpuDenoisePush (32 bytes).
 layout(push_constant) uniform DenoisePush {

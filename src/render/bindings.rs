@@ -135,16 +135,152 @@ impl Binding {
     }
 }
 
-/// (binding, type) for the descriptor set layout.
+/// (binding, type) for the renderer's descriptor set layout.
 pub fn layout() -> Vec<(u32, DescriptorType)> {
-    ALL.iter()
-        .map(|&b| {
-            let ty = if b == Binding::Frame {
-                DescriptorType::UNIFORM_BUFFER
-            } else {
-                DescriptorType::STORAGE_BUFFER
-            };
-            (b as u32, ty)
-        })
-        .collect()
+    LayoutKind::Render.layout()
+}
+
+/// Which descriptor layout a kernel's bindings follow (a column of
+/// kernel_table.rs): the renderer's ([`Binding`]), or the denoiser's or the
+/// upscaler's own small one, whose buffers are all one vec4 per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LayoutKind {
+    Render,
+    Denoise,
+    Upscale,
+}
+
+impl LayoutKind {
+    pub const ALL: [LayoutKind; 3] = [LayoutKind::Render, LayoutKind::Denoise, LayoutKind::Upscale];
+
+    /// (binding number, descriptor type, GLSL block name) of each binding.
+    pub fn bindings(self) -> Vec<(u32, DescriptorType, &'static str)> {
+        let storage = |(n, block): (u32, &'static str)| (n, DescriptorType::STORAGE_BUFFER, block);
+        match self {
+            LayoutKind::Render => ALL
+                .iter()
+                .map(|&b| {
+                    let ty = if b == Binding::Frame {
+                        DescriptorType::UNIFORM_BUFFER
+                    } else {
+                        DescriptorType::STORAGE_BUFFER
+                    };
+                    (b as u32, ty, b.glsl_block())
+                })
+                .collect(),
+            LayoutKind::Denoise => DenoiseBinding::ALL
+                .iter()
+                .map(|&b| storage((b as u32, b.glsl_block())))
+                .collect(),
+            LayoutKind::Upscale => UpscaleBinding::ALL
+                .iter()
+                .map(|&b| storage((b as u32, b.glsl_block())))
+                .collect(),
+        }
+    }
+
+    /// (binding, type) for vkCreateDescriptorSetLayout.
+    pub fn layout(self) -> Vec<(u32, DescriptorType)> {
+        self.bindings()
+            .into_iter()
+            .map(|(n, ty, _)| (n, ty))
+            .collect()
+    }
+}
+
+/// The denoiser's bindings (shaders/denoise/denoise.glsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DenoiseBinding {
+    /// Mean radiance and sample count.
+    ColorIn = 0,
+    /// Albedo and depth (film.rs: Aovs).
+    AlbedoIn = 1,
+    /// Normal and coverage.
+    NormalIn = 2,
+    /// Luminance moments and emitter fraction.
+    MomentsIn = 3,
+    /// Demodulated illumination and its variance: each a-trous pass reads
+    /// one and writes the other.
+    IllumIn = 4,
+    IllumOut = 5,
+    /// Shading normal and depth.
+    Guide = 6,
+    /// Depth gradient, demodulation albedo, filtered flag.
+    Gradient = 7,
+    ColorOut = 8,
+    /// Per level: 3x3 means of the luminance and the variance.
+    Prefiltered = 9,
+}
+
+impl DenoiseBinding {
+    pub const ALL: [DenoiseBinding; 10] = [
+        DenoiseBinding::ColorIn,
+        DenoiseBinding::AlbedoIn,
+        DenoiseBinding::NormalIn,
+        DenoiseBinding::MomentsIn,
+        DenoiseBinding::IllumIn,
+        DenoiseBinding::IllumOut,
+        DenoiseBinding::Guide,
+        DenoiseBinding::Gradient,
+        DenoiseBinding::ColorOut,
+        DenoiseBinding::Prefiltered,
+    ];
+
+    /// The buffer block's name in GLSL.
+    pub fn glsl_block(self) -> &'static str {
+        match self {
+            DenoiseBinding::ColorIn => "ColorIn",
+            DenoiseBinding::AlbedoIn => "AlbedoIn",
+            DenoiseBinding::NormalIn => "NormalIn",
+            DenoiseBinding::MomentsIn => "MomentsIn",
+            DenoiseBinding::IllumIn => "IllumIn",
+            DenoiseBinding::IllumOut => "IllumOut",
+            DenoiseBinding::Guide => "GuideBuf",
+            DenoiseBinding::Gradient => "GradBuf",
+            DenoiseBinding::ColorOut => "ColorOut",
+            DenoiseBinding::Prefiltered => "Prefiltered",
+        }
+    }
+}
+
+/// The upscaler's bindings (shaders/upscale.comp): the low-resolution
+/// render's four buffers, the full-resolution guide pass's colour, albedo
+/// and normal, the output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum UpscaleBinding {
+    LowColor = 0,
+    LowAlbedo = 1,
+    LowNormal = 2,
+    LowMoments = 3,
+    GuideColor = 4,
+    GuideAlbedo = 5,
+    GuideNormal = 6,
+    ColorOut = 7,
+}
+
+impl UpscaleBinding {
+    pub const ALL: [UpscaleBinding; 8] = [
+        UpscaleBinding::LowColor,
+        UpscaleBinding::LowAlbedo,
+        UpscaleBinding::LowNormal,
+        UpscaleBinding::LowMoments,
+        UpscaleBinding::GuideColor,
+        UpscaleBinding::GuideAlbedo,
+        UpscaleBinding::GuideNormal,
+        UpscaleBinding::ColorOut,
+    ];
+
+    /// The buffer block's name in GLSL.
+    pub fn glsl_block(self) -> &'static str {
+        match self {
+            UpscaleBinding::LowColor => "LowColor",
+            UpscaleBinding::LowAlbedo => "LowAlbedo",
+            UpscaleBinding::LowNormal => "LowNormal",
+            UpscaleBinding::LowMoments => "LowMoments",
+            UpscaleBinding::GuideColor => "GuideColor",
+            UpscaleBinding::GuideAlbedo => "GuideAlbedo",
+            UpscaleBinding::GuideNormal => "GuideNormal",
+            UpscaleBinding::ColorOut => "ColorOut",
+        }
+    }
 }

@@ -158,24 +158,24 @@ impl Renderer {
         let grad = self.storage("denoise gradient", bytes)?;
         let color_out = self.storage("denoise output", bytes)?;
         let prefiltered = self.storage("denoise prefiltered", bytes)?;
-        let frame = self.frame_buffer(&GpuFrame::default())?;
+        use bindings::DenoiseBinding as D;
         let common = [
-            (Binding::Frame, &frame),
-            (DENOISE_COLOR_IN, &color_in),
-            (DENOISE_ALBEDO_IN, &albedo_in),
-            (DENOISE_NORMAL_IN, &normal_in),
-            (DENOISE_MOMENTS_IN, &moments_in),
-            (DENOISE_GUIDE, &guide),
-            (DENOISE_GRADIENT, &grad),
-            (DENOISE_COLOR_OUT, &color_out),
-            (DENOISE_PREFILTERED, &prefiltered),
+            (D::ColorIn, &color_in),
+            (D::AlbedoIn, &albedo_in),
+            (D::NormalIn, &normal_in),
+            (D::MomentsIn, &moments_in),
+            (D::Guide, &guide),
+            (D::Gradient, &grad),
+            (D::ColorOut, &color_out),
+            (D::Prefiltered, &prefiltered),
         ];
         // Set k reads illumination buffer k and writes the other.
         let sets = [0usize, 1].map(|k| {
-            let mut list = common.to_vec();
-            list.push((DENOISE_ILLUM_IN, &illum[k]));
-            list.push((DENOISE_ILLUM_OUT, &illum[1 - k]));
-            self.set_with(&list)
+            let mut list: Vec<(u32, &Buffer)> =
+                common.iter().map(|&(b, buf)| (b as u32, buf)).collect();
+            list.push((D::IllumIn as u32, &illum[k]));
+            list.push((D::IllumOut as u32, &illum[1 - k]));
+            self.set_in(bindings::LayoutKind::Denoise, &list)
         });
         let [set_a, set_b] = sets;
         let sets = [set_a?, set_b?];
@@ -242,16 +242,3 @@ impl Renderer {
         })
     }
 }
-
-// The denoiser's buffers, on bindings of the renderer's layout that its
-// passes do not otherwise use (shaders/denoise/denoise.glsl).
-const DENOISE_COLOR_IN: Binding = Binding::Accum;
-const DENOISE_ALBEDO_IN: Binding = Binding::Aov;
-const DENOISE_NORMAL_IN: Binding = Binding::Probe;
-const DENOISE_MOMENTS_IN: Binding = Binding::Hits;
-const DENOISE_ILLUM_IN: Binding = Binding::QueueInA;
-const DENOISE_ILLUM_OUT: Binding = Binding::QueueInB;
-const DENOISE_GUIDE: Binding = Binding::ReflectQueue;
-const DENOISE_GRADIENT: Binding = Binding::RefractQueue;
-const DENOISE_COLOR_OUT: Binding = Binding::ShadowRayQueue;
-const DENOISE_PREFILTERED: Binding = Binding::DispatchArgs;

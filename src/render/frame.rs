@@ -53,13 +53,29 @@ impl Renderer {
     /// A descriptor set with `list` bound (it must hold the uniform Frame
     /// binding) and every other binding on the dummy buffer.
     pub(super) fn set_with(&self, list: &[(Binding, &Buffer)]) -> Result<DescriptorSet> {
-        let mut all: Vec<(u32, &Buffer)> = list.iter().map(|(b, buf)| (*b as u32, *buf)).collect();
-        for b in bindings::ALL {
-            if !all.iter().any(|(x, _)| *x == b as u32) {
-                all.push((b as u32, &self.dummy));
+        let list: Vec<(u32, &Buffer)> = list.iter().map(|(b, buf)| (*b as u32, *buf)).collect();
+        self.set_in(bindings::LayoutKind::Render, &list)
+    }
+
+    /// The descriptor set layout of `kind`.
+    pub(super) fn layout(&self, kind: bindings::LayoutKind) -> &DescriptorSetLayout {
+        &self.layouts[kind as usize]
+    }
+
+    /// A set of `kind`'s layout with `list` bound (binding numbers) and
+    /// every other binding on the dummy buffer.
+    pub(super) fn set_in(
+        &self,
+        kind: bindings::LayoutKind,
+        list: &[(u32, &Buffer)],
+    ) -> Result<DescriptorSet> {
+        let mut all = list.to_vec();
+        for (n, _) in kind.layout() {
+            if !all.iter().any(|(x, _)| *x == n) {
+                all.push((n, &self.dummy));
             }
         }
-        DescriptorSet::new(&self.device, &self.layout, &all)
+        DescriptorSet::new(&self.device, self.layout(kind), &all)
     }
 
     pub(super) fn storage(&self, name: &str, bytes: u64) -> Result<Buffer> {
@@ -94,7 +110,11 @@ impl Renderer {
                 list.push((b as u32, &self.dummy));
             }
         }
-        DescriptorSet::new(&self.device, &self.layout, &list)
+        DescriptorSet::new(
+            &self.device,
+            self.layout(bindings::LayoutKind::Render),
+            &list,
+        )
     }
 
     pub(super) fn common(

@@ -65,7 +65,8 @@ use std::time::{Duration, Instant};
 pub struct Renderer {
     pub device: Arc<Device>,
     ctx: CommandContext,
-    layout: DescriptorSetLayout,
+    /// One descriptor set layout per bindings::LayoutKind, in its order.
+    layouts: Vec<DescriptorSetLayout>,
     pipelines: Pipelines,
     /// Every pipeline created so far, in creation order, with its time
     /// (vkCreateComputePipelines plus the first dispatch: the driver's
@@ -82,13 +83,16 @@ pub struct Renderer {
 impl Renderer {
     pub fn new(device: &Arc<Device>) -> Result<Renderer> {
         let ctx = CommandContext::new(device)?;
-        let layout = DescriptorSetLayout::new(device, &bindings::layout())?;
+        let layouts = bindings::LayoutKind::ALL
+            .iter()
+            .map(|k| DescriptorSetLayout::new(device, &k.layout()))
+            .collect::<Result<Vec<_>>>()?;
         let dummy = Buffer::storage(device, "unused binding", 16)?;
         let ggx_table = Buffer::storage(device, "ggx albedo", 16)?;
         let mut r = Renderer {
             device: Arc::clone(device),
             ctx,
-            layout,
+            layouts,
             pipelines: Pipelines::new(),
             created: Vec::new(),
             compile_hook: None,

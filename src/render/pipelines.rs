@@ -7,7 +7,7 @@ use super::*;
 /// Makes the Kernel enum of the rows of kernel_table.rs.
 macro_rules! kernel_table {
     ($($(#[$doc:meta])* $variant:ident => $spv:ident, $file:literal,
-       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal;)*) => {
+       [$(($k:literal, $v:literal)),*], $name:expr, $weight:literal, $layout:ident;)*) => {
         /// Every compute kernel: one row of src/render/kernel_table.rs each,
         /// which build.rs compiles.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -37,6 +37,13 @@ macro_rules! kernel_table {
             pub fn source(self) -> &'static str {
                 match self {
                     $(Kernel::$variant => $file,)*
+                }
+            }
+
+            /// The descriptor layout the kernel's bindings follow.
+            pub fn layout(self) -> bindings::LayoutKind {
+                match self {
+                    $(Kernel::$variant => bindings::LayoutKind::$layout,)*
                 }
             }
 
@@ -109,13 +116,16 @@ impl Renderer {
                 &self.device,
                 kernel.name(),
                 kernel.spirv(),
-                self.layout.raw,
+                self.layout(kernel.layout()).raw,
                 std::mem::size_of::<GpuPush>() as u32,
                 &features.constants(),
             )?;
             let start = Instant::now();
             let frame = self.frame_buffer(&GpuFrame::default())?;
-            let set = self.set_with(&[(Binding::Frame, &frame)])?;
+            let set = match kernel.layout() {
+                bindings::LayoutKind::Render => self.set_with(&[(Binding::Frame, &frame)])?,
+                other => self.set_in(other, &[])?,
+            };
             // The driver compiles here, which is not a stuck shader: the
             // submission gets the compile limit, not the pass timeout.
             let pass_timeout = self.ctx.timeout;

@@ -156,7 +156,9 @@ impl Renderer {
         }
         self.ensure(Kernel::Upscale, SceneFeatures::default())?;
         let [la, ln, lm] = aov_rows(low_aovs);
-        let [ga, gn, gm] = aov_rows(guide_aovs);
+        // The guide's moments are not read: the upscaler's own emitter test
+        // is the low render's (upscale.comp: usable).
+        let [ga, gn, _] = aov_rows(guide_aovs);
         let mut up =
             |name: &str, rows: &[[f32; 4]]| self.ctx.upload(name, bytemuck::cast_slice(rows));
         let low_albedo = up("upscale low albedo", &la)?;
@@ -165,7 +167,6 @@ impl Renderer {
         let guide_color = up("upscale guide color", &guide.pixels)?;
         let guide_albedo = up("upscale guide albedo", &ga)?;
         let guide_normal = up("upscale guide normal", &gn)?;
-        let guide_moments = up("upscale guide moments", &gm)?;
         let colors = lows
             .iter()
             .map(|l| up("upscale low color", &l.pixels))
@@ -174,23 +175,23 @@ impl Renderer {
             .iter()
             .map(|_| self.storage("upscale output", n * 16))
             .collect::<Result<Vec<_>>>()?;
-        let frame = self.frame_buffer(&GpuFrame::default())?;
+        use bindings::UpscaleBinding as U;
         let sets = colors
             .iter()
             .zip(&outs)
             .map(|(color, out)| {
-                self.set_with(&[
-                    (Binding::Frame, &frame),
-                    (Binding::Accum, color),
-                    (Binding::Aov, &low_albedo),
-                    (Binding::Probe, &low_normal),
-                    (Binding::Hits, &low_moments),
-                    (Binding::QueueInA, &guide_color),
-                    (Binding::QueueInB, &guide_albedo),
-                    (Binding::ReflectQueue, &guide_normal),
-                    (Binding::RefractQueue, &guide_moments),
-                    (Binding::ShadowRayQueue, out),
-                ])
+                let list = [
+                    (U::LowColor, color),
+                    (U::LowAlbedo, &low_albedo),
+                    (U::LowNormal, &low_normal),
+                    (U::LowMoments, &low_moments),
+                    (U::GuideColor, &guide_color),
+                    (U::GuideAlbedo, &guide_albedo),
+                    (U::GuideNormal, &guide_normal),
+                    (U::ColorOut, out),
+                ]
+                .map(|(b, buf)| (b as u32, buf));
+                self.set_in(bindings::LayoutKind::Upscale, &list)
             })
             .collect::<Result<Vec<_>>>()?;
         let push = GpuUpscalePush {
