@@ -231,6 +231,75 @@ impl GpuGeometry {
                 .expect("an instanced scene small enough to flatten");
             return GpuGeometry::make(&flat, accel, refit);
         }
+        let p = Primitives::of(scene);
+        let (bounds, refs) = prim_bounds(scene, &p.triangles);
+        let s = build_structure(scene, accel, refit, &bounds, &p.triangles);
+        let leaf_prims = leaf_prims(&s.order, &refs, &p.triangles, &p.spheres);
+        GpuGeometry {
+            accel,
+            nodes: s.nodes,
+            accel_words: s.words,
+            accel_stats: s.accel_stats,
+            leaf_prims,
+            triangles: p.triangles,
+            normals: p.normals,
+            spheres: p.spheres,
+            shapes: p.shapes,
+            polygon_verts: p.polygon_verts,
+            planes: p.planes,
+            stats: s.stats,
+            bvh: s.kept,
+            tlas_nodes: s.two_level.as_ref().map_or(0, |t| t.0),
+            two_level: s.two_level.as_ref().map(|t| t.2.clone()),
+            instances: s.two_level.map(|t| t.1).unwrap_or_default(),
+            meshes: scene.instancing.meshes.clone(),
+        }
+    }
+
+    /// The bytes the node binding gets: the BVH's nodes or the other
+    /// structures' words.
+    pub fn node_bytes(&self) -> &[u8] {
+        match self.accel {
+            AccelKind::Bvh => bytemuck::cast_slice(&self.nodes),
+            _ => bytemuck::cast_slice(&self.accel_words),
+        }
+    }
+
+    /// The instance record at node index `node` (two-level BVH).
+    pub fn instance_record(&self, node: u32) -> &GpuInstance {
+        &self.instances[(node as usize - self.tlas_nodes) / 2]
+    }
+
+    /// The primitive reference of leaf slot `slot`.
+    pub fn prim_ref(&self, slot: usize) -> u32 {
+        self.leaf_prims[slot].prim
+    }
+
+    /// Total bytes of the geometry buffers.
+    pub fn bytes(&self) -> u64 {
+        (self.node_bytes().len()
+            + std::mem::size_of_val(&self.leaf_prims[..])
+            + std::mem::size_of_val(&self.triangles[..])
+            + std::mem::size_of_val(&self.normals[..])
+            + std::mem::size_of_val(&self.spheres[..])
+            + std::mem::size_of_val(&self.shapes[..])
+            + std::mem::size_of_val(&self.polygon_verts[..])
+            + std::mem::size_of_val(&self.planes[..])) as u64
+    }
+}
+
+/// The scene's primitives in their GPU form.
+struct Primitives {
+    triangles: Vec<GpuTriangle>,
+    normals: Vec<GpuTriNormals>,
+    spheres: Vec<GpuSphere>,
+    shapes: Vec<GpuShape>,
+    polygon_verts: Vec<[f32; 4]>,
+    planes: Vec<GpuPlane>,
+}
+
+impl Primitives {
+    fn of(scene: &Scene) -> Primitives {
         let triangles: Vec<GpuTriangle> = scene
             .triangles
             .iter()
@@ -278,192 +347,198 @@ impl GpuGeometry {
                 }
             })
             .collect();
-        let mut bounds = Vec::with_capacity(triangles.len() + spheres.len());
-        let mut refs = Vec::with_capacity(bounds.capacity());
-        // Boxes come from the GPU representation (v0, v0 + e1, v0 + e2), which
-        // is what gets intersected, padded by a few ulps against rounding.
-        for (i, t) in triangles.iter().enumerate() {
-            let mut b = Aabb::EMPTY;
-            for p in t.corners() {
-                b.grow(p);
-            }
-            bounds.push(pad(b));
-            refs.push(prim_ref(PRIM_TRIANGLE, i as u32));
-        }
-        for (i, s) in scene.spheres.iter().enumerate() {
-            bounds.push(pad(Aabb {
-                min: s.center - Vec3::splat(s.radius),
-                max: s.center + Vec3::splat(s.radius),
-            }));
-            refs.push(prim_ref(PRIM_SPHERE, i as u32));
-        }
-        for (i, s) in scene.shapes.iter().enumerate() {
-            bounds.push(pad(s.world_bounds()));
-            refs.push(prim_ref(PRIM_SHAPE, i as u32));
-        }
-        let mut kept = None;
-        let mut two_level = None;
-        let (nodes, order, accel_words, stats, accel_stats) = match accel {
-            AccelKind::Bvh if scene.is_instanced() => {
-                let start = std::time::Instant::now();
-                let world_tris = scene.world_triangle_count() as u32;
-                let world: Vec<u32> = (0..world_tris)
-                    .chain(triangles.len() as u32..bounds.len() as u32)
-                    .collect();
-                let built = two_level::build(scene, &bounds, &world);
-                let build_ms = start.elapsed().as_secs_f64() * 1e3;
-                let stats = BvhStats {
-                    prims: bounds.len(),
-                    nodes: built.nodes.len(),
-                    leaves: built.leaves,
-                    max_depth: built.max_depth,
-                    sah_cost: built.sah_cost,
-                    stack_need: built.stack_need,
-                    build_ms,
-                };
-                let a = AccelStats {
-                    kind: accel,
-                    prims: bounds.len(),
-                    nodes: built.nodes.len(),
-                    leaves: built.leaves,
-                    refs: bounds.len(),
-                    max_depth: built.max_depth,
-                    bytes: std::mem::size_of_val(&built.nodes[..]) as u64,
-                    build_ms,
-                };
-                two_level = Some((built.tlas_nodes, built.instances, built.stats));
-                (built.nodes, built.order, Vec::new(), stats, a)
-            }
-            AccelKind::Bvh => {
-                let bvh = match refit {
-                    Some(mut b) => {
-                        b.refit(&bounds);
-                        b
-                    }
-                    None => Bvh::build(&bounds),
-                };
-                let a = AccelStats {
-                    kind: accel,
-                    prims: bounds.len(),
-                    nodes: bvh.stats.nodes,
-                    leaves: bvh.stats.leaves,
-                    refs: bounds.len(),
-                    max_depth: bvh.stats.max_depth,
-                    bytes: std::mem::size_of_val(&bvh.nodes[..]) as u64,
-                    build_ms: bvh.stats.build_ms,
-                };
-                // The nodes move out (a refit lays them out again); the kept
-                // BVH holds the build tree and the leaf order.
-                let mut bvh = bvh;
-                let out = (
-                    std::mem::take(&mut bvh.nodes),
-                    bvh.order.clone(),
-                    Vec::new(),
-                    bvh.stats.clone(),
-                    a,
-                );
-                kept = Some(bvh);
-                out
-            }
-            _ => {
-                let (words, a) = match accel {
-                    AccelKind::Grid => grid::build(&bounds),
-                    AccelKind::Octree => octree::build(&bounds),
-                    _ => {
-                        let corners: Vec<[Vec3; 3]> =
-                            triangles.iter().map(GpuTriangle::corners).collect();
-                        kdtree::build(&bounds, &corners)
-                    }
-                };
-                let stats = BvhStats {
-                    prims: bounds.len(),
-                    build_ms: a.build_ms,
-                    ..Default::default()
-                };
-                let order = (0..bounds.len() as u32).collect();
-                (Vec::new(), order, words, stats, a)
-            }
-        };
-        let leaf_prims = order
-            .iter()
-            .map(|&i| {
-                let r = refs[i as usize];
-                let index = (r & PRIM_INDEX_MASK) as usize;
-                match r >> PRIM_KIND_SHIFT {
-                    PRIM_TRIANGLE => {
-                        let t = &triangles[index];
-                        GpuLeafPrim {
-                            v0: t.v0,
-                            prim: r,
-                            e1: t.e1,
-                            e2: t.e2,
-                        }
-                    }
-                    PRIM_SPHERE => {
-                        let s = &spheres[index];
-                        GpuLeafPrim {
-                            v0: s.center,
-                            prim: r,
-                            e1: [s.radius, 0.0, 0.0, 0.0],
-                            e2: [0.0; 4],
-                        }
-                    }
-                    _ => GpuLeafPrim {
-                        prim: r,
-                        ..Default::default()
-                    },
-                }
-            })
-            .collect();
-        GpuGeometry {
-            accel,
-            nodes,
-            accel_words,
-            accel_stats,
-            leaf_prims,
+        Primitives {
             triangles,
             normals,
             spheres,
             shapes,
             polygon_verts,
             planes,
-            stats,
-            bvh: kept,
-            tlas_nodes: two_level.as_ref().map_or(0, |t| t.0),
-            two_level: two_level.as_ref().map(|t| t.2.clone()),
-            instances: two_level.map(|t| t.1).unwrap_or_default(),
-            meshes: scene.instancing.meshes.clone(),
         }
     }
+}
 
-    /// The bytes the node binding gets: the BVH's nodes or the other
-    /// structures' words.
-    pub fn node_bytes(&self) -> &[u8] {
-        match self.accel {
-            AccelKind::Bvh => bytemuck::cast_slice(&self.nodes),
-            _ => bytemuck::cast_slice(&self.accel_words),
+/// Every bounded primitive's box and reference (triangles, spheres, shapes,
+/// in that order): what the structures are built over.
+fn prim_bounds(scene: &Scene, triangles: &[GpuTriangle]) -> (Vec<Aabb>, Vec<u32>) {
+    let mut bounds = Vec::with_capacity(triangles.len() + scene.spheres.len());
+    let mut refs = Vec::with_capacity(bounds.capacity());
+    // Boxes come from the GPU representation (v0, v0 + e1, v0 + e2), which
+    // is what gets intersected, padded by a few ulps against rounding.
+    for (i, t) in triangles.iter().enumerate() {
+        let mut b = Aabb::EMPTY;
+        for p in t.corners() {
+            b.grow(p);
         }
+        bounds.push(pad(b));
+        refs.push(prim_ref(PRIM_TRIANGLE, i as u32));
     }
+    for (i, s) in scene.spheres.iter().enumerate() {
+        bounds.push(pad(Aabb {
+            min: s.center - Vec3::splat(s.radius),
+            max: s.center + Vec3::splat(s.radius),
+        }));
+        refs.push(prim_ref(PRIM_SPHERE, i as u32));
+    }
+    for (i, s) in scene.shapes.iter().enumerate() {
+        bounds.push(pad(s.world_bounds()));
+        refs.push(prim_ref(PRIM_SHAPE, i as u32));
+    }
+    (bounds, refs)
+}
 
-    /// The instance record at node index `node` (two-level BVH).
-    pub fn instance_record(&self, node: u32) -> &GpuInstance {
-        &self.instances[(node as usize - self.tlas_nodes) / 2]
-    }
+/// A built structure: BVH nodes or the other structures' words, the leaf
+/// order, the statistics; the kept BVH (for refits) and the two-level
+/// parts (TLAS node count, instances, statistics).
+struct Structure {
+    nodes: Vec<GpuBvhNode>,
+    order: Vec<u32>,
+    words: Vec<u32>,
+    stats: BvhStats,
+    accel_stats: AccelStats,
+    kept: Option<Bvh>,
+    two_level: Option<(usize, Vec<GpuInstance>, TwoLevelStats)>,
+}
 
-    /// The primitive reference of leaf slot `slot`.
-    pub fn prim_ref(&self, slot: usize) -> u32 {
-        self.leaf_prims[slot].prim
+/// Builds (or refits) `accel` over `bounds`.
+fn build_structure(
+    scene: &Scene,
+    accel: AccelKind,
+    refit: Option<Bvh>,
+    bounds: &[Aabb],
+    triangles: &[GpuTriangle],
+) -> Structure {
+    let mut kept = None;
+    let mut two_level = None;
+    let (nodes, order, accel_words, stats, accel_stats) = match accel {
+        AccelKind::Bvh if scene.is_instanced() => {
+            let start = std::time::Instant::now();
+            let world_tris = scene.world_triangle_count() as u32;
+            let world: Vec<u32> = (0..world_tris)
+                .chain(triangles.len() as u32..bounds.len() as u32)
+                .collect();
+            let built = two_level::build(scene, bounds, &world);
+            let build_ms = start.elapsed().as_secs_f64() * 1e3;
+            let stats = BvhStats {
+                prims: bounds.len(),
+                nodes: built.nodes.len(),
+                leaves: built.leaves,
+                max_depth: built.max_depth,
+                sah_cost: built.sah_cost,
+                stack_need: built.stack_need,
+                build_ms,
+            };
+            let a = AccelStats {
+                kind: accel,
+                prims: bounds.len(),
+                nodes: built.nodes.len(),
+                leaves: built.leaves,
+                refs: bounds.len(),
+                max_depth: built.max_depth,
+                bytes: std::mem::size_of_val(&built.nodes[..]) as u64,
+                build_ms,
+            };
+            two_level = Some((built.tlas_nodes, built.instances, built.stats));
+            (built.nodes, built.order, Vec::new(), stats, a)
+        }
+        AccelKind::Bvh => {
+            let bvh = match refit {
+                Some(mut b) => {
+                    b.refit(bounds);
+                    b
+                }
+                None => Bvh::build(bounds),
+            };
+            let a = AccelStats {
+                kind: accel,
+                prims: bounds.len(),
+                nodes: bvh.stats.nodes,
+                leaves: bvh.stats.leaves,
+                refs: bounds.len(),
+                max_depth: bvh.stats.max_depth,
+                bytes: std::mem::size_of_val(&bvh.nodes[..]) as u64,
+                build_ms: bvh.stats.build_ms,
+            };
+            // The nodes move out (a refit lays them out again); the kept
+            // BVH holds the build tree and the leaf order.
+            let mut bvh = bvh;
+            let out = (
+                std::mem::take(&mut bvh.nodes),
+                bvh.order.clone(),
+                Vec::new(),
+                bvh.stats.clone(),
+                a,
+            );
+            kept = Some(bvh);
+            out
+        }
+        _ => {
+            let (words, a) = match accel {
+                AccelKind::Grid => grid::build(bounds),
+                AccelKind::Octree => octree::build(bounds),
+                _ => {
+                    let corners: Vec<[Vec3; 3]> =
+                        triangles.iter().map(GpuTriangle::corners).collect();
+                    kdtree::build(bounds, &corners)
+                }
+            };
+            let stats = BvhStats {
+                prims: bounds.len(),
+                build_ms: a.build_ms,
+                ..Default::default()
+            };
+            let order = (0..bounds.len() as u32).collect();
+            (Vec::new(), order, words, stats, a)
+        }
+    };
+    Structure {
+        nodes,
+        order,
+        words: accel_words,
+        stats,
+        accel_stats,
+        kept,
+        two_level,
     }
+}
 
-    /// Total bytes of the geometry buffers.
-    pub fn bytes(&self) -> u64 {
-        (self.node_bytes().len()
-            + std::mem::size_of_val(&self.leaf_prims[..])
-            + std::mem::size_of_val(&self.triangles[..])
-            + std::mem::size_of_val(&self.normals[..])
-            + std::mem::size_of_val(&self.spheres[..])
-            + std::mem::size_of_val(&self.shapes[..])
-            + std::mem::size_of_val(&self.polygon_verts[..])
-            + std::mem::size_of_val(&self.planes[..])) as u64
-    }
+/// The leaf primitive records in leaf order: each triangle's and sphere's
+/// data inline, shapes by reference only.
+fn leaf_prims(
+    order: &[u32],
+    refs: &[u32],
+    triangles: &[GpuTriangle],
+    spheres: &[GpuSphere],
+) -> Vec<GpuLeafPrim> {
+    order
+        .iter()
+        .map(|&i| {
+            let r = refs[i as usize];
+            let index = (r & PRIM_INDEX_MASK) as usize;
+            match r >> PRIM_KIND_SHIFT {
+                PRIM_TRIANGLE => {
+                    let t = &triangles[index];
+                    GpuLeafPrim {
+                        v0: t.v0,
+                        prim: r,
+                        e1: t.e1,
+                        e2: t.e2,
+                    }
+                }
+                PRIM_SPHERE => {
+                    let s = &spheres[index];
+                    GpuLeafPrim {
+                        v0: s.center,
+                        prim: r,
+                        e1: [s.radius, 0.0, 0.0, 0.0],
+                        e2: [0.0; 4],
+                    }
+                }
+                _ => GpuLeafPrim {
+                    prim: r,
+                    ..Default::default()
+                },
+            }
+        })
+        .collect()
 }
