@@ -5,6 +5,7 @@
 
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
+use vkwave::scene::Scene;
 
 /// Little-endian bytes of f32s / u32s.
 pub fn f32s(v: &[f32]) -> Vec<u8> {
@@ -171,4 +172,34 @@ pub fn draco_mesh(
         .encode(&EncoderOptions::new(), &mut out)
         .expect("draco-core encodes the test mesh");
     (out.data().to_vec(), pos, uv)
+}
+
+/// The unit quad in the z = 0 plane.
+pub const QUAD: [[f32; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 0.0],
+];
+
+/// Writes `d` and loads it, failing the test unless it is refused; the error.
+pub fn load_err(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> String {
+    let path = write(dir, name, d, bin);
+    Scene::load(path.to_str().unwrap())
+        .expect_err("must be refused")
+        .to_string()
+}
+
+/// A one-quad document (positions and indices) with `extra` top-level keys.
+pub fn quad_doc(p: &mut Parts, extra: Value) -> Value {
+    let pos = p.vec3(&QUAD);
+    let idx = p.indices(&[0, 1, 2, 0, 2, 3]);
+    let meshes = json!([{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}]);
+    doc(p, meshes, json!([{"mesh": 0}]), extra)
+}
+
+/// Writes `d` and loads it, failing the test unless it loads.
+pub fn load_ok(dir: &Path, name: &str, d: &Value, bin: &[u8]) -> Scene {
+    let path = write(dir, name, d, bin);
+    Scene::load(path.to_str().unwrap()).expect("a valid file loads")
 }
