@@ -1,139 +1,83 @@
-//! Descriptor set 0, shared by every kernel: the Rust side of
-//! `shaders/common/bindings.glsl`.
+//! The descriptor layouts: set 0 of the renderer's kernels (the Rust side
+//! of `shaders/common/bindings.glsl`), and the denoiser's and the
+//! upscaler's own small ones. Each binding is one row: its variant, its
+//! number and its GLSL block name (tests/layout.rs checks all three against
+//! every kernel's SPIR-V).
 
 use ash::vk::DescriptorType;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Binding {
-    Frame = 0,
-    Nodes = 1,
-    LeafPrims = 2,
-    Triangles = 3,
-    TriNormals = 4,
-    Spheres = 5,
-    Materials = 6,
-    Lights = 7,
-    Emitters = 8,
-    Accum = 9,
-    Stats = 10,
-    Rays = 11,
-    Hits = 12,
-    QueueInA = 13,
-    QueueInB = 14,
-    ReflectQueue = 15,
-    RefractQueue = 16,
-    ShadowRayQueue = 17,
-    Counters = 18,
-    DispatchArgs = 19,
-    Radiance = 20,
-    DepthStats = 21,
-    Shapes = 22,
-    Planes = 23,
-    PolygonVerts = 24,
-    Probe = 25,
-    Aov = 26,
-    GgxAlbedo = 27,
-    Env = 28,
-    TriExtra = 29,
-    Textures = 30,
-    Adaptive = 31,
-    RadiosityMap = 32,
-    RadiosityValues = 33,
-    RadiosityElements = 34,
-    RadiosityShooters = 35,
-    RadiosityState = 36,
+/// Makes a binding enum from rows `Variant = number => "GlslBlock"`, with
+/// `ALL` (in row order) and `glsl_block()`.
+macro_rules! binding_enum {
+    ($(#[$meta:meta])* pub enum $name:ident {
+        $($(#[$vmeta:meta])* $variant:ident = $n:literal => $block:literal,)*
+    }) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr(u32)]
+        pub enum $name {
+            $($(#[$vmeta])* $variant = $n,)*
+        }
+
+        impl $name {
+            /// Every binding, in number order.
+            pub const ALL: &'static [$name] = &[$($name::$variant,)*];
+
+            /// The buffer block's name in GLSL.
+            pub fn glsl_block(self) -> &'static str {
+                match self {
+                    $($name::$variant => $block,)*
+                }
+            }
+        }
+    };
 }
 
-pub const ALL: [Binding; 37] = [
-    Binding::Frame,
-    Binding::Nodes,
-    Binding::LeafPrims,
-    Binding::Triangles,
-    Binding::TriNormals,
-    Binding::Spheres,
-    Binding::Materials,
-    Binding::Lights,
-    Binding::Emitters,
-    Binding::Accum,
-    Binding::Stats,
-    Binding::Rays,
-    Binding::Hits,
-    Binding::QueueInA,
-    Binding::QueueInB,
-    Binding::ReflectQueue,
-    Binding::RefractQueue,
-    Binding::ShadowRayQueue,
-    Binding::Counters,
-    Binding::DispatchArgs,
-    Binding::Radiance,
-    Binding::DepthStats,
-    Binding::Shapes,
-    Binding::Planes,
-    Binding::PolygonVerts,
-    Binding::Probe,
-    Binding::Aov,
-    Binding::GgxAlbedo,
-    Binding::Env,
-    Binding::TriExtra,
-    Binding::Textures,
-    Binding::Adaptive,
-    Binding::RadiosityMap,
-    Binding::RadiosityValues,
-    Binding::RadiosityElements,
-    Binding::RadiosityShooters,
-    Binding::RadiosityState,
-];
-
-// Every binding but the frame uniform is a storage buffer; the device check
-// (vk/device.rs) asks for this many per stage.
-const _: () = assert!(ALL.len() - 1 == crate::vk::device::REQUIRED_STORAGE_BUFFERS as usize);
-
-impl Binding {
-    /// The block's name in `shaders/common/bindings.glsl` (tests/layout.rs
-    /// checks every kernel's SPIR-V against it, number and type).
-    pub fn glsl_block(self) -> &'static str {
-        match self {
-            Binding::Frame => "FrameBlock",
-            Binding::Nodes => "NodeBuf",
-            Binding::LeafPrims => "LeafPrimBuf",
-            Binding::Triangles => "TriangleBuf",
-            Binding::TriNormals => "TriNormalBuf",
-            Binding::Spheres => "SphereBuf",
-            Binding::Materials => "MaterialBuf",
-            Binding::Lights => "LightBuf",
-            Binding::Emitters => "EmitterBuf",
-            Binding::Accum => "AccumBuf",
-            Binding::Stats => "StatsBuf",
-            Binding::Rays => "RayBuf",
-            Binding::Hits => "HitBuf",
-            Binding::QueueInA => "QueueInA",
-            Binding::QueueInB => "QueueInB",
-            Binding::ReflectQueue => "ReflectQueue",
-            Binding::RefractQueue => "RefractQueue",
-            Binding::ShadowRayQueue => "ShadowRayQueue",
-            Binding::Counters => "CounterBuf",
-            Binding::DispatchArgs => "ArgsBuf",
-            Binding::Radiance => "RadianceBuf",
-            Binding::DepthStats => "DepthStatsBuf",
-            Binding::Shapes => "ShapeBuf",
-            Binding::Planes => "PlaneBuf",
-            Binding::PolygonVerts => "PolygonVertBuf",
-            Binding::Probe => "ProbeBuf",
-            Binding::Aov => "AovBuf",
-            Binding::GgxAlbedo => "GgxAlbedoBuf",
-            Binding::Env => "EnvBuf",
-            Binding::TriExtra => "TriExtraBuf",
-            Binding::Textures => "TextureBuf",
-            Binding::Adaptive => "AdaptiveBuf",
-            Binding::RadiosityMap => "RadiosityMapBuf",
-            Binding::RadiosityValues => "RadiosityValueBuf",
-            Binding::RadiosityElements => "RadiosityElementBuf",
-            Binding::RadiosityShooters => "RadiosityShooterBuf",
-            Binding::RadiosityState => "RadiosityStateBuf",
-        }
+binding_enum! {
+    /// The renderer's bindings (shaders/common/bindings.glsl).
+    pub enum Binding {
+        Frame = 0 => "FrameBlock",
+        Nodes = 1 => "NodeBuf",
+        LeafPrims = 2 => "LeafPrimBuf",
+        Triangles = 3 => "TriangleBuf",
+        TriNormals = 4 => "TriNormalBuf",
+        Spheres = 5 => "SphereBuf",
+        Materials = 6 => "MaterialBuf",
+        Lights = 7 => "LightBuf",
+        Emitters = 8 => "EmitterBuf",
+        Accum = 9 => "AccumBuf",
+        Stats = 10 => "StatsBuf",
+        Rays = 11 => "RayBuf",
+        Hits = 12 => "HitBuf",
+        QueueInA = 13 => "QueueInA",
+        QueueInB = 14 => "QueueInB",
+        ReflectQueue = 15 => "ReflectQueue",
+        RefractQueue = 16 => "RefractQueue",
+        ShadowRayQueue = 17 => "ShadowRayQueue",
+        Counters = 18 => "CounterBuf",
+        DispatchArgs = 19 => "ArgsBuf",
+        Radiance = 20 => "RadianceBuf",
+        DepthStats = 21 => "DepthStatsBuf",
+        Shapes = 22 => "ShapeBuf",
+        Planes = 23 => "PlaneBuf",
+        PolygonVerts = 24 => "PolygonVertBuf",
+        Probe = 25 => "ProbeBuf",
+        Aov = 26 => "AovBuf",
+        GgxAlbedo = 27 => "GgxAlbedoBuf",
+        Env = 28 => "EnvBuf",
+        TriExtra = 29 => "TriExtraBuf",
+        Textures = 30 => "TextureBuf",
+        Adaptive = 31 => "AdaptiveBuf",
+        RadiosityMap = 32 => "RadiosityMapBuf",
+        RadiosityValues = 33 => "RadiosityValueBuf",
+        RadiosityElements = 34 => "RadiosityElementBuf",
+        RadiosityShooters = 35 => "RadiosityShooterBuf",
+        RadiosityState = 36 => "RadiosityStateBuf",
     }
 }
+
+/// Every binding of the renderer's layout.
+pub const ALL: &[Binding] = Binding::ALL;
 
 /// (binding, type) for the renderer's descriptor set layout.
 pub fn layout() -> Vec<(u32, DescriptorType)> {
@@ -188,99 +132,43 @@ impl LayoutKind {
     }
 }
 
-/// The denoiser's bindings (shaders/denoise/denoise.glsl).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum DenoiseBinding {
-    /// Mean radiance and sample count.
-    ColorIn = 0,
-    /// Albedo and depth (film.rs: Aovs).
-    AlbedoIn = 1,
-    /// Normal and coverage.
-    NormalIn = 2,
-    /// Luminance moments and emitter fraction.
-    MomentsIn = 3,
-    /// Demodulated illumination and its variance: each a-trous pass reads
-    /// one and writes the other.
-    IllumIn = 4,
-    IllumOut = 5,
-    /// Shading normal and depth.
-    Guide = 6,
-    /// Depth gradient, demodulation albedo, filtered flag.
-    Gradient = 7,
-    ColorOut = 8,
-    /// Per level: 3x3 means of the luminance and the variance.
-    Prefiltered = 9,
-}
-
-impl DenoiseBinding {
-    pub const ALL: [DenoiseBinding; 10] = [
-        DenoiseBinding::ColorIn,
-        DenoiseBinding::AlbedoIn,
-        DenoiseBinding::NormalIn,
-        DenoiseBinding::MomentsIn,
-        DenoiseBinding::IllumIn,
-        DenoiseBinding::IllumOut,
-        DenoiseBinding::Guide,
-        DenoiseBinding::Gradient,
-        DenoiseBinding::ColorOut,
-        DenoiseBinding::Prefiltered,
-    ];
-
-    /// The buffer block's name in GLSL.
-    pub fn glsl_block(self) -> &'static str {
-        match self {
-            DenoiseBinding::ColorIn => "ColorIn",
-            DenoiseBinding::AlbedoIn => "AlbedoIn",
-            DenoiseBinding::NormalIn => "NormalIn",
-            DenoiseBinding::MomentsIn => "MomentsIn",
-            DenoiseBinding::IllumIn => "IllumIn",
-            DenoiseBinding::IllumOut => "IllumOut",
-            DenoiseBinding::Guide => "GuideBuf",
-            DenoiseBinding::Gradient => "GradBuf",
-            DenoiseBinding::ColorOut => "ColorOut",
-            DenoiseBinding::Prefiltered => "Prefiltered",
-        }
+binding_enum! {
+    /// The denoiser's bindings (shaders/denoise/denoise.glsl).
+    pub enum DenoiseBinding {
+        /// Mean radiance and sample count.
+        ColorIn = 0 => "ColorIn",
+        /// Albedo and depth (film.rs: Aovs).
+        AlbedoIn = 1 => "AlbedoIn",
+        /// Normal and coverage.
+        NormalIn = 2 => "NormalIn",
+        /// Luminance moments and emitter fraction.
+        MomentsIn = 3 => "MomentsIn",
+        /// Demodulated illumination and its variance: each a-trous pass
+        /// reads one and writes the other.
+        IllumIn = 4 => "IllumIn",
+        IllumOut = 5 => "IllumOut",
+        /// Shading normal and depth.
+        Guide = 6 => "GuideBuf",
+        /// Depth gradient, demodulation albedo, filtered flag.
+        Gradient = 7 => "GradBuf",
+        ColorOut = 8 => "ColorOut",
+        /// Per level: 3x3 means of the luminance and the variance.
+        Prefiltered = 9 => "Prefiltered",
     }
 }
 
-/// The upscaler's bindings (shaders/upscale.comp): the low-resolution
-/// render's four buffers, the full-resolution guide pass's colour, albedo
-/// and normal, the output.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum UpscaleBinding {
-    LowColor = 0,
-    LowAlbedo = 1,
-    LowNormal = 2,
-    LowMoments = 3,
-    GuideColor = 4,
-    GuideAlbedo = 5,
-    GuideNormal = 6,
-    ColorOut = 7,
-}
-
-impl UpscaleBinding {
-    pub const ALL: [UpscaleBinding; 8] = [
-        UpscaleBinding::LowColor,
-        UpscaleBinding::LowAlbedo,
-        UpscaleBinding::LowNormal,
-        UpscaleBinding::LowMoments,
-        UpscaleBinding::GuideColor,
-        UpscaleBinding::GuideAlbedo,
-        UpscaleBinding::GuideNormal,
-        UpscaleBinding::ColorOut,
-    ];
-
-    /// The buffer block's name in GLSL.
-    pub fn glsl_block(self) -> &'static str {
-        match self {
-            UpscaleBinding::LowColor => "LowColor",
-            UpscaleBinding::LowAlbedo => "LowAlbedo",
-            UpscaleBinding::LowNormal => "LowNormal",
-            UpscaleBinding::LowMoments => "LowMoments",
-            UpscaleBinding::GuideColor => "GuideColor",
-            UpscaleBinding::GuideAlbedo => "GuideAlbedo",
-            UpscaleBinding::GuideNormal => "GuideNormal",
-            UpscaleBinding::ColorOut => "ColorOut",
-        }
+binding_enum! {
+    /// The upscaler's bindings (shaders/upscale.comp): the low-resolution
+    /// render's four buffers, the full-resolution guide pass's colour,
+    /// albedo and normal, the output.
+    pub enum UpscaleBinding {
+        LowColor = 0 => "LowColor",
+        LowAlbedo = 1 => "LowAlbedo",
+        LowNormal = 2 => "LowNormal",
+        LowMoments = 3 => "LowMoments",
+        GuideColor = 4 => "GuideColor",
+        GuideAlbedo = 5 => "GuideAlbedo",
+        GuideNormal = 6 => "GuideNormal",
+        ColorOut = 7 => "ColorOut",
     }
 }

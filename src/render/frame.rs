@@ -105,7 +105,7 @@ impl Renderer {
             list.push((*b as u32, buf));
         }
         list.push((Binding::GgxAlbedo as u32, &self.ggx_table));
-        for b in bindings::ALL {
+        for &b in bindings::ALL {
             if !list.iter().any(|(x, _)| *x == b as u32) {
                 list.push((b as u32, &self.dummy));
             }

@@ -41,6 +41,62 @@ impl Renderer {
     ) -> Result<RadiositySolution> {
         opts.check()?;
         let start = Instant::now();
+        let solve = self.start_solve(scene, mesh, opts)?;
+        let (mut gpu_ns, mut rays) = (0.0, 0u64);
+        // The punctual lights shoot first.
+        if scene.light_count > 0 {
+            let mut rec = self.ctx.record()?;
+            solve.shoot(&self.pipelines, &mut rec, true);
+            gpu_ns += rec.submit_and_wait()?.iter().map(|t| t.ns).sum::<f64>();
+            rays += solve.n as u64 * scene.light_count as u64;
+        }
+        // What the lights delivered joins the emitted power (it is the light
+        // that entered the scene); the stop level is epsilon of the total.
+        let (_, rows) = self.read_solve(&solve)?;
+        let mut received = Vec3::ZERO;
+        for (e, row) in mesh.elements.iter().zip(rows.chunks_exact(3)) {
+            received += Vec3::from_slice(&row[2][..3]) * e.area;
+        }
+        let emitted = solve.emitted + received;
+        let stop = (lum(emitted) * opts.epsilon as f64) as f32;
+        {
+            let mut rec = self.ctx.record()?;
+            let raw = solve.state.raw;
+            rec.pass("radiosity stop level", |dev, cmd| unsafe {
+                dev.cmd_update_buffer(cmd, raw, 3 * 16 + 12, bytemuck::bytes_of(&stop));
+            });
+            rec.compute_barrier();
+            rec.submit_and_wait()?;
+        }
+        let shots = self.shoot_until(&solve, opts, emitted, stop, progress)?;
+        let (c, rows) = self.read_solve(&solve)?;
+        let col = |k: usize| -> Vec<Vec3> {
+            rows.chunks_exact(3)
+                .map(|r| Vec3::from_slice(&r[k][..3]))
+                .collect()
+        };
+        Ok(RadiositySolution {
+            radiosity: col(0),
+            unshot: col(1),
+            received: col(2),
+            iterations: c.iterations,
+            shot_power: Vec3::from_slice(&c.shot_total[..3]),
+            emitted_power: emitted,
+            gpu_ns: gpu_ns + shots.0,
+            rays: rays + shots.1,
+            wall: start.elapsed(),
+        })
+    }
+
+    /// Checks the state buffer against the device's limit, uploads the
+    /// elements, the shooters and the initial state (B = unshot = emitted
+    /// exitance, nothing received) and makes the pipelines and the set.
+    fn start_solve(
+        &mut self,
+        scene: &GpuScene,
+        mesh: &RadiosityMesh,
+        opts: &RadiosityOptions,
+    ) -> Result<Solve> {
         let features = SceneFeatures {
             path: false,
             ..scene.features()
@@ -66,7 +122,6 @@ impl Renderer {
         let shooters = self
             .ctx
             .upload("radiosity shooters", bytemuck::cast_slice(&mesh.shooters))?;
-        // The initial state: B = unshot = emitted exitance, nothing received.
         let emitted = mesh.emitted_power();
         let emitted = Vec3::new(emitted[0] as f32, emitted[1] as f32, emitted[2] as f32);
         let mut init: Vec<[f32; 4]> = Vec::with_capacity(state_bytes as usize / 16);
@@ -92,58 +147,30 @@ impl Renderer {
                 (Binding::RadiosityState, &state),
             ],
         )?;
-        let push = |count: u32, lights: bool| GpuPush {
-            count,
-            depth: lights as u32,
-            ..Default::default()
-        };
-        let groups = [(n as u32).div_ceil(64), 1, 1];
-        // One shoot pass (from the punctual lights, or from the control
-        // block's shooter) and the barrier after it.
-        let shoot = |pipelines: &Pipelines, rec: &mut crate::vk::Recorder<'_>, lights: bool| {
-            rec.dispatch(
-                SHOOT_PASS,
-                pipe(pipelines, Kernel::RadiosityShoot, features),
-                &set,
-                bytemuck::bytes_of(&push(n as u32, lights)),
-                groups,
-            );
-            rec.compute_barrier();
-        };
-        let mut gpu_ns = 0.0;
-        let mut rays = 0u64;
-        // The punctual lights shoot first.
-        if scene.light_count > 0 {
-            let mut rec = self.ctx.record()?;
-            shoot(&self.pipelines, &mut rec, true);
-            gpu_ns += rec.submit_and_wait()?.iter().map(|t| t.ns).sum::<f64>();
-            rays += n as u64 * scene.light_count as u64;
-        }
-        let read = |r: &mut Renderer| -> Result<(GpuRadiosityControl, Vec<[f32; 4]>)> {
-            let bytes = r.ctx.download(&state, state_bytes)?;
-            let rows: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-            let control: GpuRadiosityControl =
-                *bytemuck::from_bytes(bytemuck::cast_slice(&rows[..4]));
-            Ok((control, rows[4..].to_vec()))
-        };
-        // What the lights delivered joins the emitted power (it is the light
-        // that entered the scene); the stop level is epsilon of the total.
-        let (_, rows) = read(self)?;
-        let mut received = Vec3::ZERO;
-        for (e, row) in mesh.elements.iter().zip(rows.chunks_exact(3)) {
-            received += Vec3::from_slice(&row[2][..3]) * e.area;
-        }
-        let emitted = emitted + received;
-        let stop = (lum(emitted) * opts.epsilon as f64) as f32;
-        {
-            let mut rec = self.ctx.record()?;
-            let raw = state.raw;
-            rec.pass("radiosity stop level", |dev, cmd| unsafe {
-                dev.cmd_update_buffer(cmd, raw, 3 * 16 + 12, bytemuck::bytes_of(&stop));
-            });
-            rec.compute_barrier();
-            rec.submit_and_wait()?;
-        }
+        Ok(Solve {
+            _buffers: [frame, elements, shooters],
+            state,
+            state_bytes,
+            set,
+            n,
+            shooter_count: mesh.shooters.len() as u32,
+            features,
+            emitted,
+        })
+    }
+
+    /// Shoots, `shots_per_submit` at a time, until the unshot power is at
+    /// `stop` or `max_iterations` shots were taken; returns the GPU time
+    /// and the rays.
+    fn shoot_until(
+        &mut self,
+        solve: &Solve,
+        opts: &RadiosityOptions,
+        emitted: Vec3,
+        stop: f32,
+        progress: &mut dyn FnMut(&RadiosityProgress),
+    ) -> Result<(f64, u64)> {
+        let (mut gpu_ns, mut rays) = (0.0, 0u64);
         let mut iterations = 0u32;
         let mut unshot = lum(emitted);
         let mut report = |it: u32, unshot: f64| {
@@ -165,19 +192,19 @@ impl Renderer {
             for _ in 0..shots {
                 rec.dispatch(
                     SELECT_PASS,
-                    pipe(&self.pipelines, Kernel::RadiositySelect, features),
-                    &set,
-                    bytemuck::bytes_of(&push(mesh.shooters.len() as u32, false)),
+                    pipe(&self.pipelines, Kernel::RadiositySelect, solve.features),
+                    &solve.set,
+                    bytemuck::bytes_of(&radiosity_push(solve.shooter_count, false)),
                     [1, 1, 1],
                 );
                 rec.compute_barrier();
-                shoot(&self.pipelines, &mut rec, false);
+                solve.shoot(&self.pipelines, &mut rec, false);
             }
             gpu_ns += rec.submit_and_wait()?.iter().map(|t| t.ns).sum::<f64>();
-            let bytes = self.ctx.download(&state, 64)?;
+            let bytes = self.ctx.download(&solve.state, 64)?;
             let c: GpuRadiosityControl = *bytemuck::from_bytes(&bytes);
             let done = c.iterations - iterations;
-            rays += done as u64 * n as u64 * opts.rays as u64;
+            rays += done as u64 * solve.n as u64 * opts.rays as u64;
             iterations = c.iterations;
             // The unshot total the last select saw, less what it then shot.
             unshot = if c.shooter == RADIOSITY_NO_SHOOTER {
@@ -190,23 +217,15 @@ impl Renderer {
                 break;
             }
         }
-        let (c, rows) = read(self)?;
-        let col = |k: usize| -> Vec<Vec3> {
-            rows.chunks_exact(3)
-                .map(|r| Vec3::from_slice(&r[k][..3]))
-                .collect()
-        };
-        Ok(RadiositySolution {
-            radiosity: col(0),
-            unshot: col(1),
-            received: col(2),
-            iterations: c.iterations,
-            shot_power: Vec3::from_slice(&c.shot_total[..3]),
-            emitted_power: emitted,
-            gpu_ns,
-            rays,
-            wall: start.elapsed(),
-        })
+        Ok((gpu_ns, rays))
+    }
+
+    /// The solve's control block and its per-element rows.
+    fn read_solve(&mut self, solve: &Solve) -> Result<(GpuRadiosityControl, Vec<[f32; 4]>)> {
+        let bytes = self.ctx.download(&solve.state, solve.state_bytes)?;
+        let rows: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+        let control: GpuRadiosityControl = *bytemuck::from_bytes(bytemuck::cast_slice(&rows[..4]));
+        Ok((control, rows[4..].to_vec()))
     }
 
     /// Uploads what the radiosity integrator shows (vertex and element
@@ -236,5 +255,47 @@ impl Renderer {
         )?;
         scene.radiosity = Some(RadiosityDisplay { map, values, flat });
         Ok(())
+    }
+}
+
+/// One solve's device state.
+struct Solve {
+    /// The frame, elements and shooters the set binds, kept alive.
+    _buffers: [Buffer; 3],
+    /// The control block and three rows per element (radiosity, unshot,
+    /// received).
+    state: Buffer,
+    state_bytes: u64,
+    set: DescriptorSet,
+    /// Elements.
+    n: usize,
+    shooter_count: u32,
+    features: SceneFeatures,
+    /// The emitters' power (the punctual lights' not yet added).
+    emitted: Vec3,
+}
+
+impl Solve {
+    /// One shoot pass (from the punctual lights, or from the control
+    /// block's shooter) and the barrier after it.
+    fn shoot(&self, pipelines: &Pipelines, rec: &mut crate::vk::Recorder<'_>, lights: bool) {
+        rec.dispatch(
+            SHOOT_PASS,
+            pipe(pipelines, Kernel::RadiosityShoot, self.features),
+            &self.set,
+            bytemuck::bytes_of(&radiosity_push(self.n as u32, lights)),
+            [(self.n as u32).div_ceil(64), 1, 1],
+        );
+        rec.compute_barrier();
+    }
+}
+
+/// The radiosity passes' push constants: a count, and whether the punctual
+/// lights shoot.
+fn radiosity_push(count: u32, lights: bool) -> GpuPush {
+    GpuPush {
+        count,
+        depth: lights as u32,
+        ..Default::default()
     }
 }

@@ -327,6 +327,11 @@ pub fn vkwave(args: &[&str]) -> std::process::Output {
         .expect("run vkwave")
 }
 
+/// What a run of vkwave wrote to stderr.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 /// [`vkwave`], failing the test with the arguments and stderr unless it
 /// succeeds.
 pub fn vkwave_ok(args: &[&str]) -> std::process::Output {
@@ -385,4 +390,43 @@ impl Cli {
         let words: Vec<&str> = self.0.iter().map(String::as_str).collect();
         vkwave_ok(&words)
     }
+}
+
+/// Renders `model` to `out` under validation with `args`; the image and
+/// what vkwave said.
+pub fn render_file(
+    model: &std::path::Path,
+    out: &std::path::Path,
+    args: &[&str],
+) -> (image::Rgb32FImage, String) {
+    let mut all = vec![
+        "render",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--validate",
+    ];
+    all.extend_from_slice(args);
+    let o = vkwave(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (image::open(out).unwrap().to_rgb32f(), stderr(&o))
+}
+
+/// Runs vkwave with `args` and checks it fails cleanly: an error naming
+/// `needle`, no panic, no `out` and no temporary file left beside it.
+pub fn assert_fails_cleanly(args: &[&str], out: &std::path::Path, needle: &str) {
+    let o = vkwave(args);
+    assert!(!o.status.success(), "must fail: {args:?}");
+    let e = stderr(&o);
+    assert!(
+        e.contains("error:") && e.contains(needle),
+        "message should name '{needle}': {e}"
+    );
+    assert!(!e.contains("panicked"), "no panics: {e}");
+    assert!(!out.exists(), "no output file on failure");
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap()).unwrap().collect();
+    assert!(leftovers.iter().all(|f| {
+        let name = f.as_ref().unwrap().file_name();
+        !name.to_string_lossy().contains(".tmp")
+    }));
 }

@@ -501,17 +501,16 @@ fn texture_info(
 }
 
 fn check_references(root: &Value) -> Result<(), String> {
-    let (nodes, meshes, accessors) = (
-        len(root, "nodes"),
-        len(root, "meshes"),
-        len(root, "accessors"),
-    );
-    let (views, buffers) = (len(root, "bufferViews"), len(root, "buffers"));
-    let (textures, samplers, materials) = (
-        len(root, "textures"),
-        len(root, "samplers"),
-        len(root, "materials"),
-    );
+    check_scene_references(root)?;
+    check_node_trees(root)?;
+    check_mesh_references(root)?;
+    check_accessor_references(root)?;
+    check_image_references(root)
+}
+
+/// The scene's and the nodes' indices (nodes, meshes, cameras, skins).
+fn check_scene_references(root: &Value) -> Result<(), String> {
+    let (nodes, meshes) = (len(root, "nodes"), len(root, "meshes"));
     index(root.get("scene"), len(root, "scenes"), "scene", "scenes")?;
     for (i, s) in items(root, "scenes") {
         for (k, n) in elements(s.get("nodes")).enumerate() {
@@ -537,9 +536,14 @@ fn check_references(root: &Value) -> Result<(), String> {
             index(Some(c), nodes, &format!("{what}.children[{k}]"), "nodes")?;
         }
     }
-    // Nodes form disjoint strict trees (the specification): at most one
-    // parent each, and no cycles. A shared child would be visited once per
-    // path to it, exponentially often in a deep chain.
+    Ok(())
+}
+
+/// Nodes form disjoint strict trees (the specification): at most one
+/// parent each, and no cycles. A shared child would be visited once per
+/// path to it, exponentially often in a deep chain.
+fn check_node_trees(root: &Value) -> Result<(), String> {
+    let nodes = len(root, "nodes");
     let mut parent = vec![None::<usize>; nodes];
     for (i, n) in items(root, "nodes") {
         for c in elements(n.get("children")) {
@@ -564,6 +568,12 @@ fn check_references(root: &Value) -> Result<(), String> {
             }
         }
     }
+    Ok(())
+}
+
+/// The primitives' attribute, index, material and morph target indices.
+fn check_mesh_references(root: &Value) -> Result<(), String> {
+    let (accessors, materials) = (len(root, "accessors"), len(root, "materials"));
     for (i, m) in items(root, "meshes") {
         for (p, prim) in elements(m.get("primitives")).enumerate() {
             let what = format!("meshes[{i}].primitives[{p}]");
@@ -604,6 +614,12 @@ fn check_references(root: &Value) -> Result<(), String> {
             }
         }
     }
+    Ok(())
+}
+
+/// Accessors' and buffer views' indices, and accessors of no elements.
+fn check_accessor_references(root: &Value) -> Result<(), String> {
+    let (views, buffers) = (len(root, "bufferViews"), len(root, "buffers"));
     for (i, a) in items(root, "accessors") {
         index(
             a.get("bufferView"),
@@ -636,6 +652,14 @@ fn check_references(root: &Value) -> Result<(), String> {
             "buffers",
         )?;
     }
+    Ok(())
+}
+
+/// Images (a uri or a view with its mime type), textures' samplers and
+/// the materials' texture references.
+fn check_image_references(root: &Value) -> Result<(), String> {
+    let views = len(root, "bufferViews");
+    let (textures, samplers) = (len(root, "textures"), len(root, "samplers"));
     for (i, img) in items(root, "images") {
         let what = format!("images[{i}]");
         index(
