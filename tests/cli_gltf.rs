@@ -54,6 +54,19 @@ fn square_file(
     common::gltf_builder::write(dir, name, &d, &parts.bin)
 }
 
+/// A 2 x 2 square seen by an orthographic camera 3 away, in `material`
+/// made KHR_materials_unlit.
+fn unlit_square(dir: &Path, name: &str, mut material: serde_json::Value) -> std::path::PathBuf {
+    let (parts, pos, idx) = square_parts(1.0);
+    material["extensions"] = serde_json::json!({"KHR_materials_unlit": {}});
+    let extra = serde_json::json!({
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "materials": [material]
+    });
+    let attrs = serde_json::json!({"POSITION": pos});
+    square_file(dir, name, &parts, attrs, idx, Some(3.0), extra)
+}
+
 /// The material of a white Lambertian (no metal, specularFactor 0).
 fn lambert_material(pbr_extra: serde_json::Value) -> serde_json::Value {
     let mut pbr = serde_json::json!({"metallicFactor": 0.0});
@@ -285,22 +298,10 @@ fn every_uv_set_places_the_texture() {
 #[test]
 fn unlit_materials_show_their_base_colour() {
     let dir = tempfile::tempdir().unwrap();
-    let (parts, pos, idx) = square_parts(1.0);
-    let attrs = serde_json::json!({"POSITION": pos});
-    let extra = serde_json::json!({
-        "extensionsUsed": ["KHR_materials_unlit"],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.1, 0.1, 1.0]},
-                       "extensions": {"KHR_materials_unlit": {}}}]
+    let material = serde_json::json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.1, 0.1, 1.0]}
     });
-    let model = square_file(
-        dir.path(),
-        "unlit.gltf",
-        &parts,
-        attrs,
-        idx,
-        Some(3.0),
-        extra,
-    );
+    let model = unlit_square(dir.path(), "unlit.gltf", material);
     for (arch, bg) in [
         ("wavefront", "0,0,0"),
         ("megakernel", "0,0,0"),
@@ -333,23 +334,11 @@ fn unlit_materials_show_their_base_colour() {
 #[test]
 fn blended_surfaces_are_stochastically_transparent() {
     let dir = tempfile::tempdir().unwrap();
-    let (parts, pos, idx) = square_parts(1.0);
-    let attrs = serde_json::json!({"POSITION": pos});
-    let extra = serde_json::json!({
-        "extensionsUsed": ["KHR_materials_unlit"],
-        "materials": [{"alphaMode": "BLEND",
-                       "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 0.25]},
-                       "extensions": {"KHR_materials_unlit": {}}}]
+    let material = serde_json::json!({
+        "alphaMode": "BLEND",
+        "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 0.25]}
     });
-    let model = square_file(
-        dir.path(),
-        "blend.gltf",
-        &parts,
-        attrs,
-        idx,
-        Some(3.0),
-        extra,
-    );
+    let model = unlit_square(dir.path(), "blend.gltf", material);
     for arch in ["wavefront", "megakernel"] {
         let args = [
             "--width",
