@@ -211,8 +211,8 @@ impl Film {
         }
     }
 
-    /// The paths `write_aovs` writes next to `path`: <stem>.albedo.exr,
-    /// <stem>.normal.exr and <stem>.depth.exr.
+    /// The paths `write_aovs` writes next to `path`: `<stem>.albedo.exr`,
+    /// `<stem>.normal.exr` and `<stem>.depth.exr`.
     pub fn aov_paths(path: &Path) -> [PathBuf; 3] {
         ["albedo.exr", "normal.exr", "depth.exr"].map(|k| beside(path, k))
     }
@@ -260,8 +260,8 @@ pub fn spp_path(path: &Path) -> PathBuf {
     beside(path, "spp.exr")
 }
 
-/// The traversal-cost heatmap's files next to `path`: <stem>.cost.exr and
-/// <stem>.cost.png.
+/// The traversal-cost heatmap's files next to `path`: `<stem>.cost.exr` and
+/// `<stem>.cost.png`.
 pub fn cost_paths(path: &Path) -> [PathBuf; 2] {
     ["cost.exr", "cost.png"].map(|k| beside(path, k))
 }
