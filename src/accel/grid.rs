@@ -23,7 +23,7 @@
 //! | then | references: leaf slots (u32) |
 
 use super::intersect::safe_inverse;
-use super::traverse::{test_slot, Hit, TraceCost};
+use super::traverse::{test_slot, Hit, Query, TraceCost};
 use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
 use crate::gpu_types::GpuGridHeader;
 use crate::scene::Aabb;
@@ -227,15 +227,13 @@ pub fn build(bounds: &[Aabb]) -> (Vec<u32>, AccelStats) {
 }
 
 /// The CPU twin of traverse.glsl's `trace_grid`.
-pub fn trace(
-    g: &GpuGeometry,
-    o: Vec3,
-    d: Vec3,
-    tmin: f32,
-    any_hit: bool,
-    hit: &mut Hit,
-    cost: &mut TraceCost,
-) {
+pub fn trace(g: &GpuGeometry, q: &Query, hit: &mut Hit, cost: &mut TraceCost) {
+    let Query {
+        o,
+        d,
+        tmin,
+        any_hit,
+    } = *q;
     let words = &g.accel_words;
     let v = GridView::new(words);
     let inv_d = safe_inverse(d);

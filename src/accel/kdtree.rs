@@ -27,7 +27,7 @@
 //! first reference, KD_LEAF | count << 2).
 
 use super::intersect::safe_inverse;
-use super::traverse::{test_slot, Hit, TraceCost};
+use super::traverse::{test_slot, Hit, Query, TraceCost};
 use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
 use crate::gpu_types::{GpuKdHeader, GpuKdNode};
 use crate::scene::Aabb;
@@ -404,15 +404,13 @@ pub fn build(bounds: &[Aabb], tris: &[[Vec3; 3]]) -> (Vec<u32>, AccelStats) {
 
 /// The CPU twin of traverse.glsl's `trace_kdtree`. Returns whether the
 /// stack overflowed (it must never).
-pub fn trace(
-    g: &GpuGeometry,
-    o: Vec3,
-    d: Vec3,
-    tmin: f32,
-    any_hit: bool,
-    hit: &mut Hit,
-    cost: &mut TraceCost,
-) -> bool {
+pub fn trace(g: &GpuGeometry, q: &Query, hit: &mut Hit, cost: &mut TraceCost) -> bool {
+    let Query {
+        o,
+        d,
+        tmin,
+        any_hit,
+    } = *q;
     let words = &g.accel_words;
     let b = tree_box(words);
     let inv_d = safe_inverse(d);

@@ -23,7 +23,7 @@
 //! info1 = the word index of its first reference.
 
 use super::intersect::safe_inverse;
-use super::traverse::{test_slot, Hit, TraceCost};
+use super::traverse::{test_slot, Hit, Query, TraceCost};
 use super::{finish, slab, AccelKind, AccelStats, GpuGeometry};
 use crate::gpu_types::GpuOctreeNode;
 use crate::scene::Aabb;
@@ -280,15 +280,13 @@ pub fn child_order(
 }
 
 /// The CPU twin of traverse.glsl's `trace_octree`.
-pub fn trace(
-    g: &GpuGeometry,
-    o: Vec3,
-    d: Vec3,
-    tmin: f32,
-    any_hit: bool,
-    hit: &mut Hit,
-    cost: &mut TraceCost,
-) -> bool {
+pub fn trace(g: &GpuGeometry, q: &Query, hit: &mut Hit, cost: &mut TraceCost) -> bool {
+    let Query {
+        o,
+        d,
+        tmin,
+        any_hit,
+    } = *q;
     let words = &g.accel_words;
     let inv_d = safe_inverse(d);
     let mut stack = [0usize; OCTREE_STACK_SIZE];

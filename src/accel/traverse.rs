@@ -145,6 +145,17 @@ pub fn child_hits(
     std::array::from_fn(|i| (t_enter[i] <= t_exit[i]).then_some(t_enter[i]))
 }
 
+/// One ray as every structure's CPU traversal takes it: origin, direction,
+/// the near end of its interval (the far end is the hit's t), and whether
+/// any hit ends it.
+#[derive(Clone, Copy, Debug)]
+pub struct Query {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub tmin: f32,
+    pub any_hit: bool,
+}
+
 /// Closest hit in (tmin, tmax), or with `any_hit` the first hit found.
 /// Returns the hit and whether the stack overflowed (it must never).
 pub fn trace(
@@ -173,14 +184,20 @@ pub fn trace_cost(
 ) -> (Hit, bool, TraceCost) {
     let mut hit = Hit::miss(tmax);
     let mut cost = TraceCost::default();
+    let q = Query {
+        o,
+        d,
+        tmin,
+        any_hit,
+    };
     let overflow = match g.accel {
-        AccelKind::Bvh => trace_bvh(g, o, d, tmin, any_hit, &mut hit, &mut cost),
+        AccelKind::Bvh => trace_bvh(g, &q, &mut hit, &mut cost),
         AccelKind::Grid => {
-            super::grid::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost);
+            super::grid::trace(g, &q, &mut hit, &mut cost);
             false
         }
-        AccelKind::Octree => super::octree::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost),
-        AccelKind::Kdtree => super::kdtree::trace(g, o, d, tmin, any_hit, &mut hit, &mut cost),
+        AccelKind::Octree => super::octree::trace(g, &q, &mut hit, &mut cost),
+        AccelKind::Kdtree => super::kdtree::trace(g, &q, &mut hit, &mut cost),
     };
     if any_hit && hit.is_hit() {
         return (hit, overflow, cost);
@@ -194,15 +211,13 @@ pub fn trace_cost(
 /// ray into its instance's object space and walks the mesh's tree on the
 /// same stack; the world ray comes back when the stack falls back to the
 /// depth it had at the instance.
-fn trace_bvh(
-    g: &GpuGeometry,
-    world_o: Vec3,
-    world_d: Vec3,
-    tmin: f32,
-    any_hit: bool,
-    hit: &mut Hit,
-    cost: &mut TraceCost,
-) -> bool {
+fn trace_bvh(g: &GpuGeometry, q: &Query, hit: &mut Hit, cost: &mut TraceCost) -> bool {
+    let Query {
+        o: world_o,
+        d: world_d,
+        tmin,
+        any_hit,
+    } = *q;
     let two_level = g.tlas_nodes > 0;
     let (mut o, mut d) = (world_o, world_d);
     let mut inv_d = safe_inverse(d);
