@@ -143,6 +143,7 @@ impl Renderer {
             waited?;
             p.create_time += start.elapsed();
             self.created.push((kernel, features, p.create_time));
+            log_pipeline(kernel, features, p.create_time);
             self.pipelines.insert((kernel, features), p);
         }
         Ok(&self.pipelines[&(kernel, features)])
@@ -241,6 +242,37 @@ impl Renderer {
     /// (driver compile, first dispatch included).
     pub fn created_pipelines(&self) -> &[(Kernel, SceneFeatures, Duration)] {
         &self.created
+    }
+}
+
+/// With `VKWAVE_PIPELINE_LOG=FILE`, appends one line per pipeline created
+/// (process id, kernel, variant, seconds; tab-separated): what a whole
+/// test run compiles, summed across its processes (docs/cold-start.md).
+/// A diagnostic: a file that cannot be written is said once, not an error.
+fn log_pipeline(kernel: Kernel, features: SceneFeatures, time: Duration) {
+    use std::io::Write as _;
+    static FAILED: std::sync::Once = std::sync::Once::new();
+    let Some(path) = std::env::var_os("VKWAVE_PIPELINE_LOG") else {
+        return;
+    };
+    let line = format!(
+        "{}\t{}\t{features}\t{:.3}\n",
+        std::process::id(),
+        kernel.name(),
+        time.as_secs_f64()
+    );
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut f| f.write_all(line.as_bytes()));
+    if let Err(e) = written {
+        FAILED.call_once(|| {
+            eprintln!(
+                "warning: VKWAVE_PIPELINE_LOG {}: {e}",
+                std::path::Path::new(&path).display()
+            )
+        });
     }
 }
 
