@@ -29,6 +29,11 @@ macro_rules! binding_enum {
                     $($name::$variant => $block,)*
                 }
             }
+
+            /// (number, descriptor type from `ty`, GLSL block) of each.
+            fn table(ty: impl Fn($name) -> DescriptorType) -> Vec<(u32, DescriptorType, &'static str)> {
+                Self::ALL.iter().map(|&b| (b as u32, ty(b), b.glsl_block())).collect()
+            }
         }
     };
 }
@@ -99,27 +104,16 @@ impl LayoutKind {
 
     /// (binding number, descriptor type, GLSL block name) of each binding.
     pub fn bindings(self) -> Vec<(u32, DescriptorType, &'static str)> {
-        let storage = |(n, block): (u32, &'static str)| (n, DescriptorType::STORAGE_BUFFER, block);
         match self {
-            LayoutKind::Render => ALL
-                .iter()
-                .map(|&b| {
-                    let ty = if b == Binding::Frame {
-                        DescriptorType::UNIFORM_BUFFER
-                    } else {
-                        DescriptorType::STORAGE_BUFFER
-                    };
-                    (b as u32, ty, b.glsl_block())
-                })
-                .collect(),
-            LayoutKind::Denoise => DenoiseBinding::ALL
-                .iter()
-                .map(|&b| storage((b as u32, b.glsl_block())))
-                .collect(),
-            LayoutKind::Upscale => UpscaleBinding::ALL
-                .iter()
-                .map(|&b| storage((b as u32, b.glsl_block())))
-                .collect(),
+            LayoutKind::Render => Binding::table(|b| {
+                if b == Binding::Frame {
+                    DescriptorType::UNIFORM_BUFFER
+                } else {
+                    DescriptorType::STORAGE_BUFFER
+                }
+            }),
+            LayoutKind::Denoise => DenoiseBinding::table(|_| DescriptorType::STORAGE_BUFFER),
+            LayoutKind::Upscale => UpscaleBinding::table(|_| DescriptorType::STORAGE_BUFFER),
         }
     }
 

@@ -549,11 +549,8 @@ fn write_exr(
             s.upscale,
         ),
     );
-    let (first, rows) = opts.tile_rows.unwrap_or((0, height));
-    let w = width as usize;
-    let spp = film.pixels[first as usize * w..(first + rows) as usize * w]
-        .iter()
-        .map(|p| p[3] as u32);
+    let (first, rows) = rendered_rows(opts);
+    let spp = tile_spp(film, opts);
     let meta = vkwave::farm::RenderMeta {
         width,
         height,
@@ -595,7 +592,21 @@ fn write_cost(
 
 /// The GPU time of every pass of the render, ms.
 fn gpu_ms(report: &RenderReport) -> f64 {
-    report.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6
+    report.gpu_ns_all() / 1e6
+}
+
+/// The first row and the row count the render made: the tile's, or all.
+fn rendered_rows(opts: &RenderOptions) -> (u32, u32) {
+    opts.tile_rows.unwrap_or((0, opts.height))
+}
+
+/// The samples each pixel of the rendered rows took.
+fn tile_spp<'a>(film: &'a Film, opts: &RenderOptions) -> impl Iterator<Item = u32> + Clone + 'a {
+    let (first, rows) = rendered_rows(opts);
+    let w = opts.width as usize;
+    film.pixels[first as usize * w..(first + rows) as usize * w]
+        .iter()
+        .map(|p| p[3] as u32)
 }
 
 /// The lines that say what was rendered: rays, samples, times, and what
@@ -610,12 +621,7 @@ fn summarise(
 ) {
     let (width, height) = (opts.width, opts.height);
     // The fewest samples a rendered pixel took (a tile's rows only).
-    let (first, rows) = opts.tile_rows.unwrap_or((0, height));
-    let taken = report.film.pixels[(first * width) as usize..((first + rows) * width) as usize]
-        .iter()
-        .map(|p| p[3] as u32)
-        .min()
-        .unwrap_or(0);
+    let taken = tile_spp(&report.film, opts).min().unwrap_or(0);
     eprintln!(
         "wrote {} ({}x{}, {} spp, {} {}, max depth {}): {} primary + {} shadow + {} reflected + {} refracted rays, GPU {:.1} ms, {} batch(es), total {:.2} s",
         out.path.display(),
