@@ -21,14 +21,22 @@ float srgb_to_linear(float c) {
     return c <= 0.04045 ? c * (1.0 / 12.92) : pow((c + 0.055) * (1.0 / 1.055), 2.4);
 }
 
+// i mod n in [0, n), by a float quotient (exact while |i| < 2^24; a
+// quotient further off is clamped into range): lavapipe has no vector
+// integer division, and an integer % becomes eight scalar divisions per
+// use, which made the texel fetch a large part of every textured kernel.
+int floor_mod(int i, int n) {
+    int m = i - n * int(floor(float(i) / float(n)));
+    m += m < 0 ? n : 0;
+    m -= m >= n ? n : 0;
+    return clamp(m, 0, n - 1);
+}
+
 int wrap_coord(int i, int n, uint mode) {
     if (mode == WRAP_CLAMP) return clamp(i, 0, n - 1);
-    if (mode == WRAP_MIRROR) {
-        int period = 2 * n;
-        int m = ((i % period) + period) % period;
-        return m < n ? m : period - 1 - m;
-    }
-    return ((i % n) + n) % n;
+    int period = mode == WRAP_MIRROR ? 2 * n : n;
+    int m = floor_mod(i, period);
+    return m < n ? m : period - 1 - m;
 }
 
 GpuTextureView texture_view(uint index) {
@@ -59,17 +67,25 @@ vec4 sample_view_of(GpuTextureView view, vec4 uvs) {
     vec2 uv = (view.info.w & VIEW_UV1) != 0u ? uvs.zw : uvs.xy;
     vec2 st = vec2(dot(view.row0.xyz, vec3(uv, 1.0)), dot(view.row1.xyz, vec3(uv, 1.0)));
     vec2 p = st * vec2(view.info.yz);
-    if ((view.info.w & VIEW_NEAREST) != 0u) {
-        return view_texel(view, int(floor(p.x)), int(floor(p.y)));
-    }
-    p -= 0.5;
+    // One texel fetch site (each is a whole inlined wrap and sRGB decode):
+    // a nearest view reads texel k = 0 only, a bilinear one the four
+    // corners in turn, mixed as mix(mix(a, b, f.x), mix(c, d, f.x), f.y).
+    bool nearest = (view.info.w & VIEW_NEAREST) != 0u;
+    if (!nearest) p -= 0.5;
     ivec2 p0 = ivec2(floor(p));
     vec2 f = p - vec2(p0);
-    vec4 a = view_texel(view, p0.x, p0.y);
-    vec4 b = view_texel(view, p0.x + 1, p0.y);
-    vec4 c = view_texel(view, p0.x, p0.y + 1);
-    vec4 d = view_texel(view, p0.x + 1, p0.y + 1);
-    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+    vec4 left = vec4(0.0), top = vec4(0.0), texel = vec4(0.0);
+    [[dont_unroll]] for (uint k = 0u; k < (nearest ? 1u : 4u); ++k) {
+        texel = view_texel(view, p0.x + int(k & 1u), p0.y + int(k >> 1u));
+        if ((k & 1u) == 0u) {
+            left = texel;
+        } else {
+            vec4 row = mix(left, texel, f.x);
+            if (k == 1u) top = row;
+            else texel = mix(top, row, f.y);
+        }
+    }
+    return texel;
 }
 
 vec4 sample_view(uint index, vec4 uvs) { return sample_view_of(texture_view(index), uvs); }

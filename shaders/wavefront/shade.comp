@@ -10,8 +10,17 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 #include "queue.glsl"
 #include "integrator.glsl"
 
+// The shaded ray's radiance, added to its pixel once at the end of main:
+// radiance_add is large (an atomic and a plain form per channel), and the
+// integrators have several on_radiance sites. A shaded ray adds radiance at
+// most once (a miss, an unlit or emitting surface; light comes back through
+// shadow rays), so this sums nothing and the pixel gets the same bits.
+vec3 g_radiance;
+bool g_radiance_set;
+
 void on_radiance(uint pixel, vec3 value) {
-    radiance_add(pixel, value, shade_exclusive());
+    g_radiance += value;
+    g_radiance_set = true;
 }
 
 void on_shadow_ray(ShadowRayWorkItem item) {
@@ -41,5 +50,9 @@ void main() {
     h.u = g.u;
     h.v = g.v;
     h.inst = g.inst;
-    shade(input_ray(i), h, pc.max_depth);
+    RayWorkItem r = input_ray(i);
+    g_radiance = vec3(0.0);
+    g_radiance_set = false;
+    shade(r, h, pc.max_depth);
+    if (g_radiance_set) radiance_add(r.pixel, g_radiance, shade_exclusive());
 }
