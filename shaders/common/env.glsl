@@ -10,7 +10,7 @@
 #include "bindings.glsl"
 #include "bsdf.glsl"
 
-bool env_has_map() { return frame.env.z != 0u; }
+bool env_has_map() { return SCENE_HAS_ENV_MAP && frame.env.z != 0u; }
 
 bool env_active() {
     return env_has_map() || max(frame.background.r, max(frame.background.g, frame.background.b)) > 0.0;

@@ -80,11 +80,16 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
         s.ng = shape_normal_to_world(sh, shape_object_normal(sh, po));
         s.ns = s.ng;
         s.material = sh.info.y;
-    } else {
+    } else if (SCENE_HAS_PLANES) {
         GpuPlane pl = planes[index];
         s.ng = normalize(pl.normal_d.xyz);
         s.ns = s.ng;
         s.material = pl.info.x;
+    } else {
+        // No other kind is hit (a scene without planes compiles no plane read).
+        s.ng = vec3(0.0, 0.0, 1.0);
+        s.ns = s.ng;
+        s.material = 0u;
     }
     s.n_interp = s.ns;
     s.front = dot(s.ng, d) < 0.0;

@@ -7,7 +7,8 @@ use super::*;
 /// Which optional geometry a scene has and which integrator runs: picks the
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
 /// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
-/// INTEGRATOR_RADIOSITY) of the pipelines, so
+/// INTEGRATOR_RADIOSITY, SCENE_HAS_INSTANCES, MATERIAL_FEATURES,
+/// SCENE_HAS_ENV_MAP) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -23,6 +24,10 @@ pub struct SceneFeatures {
     pub radiosity: bool,
     /// A two-level BVH (SCENE_HAS_INSTANCES).
     pub instances: bool,
+    /// An environment map (--env; SCENE_HAS_ENV_MAP): without one, the
+    /// kernels hold none of its lookups and sampling (the environment is
+    /// then a constant background).
+    pub env_map: bool,
     /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
     pub materials: MaterialFeatures,
 }
@@ -105,7 +110,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 9] = [
+pub const SPEC_CONSTANTS: [&str; 10] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -115,6 +120,7 @@ pub const SPEC_CONSTANTS: [&str; 9] = [
     "INTEGRATOR_RADIOSITY",
     "SCENE_HAS_INSTANCES",
     "MATERIAL_FEATURES",
+    "SCENE_HAS_ENV_MAP",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -143,6 +149,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.textures, "textures"),
             (self.masks, "masks"),
             (self.instances, "instances"),
+            (self.env_map, "env"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -176,11 +183,12 @@ impl SceneFeatures {
         radiosity: false,
         instances: false,
         materials: MaterialFeatures::ALL,
+        env_map: true,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 9] {
+    pub fn constants(self) -> [u32; 10] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -191,6 +199,7 @@ impl SceneFeatures {
             self.radiosity as u32,
             self.instances as u32,
             self.materials.0,
+            self.env_map as u32,
         ]
     }
 }

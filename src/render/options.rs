@@ -131,6 +131,7 @@ impl RenderOptions {
         SceneFeatures {
             path: self.integrator == Integrator::Path,
             radiosity: self.integrator == Integrator::Radiosity,
+            env_map: self.env.is_some(),
             ..scene.features()
         }
     }

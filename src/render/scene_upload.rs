@@ -652,6 +652,7 @@ impl GpuScene {
             radiosity: false,
             instances: self.two_level.is_some(),
             materials: self.material_features,
+            env_map: false,
         }
     }
 
