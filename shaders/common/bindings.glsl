@@ -103,6 +103,9 @@ layout(constant_id = 8) const uint MATERIAL_FEATURES = 127u;
 // An environment map in env_data (--env; frame.env.z says so too): without
 // one, env.glsl's lookups, sampling and densities are compiled out.
 layout(constant_id = 9) const bool SCENE_HAS_ENV_MAP = true;
+// Spheres in the scene (a glTF file has none): without, no sphere test in
+// the leaves and no sphere read in shading or emitter sampling.
+layout(constant_id = 10) const bool SCENE_HAS_SPHERES = true;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

@@ -79,7 +79,8 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     uint light_material;
     uint eindex = e.prim & PRIM_INDEX_MASK;
     vec3 tex = vec3(1.0);
-    if ((e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
+    // (Emitters are triangles and spheres: without spheres, triangles only.)
+    if (!SCENE_HAS_SPHERES || (e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
         GpuTriangle tri = triangles[eindex];
         float su = sqrt(u.y);
         float b1 = su * (1.0 - u.z);

@@ -68,7 +68,7 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
             s.tangent.xyz = vec3(dot(m0.xyz, tg), dot(m1.xyz, tg), dot(m2.xyz, tg));
             if (mirrored) s.tangent.w = -s.tangent.w;
         }
-    } else if (kind == PRIM_SPHERE) {
+    } else if (SCENE_HAS_SPHERES && kind == PRIM_SPHERE) {
         GpuSphere sp = spheres[index];
         s.ng = normalize(s.p - sp.center);
         s.ns = s.ng;

@@ -34,7 +34,7 @@ bool intersect_slot(uint slot, vec3 o, vec3 d, float tmin, inout Hit hit) {
         found = intersect_triangle(p0, e1, e2, o, d, tmin, hit.t, t, u, v);
         // Cut-outs (alphaMode MASK) are not there for any ray.
         if (SCENE_HAS_MASKS && found && alpha_cut(triangles[index].material, index, u, v)) found = false;
-    } else if (kind == PRIM_SPHERE) {
+    } else if (SCENE_HAS_SPHERES && kind == PRIM_SPHERE) {
         float radius = uintBitsToFloat(leaf_rows[3u * slot + 1u].x);
         found = intersect_sphere(p0, radius, o, d, tmin, hit.t, t);
     } else if (SCENE_HAS_SHAPES) {

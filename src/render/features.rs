@@ -8,7 +8,7 @@ use super::*;
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
 /// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
 /// INTEGRATOR_RADIOSITY, SCENE_HAS_INSTANCES, MATERIAL_FEATURES,
-/// SCENE_HAS_ENV_MAP) of the pipelines, so
+/// SCENE_HAS_ENV_MAP, SCENE_HAS_SPHERES) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -28,6 +28,8 @@ pub struct SceneFeatures {
     /// kernels hold none of its lookups and sampling (the environment is
     /// then a constant background).
     pub env_map: bool,
+    /// Spheres (SCENE_HAS_SPHERES).
+    pub spheres: bool,
     /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
     pub materials: MaterialFeatures,
 }
@@ -110,7 +112,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 10] = [
+pub const SPEC_CONSTANTS: [&str; 11] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -121,6 +123,7 @@ pub const SPEC_CONSTANTS: [&str; 10] = [
     "SCENE_HAS_INSTANCES",
     "MATERIAL_FEATURES",
     "SCENE_HAS_ENV_MAP",
+    "SCENE_HAS_SPHERES",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -144,6 +147,7 @@ impl std::fmt::Display for SceneFeatures {
         };
         write!(f, "{integrator}")?;
         for (on, name) in [
+            (self.spheres, "spheres"),
             (self.shapes, "shapes"),
             (self.planes, "planes"),
             (self.textures, "textures"),
@@ -184,11 +188,12 @@ impl SceneFeatures {
         instances: false,
         materials: MaterialFeatures::ALL,
         env_map: true,
+        spheres: true,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 10] {
+    pub fn constants(self) -> [u32; 11] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -200,6 +205,7 @@ impl SceneFeatures {
             self.instances as u32,
             self.materials.0,
             self.env_map as u32,
+            self.spheres as u32,
         ]
     }
 }

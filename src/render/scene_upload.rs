@@ -653,6 +653,7 @@ impl GpuScene {
             instances: self.two_level.is_some(),
             materials: self.material_features,
             env_map: false,
+            spheres: self.sphere_count > 0,
         }
     }
 
