@@ -9,6 +9,7 @@
 #define VKWAVE_ENV_GLSL
 #include "bindings.glsl"
 #include "bsdf.glsl"
+#include "textures.glsl"
 
 bool env_has_map() { return SCENE_HAS_ENV_MAP && frame.env.z != 0u; }
 
@@ -40,7 +41,7 @@ vec3 env_dir(vec2 uv) {
 vec3 env_texel(int x, int y) {
     int w = int(frame.env.x);
     int h = int(frame.env.y);
-    x = ((x % w) + w) % w;
+    x = floor_mod(x, w);
     y = clamp(y, 0, h - 1);
     uint i = 4u * uint(y * w + x);
     return vec3(env_data[i], env_data[i + 1u], env_data[i + 2u]);
@@ -59,9 +60,20 @@ vec3 env_radiance(vec3 dir) {
     int y0 = int(floor(y));
     float fx = x - float(x0);
     float fy = y - float(y0);
-    vec3 top = mix(env_texel(x0, y0), env_texel(x0 + 1, y0), fx);
-    vec3 bottom = mix(env_texel(x0, y0 + 1), env_texel(x0 + 1, y0 + 1), fx);
-    return mix(top, bottom, fy);
+    // One texel fetch site (textures.glsl: sample_view_of does the same):
+    // mix(mix(a, b, fx), mix(c, d, fx), fy) over the four corners in turn.
+    vec3 left = vec3(0.0), top = vec3(0.0), texel = vec3(0.0);
+    [[dont_unroll]] for (uint k = 0u; k < 4u; ++k) {
+        texel = env_texel(x0 + int(k & 1u), y0 + int(k >> 1u));
+        if ((k & 1u) == 0u) {
+            left = texel;
+        } else {
+            vec3 row = mix(left, texel, fx);
+            if (k == 1u) top = row;
+            else texel = mix(top, row, fy);
+        }
+    }
+    return texel;
 }
 
 uint env_density_base() { return frame.env.y + 1u + frame.env.y * (frame.env.x + 1u); }
