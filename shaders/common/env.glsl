@@ -41,8 +41,9 @@ vec3 env_dir(vec2 uv) {
 vec3 env_texel(int x, int y) {
     int w = int(frame.env.x);
     int h = int(frame.env.y);
-    x = floor_mod(x, w);
-    y = clamp(y, 0, h - 1);
+    // The textures' wrap (textures.glsl): repeat in u, clamp in v.
+    x = wrap_coord(x, w, WRAP_REPEAT);
+    y = wrap_coord(y, h, WRAP_CLAMP);
     uint i = 4u * uint(y * w + x);
     return vec3(env_data[i], env_data[i + 1u], env_data[i + 2u]);
 }

@@ -14,13 +14,12 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 // radiance_add is large (an atomic and a plain form per channel), and the
 // integrators have several on_radiance sites. A shaded ray adds radiance at
 // most once (a miss, an unlit or emitting surface; light comes back through
-// shadow rays), so this sums nothing and the pixel gets the same bits.
+// shadow rays), so this sums nothing and the pixel gets the same bits
+// (radiance_add writes nothing for a zero sum).
 vec3 g_radiance;
-bool g_radiance_set;
 
 void on_radiance(uint pixel, vec3 value) {
     g_radiance += value;
-    g_radiance_set = true;
 }
 
 void on_shadow_ray(ShadowRayWorkItem item) {
@@ -52,7 +51,6 @@ void main() {
     h.inst = g.inst;
     RayWorkItem r = input_ray(i);
     g_radiance = vec3(0.0);
-    g_radiance_set = false;
     shade(r, h, pc.max_depth);
-    if (g_radiance_set) radiance_add(r.pixel, g_radiance, shade_exclusive());
+    radiance_add(r.pixel, g_radiance, shade_exclusive());
 }
