@@ -538,13 +538,23 @@ fn image_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
 /// flat clearcoat normal map renders as no map, and an anisotropy texture
 /// of strength 0 as none. And the thin film and the anisotropy change the
 /// picture where they are on.
+///
+/// Every case is a quad of one 3 x 3 grid, rendered twice: once with each
+/// quad's factor-only material, once with its textured one. Both files hold
+/// all eighteen materials, so both renders run one kernel variant (one
+/// cold compile for the whole test, not one per material), and each
+/// quad's pixels see the same samples in both.
 #[test]
 fn extension_textures_multiply_their_factors() {
     let dir = tempfile::tempdir().unwrap();
     let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
-    let black = (1, 1, vec![0, 0, 0, 0]);
-    let white = (1, 1, vec![255, 255, 255, 255]);
-    let flat = (1, 1, normal_texel(Vec3::Z));
+    // Images (and textures) 0, 1, 2.
+    let (black, white, flat) = (0, 1, 2);
+    let images = [
+        (1, 1, vec![0, 0, 0, 0]),
+        (1, 1, vec![255, 255, 255, 255]),
+        (1, 1, normal_texel(Vec3::Z)),
+    ];
     let base = json!({"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.3, 0.8, 1.0],
         "metallicFactor": 0.0, "roughnessFactor": 0.3}});
     let with = |ext: Value| {
@@ -552,129 +562,191 @@ fn extension_textures_multiply_their_factors() {
         m["extensions"] = ext;
         m
     };
-    let studio = std::sync::Arc::new(vkwave::scene::env::EnvMap::studio());
-    let image = |material: &Value, img: &(u32, u32, Vec<u8>)| -> Vec<[f32; 4]> {
-        let scene = quad_gltf(
-            dir.path(),
-            material.clone(),
-            std::slice::from_ref(img),
-            true,
-            sampler.clone(),
-        );
-        assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
-        // Under the built-in studio (the CLI's light for a light-less file),
-        // whose bright panels the quad reflects.
-        let film = common::render(
-            &scene,
-            &RenderOptions {
-                width: SIZE,
-                height: SIZE,
-                spp: 8,
-                integrator: Integrator::Path,
-                env: Some(studio.clone()),
-                ..Default::default()
-            },
-        )
-        .film;
-        let mean: f32 =
-            film.pixels.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>() / film.pixels.len() as f32;
-        assert!(mean > 0.05, "the quad is lit (mean {mean})");
-        film.pixels
-    };
-    let tex = json!({"index": 0});
+    let tex = |i: usize| json!({"index": i});
+    let mut metal = base.clone();
+    metal["pbrMetallicRoughness"]["metallicFactor"] = json!(1.0);
+    let mut brushed = metal.clone();
+    brushed["extensions"] = json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1.0}});
+    // (what, factor-only material, textured material, tolerance): "on"
+    // cases must differ by more than theirs.
     let cases = [
         (
             "specular strength 0",
-            with(json!({"KHR_materials_specular": {"specularTexture": tex}})),
-            &black,
             with(json!({"KHR_materials_specular": {"specularFactor": 0.0}})),
+            with(json!({"KHR_materials_specular": {"specularTexture": tex(black)}})),
             1e-5,
         ),
         (
             "specular colour black",
-            with(json!({"KHR_materials_specular": {"specularColorTexture": tex}})),
-            &black,
             with(json!({"KHR_materials_specular": {"specularColorFactor": [0.0, 0.0, 0.0]}})),
+            with(json!({"KHR_materials_specular": {"specularColorTexture": tex(black)}})),
             1e-5,
         ),
         (
             "transmission 0",
-            with(
-                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex}}),
-            ),
-            &black,
             with(json!({"KHR_materials_transmission": {"transmissionFactor": 0.0}})),
+            with(
+                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex(black)}}),
+            ),
             1e-5,
         ),
         (
             "transmission 1",
-            with(
-                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex}}),
-            ),
-            &white,
             with(json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}})),
+            with(
+                json!({"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": tex(white)}}),
+            ),
             1e-5,
         ),
         (
             "iridescence 0",
-            with(
-                json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceTexture": tex}}),
-            ),
-            &black,
             with(json!({"KHR_materials_iridescence": {"iridescenceFactor": 0.0}})),
+            with(
+                json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceTexture": tex(black)}}),
+            ),
             1e-5,
         ),
         (
             "flat coat normal",
             with(
-                json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2, "clearcoatNormalTexture": tex}}),
-            ),
-            &flat,
-            with(
                 json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2}}),
+            ),
+            with(
+                json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2, "clearcoatNormalTexture": tex(flat)}}),
             ),
             0.02,
         ),
         (
             "anisotropy 0",
-            with(
-                json!({"KHR_materials_anisotropy": {"anisotropyStrength": 0.9, "anisotropyTexture": tex}}),
-            ),
-            &black,
             base.clone(),
+            with(
+                json!({"KHR_materials_anisotropy": {"anisotropyStrength": 0.9, "anisotropyTexture": tex(black)}}),
+            ),
             0.03,
         ),
+        (
+            "iridescence on",
+            base.clone(),
+            with(
+                json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceIor": 1.8}}),
+            ),
+            0.05,
+        ),
+        // Its tangent, +x, is the axis frame_from gives this quad's +z
+        // normal, so both pictures take the same random directions and
+        // differ by the BSDF only.
+        ("anisotropy on", metal, brushed, 0.05),
     ];
-    for (what, textured, img, plain, tol) in &cases {
-        let (a, b) = (image(plain, img), image(textured, img));
+    let n = cases.len();
+    let materials: Vec<Value> = cases
+        .iter()
+        .map(|c| c.1.clone())
+        .chain(cases.iter().map(|c| c.2.clone()))
+        .collect();
+    // Under the built-in studio (the CLI's light for a light-less file),
+    // whose bright panels the quads reflect.
+    let studio = std::sync::Arc::new(vkwave::scene::env::EnvMap::studio());
+    let render_grid = |name: &str, first: usize| {
+        let (d, bin) = quad_grid_doc(&materials, first, n, &images, sampler.clone());
+        let scene = Scene::load(write(dir.path(), name, &d, &bin).to_str().unwrap()).unwrap();
+        assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+        let opts = RenderOptions {
+            width: 3 * SIZE,
+            height: 3 * SIZE,
+            spp: 8,
+            integrator: Integrator::Path,
+            env: Some(studio.clone()),
+            ..Default::default()
+        };
+        common::with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            let film = gpu.render(&gs, &opts, &mut |_| {}).unwrap().film;
+            (film.pixels, opts.features(&gs))
+        })
+    };
+    let (plain, plain_features) = render_grid("plain.gltf", 0);
+    let (textured, features) = render_grid("textured.gltf", n);
+    assert_eq!(plain_features, features, "both renders run one variant");
+    for (k, (what, _, _, tol)) in cases.iter().enumerate() {
+        let (a, b) = (grid_cell(&plain, k), grid_cell(&textured, k));
+        let sum = |x: &[[f32; 4]]| x.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
+        for (img, which) in [(&a, "factor-only"), (&b, "textured")] {
+            let mean = sum(img) / img.len() as f32;
+            assert!(mean > 0.05, "{what}: the {which} quad is lit (mean {mean})");
+        }
         let d = image_difference(&a, &b);
-        let mean = |x: &[[f32; 4]]| x.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
-        let dm = (mean(&a) - mean(&b)).abs() / mean(&a);
+        let dm = (sum(&a) - sum(&b)).abs() / sum(&a);
         eprintln!("{what}: images differ by {d} per pixel, {dm} in the mean");
+        if what.ends_with(" on") {
+            assert!(d > *tol, "{what} changes nothing: {d}");
+            continue;
+        }
         // Anisotropy turns the shading frame (to the tangent), so the same
         // random numbers take other directions: its images agree in the
         // mean, not pixel by pixel.
         let got = if *what == "anisotropy 0" { dm } else { d };
         assert!(got <= *tol, "{what}: the images differ by {got}");
     }
-    // On: a thin film over the plastic, and a brushed metal (its tangent,
-    // +x, is the axis frame_from gives this quad's +z normal, so both
-    // pictures take the same random directions and differ by the BSDF only).
-    let film = with(
-        json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceIor": 1.8}}),
-    );
-    let mut metal = base.clone();
-    metal["pbrMetallicRoughness"]["metallicFactor"] = json!(1.0);
-    let mut brushed = metal.clone();
-    brushed["extensions"] = json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1.0}});
-    for (what, plain, m) in [
-        ("iridescence", &base, film),
-        ("anisotropy", &metal, brushed),
-    ] {
-        let d = image_difference(&image(plain, &white), &image(&m, &white));
-        eprintln!("{what} on: images differ by {d} per pixel");
-        assert!(d > 0.05, "{what} changes nothing: {d}");
-    }
+}
+
+/// The cell of quad grid_cell's grid (quad_grid_doc, rendered at 3 SIZE
+/// square) that quad `k` covers, less a margin of background: SIZE - 8
+/// pixels square, row by row.
+fn grid_cell(pixels: &[[f32; 4]], k: usize) -> Vec<[f32; 4]> {
+    let (w, s) = (3 * SIZE as usize, SIZE as usize);
+    let (x0, y0) = ((k % 3) * s, (k / 3) * s);
+    (y0 + 4..y0 + s - 4)
+        .flat_map(|y| (x0 + 4..x0 + s - 4).map(move |x| pixels[y * w + x]))
+        .collect()
+}
+
+/// Up to nine quads like quad_doc's (2 x 2, facing +z, tangents +x) in a 3 x
+/// 3 grid of 2.4-unit cells, row by row from the top left, quad k with
+/// material `first + k` of `materials` (all of which the file holds), and a
+/// camera on +z that sees exactly the grid, so at 3 SIZE square each cell
+/// is SIZE pixels.
+fn quad_grid_doc(
+    materials: &[Value],
+    first: usize,
+    count: usize,
+    images: &[(u32, u32, Vec<u8>)],
+    sampler: Value,
+) -> (Value, Vec<u8>) {
+    let mut p = Parts::new();
+    let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
+    let uv = p.floats(&[0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0], "VEC2", 2);
+    let tangent = p.floats(&[1.0, 0.0, 0.0, 1.0].repeat(4), "VEC4", 4);
+    let idx = p.indices(&[0, 3, 2, 0, 2, 1]);
+    let meshes: Vec<Value> = (0..count)
+        .map(|k| {
+            let (cx, cy) = ((k % 3) as f32 * 2.4 - 2.4, 2.4 - (k / 3) as f32 * 2.4);
+            let pos = p.vec3(&[
+                [cx - 1.0, cy + 1.0, 0.0],
+                [cx + 1.0, cy + 1.0, 0.0],
+                [cx + 1.0, cy - 1.0, 0.0],
+                [cx - 1.0, cy - 1.0, 0.0],
+            ]);
+            let attributes =
+                json!({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv, "TANGENT": tangent});
+            json!({"primitives": [{"attributes": attributes, "indices": idx, "material": first + k}]})
+        })
+        .collect();
+    let yfov = 30f32.to_radians();
+    let distance = 3.6 / (yfov / 2.0).tan();
+    let mut nodes: Vec<Value> = (0..count).map(|k| json!({"mesh": k})).collect();
+    nodes.push(json!({"camera": 0, "translation": [0.0, 0.0, distance]}));
+    let extra = json!({
+        "scenes": [{"nodes": (0..=count).collect::<Vec<_>>()}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": yfov, "znear": 0.1, "aspectRatio": 1.0}}],
+        "materials": materials,
+        "images": images.iter().map(|(w, h, px)| json!({"uri": png_data_uri(*w, *h, px)})).collect::<Vec<_>>(),
+        "samplers": [sampler],
+        "textures": (0..images.len()).map(|i| json!({"source": i, "sampler": 0})).collect::<Vec<_>>(),
+    });
+    (
+        doc(&p, Value::Array(meshes), Value::Array(nodes), extra),
+        p.bin,
+    )
 }
 
 /// Guided upscaling brings texture detail back at full resolution: a quad
