@@ -246,8 +246,9 @@ impl Renderer {
 }
 
 /// With `VKWAVE_PIPELINE_LOG=FILE`, appends one line per pipeline created
-/// (process id, kernel, variant, seconds; tab-separated): what a whole
-/// test run compiles, summed across its processes (docs/cold-start.md).
+/// (process id, kernel, variant, seconds, thread name; tab-separated): what
+/// a whole test run compiles, summed across its processes, and which test
+/// asked (libtest names each test's thread after it; docs/cold-start.md).
 /// A diagnostic: a file that cannot be written is said once, not an error.
 fn log_pipeline(kernel: Kernel, features: SceneFeatures, time: Duration) {
     use std::io::Write as _;
@@ -256,10 +257,11 @@ fn log_pipeline(kernel: Kernel, features: SceneFeatures, time: Duration) {
         return;
     };
     let line = format!(
-        "{}\t{}\t{features}\t{:.3}\n",
+        "{}\t{}\t{features}\t{:.3}\t{}\n",
         std::process::id(),
         kernel.name(),
-        time.as_secs_f64()
+        time.as_secs_f64(),
+        std::thread::current().name().unwrap_or("-")
     );
     let written = std::fs::OpenOptions::new()
         .create(true)
