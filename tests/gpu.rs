@@ -397,8 +397,13 @@ fn every_acceleration_structure_makes_the_bvh_image() {
     // The same seed through each structure: the same primitives hit at the
     // same t, so the same image in both architectures (float rounding only).
     // Every scene path traced; Whitted (each pipeline is compiled per
-    // structure, minutes on lavapipe) on the mirrors-and-glass scene. Each
-    // scene is uploaded once per structure.
+    // structure, minutes on lavapipe) on the mirrors-and-glass scene and
+    // the scene with every kind of primitive. Each
+    // scene is uploaded once per structure. The wavefront renders every
+    // scene; the megakernel, whose traversal is the same function at its
+    // own call sites, the scene with every kind of primitive (triangles,
+    // spheres, shapes, planes): each megakernel variant is seconds to
+    // compile cold, and the other scenes would add twelve.
     for name in builtin::NAMES {
         let scene = builtin::by_name(name).unwrap();
         if *name == "forest" {
@@ -419,15 +424,22 @@ fn every_acceleration_structure_makes_the_bvh_image() {
             continue;
         }
         let size = if *name == "heavy" { (16, 16) } else { (32, 24) };
-        let integrators: &[Integrator] = if *name == "spheres" {
-            &[Integrator::Path, Integrator::Whitted]
-        } else {
-            &[Integrator::Path]
-        };
         with_gpu(|gpu| {
             let uploaded = AccelKind::ALL.map(|accel| gpu.upload_with(&scene, accel).unwrap());
+            let f = uploaded[0].features();
+            let every_kind = f.spheres && f.shapes && f.planes;
+            let integrators: &[Integrator] = if *name == "spheres" || every_kind {
+                &[Integrator::Path, Integrator::Whitted]
+            } else {
+                &[Integrator::Path]
+            };
+            let archs: &[Arch] = if every_kind {
+                &[Arch::Megakernel, Arch::Wavefront]
+            } else {
+                &[Arch::Wavefront]
+            };
             for &integrator in integrators {
-                for arch in [Arch::Megakernel, Arch::Wavefront] {
+                for &arch in archs {
                     let opts = RenderOptions {
                         integrator,
                         width: size.0,
