@@ -393,8 +393,15 @@ pub struct GpuFrame {
     pub lens: [f32; 4],
     /// Environment map width, height, 1 when there is one, unused.
     pub env: [u32; 4],
+    /// Device addresses (low, high words; bindings.glsl: TRIANGLE ...) of
+    /// the triangles and their normals,
+    pub geom_addr: [u32; 4],
+    /// of the materials and the triangle extras (uvs, tangents, colours),
+    pub shade_addr: [u32; 4],
+    /// of the texture views and texels (zw unused).
+    pub texture_addr: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 144);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
 
 /// Push constants of every pass.
 #[repr(C)]

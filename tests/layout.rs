@@ -191,6 +191,9 @@ fn struct_field_offsets_agree_with_the_shaders() {
             background: background,
             lens: lens,
             env: env,
+            geom_addr: geom_addr,
+            shade_addr: shade_addr,
+            texture_addr: texture_addr,
         }),
         fields!(GpuPush {
             sample_index: sample_index,

@@ -1,6 +1,8 @@
 // Descriptor set 0, shared by every entry shader (src/render/bindings.rs: Binding).
 #ifndef VKWAVE_BINDINGS_GLSL
 #define VKWAVE_BINDINGS_GLSL
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
 #include "types.glsl"
 
 layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
@@ -10,10 +12,32 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
 // slot j is rows 3j .. 3j + 2), in BVH leaf order or primitive order.
 layout(set = 0, binding = 1, std430) readonly buffer NodeBuf { uvec4 node_rows[]; };
 layout(set = 0, binding = 2, std430) readonly buffer LeafPrimBuf { uvec4 leaf_rows[]; };
-layout(set = 0, binding = 3, std430) readonly buffer TriangleBuf { GpuTriangle triangles[]; };
-layout(set = 0, binding = 4, std430) readonly buffer TriNormalBuf { GpuTriNormals tri_normals[]; };
+// The traversal reads these two as storage buffers; the arrays that
+// shading reads (triangles and their normals and extras at a hit,
+// materials, textures) come through their device addresses
+// (frame.*_addr, src/render/scene_upload.rs: GpuScene::frame). On lavapipe
+// a storage-buffer load at a per-lane index is a bounds-checked branch per
+// lane, built in the IR, where a load through a buffer reference is one
+// masked gather (which LLVM may still split per lane, after its IR
+// passes): shading's whole-struct reads compile in half the time. In the
+// traversal loop the gather's 64-bit lane addresses cost 10-20% of a
+// frame on the CPU device (docs/cold-start.md), so its rows stay bound.
+#define NODE_ROW(i) (node_rows[i])
+#define LEAF_ROW(i) (leaf_rows[i])
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriangleRef { GpuTriangle triangles_ref[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriNormalsRef { GpuTriNormals tri_normals_ref[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer MaterialRef { GpuMaterial materials_ref[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriExtraRef { GpuTriExtra tri_extra_ref[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer WordsRef { uint words[]; };
+#define TRIANGLE(i) (TriangleRef(frame.geom_addr.xy).triangles_ref[i])
+#define TRI_NORMALS(i) (TriNormalsRef(frame.geom_addr.zw).tri_normals_ref[i])
+#define MATERIAL(i) (MaterialRef(frame.shade_addr.xy).materials_ref[i])
+#define TRI_EXTRA(i) (TriExtraRef(frame.shade_addr.zw).tri_extra_ref[i])
+// Textures (textures.glsl): TRI_EXTRA is per-triangle uv and tangents;
+// TEXTURE_WORD the texture views (12 uints each: GpuTextureView) followed
+// by every image's RGBA8 texels.
+#define TEXTURE_WORD(i) (WordsRef(frame.texture_addr.xy).words[i])
 layout(set = 0, binding = 5, std430) readonly buffer SphereBuf { GpuSphere spheres[]; };
-layout(set = 0, binding = 6, std430) readonly buffer MaterialBuf { GpuMaterial materials[]; };
 layout(set = 0, binding = 7, std430) readonly buffer LightBuf { GpuLight lights[]; };
 layout(set = 0, binding = 8, std430) readonly buffer EmitterBuf { GpuEmitter emitters[]; };
 layout(set = 0, binding = 9, std430) buffer AccumBuf { vec4 accum[]; };
@@ -56,10 +80,6 @@ layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { uint ggx_albedo[]; }
 // floats each), then its sampling distribution (marginal CDF, conditional
 // CDFs, texel densities).
 layout(set = 0, binding = 28, std430) readonly buffer EnvBuf { float env_data[]; };
-// Textures (textures.glsl): per-triangle uv and tangents; texture views (12
-// uints each: GpuTextureView) followed by every image's RGBA8 texels.
-layout(set = 0, binding = 29, std430) readonly buffer TriExtraBuf { GpuTriExtra tri_extra[]; };
-layout(set = 0, binding = 30, std430) readonly buffer TextureBuf { uint texture_data[]; };
 // Adaptive sampling (adaptive.comp), per batch of n pixels: a live flag per
 // pixel at [0, n), then the live pixels' indices at [n, n + live count).
 layout(set = 0, binding = 31, std430) buffer AdaptiveBuf { uint adaptive[]; };

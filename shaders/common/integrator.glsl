@@ -193,7 +193,7 @@ void shade_whitted(RayWorkItem r, Hit h, uint max_depth) {
         return;
     }
     Surface s = surface_at(h, r.origin, r.dir);
-    GpuMaterial m = material_at(materials[s.material], s.p);
+    GpuMaterial m = material_at(MATERIAL(s.material), s.p);
     apply_textures(s, m);
     bool children = ray_depth(r.id) + 1u < max_depth;
     float child_pdf = record_aov(r, h.t, s, m, children) ? AOV_CHAIN_PDF : 0.0;
@@ -341,7 +341,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         return;
     }
     Surface s = surface_at(h, r.origin, r.dir);
-    GpuMaterial m0 = materials[s.material];
+    GpuMaterial m0 = MATERIAL(s.material);
     GpuMaterial m = material_at(m0, s.p);
     apply_textures(s, m);
     bool chain = record_aov(r, h.t, s, m, !last);

@@ -81,7 +81,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     vec3 tex = vec3(1.0);
     // (Emitters are triangles and spheres: without spheres, triangles only.)
     if (!SCENE_HAS_SPHERES || (e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
-        GpuTriangle tri = triangles[eindex];
+        GpuTriangle tri = TRIANGLE(eindex);
         float su = sqrt(u.y);
         float b1 = su * (1.0 - u.z);
         float b2 = su * u.z;
@@ -89,7 +89,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
         nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
         light_material = tri.material;
         // An emissive texture scales what the sampled point emits.
-        uint etex = materials[light_material].textures.w;
+        uint etex = MATERIAL(light_material).textures.w;
         if (SCENE_HAS_TEXTURES && etex != NO_TEXTURE) tex = sample_view(etex, triangle_uv(eindex, b1, b2)).rgb;
     } else {
         // Uniform point on the sphere's surface (area measure).
@@ -105,7 +105,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     float dist2 = dot(to_light, to_light);
     wi = to_light * inversesqrt(dist2);
     float cos_l = dot(nl, -wi);
-    le = emitted(materials[light_material], cos_l > 0.0) * tex;
+    le = emitted(MATERIAL(light_material), cos_l > 0.0) * tex;
     target = offset_ray(lp, cos_l > 0.0 ? nl : -nl);
     cos_l = abs(cos_l);
     pdf_solid = e.pdf / e.area * dist2 / max(cos_l, 1e-30);

@@ -29,15 +29,15 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
     s.tangent = vec4(0.0);
     s.color = vec4(1.0);
     if (kind == PRIM_TRIANGLE) {
-        GpuTriangle tri = triangles[index];
-        GpuTriNormals tn = tri_normals[index];
+        GpuTriangle tri = TRIANGLE(index);
+        GpuTriNormals tn = TRI_NORMALS(index);
         s.ng = normalize(cross(tri.e1.xyz, tri.e2.xyz));
         vec3 n = (1.0 - h.u - h.v) * tn.n0.xyz + h.u * tn.n1.xyz + h.v * tn.n2.xyz;
         float len2 = dot(n, n);
         s.ns = len2 > 1e-20 ? n * inversesqrt(len2) : s.ng;
         s.material = tri.material;
         if (SCENE_HAS_TEXTURES) {
-            GpuTriExtra e = tri_extra[index];
+            GpuTriExtra e = TRI_EXTRA(index);
             float w0 = 1.0 - h.u - h.v;
             s.uv = extra_uvs(e, h.u, h.v);
             s.tangent = vec4(w0 * e.t0.xyz + h.u * e.t1.xyz + h.v * e.t2.xyz, e.t0.w);

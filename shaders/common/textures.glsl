@@ -42,9 +42,9 @@ int wrap_coord(int i, int n, uint mode) {
 GpuTextureView texture_view(uint index) {
     uint b = 12u * index;
     GpuTextureView v;
-    v.info = uvec4(texture_data[b], texture_data[b + 1u], texture_data[b + 2u], texture_data[b + 3u]);
-    v.row0 = uintBitsToFloat(uvec4(texture_data[b + 4u], texture_data[b + 5u], texture_data[b + 6u], 0u));
-    v.row1 = uintBitsToFloat(uvec4(texture_data[b + 8u], texture_data[b + 9u], texture_data[b + 10u], 0u));
+    v.info = uvec4(TEXTURE_WORD(b), TEXTURE_WORD(b + 1u), TEXTURE_WORD(b + 2u), TEXTURE_WORD(b + 3u));
+    v.row0 = uintBitsToFloat(uvec4(TEXTURE_WORD(b + 4u), TEXTURE_WORD(b + 5u), TEXTURE_WORD(b + 6u), 0u));
+    v.row1 = uintBitsToFloat(uvec4(TEXTURE_WORD(b + 8u), TEXTURE_WORD(b + 9u), TEXTURE_WORD(b + 10u), 0u));
     return v;
 }
 
@@ -53,7 +53,7 @@ vec4 view_texel(GpuTextureView view, int x, int y) {
     int h = int(view.info.z);
     x = wrap_coord(x, w, view.info.w & 3u);
     y = wrap_coord(y, h, (view.info.w >> 2u) & 3u);
-    vec4 c = unpackUnorm4x8(texture_data[view.info.x + uint(y * w + x)]);
+    vec4 c = unpackUnorm4x8(TEXTURE_WORD(view.info.x + uint(y * w + x)));
     if ((view.info.w & VIEW_SRGB) != 0u) {
         c.rgb = vec3(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b));
     }
@@ -98,7 +98,7 @@ vec4 extra_uvs(GpuTriExtra e, float u, float v) {
                 w * e.uv1_01.xy + u * e.uv1_01.zw + v * e.uv2.zw);
 }
 
-vec4 triangle_uv(uint index, float u, float v) { return extra_uvs(tri_extra[index], u, v); }
+vec4 triangle_uv(uint index, float u, float v) { return extra_uvs(TRI_EXTRA(index), u, v); }
 
 // Vertex colour (COLOR_0) at barycentrics (u, v) of a triangle's extra data.
 vec4 triangle_color(GpuTriExtra e, float u, float v) {
@@ -114,12 +114,12 @@ vec4 triangle_color(GpuTriExtra e, float u, float v) {
 // every ray through that point in a pass, closest or any hit, so both
 // architectures agree; a fresh draw every pass, so the average converges).
 bool alpha_cut(uint material, uint tri, float u, float v) {
-    GpuMaterial m = materials[material];
+    GpuMaterial m = MATERIAL(material);
     float cutoff = m.volume.w;
     if (cutoff < 0.0) return false;
     float alpha = m.base_color.a;
     // (tri_extra exists exactly when SCENE_HAS_TEXTURES.)
-    if (SCENE_HAS_TEXTURES) alpha *= triangle_color(tri_extra[tri], u, v).a;
+    if (SCENE_HAS_TEXTURES) alpha *= triangle_color(TRI_EXTRA(tri), u, v).a;
     if (m.textures.x != NO_TEXTURE) alpha *= sample_view(m.textures.x, triangle_uv(tri, u, v)).a;
     if ((m.flags.w & MATERIAL_BLEND) != 0u) {
         uint h = pcg_hash(tri ^ pcg_hash(floatBitsToUint(u) ^ pcg_hash(floatBitsToUint(v) ^ pcg_hash(pc.sample_index))));

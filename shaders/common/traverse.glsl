@@ -21,7 +21,7 @@ struct Hit {
 // Tests leaf slot `slot`; shrinks hit.t on a closer hit. The slot holds what
 // the test needs (GpuLeafPrim), so a triangle costs its three rows only.
 bool intersect_slot(uint slot, vec3 o, vec3 d, float tmin, inout Hit hit) {
-    uvec4 r0 = leaf_rows[3u * slot];
+    uvec4 r0 = LEAF_ROW(3u * slot);
     uint ref = r0.w;
     uint kind = ref >> PRIM_KIND_SHIFT;
     uint index = ref & PRIM_INDEX_MASK;
@@ -29,13 +29,13 @@ bool intersect_slot(uint slot, vec3 o, vec3 d, float tmin, inout Hit hit) {
     float t, u = 0.0, v = 0.0;
     bool found;
     if (kind == PRIM_TRIANGLE) {
-        vec3 e1 = uintBitsToFloat(leaf_rows[3u * slot + 1u].xyz);
-        vec3 e2 = uintBitsToFloat(leaf_rows[3u * slot + 2u].xyz);
+        vec3 e1 = uintBitsToFloat(LEAF_ROW(3u * slot + 1u).xyz);
+        vec3 e2 = uintBitsToFloat(LEAF_ROW(3u * slot + 2u).xyz);
         found = intersect_triangle(p0, e1, e2, o, d, tmin, hit.t, t, u, v);
         // Cut-outs (alphaMode MASK) are not there for any ray.
-        if (SCENE_HAS_MASKS && found && alpha_cut(triangles[index].material, index, u, v)) found = false;
+        if (SCENE_HAS_MASKS && found && alpha_cut(TRIANGLE(index).material, index, u, v)) found = false;
     } else if (SCENE_HAS_SPHERES && kind == PRIM_SPHERE) {
-        float radius = uintBitsToFloat(leaf_rows[3u * slot + 1u].x);
+        float radius = uintBitsToFloat(LEAF_ROW(3u * slot + 1u).x);
         found = intersect_sphere(p0, radius, o, d, tmin, hit.t, t);
     } else if (SCENE_HAS_SHAPES) {
         found = intersect_shape(shapes[index], o, d, tmin, hit.t, t);
@@ -105,10 +105,10 @@ bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit h
     const uint DONE = EMPTY_ENTRY;
     while (entry != DONE) {
         while ((entry & LEAF_BIT) == 0u) {
-            uvec4 r0 = node_rows[4u * entry];
-            uvec4 children = node_rows[4u * entry + 1u];
-            uvec4 r2 = node_rows[4u * entry + 2u];
-            uvec2 r3 = node_rows[4u * entry + 3u].xy;
+            uvec4 r0 = NODE_ROW(4u * entry);
+            uvec4 children = NODE_ROW(4u * entry + 1u);
+            uvec4 r2 = NODE_ROW(4u * entry + 2u);
+            uvec2 r3 = NODE_ROW(4u * entry + 3u).xy;
             hit.nodes++;
             ivec3 e = ivec3(bitfieldExtract(int(r0.w), 0, 8), bitfieldExtract(int(r0.w), 8, 8),
                             bitfieldExtract(int(r0.w), 16, 8));
@@ -160,12 +160,12 @@ bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit h
                     stack[sp++] = LEAF_BIT | ((count - 2u) << LEAF_COUNT_SHIFT) | (first + 2u);
                 }
             }
-            uvec4 info = node_rows[4u * first + 6u];
+            uvec4 info = NODE_ROW(4u * first + 6u);
             inst_base = sp;
             if ((info.y & INSTANCE_IDENTITY) == 0u) {
-                vec4 m0 = uintBitsToFloat(node_rows[4u * first]);
-                vec4 m1 = uintBitsToFloat(node_rows[4u * first + 1u]);
-                vec4 m2 = uintBitsToFloat(node_rows[4u * first + 2u]);
+                vec4 m0 = uintBitsToFloat(NODE_ROW(4u * first));
+                vec4 m1 = uintBitsToFloat(NODE_ROW(4u * first + 1u));
+                vec4 m2 = uintBitsToFloat(NODE_ROW(4u * first + 2u));
                 o = vec3(dot(m0.xyz, world_o) + m0.w, dot(m1.xyz, world_o) + m1.w, dot(m2.xyz, world_o) + m2.w);
                 d = vec3(dot(m0.xyz, world_d), dot(m1.xyz, world_d), dot(m2.xyz, world_d));
                 inv_d = safe_inverse(d);
@@ -195,7 +195,7 @@ bool trace_bvh(vec3 world_o, vec3 world_d, float tmin, bool any_hit, inout Hit h
 
 // Word w of a grid, octree or kd-tree (src/accel/{grid,octree,kdtree}.rs).
 uint accel_word(uint w) {
-    return node_rows[w >> 2u][w & 3u];
+    return NODE_ROW(w >> 2u)[w & 3u];
 }
 
 // (t_enter, t_exit) of o + t d in [lo, hi], clipped to [tmin, tmax]: a miss
@@ -213,7 +213,7 @@ vec2 slab(vec3 lo, vec3 hi, vec3 o, vec3 inv_d, float tmin, float tmax) {
 // primitives are tested with t_max cut to the cell's exit, so the first cell
 // with a hit has the closest one.
 void trace_grid(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
-    uvec4 h0 = node_rows[0], h1 = node_rows[1], h2 = node_rows[2], h3 = node_rows[3];
+    uvec4 h0 = NODE_ROW(0), h1 = NODE_ROW(1), h2 = NODE_ROW(2), h3 = NODE_ROW(3);
     vec3 gmin = uintBitsToFloat(h0.xyz);
     vec3 cell = uintBitsToFloat(h1.xyz);
     vec3 inv_cell = uintBitsToFloat(h2.xyz);
@@ -268,7 +268,7 @@ bool trace_octree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
     bool overflow = false;
     while (sp > 0u) {
         uint n = stack[--sp];
-        uvec4 r0 = node_rows[1u + 2u * n], r1 = node_rows[2u + 2u * n];
+        uvec4 r0 = NODE_ROW(1u + 2u * n), r1 = NODE_ROW(2u + 2u * n);
         vec3 lo = uintBitsToFloat(r0.xyz), hi = uintBitsToFloat(r1.xyz);
         vec2 t = slab(lo, hi, o, inv_d, tmin, hit.t);
         if (t.x > t.y) continue;
@@ -328,7 +328,7 @@ bool trace_octree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
 // kd-tree, interval stack, near child first (src/accel/kdtree.rs: trace).
 bool trace_kdtree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
     vec3 inv_d = safe_inverse(d);
-    vec2 t = slab(uintBitsToFloat(node_rows[0].xyz), uintBitsToFloat(node_rows[1].xyz), o, inv_d, tmin, hit.t);
+    vec2 t = slab(uintBitsToFloat(NODE_ROW(0).xyz), uintBitsToFloat(NODE_ROW(1).xyz), o, inv_d, tmin, hit.t);
     if (t.x > t.y) return false;
     float t0 = t.x, t1 = t.y;
     uint st_node[KD_STACK_SIZE];
@@ -338,7 +338,7 @@ bool trace_kdtree(vec3 o, vec3 d, float tmin, bool any_hit, inout Hit hit) {
     uint n = 0u;
     for (;;) {
         if (t0 <= hit.t) {
-            uvec4 r = node_rows[2u + (n >> 1u)];
+            uvec4 r = NODE_ROW(2u + (n >> 1u));
             uvec2 w = (n & 1u) != 0u ? r.zw : r.xy;
             if ((w.y & 3u) != KD_LEAF) {
                 hit.nodes++;

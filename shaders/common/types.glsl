@@ -213,6 +213,10 @@ struct GpuFrame {
     vec4 lens;         // x lens radius (0: pinhole), y focus distance, z total emitter power,
                        // w adaptive sampling's relative-error threshold (FRAME_ADAPTIVE)
     uvec4 env;         // environment map width, height, 1 when there is one
+    // Device addresses (bindings.glsl: TRIANGLE ...), low and high words.
+    uvec4 geom_addr;   // triangles (xy), triangle normals (zw)
+    uvec4 shade_addr;  // materials (xy), triangle extras (zw)
+    uvec4 texture_addr; // texture views and texels (xy), zw unused
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

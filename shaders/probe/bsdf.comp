@@ -21,7 +21,7 @@ void main() {
     // The coat's normal at polar angle u2_front.z, azimuth u2_front.w.
     vec2 tilt = q.u2_front.zw;
     vec3 nc = vec3(sin(tilt.x) * cos(tilt.y), sin(tilt.x) * sin(tilt.y), cos(tilt.x));
-    Principled p = principled_from(materials[pc.sample_index], q.u2_front.y != 0.0, wo, nc);
+    Principled p = principled_from(MATERIAL(pc.sample_index), q.u2_front.y != 0.0, wo, nc);
     float pdf;
     vec3 f = principled_eval(p, wo, q.wi_u1.xyz, pdf);
     q.f_pdf = vec4(f, pdf);

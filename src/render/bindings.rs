@@ -39,15 +39,15 @@ macro_rules! binding_enum {
 }
 
 binding_enum! {
-    /// The renderer's bindings (shaders/common/bindings.glsl).
+    /// The renderer's bindings (shaders/common/bindings.glsl). Numbers 3, 4,
+    /// 6, 29 and 30 were the triangles, their normals, the materials, the
+    /// triangle extras and the textures, which the kernels now read through
+    /// device addresses (GpuFrame's geom_addr, shade_addr, texture_addr).
     pub enum Binding {
         Frame = 0 => "FrameBlock",
         Nodes = 1 => "NodeBuf",
         LeafPrims = 2 => "LeafPrimBuf",
-        Triangles = 3 => "TriangleBuf",
-        TriNormals = 4 => "TriNormalBuf",
         Spheres = 5 => "SphereBuf",
-        Materials = 6 => "MaterialBuf",
         Lights = 7 => "LightBuf",
         Emitters = 8 => "EmitterBuf",
         Accum = 9 => "AccumBuf",
@@ -70,8 +70,6 @@ binding_enum! {
         Aov = 26 => "AovBuf",
         GgxAlbedo = 27 => "GgxAlbedoBuf",
         Env = 28 => "EnvBuf",
-        TriExtra = 29 => "TriExtraBuf",
-        Textures = 30 => "TextureBuf",
         Adaptive = 31 => "AdaptiveBuf",
         RadiosityMap = 32 => "RadiosityMapBuf",
         RadiosityValues = 33 => "RadiosityValueBuf",

@@ -563,17 +563,12 @@ impl GpuScene {
         let mut b = vec![
             (Binding::Nodes as u32, &self.nodes),
             (Binding::LeafPrims as u32, &self.leaf_prims),
-            (Binding::Triangles as u32, &self.triangles),
-            (Binding::TriNormals as u32, &self.normals),
             (Binding::Spheres as u32, &self.spheres),
-            (Binding::Materials as u32, &self.materials),
             (Binding::Lights as u32, &self.lights),
             (Binding::Emitters as u32, &self.emitters),
             (Binding::Shapes as u32, &self.shapes),
             (Binding::Planes as u32, &self.planes),
             (Binding::PolygonVerts as u32, &self.polygon_verts),
-            (Binding::TriExtra as u32, &self.tri_extra),
-            (Binding::Textures as u32, &self.textures),
         ];
         if let Some(r) = &self.radiosity {
             b.push((Binding::RadiosityMap as u32, &r.map));
@@ -677,6 +672,16 @@ impl GpuScene {
                 0.0,
             ],
             env: [0; 4],
+            geom_addr: address_pair(&self.triangles, &self.normals),
+            shade_addr: address_pair(&self.materials, &self.tri_extra),
+            texture_addr: address_pair(&self.textures, &self.textures),
         }
     }
+}
+
+/// The device addresses of `a` and `b` as (low, high) word pairs: a frame's
+/// uvec4 of two buffer references.
+fn address_pair(a: &Buffer, b: &Buffer) -> [u32; 4] {
+    let (a, b) = (a.device_address(), b.device_address());
+    [a as u32, (a >> 32) as u32, b as u32, (b >> 32) as u32]
 }

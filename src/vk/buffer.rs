@@ -105,9 +105,17 @@ impl Buffer {
             vk::BufferUsageFlags::STORAGE_BUFFER
                 | vk::BufferUsageFlags::TRANSFER_DST
                 | vk::BufferUsageFlags::TRANSFER_SRC
-                | vk::BufferUsageFlags::INDIRECT_BUFFER,
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS,
             MemoryLocation::GpuOnly,
         )
+    }
+
+    /// The buffer's device address (a storage buffer: Buffer::storage), for
+    /// kernels that read it through a buffer reference.
+    pub fn device_address(&self) -> u64 {
+        let info = vk::BufferDeviceAddressInfo::default().buffer(self.raw);
+        unsafe { self.device.raw.get_buffer_device_address(&info) }
     }
 
     /// Writes `bytes` at offset 0 of a host-visible buffer.

@@ -11,8 +11,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// What vkwave needs to know about a physical device: identity and the limits
 /// that shape batching and dispatches.
 /// Storage buffers every kernel's descriptor set holds (render/bindings.rs
-/// checks it); lavapipe allows 32 per stage.
-pub const REQUIRED_STORAGE_BUFFERS: u32 = 36;
+/// Binding: every row but the frame block); lavapipe allows 32 per stage.
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 31;
 
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
@@ -32,6 +32,9 @@ pub struct DeviceInfo {
     pub max_per_stage_storage_buffers: u32,
     pub subgroup_size: u32,
     pub subgroup_arithmetic: bool,
+    /// Buffer device addresses (Vulkan 1.2's bufferDeviceAddress feature):
+    /// the kernels read the acceleration structure through them.
+    pub buffer_device_address: bool,
     pub device_local_bytes: u64,
 }
 
@@ -103,6 +106,12 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
             .map(|c| c.to_string_lossy().into_owned())
             .unwrap_or_default();
         let l = &props.limits;
+        let buffer_device_address = props.api_version >= vk::API_VERSION_1_2 && {
+            let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
+            unsafe { raw.get_physical_device_features2(handle, &mut f2) };
+            v12.buffer_device_address == vk::TRUE
+        };
         out.push(DeviceInfo {
             index,
             handle,
@@ -130,6 +139,7 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
                 && subgroup
                     .supported_stages
                     .contains(vk::ShaderStageFlags::COMPUTE),
+            buffer_device_address,
             device_local_bytes,
         });
     }
@@ -195,10 +205,18 @@ impl Device {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(info.queue_family)
             .queue_priorities(&priorities)];
+        if !info.buffer_device_address {
+            return Err(Error::Unsupported {
+                device: info.name.clone(),
+                what: "buffer device addresses (Vulkan 1.2 bufferDeviceAddress)".into(),
+            });
+        }
         let features = vk::PhysicalDeviceFeatures::default();
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true);
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
-            .enabled_features(&features);
+            .enabled_features(&features)
+            .push_next(&mut v12);
         let raw = unsafe { instance.raw.create_device(info.handle, &create_info, None) }
             .vk("vkCreateDevice")?;
         let queue = unsafe { raw.get_device_queue(info.queue_family, 0) };
@@ -207,7 +225,7 @@ impl Device {
             device: raw.clone(),
             physical_device: info.handle,
             debug_settings: Default::default(),
-            buffer_device_address: false,
+            buffer_device_address: true,
             allocation_sizes: Default::default(),
         });
         let allocator = match allocator {
