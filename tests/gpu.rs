@@ -251,7 +251,7 @@ fn lambert_plane_under_point_light_has_the_analytic_radiance() {
         }],
         ..Default::default()
     };
-    // 64 samples of the R2 sequence per pixel integrate the smooth falloff
+    // 64 samples of the scrambled Sobol sequence per pixel integrate the smooth falloff
     // to about 1% (the two BRDFs differ by 4%).
     let (w, h, spp) = (32u32, 32u32, 64u32);
     for integrator in [Integrator::Whitted, Integrator::Path] {

@@ -4,7 +4,7 @@
 #ifndef VKWAVE_CAMERA_GLSL
 #define VKWAVE_CAMERA_GLSL
 #include "bindings.glsl"
-#include "rng.glsl"
+#include "sampler.glsl"
 
 // The camera ray through `film_pos`, in pixels from the top-left corner;
 // (x + 0.5, y + 0.5) is a centre. Perspective from the eye; orthographic
@@ -34,7 +34,7 @@ void thin_lens(inout vec3 origin, inout vec3 dir, inout uint rng) {
     float focus = frame.lens.y / max(dot(dir, frame.towards.xyz), 1e-6);
     vec3 focal_point = origin + dir * focus;
     // Concentric disk sample (Shirley-Chiu).
-    vec2 u = 2.0 * vec2(rng_next(rng), rng_next(rng)) - 1.0;
+    vec2 u = 2.0 * sample_2d(rng) - 1.0;
     vec2 dxy = vec2(0.0);
     if (u.x != 0.0 || u.y != 0.0) {
         float r, theta;
@@ -44,15 +44,6 @@ void thin_lens(inout vec3 origin, inout vec3 dir, inout uint rng) {
     }
     origin += radius * (dxy.x * frame.right.xyz + dxy.y * frame.up.xyz);
     dir = normalize(focal_point - origin);
-}
-
-// Sub-pixel position of sample s: the R2 low-discrepancy sequence (Roberts
-// 2018), rotated per pixel (Cranley-Patterson) by `pixel_hash`. Every prefix
-// of it covers the pixel evenly, so a render stopped at any sample count
-// (--time) is as well stratified as one planned for that count.
-vec2 pixel_jitter(uint s, uint pixel_hash) {
-    vec2 rot = vec2(float(pixel_hash >> 8u), float(pcg_hash(pixel_hash) >> 8u)) * (1.0 / 16777216.0);
-    return fract(rot + float(s) * vec2(0.7548776662466927, 0.5698402909980532));
 }
 
 #endif

@@ -22,10 +22,12 @@ uint ray_kind(uint id) {
     return id == 1u ? RAY_PRIMARY : ((id & 1u) == 0u ? RAY_REFLECT : RAY_REFRACT);
 }
 
-// One random stream per (pixel, sample, ray of the tree): both architectures
-// draw the same numbers for the same ray, so they make the same image.
+// The sampler state of a ray of the tree (sampler.glsl): one per (pixel, ray
+// of the tree), the same in every sample pass, whose sample_index picks the
+// point. Both architectures draw the same numbers for the same ray, so they
+// make the same image.
 uint ray_rng(uint global_pixel, uint id) {
-    return pcg_hash(rng_init(global_pixel, pc.sample_index, frame.film.w) ^ pcg_hash(id + 0x9e3779b9u));
+    return pcg_hash(rng_init(global_pixel, 0x2545f491u, frame.film.w) ^ pcg_hash(id + 0x9e3779b9u));
 }
 
 // Image pixel index of a pixel of the current batch of rows.
@@ -36,7 +38,7 @@ RayWorkItem camera_ray(uint batch_pixel) {
     uint x = batch_pixel % frame.film.x;
     uint y = batch_pixel / frame.film.x + pc.first_row;
     uint rng = ray_rng(y * frame.film.x + x, 0u);
-    vec2 jitter = pixel_jitter(pc.sample_index, pcg_hash((y * frame.film.x + x) ^ pcg_hash(frame.film.w + 0x51ed27u)));
+    vec2 jitter = sample_2d(rng);
     RayWorkItem r;
     camera_ray_at(vec2(x, y) + jitter, r.origin, r.dir);
     r.pixel = batch_pixel;
@@ -279,18 +281,18 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             if (!punctual_light(i, s.p, wi_world, tmax, li)) continue;
         } else if (i == punctual) {
             if (frame.counts.y == 0u) continue;
-            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            vec3 u = sample_pick_2d(rng);
             if (!sample_emitter(s.p, u, wi_world, li, pdf_l, target)) continue;
             to_point = true;
             use_mis = mis;
         } else if (i < nee) {
             if (!env_sampled()) continue;
-            vec2 u = vec2(rng_next(rng), rng_next(rng));
+            vec2 u = sample_2d(rng);
             li = env_sample(u, wi_world, pdf_l);
             if (!(pdf_l > 0.0 && max3(li) > 0.0)) continue;
             use_mis = mis;
         } else {
-            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            vec3 u = sample_pick_2d(rng);
             bool eval;
             if (!principled_pick(p, wo, u, bs, eval)) return;
             continued = !eval;
@@ -323,7 +325,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
     vec3 weight = bs.weight;
     if (ray_depth(r.id) + 1u >= RR_DEPTH) {
         float survive = min(max3(r.throughput * weight), 1.0);
-        if (rng_next(rng) >= survive) return;
+        if (sample_1d(rng) >= survive) return;
         weight /= survive;
     }
     spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,

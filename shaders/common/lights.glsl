@@ -4,7 +4,7 @@
 #define VKWAVE_LIGHTS_GLSL
 #include "surface.glsl"
 #include "bsdf.glsl"
-#include "rng.glsl"
+#include "sampler.glsl"
 
 // Radiance leaving an emitter towards the ray (single-sided unless double_sided).
 vec3 emitted(GpuMaterial m, bool front) {
@@ -130,7 +130,7 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
             if (!punctual_light(i, s.p, wi, tmax, li)) continue;
             dir = wi;
         } else {
-            vec3 u = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+            vec3 u = sample_pick_2d(rng);
             vec3 target;
             if (!sample_emitter(s.p, u, wi, li, pdf_solid, target)) continue;
             // Shadow ray to just short of the sampled point (parameter 1 - eps of target - o).
