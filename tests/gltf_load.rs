@@ -807,3 +807,105 @@ fn meshes_used_by_several_nodes_are_instanced_unless_they_emit() {
     );
     assert_eq!(s.bounds(), b);
 }
+
+/// Valid files the `gltf` crate alone refuses (issue: the last mile): each
+/// loads with a warning naming what was left out, or fails naming the one
+/// object that cannot be loaded.
+#[test]
+fn buffers_without_data_fail_only_what_reads_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    // A second buffer with no uri and no GLB chunk, which nothing reads.
+    let mut d = quad_doc(&mut p, json!({}));
+    d["buffers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"byteLength": 64}));
+    let s = load_ok(dir.path(), "unused.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("buffers[1]") && w.contains("no uri")),
+        "{:?}",
+        s.warnings
+    );
+    // An accessor of the scene's mesh in it: refused, naming the accessor.
+    let views = d["bufferViews"].as_array().unwrap().len();
+    let accessors = d["accessors"].as_array().unwrap().len();
+    d["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 1, "byteLength": 48}));
+    d["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"bufferView": views, "componentType": 5126, "count": 4, "type": "VEC3"}));
+    d["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(accessors);
+    let e = load_err(dir.path(), "used.gltf", &d, &p.bin);
+    assert!(
+        e.contains(&format!("accessor {accessors}"))
+            && e.contains("NORMAL")
+            && e.contains("buffers[1]"),
+        "{e}"
+    );
+    // The same accessor used only by a mesh no node places: loads.
+    d["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("NORMAL");
+    let mut unused_mesh = d["meshes"][0].clone();
+    unused_mesh["primitives"][0]["attributes"]["NORMAL"] = json!(accessors);
+    d["meshes"].as_array_mut().unwrap().push(unused_mesh);
+    let s = load_ok(dir.path(), "unplaced.gltf", &d, &p.bin);
+    assert_eq!(s.triangles.len(), 2);
+}
+
+#[test]
+fn an_empty_scene_object_renders_the_background() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(&mut p, json!({}));
+    d["scenes"] = json!([{"name": "nothing here"}]);
+    let s = load_ok(dir.path(), "empty.gltf", &d, &p.bin);
+    assert!(s.is_empty());
+    assert!(
+        s.warnings.iter().any(|w| w.contains("no triangles")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn lights_of_an_unknown_type_are_skipped_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(
+        &mut p,
+        json!({"extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [
+                {"type": "area", "intensity": 5.0, "width": 2.0},
+                {"type": "point", "intensity": 20.0},
+                {"intensity": 3.0}]}}}),
+    );
+    d["nodes"] = json!([
+        {"mesh": 0},
+        {"translation": [0.0, 2.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        {"translation": [0.0, 3.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+        {"translation": [0.0, 4.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 2}}}
+    ]);
+    d["scenes"] = json!([{"nodes": [0, 1, 2, 3]}]);
+    let s = load_ok(dir.path(), "lights.gltf", &d, &p.bin);
+    assert_eq!(s.lights.len(), 1, "{:?}", s.lights);
+    assert_eq!(s.lights[0].kind, LightKind::Point);
+    assert_eq!(s.lights[0].position, Vec3::new(0.0, 3.0, 0.0));
+    for (i, ty) in [(0, "\"area\""), (2, "(none)")] {
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains(&format!("lights[{i}]")) && w.contains(ty)),
+            "light {i}: {:?}",
+            s.warnings
+        );
+    }
+}

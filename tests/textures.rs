@@ -365,19 +365,63 @@ fn alpha_masked_quads_let_camera_and_shadow_rays_through() {
     }
 }
 
-/// An image that does not decode is an error naming it, not a panic.
+/// An image whose bytes do not decode (a damaged PNG, a format nothing
+/// names), or that lies in a buffer with no data, is left out with a warning
+/// naming it, and its textures with it: the material keeps its factors, as
+/// viewers do. A data URI that is not one is still an error.
 #[test]
-fn an_undecodable_image_is_an_error() {
+fn an_undecodable_image_is_a_warning_and_its_textures_are_dropped() {
     let dir = tempfile::tempdir().unwrap();
-    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
+    let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+        "baseColorFactor": [0.5, 0.25, 1.0, 1.0]}});
     let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
     let (mut d, bin) = quad_doc(material, &[checker()], false, sampler);
-    d["images"] = json!([{"uri": "data:image/png;base64,bm90IGEgcG5n"}]);
+    let views = d["bufferViews"].as_array().unwrap().len();
+    d["buffers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"byteLength": 16}));
+    d["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 1, "byteLength": 16}));
+    for (name, image, said) in [
+        (
+            "png",
+            json!({"uri": "data:image/png;base64,bm90IGEgcG5n"}),
+            "does not decode",
+        ),
+        (
+            "unknown",
+            json!({"uri": "data:application/octet-stream;base64,bm90IGEgcG5n"}),
+            "does not decode",
+        ),
+        (
+            "absent",
+            json!({"bufferView": views, "mimeType": "image/png"}),
+            "no uri",
+        ),
+    ] {
+        d["images"] = json!([image]);
+        let path = write(dir.path(), &format!("{name}.gltf"), &d, &bin);
+        let s = Scene::load(path.to_str().unwrap()).expect("loads with a warning");
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("images[0]") && w.contains(said) && w.contains("ignored")),
+            "{name}: {:?}",
+            s.warnings
+        );
+        let m = &s.materials[0];
+        assert!(m.base_color_texture.is_none(), "{name}: the texture stays");
+        assert_eq!(m.base_color, Vec4::new(0.5, 0.25, 1.0, 1.0));
+    }
+    d["images"] = json!([{"uri": "data:image/png;base64"}]);
     let path = write(dir.path(), "broken.gltf", &d, &bin);
     let e = Scene::load(path.to_str().unwrap())
         .expect_err("must be refused")
         .to_string();
-    assert!(e.contains("broken.gltf") && e.contains("image"), "{e}");
+    assert!(e.contains("broken.gltf") && e.contains("images[0]"), "{e}");
 }
 
 /// A 2 x 2 lossless WebP of `rgba`, as a data URI.

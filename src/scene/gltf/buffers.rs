@@ -28,11 +28,15 @@ pub(super) fn data_uri<'u>(
 
 /// The file's buffers: data URIs, files beside it, the GLB BIN chunk, and
 /// EXT_meshopt_compression fallback buffers (no uri, nothing stored: zeros
-/// here, filled by decode_meshopt from the compressed views).
+/// here, filled by decode_meshopt from the compressed views). A buffer with
+/// no uri and no GLB chunk to be is absent (empty, with a warning): only
+/// what reads it fails, naming itself (`view_bytes`), so a file whose scene
+/// does not need it still loads.
 pub(super) fn load_buffers(
     document: &gltf::Document,
     base: &Path,
     mut blob: Option<Vec<u8>>,
+    warnings: &mut Vec<String>,
 ) -> std::result::Result<Vec<gltf::buffer::Data>, String> {
     let mut out = Vec::new();
     for b in document.buffers() {
@@ -63,9 +67,11 @@ pub(super) fn load_buffers(
                     vec![0; b.length()]
                 }
                 None => {
-                    return Err(format!(
-                        "{what} has no uri and the file has no (other) GLB binary chunk"
-                    ))
+                    warnings.push(format!(
+                        "{what} has no uri and the file has no (other) GLB binary chunk: whatever reads it is not loaded"
+                    ));
+                    out.push(gltf::buffer::Data(Vec::new()));
+                    continue;
                 }
             },
         };
@@ -89,6 +95,15 @@ impl<'a> Loader<'a> {
         self.document.accessors().nth(i)
     }
 
+    /// Whether `view` lies in a buffer that has no uri and no GLB chunk
+    /// (load_buffers: absent).
+    pub(super) fn buffer_absent(&self, view: &gltf::buffer::View<'_>) -> bool {
+        let data = self.buffers.get(view.buffer().index());
+        view.length() > 0
+            && matches!(view.buffer().source(), gltf::buffer::Source::Bin)
+            && data.is_none_or(|b| b.0.is_empty())
+    }
+
     /// The bytes of `len` from `offset` in buffer view `view`, bounds-checked
     /// against the view and its buffer.
     pub(super) fn view_bytes(
@@ -100,6 +115,12 @@ impl<'a> Loader<'a> {
     ) -> Result<&[u8]> {
         let buffer = view.buffer().index();
         let data = self.buffers.get(buffer).map(|b| &b.0[..]).unwrap_or(&[]);
+        if self.buffer_absent(view) {
+            return Err(self.err(format!(
+                "{name} reads buffer view {}, in buffers[{buffer}], which has no uri and no GLB binary chunk",
+                view.index()
+            )));
+        }
         let view_end = view.offset() as u64 + view.length() as u64;
         if view_end > data.len() as u64 {
             return Err(self.err(format!(

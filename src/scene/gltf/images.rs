@@ -46,6 +46,17 @@ pub(super) fn decode_ktx2(
     }
 }
 
+/// Why an image did not load.
+pub(super) enum ImageError {
+    /// The file is wrong (a bad data URI or buffer view) or an image file
+    /// beside it cannot be read: the file is refused.
+    Broken(String),
+    /// The bytes are there but are no image vkwave decodes (an unknown or
+    /// damaged format, UASTC HDR, no pixels): the textures using it are
+    /// dropped with a warning, as viewers do.
+    Undecodable(String),
+}
+
 impl<'a> Loader<'a> {
     /// Decodes `img` to 8-bit RGBA: its bytes from a data URI, a file beside
     /// the glTF or a buffer view, in any format the `image` crate reads
@@ -55,38 +66,48 @@ impl<'a> Loader<'a> {
         &self,
         img: &gltf::Image<'_>,
         base: &Path,
-    ) -> std::result::Result<Image, String> {
+    ) -> std::result::Result<Image, ImageError> {
+        use ImageError::{Broken, Undecodable};
         let name = match img.name() {
             Some(n) => format!("images[{}] '{n}'", img.index()),
             None => format!("images[{}]", img.index()),
         };
         let (bytes, mime): (std::borrow::Cow<'_, [u8]>, Option<&str>) = match img.source() {
+            gltf::image::Source::View { view, .. } if self.buffer_absent(&view) => {
+                return Err(Undecodable(format!(
+                    "{name} is in buffers[{}], which has no uri and no GLB binary chunk",
+                    view.buffer().index()
+                )));
+            }
             gltf::image::Source::View { view, mime_type } => (
                 self.view_bytes(&view, 0, view.length(), &name)
-                    .map_err(|e| e.to_string())?
+                    .map_err(|e| Broken(e.to_string()))?
                     .into(),
                 Some(mime_type),
             ),
             gltf::image::Source::Uri { uri, mime_type } => match uri.strip_prefix("data:") {
                 Some(rest) => {
-                    let (bytes, mime) = data_uri(rest, &name)?;
+                    let (bytes, mime) = data_uri(rest, &name).map_err(Broken)?;
                     (bytes.into(), mime.or(mime_type))
                 }
                 None => {
                     let file = base.join(json::percent_decode(uri));
-                    let bytes = std::fs::read(&file)
-                        .map_err(|e| format!("{name}: cannot read {}: {e}", file.display()))?;
+                    let bytes = std::fs::read(&file).map_err(|e| {
+                        Broken(format!("{name}: cannot read {}: {e}", file.display()))
+                    })?;
                     (bytes.into(), mime_type)
                 }
             },
         };
         if bytes.starts_with(KTX2_IDENTIFIER) || mime == Some("image/ktx2") {
-            return decode_ktx2(&bytes, &name).map(|(width, height, rgba8)| Image {
-                name: img.name().map(String::from).unwrap_or(name),
-                width,
-                height,
-                rgba8,
-            });
+            return decode_ktx2(&bytes, &name)
+                .map(|(width, height, rgba8)| Image {
+                    name: img.name().map(String::from).unwrap_or(name),
+                    width,
+                    height,
+                    rgba8,
+                })
+                .map_err(Undecodable);
         }
         let hinted = match mime {
             Some("image/png") => Some(image::ImageFormat::Png),
@@ -100,15 +121,15 @@ impl<'a> Loader<'a> {
             (Err(e), None) => Err(e),
         }
         .map_err(|e| {
-            format!(
+            Undecodable(format!(
                 "{name} ({}, {} bytes) does not decode: {e}",
                 mime.unwrap_or("no mimeType"),
                 bytes.len()
-            )
+            ))
         })?;
         let rgba = decoded.to_rgba8();
         if rgba.width() == 0 || rgba.height() == 0 {
-            return Err(format!("{name} has no pixels"));
+            return Err(Undecodable(format!("{name} has no pixels")));
         }
         Ok(Image {
             name: img.name().map(String::from).unwrap_or(name),

@@ -19,9 +19,12 @@
 //!   length checked.
 //! - Each texture's image is chosen among its sources: `EXT_texture_webp`
 //!   first, then the plain `source` (the fallback), then `MSFT_texture_dds`
-//!   and `KHR_texture_basisu`; images reached only through the last two may
-//!   not decode (`Prepared::fallible_images`). A texture with no image at
+//!   and `KHR_texture_basisu` (an image that does not decode is dropped
+//!   later, with a warning: mod.rs, load_images). A texture with no image at
 //!   all is dropped from the materials that use it, with a warning.
+//! - A scene without `nodes` gets an empty array (an empty scene is
+//!   valid); a KHR_lights_punctual light of an unknown type becomes one of
+//!   intensity 0, which the loader skips, with a warning.
 //! - Animation channels without a target node (`KHR_animation_pointer`) are
 //!   removed (the crate requires a node), with a warning; so is the fact
 //!   that animations are not played when no time is asked for (`playing`).
@@ -68,16 +71,16 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
 
 /// Texture image extensions, in the order a source is chosen (a plain
 /// `source`, PNG or JPEG, is preferred to a GPU-compressed one: it is at
-/// least as good, and a CPU renderer gains nothing from the compression);
-/// `false`: vkwave may not decode it (DDS: the `image` crate reads
-/// uncompressed and DXT1/3/5 files only; KTX2: Basis Universal ETC1S and
-/// UASTC LDR transcode, UASTC HDR does not), and a failure leaves the
+/// least as good, and a CPU renderer gains nothing from the compression).
+/// DDS (the `image` crate reads uncompressed and DXT1/3/5 files only) and
+/// KTX2 (Basis Universal ETC1S and UASTC LDR transcode, UASTC HDR does not)
+/// may not decode; like any image that does not, that leaves the
 /// material's factors with a warning.
-const TEXTURE_SOURCES: &[(&str, bool)] = &[
-    ("EXT_texture_webp", true),
-    ("", true), // the plain `source`
-    ("MSFT_texture_dds", false),
-    ("KHR_texture_basisu", false),
+const TEXTURE_SOURCES: &[&str] = &[
+    "EXT_texture_webp",
+    "", // the plain `source`
+    "MSFT_texture_dds",
+    "KHR_texture_basisu",
 ];
 
 /// A 1 x 1 white PNG: the image of a texture that has none, so the `gltf`
@@ -90,10 +93,6 @@ pub struct Prepared {
     pub json: Vec<u8>,
     pub blob: Option<Vec<u8>>,
     pub warnings: Vec<String>,
-    /// Images that textures reach only through an extension vkwave may not
-    /// decode (DDS, KTX2): if one does not decode, the loader warns and the
-    /// materials use their factors instead of failing the file.
-    pub fallible_images: Vec<usize>,
 }
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
@@ -119,7 +118,9 @@ pub fn prepare(bytes: &[u8], variant: Option<&str>, playing: bool) -> Result<Pre
     let mut warnings = Vec::new();
     check_extensions(&root, &mut warnings)?;
     check_references(&root)?;
-    let fallible_images = choose_texture_sources(&mut root, &mut warnings)?;
+    choose_texture_sources(&mut root, &mut warnings)?;
+    fill_empty_scenes(&mut root);
+    neutralise_unknown_lights(&mut root, &mut warnings);
     drop_pointer_channels(&mut root, &mut warnings, playing);
     apply_variant(&mut root, variant, &mut warnings)?;
     // Every required extension is one vkwave implements (checked above);
@@ -132,29 +133,60 @@ pub fn prepare(bytes: &[u8], variant: Option<&str>, playing: bool) -> Result<Pre
         json,
         blob: blob.map(<[u8]>::to_vec),
         warnings,
-        fallible_images,
     })
 }
 
+/// A scene without `nodes` is valid (an empty scene; the crate wants the
+/// array): it gets an empty one, and renders the background with the
+/// loader's warning.
+fn fill_empty_scenes(root: &mut Value) {
+    for s in elements_mut(root.get_mut("scenes")) {
+        if let Some(s) = s.as_object_mut() {
+            s.entry("nodes").or_insert_with(|| Value::Array(Vec::new()));
+        }
+    }
+}
+
+/// A KHR_lights_punctual light of a type the extension does not define
+/// (the validator warns, the crate refuses) becomes a light of intensity 0,
+/// which the loader skips (its index stays, for the nodes that name it),
+/// with a warning naming it.
+fn neutralise_unknown_lights(root: &mut Value, warnings: &mut Vec<String>) {
+    let lights = root
+        .get_mut("extensions")
+        .and_then(|e| e.get_mut("KHR_lights_punctual"))
+        .and_then(|l| l.get_mut("lights"));
+    for (i, l) in elements_mut(lights).enumerate() {
+        let Some(l) = l.as_object_mut() else { continue };
+        let kind = l.get("type").and_then(Value::as_str).unwrap_or("");
+        if matches!(kind, "point" | "spot" | "directional") {
+            continue;
+        }
+        warnings.push(format!(
+            "extensions.KHR_lights_punctual.lights[{i}] has type {}, which the extension does not define: skipped",
+            l.get("type").map_or("(none)".to_string(), Value::to_string)
+        ));
+        l.retain(|k, _| k == "name");
+        l.insert("type".into(), Value::from("point"));
+        l.insert("intensity".into(), Value::from(0.0));
+    }
+}
+
 /// Sets each texture's `source` to the image vkwave should decode (see
-/// TEXTURE_SOURCES) and returns the images that may not decode. A texture
+/// TEXTURE_SOURCES). A texture
 /// with no source at all (an extension vkwave does not know, or none) gets
 /// a placeholder image and every textureInfo naming it is removed from the
 /// materials, with one warning per texture.
-fn choose_texture_sources(
-    root: &mut Value,
-    warnings: &mut Vec<String>,
-) -> Result<Vec<usize>, String> {
+fn choose_texture_sources(root: &mut Value, warnings: &mut Vec<String>) -> Result<(), String> {
     let images = len(root, "images");
-    let mut fallible = Vec::new();
     let mut sourceless = Vec::new();
     let Some(textures) = root.get_mut("textures").and_then(Value::as_array_mut) else {
-        return Ok(fallible);
+        return Ok(());
     };
     for (i, t) in textures.iter_mut().enumerate() {
         let Some(t) = t.as_object_mut() else { continue };
         let mut chosen = None;
-        for &(ext, sure) in TEXTURE_SOURCES {
+        for &ext in TEXTURE_SOURCES {
             let (v, what) = if ext.is_empty() {
                 (t.get("source"), format!("textures[{i}].source"))
             } else {
@@ -169,11 +201,6 @@ fn choose_texture_sources(
             let Some(image) = v.and_then(Value::as_u64) else {
                 continue;
             };
-            // (An image only these extensions name is never required to
-            // decode, chosen or not.)
-            if !sure {
-                fallible.push(image as usize);
-            }
             if chosen.is_none() {
                 chosen = Some((image, ext));
             }
@@ -207,7 +234,7 @@ fn choose_texture_sources(
             drop_texture_infos(m, &sourceless);
         }
     }
-    Ok(fallible)
+    Ok(())
 }
 
 /// KHR_materials_variants: with `variant` named (by name, else by index),

@@ -125,7 +125,6 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         document,
         buffers,
         mut warnings,
-        fallible_images,
     } = read_file(path, opts)?;
     let camera = pick_camera(&document, opts.camera.as_deref()).map_err(&err)?;
     let anim = animated_pose(&document, &buffers, opts, &mut warnings).map_err(&err)?;
@@ -152,7 +151,7 @@ pub fn load_with(path: &Path, opts: &super::LoadOptions) -> Result<Scene> {
         instances: Vec::new(),
     };
     let base = path.parent().unwrap_or(Path::new("."));
-    let undecoded = loader.load_images(base, &fallible_images)?;
+    let undecoded = loader.load_images(base)?;
     loader.load_materials(&undecoded);
     loader.load_scene()?;
     if let (Some(i), None) = (loader.camera, &loader.scene.camera) {
@@ -173,8 +172,6 @@ struct File {
     buffers: Vec<gltf::buffer::Data>,
     /// The JSON pre-pass's and the decoders' warnings.
     warnings: Vec<String>,
-    /// Images that may fail to decode (json::Prepared::fallible_images).
-    fallible_images: Vec<usize>,
 }
 
 /// Reads the file: the JSON pre-pass (variants, what vkwave does not
@@ -200,9 +197,9 @@ fn read_file(path: &Path, opts: &super::LoadOptions) -> Result<File> {
     let document = gltf::Document::from_json_without_validation(root);
     let base = path.parent().unwrap_or(Path::new("."));
     check_uris(&document, base).map_err(&err)?;
-    let mut buffers = load_buffers(&document, base, prepared.blob).map_err(&err)?;
-    decode_meshopt(&document, &mut buffers).map_err(&err)?;
     let mut warnings = prepared.warnings;
+    let mut buffers = load_buffers(&document, base, prepared.blob, &mut warnings).map_err(&err)?;
+    decode_meshopt(&document, &mut buffers).map_err(&err)?;
     // Draco primitives are rewritten as plain accessors, and the document
     // made again from that JSON.
     let document = if draco::used(&document) {
@@ -217,7 +214,6 @@ fn read_file(path: &Path, opts: &super::LoadOptions) -> Result<File> {
         document,
         buffers,
         warnings,
-        fallible_images: prepared.fallible_images,
     })
 }
 
@@ -340,17 +336,20 @@ impl<'a> Loader<'a> {
         }
     }
 
-    /// Decodes every image. Images that a texture reaches only through DDS
-    /// / KTX2 (`fallible`) may fail to decode: they are then returned, for
-    /// their textures to be dropped (the factors remain).
-    fn load_images(&mut self, base: &Path, fallible: &[usize]) -> Result<Vec<u32>> {
+    /// Decodes every image. An image whose bytes do not decode (an unknown
+    /// or damaged format, a DDS or KTX2 variant vkwave cannot read) is
+    /// returned, for its textures to be dropped with a warning (the
+    /// factors remain, as viewers do); a file that is wrong is refused.
+    fn load_images(&mut self, base: &Path) -> Result<Vec<u32>> {
         let mut undecoded = Vec::new();
         for img in self.document.images() {
             match self.decode_image(&img, base) {
                 Ok(image) => self.scene.images.push(image),
-                Err(e) if fallible.contains(&img.index()) => {
-                    self.warnings
-                        .push(format!("{e}; the textures using it are ignored"));
+                Err(images::ImageError::Undecodable(e)) => {
+                    self.warnings.push(format!(
+                        "{}; the textures using it are ignored",
+                        e.trim_end_matches('.')
+                    ));
                     undecoded.push(img.index() as u32);
                     self.scene.images.push(Image {
                         name: "undecoded".into(),
@@ -359,7 +358,7 @@ impl<'a> Loader<'a> {
                         rgba8: vec![255; 4],
                     });
                 }
-                Err(e) => return Err(self.err(e)),
+                Err(images::ImageError::Broken(e)) => return Err(self.err(e)),
             }
         }
         Ok(undecoded)
@@ -576,6 +575,11 @@ impl<'a> Loader<'a> {
         let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
         let color = Vec3::from(light.color());
         let intensity = color * light.intensity() / LUMENS_PER_WATT;
+        // A dark light adds nothing but shadow rays (and stands in for one
+        // of an unknown type: json.rs, neutralise_unknown_lights).
+        if intensity == Vec3::ZERO {
+            return Ok(());
+        }
         let kind = match light.kind() {
             gltf::khr_lights_punctual::Kind::Point => LightKind::Point,
             gltf::khr_lights_punctual::Kind::Directional => LightKind::Directional,
