@@ -214,3 +214,89 @@ fn a_frame_range_renders_each_frame_as_alone() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("empty"));
     assert!(!Path::new(&d.join("x.png")).exists());
 }
+
+/// A material factor animated through KHR_animation_pointer renders its
+/// value at each time, in a frame range (frames after the first re-upload
+/// what changed) as in frames rendered alone: an unlit quad filling the
+/// view, its base colour LINEAR from red at 0 s to blue at 2 s.
+#[test]
+fn a_pointer_animated_factor_renders_its_value_at_three_times() {
+    use common::gltf_builder::{quad_doc, write, Parts};
+    use serde_json::json;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut p = Parts::new();
+    let times = p.floats(&[0.0, 2.0], "SCALAR", 1);
+    let colours = p.floats(&[1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0], "VEC4", 4);
+    let mut doc = quad_doc(
+        &mut p,
+        json!({
+            "extensionsUsed": ["KHR_animation_pointer", "KHR_materials_unlit"],
+            "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 1.0]},
+                "extensions": {"KHR_materials_unlit": {}}}],
+            "cameras": [{"type": "orthographic", "orthographic": {"xmag": 0.2, "ymag": 0.2, "znear": 0.1, "zfar": 10.0}}],
+            "animations": [{"channels": [{"sampler": 0, "target": {"path": "pointer",
+                "extensions": {"KHR_animation_pointer": {"pointer": "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}],
+                "samplers": [{"input": times, "output": colours}]}],
+        }),
+    );
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["nodes"] = json!([{"mesh": 0}, {"camera": 0, "translation": [0.5, 0.5, 2.0]}]);
+    doc["scenes"] = json!([{"nodes": [0, 1]}]);
+    let file = write(d, "factor.gltf", &doc, &p.bin);
+    let file = file.to_str().unwrap();
+    let common = [
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--spp",
+        "1",
+        "--fps",
+        "1",
+        "--validate",
+    ];
+    let pattern = d.join("f_##.exr");
+    let mut args = vec![
+        "render",
+        file,
+        "--frames",
+        "0..2",
+        "-o",
+        pattern.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let o = vkwave(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (frame, want) in [
+        (0, [1.0, 0.0, 0.0]),
+        (1, [0.5, 0.0, 0.5]),
+        (2, [0.0, 0.0, 1.0]),
+    ] {
+        let img = vkwave::farm::read_exr(&d.join(format!("f_{frame:02}.exr"))).unwrap();
+        let mean = img
+            .pixels
+            .iter()
+            .fold([0.0f32; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
+            .map(|c| c / img.pixels.len() as f32);
+        assert!(
+            mean.iter().zip(want).all(|(m, w)| (m - w).abs() < 1e-3),
+            "frame {frame}: mean {mean:?}, expected {want:?}"
+        );
+        if frame == 1 {
+            let alone = d.join("alone.exr");
+            let mut args = vec![
+                "render",
+                file,
+                "--frame",
+                "1",
+                "-o",
+                alone.to_str().unwrap(),
+            ];
+            args.extend(common);
+            let o = vkwave(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            assert_eq!(vkwave::farm::read_exr(&alone).unwrap().pixels, img.pixels);
+        }
+    }
+}

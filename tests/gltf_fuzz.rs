@@ -45,6 +45,10 @@ fn base() -> (Value, Vec<u8>) {
         4,
     );
     let weights = p.floats(&[1.0, 0.0, 0.0, 0.0].repeat(4), "VEC4", 4);
+    let times = p.floats(&[0.0, 1.0], "SCALAR", 1);
+    let moves = p.floats(&[2.0, 0.0, 0.0, 2.0, 1.0, 0.0], "VEC3", 3);
+    let colours = p.floats(&[1.0, 1.0, 1.0, 1.0, 0.2, 0.4, 0.6, 1.0], "VEC4", 4);
+    let fovs = p.floats(&[0.0, 0.8, 0.1, -0.1, 0.6, 0.0], "SCALAR", 1);
     let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
     ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
     let ibm = p.floats(&ibm, "MAT4", 16);
@@ -166,6 +170,23 @@ fn base() -> (Value, Vec<u8>) {
     d["buffers"].as_array_mut().unwrap().push(
         json!({"byteLength": 72, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}),
     );
+    // An animation with a node channel and KHR_animation_pointer channels
+    // (played on the mutants loaded at a time).
+    d["animations"] = json!([{"channels": [
+        {"sampler": 0, "target": {"node": 4, "path": "translation"}},
+        {"sampler": 1, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer":
+            {"pointer": "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}},
+        {"sampler": 2, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer":
+            {"pointer": "/cameras/0/perspective/yfov"}}}}
+    ], "samplers": [
+        {"input": times, "output": moves},
+        {"input": times, "output": colours, "interpolation": "STEP"},
+        {"input": times, "output": fovs, "interpolation": "CUBICSPLINE"}
+    ]}]);
+    d["extensionsUsed"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!("KHR_animation_pointer"));
     (d, p.bin)
 }
 
@@ -378,7 +399,12 @@ fn mutated_gltf_files_load_or_fail_cleanly() {
         let path = dir.path().join(&name);
         std::fs::write(&path, &bytes).unwrap();
         let t0 = Instant::now();
-        let result = std::panic::catch_unwind(|| Scene::load(path.to_str().unwrap()));
+        // Every other mutant is loaded at a time: its animation plays.
+        let opts = vkwave::scene::LoadOptions {
+            time: (tried % 2 == 1).then_some(0.5),
+            ..Default::default()
+        };
+        let result = std::panic::catch_unwind(|| Scene::load_with(path.to_str().unwrap(), &opts));
         assert!(
             t0.elapsed() < Duration::from_secs(5),
             "{name} took {:?} to load",

@@ -909,3 +909,159 @@ fn lights_of_an_unknown_type_are_skipped_with_a_warning() {
         );
     }
 }
+
+/// KHR_animation_pointer channels play at the time asked for, with the
+/// node channels' interpolation: a material factor (LINEAR), a texture
+/// transform the file does not state statically (made), a light's
+/// intensity (STEP), the camera's field of view, and a node's visibility
+/// (a boolean). Without a time the static pose loads.
+#[test]
+fn animation_pointers_play_material_texture_light_camera_and_visibility() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let times = p.floats(&[0.0, 2.0], "SCALAR", 1);
+    let colours = p.floats(&[1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0], "VEC4", 4);
+    let offsets = p.floats(&[0.0, 0.0, 0.5, 0.25], "VEC2", 2);
+    let intensities = p.floats(&[10.0, 30.0], "SCALAR", 1);
+    let fovs = p.floats(&[0.5, 1.0], "SCALAR", 1);
+    let visible = p.floats(&[1.0, 0.0], "SCALAR", 1);
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "extensionsUsed": ["KHR_animation_pointer", "KHR_lights_punctual", "KHR_texture_transform", "KHR_node_visibility"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0}]}},
+            "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 1.0], "baseColorTexture": {"index": 0}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAAC0lEQVR4nGP4DwQACfsD/fteaysAAAAASUVORK5CYII="}],
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}],
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let mut second = d["meshes"][0].clone();
+    second["primitives"][0]["material"] = json!(0);
+    d["meshes"].as_array_mut().unwrap().push(second);
+    d["nodes"] = json!([
+        {"mesh": 0},
+        {"translation": [0.0, 2.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        {"translation": [0.0, 0.0, 5.0], "camera": 0},
+        {"mesh": 1, "translation": [5.0, 0.0, 0.0], "extensions": {"KHR_node_visibility": {"visible": true}}}
+    ]);
+    d["scenes"] = json!([{"nodes": [0, 1, 2, 3]}]);
+    let pointer = |sampler: usize, ptr: &str| {
+        json!({"sampler": sampler, "target": {"path": "pointer",
+            "extensions": {"KHR_animation_pointer": {"pointer": ptr}}}})
+    };
+    let sampler = |output: usize, interp: &str| json!({"input": times, "output": output, "interpolation": interp});
+    d["animations"] = json!([{"name": "everything", "channels": [
+        pointer(0, "/materials/0/pbrMetallicRoughness/baseColorFactor"),
+        pointer(1, "/materials/0/pbrMetallicRoughness/baseColorTexture/extensions/KHR_texture_transform/offset"),
+        pointer(2, "/extensions/KHR_lights_punctual/lights/0/intensity"),
+        pointer(3, "/cameras/0/perspective/yfov"),
+        pointer(4, "/nodes/3/extensions/KHR_node_visibility/visible")
+    ], "samplers": [
+        sampler(colours, "LINEAR"), sampler(offsets, "LINEAR"), sampler(intensities, "STEP"),
+        sampler(fovs, "LINEAR"), sampler(visible, "STEP")
+    ]}]);
+    let path = write(dir.path(), "pointers.gltf", &d, &p.bin);
+    let at = |time: Option<f32>| {
+        Scene::load_with(
+            path.to_str().unwrap(),
+            &vkwave::scene::LoadOptions {
+                time,
+                ..Default::default()
+            },
+        )
+        .expect("the file loads")
+    };
+    let lm_per_w = {
+        let s = at(None);
+        10.0 / s.lights[0].intensity.x
+    };
+    for (time, colour, offset, intensity, fov, quads) in [
+        (None, [1.0, 0.0, 0.0], [0.0, 0.0], 10.0, 0.5, 2),
+        (Some(0.0), [1.0, 0.0, 0.0], [0.0, 0.0], 10.0, 0.5, 2),
+        (Some(1.0), [0.5, 0.0, 0.5], [0.25, 0.125], 10.0, 0.75, 2),
+        (Some(2.0), [0.0, 0.0, 1.0], [0.5, 0.25], 30.0, 1.0, 1),
+    ] {
+        let s = at(time);
+        let m = &s.materials[0];
+        assert!(
+            (m.base_color.truncate() - Vec3::from(colour)).length() < 1e-5,
+            "{time:?}: base colour {}",
+            m.base_color
+        );
+        let t = m.base_color_texture.expect("the texture stays");
+        assert!(
+            (t.transform[0][2] - offset[0]).abs() < 1e-5
+                && (t.transform[1][2] - offset[1]).abs() < 1e-5,
+            "{time:?}: texture transform {:?}",
+            t.transform
+        );
+        assert!(
+            (s.lights[0].intensity.x * lm_per_w - intensity).abs() < 1e-3,
+            "{time:?}: light {}",
+            s.lights[0].intensity
+        );
+        let yfov = s.camera.as_ref().unwrap().yfov;
+        assert!((yfov - fov).abs() < 1e-5, "{time:?}: yfov {yfov}");
+        assert_eq!(s.triangles.len(), 2 * quads, "{time:?}: visible quads");
+    }
+}
+
+/// Broken animations are errors naming the channel or sampler when they
+/// are played (the fuzzer found the crate panicking on each of these once
+/// mutants were loaded at a time).
+#[test]
+fn broken_animation_channels_are_named_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let times = p.floats(&[0.0, 1.0], "SCALAR", 1);
+    let flat = p.floats(&[0.0, 0.0, 1.0, 1.0], "VEC2", 2);
+    let moves = p.floats(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "VEC3", 3);
+    let base = quad_doc(&mut p, json!({}));
+    let cases = [
+        (
+            json!({"sampler": 3, "target": {"node": 0, "path": "translation"}}),
+            json!({"input": times, "output": moves}),
+            "channels[0].sampler",
+        ),
+        (
+            json!({"sampler": 0, "target": {"node": 0, "path": "spin"}}),
+            json!({"input": times, "output": moves}),
+            "target.path",
+        ),
+        (
+            json!({"sampler": 0, "target": {"node": 0, "path": "translation"}}),
+            json!({"input": times, "output": moves, "interpolation": "SMOOTH"}),
+            "interpolation",
+        ),
+        (
+            json!({"sampler": 0, "target": {"node": 0, "path": "translation"}}),
+            json!({"input": times, "output": flat}),
+            "VEC3 floats",
+        ),
+        (
+            json!({"sampler": 0, "target": {"node": 0, "path": "rotation"}}),
+            json!({"input": moves, "output": moves}),
+            "SCALAR floats",
+        ),
+    ];
+    for (k, (channel, sampler, said)) in cases.into_iter().enumerate() {
+        let mut d = base.clone();
+        d["animations"] = json!([{"channels": [channel], "samplers": [sampler]}]);
+        let path = write(dir.path(), &format!("anim{k}.gltf"), &d, &p.bin);
+        let e = Scene::load_with(
+            path.to_str().unwrap(),
+            &vkwave::scene::LoadOptions {
+                time: Some(0.5),
+                ..Default::default()
+            },
+        )
+        .expect_err("must be refused")
+        .to_string();
+        assert!(
+            e.contains("animations[0]") && e.contains(said),
+            "case {k}: {e}"
+        );
+    }
+}

@@ -121,6 +121,52 @@ pub fn pick(document: &gltf::Document, want: Option<&str>) -> Result<Option<usiz
     }
 }
 
+/// The sampler's accessors are of the types the channel's property reads
+/// (the spec's table; the crate's readers assert on any other): input
+/// SCALAR floats; translation and scale VEC3 floats; rotation VEC4 floats
+/// or normalized 8 / 16-bit integers; weights SCALAR, the same types.
+fn check_track(
+    sampler: &gltf::animation::Sampler<'_>,
+    property: gltf::animation::Property,
+    what: &str,
+) -> Result<(), String> {
+    use gltf::accessor::{DataType, Dimensions};
+    use gltf::animation::Property;
+    let ok = |acc: &gltf::Accessor<'_>, dims: Dimensions, ints: bool| {
+        let ty_ok = match acc.data_type() {
+            DataType::F32 => !acc.normalized(),
+            DataType::I8 | DataType::U8 | DataType::I16 | DataType::U16 => ints && acc.normalized(),
+            DataType::U32 => false,
+        };
+        let sparse_ok = acc.sparse().is_none_or(|s| s.count() > 0);
+        acc.dimensions() == dims && ty_ok && sparse_ok
+    };
+    let input = sampler.input();
+    if !ok(&input, Dimensions::Scalar, false) {
+        return Err(format!(
+            "{what}: its sampler's input, accessor {}, is not of SCALAR floats",
+            input.index()
+        ));
+    }
+    let output = sampler.output();
+    let (dims, ints, want) = match property {
+        Property::Translation | Property::Scale => (Dimensions::Vec3, false, "VEC3 floats"),
+        Property::Rotation => (Dimensions::Vec4, true, "VEC4 floats or normalized integers"),
+        Property::MorphTargetWeights => (
+            Dimensions::Scalar,
+            true,
+            "SCALAR floats or normalized integers",
+        ),
+    };
+    if !ok(&output, dims, ints) {
+        return Err(format!(
+            "{what}: its sampler's output, accessor {}, is not of {want}",
+            output.index()
+        ));
+    }
+    Ok(())
+}
+
 /// Samples animation `index` at time `t` (seconds) over every node.
 pub fn evaluate(
     document: &gltf::Document,
@@ -149,6 +195,7 @@ pub fn evaluate(
             gltf::animation::Interpolation::Linear => Interp::Linear,
             gltf::animation::Interpolation::CubicSpline => Interp::CubicSpline,
         };
+        check_track(&sampler, channel.target().property(), &what)?;
         let reader = channel.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let times: Vec<f32> = reader
             .read_inputs()

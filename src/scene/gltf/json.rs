@@ -25,9 +25,11 @@
 //! - A scene without `nodes` gets an empty array (an empty scene is
 //!   valid); a KHR_lights_punctual light of an unknown type becomes one of
 //!   intensity 0, which the loader skips, with a warning.
-//! - Animation channels without a target node (`KHR_animation_pointer`) are
-//!   removed (the crate requires a node), with a warning; so is the fact
-//!   that animations are not played when no time is asked for (`playing`).
+//! - Animation channels without a target node are taken out (the crate
+//!   requires a node): KHR_animation_pointer's are kept aside to be played
+//!   (pointer.rs), others dropped with a warning; animations keep their
+//!   indices. That animations are not played when no time is asked for
+//!   (`playing`) is said once.
 
 use serde_json::{Map, Number, Value};
 
@@ -64,8 +66,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "MSFT_texture_dds",
     // Transcoded with the basisu crate (images.rs: decode_ktx2).
     "KHR_texture_basisu",
-    // Channels that target through a JSON pointer are dropped (node
-    // transforms and morph weights are played, anim.rs), with a warning.
+    // Channels that target a JSON pointer are played (pointer.rs) with
+    // the node channels (anim.rs) at the time asked for.
     "KHR_animation_pointer",
 ];
 
@@ -93,6 +95,19 @@ pub struct Prepared {
     pub json: Vec<u8>,
     pub blob: Option<Vec<u8>>,
     pub warnings: Vec<String>,
+    /// The KHR_animation_pointer channels taken out of the animations
+    /// (played by pointer.rs when an animation time is asked for).
+    pub pointers: Vec<PointerChannel>,
+}
+
+/// An animation channel that targets a JSON pointer (KHR_animation_pointer).
+#[derive(Clone, Debug)]
+pub struct PointerChannel {
+    pub animation: usize,
+    /// Its index in the file's channels.
+    pub channel: usize,
+    pub sampler: usize,
+    pub pointer: String,
 }
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
@@ -121,7 +136,7 @@ pub fn prepare(bytes: &[u8], variant: Option<&str>, playing: bool) -> Result<Pre
     choose_texture_sources(&mut root, &mut warnings)?;
     fill_empty_scenes(&mut root);
     neutralise_unknown_lights(&mut root, &mut warnings);
-    drop_pointer_channels(&mut root, &mut warnings, playing);
+    let pointers = take_pointer_channels(&mut root, &mut warnings, playing);
     apply_variant(&mut root, variant, &mut warnings)?;
     // Every required extension is one vkwave implements (checked above);
     // the gltf crate refuses those it does not know itself.
@@ -133,6 +148,7 @@ pub fn prepare(bytes: &[u8], variant: Option<&str>, playing: bool) -> Result<Pre
         json,
         blob: blob.map(<[u8]>::to_vec),
         warnings,
+        pointers,
     })
 }
 
@@ -301,15 +317,23 @@ fn apply_variant(
     Ok(())
 }
 
-/// Removes animation channels that target no node (KHR_animation_pointer's
-/// `"path": "pointer"`), and animations left without channels, saying how
-/// many; unless `playing`, says once that animations are not played.
-fn drop_pointer_channels(root: &mut Value, warnings: &mut Vec<String>, playing: bool) {
+/// Takes the animation channels that target no node out of the animations
+/// (the crate requires one): KHR_animation_pointer's `"path": "pointer"`
+/// channels are returned, to be played (pointer.rs); others, which have no
+/// target at all, are dropped with a warning. An animation left without
+/// channels stays (empty), so that animations keep their indices. Unless
+/// `playing`, says once that animations are not played.
+fn take_pointer_channels(
+    root: &mut Value,
+    warnings: &mut Vec<String>,
+    playing: bool,
+) -> Vec<PointerChannel> {
+    let mut pointers = Vec::new();
     let Some(anims) = root.get_mut("animations").and_then(Value::as_array_mut) else {
-        return;
+        return pointers;
     };
     if anims.is_empty() {
-        return;
+        return pointers;
     }
     if !playing {
         warnings.push(format!(
@@ -318,27 +342,47 @@ fn drop_pointer_channels(root: &mut Value, warnings: &mut Vec<String>, playing: 
         ));
     }
     let mut dropped = 0;
-    for a in anims.iter_mut() {
-        if let Some(ch) = a.get_mut("channels").and_then(Value::as_array_mut) {
-            let before = ch.len();
-            ch.retain(|c| {
-                let t = c.get("target");
-                t.and_then(|t| t.get("node")).is_some_and(|n| !n.is_null())
-                    && t.and_then(|t| t.get("path")).and_then(Value::as_str) != Some("pointer")
-            });
-            dropped += before - ch.len();
+    for (ai, a) in anims.iter_mut().enumerate() {
+        let Some(ch) = a.get_mut("channels").and_then(Value::as_array_mut) else {
+            continue;
+        };
+        let mut kept = Vec::new();
+        for (ci, c) in std::mem::take(ch).into_iter().enumerate() {
+            let target = c.get("target");
+            let has_node = target
+                .and_then(|t| t.get("node"))
+                .is_some_and(|n| !n.is_null());
+            let path = target.and_then(|t| t.get("path")).and_then(Value::as_str);
+            if path == Some("pointer") {
+                let pointer = target
+                    .and_then(|t| t.get("extensions"))
+                    .and_then(|e| e.get("KHR_animation_pointer"))
+                    .and_then(|p| p.get("pointer"))
+                    .and_then(Value::as_str);
+                let sampler = c.get("sampler").and_then(Value::as_u64);
+                match (pointer, sampler) {
+                    (Some(p), Some(s)) => pointers.push(PointerChannel {
+                        animation: ai,
+                        channel: ci,
+                        sampler: s as usize,
+                        pointer: p.to_string(),
+                    }),
+                    _ => dropped += 1,
+                }
+            } else if has_node {
+                kept.push(c);
+            } else {
+                dropped += 1;
+            }
         }
+        *ch = kept;
     }
     if dropped > 0 {
         warnings.push(format!(
-            "{dropped} animation channel(s) target a JSON pointer (KHR_animation_pointer) and are not played"
+            "{dropped} animation channel(s) have no target node and no KHR_animation_pointer pointer: not played"
         ));
     }
-    anims.retain(|a| {
-        a.get("channels")
-            .and_then(Value::as_array)
-            .is_some_and(|c| !c.is_empty())
-    });
+    pointers
 }
 
 /// Removes every textureInfo (an object under a key ending in "Texture",
@@ -532,7 +576,70 @@ fn check_references(root: &Value) -> Result<(), String> {
     check_node_trees(root)?;
     check_mesh_references(root)?;
     check_accessor_references(root)?;
+    check_animation_references(root)?;
     check_image_references(root)
+}
+
+/// Animations: each channel's sampler (an index into its own animation's
+/// samplers) and target node, each sampler's input and output accessors
+/// and interpolation, each target path (the crate unwraps these).
+fn check_animation_references(root: &Value) -> Result<(), String> {
+    let (accessors, nodes) = (len(root, "accessors"), len(root, "nodes"));
+    for (i, a) in items(root, "animations") {
+        let samplers = a.get("samplers").and_then(Value::as_array);
+        let count = samplers.map_or(0, Vec::len);
+        for (k, s) in elements(a.get("samplers")).enumerate() {
+            let what = format!("animations[{i}].samplers[{k}]");
+            for key in ["input", "output"] {
+                let v = s.get(key);
+                if v.is_none() {
+                    return Err(format!("{what} has no {key}"));
+                }
+                index(v, accessors, &format!("{what}.{key}"), "accessors")?;
+            }
+            match s.get("interpolation") {
+                None => {}
+                Some(Value::String(x))
+                    if matches!(x.as_str(), "LINEAR" | "STEP" | "CUBICSPLINE") => {}
+                Some(x) => {
+                    return Err(format!(
+                        "{what}.interpolation: {x} is not LINEAR, STEP or CUBICSPLINE"
+                    ))
+                }
+            }
+        }
+        for (k, c) in elements(a.get("channels")).enumerate() {
+            let what = format!("animations[{i}].channels[{k}]");
+            let sampler = c.get("sampler");
+            if sampler.is_none() {
+                return Err(format!("{what} has no sampler"));
+            }
+            index(
+                sampler,
+                count,
+                &format!("{what}.sampler"),
+                "the animation's samplers",
+            )?;
+            let target = c.get("target");
+            index(
+                target.and_then(|t| t.get("node")),
+                nodes,
+                &format!("{what}.target.node"),
+                "nodes",
+            )?;
+            match target.and_then(|t| t.get("path")) {
+                Some(Value::String(x))
+                    if matches!(x.as_str(), "translation" | "rotation" | "scale" | "weights" | "pointer") => {}
+                x => {
+                    return Err(format!(
+                        "{what}.target.path: {} is not translation, rotation, scale, weights or pointer",
+                        x.map_or("(none)".to_string(), Value::to_string)
+                    ))
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The scene's and the nodes' indices (nodes, meshes, cameras, skins).

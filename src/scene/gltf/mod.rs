@@ -37,6 +37,7 @@ mod images;
 mod json;
 mod materials;
 mod mesh;
+mod pointer;
 mod skin;
 
 pub use buffers::assemble;
@@ -194,16 +195,33 @@ fn read_file(path: &Path, opts: &super::LoadOptions) -> Result<File> {
     let prepared =
         json::prepare(&bytes, opts.variant.as_deref(), opts.time.is_some()).map_err(&err)?;
     let root = parse_root(&prepared.json).map_err(&err)?;
-    let document = gltf::Document::from_json_without_validation(root);
+    let mut document = gltf::Document::from_json_without_validation(root);
     let base = path.parent().unwrap_or(Path::new("."));
     check_uris(&document, base).map_err(&err)?;
     let mut warnings = prepared.warnings;
     let mut buffers = load_buffers(&document, base, prepared.blob, &mut warnings).map_err(&err)?;
     decode_meshopt(&document, &mut buffers).map_err(&err)?;
+    // KHR_animation_pointer values at the time asked for are written into
+    // the JSON, and the document made again from it.
+    let mut json = prepared.json;
+    if let (Some(t), false) = (opts.time, prepared.pointers.is_empty()) {
+        if let Some(a) = anim::pick(&document, opts.animation.as_deref()).map_err(&err)? {
+            if let Some(patched) =
+                pointer::apply(&json, &document, &buffers, &prepared.pointers, a, t)
+                    .map_err(&err)?
+            {
+                document = gltf::Document::from_json_without_validation(
+                    parse_root(&patched)
+                        .map_err(|e| err(format!("after KHR_animation_pointer: {e}")))?,
+                );
+                json = patched;
+            }
+        }
+    }
     // Draco primitives are rewritten as plain accessors, and the document
     // made again from that JSON.
     let document = if draco::used(&document) {
-        let json = draco::decode(&prepared.json, &mut buffers, &mut warnings).map_err(&err)?;
+        let json = draco::decode(&json, &mut buffers, &mut warnings).map_err(&err)?;
         let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json)
             .map_err(|e| err(format!("cannot parse the decoded Draco primitives: {e}")))?;
         gltf::Document::from_json_without_validation(root)
