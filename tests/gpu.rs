@@ -402,8 +402,10 @@ fn every_acceleration_structure_makes_the_bvh_image() {
     // scene is uploaded once per structure. The wavefront renders every
     // scene; the megakernel, whose traversal is the same function at its
     // own call sites, the scene with every kind of primitive (triangles,
-    // spheres, shapes, planes): each megakernel variant is seconds to
-    // compile cold, and the other scenes would add twelve.
+    // spheres, shapes, planes), with Whitted only (its closest-hit and
+    // any-hit sites are the path tracer's too): each megakernel variant is
+    // seconds to compile cold (the path ones with a grid, octree or kd-tree
+    // 7-9 s), and the other scenes would add twelve.
     for name in builtin::NAMES {
         let scene = builtin::by_name(name).unwrap();
         if *name == "forest" {
@@ -440,6 +442,9 @@ fn every_acceleration_structure_makes_the_bvh_image() {
             };
             for &integrator in integrators {
                 for &arch in archs {
+                    if arch == Arch::Megakernel && integrator == Integrator::Path {
+                        continue;
+                    }
                     let opts = RenderOptions {
                         integrator,
                         width: size.0,

@@ -13,7 +13,9 @@ bilinear, one wrap mode, no transform) and point lights are exported too, as
 in `tests/scenes/textured_lambert.toml`. Mitsuba renders a high-sample
 reference once (kept as <scene>_mitsuba_<size>.exr next to this script); vkwave then renders at 16, 64, 256 and 1024 spp, and the
 relative RMSE against the reference, sqrt(mean((x - ref)^2)) / mean(ref) over
-all pixels and channels, is printed and written to compare_mitsuba.json.
+all pixels and channels, and the same after Reinhard's x / (1 + x) (so that one
+hot pixel does not decide the comparison) are printed and written to
+compare_mitsuba.json.
 An unbiased renderer's error falls as 1/sqrt(spp) until the reference's own
 noise floor: each 4x more samples should halve it.
 
@@ -148,6 +150,13 @@ def rel_rmse(img, ref):
     return float(np.sqrt(np.mean((img - ref) ** 2)) / np.mean(ref))
 
 
+def tonemapped_rel_rmse(img, ref):
+    """The same after Reinhard's x / (1 + x) per channel, as a display
+    compresses highlights: one firefly or a sub-pixel glint, which can
+    decide the HDR figure alone, counts at most as a white pixel."""
+    return rel_rmse(img / (1.0 + img), ref / (1.0 + ref))
+
+
 def read_exr(path):
     return np.array(mi.Bitmap(path), dtype=np.float64)[..., :3]
 
@@ -199,9 +208,10 @@ def main():
                            check=True, capture_output=True)
             img = read_exr(out)
             e = rel_rmse(img, ref)
-            rows.append({"spp": spp, "rel_rmse": e, "seconds": time.time() - t0,
-                         "mean": img.mean(axis=(0, 1)).tolist()})
-            print(f"{spp:5d} spp: relative RMSE {e:.4f}", file=sys.stderr)
+            tm = tonemapped_rel_rmse(img, ref)
+            rows.append({"spp": spp, "rel_rmse": e, "rel_rmse_tonemapped": tm,
+                         "seconds": time.time() - t0, "mean": img.mean(axis=(0, 1)).tolist()})
+            print(f"{spp:5d} spp: relative RMSE {e:.4f} (tonemapped {tm:.4f})", file=sys.stderr)
     result = {
         "reference": {"renderer": f"Mitsuba {mi.__version__} ({mi.variant()})", "spp": args.ref_spp,
                       "size": args.size, "mean": ref.mean(axis=(0, 1)).tolist()},
@@ -212,11 +222,11 @@ def main():
     name = "compare_mitsuba.json" if args.scene == "cornell" else f"compare_mitsuba_{stem}.json"
     with open(os.path.join(HERE, name), "w") as f:
         json.dump(result, f, indent=2)
-    print("| spp | relative RMSE | ratio to previous |\n|---:|---:|---:|")
+    print("| spp | relative RMSE | ratio to previous | tonemapped relative RMSE |\n|---:|---:|---:|---:|")
     prev = None
     for r in rows:
         ratio = f"{prev / r['rel_rmse']:.2f}x" if prev else ""
-        print(f"| {r['spp']} | {r['rel_rmse']:.4f} | {ratio} |")
+        print(f"| {r['spp']} | {r['rel_rmse']:.4f} | {ratio} | {r['rel_rmse_tonemapped']:.4f} |")
         prev = r["rel_rmse"]
 
 
