@@ -212,9 +212,11 @@ impl Film {
     }
 
     /// The paths `write_aovs` writes next to `path`: `<stem>.albedo.exr`,
-    /// `<stem>.normal.exr` and `<stem>.depth.exr`.
-    pub fn aov_paths(path: &Path) -> [PathBuf; 3] {
-        ["albedo.exr", "normal.exr", "depth.exr"].map(|k| beside(path, k))
+    /// `<stem>.normal.exr`, `<stem>.depth.exr` and `<stem>.moments.exr`
+    /// (mean sample luminance, mean squared luminance, emitter fraction: what
+    /// the denoisers estimate noise from and keep raw).
+    pub fn aov_paths(path: &Path) -> [PathBuf; 4] {
+        ["albedo.exr", "normal.exr", "depth.exr", "moments.exr"].map(|k| beside(path, k))
     }
 
     /// Samples each pixel took (the film's fourth channel): the spp map of
@@ -240,11 +242,15 @@ impl Film {
     /// Writes the AOVs as linear EXR files next to `path` (see `aov_paths`);
     /// depth is written to all three channels.
     pub fn write_aovs(&self, aovs: &Aovs, path: &Path) -> Result<()> {
-        let [albedo, normal, depth] = Film::aov_paths(path);
+        let [albedo, normal, depth, moments] = Film::aov_paths(path);
         write_exr_rgb(&albedo, self.width, self.height, &aovs.albedo)?;
         write_exr_rgb(&normal, self.width, self.height, &aovs.normal)?;
         let d: Vec<[f32; 3]> = aovs.depth.iter().map(|&z| [z; 3]).collect();
-        write_exr_rgb(&depth, self.width, self.height, &d)
+        write_exr_rgb(&depth, self.width, self.height, &d)?;
+        let m: Vec<[f32; 3]> = (aovs.moments.iter().zip(&aovs.emitter))
+            .map(|(m, &e)| [m[0], m[1], e])
+            .collect();
+        write_exr_rgb(&moments, self.width, self.height, &m)
     }
 }
 

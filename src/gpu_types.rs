@@ -441,6 +441,42 @@ pub struct GpuDenoisePush {
 }
 const _: () = assert!(std::mem::size_of::<GpuDenoisePush>() == std::mem::size_of::<GpuPush>());
 
+/// Push constants of the neural denoiser's passes
+/// (shaders/denoise/neural.glsl: NeuralPush): the sizes, and the device
+/// addresses of the layer's tensors and weights, which the shaders read
+/// through buffer references (on lavapipe a gather, where a storage-buffer
+/// load at a per-lane index is a bounds-checked branch per lane).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuNeuralPush {
+    /// The output's width | height << 16.
+    pub size: u32,
+    /// The source tensor's width | height << 16.
+    pub src_size: u32,
+    /// Convolution: the source's channels; pool: the channels.
+    pub src_channels: u32,
+    /// Convolution: the chunk's first source channel.
+    pub src_first: u32,
+    /// Convolution: the block's first output channel.
+    pub out_first: u32,
+    /// Convolution: output channels | flags << 16 (NEURAL_UPSAMPLE, ..).
+    pub out_flags: u32,
+    /// Convolution: the chunk's first weight, in floats.
+    pub weight_offset: u32,
+    pub pad: u32,
+    /// Device addresses: the tensor read, the output pass's features, the
+    /// tensor written, the weights (0: unused).
+    pub addr_src: [u32; 2],
+    pub addr_aux: [u32; 2],
+    pub addr_out: [u32; 2],
+    pub addr_weights: [u32; 2],
+}
+/// GpuNeuralPush flags (neural.glsl: NN_UPSAMPLE, NN_FIRST, NN_RELU).
+pub const NEURAL_UPSAMPLE: u32 = 1;
+pub const NEURAL_FIRST: u32 = 2;
+pub const NEURAL_RELU: u32 = 4;
+const _: () = assert!(std::mem::size_of::<GpuNeuralPush>() == 64);
+
 /// Push constants of the upscale pass (shaders/upscale.comp: UpscalePush;
 /// the same size as GpuPush).
 #[repr(C)]

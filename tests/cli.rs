@@ -194,6 +194,18 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
     assert!(n[2] < -0.99, "back wall normal faces the camera: {n:?}");
     let d = depth.get_pixel(16, 8).0[0];
     assert!(d > 13.0 && d < 15.0, "distance to the back wall {d}");
+    // Moments: mean luminance, mean squared luminance (>= its square), and
+    // the emitter fraction: 0 on the wall, all samples on the lamp.
+    let moments = image::open(dir.path().join("box.moments.exr"))
+        .unwrap()
+        .to_rgb32f();
+    let m = moments.get_pixel(16, 8).0;
+    assert!(
+        m[0] > 0.0 && m[1] >= m[0] * m[0] * 0.999 && m[2] == 0.0,
+        "wall moments {m:?}"
+    );
+    let lamp = moments.pixels().map(|p| p.0[2]).fold(0.0f32, f32::max);
+    assert_eq!(lamp, 1.0, "some pixel sees the lamp with every sample");
 }
 
 #[test]
@@ -404,7 +416,30 @@ fn denoise_writes_the_clean_and_the_noisy_image() {
         rough(&clean),
         rough(&noisy)
     );
+    // The network: smoother than the raw image too.
+    let neural = dir.path().join("neural.exr");
+    let o = Cli::render("cornell", &neural)
+        .path(32, 4)
+        .opt("--denoise", "neural")
+        .ok();
+    assert!(stderr(&o).contains("denoised (neural)"), "{}", stderr(&o));
+    let nn = image::open(&neural).unwrap().to_rgb32f();
+    assert!(
+        rough(&nn) < 0.5 * rough(&noisy),
+        "back wall roughness: neural {} vs raw {}",
+        rough(&nn),
+        rough(&noisy)
+    );
     let bad = dir.path().join("bad.png");
+    let o = Cli::render("cornell", &bad)
+        .opt("--denoise", "median")
+        .run();
+    assert!(
+        !o.status.success() && stderr(&o).contains("atrous") && stderr(&o).contains("neural"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
     let o = Cli::render("cornell", &bad).arg("--keep-noisy").run();
     assert!(!o.status.success() && stderr(&o).contains("--denoise"));
     assert_fails_cleanly(

@@ -125,6 +125,20 @@ macro_rules! fields {
 #[test]
 fn struct_field_offsets_agree_with_the_shaders() {
     let structs = vec![
+        fields!(GpuNeuralPush {
+            size: size,
+            src_size: src_size,
+            src_channels: src_channels,
+            src_first: src_first,
+            out_first: out_first,
+            out_flags: out_flags,
+            weight_offset: weight_offset,
+            pad: pad,
+            addr_src: addr_src,
+            addr_aux: addr_aux,
+            addr_out: addr_out,
+            addr_weights: addr_weights,
+        }),
         fields!(GpuTriangle {
             v0: v0,
             material: material,

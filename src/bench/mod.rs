@@ -63,6 +63,12 @@ pub struct BenchOptions {
     /// The denoiser's quality table against the references (`--denoise`):
     /// these sample counts, raw and denoised (empty: skipped).
     pub denoise_spp: Vec<u32>,
+    /// With `denoise_spp`: the same scenes also at these sizes (square),
+    /// raw, a-trous and neural, against references of vkwave's own at
+    /// `denoise_reference_spp` (`--denoise-sizes`; the Mitsuba ones are
+    /// 128 x 128 only).
+    pub denoise_sizes: Vec<u32>,
+    pub denoise_reference_spp: u32,
     /// Adaptive sampling against uniform 256 spp (`--adaptive`): these
     /// thresholds, each with up to ADAPTIVE_MAX_SPP spp (empty: skipped).
     pub adaptive_thresholds: Vec<f32>,
@@ -90,6 +96,8 @@ impl Default for BenchOptions {
             traversal_only: false,
             accels: Vec::new(),
             denoise_spp: Vec::new(),
+            denoise_sizes: Vec::new(),
+            denoise_reference_spp: 1024,
             adaptive_thresholds: Vec::new(),
             instancing_sides: Vec::new(),
         }
@@ -261,6 +269,18 @@ fn studies(
         report.denoise_tests = denoise_quality(r, &o.denoise_spp)?;
         log("textured: denoised and upscaled against a 2048-spp render");
         report.denoise_tests.extend(texture_quality(r)?);
+        for &size in &o.denoise_sizes {
+            log(&format!(
+                "cornell, cornell-glass, textured_lambert at {size} x {size}: raw, a-trous and neural against {}-spp renders",
+                o.denoise_reference_spp
+            ));
+            report.denoise_tests.extend(denoise_quality_at(
+                r,
+                size,
+                &o.denoise_spp,
+                o.denoise_reference_spp,
+            )?);
+        }
     }
     if !o.adaptive_thresholds.is_empty() {
         log("cornell: adaptive sampling against uniform sampling");

@@ -2,6 +2,8 @@
 //! sampling against uniform, the path tracer's time to an RMSE.
 
 use super::*;
+use crate::film::Film;
+use crate::render::{DenoiseMethod, DenoiseOptions};
 
 /// The Mitsuba 3 reference of the built-in Cornell box (128 x 128, 16384 spp,
 /// max depth 9 = vkwave's 8), made by tests/reference/compare_mitsuba.py.
@@ -74,7 +76,14 @@ pub(super) fn denoise_quality_of(
             denoise: Some(Default::default()),
             ..base.clone()
         };
-        let rep = r.render(&gs, &uniform, &mut |_| {})?;
+        let rep = r.render(
+            &gs,
+            &RenderOptions {
+                aov: true,
+                ..uniform.clone()
+            },
+            &mut |_| {},
+        )?;
         let (adaptive, threshold) = adaptive_at_mean_spp(r, &gs, &uniform, n)?;
         // Upscaled x2: a quarter of the path samples at n spp, as many as
         // the full-resolution render at 4 n.
@@ -99,6 +108,74 @@ pub(super) fn denoise_quality_of(
                 off: Some(&off),
             };
             out.extend(q.rows(rep, kind, t));
+            if kind.is_empty() {
+                out.push(q.neural_row(r, rep)?);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The denoise table's scenes at `size` x `size` against references of
+/// vkwave's own at `ref_spp` (seed 1; the renders use seed 7): raw, a-trous
+/// and neural at each of `spp`, and a second reference (seed 2) against
+/// the first, whose error is the references' own noise times sqrt(2).
+pub(super) fn denoise_quality_at(
+    r: &mut Renderer,
+    size: u32,
+    spp: &[u32],
+    ref_spp: u32,
+) -> Result<Vec<DenoiseTest>> {
+    let textured = Scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/textured_lambert.toml"
+    ))?;
+    let mut out = Vec::new();
+    for scene in [
+        crate::scene::builtin::cornell(),
+        crate::scene::builtin::cornell_glass(),
+        textured,
+    ] {
+        let gs = r.upload(&scene)?;
+        let (base, off) = cornell_setup(r, &gs, size)?;
+        let reference = own_reference(r, &gs, &base, ref_spp)?;
+        let q = |n: u32| Quality {
+            scene: &gs.name,
+            size,
+            spp: n,
+            reference: &reference,
+            off: Some(&off),
+        };
+        let second = r.render(
+            &gs,
+            &RenderOptions {
+                spp: ref_spp,
+                seed: 2,
+                ..base.clone()
+            },
+            &mut |_| {},
+        )?;
+        out.push(q(ref_spp).row(
+            "reference, seed 2".into(),
+            &second.film,
+            second.film.mean_spp(),
+            0.0,
+            second.gpu_ns_all() / 1e6,
+            0.0,
+        ));
+        for &n in spp {
+            let rep = r.render(
+                &gs,
+                &RenderOptions {
+                    spp: n,
+                    aov: true,
+                    denoise: Some(Default::default()),
+                    ..base.clone()
+                },
+                &mut |_| {},
+            )?;
+            out.extend(q(n).rows(&rep, "", 0.0));
+            out.push(q(n).neural_row(r, &rep)?);
         }
     }
     Ok(out)
@@ -156,13 +233,27 @@ impl Quality<'_> {
             [kind.to_string(), format!("{kind} + denoised")]
         };
         let [raw_name, denoised_name] = names;
-        let r = self.reference;
         [
             (raw_name, &rep.film, all_ms - dn_ms, 0.0),
             (denoised_name, denoised, all_ms, dn_ms),
         ]
         .into_iter()
-        .map(|(method, film, ms, d)| DenoiseTest {
+        .map(|(method, film, ms, d)| self.row(method, film, mean_spp, threshold, ms, d))
+        .collect()
+    }
+
+    /// One row: `film` against the reference.
+    fn row(
+        &self,
+        method: String,
+        film: &Film,
+        mean_spp: f64,
+        threshold: f32,
+        gpu_ms: f64,
+        denoise_ms: f64,
+    ) -> DenoiseTest {
+        let r = self.reference;
+        DenoiseTest {
             scene: self.scene.to_string(),
             size: self.size,
             spp: self.spp,
@@ -173,10 +264,34 @@ impl Quality<'_> {
             rel_rmse_off_emitters: crate::quality::relative_rmse(film, r, self.off),
             ssim: crate::quality::ssim(film, r, None),
             ssim_off_emitters: crate::quality::ssim(film, r, self.off),
-            gpu_ms: ms,
-            denoise_ms: d,
-        })
-        .collect()
+            gpu_ms,
+            denoise_ms,
+        }
+    }
+
+    /// The row of the neural denoiser on `rep`'s raw image (a render made
+    /// with AOVs), after the render's own rows.
+    fn neural_row(
+        &self,
+        r: &mut Renderer,
+        rep: &crate::render::RenderReport,
+    ) -> Result<DenoiseTest> {
+        let aovs = rep.aov.as_ref().expect("AOVs recorded for the bench");
+        let neural = DenoiseOptions {
+            method: DenoiseMethod::Neural,
+            ..Default::default()
+        };
+        let out = r.denoise(&rep.film, aovs, &neural)?;
+        let ms: f64 = out.pass_times.iter().map(|p| p.ns).sum::<f64>() / 1e6;
+        let raw_ms = (rep.gpu_ns_all() - rep.gpu_ns(&crate::render::DENOISE_PASSES)) / 1e6;
+        Ok(self.row(
+            "neural".into(),
+            &out.film,
+            rep.film.mean_spp(),
+            0.0,
+            raw_ms + ms,
+            ms,
+        ))
     }
 }
 
@@ -200,6 +315,7 @@ pub(super) fn texture_quality(r: &mut Renderer) -> Result<Vec<DenoiseTest>> {
                 spp: n,
                 upscale,
                 denoise: Some(Default::default()),
+                aov: upscale.is_none(),
                 ..base.clone()
             },
             &mut |_| {},
@@ -216,6 +332,9 @@ pub(super) fn texture_quality(r: &mut Renderer) -> Result<Vec<DenoiseTest>> {
             if upscale.is_some() { "upscaled x2" } else { "" },
             0.0,
         ));
+        if upscale.is_none() {
+            out.push(q.neural_row(r, &rep)?);
+        }
     }
     Ok(out)
 }

@@ -347,10 +347,9 @@ impl BenchReport {
     /// `--denoise`: the quality table.
     fn denoise_md(&self, s: &mut String) {
         if !self.denoise_tests.is_empty() {
-            let t0 = &self.denoise_tests[0];
-            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references ({}x{}, path tracer, max depth 8, wavefront, seed 7; cornell, cornell-glass and textured_lambert: Mitsuba 3 references, textured: a 2048-spp vkwave render; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n", t0.size, t0.size);
-            let _ = writeln!(s, "| scene | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
-            let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references (square images of the size given, path tracer, max depth 8, wavefront, seed 7; at 128: cornell, cornell-glass and textured_lambert against Mitsuba 3 references, textured against a 2048-spp vkwave render; at other sizes (--denoise-sizes) against vkwave renders of --denoise-reference-spp, whose own error the row \"reference, seed 2\" shows times sqrt(2); \"denoised\": the a-trous filter, \"neural\": the network; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n");
+            let _ = writeln!(s, "| scene | size | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
+            let _ = writeln!(s, "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
             for t in &self.denoise_tests {
                 let method = if t.threshold > 0.0 {
                     format!("{} ({:.3})", t.method, t.threshold)
@@ -359,8 +358,9 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    "| {} | {} | {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
                     t.scene,
+                    t.size,
                     t.spp,
                     t.mean_spp,
                     t.rel_rmse,

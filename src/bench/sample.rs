@@ -241,7 +241,7 @@ const SECTIONS: [(&str, &str); 14] = [
     ),
     (
         "Denoiser, adaptive sampling and upscaling",
-        "| cornell | 4 | adaptive (0.015) | 4.0 | 0.2500 |",
+        "| cornell | 128 | 4 | adaptive (0.015) | 4.0 | 0.2500 |",
     ),
     (
         "Adaptive sampling against uniform",

@@ -60,6 +60,15 @@ pub(super) struct BenchArgs {
     /// separated; docs/denoising.md uses 4,16,64,256).
     #[arg(long, value_delimiter = ',')]
     denoise: Option<Vec<u32>>,
+    /// With --denoise: the same scenes also at these sizes (square,
+    /// comma separated), raw, a-trous and neural, against renders of
+    /// vkwave's own at --denoise-reference-spp (the Mitsuba references
+    /// are 128 x 128).
+    #[arg(long, value_delimiter = ',', requires = "denoise")]
+    denoise_sizes: Option<Vec<u32>>,
+    /// With --denoise-sizes: samples per pixel of those references.
+    #[arg(long, default_value_t = 1024, requires = "denoise_sizes")]
+    denoise_reference_spp: u32,
     /// Start from an empty driver shader cache (as a fresh machine) and
     /// compile one pipeline at a time: the pipeline table then shows
     /// each kernel variant's cold compile time.
@@ -97,6 +106,8 @@ impl From<&BenchArgs> for vkwave::bench::BenchOptions {
             traversal_only: a.traversal_only,
             accels: a.accels.clone().unwrap_or_default(),
             denoise_spp: a.denoise.clone().unwrap_or_default(),
+            denoise_sizes: a.denoise_sizes.clone().unwrap_or_default(),
+            denoise_reference_spp: a.denoise_reference_spp,
             adaptive_thresholds: a.adaptive.clone().unwrap_or_default(),
             instancing_sides: a.instancing.clone().unwrap_or_default(),
         }

@@ -95,10 +95,16 @@ pub enum LayoutKind {
     Render,
     Denoise,
     Upscale,
+    Neural,
 }
 
 impl LayoutKind {
-    pub const ALL: [LayoutKind; 3] = [LayoutKind::Render, LayoutKind::Denoise, LayoutKind::Upscale];
+    pub const ALL: [LayoutKind; 4] = [
+        LayoutKind::Render,
+        LayoutKind::Denoise,
+        LayoutKind::Upscale,
+        LayoutKind::Neural,
+    ];
 
     /// (binding number, descriptor type, GLSL block name) of each binding.
     pub fn bindings(self) -> Vec<(u32, DescriptorType, &'static str)> {
@@ -112,6 +118,16 @@ impl LayoutKind {
             }),
             LayoutKind::Denoise => DenoiseBinding::table(|_| DescriptorType::STORAGE_BUFFER),
             LayoutKind::Upscale => UpscaleBinding::table(|_| DescriptorType::STORAGE_BUFFER),
+            LayoutKind::Neural => NeuralBinding::table(|_| DescriptorType::STORAGE_BUFFER),
+        }
+    }
+
+    /// The push-constant range of its kernels, in bytes: GpuPush's size, or
+    /// GpuNeuralPush's, which carries the layer's buffer addresses.
+    pub fn push_bytes(self) -> usize {
+        match self {
+            LayoutKind::Neural => std::mem::size_of::<crate::gpu_types::GpuNeuralPush>(),
+            _ => std::mem::size_of::<crate::gpu_types::GpuPush>(),
         }
     }
 
@@ -162,5 +178,19 @@ binding_enum! {
         GuideAlbedo = 5 => "GuideAlbedo",
         GuideNormal = 6 => "GuideNormal",
         ColorOut = 7 => "ColorOut",
+    }
+}
+
+binding_enum! {
+    /// The neural denoiser's bindings (shaders/denoise/neural.glsl): the
+    /// render and its AOVs as the a-trous filter reads them, the denoised
+    /// colour. The tensors and weights go by device address
+    /// (GpuNeuralPush).
+    pub enum NeuralBinding {
+        ColorIn = 0 => "NnColorIn",
+        AlbedoIn = 1 => "NnAlbedoIn",
+        NormalIn = 2 => "NnNormalIn",
+        MomentsIn = 3 => "NnMomentsIn",
+        ColorOut = 4 => "NnColorOut",
     }
 }

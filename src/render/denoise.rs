@@ -24,11 +24,24 @@ pub(super) const FINISH: &str = "denoise finish";
 /// Every denoise pass name (RenderReport::gpu_ns of these: the filter's time).
 pub const DENOISE_PASSES: [&str; 4] = [PREPARE, PREFILTER, ATROUS, FINISH];
 
-/// The filter's parameters. SVGF uses 5 levels, luminance 4, normal 128,
-/// depth 1; these defaults were measured on the Cornell box at 4, 16 and 64
-/// spp against the Mitsuba reference (docs/denoising.md).
+/// Which denoiser runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DenoiseMethod {
+    /// The edge-avoiding a-trous wavelet filter (this module).
+    #[default]
+    Atrous,
+    /// The U-Net of neural.rs, trained on vkwave's renders.
+    Neural,
+}
+
+/// The denoiser and the a-trous filter's parameters. SVGF uses 5 levels,
+/// luminance 4, normal 128, depth 1; these defaults were measured on the
+/// Cornell box at 4, 16 and 64 spp against the Mitsuba reference
+/// (docs/denoising.md).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct DenoiseOptions {
+    pub method: DenoiseMethod,
     /// À-trous levels; level k spaces its taps 2^k pixels apart, so 5 levels
     /// reach 2 + 4 + ... + 32 = 62 pixels.
     pub iterations: u32,
@@ -47,6 +60,7 @@ pub struct DenoiseOptions {
 impl Default for DenoiseOptions {
     fn default() -> Self {
         DenoiseOptions {
+            method: DenoiseMethod::default(),
             iterations: 5,
             sigma_luminance: 3.0,
             sigma_normal: 16.0,
@@ -124,6 +138,9 @@ impl Renderer {
                 "denoise: a {w}x{h} film needs {n} pixels of AOVs, got {}",
                 aovs.albedo.len()
             )));
+        }
+        if o.method == DenoiseMethod::Neural {
+            return self.denoise_neural(film, aovs);
         }
         let bytes = n as u64 * 16;
         let limit = self.device.info.max_buffer_bytes();

@@ -243,7 +243,13 @@ pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> 
     if opts.adaptive.is_some() {
         list.push((Kernel::Adaptive, plain));
     }
-    if opts.denoise.is_some() || opts.upscale.is_some() {
+    let neural = opts
+        .denoise
+        .is_some_and(|d| d.method == super::DenoiseMethod::Neural);
+    if neural {
+        list.extend(NEURAL_KERNELS.iter().map(|&k| (k, plain)));
+    }
+    if (opts.denoise.is_some() && !neural) || opts.upscale.is_some() {
         list.extend(DENOISE_KERNELS.iter().map(|&k| (k, plain)));
     }
     if opts.upscale.is_some() {
@@ -251,6 +257,14 @@ pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> 
     }
     list
 }
+
+/// The neural denoiser's kernels.
+pub(crate) const NEURAL_KERNELS: [Kernel; 4] = [
+    Kernel::NeuralConv,
+    Kernel::NeuralInput,
+    Kernel::NeuralPool,
+    Kernel::NeuralOutput,
+];
 
 /// The denoiser's kernels, in dispatch order.
 pub(crate) const DENOISE_KERNELS: [Kernel; 4] = [

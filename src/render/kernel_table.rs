@@ -53,4 +53,12 @@ kernel_table! {
     DenoiseAtrous => DENOISE_ATROUS, "denoise/atrous.comp", [], denoise::ATROUS, 0, Denoise;
     /// Denoiser: the albedo put back.
     DenoiseFinish => DENOISE_FINISH, "denoise/finish.comp", [], denoise::FINISH, 0, Denoise;
+    /// Neural denoiser: the network's input features.
+    NeuralInput => NEURAL_INPUT, "denoise/neural_input.comp", [], neural::INPUT, 0, Neural;
+    /// Neural denoiser: one 3x3 convolution layer.
+    NeuralConv => NEURAL_CONV, "denoise/neural_conv.comp", [], neural::CONV, 0, Neural;
+    /// Neural denoiser: 2x2 max-pooling.
+    NeuralPool => NEURAL_POOL, "denoise/neural_pool.comp", [], neural::POOL, 0, Neural;
+    /// Neural denoiser: the colour from the log illumination.
+    NeuralOutput => NEURAL_OUTPUT, "denoise/neural_output.comp", [], neural::OUTPUT, 0, Neural;
 }

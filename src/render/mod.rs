@@ -13,6 +13,7 @@ mod features;
 mod frame;
 mod ggx;
 mod megakernel;
+mod neural;
 mod options;
 mod pipelines;
 mod probes;
@@ -23,10 +24,16 @@ mod upscale;
 mod wavefront;
 
 pub use adaptive::{AdaptiveOptions, DEFAULT_MAX_MIN_SPP};
-pub use denoise::{DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS};
+pub use denoise::{
+    DenoiseMethod, DenoiseOptions, Denoised, DENOISE_PASSES, MAX_DENOISE_ITERATIONS,
+};
 pub use features::*;
 use frame::*;
 pub use ggx::*;
+pub use neural::{
+    architecture as neural_architecture, Network, Tensor, MIN_ALBEDO as NEURAL_MIN_ALBEDO,
+    NEURAL_PASSES,
+};
 pub use options::*;
 pub use pipelines::*;
 pub use probes::*;

@@ -117,7 +117,7 @@ impl Renderer {
                 kernel.name(),
                 kernel.spirv(),
                 self.layout(kernel.layout()).raw,
-                std::mem::size_of::<GpuPush>() as u32,
+                kernel.layout().push_bytes() as u32,
                 &features.constants(),
             )?;
             let start = Instant::now();
@@ -135,7 +135,7 @@ impl Renderer {
                 "pipeline warm-up",
                 &p,
                 &set,
-                &[0u8; std::mem::size_of::<GpuPush>()],
+                &vec![0u8; kernel.layout().push_bytes()],
                 [0, 0, 0],
             );
             let waited = rec.submit_and_wait();

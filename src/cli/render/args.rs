@@ -6,7 +6,7 @@ use super::radiosity::RadiosityArgs;
 use std::path::PathBuf;
 use vkwave::accel::AccelKind;
 use vkwave::film::Tonemap;
-use vkwave::render::{Arch, DenoiseOptions, Integrator};
+use vkwave::render::{Arch, DenoiseMethod, DenoiseOptions, Integrator};
 
 #[derive(clap::Args)]
 /// Every option of `vkwave render`.
@@ -180,11 +180,12 @@ pub(in crate::cli) struct IntegratorArgs {
 #[derive(clap::Args)]
 #[command(next_help_heading = "Denoising")]
 pub(in crate::cli) struct DenoiseArgs {
-    /// Denoise the image on the device before writing it (an edge-avoiding
-    /// a-trous filter guided by the AOVs and a per-pixel variance; see
+    /// Denoise the image on the device before writing it: `atrous`, an
+    /// edge-avoiding a-trous filter guided by the AOVs and a per-pixel
+    /// variance, or `neural`, a U-Net trained on vkwave's renders (see
     /// docs/denoising.md). Checkpoints stay raw.
-    #[arg(long)]
-    pub denoise: bool,
+    #[arg(long, value_name = "METHOD", num_args = 0..=1, default_missing_value = "atrous")]
+    pub denoise: Option<DenoiseMethod>,
     /// With --denoise, also write the raw image as <stem>.noisy.exr.
     #[arg(long, requires = "denoise")]
     pub keep_noisy: bool,

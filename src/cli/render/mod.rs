@@ -11,7 +11,7 @@ pub(super) use args::RenderArgs;
 use radiosity::{radiosity_scene, solve_radiosity};
 use std::sync::Arc;
 use vkwave::farm::Tile;
-use vkwave::render::{AdaptiveOptions, GpuScene, RenderReport, Renderer};
+use vkwave::render::{AdaptiveOptions, DenoiseMethod, GpuScene, RenderReport, Renderer};
 use vkwave::scene::env::EnvMap;
 
 /// `vkwave render`: plan, then for each frame load, render, write, report.
@@ -133,7 +133,8 @@ impl Plan {
             }
             _ => None,
         };
-        let denoise = args.denoise.denoise.then_some(DenoiseOptions {
+        let denoise = args.denoise.denoise.map(|method| DenoiseOptions {
+            method,
             iterations: args.denoise.denoise_iterations,
             ..Default::default()
         });
@@ -503,13 +504,11 @@ fn write_images(
     }
     if let Some(aovs) = &report.aov {
         report.film.write_aovs(aovs, output)?;
-        let [a, n, d] = Film::aov_paths(output);
-        eprintln!(
-            "wrote AOVs {}, {}, {}",
-            a.display(),
-            n.display(),
-            d.display()
-        );
+        let paths: Vec<String> = Film::aov_paths(output)
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        eprintln!("wrote AOVs {}", paths.join(", "));
     }
     if plan.adaptive.is_some() {
         let map = report.film.write_spp(output)?;
@@ -673,11 +672,17 @@ fn summarise(
         );
     }
     if report.denoised.is_some() {
-        eprintln!(
-            "denoised ({} a-trous levels): GPU {:.1} ms of the total",
-            args.denoise.denoise_iterations,
-            report.gpu_ns(&vkwave::render::DENOISE_PASSES) / 1e6
-        );
+        let ms = report.gpu_ns(&vkwave::render::DENOISE_PASSES) / 1e6
+            + report.gpu_ns(&vkwave::render::NEURAL_PASSES) / 1e6;
+        match args.denoise.denoise {
+            Some(DenoiseMethod::Neural) => {
+                eprintln!("denoised (neural): GPU {ms:.1} ms of the total")
+            }
+            _ => eprintln!(
+                "denoised ({} a-trous levels): GPU {ms:.1} ms of the total",
+                args.denoise.denoise_iterations
+            ),
+        }
     }
     if report.nan_samples > 0 {
         eprintln!(
