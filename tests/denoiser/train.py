@@ -39,6 +39,8 @@ LEVELS = (16, 32, 48, 64)
 FEATURES = 11
 # Weight of the loss's energy term (loss_fn).
 ENERGY = 0.5
+# The share of crops given a random albedo texture (retexture).
+RETEXTURE = 0.5
 
 
 def read_rgb(path):
@@ -129,6 +131,37 @@ def load(data):
     return samples
 
 
+def retexture(x, t, m, rng):
+    """Gives the crop a random albedo texture (a checker or stripes of two
+    random colours, cells 1 to 12 pixels, at a random angle) where the
+    denoiser filters: the input's log illumination and noise level, which
+    are divided by the albedo, stay as they are, the albedo features
+    change, and the target is multiplied by the new albedo over the old.
+    The rooms' textures are procedural marble; this teaches the network
+    that a hard albedo edge says nothing about the illumination."""
+    h, w = m.shape
+    yy, xx = torch.meshgrid(torch.arange(h, dtype=torch.float32),
+                            torch.arange(w, dtype=torch.float32), indexing="ij")
+    ang = rng.uniform(0, math.pi)
+    u = xx * math.cos(ang) + yy * math.sin(ang)
+    v = -xx * math.sin(ang) + yy * math.cos(ang)
+    cell = rng.uniform(1.0, 12.0)
+    if rng.random() < 0.5:
+        sel = ((torch.floor(u / cell) + torch.floor(v / cell)) % 2).bool()
+    else:
+        sel = (torch.floor(u / cell) % 2).bool()
+    c0 = torch.tensor([rng.uniform(0.02, 0.95) for _ in range(3)]).view(3, 1, 1)
+    c1 = torch.tensor([rng.uniform(0.02, 0.95) for _ in range(3)]).view(3, 1, 1)
+    new = torch.where(sel, c1, c0)
+    old = x[3:6]
+    keep = ~m.bool()
+    new = torch.where(keep, old, new)
+    x = x.clone()
+    x[3:6] = new
+    scale = torch.clamp(new, min=MIN_ALBEDO) / torch.clamp(old, min=MIN_ALBEDO)
+    return x, t * scale
+
+
 def batch(samples, rng, n, crop):
     xs, ts, ms = [], [], []
     for _ in range(n):
@@ -137,6 +170,8 @@ def batch(samples, rng, n, crop):
         y0, x0 = rng.randrange(h - crop + 1), rng.randrange(w - crop + 1)
         sl = (slice(y0, y0 + crop), slice(x0, x0 + crop))
         x, tt, mm = f[:, sl[0], sl[1]], t[:, sl[0], sl[1]], m[sl[0], sl[1]]
+        if rng.random() < RETEXTURE:
+            x, tt = retexture(x, tt, mm, rng)
         k = rng.randrange(4)
         x, tt, mm = (torch.rot90(v, k, (-2, -1)) for v in (x, tt, mm))
         if rng.random() < 0.5:
