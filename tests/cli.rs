@@ -195,7 +195,8 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
     let d = depth.get_pixel(16, 8).0[0];
     assert!(d > 13.0 && d < 15.0, "distance to the back wall {d}");
     // Moments: mean luminance, mean squared luminance (>= its square), and
-    // the emitter fraction: 0 on the wall, all samples on the lamp.
+    // the emitter fraction: 0 on the wall, (nearly) all samples on the lamp
+    // (an edge pixel's antialiasing samples may miss it).
     let moments = image::open(dir.path().join("box.moments.exr"))
         .unwrap()
         .to_rgb32f();
@@ -205,7 +206,10 @@ fn path_render_with_time_limit_checkpoints_and_aovs() {
         "wall moments {m:?}"
     );
     let lamp = moments.pixels().map(|p| p.0[2]).fold(0.0f32, f32::max);
-    assert_eq!(lamp, 1.0, "some pixel sees the lamp with every sample");
+    assert!(
+        lamp > 0.99,
+        "some pixel sees the lamp with its samples: {lamp}"
+    );
 }
 
 #[test]

@@ -127,6 +127,27 @@ pub struct Denoised {
 }
 
 impl Renderer {
+    /// The colour, albedo, normal and moments buffers both denoisers read
+    /// (one vec4 per pixel each: aov_rows), named `<what> color`, ...
+    pub(super) fn upload_denoise_inputs(
+        &mut self,
+        what: &str,
+        film: &Film,
+        aovs: &Aovs,
+    ) -> Result<[Buffer; 4]> {
+        let [albedo, normal, moments] = aov_rows(aovs);
+        Ok([
+            self.ctx
+                .upload(&format!("{what} color"), bytemuck::cast_slice(&film.pixels))?,
+            self.ctx
+                .upload(&format!("{what} albedo"), bytemuck::cast_slice(&albedo))?,
+            self.ctx
+                .upload(&format!("{what} normal"), bytemuck::cast_slice(&normal))?,
+            self.ctx
+                .upload(&format!("{what} moments"), bytemuck::cast_slice(&moments))?,
+        ])
+    }
+
     /// Denoises `film` guided by `aovs` (of the same render) on the device.
     /// The input is not changed; the result has the same sample counts.
     pub fn denoise(&mut self, film: &Film, aovs: &Aovs, o: &DenoiseOptions) -> Result<Denoised> {
@@ -154,19 +175,8 @@ impl Renderer {
         for k in super::DENOISE_KERNELS {
             self.ensure(k, SceneFeatures::default())?;
         }
-        let [albedo, normal, moments] = aov_rows(aovs);
-        let color_in = self
-            .ctx
-            .upload("denoise color", bytemuck::cast_slice(&film.pixels))?;
-        let albedo_in = self
-            .ctx
-            .upload("denoise albedo", bytemuck::cast_slice(&albedo))?;
-        let normal_in = self
-            .ctx
-            .upload("denoise normal", bytemuck::cast_slice(&normal))?;
-        let moments_in = self
-            .ctx
-            .upload("denoise moments", bytemuck::cast_slice(&moments))?;
+        let [color_in, albedo_in, normal_in, moments_in] =
+            self.upload_denoise_inputs("denoise", film, aovs)?;
         let illum = [
             self.storage("denoise illumination a", bytes)?,
             self.storage("denoise illumination b", bytes)?,

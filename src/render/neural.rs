@@ -393,19 +393,8 @@ impl Renderer {
         for k in NEURAL_KERNELS {
             self.ensure(k, SceneFeatures::default())?;
         }
-        let [albedo, normal, moments] = super::denoise::aov_rows(aovs);
-        let color_in = self
-            .ctx
-            .upload("neural color", bytemuck::cast_slice(&film.pixels))?;
-        let albedo_in = self
-            .ctx
-            .upload("neural albedo", bytemuck::cast_slice(&albedo))?;
-        let normal_in = self
-            .ctx
-            .upload("neural normal", bytemuck::cast_slice(&normal))?;
-        let moments_in = self
-            .ctx
-            .upload("neural moments", bytemuck::cast_slice(&moments))?;
+        let [color_in, albedo_in, normal_in, moments_in] =
+            self.upload_denoise_inputs("neural", film, aovs)?;
         // Where each layer's B starts in its inputs (0: one source).
         let splits: Vec<usize> = architecture()
             .iter()
