@@ -258,14 +258,21 @@ impl Renderer {
             groups,
         );
         let pass_times = rec.submit_and_wait()?;
-        let out = self.ctx.download(&color_out, bytes)?;
-        let mut denoised = Film::new(w, h);
-        denoised
-            .pixels
+        self.download_denoised(&color_out, w, h, pass_times)
+    }
+
+    /// Reads a denoiser's output buffer (one vec4 per pixel) back as a film.
+    pub(super) fn download_denoised(
+        &mut self,
+        color_out: &Buffer,
+        w: u32,
+        h: u32,
+        pass_times: Vec<PassTime>,
+    ) -> Result<Denoised> {
+        let out = self.ctx.download(color_out, w as u64 * h as u64 * 16)?;
+        let mut film = Film::new(w, h);
+        film.pixels
             .copy_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(&out));
-        Ok(Denoised {
-            film: denoised,
-            pass_times,
-        })
+        Ok(Denoised { film, pass_times })
     }
 }

@@ -582,14 +582,6 @@ impl Renderer {
             groups(&x, 1),
         );
         let pass_times = rec.submit_and_wait()?;
-        let out = self.ctx.download(&color_out, n as u64 * 16)?;
-        let mut denoised = Film::new(w, h);
-        denoised
-            .pixels
-            .copy_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(&out));
-        Ok(Denoised {
-            film: denoised,
-            pass_times,
-        })
+        self.download_denoised(&color_out, w, h, pass_times)
     }
 }
