@@ -117,6 +117,54 @@ fn a_model_without_lights_is_lit_by_the_studio() {
         .all(|p| p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0));
 }
 
+/// A model whose only emitters light nothing else (here a square whose
+/// left half glows, as a sign or a screen does) is lit by the studio too:
+/// its base colour shows beside the glow, where it rendered black. The
+/// Cornell box, lit by its lamp alone, is not.
+#[test]
+fn a_model_whose_glow_lights_nothing_is_lit_by_the_studio() {
+    use serde_json::json;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut parts, pos, idx) = square_parts(1.0);
+    let uv = parts.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], "VEC2", 2);
+    let glow = [255u8, 255, 255, 255, 0, 0, 0, 255];
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.1, 0.1, 1.0], "metallicFactor": 0.0},
+                       "emissiveFactor": [1.0, 1.0, 0.0], "emissiveTexture": {"index": 0}}],
+        "images": [{"uri": common::gltf_builder::png_data_uri(2, 1, &glow)}],
+        "samplers": [{"magFilter": 9728, "minFilter": 9728}],
+        "textures": [{"source": 0, "sampler": 0}],
+    });
+    let attrs = json!({"POSITION": pos, "TEXCOORD_0": uv});
+    let model = square_file(
+        dir.path(),
+        "sign.gltf",
+        &parts,
+        attrs,
+        idx,
+        Some(3.0),
+        extra,
+    );
+    let size = ["--width", "16", "--spp", "16"];
+    let (img, err) = render_file(&model, &dir.path().join("sign.exr"), &size);
+    assert!(
+        err.contains("0 of 1024 rays") && err.contains("studio"),
+        "{err}"
+    );
+    let (glowing, lit) = (img.get_pixel(4, 8), img.get_pixel(12, 8));
+    assert!(
+        glowing[0] > 0.9 && glowing[2] < 0.2,
+        "glowing half {glowing:?}"
+    );
+    assert!(
+        lit[0] > 0.1 && lit[0] > 2.0 * lit[1],
+        "lit red half {lit:?}"
+    );
+    let cornell = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/cornell.gltf");
+    let (_, err) = render_file(&cornell, &dir.path().join("cornell.exr"), &size);
+    assert!(!err.contains("studio"), "{err}");
+}
+
 /// A valid glTF with no scene renders the background with a warning and
 /// exits 0; --strict refuses it and writes nothing.
 #[test]

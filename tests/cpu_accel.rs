@@ -506,3 +506,85 @@ fn every_structure_of_nothing_misses() {
         }
     }
 }
+
+/// A unit square at height `y`, facing +y when `up` (else -y).
+fn square_y(y: f32, half: f32, material: u32, up: bool) -> Vec<Triangle> {
+    let c = |x: f32, z: f32| Vec3::new(x * half, y, z * half);
+    let (a, b, cc, d) = (c(-1.0, -1.0), c(1.0, -1.0), c(1.0, 1.0), c(-1.0, 1.0));
+    if up {
+        vec![
+            Triangle::flat([a, cc, b], material),
+            Triangle::flat([a, d, cc], material),
+        ]
+    } else {
+        vec![
+            Triangle::flat([a, b, cc], material),
+            Triangle::flat([a, cc, d], material),
+        ]
+    }
+}
+
+/// emitter_reach: the share of the emitted power whose first hit does not
+/// emit. A glowing panel alone, or facing only another emitter, lights
+/// nothing; a one-sided panel facing away from a floor lights nothing, and
+/// facing it, a big floor catches nearly all of it and a small one the
+/// share its solid angle gives; the Cornell box's lamp lights its room.
+#[test]
+fn emitter_reach_is_the_share_of_emitted_power_that_meets_a_non_emitter() {
+    use vkwave::accel::reach::emitter_reach;
+    let glow = Material {
+        emission: Vec3::ONE,
+        double_sided: false,
+        ..Material::lambert("glow", Vec3::splat(0.5))
+    };
+    let wall = Material::lambert("wall", Vec3::splat(0.5));
+    let scene_of = |tris: Vec<Triangle>, glow: &Material| Scene {
+        triangles: tris,
+        materials: vec![glow.clone(), wall.clone()],
+        ..Default::default()
+    };
+    let scene = |tris: Vec<Triangle>| scene_of(tris, &glow);
+    let reach = |s: &Scene| emitter_reach(s, &GpuGeometry::build(s), 4096).unwrap();
+    assert_eq!(reach(&scene(square_y(1.0, 0.5, 0, false))).reached, 0);
+    // A no-emitter scene has no answer.
+    assert!(emitter_reach(
+        &scene(square_y(0.0, 1.0, 1, true)),
+        &GpuGeometry::build(&scene(vec![])),
+        16
+    )
+    .is_none());
+    // Facing another emitter only.
+    let mut tris = square_y(1.0, 0.5, 0, false);
+    tris.extend(square_y(0.0, 50.0, 0, true));
+    assert_eq!(reach(&scene(tris)).reached, 0);
+    // Facing away from a floor, then facing it.
+    for (down, want) in [(false, 0.0), (true, 0.99)] {
+        let mut tris = square_y(1.0, 0.5, 0, !down);
+        tris.extend(square_y(0.0, 100.0, 1, true));
+        let f = reach(&scene(tris)).fraction();
+        assert!(
+            (f - want).abs() < 0.01,
+            "panel facing the floor: {down}, fraction {f}"
+        );
+    }
+    // A small floor 1 below a small panel: between the form factor of two
+    // unit squares a unit apart (about 0.2) with a margin for the panel's
+    // finite sampling.
+    let mut tris = square_y(1.0, 0.5, 0, false);
+    tris.extend(square_y(0.0, 0.5, 1, true));
+    let f = reach(&scene(tris)).fraction();
+    assert!((0.17..0.23).contains(&f), "unit squares a unit apart: {f}");
+    // Two-sided: half of it goes up into nothing.
+    let two_sided = Material {
+        double_sided: true,
+        ..glow.clone()
+    };
+    let mut tris = square_y(1.0, 0.5, 0, false);
+    tris.extend(square_y(0.0, 100.0, 1, true));
+    let f = reach(&scene_of(tris, &two_sided)).fraction();
+    assert!((f - 0.5).abs() < 0.02, "two-sided panel over a floor: {f}");
+    let cornell = builtin::cornell();
+    let f = reach(&cornell).fraction();
+    // (Its front is open: about a fifth leaves the box.)
+    assert!(f > 0.7, "the Cornell box's lamp: {f}");
+}

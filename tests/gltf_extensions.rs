@@ -644,3 +644,123 @@ fn animation_pointer_channels_load_and_animations_are_said_not_to_play() {
         s.warnings
     );
 }
+
+/// KHR_texture_transform on every textureInfo slot vkwave reads (core and
+/// extension ones, each parsed on its own path): each slot gets its own
+/// offset, rotation and scale, and a texCoord given by the transform's
+/// override or by the textureInfo, and each must arrive in that slot's
+/// TextureRef. The matrix follows the spec's worked example: offset [0, 1],
+/// rotation 90 degrees and scale 0.5 map the unit uv square onto the
+/// image's lower-left quadrant.
+#[test]
+fn every_texture_slot_keeps_its_own_transform_and_uv_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 255]);
+    // (slot's place in Material::texture_slots, its rotation, scale,
+    // offset, and how it names set 1: 0 none, 1 the override, 2 texCoord.)
+    let params = |k: usize| {
+        let k = k as f32;
+        (
+            0.05 * k,
+            [1.0 + 0.1 * k, 2.0 - 0.1 * k],
+            [0.1 + 0.01 * k, 0.2],
+        )
+    };
+    let info = |k: usize| {
+        let (rotation, scale, offset) = params(k);
+        let mut tt = json!({"offset": offset, "rotation": rotation, "scale": scale});
+        let mut info = json!({"index": 0});
+        match k % 3 {
+            1 => tt["texCoord"] = json!(1),
+            2 => info["texCoord"] = json!(1),
+            _ => {}
+        }
+        info["extensions"] = json!({"KHR_texture_transform": tt});
+        info
+    };
+    let mut normal = info(2);
+    normal["scale"] = json!(1.0);
+    let material = json!({
+        "pbrMetallicRoughness": {"baseColorTexture": info(0), "metallicRoughnessTexture": info(1)},
+        "normalTexture": normal,
+        "emissiveTexture": info(3),
+        "emissiveFactor": [1.0, 1.0, 1.0],
+        "extensions": {
+            "KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatTexture": info(4),
+                "clearcoatRoughnessTexture": info(5), "clearcoatNormalTexture": info(11)},
+            "KHR_materials_sheen": {"sheenColorFactor": [1.0, 1.0, 1.0], "sheenColorTexture": info(6),
+                "sheenRoughnessTexture": info(7)},
+            "KHR_materials_specular": {"specularTexture": info(8), "specularColorTexture": info(9)},
+            "KHR_materials_transmission": {"transmissionFactor": 0.5, "transmissionTexture": info(10)},
+            "KHR_materials_anisotropy": {"anisotropyStrength": 0.5, "anisotropyTexture": info(12)},
+            "KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceTexture": info(13),
+                "iridescenceThicknessTexture": info(14)}
+        }
+    });
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [material],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_texture_transform", "KHR_materials_clearcoat", "KHR_materials_sheen",
+                "KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_anisotropy",
+                "KHR_materials_iridescence"]
+        }),
+    );
+    let uv = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let (uv0, uv1) = (p.floats(&uv, "VEC2", 2), p.floats(&uv, "VEC2", 2));
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    let prim = &mut d["meshes"][0]["primitives"][0];
+    prim["material"] = json!(0);
+    prim["attributes"]["TEXCOORD_0"] = json!(uv0);
+    prim["attributes"]["TEXCOORD_1"] = json!(uv1);
+    let s = load_ok(dir.path(), "slots.gltf", &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let m = &s.materials[0];
+    assert_eq!(m.uv_sets, [0, 1]);
+    for (k, (t, _)) in m.texture_slots().iter().enumerate() {
+        let t = t.unwrap_or_else(|| panic!("slot {k} has no texture"));
+        let (rotation, scale, offset) = params(k);
+        let (sin, cos) = rotation.sin_cos();
+        let want = [
+            [cos * scale[0], sin * scale[1], offset[0]],
+            [-sin * scale[0], cos * scale[1], offset[1]],
+        ];
+        for (row, want_row) in t.transform.iter().zip(want) {
+            for (got, w) in row.iter().zip(want_row) {
+                assert!(
+                    (got - w).abs() < 1e-6,
+                    "slot {k}: {:?}, want {want:?}",
+                    t.transform
+                );
+            }
+        }
+        assert_eq!(t.tex_coord, (k % 3 != 0) as u32, "slot {k}'s uv set");
+    }
+    // The spec's example, through the same matrix: the unit square's
+    // corners land on the lower-left quadrant ([0, 0.5] x [0.5, 1]).
+    let mut p = Parts::new();
+    let tt =
+        json!({"offset": [0.0, 1.0], "rotation": std::f32::consts::FRAC_PI_2, "scale": [0.5, 0.5]});
+    let d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [{"emissiveTexture": {"index": 0, "extensions": {"KHR_texture_transform": tt}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 255])}]
+        }),
+    );
+    let s = load_ok(dir.path(), "example.gltf", &d, &p.bin);
+    let t = s.materials[0].emissive_texture.unwrap().transform;
+    for (u, v) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, 0.5)] {
+        let st = [0, 1].map(|r| t[r][0] * u + t[r][1] * v + t[r][2]);
+        assert!(
+            (-1e-6..=0.5 + 1e-6).contains(&st[0]) && (0.5 - 1e-6..=1.0 + 1e-6).contains(&st[1]),
+            "uv ({u}, {v}) -> {st:?}"
+        );
+    }
+}

@@ -63,8 +63,11 @@ fn quad_doc(
     ]);
     let nrm = p.vec3(&[[0.0, 0.0, 1.0]; 4]);
     let uv = p.floats(&[0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0], "VEC2", 2);
+    // TEXCOORD_1 is TEXCOORD_0 mirrored in u and halved in v: uv1(uv).
+    let uv1 = p.floats(&[1.0, 0.25, 0.0, 0.25, 0.0, 0.75, 1.0, 0.75], "VEC2", 2);
     let idx = p.indices(&[0, 3, 2, 0, 2, 1]);
-    let mut attributes = json!({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv});
+    let mut attributes =
+        json!({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv, "TEXCOORD_1": uv1});
     if tangents {
         let t = p.floats(&[1.0, 0.0, 0.0, 1.0].repeat(4), "VEC4", 4);
         attributes["TANGENT"] = json!(t);
@@ -180,6 +183,128 @@ fn texture_transform_offsets_and_wraps() {
     // Shifted half a texture to the right in uv: the columns swap (repeat).
     assert!(common::close3(aov_at(a, 8, 8).0, Vec3::Y, 0.01));
     assert!(common::close3(aov_at(a, 24, 8).0, Vec3::X, 0.01));
+}
+
+/// TEXCOORD_1 of quad_doc's quad at its TEXCOORD_0 `uv`.
+fn uv1(uv: Vec2) -> Vec2 {
+    Vec2::new(1.0 - uv.x, 0.25 + 0.5 * uv.y)
+}
+
+/// The texture coordinates (TEXCOORD_0) seen at image point (x, y) in
+/// pixels: the camera 3 from the quad with a 30-degree field of view sees
+/// x, y in +-3 tan 15 degrees; uv (0, 0) is the quad's top-left corner.
+fn uv_at(x: f32, y: f32) -> Vec2 {
+    let half = 3.0 * 15f32.to_radians().tan();
+    let world = |p: f32| (2.0 * p / SIZE as f32 - 1.0) * half;
+    Vec2::new((world(x) + 1.0) / 2.0, (1.0 + world(y)) / 2.0)
+}
+
+/// Base colour and emission textures under KHR_texture_transform, each
+/// with a transform of its own (offset, rotation, scale, all three with the
+/// texCoord override to TEXCOORD_1), against the texel a CPU sample of the
+/// same 4 x 4 image picks through the spec's matrix: the albedo AOV shows
+/// the base colour, the beauty (no lights, a black background) the
+/// emission. Only pixels whose footprint, a quarter pixel wider on each
+/// side, falls in one texel count.
+#[test]
+fn transformed_base_colour_and_emission_sample_where_the_cpu_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let texels: Vec<[u8; 4]> = (0..16u8)
+        .map(|i| [40 + 13 * i, 250 - 11 * i, (i % 4) * 60 + 20, 255])
+        .collect();
+    let image = (4, 4, texels.concat());
+    let decode = |c: u8| {
+        let c = c as f32 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let quarter = std::f32::consts::FRAC_PI_4;
+    let cases = [
+        json!({"offset": [0.3, -0.2]}),
+        json!({"rotation": quarter}),
+        json!({"scale": [1.5, 0.75]}),
+        json!({"offset": [0.1, 0.6], "rotation": -0.4, "scale": [1.25, 2.0], "texCoord": 1}),
+    ];
+    // The emission takes the next case's transform, so the two slots differ.
+    for (i, base_tt) in cases.iter().enumerate() {
+        let emit_tt = &cases[(i + 1) % cases.len()];
+        let material = json!({
+            "pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+                "extensions": {"KHR_texture_transform": base_tt}}},
+            "emissiveTexture": {"index": 0, "extensions": {"KHR_texture_transform": emit_tt}},
+            "emissiveFactor": [1.0, 1.0, 1.0],
+        });
+        let sampler: Value = serde_json::from_str(NEAREST_REPEAT).unwrap();
+        let scene = quad_gltf(
+            dir.path(),
+            material,
+            std::slice::from_ref(&image),
+            false,
+            sampler,
+        );
+        let r = render(&scene, Integrator::Whitted);
+        let a = r.aov.as_ref().unwrap();
+        // The texel index the spec's transform picks at image point (x, y).
+        let texel = |tt: &Value, x: f32, y: f32| {
+            let f = |k: &str, i: usize, d: f32| {
+                tt[k]
+                    .get(i)
+                    .and_then(|v| v.as_f64())
+                    .map_or(d, |v| v as f32)
+            };
+            let mut uv = uv_at(x, y);
+            if tt.get("texCoord").is_some() {
+                uv = uv1(uv);
+            }
+            let (sin, cos) = tt["rotation"].as_f64().unwrap_or(0.0).sin_cos();
+            let (sin, cos) = (sin as f32, cos as f32);
+            let (su, sv) = (f("scale", 0, 1.0) * uv.x, f("scale", 1, 1.0) * uv.y);
+            let s = cos * su + sin * sv + f("offset", 0, 0.0);
+            let t = -sin * su + cos * sv + f("offset", 1, 0.0);
+            let wrap = |c: f32| (c * 4.0).floor().rem_euclid(4.0) as usize;
+            wrap(s) + 4 * wrap(t)
+        };
+        let mut checked = [0; 2];
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let (fx, fy) = (x as f32, y as f32);
+                for (slot, tt) in [base_tt, emit_tt].into_iter().enumerate() {
+                    let corners = [
+                        (-0.25, -0.25),
+                        (1.25, -0.25),
+                        (-0.25, 1.25),
+                        (1.25, 1.25),
+                        (0.5, 0.5),
+                    ]
+                    .map(|(dx, dy)| texel(tt, fx + dx, fy + dy));
+                    if corners.iter().any(|&c| c != corners[0]) {
+                        continue;
+                    }
+                    let px = texels[corners[0]];
+                    let want = Vec3::new(decode(px[0]), decode(px[1]), decode(px[2]));
+                    let got = if slot == 0 {
+                        aov_at(a, x, y).0
+                    } else {
+                        r.film.radiance(x, y)
+                    };
+                    assert!(
+                        common::close3(got, want, 0.01),
+                        "case {i}, {} at pixel ({x}, {y}): {got}, the CPU's texel {} is {want}",
+                        ["base colour", "emission"][slot],
+                        corners[0]
+                    );
+                    checked[slot] += 1;
+                }
+            }
+        }
+        assert!(
+            checked.iter().all(|&n| n > 200),
+            "case {i}: pixels checked {checked:?}"
+        );
+    }
 }
 
 fn normal_texel(n: Vec3) -> Vec<u8> {

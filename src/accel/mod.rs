@@ -7,6 +7,7 @@ pub mod grid;
 pub mod intersect;
 pub mod kdtree;
 pub mod octree;
+pub mod reach;
 pub mod shapes;
 pub mod traverse;
 pub mod two_level;

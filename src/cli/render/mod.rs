@@ -216,12 +216,17 @@ fn load_frame(args: &RenderArgs, plan: &Plan, frame: Option<u32>) -> anyhow::Res
     if s.strict && loaded.is_empty() {
         anyhow::bail!("'{}' has no geometry to render (--strict)", s.scene);
     }
-    // A scene that brings no light (most downloadable glTF models)
+    // A scene that brings no light (most downloadable glTF models), or
+    // whose only emitters light nothing else (a glowing sign, a screen),
     // would render black: light it with the built-in studio.
-    let env = if plan.env.is_none() && background.is_none() && !loaded.has_light() && !radiosity_on
-    {
+    let unlit = if plan.env.is_none() && background.is_none() && !radiosity_on {
+        unlit_reason(&loaded)
+    } else {
+        None
+    };
+    let env = if let Some(reason) = unlit {
         eprintln!(
-            "note: '{}' has no lights; lighting it with the built-in studio environment (--background 0,0,0 renders it unlit)",
+            "note: '{}' {reason}; lighting it with the built-in studio environment (--background 0,0,0 renders it unlit)",
             s.scene
         );
         Some(Arc::new(EnvMap::studio()))
@@ -238,6 +243,41 @@ fn load_frame(args: &RenderArgs, plan: &Plan, frame: Option<u32>) -> anyhow::Res
         env,
         height,
         load_ms,
+    })
+}
+
+/// Rays [`unlit_reason`] traces from a scene's emitters.
+const REACH_RAYS: u32 = 1024;
+
+/// Why `scene` would render black without an environment, if it would: it
+/// has no lights at all, or its only lights are emissive surfaces and under
+/// 1% of their power reaches a surface that does not emit (as in a glowing
+/// sign on an unlit wall: a rasterising viewer's environment lights it).
+fn unlit_reason(scene: &Scene) -> Option<String> {
+    if !scene.has_light() {
+        return Some("has no lights".into());
+    }
+    let analytic_emitters = scene
+        .shapes
+        .iter()
+        .map(|s| s.material)
+        .chain(scene.planes.iter().map(|p| p.material))
+        .any(|m| {
+            scene
+                .materials
+                .get(m as usize)
+                .is_some_and(|m| m.is_emissive())
+        });
+    if !scene.lights.is_empty() || scene.background.max_element() > 0.0 || analytic_emitters {
+        return None;
+    }
+    let geometry = vkwave::accel::GpuGeometry::build(scene);
+    let reach = vkwave::accel::reach::emitter_reach(scene, &geometry, REACH_RAYS)?;
+    (reach.fraction() < 0.01).then(|| {
+        format!(
+            "has no lights but emissive surfaces, and {} of {} rays leaving them reach a surface that does not emit",
+            reach.reached, reach.rays
+        )
     })
 }
 
