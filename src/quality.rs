@@ -8,15 +8,32 @@ use crate::film::{srgb_encode, Film};
 /// sqrt(mean((x - ref)^2)) / mean(ref) over every channel of the pixels
 /// where `mask` is true (every pixel when it is None).
 pub fn relative_rmse(film: &Film, reference: &[[f32; 3]], mask: Option<&[bool]>) -> f64 {
+    relative_rmse_of(film, reference, mask, |x| x)
+}
+
+/// [`relative_rmse`] after Reinhard's x / (1 + x) on every channel of both
+/// images: an error in display terms, where one sub-pixel highlight or
+/// firefly (a glint off a tiny metal instance in the sun) adds at most
+/// its pixel's share instead of deciding the whole figure.
+pub fn relative_rmse_tonemapped(film: &Film, reference: &[[f32; 3]], mask: Option<&[bool]>) -> f64 {
+    relative_rmse_of(film, reference, mask, |x| x / (1.0 + x.max(0.0)))
+}
+
+fn relative_rmse_of(
+    film: &Film,
+    reference: &[[f32; 3]],
+    mask: Option<&[bool]>,
+    map: impl Fn(f64) -> f64,
+) -> f64 {
     let (mut se, mut sum, mut n) = (0f64, 0f64, 0f64);
     for (i, (p, r)) in film.pixels.iter().zip(reference).enumerate() {
         if mask.is_some_and(|m| !m[i]) {
             continue;
         }
         for c in 0..3 {
-            let d = p[c] as f64 - r[c] as f64;
-            se += d * d;
-            sum += r[c] as f64;
+            let (x, y) = (map(p[c] as f64), map(r[c] as f64));
+            se += (x - y) * (x - y);
+            sum += y;
         }
         n += 3.0;
     }
@@ -75,5 +92,39 @@ pub fn ssim(film: &Film, reference: &[[f32; 3]], mask: Option<&[bool]>) -> f64 {
         1.0
     } else {
         total / count
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 10 x 10 grey image against itself with 1% noise everywhere, then
+    /// with one glint (a pixel 1000x too bright) as well: the HDR figure
+    /// jumps by orders of magnitude, the tonemapped one by about the
+    /// pixel's share of the image.
+    #[test]
+    fn one_hot_pixel_decides_the_hdr_error_but_not_the_tonemapped_one() {
+        let reference = vec![[0.5f32; 3]; 100];
+        let mut film = Film::new(10, 10);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            let v = 0.5 * (1.0 + 0.01 * if i % 2 == 0 { 1.0 } else { -1.0 });
+            *p = [v, v, v, 1.0];
+        }
+        let (hdr, tm) = (
+            relative_rmse(&film, &reference, None),
+            relative_rmse_tonemapped(&film, &reference, None),
+        );
+        assert!((hdr - 0.01).abs() < 1e-6, "{hdr}");
+        // d/dx x / (1 + x) at 0.5 is 1 / 2.25; over the mapped mean 1 / 3.
+        assert!((tm - 0.01 * 0.5 / 2.25 * 3.0).abs() < 1e-5, "{tm}");
+        film.pixels[37] = [500.0, 500.0, 500.0, 1.0];
+        let (hot_hdr, hot_tm) = (
+            relative_rmse(&film, &reference, None),
+            relative_rmse_tonemapped(&film, &reference, None),
+        );
+        assert!(hot_hdr > 50.0 * hdr, "{hot_hdr}");
+        // The glint's tonemapped error is about 1 - 1/3 on one pixel of 100.
+        assert!(hot_tm < 0.25 && hot_tm > 0.15, "{hot_tm}");
     }
 }

@@ -262,6 +262,7 @@ impl Quality<'_> {
             mean_spp,
             rel_rmse: crate::quality::relative_rmse(film, r, None),
             rel_rmse_off_emitters: crate::quality::relative_rmse(film, r, self.off),
+            rel_rmse_tonemapped: crate::quality::relative_rmse_tonemapped(film, r, None),
             ssim: crate::quality::ssim(film, r, None),
             ssim_off_emitters: crate::quality::ssim(film, r, self.off),
             gpu_ms,
@@ -500,6 +501,9 @@ pub(super) fn adaptive_runs(
                     &rep.film,
                     reference,
                     Some(off),
+                ),
+                rel_rmse_tonemapped: crate::quality::relative_rmse_tonemapped(
+                    &rep.film, reference, None,
                 ),
                 gpu_ms: rep.gpu_ns_all() / 1e6,
             });

@@ -347,9 +347,12 @@ impl BenchReport {
     /// `--denoise`: the quality table.
     fn denoise_md(&self, s: &mut String) {
         if !self.denoise_tests.is_empty() {
-            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references (square images of the size given, path tracer, max depth 8, wavefront, seed 7; at 128: cornell, cornell-glass and textured_lambert against Mitsuba 3 references, textured against a 2048-spp vkwave render; at other sizes (--denoise-sizes) against vkwave renders of --denoise-reference-spp, whose own error the row \"reference, seed 2\" shows times sqrt(2); \"denoised\": the a-trous filter, \"neural\": the network; relative RMSE and SSIM over all pixels and over the pixels that do not see the light; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n");
-            let _ = writeln!(s, "| scene | size | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | SSIM | SSIM off the light | GPU ms | filter ms |");
-            let _ = writeln!(s, "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "\nDenoiser, adaptive sampling and upscaling against references (square images of the size given, path tracer, max depth 8, wavefront, seed 7; at 128: cornell, cornell-glass and textured_lambert against Mitsuba 3 references, textured against a 2048-spp vkwave render; at other sizes (--denoise-sizes) against vkwave renders of --denoise-reference-spp, whose own error the row \"reference, seed 2\" shows times sqrt(2); \"denoised\": the a-trous filter, \"neural\": the network; relative RMSE and SSIM over all pixels and over the pixels that do not see the light, and relative RMSE after Reinhard's x / (1 + x), so that no one hot pixel decides it; mean spp: path samples per output pixel; GPU time of the render, and of the filter alone):\n");
+            let _ = writeln!(s, "| scene | size | spp | image | mean spp | rel. RMSE | rel. RMSE off the light | rel. RMSE tonemapped | SSIM | SSIM off the light | GPU ms | filter ms |");
+            let _ = writeln!(
+                s,
+                "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+            );
             for t in &self.denoise_tests {
                 let method = if t.threshold > 0.0 {
                     format!("{} ({:.3})", t.method, t.threshold)
@@ -358,13 +361,14 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
+                    "| {} | {} | {} | {method} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
                     t.scene,
                     t.size,
                     t.spp,
                     t.mean_spp,
                     t.rel_rmse,
                     t.rel_rmse_off_emitters,
+                    t.rel_rmse_tonemapped,
                     t.ssim,
                     t.ssim_off_emitters,
                     t.gpu_ms,
@@ -377,9 +381,9 @@ impl BenchReport {
     /// `--adaptive`: against uniform sampling.
     fn adaptive_md(&self, s: &mut String) {
         if !self.adaptive_tests.is_empty() {
-            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (128x128, path tracer, max depth 8, seed 7; relative RMSE against cornell's Mitsuba 3 reference, and a 4096-spp vkwave render of spheres, which has no light in view; GPU time of the whole render, and against the same architecture's uniform render):\n");
-            let _ = writeln!(s, "| scene | architecture | sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | GPU ms | time vs uniform |");
-            let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---:|---:|");
+            let _ = writeln!(s, "\nAdaptive sampling against uniform sampling (128x128, path tracer, max depth 8, seed 7; relative RMSE against cornell's Mitsuba 3 reference, and a 4096-spp vkwave render of spheres, which has no light in view; GPU time of the whole render, and against the same architecture's uniform render; tonemapped: after Reinhard's x / (1 + x)):\n");
+            let _ = writeln!(s, "| scene | architecture | sampling | max spp | mean spp | rel. RMSE | rel. RMSE off the light | rel. RMSE tonemapped | GPU ms | time vs uniform |");
+            let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|");
             for t in &self.adaptive_tests {
                 let uniform = self
                     .adaptive_tests
@@ -393,13 +397,14 @@ impl BenchReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {name} | {} | {:.1} | {:.4} | {:.4} | {:.0} | {:.2} |",
+                    "| {} | {} | {name} | {} | {:.1} | {:.4} | {:.4} | {:.4} | {:.0} | {:.2} |",
                     t.scene,
                     t.arch,
                     t.max_spp,
                     t.mean_spp,
                     t.rel_rmse,
                     t.rel_rmse_off_emitters,
+                    t.rel_rmse_tonemapped,
                     t.gpu_ms,
                     t.gpu_ms / uniform
                 );

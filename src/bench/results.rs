@@ -137,6 +137,8 @@ pub struct AdaptiveTest {
     pub mean_spp: f64,
     pub rel_rmse: f64,
     pub rel_rmse_off_emitters: f64,
+    /// Relative RMSE after Reinhard's x / (1 + x), every pixel.
+    pub rel_rmse_tonemapped: f64,
     /// GPU time of the whole render (the adaptive pass included).
     pub gpu_ms: f64,
     /// The uniform render: the fewest samples, as a fraction of uniform
@@ -205,6 +207,9 @@ pub struct DenoiseTest {
     /// an emitter (normalised by those pixels' mean).
     pub rel_rmse: f64,
     pub rel_rmse_off_emitters: f64,
+    /// Relative RMSE after Reinhard's x / (1 + x) per channel, every pixel
+    /// (quality::relative_rmse_tonemapped: a hot pixel cannot decide it).
+    pub rel_rmse_tonemapped: f64,
     /// SSIM of the displayed luminance, every pixel and off the emitters.
     pub ssim: f64,
     pub ssim_off_emitters: f64,

@@ -160,6 +160,7 @@ pub(super) fn sample_report() -> BenchReport {
                 mean_spp: 4.0,
                 rel_rmse: 0.25,
                 rel_rmse_off_emitters: 0.125,
+                rel_rmse_tonemapped: 0.1875,
                 ssim: 0.5,
                 ssim_off_emitters: 0.625,
                 gpu_ms: 33.0,
@@ -176,6 +177,7 @@ pub(super) fn sample_report() -> BenchReport {
                 mean_spp: 100.0,
                 rel_rmse: 0.03,
                 rel_rmse_off_emitters: 0.02,
+                rel_rmse_tonemapped: 0.015,
                 gpu_ms: 500.0 - 200.0 * threshold as f64,
                 best_fraction,
             })
