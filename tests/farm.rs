@@ -2,8 +2,10 @@
 //! merge`, deploy/): tiles rendered as separate processes in any order, one
 //! of them killed and run again, merge bit for bit into the whole-image
 //! render, for both architectures; bad tile sets are refused with what is
-//! wrong; seed passes average with their spp as weights; the Kubernetes and
-//! Slurm files parse and ask for what vkwave needs.
+//! wrong; seed passes average with their spp as weights; the Kubernetes
+//! manifests match the API's types and their pods' scripts, run here,
+//! merge bit for bit (tests/slurm.rs runs the Slurm path on a real
+//! scheduler); `vkwave stage` copies a scene with the files it reads.
 
 mod common;
 
@@ -291,86 +293,285 @@ fn seed_passes_average_by_their_spp() {
     );
 }
 
-fn yaml(path: &str) -> yaml_rust2::Yaml {
+/// A YAML document as JSON (what the Kubernetes API takes).
+fn json_of(y: &yaml_rust2::Yaml) -> serde_json::Value {
+    use serde_json::Value;
+    use yaml_rust2::Yaml;
+    match y {
+        Yaml::Real(r) => serde_json::json!(r.parse::<f64>().unwrap()),
+        Yaml::Integer(i) => Value::from(*i),
+        Yaml::String(s) => Value::from(s.clone()),
+        Yaml::Boolean(b) => Value::from(*b),
+        Yaml::Array(a) => Value::Array(a.iter().map(json_of).collect()),
+        Yaml::Hash(h) => Value::Object(
+            h.iter()
+                .map(|(k, v)| (k.as_str().expect("string keys").to_string(), json_of(v)))
+                .collect(),
+        ),
+        Yaml::Null => Value::Null,
+        other => panic!("not JSON: {other:?}"),
+    }
+}
+
+fn yaml_docs(text: &str, what: &str) -> Vec<serde_json::Value> {
+    yaml_rust2::YamlLoader::load_from_str(text)
+        .unwrap_or_else(|e| panic!("{what}: {e}"))
+        .iter()
+        .map(json_of)
+        .collect()
+}
+
+fn manifest(path: &str) -> serde_json::Value {
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
-    let mut docs =
-        yaml_rust2::YamlLoader::load_from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut docs = yaml_docs(&text, path);
     assert_eq!(docs.len(), 1, "{path}");
     docs.remove(0)
 }
 
-/// The Kubernetes manifests are Jobs of the batch/v1 API; the render Job is
-/// Indexed, its completions are the tile count its args split into, each
-/// pod's tile comes from JOB_COMPLETION_INDEX and goes to the shared
-/// volume the merge Job reads. The Slurm script is an array of as many
-/// tasks keyed on SLURM_ARRAY_TASK_ID, and submit.sh makes the merge wait
-/// for it.
-#[test]
-fn cluster_files_ask_for_what_vkwave_needs() {
-    let job = yaml("deploy/kubernetes/render-job.yaml");
-    assert_eq!(job["apiVersion"].as_str(), Some("batch/v1"));
-    assert_eq!(job["kind"].as_str(), Some("Job"));
-    let spec = &job["spec"];
-    assert_eq!(spec["completionMode"].as_str(), Some("Indexed"));
-    let n = spec["completions"].as_i64().unwrap();
-    let pod = &spec["template"]["spec"];
-    assert_eq!(pod["restartPolicy"].as_str(), Some("Never"));
-    let c = &pod["containers"][0];
-    let args: Vec<&str> = c["args"]
-        .as_vec()
-        .unwrap()
-        .iter()
-        .map(|a| a.as_str().unwrap())
-        .collect();
-    assert_eq!(args[0], "render");
-    let tile = args[args.iter().position(|a| *a == "--tile").unwrap() + 1];
-    assert_eq!(tile, format!("$(JOB_COMPLETION_INDEX)/{n}"));
-    let out = args[args.iter().position(|a| *a == "-o").unwrap() + 1];
-    assert!(
-        out.ends_with(".exr") && out.contains("$(JOB_COMPLETION_INDEX)"),
-        "{out}"
-    );
-    let mount = c["volumeMounts"][0]["mountPath"].as_str().unwrap();
-    assert!(out.starts_with(mount), "{out} outside {mount}");
-    let claim = pod["volumes"][0]["persistentVolumeClaim"]["claimName"]
-        .as_str()
-        .unwrap();
-    let merge = yaml("deploy/kubernetes/merge-job.yaml");
-    assert_eq!(merge["kind"].as_str(), Some("Job"));
-    let mpod = &merge["spec"]["template"]["spec"];
-    assert_eq!(
-        mpod["volumes"][0]["persistentVolumeClaim"]["claimName"].as_str(),
-        Some(claim)
-    );
-    let margs = mpod["containers"][0]["args"][0].as_str().unwrap();
-    assert!(
-        margs.contains("vkwave merge") && margs.contains(&format!("{mount}/tile-*.exr")),
-        "{margs}"
-    );
-    let pvc = yaml("deploy/kubernetes/output-pvc.yaml");
-    assert_eq!(pvc["metadata"]["name"].as_str(), Some(claim));
-    assert_eq!(
-        pvc["spec"]["accessModes"][0].as_str(),
-        Some("ReadWriteMany")
-    );
+/// Where `a` (what the manifest says) and `b` (what the API's types kept
+/// of it) first differ: a field the API does not have vanishes in the
+/// round trip.
+fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x.iter().find_map(|(k, v)| match y.get(k) {
+            None => Some(format!("{at}.{k}: no such field in the API")),
+            Some(w) => first_difference(v, w, &format!("{at}.{k}")),
+        }),
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (v, w))| first_difference(v, w, &format!("{at}[{i}]"))),
+        _ if a == b => None,
+        _ => Some(format!("{at}: {a} became {b}")),
+    }
+}
 
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sbatch = std::fs::read_to_string(root.join("deploy/slurm/render.sbatch")).unwrap();
-    let array = sbatch
-        .lines()
-        .find_map(|l| l.strip_prefix("#SBATCH --array="))
+/// Checks one manifest against the Kubernetes API's types (k8s-openapi,
+/// API 1.33): it must deserialise as its kind (a wrong type or apiVersion
+/// fails) and serialise back to itself (a misspelt or unknown field does
+/// not survive).
+fn check_api(doc: &serde_json::Value) -> Result<(), String> {
+    fn round<T: serde::de::DeserializeOwned + serde::Serialize>(
+        doc: &serde_json::Value,
+    ) -> Result<serde_json::Value, String> {
+        let typed: T = serde_json::from_value(doc.clone()).map_err(|e| e.to_string())?;
+        serde_json::to_value(&typed).map_err(|e| e.to_string())
+    }
+    use k8s_openapi::api::{batch::v1::Job, core::v1::PersistentVolumeClaim, core::v1::Pod};
+    let back = match doc["kind"].as_str() {
+        Some("Job") => round::<Job>(doc)?,
+        Some("PersistentVolumeClaim") => round::<PersistentVolumeClaim>(doc)?,
+        Some("Pod") => round::<Pod>(doc)?,
+        other => return Err(format!("unexpected kind {other:?}")),
+    };
+    match first_difference(doc, &back, "") {
+        Some(d) => Err(d),
+        None => Ok(()),
+    }
+}
+
+/// run.sh's manifests for SCENE TILES OPTIONS (VKWAVE_K8S_PRINT=1).
+fn k8s_print(args: &[&str]) -> Vec<serde_json::Value> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/kubernetes/run.sh");
+    let o = Command::new("bash")
+        .arg(&script)
+        .args(args)
+        .env("VKWAVE_K8S_PRINT", "1")
+        .env("VKWAVE", env!("CARGO_BIN_EXE_vkwave"))
+        .output()
         .unwrap();
-    let (lo, hi) = array.split_once('-').unwrap();
-    assert_eq!(lo, "0");
-    assert_eq!(
-        hi.parse::<i64>().unwrap() + 1,
-        n,
-        "the Slurm array and the Kubernetes Job split alike"
+    assert!(
+        o.status.success(),
+        "run.sh: {}",
+        String::from_utf8_lossy(&o.stderr)
     );
-    assert!(sbatch.contains("--tile \"${SLURM_ARRAY_TASK_ID}/${SLURM_ARRAY_TASK_COUNT}\""));
-    let submit = std::fs::read_to_string(root.join("deploy/slurm/submit.sh")).unwrap();
-    assert!(submit.contains("--dependency=\"afterok:${array}\" merge.sbatch"));
-    let docker = std::fs::read_to_string(root.join("deploy/container/Dockerfile")).unwrap();
+    yaml_docs(&String::from_utf8_lossy(&o.stdout), "run.sh's output")
+}
+
+/// The Kubernetes manifests, committed and made by run.sh, against the
+/// API's own types: every field known, every value of its type. The
+/// committed Jobs are run.sh's for the Cornell box in 16 tiles. A
+/// misspelt field, a field of the wrong type and an unknown container
+/// field fail, naming where.
+#[test]
+fn kubernetes_manifests_match_the_api_schema() {
+    let files = [
+        "deploy/kubernetes/output-pvc.yaml",
+        "deploy/kubernetes/render-job.yaml",
+        "deploy/kubernetes/merge-job.yaml",
+    ];
+    let committed: Vec<_> = files.iter().map(|f| manifest(f)).collect();
+    for (f, doc) in files.iter().zip(&committed) {
+        check_api(doc).unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+    let made = k8s_print(&[
+        "cornell",
+        "16",
+        "--integrator",
+        "path",
+        "--width",
+        "3840",
+        "--height",
+        "2160",
+        "--spp",
+        "1024",
+        "--seed",
+        "1",
+    ]);
+    assert_eq!(
+        made, committed,
+        "the committed manifests are run.sh's for these parameters"
+    );
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/animated.gltf");
+    let staged = k8s_print(&[
+        scene,
+        "3",
+        "--spp",
+        "16",
+        "--frames",
+        "2..5",
+        "--background",
+        "0.1,0.2,0.3",
+    ]);
+    let kinds: Vec<_> = staged.iter().map(|d| d["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["PersistentVolumeClaim", "Pod", "Job", "Job"]);
+    for doc in &staged {
+        check_api(doc).unwrap_or_else(|e| panic!("run.sh's {}: {e}", doc["kind"]));
+    }
+    let job = &staged[2]["spec"];
+    assert_eq!(job["completions"], 12, "4 frames x 3 tiles");
+    let args = &job["template"]["spec"]["containers"][0]["args"];
+    assert_eq!(args[2], "/out/scene/animated.gltf", "the staged scene");
+    // Kubernetes expands $(NAME) in args: the pods' scripts must have none.
+    for doc in &staged[2..] {
+        let text = doc["spec"]["template"]["spec"]["containers"][0]["args"].to_string();
+        assert!(!text.contains("$("), "{text}");
+    }
+    for (field, value, needle) in [
+        (
+            "/spec/completionz",
+            serde_json::json!(16),
+            ".spec.completionz: no such field",
+        ),
+        ("/spec/completions", serde_json::json!("16"), "invalid type"),
+        (
+            "/spec/template/spec/containers/0/imagePullPolicyy",
+            serde_json::json!("Never"),
+            "imagePullPolicyy: no such field",
+        ),
+    ] {
+        let mut bad = committed[1].clone();
+        let (parent, key) = field.rsplit_once('/').unwrap();
+        bad.pointer_mut(parent).unwrap()[key] = value;
+        let e = check_api(&bad).expect_err(field);
+        assert!(e.contains(needle), "{field}: {e}");
+    }
+}
+
+/// The pods' own scripts, run here as Kubernetes would run them (each
+/// index with JOB_COMPLETION_INDEX and the container's environment, the
+/// volume a folder): the merged frames equal whole renders bit for bit,
+/// for one frame and for an animation's frames.
+#[test]
+fn kubernetes_pods_render_and_merge_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let bin = d.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::os::unix::fs::symlink(env!("CARGO_BIN_EXE_vkwave"), bin.join("vkwave")).unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/animated.gltf");
+    let opts = [
+        "--width",
+        "40",
+        "--height",
+        "24",
+        "--spp",
+        "2",
+        "--validate",
+    ];
+    for (case, frames) in [("still", None), ("frames", Some((1, 2)))] {
+        let vol = d.join(case);
+        let mut args = vec![scene, "2"];
+        args.extend(opts);
+        let range = frames.map(|(a, b): (u32, u32)| format!("{a}..{b}"));
+        if let Some(r) = &range {
+            args.extend(["--frames", r.as_str()]);
+        }
+        let docs = k8s_print(&args);
+        // Stage as run.sh's pod copy would: the scene under /out/scene.
+        vkwave_ok(&["stage", scene, s(&vol.join("scene"))]);
+        let run_pod = |job: &serde_json::Value, index: Option<u32>| {
+            let c = &job["spec"]["template"]["spec"]["containers"][0];
+            let argv: Vec<String> = c["args"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|a| a.as_str().unwrap().replace("/out", s(&vol)))
+                .collect();
+            assert_eq!(c["command"], serde_json::json!(["sh", "-c"]));
+            let mut cmd = Command::new("sh");
+            cmd.arg("-c").args(&argv).env("PATH", &path);
+            for e in c["env"].as_array().unwrap() {
+                cmd.env(e["name"].as_str().unwrap(), e["value"].as_str().unwrap());
+            }
+            if let Some(k) = index {
+                cmd.env("JOB_COMPLETION_INDEX", k.to_string());
+            }
+            let o = cmd.output().unwrap();
+            assert!(
+                o.status.success(),
+                "{case} pod {index:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        };
+        let render = docs
+            .iter()
+            .find(|j| j["metadata"]["name"] == "vkwave-render")
+            .unwrap();
+        let n = render["spec"]["completions"].as_u64().unwrap() as u32;
+        for k in (0..n).rev() {
+            run_pod(render, Some(k));
+        }
+        run_pod(
+            docs.iter()
+                .find(|j| j["metadata"]["name"] == "vkwave-merge")
+                .unwrap(),
+            None,
+        );
+        let wanted: Vec<(Option<u32>, PathBuf)> = match frames {
+            None => vec![(None, vol.join("frame.exr"))],
+            Some((a, b)) => (a..=b)
+                .map(|f| (Some(f), vol.join(format!("frame-{f:04}.exr"))))
+                .collect(),
+        };
+        assert_eq!(n as usize, 2 * wanted.len());
+        for (frame, merged) in wanted {
+            let whole = d.join(format!("{case}-{frame:?}.exr"));
+            let f = frame.map(|f| f.to_string());
+            let mut a = vec!["render", scene];
+            a.extend(opts);
+            if let Some(f) = &f {
+                a.extend(["--frame", f.as_str()]);
+            }
+            a.extend(["-o", s(&whole)]);
+            vkwave_ok(&a);
+            let (x, y) = (read_exr(&whole).unwrap(), read_exr(&merged).unwrap());
+            assert_eq!(x.meta, y.meta, "{case} {frame:?}");
+            assert!(
+                x.pixels == y.pixels,
+                "{case} {frame:?}: the merged tiles differ"
+            );
+            assert!(vol.join(merged.with_extension("png")).exists());
+        }
+    }
+    // The Dockerfile the image comes from runs vkwave on lavapipe.
+    let docker = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/container/Dockerfile"),
+    )
+    .unwrap();
     assert!(docker.contains("mesa-vulkan-drivers") && docker.contains("ENTRYPOINT [\"vkwave\"]"));
 }
 
@@ -398,4 +599,66 @@ fn the_local_farm_script_renders_and_merges() {
         (24, 24, 24)
     );
     assert!(dir.path().join("frame.png").exists());
+}
+
+/// `vkwave stage`: a TOML scene including a glTF file in another folder,
+/// whose buffer and image (in a subfolder, its name percent-encoded) are
+/// external files, is copied with all four in their relative layout; the
+/// staged scene loads as the original does, `--list` names the four files,
+/// a built-in scene is printed as it is, and a missing image is an error
+/// naming it that copies nothing.
+#[test]
+fn stage_copies_a_scene_and_every_file_it_reads() {
+    use common::gltf_builder::{png_bytes, quad_doc, write, Parts};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let models = d.join("models");
+    std::fs::create_dir_all(models.join("tex dir")).unwrap();
+    std::fs::write(
+        models.join("tex dir/checker.png"),
+        png_bytes(2, 1, &[255, 0, 0, 255, 0, 255, 0, 255]),
+    )
+    .unwrap();
+    let mut p = Parts::new();
+    let mut g = quad_doc(
+        &mut p,
+        serde_json::json!({
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+            "textures": [{"source": 0}],
+            "images": [{"uri": "tex%20dir/checker.png"}]
+        }),
+    );
+    g["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    write(&models, "m.gltf", &g, &p.bin);
+    std::fs::create_dir_all(d.join("scenes")).unwrap();
+    let toml = d.join("scenes/s.toml");
+    std::fs::write(
+        &toml,
+        "[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n\n[[objects]]\ntype = \"gltf\"\npath = \"../models/m.gltf\"\n",
+    )
+    .unwrap();
+    let out = d.join("staged");
+    let o = vkwave_ok(&["stage", s(&toml), s(&out)]);
+    let staged = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
+    assert_eq!(staged, out.join("scenes/s.toml"));
+    for f in [
+        "models/m.gltf",
+        "models/data.bin",
+        "models/tex dir/checker.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} staged");
+    }
+    let (a, b) = (
+        vkwave::scene::Scene::load(s(&toml)).unwrap(),
+        vkwave::scene::Scene::load(s(&staged)).unwrap(),
+    );
+    assert_eq!((a.triangles, a.images), (b.triangles, b.images));
+    let o = vkwave_ok(&["stage", "--list", s(&toml), s(&out)]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 4);
+    let o = vkwave_ok(&["stage", "cornell", s(&d.join("none"))]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "cornell");
+    assert!(!d.join("none").exists());
+    std::fs::remove_file(models.join("tex dir/checker.png")).unwrap();
+    fails(&["stage", s(&toml), s(&d.join("again"))], "checker.png");
+    assert!(!d.join("again").exists());
 }

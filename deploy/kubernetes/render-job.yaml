@@ -1,9 +1,7 @@
-# One frame in 16 row-band tiles as a Kubernetes Indexed Job: pod k gets
-# JOB_COMPLETION_INDEX=k and renders tile k/16 into the shared volume.
-# Kubernetes expands $(VAR) in args from the container's environment. A
-# failed pod is retried (backoffLimitPerIndex) and renders the same bits,
-# since a tile's pixels do not depend on who rendered the others.
-# Apply with deploy/kubernetes/run.sh, which waits and then merges.
+# The tiles as an Indexed Job (made by deploy/kubernetes/run.sh): pod k
+# renders tile k % 16 (of frame first + k / 16 for an animation)
+# into the shared volume. A failed pod is retried (backoffLimitPerIndex)
+# and renders the same bits: a tile's pixels depend on nothing else.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -24,27 +22,40 @@ spec:
       containers:
         - name: render
           image: vkwave:latest
+          command: ["sh", "-c"]
           args:
-            - render
-            - cornell
-            - --integrator
-            - path
-            - --width
+            - |
+              k=$JOB_COMPLETION_INDEX
+              t=`expr $k % $VKWAVE_TILES`
+              out=/out
+              if [ -n "$VKWAVE_FIRST_FRAME" ]; then
+                f=`expr $VKWAVE_FIRST_FRAME + $k / $VKWAVE_TILES`
+                out=/out/`printf frame-%04d $f`
+                set -- "$@" --frame $f
+              fi
+              mkdir -p $out
+              exec vkwave render "$@" --tile $t/$VKWAVE_TILES -o $out/tile-$t.exr
+            - vkwave-task
+            - "cornell"
+            - "--integrator"
+            - "path"
+            - "--width"
             - "3840"
-            - --height
+            - "--height"
             - "2160"
-            - --spp
+            - "--spp"
             - "1024"
-            - --seed
+            - "--seed"
             - "1"
-            - --tile
-            - $(JOB_COMPLETION_INDEX)/16
-            - -o
-            - /out/tile-$(JOB_COMPLETION_INDEX).exr
+          env:
+            - name: VKWAVE_TILES
+              value: "16"
+            - name: VKWAVE_FIRST_FRAME
+              value: ""
           resources:
             requests:
               cpu: "2"
-              memory: 2Gi
+              memory: "2Gi"
           volumeMounts:
             - name: out
               mountPath: /out

@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Merges the array's tiles (queued by submit.sh with afterok on the array).
+# Merges one frame's tiles (queued by submit.sh with afterok on exactly
+# those tasks): DIR/tile-*.exr into STEM.exr and STEM.png. vkwave merge
+# refuses a missing, overlapping or mismatched tile and names it.
+#   merge.sbatch DIR STEM
 #SBATCH --job-name=vkwave-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=4G
 #SBATCH --time=00:30:00
-#SBATCH --output=vkwave-merge-%j.log
 set -euo pipefail
-OUT=${VKWAVE_OUT:-$PWD/out}
-VKWAVE=${VKWAVE:-vkwave}
-"$VKWAVE" merge "$OUT/frame.exr" "$OUT"/tile-*.exr
-"$VKWAVE" merge "$OUT/frame.png" "$OUT"/tile-*.exr
+dir=${1:?usage: merge.sbatch DIR STEM} stem=${2:?usage: merge.sbatch DIR STEM}
+vk=${VKWAVE:-vkwave}
+"$vk" merge "$stem.exr" "$dir"/tile-*.exr
+"$vk" merge "$stem.png" "$dir"/tile-*.exr

@@ -1,6 +1,80 @@
 #!/usr/bin/env bash
-# Queues the tile array, then the merge, which runs once every task is done.
+# Queues a render on Slurm: a job array of tiles (frames x tiles for an
+# animation), then one merge per frame, each waiting (afterok) for its own
+# frame's tiles only.
+#
+#   deploy/slurm/submit.sh SCENE TILES [vkwave render options...]
+#
+# SCENE is a built-in scene name or a scene file; a file is staged (with
+# every buffer, image and included file it reads: `vkwave stage`) into
+# $VKWAVE_OUT/scene, where the tasks read it (VKWAVE_STAGE=0: the tasks
+# read SCENE where it is). `--frames A..B` among the options renders frames
+# A to B: (B - A + 1) x TILES tasks, and frame F merged into
+# $VKWAVE_OUT/frame-FFFF.exr / .png as soon as its tiles are done; without
+# it the frame is $VKWAVE_OUT/frame.exr / .png. The tasks set -o, --tile
+# and --frame themselves.
+#
+# Environment: VKWAVE_OUT (shared output folder, default ./vkwave-out),
+# VKWAVE (the binary the tasks run, default vkwave on PATH), VKWAVE_RETRIES
+# (renders a failed task retries, default 2), VKWAVE_SBATCH (more sbatch
+# options for every job, e.g. "--partition=gpu --cpus-per-task=8").
+# Prints the array's job id and the merges' on stdout, one per line.
 set -euo pipefail
-cd "$(dirname "$0")"
-array=$(sbatch --parsable render.sbatch)
-sbatch --dependency="afterok:${array}" merge.sbatch
+here=$(cd "$(dirname "$0")" && pwd)
+usage() { echo "usage: $0 SCENE TILES [vkwave render options...]" >&2; exit 2; }
+[ $# -ge 2 ] || usage
+scene=$1 tiles=$2
+shift 2
+case $tiles in '' | *[!0-9]* | 0) echo "submit.sh: TILES must be a positive integer, not '$tiles'" >&2; exit 2 ;; esac
+out=${VKWAVE_OUT:-$PWD/vkwave-out}
+vk=${VKWAVE:-vkwave}
+mkdir -p "$out/logs"
+out=$(cd "$out" && pwd)
+
+# The render options, less --frames (which becomes the array's frames).
+opts=() first="" last=""
+while [ $# -gt 0 ]; do
+  case $1 in
+    --frames) [ $# -ge 2 ] || usage; range=$2; shift 2 ;;
+    --frames=*) range=${1#--frames=}; shift ;;
+    -o | --output | --output=* | --tile | --tile=* | --frame | --frame=*)
+      echo "submit.sh: the tasks set -o, --tile and --frame themselves; leave out '$1'" >&2; exit 2 ;;
+    *) opts+=("$1"); shift ;;
+  esac
+  if [ -n "${range:-}" ]; then
+    first=${range%%..*} last=${range##*..}
+    case "$first$last" in '' | *[!0-9]*) echo "submit.sh: --frames takes A..B, not '$range'" >&2; exit 2 ;; esac
+    [ "$last" -ge "$first" ] || { echo "submit.sh: --frames $range ends before it starts" >&2; exit 2; }
+    range=""
+  fi
+done
+frames=1
+[ -n "$first" ] && frames=$((last - first + 1))
+
+# The scene where the tasks read it.
+if [ "${VKWAVE_STAGE:-1}" != 0 ]; then
+  scene=$("$vk" stage "$scene" "$out/scene")
+fi
+# The options go to every task as its arguments; sbatch exports this
+# environment (VKWAVE_*, the device and shader-cache settings) to them.
+export VKWAVE="$vk" VKWAVE_OUT="$out" VKWAVE_SCENE="$scene" VKWAVE_TILES="$tiles"
+export VKWAVE_FIRST_FRAME="$first" VKWAVE_RETRIES="${VKWAVE_RETRIES:-2}"
+# shellcheck disable=SC2086 # VKWAVE_SBATCH is a list of options
+array=$(sbatch --parsable ${VKWAVE_SBATCH:-} --array="0-$((frames * tiles - 1))" \
+  --output="$out/logs/render-%A_%a.log" "$here/render.sbatch" "${opts[@]}")
+array=${array%%;*}
+echo "$array"
+for ((f = 0; f < frames; f++)); do
+  if [ -n "$first" ]; then
+    name=$(printf 'frame-%04d' $((first + f)))
+    deps=""
+    for ((t = 0; t < tiles; t++)); do deps+=":${array}_$((f * tiles + t))"; done
+    dep="afterok$deps" dir="$out/$name"
+  else
+    name=frame dep="afterok:${array}" dir="$out"
+  fi
+  # shellcheck disable=SC2086
+  merge=$(sbatch --parsable ${VKWAVE_SBATCH:-} --dependency="$dep" \
+    --output="$out/logs/merge-$name-%j.log" "$here/merge.sbatch" "$dir" "$out/$name")
+  echo "${merge%%;*}"
+done

@@ -19,6 +19,7 @@ mod info;
 mod merge;
 mod render;
 mod scenes;
+mod stage;
 
 #[derive(Parser)]
 #[command(
@@ -59,6 +60,10 @@ enum Command {
     Info(info::InfoArgs),
     /// List the built-in scenes, or print one scene as JSON (--dump).
     Scenes(scenes::ScenesArgs),
+    /// Copy a scene file and every file it reads (buffers, images, included
+    /// glTF files) into a folder, for a render farm's shared storage; prints
+    /// the staged scene's path.
+    Stage(stage::StageArgs),
     /// Benchmark: frame time and ray throughput from GPU timestamps. The
     /// default run is quick (cornell, spheres, heavy at 512 x 512, Whitted
     /// depth 8, the path tracer, traversal alone, the Cornell convergence
@@ -90,7 +95,7 @@ pub fn main() -> ExitCode {
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
         Err(panic) => {
@@ -105,6 +110,21 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// The error and its causes as one line, each cause once: a library error
+/// that already prints its cause (an I/O error after the path) is not
+/// followed by that cause again.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.ends_with(&c) {
+            msg += ": ";
+            msg += &c;
+        }
+    }
+    msg
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(args) => render::run(args),
@@ -112,6 +132,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Warmup(args) => info::warmup(args),
         Command::Info(args) => info::info(&args.dev),
         Command::Scenes(args) => scenes::run(args),
+        Command::Stage(args) => stage::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

@@ -324,6 +324,26 @@ impl Scene {
         }
     }
 
+    /// The files loading `name_or_path` reads (the scene file first, then
+    /// the buffers, images and included files it names): what a render
+    /// farm must copy where its tasks run. None for a built-in scene.
+    pub fn files(name_or_path: &str) -> Result<Option<Vec<std::path::PathBuf>>> {
+        if builtin::by_name(name_or_path).is_some() {
+            return Ok(None);
+        }
+        let path = Path::new(name_or_path);
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_lowercase);
+        match ext.as_deref() {
+            Some("gltf") | Some("glb") => gltf::files(path).map(Some),
+            Some("toml") => toml_scene::files(path).map(Some),
+            // The loader's own error names what is wrong.
+            _ => Scene::load(name_or_path).map(|_| None),
+        }
+    }
+
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         for t in &self.triangles[..self.world_triangle_count()] {

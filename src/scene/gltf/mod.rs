@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 mod anim;
 mod buffers;
@@ -260,12 +260,11 @@ fn parse_root(json: &[u8]) -> std::result::Result<gltf::json::Root, String> {
     Ok(root)
 }
 
-/// Names a missing external buffer or image file (the crate's error names
-/// none).
-fn check_uris(document: &gltf::Document, base: &Path) -> std::result::Result<(), String> {
+/// The external files a glTF document's buffers and images name (not
+/// data URIs), relative to `base`: (what names it, its uri, the file).
+fn external_uris(document: &gltf::Document, base: &Path) -> Vec<(String, String, PathBuf)> {
     let json = document.as_json();
-    let uris = json
-        .buffers
+    json.buffers
         .iter()
         .enumerate()
         .map(|(i, b)| (format!("buffers[{i}]"), b.uri.as_deref()))
@@ -274,12 +273,43 @@ fn check_uris(document: &gltf::Document, base: &Path) -> std::result::Result<(),
                 .iter()
                 .enumerate()
                 .map(|(i, im)| (format!("images[{i}]"), im.uri.as_deref())),
-        );
-    for (what, uri) in uris {
-        let Some(uri) = uri.filter(|u| !u.starts_with("data:")) else {
-            continue;
-        };
-        let file = base.join(json::percent_decode(uri));
+        )
+        .filter_map(|(what, uri)| {
+            let uri = uri.filter(|u| !u.starts_with("data:"))?;
+            Some((what, uri.to_string(), base.join(json::percent_decode(uri))))
+        })
+        .collect()
+}
+
+/// The files loading the glTF file at `path` reads: the file itself, then
+/// every external buffer and image it names (each once).
+pub fn files(path: &Path) -> Result<Vec<PathBuf>> {
+    let err = |detail: String| Error::Gltf {
+        path: path.to_path_buf(),
+        detail,
+    };
+    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let prepared = json::prepare(&bytes, None, false).map_err(&err)?;
+    let root = parse_root(&prepared.json).map_err(&err)?;
+    let document = gltf::Document::from_json_without_validation(root);
+    let base = path.parent().unwrap_or(Path::new("."));
+    check_uris(&document, base).map_err(&err)?;
+    let mut out = vec![path.to_path_buf()];
+    for (_, _, file) in external_uris(&document, base) {
+        if !out.contains(&file) {
+            out.push(file);
+        }
+    }
+    Ok(out)
+}
+
+/// Names a missing external buffer or image file (the crate's error names
+/// none).
+fn check_uris(document: &gltf::Document, base: &Path) -> std::result::Result<(), String> {
+    for (what, uri, file) in external_uris(document, base) {
         if !file.is_file() {
             return Err(format!(
                 "{what}: uri '{uri}' names {}, which does not exist",

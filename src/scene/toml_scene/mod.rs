@@ -284,6 +284,35 @@ pub fn load(path: &Path) -> Result<Scene> {
     from_str(&source, path)
 }
 
+/// The files loading the TOML scene at `path` reads: the file, then each
+/// included glTF file and the files it reads (each once).
+pub fn files(path: &Path) -> Result<Vec<PathBuf>> {
+    let source = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let ctx = Ctx {
+        path,
+        source: &source,
+    };
+    let file: File = toml::from_str(&source).map_err(|e| {
+        let at = e.span().map(|s| s.start).unwrap_or(0);
+        ctx.err(at, "invalid scene file", e.message())
+    })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut out = vec![path.to_path_buf()];
+    for o in &file.objects {
+        if let (Some(rel), "gltf") = (o.get_ref().path.as_ref(), o.get_ref().kind.as_str()) {
+            for f in super::gltf::files(&base.join(rel))? {
+                if !out.contains(&f) {
+                    out.push(f);
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Parses TOML scene text; `path` names it in errors and anchors relative paths.
 pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
     let ctx = Ctx { path, source };
