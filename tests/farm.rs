@@ -575,30 +575,54 @@ fn kubernetes_pods_render_and_merge_bit_for_bit() {
     assert!(docker.contains("mesa-vulkan-drivers") && docker.contains("ENTRYPOINT [\"vkwave\"]"));
 }
 
-/// The same procedure as the cluster's, with local processes: run_local.sh
-/// splits, renders the units in parallel and merges.
+/// The same procedure as the cluster's, with local processes and the
+/// same parameters: run_local.sh splits, renders the units in parallel and
+/// merges, one frame or each frame of --frames; it refuses an option the
+/// tasks set themselves.
 #[test]
 fn the_local_farm_script_renders_and_merges() {
     let dir = tempfile::tempdir().unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/local/run_local.sh");
-    let o = Command::new("sh")
-        .arg(&script)
-        .args([s(dir.path()), "3", "cornell", "--width", "24", "--spp", "1"])
-        .env("VKWAVE", env!("CARGO_BIN_EXE_vkwave"))
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let merged = read_exr(&dir.path().join("frame.exr")).unwrap();
+    let run = |out: &Path, args: &[&str]| {
+        Command::new("bash")
+            .arg(&script)
+            .args(args)
+            .env("VKWAVE", env!("CARGO_BIN_EXE_vkwave"))
+            .env("VKWAVE_OUT", out)
+            .output()
+            .unwrap()
+    };
+    let ok = |o: std::process::Output| {
+        assert!(
+            o.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let still = dir.path().join("still");
+    ok(run(
+        &still,
+        &["cornell", "3", "--width", "24", "--spp", "1"],
+    ));
+    let merged = read_exr(&still.join("frame.exr")).unwrap();
     assert_eq!(
         (merged.meta.width, merged.meta.height, merged.meta.rows),
         (24, 24, 24)
     );
-    assert!(dir.path().join("frame.png").exists());
+    assert!(still.join("frame.png").exists());
+    let anim = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/animated.gltf");
+    let frames = dir.path().join("frames");
+    ok(run(
+        &frames,
+        &[anim, "2", "--width", "16", "--spp", "1", "--frames", "4..5"],
+    ));
+    for f in ["frame-0004.exr", "frame-0005.exr", "frame-0005.png"] {
+        assert!(frames.join(f).exists(), "{f}");
+    }
+    let o = run(&frames, &["cornell", "2", "-o", "x.exr"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("leave out '-o'"));
 }
 
 /// `vkwave stage`: a TOML scene including a glTF file in another folder,

@@ -17,29 +17,9 @@
 # VKWAVE_K8S_PRINT=1 (print the manifests and apply nothing).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-usage() { echo "usage: $0 SCENE TILES [vkwave render options...]" >&2; exit 2; }
-[ $# -ge 2 ] || usage
-scene=$1 tiles=$2
-shift 2
-case $tiles in '' | *[!0-9]* | 0) echo "run.sh: TILES must be a positive integer, not '$tiles'" >&2; exit 2 ;; esac
-opts=() first="" last="" range=""
-while [ $# -gt 0 ]; do
-  case $1 in
-    --frames) [ $# -ge 2 ] || usage; range=$2; shift 2 ;;
-    --frames=*) range=${1#--frames=}; shift ;;
-    -o | --output | --output=* | --tile | --tile=* | --frame | --frame=*)
-      echo "run.sh: the pods set -o, --tile and --frame themselves; leave out '$1'" >&2; exit 2 ;;
-    *) opts+=("$1"); shift ;;
-  esac
-  if [ -n "$range" ]; then
-    first=${range%%..*} last=${range##*..}
-    case "$first$last" in '' | *[!0-9]*) echo "run.sh: --frames takes A..B, not '$range'" >&2; exit 2 ;; esac
-    [ "$last" -ge "$first" ] || { echo "run.sh: --frames $range ends before it starts" >&2; exit 2; }
-    range=""
-  fi
-done
-frames=1
-[ -n "$first" ] && frames=$((last - first + 1))
+farm=run.sh
+# shellcheck source=../farm-args.sh
+source "$here/../farm-args.sh"
 image=${VKWAVE_IMAGE:-vkwave:latest}
 print=${VKWAVE_K8S_PRINT:-0}
 

@@ -1,19 +1,35 @@
-#!/usr/bin/env sh
-# The cluster procedure on one machine: N tiles as N local processes (what
-# the Indexed Job or the Slurm array runs, one per work unit), then the merge.
-#   deploy/local/run_local.sh OUT_DIR N SCENE [render options...]
-# VKWAVE names the binary (default: vkwave on PATH).
-set -eu
-out=$1; n=$2; shift 2
+#!/usr/bin/env bash
+# The farm procedure on one machine, with the same parameters as
+# deploy/slurm/submit.sh: every work unit (a tile, or a frame's tile with
+# --frames A..B) as a local process, TILES at a time, then each frame's
+# merge.
+#   deploy/local/run_local.sh SCENE TILES [vkwave render options...]
+# VKWAVE_OUT is the output folder (default ./vkwave-out: frame.exr / .png,
+# or frame-FFFF.exr / .png per frame), VKWAVE the binary (default vkwave).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+farm=run_local.sh
+# shellcheck source=../farm-args.sh
+source "$here/../farm-args.sh"
+out=${VKWAVE_OUT:-$PWD/vkwave-out}
 vk=${VKWAVE:-vkwave}
-mkdir -p "$out"
-pids=""
-i=0
-while [ "$i" -lt "$n" ]; do
-  "$vk" render "$@" --tile "$i/$n" -o "$out/tile-$i.exr" 2>"$out/tile-$i.log" &
-  pids="$pids $!"
-  i=$((i + 1))
+mkdir -p "$out/logs"
+for ((f = 0; f < frames; f++)); do
+  dir=$out name=frame frame=()
+  if [ -n "$first" ]; then
+    name=$(printf 'frame-%04d' $((first + f)))
+    dir=$out/$name frame=(--frame $((first + f)))
+    mkdir -p "$dir"
+  fi
+  pids=()
+  for ((t = 0; t < tiles; t++)); do
+    "$vk" render "$scene" "${opts[@]}" "${frame[@]}" --tile "$t/$tiles" \
+      -o "$dir/tile-$t.exr" 2>"$out/logs/render-$name-$t.log" &
+    pids+=($!)
+  done
+  for p in "${pids[@]}"; do
+    wait "$p" || { echo "run_local.sh: a tile of $name failed (logs in $out/logs)" >&2; exit 1; }
+  done
+  "$vk" merge "$out/$name.exr" "$dir"/tile-*.exr
+  "$vk" merge "$out/$name.png" "$dir"/tile-*.exr
 done
-for p in $pids; do wait "$p"; done
-"$vk" merge "$out/frame.exr" "$out"/tile-*.exr
-"$vk" merge "$out/frame.png" "$out"/tile-*.exr

@@ -21,35 +21,13 @@
 # Prints the array's job id and the merges' on stdout, one per line.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-usage() { echo "usage: $0 SCENE TILES [vkwave render options...]" >&2; exit 2; }
-[ $# -ge 2 ] || usage
-scene=$1 tiles=$2
-shift 2
-case $tiles in '' | *[!0-9]* | 0) echo "submit.sh: TILES must be a positive integer, not '$tiles'" >&2; exit 2 ;; esac
+farm=submit.sh
+# shellcheck source=../farm-args.sh
+source "$here/../farm-args.sh"
 out=${VKWAVE_OUT:-$PWD/vkwave-out}
 vk=${VKWAVE:-vkwave}
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
-
-# The render options, less --frames (which becomes the array's frames).
-opts=() first="" last=""
-while [ $# -gt 0 ]; do
-  case $1 in
-    --frames) [ $# -ge 2 ] || usage; range=$2; shift 2 ;;
-    --frames=*) range=${1#--frames=}; shift ;;
-    -o | --output | --output=* | --tile | --tile=* | --frame | --frame=*)
-      echo "submit.sh: the tasks set -o, --tile and --frame themselves; leave out '$1'" >&2; exit 2 ;;
-    *) opts+=("$1"); shift ;;
-  esac
-  if [ -n "${range:-}" ]; then
-    first=${range%%..*} last=${range##*..}
-    case "$first$last" in '' | *[!0-9]*) echo "submit.sh: --frames takes A..B, not '$range'" >&2; exit 2 ;; esac
-    [ "$last" -ge "$first" ] || { echo "submit.sh: --frames $range ends before it starts" >&2; exit 2; }
-    range=""
-  fi
-done
-frames=1
-[ -n "$first" ] && frames=$((last - first + 1))
 
 # The scene where the tasks read it.
 if [ "${VKWAVE_STAGE:-1}" != 0 ]; then
