@@ -2,7 +2,9 @@
 # local/run_local.sh): their shared arguments, SCENE TILES [vkwave render
 # options...], into $scene, $tiles, the array opts (the render options
 # less --frames), $first and $last (the --frames A..B range, empty
-# without one) and $frames (how many). $farm names the script in errors.
+# without one) and $frames (how many); $out (VKWAVE_OUT, default
+# ./vkwave-out) and $vk (VKWAVE, default vkwave on PATH). $farm names the
+# script in errors.
 farm_usage() { echo "usage: $farm SCENE TILES [vkwave render options...]" >&2; exit 2; }
 [ $# -ge 2 ] || farm_usage
 scene=$1 tiles=$2
@@ -26,3 +28,5 @@ while [ $# -gt 0 ]; do
 done
 frames=1
 if [ -n "$first" ]; then frames=$((last - first + 1)); fi
+out=${VKWAVE_OUT:-$PWD/vkwave-out}
+vk=${VKWAVE:-vkwave}

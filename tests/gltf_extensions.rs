@@ -342,16 +342,7 @@ fn anisotropy_iridescence_and_the_extension_textures_load() {
                 "KHR_materials_transmission", "KHR_materials_pbrSpecularGlossiness"]
         }),
     );
-    let uv = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
-    let uv0 = p.floats(&uv, "VEC2", 2);
-    let uv1 = p.floats(&uv, "VEC2", 2);
-    d["accessors"] = json!(p.accessors);
-    d["bufferViews"] = json!(p.views);
-    d["buffers"][0]["byteLength"] = json!(p.bin.len());
-    let prim = &mut d["meshes"][0]["primitives"][0];
-    prim["material"] = json!(0);
-    prim["attributes"]["TEXCOORD_0"] = json!(uv0);
-    prim["attributes"]["TEXCOORD_1"] = json!(uv1);
+    with_two_uv_sets(&mut d, &mut p);
     let s = load_ok(dir.path(), "extensions.gltf", &d, &p.bin);
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let m = &s.materials[0];
@@ -379,6 +370,20 @@ fn anisotropy_iridescence_and_the_extension_textures_load() {
     );
     // Anisotropy needs a tangent frame: MikkTSpace made one from the uvs.
     assert!(s.triangles.iter().all(|t| t.tangent[0].w != 0.0));
+}
+
+/// Gives quad_doc's quad material 0 and the same uvs as TEXCOORD_0 and
+/// TEXCOORD_1.
+fn with_two_uv_sets(d: &mut Value, p: &mut Parts) {
+    let uv = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let (uv0, uv1) = (p.floats(&uv, "VEC2", 2), p.floats(&uv, "VEC2", 2));
+    d["accessors"] = json!(p.accessors);
+    d["bufferViews"] = json!(p.views);
+    d["buffers"][0]["byteLength"] = json!(p.bin.len());
+    let prim = &mut d["meshes"][0]["primitives"][0];
+    prim["material"] = json!(0);
+    prim["attributes"]["TEXCOORD_0"] = json!(uv0);
+    prim["attributes"]["TEXCOORD_1"] = json!(uv1);
 }
 
 /// Texture coordinate sets above 1: the sets a material's textures name get
@@ -709,15 +714,7 @@ fn every_texture_slot_keeps_its_own_transform_and_uv_set() {
                 "KHR_materials_iridescence"]
         }),
     );
-    let uv = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
-    let (uv0, uv1) = (p.floats(&uv, "VEC2", 2), p.floats(&uv, "VEC2", 2));
-    d["accessors"] = json!(p.accessors);
-    d["bufferViews"] = json!(p.views);
-    d["buffers"][0]["byteLength"] = json!(p.bin.len());
-    let prim = &mut d["meshes"][0]["primitives"][0];
-    prim["material"] = json!(0);
-    prim["attributes"]["TEXCOORD_0"] = json!(uv0);
-    prim["attributes"]["TEXCOORD_1"] = json!(uv1);
+    with_two_uv_sets(&mut d, &mut p);
     let s = load_ok(dir.path(), "slots.gltf", &d, &p.bin);
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let m = &s.materials[0];

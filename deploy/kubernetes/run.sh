@@ -36,7 +36,7 @@ staged=""
 if [ -f "$scene" ]; then
   staged=$(mktemp -d)
   trap 'rm -rf "$staged"' EXIT
-  rel=$("${VKWAVE:-vkwave}" stage "$scene" "$staged/scene")
+  rel=$("$vk" stage "$scene" "$staged/scene")
   pod_scene=/out/scene/${rel#"$staged"/scene/}
 fi
 
@@ -62,6 +62,20 @@ else
 fi'
 
 indent() { sed 's/^/              /'; }
+
+# The output volume at /out: a container's mount (indented by $1) and the
+# pod's volume (by $2).
+volume() {
+  cat <<EOF
+$1volumeMounts:
+$1  - name: out
+$1    mountPath: /out
+$2volumes:
+$2  - name: out
+$2    persistentVolumeClaim:
+$2      claimName: vkwave-output
+EOF
+}
 
 render_job() {
   cat <<EOF
@@ -107,14 +121,8 @@ EOF
             requests:
               cpu: $(q "${VKWAVE_CPU:-2}")
               memory: $(q "${VKWAVE_MEMORY:-2Gi}")
-          volumeMounts:
-            - name: out
-              mountPath: /out
-      volumes:
-        - name: out
-          persistentVolumeClaim:
-            claimName: vkwave-output
 EOF
+  volume "          " "      "
 }
 
 merge_job() {
@@ -147,14 +155,8 @@ $(printf '%s\n' "$merge" | indent)
           env:
             - name: VKWAVE_FIRST_FRAME
               value: "$first"
-          volumeMounts:
-            - name: out
-              mountPath: /out
-      volumes:
-        - name: out
-          persistentVolumeClaim:
-            claimName: vkwave-output
 EOF
+  volume "          " "      "
 }
 
 # A pod that holds the volume while the staged scene is copied onto it.
@@ -172,14 +174,8 @@ spec:
     - name: stage
       image: $image
       command: ["sleep", "3600"]
-      volumeMounts:
-        - name: out
-          mountPath: /out
-  volumes:
-    - name: out
-      persistentVolumeClaim:
-        claimName: vkwave-output
 EOF
+  volume "      " "  "
 }
 
 if [ "$print" = 1 ]; then

@@ -11,8 +11,6 @@ here=$(cd "$(dirname "$0")" && pwd)
 farm=run_local.sh
 # shellcheck source=../farm-args.sh
 source "$here/../farm-args.sh"
-out=${VKWAVE_OUT:-$PWD/vkwave-out}
-vk=${VKWAVE:-vkwave}
 mkdir -p "$out/logs"
 for ((f = 0; f < frames; f++)); do
   dir=$out name=frame frame=()

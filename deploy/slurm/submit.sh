@@ -24,8 +24,6 @@ here=$(cd "$(dirname "$0")" && pwd)
 farm=submit.sh
 # shellcheck source=../farm-args.sh
 source "$here/../farm-args.sh"
-out=${VKWAVE_OUT:-$PWD/vkwave-out}
-vk=${VKWAVE:-vkwave}
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
 

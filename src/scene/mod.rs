@@ -19,6 +19,13 @@ use crate::error::{Error, Result};
 use glam::{Vec3, Vec4};
 use std::path::Path;
 
+/// A scene path's extension, lower case.
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_lowercase)
+}
+
 /// What a loader is asked for besides the file.
 #[derive(Clone, Debug, Default)]
 pub struct LoadOptions {
@@ -299,11 +306,7 @@ impl Scene {
             return Ok(scene);
         }
         let path = Path::new(name_or_path);
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_lowercase);
-        match ext.as_deref() {
+        match extension(path).as_deref() {
             Some("gltf") | Some("glb") => gltf::load_with(path, opts),
             Some("toml") if opts.animation.is_some() || opts.time.is_some() => Err(Error::Scene {
                 scene: name_or_path.into(),
@@ -332,11 +335,7 @@ impl Scene {
             return Ok(None);
         }
         let path = Path::new(name_or_path);
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_lowercase);
-        match ext.as_deref() {
+        match extension(path).as_deref() {
             Some("gltf") | Some("glb") => gltf::files(path).map(Some),
             Some("toml") => toml_scene::files(path).map(Some),
             // The loader's own error names what is wrong.
