@@ -36,6 +36,9 @@ pub struct DeviceInfo {
     /// the kernels read the acceleration structure through them.
     pub buffer_device_address: bool,
     pub device_local_bytes: u64,
+    /// VK_KHR_portability_subset is listed (a layered implementation such
+    /// as MoltenVK): the spec requires enabling it.
+    pub portability_subset: bool,
 }
 
 impl DeviceInfo {
@@ -49,15 +52,21 @@ impl DeviceInfo {
         }
     }
 
-    /// Preference order when nothing is asked for: discrete, integrated, virtual, CPU.
-    fn rank(&self) -> u32 {
-        match self.device_type {
+    /// Preference order when nothing is asked for: discrete, integrated,
+    /// virtual, CPU; among CPU implementations lavapipe (llvmpipe) before
+    /// the others (SwiftShader ran vkwave's passes about 44x slower).
+    fn rank(&self) -> (u32, u32) {
+        let kind = match self.device_type {
             vk::PhysicalDeviceType::DISCRETE_GPU => 0,
             vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
             vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
             vk::PhysicalDeviceType::CPU => 3,
             _ => 4,
-        }
+        };
+        (
+            kind,
+            u32::from(!self.name.to_lowercase().contains("llvmpipe")),
+        )
     }
 
     /// The largest buffer vkwave binds as one storage buffer on this device.
@@ -141,6 +150,13 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
                     .contains(vk::ShaderStageFlags::COMPUTE),
             buffer_device_address,
             device_local_bytes,
+            portability_subset: unsafe { raw.enumerate_device_extension_properties(handle) }
+                .unwrap_or_default()
+                .iter()
+                .any(|e| {
+                    e.extension_name_as_c_str()
+                        .is_ok_and(|n| n == ash::khr::portability_subset::NAME)
+                }),
         });
     }
     Ok(out)
@@ -213,9 +229,15 @@ impl Device {
         }
         let features = vk::PhysicalDeviceFeatures::default();
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true);
+        let extensions: Vec<*const std::ffi::c_char> = if info.portability_subset {
+            vec![ash::khr::portability_subset::NAME.as_ptr()]
+        } else {
+            Vec::new()
+        };
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
+            .enabled_extension_names(&extensions)
             .push_next(&mut v12);
         let raw = unsafe { instance.raw.create_device(info.handle, &create_info, None) }
             .vk("vkCreateDevice")?;
@@ -285,5 +307,53 @@ impl Drop for Device {
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn device(index: usize, name: &str, device_type: vk::PhysicalDeviceType) -> DeviceInfo {
+        DeviceInfo {
+            index,
+            handle: vk::PhysicalDevice::null(),
+            name: name.into(),
+            device_type,
+            api_version: vk::API_VERSION_1_3,
+            driver: String::new(),
+            queue_family: 0,
+            timestamp_valid_bits: 64,
+            timestamp_period_ns: 1.0,
+            max_storage_buffer_range: 1 << 27,
+            max_memory_allocation_size: 1 << 30,
+            max_compute_work_group_count: [65535; 3],
+            max_push_constants_size: 128,
+            max_per_stage_storage_buffers: 32,
+            subgroup_size: 8,
+            subgroup_arithmetic: true,
+            buffer_device_address: true,
+            device_local_bytes: 1 << 30,
+            portability_subset: false,
+        }
+    }
+
+    /// Without --device: the best kind first, and among CPU
+    /// implementations lavapipe before SwiftShader whichever the loader
+    /// lists first; --device picks by index or by part of the name.
+    #[test]
+    fn the_default_device_is_the_fastest_kind_and_lavapipe_among_cpus() {
+        let cpu = vk::PhysicalDeviceType::CPU;
+        let swiftshader = device(0, "SwiftShader Device (Subzero)", cpu);
+        let lavapipe = device(1, "llvmpipe (LLVM 15.0.6, 256 bits)", cpu);
+        let both = [swiftshader.clone(), lavapipe.clone()];
+        assert_eq!(select(&both, None).unwrap().index, 1);
+        assert_eq!(select(&both, Some("swiftshader")).unwrap().index, 0);
+        assert_eq!(select(&both, Some("0")).unwrap().index, 0);
+        let gpu = device(2, "NVIDIA H100", vk::PhysicalDeviceType::DISCRETE_GPU);
+        let all = [swiftshader, lavapipe, gpu];
+        assert_eq!(select(&all, None).unwrap().index, 2);
+        let e = select(&all, Some("radeon")).unwrap_err().to_string();
+        assert!(e.contains("radeon") && e.contains("1: llvmpipe"), "{e}");
     }
 }

@@ -119,10 +119,15 @@ impl Instance {
         }
         let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
             .vk("vkEnumerateInstanceExtensionProperties")?;
-        let has_debug_utils = extensions.iter().any(|e| {
-            e.extension_name_as_c_str()
-                .is_ok_and(|n| n == debug_utils::NAME)
-        }) || options.validation;
+        let has_extension = |name: &CStr| {
+            extensions
+                .iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name))
+        };
+        let has_debug_utils = has_extension(debug_utils::NAME) || options.validation;
+        // A loader that offers portability enumeration (the Vulkan SDK's on
+        // macOS, with MoltenVK) lists portability drivers only when asked.
+        let portability = has_extension(ash::khr::portability_enumeration::NAME);
 
         let app = vk::ApplicationInfo::default()
             .application_name(c"vkwave")
@@ -133,6 +138,9 @@ impl Instance {
         let mut ext_ptrs = Vec::new();
         if has_debug_utils {
             ext_ptrs.push(debug_utils::NAME.as_ptr());
+        }
+        if portability {
+            ext_ptrs.push(ash::khr::portability_enumeration::NAME.as_ptr());
         }
         if options.validation {
             layer_ptrs.push(VALIDATION_LAYER.as_ptr());
@@ -162,7 +170,13 @@ impl Instance {
         // One copy chained into instance creation (covers vkCreateInstance and
         // vkDestroyInstance), one for the messenger itself.
         let mut chained_messenger = messenger_info();
+        let flags = if portability {
+            vk::InstanceCreateFlags::ENUMERATE_PORTABILITY_KHR
+        } else {
+            vk::InstanceCreateFlags::empty()
+        };
         let mut create_info = vk::InstanceCreateInfo::default()
+            .flags(flags)
             .application_info(&app)
             .enabled_layer_names(&layer_ptrs)
             .enabled_extension_names(&ext_ptrs);
