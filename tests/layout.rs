@@ -347,6 +347,53 @@ fn descriptor_bindings_agree_with_the_shaders() {
     }
 }
 
+/// Each pipeline's layout holds only the bindings its SPIR-V declares
+/// (vk::spirv::buffer_bindings, against this file's own reflection): the
+/// most storage buffers one kernel binds is what a device must allow per
+/// stage (render::required_storage_buffers). It was 31 for every kernel
+/// when each bound the whole layout; the Vulkan portability goal is 16.
+#[test]
+fn each_kernel_binds_only_its_own_buffers() {
+    let mut most = (0, "");
+    for (kernel, r) in every_kernel() {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(kernel.spirv())).unwrap();
+        let got = vkwave::vk::spirv::buffer_bindings(&words).unwrap();
+        let mut want: Vec<(u32, ash::vk::DescriptorType)> = r
+            .bindings
+            .iter()
+            .map(|(var, &number)| {
+                let ty = if r.variables[var].1 == 2 {
+                    ash::vk::DescriptorType::UNIFORM_BUFFER
+                } else {
+                    ash::vk::DescriptorType::STORAGE_BUFFER
+                };
+                (number, ty)
+            })
+            .collect();
+        want.sort_by_key(|&(n, _)| n);
+        assert_eq!(got, want, "{}", kernel.name());
+        let storage = got
+            .iter()
+            .filter(|(_, t)| *t == ash::vk::DescriptorType::STORAGE_BUFFER)
+            .count();
+        if storage > most.0 {
+            most = (storage, kernel.name());
+        }
+    }
+    assert_eq!(
+        most.0 as u32,
+        vkwave::render::required_storage_buffers(),
+        "the device check asks for what the largest kernel binds ({})",
+        most.1
+    );
+    assert!(
+        most.0 <= 19,
+        "{} binds {} storage buffers: more than the 19 of the wavefront's shade kernel, the most so far (the goal is 16)",
+        most.1,
+        most.0
+    );
+}
+
 #[test]
 fn specialization_constants_agree_with_the_shaders() {
     let mut checked = 0;

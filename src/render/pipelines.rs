@@ -94,6 +94,28 @@ pub(super) fn compile_helpers(n: usize) -> usize {
     threads.min(n) - 1
 }
 
+/// The most storage buffers one kernel binds: each pipeline's layout holds
+/// the bindings its SPIR-V declares and no others (vk::spirv), so this is
+/// what a device must allow per stage.
+pub fn required_storage_buffers() -> u32 {
+    static N: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+    *N.get_or_init(|| {
+        Kernel::ALL
+            .iter()
+            .map(|k| {
+                let words =
+                    ash::util::read_spv(&mut std::io::Cursor::new(k.spirv())).unwrap_or_default();
+                crate::vk::spirv::buffer_bindings(&words)
+                    .unwrap_or_default()
+                    .iter()
+                    .filter(|(_, ty)| *ty == ash::vk::DescriptorType::STORAGE_BUFFER)
+                    .count() as u32
+            })
+            .max()
+            .unwrap_or(0)
+    })
+}
+
 /// How long one pipeline's compile (its warm-up dispatch) may take before it
 /// fails as stuck. Cold compiles on lavapipe take up to seconds per kernel;
 /// this is far past any of them, and shorter than a CI run.
@@ -116,7 +138,6 @@ impl Renderer {
                 &self.device,
                 kernel.name(),
                 kernel.spirv(),
-                self.layout(kernel.layout()).raw,
                 kernel.layout().push_bytes() as u32,
                 &features.constants(),
             )?;

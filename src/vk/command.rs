@@ -114,6 +114,7 @@ impl CommandContext {
             passes: Vec::new(),
             timed: 0,
             depth: None,
+            error: None,
         })
     }
 
@@ -199,6 +200,9 @@ pub struct Recorder<'a> {
     passes: Vec<(String, Option<u32>)>,
     timed: u32,
     depth: Option<u32>,
+    /// A descriptor set that could not be made for a dispatch: the
+    /// submission fails with it.
+    error: Option<Error>,
 }
 
 impl Recorder<'_> {
@@ -263,6 +267,9 @@ impl Recorder<'_> {
         push: &[u8],
         groups: [u32; 3],
     ) {
+        let Some(set) = self.set_for(pipeline, set) else {
+            return;
+        };
         self.pass(name, |dev, cmd| unsafe {
             bind(dev, cmd, pipeline, set, push);
             dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
@@ -280,10 +287,29 @@ impl Recorder<'_> {
         args: &Buffer,
         offset: u64,
     ) {
+        let Some(set) = self.set_for(pipeline, set) else {
+            return;
+        };
         self.pass(name, |dev, cmd| unsafe {
             bind(dev, cmd, pipeline, set, push);
             dev.cmd_dispatch_indirect(cmd, args.raw, offset);
         });
+    }
+
+    /// `set` for `pipeline`'s layout; None (and the submission's error)
+    /// when it cannot be made.
+    fn set_for(
+        &mut self,
+        pipeline: &ComputePipeline,
+        set: &DescriptorSet,
+    ) -> Option<vk::DescriptorSet> {
+        match set.for_layout(&pipeline.set_layout) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                self.error.get_or_insert(e);
+                None
+            }
+        }
     }
 
     /// Zero-fills a buffer (a transfer write; put a barrier before its readers).
@@ -347,6 +373,11 @@ impl Recorder<'_> {
     pub fn submit_and_wait(self) -> Result<Vec<PassTime>> {
         let ctx = self.ctx;
         let raw = &ctx.device.raw;
+        if let Some(e) = self.error {
+            // Ended, so that the next recording can begin it again.
+            unsafe { raw.end_command_buffer(ctx.cmd) }.vk("vkEndCommandBuffer")?;
+            return Err(e);
+        }
         let describe = || {
             let names: Vec<String> = self
                 .passes
@@ -404,7 +435,7 @@ unsafe fn bind(
     dev: &ash::Device,
     cmd: vk::CommandBuffer,
     pipeline: &ComputePipeline,
-    set: &DescriptorSet,
+    set: vk::DescriptorSet,
     push: &[u8],
 ) {
     unsafe {
@@ -414,7 +445,7 @@ unsafe fn bind(
             vk::PipelineBindPoint::COMPUTE,
             pipeline.layout,
             0,
-            &[set.raw],
+            &[set],
             &[],
         );
         if !push.is_empty() {

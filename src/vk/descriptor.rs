@@ -1,9 +1,10 @@
-//! Descriptor set layouts and sets (each set owns the small pool it came from).
+//! Descriptor set layouts and sets (each set owns the small pools its
+//! per-layout sets came from).
 
 use crate::error::{Error, Result, VkContext};
 use crate::vk::{Buffer, Device};
 use ash::vk;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 pub struct DescriptorSetLayout {
     device: Arc<Device>,
@@ -48,25 +49,68 @@ impl Drop for DescriptorSetLayout {
     }
 }
 
+/// The buffers of a descriptor set, by binding, for every layout that
+/// uses a subset of them: each pipeline's layout holds only the bindings
+/// its kernel declares (ComputePipeline::set_layout), and the set made for
+/// a layout, from a small pool of its own, is kept for the next dispatch.
 pub struct DescriptorSet {
     device: Arc<Device>,
-    pool: vk::DescriptorPool,
-    pub raw: vk::DescriptorSet,
+    buffers: Vec<(u32, vk::DescriptorType, vk::DescriptorBufferInfo)>,
+    made: Mutex<
+        Vec<(
+            vk::DescriptorSetLayout,
+            vk::DescriptorPool,
+            vk::DescriptorSet,
+        )>,
+    >,
 }
 
 impl DescriptorSet {
-    /// Allocates one set of `layout` and points every binding at its buffer.
-    /// `buffers` must name each binding of the layout exactly once.
+    /// The buffers for every binding of `layout` (the kernels' whole
+    /// layout, of which each pipeline uses a part). `buffers` must name
+    /// each binding of the layout.
     pub fn new(
         device: &Arc<Device>,
         layout: &DescriptorSetLayout,
         buffers: &[(u32, &Buffer)],
     ) -> Result<DescriptorSet> {
-        for &(b, _) in &layout.bindings {
-            if !buffers.iter().any(|&(x, _)| x == b) {
+        let mut list = Vec::new();
+        for &(b, ty) in &layout.bindings {
+            let Some((_, buffer)) = buffers.iter().find(|&&(x, _)| x == b) else {
                 return Err(Error::Invalid(format!(
                     "descriptor binding {b} has no buffer"
                 )));
+            };
+            list.push((b, ty, buffer.descriptor()));
+        }
+        Ok(DescriptorSet {
+            device: Arc::clone(device),
+            buffers: list,
+            made: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// The set for `layout` (a pipeline's), made on first use: each of its
+    /// bindings must be one of this set's, of the same type.
+    pub fn for_layout(&self, layout: &DescriptorSetLayout) -> Result<vk::DescriptorSet> {
+        let mut made = self.made.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(&(_, _, set)) = made.iter().find(|(l, _, _)| *l == layout.raw) {
+            return Ok(set);
+        }
+        let mut infos = Vec::new();
+        for &(b, ty) in &layout.bindings {
+            match self.buffers.iter().find(|(x, _, _)| *x == b) {
+                Some(&(_, t, info)) if t == ty => infos.push((b, ty, [info])),
+                Some(&(_, t, _)) => {
+                    return Err(Error::Invalid(format!(
+                        "descriptor binding {b} is a {t:?} in the set and a {ty:?} in the pipeline's layout"
+                    )))
+                }
+                None => {
+                    return Err(Error::Invalid(format!(
+                        "descriptor binding {b} has no buffer"
+                    )))
+                }
             }
         }
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
@@ -79,62 +123,47 @@ impl DescriptorSet {
                 }),
             }
         }
+        let raw = &self.device.raw;
         let pool_info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
-        let pool = unsafe { device.raw.create_descriptor_pool(&pool_info, None) }
-            .vk("vkCreateDescriptorPool")?;
+        let pool =
+            unsafe { raw.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
         let layouts = [layout.raw];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
             .set_layouts(&layouts);
-        let raw = match unsafe { device.raw.allocate_descriptor_sets(&alloc) } {
+        let set = match unsafe { raw.allocate_descriptor_sets(&alloc) } {
             Ok(s) => s[0],
             Err(result) => {
-                unsafe { device.raw.destroy_descriptor_pool(pool, None) };
+                unsafe { raw.destroy_descriptor_pool(pool, None) };
                 return Err(Error::Vk {
                     call: "vkAllocateDescriptorSets",
                     result,
                 });
             }
         };
-        let set = DescriptorSet {
-            device: Arc::clone(device),
-            pool,
-            raw,
-        };
-        set.write(layout, buffers);
-        Ok(set)
-    }
-
-    /// Re-points bindings at other buffers (the set must not be in use).
-    pub fn write(&self, layout: &DescriptorSetLayout, buffers: &[(u32, &Buffer)]) {
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> =
-            buffers.iter().map(|(_, b)| [b.descriptor()]).collect();
-        let writes: Vec<vk::WriteDescriptorSet> = buffers
+        let writes: Vec<vk::WriteDescriptorSet> = infos
             .iter()
-            .zip(&infos)
-            .filter_map(|((binding, _), info)| {
-                let ty = layout
-                    .bindings
-                    .iter()
-                    .find(|(b, _)| b == binding)
-                    .map(|(_, t)| *t)?;
-                Some(
-                    vk::WriteDescriptorSet::default()
-                        .dst_set(self.raw)
-                        .dst_binding(*binding)
-                        .descriptor_type(ty)
-                        .buffer_info(info),
-                )
+            .map(|(b, ty, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(*b)
+                    .descriptor_type(*ty)
+                    .buffer_info(info)
             })
             .collect();
-        unsafe { self.device.raw.update_descriptor_sets(&writes, &[]) };
+        unsafe { raw.update_descriptor_sets(&writes, &[]) };
+        made.push((layout.raw, pool, set));
+        Ok(set)
     }
 }
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
-        unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
+        let made = self.made.get_mut().unwrap_or_else(|e| e.into_inner());
+        for &(_, pool, _) in made.iter() {
+            unsafe { self.device.raw.destroy_descriptor_pool(pool, None) };
+        }
     }
 }

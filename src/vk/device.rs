@@ -10,9 +10,6 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 /// What vkwave needs to know about a physical device: identity and the limits
 /// that shape batching and dispatches.
-/// Storage buffers every kernel's descriptor set holds (render/bindings.rs
-/// Binding: every row but the frame block); lavapipe allows 32 per stage.
-pub const REQUIRED_STORAGE_BUFFERS: u32 = 31;
 
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
@@ -208,11 +205,12 @@ impl Device {
                 what: "subgroup arithmetic operations in compute shaders".into(),
             });
         }
-        if info.max_per_stage_storage_buffers < REQUIRED_STORAGE_BUFFERS {
+        let required = crate::render::required_storage_buffers();
+        if info.max_per_stage_storage_buffers < required {
             return Err(Error::Unsupported {
                 device: info.name.clone(),
                 what: format!(
-                    "{REQUIRED_STORAGE_BUFFERS} storage buffers per stage (it has {})",
+                    "{required} storage buffers per stage (it has {})",
                     info.max_per_stage_storage_buffers
                 ),
             });

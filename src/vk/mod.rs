@@ -9,6 +9,7 @@ pub mod device;
 pub mod instance;
 pub mod pipeline;
 pub mod query;
+pub mod spirv;
 
 pub use buffer::Buffer;
 pub use command::{CommandContext, Recorder};

@@ -3,7 +3,7 @@
 //! pipeline through LLVM here, which is the dominant start-up cost.
 
 use crate::error::{Error, Result, VkContext};
-use crate::vk::Device;
+use crate::vk::{DescriptorSetLayout, Device};
 use ash::vk;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -13,6 +13,10 @@ pub struct ComputePipeline {
     pub name: String,
     pub raw: vk::Pipeline,
     pub layout: vk::PipelineLayout,
+    /// The layout of its descriptor set: the bindings its SPIR-V declares,
+    /// no others (vk::spirv), so that no kernel needs more per stage than
+    /// it reads.
+    pub set_layout: DescriptorSetLayout,
     /// Wall time of vkCreateComputePipelines (shader compilation in the driver).
     pub create_time: Duration,
 }
@@ -22,17 +26,19 @@ impl ComputePipeline {
         device: &Arc<Device>,
         name: &str,
         spirv: &[u8],
-        set_layout: vk::DescriptorSetLayout,
         push_constant_bytes: u32,
         specialization: &[u32],
     ) -> Result<ComputePipeline> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}' is malformed: {e}")))?;
+        let bindings = crate::vk::spirv::buffer_bindings(&words)
+            .ok_or_else(|| Error::Invalid(format!("SPIR-V of '{name}' is malformed")))?;
+        let set_layout = DescriptorSetLayout::new(device, &bindings)?;
         let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
         let raw_dev = &device.raw;
         let module = unsafe { raw_dev.create_shader_module(&module_info, None) }
             .vk("vkCreateShaderModule")?;
-        let set_layouts = [set_layout];
+        let set_layouts = [set_layout.raw];
         let ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
             .offset(0)
@@ -95,6 +101,7 @@ impl ComputePipeline {
             name: name.to_string(),
             raw,
             layout,
+            set_layout,
             create_time,
         })
     }
