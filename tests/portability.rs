@@ -2,8 +2,8 @@
 //! package `chromium`; `.ci/install` installs it), listed before lavapipe.
 //! vkwave still picks lavapipe by default, and on SwiftShader (subgroups of
 //! 4, 30 storage buffers per stage: the kernels bind at most 19) the
-//! wavefront path tracer and Whitted's wavefront render the Cornell box as
-//! lavapipe does, under the validation layers.
+//! wavefront path tracer (raw and denoised) and Whitted's wavefront render
+//! the Cornell box as lavapipe does, under the validation layers.
 
 mod common;
 
@@ -71,12 +71,16 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
     ]);
     assert!(err.contains("device: llvmpipe"), "{err}");
     // Measured: path 4.6e-4 (a few paths sent elsewhere by rounding),
-    // Whitted 1.0e-7.
-    for (integrator, spp, max_rmse) in [("path", "8", 0.01), ("whitted", "2", 1e-5)] {
+    // Whitted 1.0e-7, the path tracer denoised (a-trous) 3.4e-4.
+    for (integrator, spp, denoise, max_rmse) in [
+        ("path", "8", false, 0.01),
+        ("whitted", "2", false, 1e-5),
+        ("path", "4", true, 0.01),
+    ] {
         let mut images = Vec::new();
         for device in ["swiftshader", "llvmpipe"] {
-            let out = d.join(format!("{integrator}-{device}.exr"));
-            let err = ok(&[
+            let out = d.join(format!("{integrator}-{denoise}-{device}.exr"));
+            let mut args = vec![
                 "render",
                 "cornell",
                 "--device",
@@ -94,7 +98,11 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
                 "--validate",
                 "-o",
                 out.to_str().unwrap(),
-            ]);
+            ];
+            if denoise {
+                args.push("--denoise");
+            }
+            let err = ok(&args);
             assert!(
                 err.to_lowercase().contains(&format!("device: {device}")),
                 "{err}"
