@@ -414,12 +414,12 @@ impl Recorder<'_> {
         }
         let mut times = Vec::new();
         if let Some(ts) = &ctx.timestamps {
-            let ns = ts.read_ns(self.timed * 2)?;
-            for (i, (name, depth)) in self.passes.iter().take(self.timed as usize).enumerate() {
+            let spans = ts.read_spans_ns(self.timed * 2)?;
+            for ((name, depth), ns) in self.passes.iter().zip(spans) {
                 times.push(PassTime {
                     name: name.clone(),
                     depth: *depth,
-                    ns: (ns[2 * i + 1] - ns[2 * i]).max(0.0),
+                    ns,
                 });
             }
         }

@@ -39,8 +39,9 @@ impl TimestampPool {
         }))
     }
 
-    /// Reads `count` timestamps (waits for availability) and returns them in ns.
-    pub fn read_ns(&self, count: u32) -> Result<Vec<f64>> {
+    /// Reads `count` timestamps (waits for availability) as pairs (begin,
+    /// end) and returns each pair's span in ns.
+    pub fn read_spans_ns(&self, count: u32) -> Result<Vec<f64>> {
         let mut data = vec![0u64; count as usize];
         if count > 0 {
             unsafe {
@@ -54,14 +55,37 @@ impl TimestampPool {
             .vk("vkGetQueryPoolResults")?;
         }
         Ok(data
-            .iter()
-            .map(|&t| (t & self.valid_mask) as f64 * self.period_ns)
+            .chunks_exact(2)
+            .map(|p| span_ticks(p[0], p[1], self.valid_mask) as f64 * self.period_ns)
             .collect())
     }
+}
+
+/// Ticks from `begin` to `end` on a counter of `mask`'s bits, which may
+/// have wrapped once between them (Vulkan allows counters of 36 to 64
+/// bits; a 36-bit one at 1 GHz wraps every 69 s, and a wrap inside a pass
+/// gave it no time at all).
+fn span_ticks(begin: u64, end: u64, mask: u64) -> u64 {
+    (end & mask).wrapping_sub(begin & mask) & mask
 }
 
 impl Drop for TimestampPool {
     fn drop(&mut self) {
         unsafe { self.device.raw.destroy_query_pool(self.raw, None) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn spans_survive_a_wrap_of_a_narrow_counter() {
+        let m36 = (1u64 << 36) - 1;
+        assert_eq!(super::span_ticks(m36 - 99, 1, m36), 101);
+        let m32 = (1u64 << 32) - 1;
+        assert_eq!(super::span_ticks(10, 25, m32), 15);
+        assert_eq!(super::span_ticks(m32 - 4, 5, m32), 10);
+        // Bits above the counter's width are not part of it.
+        assert_eq!(super::span_ticks(1 << 40 | 7, 9, m32), 2);
+        assert_eq!(super::span_ticks(3, 1000, u64::MAX), 997);
     }
 }
