@@ -39,6 +39,35 @@ fn render_cornell_png_under_validation() {
     );
 }
 
+/// The traversal reads its node and leaf rows as texel buffers, or as
+/// storage buffers where a scene's rows are more than the device's texel
+/// buffers hold (VKWAVE_TRAVERSAL_ROWS=storage forces that here): the same
+/// image bit for bit either way, under validation (primitives: triangles,
+/// spheres, shapes and planes in the BVH's leaves; the path tracer's
+/// wavefront and Whitted's megakernel).
+#[test]
+fn traversal_rows_as_texels_or_storage_buffers_make_the_same_image() {
+    let dir = tempfile::tempdir().unwrap();
+    for (scene, integrator) in [("primitives", "path"), ("cornell", "whitted")] {
+        let out = |how: &str| dir.path().join(format!("{scene}-{how}.exr"));
+        let cli = |path: &Path| {
+            Cli::render(scene, path)
+                .opt("--integrator", integrator)
+                .opt("--width", 48)
+                .opt("--spp", 2)
+                .arg("--validate")
+        };
+        let o = cli(&out("texels")).ok();
+        assert!(!stderr(&o).contains("storage-rows"), "{}", stderr(&o));
+        let o = cli(&out("storage")).ok_with_env("VKWAVE_TRAVERSAL_ROWS", "storage");
+        assert!(stderr(&o).contains("storage-rows"), "{}", stderr(&o));
+        let a = vkwave::farm::read_exr(&out("texels")).unwrap();
+        let b = vkwave::farm::read_exr(&out("storage")).unwrap();
+        assert!(a.pixels.iter().any(|p| p[0] > 0.0), "{scene}: black image");
+        assert_eq!(a.pixels, b.pixels, "{scene} {integrator}");
+    }
+}
+
 #[test]
 fn render_exr_is_linear_float() {
     let dir = tempfile::tempdir().unwrap();

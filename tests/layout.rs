@@ -24,6 +24,31 @@ struct Reflection {
     variables: HashMap<u32, (u32, u32)>,
     /// pointer type id -> pointee type id
     pointers: HashMap<u32, u32>,
+    /// image type id -> (Dim, Sampled)
+    images: HashMap<u32, (u32, u32)>,
+}
+
+impl Reflection {
+    /// The name the layout gives binding variable `var` (its block's, or
+    /// for a texel buffer the variable's own) and its descriptor type, from
+    /// its storage class (Uniform 2, StorageBuffer 12, UniformConstant 0
+    /// with an image of Dim Buffer: Sampled 1 a uniform, 2 a storage texel
+    /// buffer).
+    fn descriptor(&self, var: u32) -> (&str, ash::vk::DescriptorType) {
+        use ash::vk::DescriptorType as T;
+        let (ptr, class) = self.variables[&var];
+        let pointee = self.pointers[&ptr];
+        match class {
+            2 => (&self.names[&pointee], T::UNIFORM_BUFFER),
+            12 => (&self.names[&pointee], T::STORAGE_BUFFER),
+            0 => match self.images.get(&pointee) {
+                Some(&(5, 1)) => (&self.names[&var], T::UNIFORM_TEXEL_BUFFER),
+                Some(&(5, 2)) => (&self.names[&var], T::STORAGE_TEXEL_BUFFER),
+                other => panic!("binding variable {var}: image {other:?} is not a texel buffer"),
+            },
+            _ => panic!("binding variable {var}: storage class {class}"),
+        }
+    }
 }
 
 fn literal_string(words: &[u32]) -> String {
@@ -69,6 +94,10 @@ fn reflect(spirv: &[u8]) -> Reflection {
             // OpMemberDecorate: Offset 35
             72 if a[2] == 35 => {
                 r.member_offsets.insert((a[0], a[1]), a[3]);
+            }
+            // OpTypeImage: result, sampled type, Dim, Depth, Arrayed, MS, Sampled
+            25 => {
+                r.images.insert(a[0], (a[2], a[6]));
             }
             // OpTypePointer
             32 => {
@@ -309,8 +338,7 @@ fn descriptor_bindings_agree_with_the_shaders() {
         let table = kind.bindings();
         for (&var, &number) in &r.bindings {
             assert_eq!(r.sets.get(&var), Some(&0), "{}: set 0 only", kernel.name());
-            let (ptr, class) = r.variables[&var];
-            let block = &r.names[&r.pointers[&ptr]];
+            let (block, want) = r.descriptor(var);
             let &(_, ty, name) = table
                 .iter()
                 .find(|(n, _, _)| *n == number)
@@ -326,13 +354,6 @@ fn descriptor_bindings_agree_with_the_shaders() {
                 "{}: binding {number} is {block} in GLSL, {name} in the {kind:?} layout",
                 kernel.name()
             );
-            // Storage classes: Uniform 2, StorageBuffer 12.
-            let want = if class == 2 {
-                ash::vk::DescriptorType::UNIFORM_BUFFER
-            } else {
-                assert_eq!(class, 12, "{}: {block}'s storage class", kernel.name());
-                ash::vk::DescriptorType::STORAGE_BUFFER
-            };
             assert_eq!(ty, want, "{}: {block}'s descriptor type", kernel.name());
             seen.insert((kind, number));
         }
@@ -361,14 +382,7 @@ fn each_kernel_binds_only_its_own_buffers() {
         let mut want: Vec<(u32, ash::vk::DescriptorType)> = r
             .bindings
             .iter()
-            .map(|(var, &number)| {
-                let ty = if r.variables[var].1 == 2 {
-                    ash::vk::DescriptorType::UNIFORM_BUFFER
-                } else {
-                    ash::vk::DescriptorType::STORAGE_BUFFER
-                };
-                (number, ty)
-            })
+            .map(|(&var, &number)| (number, r.descriptor(var).1))
             .collect();
         want.sort_by_key(|&(n, _)| n);
         assert_eq!(got, want, "{}", kernel.name());

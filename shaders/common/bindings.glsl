@@ -3,6 +3,7 @@
 #define VKWAVE_BINDINGS_GLSL
 #extension GL_EXT_buffer_reference : require
 #extension GL_EXT_buffer_reference_uvec2 : require
+#extension GL_EXT_samplerless_texture_functions : require
 #include "types.glsl"
 
 layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
@@ -12,18 +13,22 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock { GpuFrame frame; };
 // slot j is rows 3j .. 3j + 2), in BVH leaf order or primitive order.
 layout(set = 0, binding = 1, std430) readonly buffer NodeBuf { uvec4 node_rows[]; };
 layout(set = 0, binding = 2, std430) readonly buffer LeafPrimBuf { uvec4 leaf_rows[]; };
-// The traversal reads these two as storage buffers; the arrays that
-// shading reads (triangles and their normals and extras at a hit,
-// materials, textures) come through their device addresses
+// The same rows as uniform texel buffers (RGBA32UI), which the traversal
+// reads unless ROWS_IN_STORAGE (a scene with more rows than the device's
+// texel buffers hold): on lavapipe a texel fetch is one 16-byte load per
+// lane and no branch, where a storage-buffer row at a per-lane index is a
+// bounds-checked branch per lane and dword (0.7-0.85x the frame time).
+layout(set = 0, binding = 37) uniform utextureBuffer node_texels;
+layout(set = 0, binding = 38) uniform utextureBuffer leaf_texels;
+#define NODE_ROW(i) (ROWS_IN_STORAGE ? node_rows[i] : texelFetch(node_texels, int(i)))
+#define LEAF_ROW(i) (ROWS_IN_STORAGE ? leaf_rows[i] : texelFetch(leaf_texels, int(i)))
+// The arrays that shading reads (triangles and their normals and extras at
+// a hit, materials, textures) come through their device addresses
 // (frame.*_addr, src/render/scene_upload.rs: GpuScene::frame). On lavapipe
 // a storage-buffer load at a per-lane index is a bounds-checked branch per
 // lane, built in the IR, where a load through a buffer reference is one
 // masked gather (which LLVM may still split per lane, after its IR
-// passes): shading's whole-struct reads compile in half the time. In the
-// traversal loop the gather's 64-bit lane addresses cost 10-20% of a
-// frame on the CPU device (docs/cold-start.md), so its rows stay bound.
-#define NODE_ROW(i) (node_rows[i])
-#define LEAF_ROW(i) (leaf_rows[i])
+// passes): shading's whole-struct reads compile in half the time.
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriangleRef { GpuTriangle triangles_ref[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriNormalsRef { GpuTriNormals tri_normals_ref[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer MaterialRef { GpuMaterial materials_ref[]; };
@@ -126,6 +131,9 @@ layout(constant_id = 9) const bool SCENE_HAS_ENV_MAP = true;
 // Spheres in the scene (a glTF file has none): without, no sphere test in
 // the leaves and no sphere read in shading or emitter sampling.
 layout(constant_id = 10) const bool SCENE_HAS_SPHERES = true;
+// The traversal's rows come from node_rows and leaf_rows (storage buffers)
+// instead of node_texels and leaf_texels (see NODE_ROW).
+layout(constant_id = 11) const bool ROWS_IN_STORAGE = false;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

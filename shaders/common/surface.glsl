@@ -53,11 +53,11 @@ Surface surface_at(Hit h, vec3 o, vec3 d) {
             // mirroring transform turns the geometric normal over (the
             // copy's edges cross the other way) and flips the bitangent.
             uint r = 4u * h.inst;
-            vec4 w0 = uintBitsToFloat(node_rows[r]), w1 = uintBitsToFloat(node_rows[r + 1u]);
-            vec4 w2 = uintBitsToFloat(node_rows[r + 2u]);
-            vec4 m0 = uintBitsToFloat(node_rows[r + 3u]), m1 = uintBitsToFloat(node_rows[r + 4u]);
-            vec4 m2 = uintBitsToFloat(node_rows[r + 5u]);
-            bool mirrored = (node_rows[r + 6u].y & INSTANCE_MIRRORED) != 0u;
+            vec4 w0 = uintBitsToFloat(NODE_ROW(r)), w1 = uintBitsToFloat(NODE_ROW(r + 1u));
+            vec4 w2 = uintBitsToFloat(NODE_ROW(r + 2u));
+            vec4 m0 = uintBitsToFloat(NODE_ROW(r + 3u)), m1 = uintBitsToFloat(NODE_ROW(r + 4u));
+            vec4 m2 = uintBitsToFloat(NODE_ROW(r + 5u));
+            bool mirrored = (NODE_ROW(r + 6u).y & INSTANCE_MIRRORED) != 0u;
             vec3 ng = normalize(s.ng.x * w0.xyz + s.ng.y * w1.xyz + s.ng.z * w2.xyz);
             s.ng = mirrored ? -ng : ng;
             vec3 ns = s.ns.x * w0.xyz + s.ns.y * w1.xyz + s.ns.z * w2.xyz;

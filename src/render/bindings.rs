@@ -76,6 +76,10 @@ binding_enum! {
         RadiosityElements = 34 => "RadiosityElementBuf",
         RadiosityShooters = 35 => "RadiosityShooterBuf",
         RadiosityState = 36 => "RadiosityStateBuf",
+        /// Nodes and LeafPrims again, as uniform texel buffers (RGBA32UI
+        /// rows): what the traversal reads.
+        NodeTexels = 37 => "node_texels",
+        LeafTexels = 38 => "leaf_texels",
     }
 }
 
@@ -109,12 +113,10 @@ impl LayoutKind {
     /// (binding number, descriptor type, GLSL block name) of each binding.
     pub fn bindings(self) -> Vec<(u32, DescriptorType, &'static str)> {
         match self {
-            LayoutKind::Render => Binding::table(|b| {
-                if b == Binding::Frame {
-                    DescriptorType::UNIFORM_BUFFER
-                } else {
-                    DescriptorType::STORAGE_BUFFER
-                }
+            LayoutKind::Render => Binding::table(|b| match b {
+                Binding::Frame => DescriptorType::UNIFORM_BUFFER,
+                Binding::NodeTexels | Binding::LeafTexels => DescriptorType::UNIFORM_TEXEL_BUFFER,
+                _ => DescriptorType::STORAGE_BUFFER,
             }),
             LayoutKind::Denoise => DenoiseBinding::table(|_| DescriptorType::STORAGE_BUFFER),
             LayoutKind::Upscale => UpscaleBinding::table(|_| DescriptorType::STORAGE_BUFFER),

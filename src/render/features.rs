@@ -8,7 +8,7 @@ use super::*;
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
 /// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
 /// INTEGRATOR_RADIOSITY, SCENE_HAS_INSTANCES, MATERIAL_FEATURES,
-/// SCENE_HAS_ENV_MAP, SCENE_HAS_SPHERES) of the pipelines, so
+/// SCENE_HAS_ENV_MAP, SCENE_HAS_SPHERES, ROWS_IN_STORAGE) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -30,6 +30,10 @@ pub struct SceneFeatures {
     pub env_map: bool,
     /// Spheres (SCENE_HAS_SPHERES).
     pub spheres: bool,
+    /// The traversal reads its node and leaf rows from storage buffers
+    /// instead of texel buffers (ROWS_IN_STORAGE): the scene's rows are
+    /// more than the device's texel buffers hold.
+    pub storage_rows: bool,
     /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
     pub materials: MaterialFeatures,
 }
@@ -112,7 +116,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 11] = [
+pub const SPEC_CONSTANTS: [&str; 12] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -124,6 +128,7 @@ pub const SPEC_CONSTANTS: [&str; 11] = [
     "MATERIAL_FEATURES",
     "SCENE_HAS_ENV_MAP",
     "SCENE_HAS_SPHERES",
+    "ROWS_IN_STORAGE",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -154,6 +159,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.masks, "masks"),
             (self.instances, "instances"),
             (self.env_map, "env"),
+            (self.storage_rows, "storage-rows"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -189,11 +195,12 @@ impl SceneFeatures {
         materials: MaterialFeatures::ALL,
         env_map: true,
         spheres: true,
+        storage_rows: false,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 11] {
+    pub fn constants(self) -> [u32; 12] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -206,6 +213,7 @@ impl SceneFeatures {
             self.materials.0,
             self.env_map as u32,
             self.spheres as u32,
+            self.storage_rows as u32,
         ]
     }
 }

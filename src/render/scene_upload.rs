@@ -43,6 +43,10 @@ pub struct GpuScene {
     textures: Buffer,
     has_textures: bool,
     has_masks: bool,
+    /// The traversal reads the node and leaf rows as storage buffers: they
+    /// are more texels than the device's texel buffers hold (or
+    /// VKWAVE_TRAVERSAL_ROWS=storage asks for it; SceneFeatures::storage_rows).
+    storage_rows: bool,
     /// The BSDF parts its materials use (the MATERIAL_FEATURES constant).
     material_features: super::MaterialFeatures,
     pub plane_count: u32,
@@ -98,6 +102,21 @@ impl Fixed {
                 .collect(),
         }
     }
+}
+
+/// Whether the traversal must read `node_bytes` and `leaf_bytes` of rows as
+/// storage buffers: either is more RGBA32UI texels than `info`'s
+/// maxTexelBufferElements, or VKWAVE_TRAVERSAL_ROWS=storage (to measure
+/// the two ways on one device). Texel fetches are the default: on
+/// lavapipe a storage-buffer load at a per-lane index is a bounds-checked
+/// branch per lane and per dword, a texel fetch one 16-byte load per lane
+/// without branches (docs/benchmark.md).
+fn storage_rows(info: &crate::vk::DeviceInfo, node_bytes: usize, leaf_bytes: usize) -> bool {
+    if std::env::var("VKWAVE_TRAVERSAL_ROWS").is_ok_and(|v| v == "storage") {
+        return true;
+    }
+    let max = info.max_texel_buffer_elements as usize;
+    node_bytes.div_ceil(16) > max || leaf_bytes.div_ceil(16) > max
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -502,6 +521,11 @@ impl GpuScene {
                 info.device_local_bytes
             )));
         }
+        let storage_rows = storage_rows(
+            info,
+            geometry.node_bytes().len(),
+            std::mem::size_of_val(&geometry.leaf_prims[..]),
+        );
         let up = |ctx: &mut CommandContext, name: &str, b: &[u8]| ctx.upload(name, b);
         let scene_gpu = GpuScene {
             name: scene.name.clone(),
@@ -546,6 +570,7 @@ impl GpuScene {
                 .materials
                 .iter()
                 .any(|m| m.alpha_cutoff.is_some() || m.alpha_blend),
+            storage_rows,
             material_features: super::MaterialFeatures::of(&materials),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
@@ -570,6 +595,11 @@ impl GpuScene {
             (Binding::Planes as u32, &self.planes),
             (Binding::PolygonVerts as u32, &self.polygon_verts),
         ];
+        // The other set binds the dummy there (Renderer::descriptor_set).
+        if !self.storage_rows {
+            b.push((Binding::NodeTexels as u32, &self.nodes));
+            b.push((Binding::LeafTexels as u32, &self.leaf_prims));
+        }
         if let Some(r) = &self.radiosity {
             b.push((Binding::RadiosityMap as u32, &r.map));
             b.push((Binding::RadiosityValues as u32, &r.values));
@@ -649,6 +679,7 @@ impl GpuScene {
             materials: self.material_features,
             env_map: false,
             spheres: self.sphere_count > 0,
+            storage_rows: self.storage_rows,
         }
     }
 

@@ -19,6 +19,8 @@ pub struct Buffer {
     allocation: Option<Allocation>,
     pub size: u64,
     pub name: String,
+    /// Its whole range as RGBA32UI texels, made on first use (texel_view).
+    texel_view: std::sync::OnceLock<vk::BufferView>,
 }
 
 impl Buffer {
@@ -92,6 +94,7 @@ impl Buffer {
             allocation: Some(allocation),
             size,
             name: name.to_string(),
+            texel_view: std::sync::OnceLock::new(),
         })
     }
 
@@ -103,6 +106,7 @@ impl Buffer {
             name,
             size,
             vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
                 | vk::BufferUsageFlags::TRANSFER_DST
                 | vk::BufferUsageFlags::TRANSFER_SRC
                 | vk::BufferUsageFlags::INDIRECT_BUFFER
@@ -146,6 +150,37 @@ impl Buffer {
             .ok_or_else(|| Error::Invalid(format!("buffer '{}' is not host-visible", self.name)))
     }
 
+    /// A view of the whole buffer as RGBA32UI texels (a uniform texel
+    /// buffer: Buffer::storage), made on first use and kept. Refused when
+    /// its texels are more than the device's maxTexelBufferElements.
+    pub fn texel_view(&self) -> Result<vk::BufferView> {
+        if let Some(&v) = self.texel_view.get() {
+            return Ok(v);
+        }
+        let texels = self.size / 16;
+        let max = self.device.info.max_texel_buffer_elements as u64;
+        if texels > max {
+            return Err(Error::OverLimits(format!(
+                "buffer '{}' is {texels} texels but {} views at most {max} per texel buffer",
+                self.name, self.device.info.name
+            )));
+        }
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(self.raw)
+            .format(vk::Format::R32G32B32A32_UINT)
+            .offset(0)
+            .range(texels * 16);
+        let view =
+            unsafe { self.device.raw.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+        match self.texel_view.set(view) {
+            Ok(()) => Ok(view),
+            Err(view) => {
+                unsafe { self.device.raw.destroy_buffer_view(view, None) };
+                Ok(*self.texel_view.get().expect("set"))
+            }
+        }
+    }
+
     /// Descriptor info covering the whole buffer.
     pub fn descriptor(&self) -> vk::DescriptorBufferInfo {
         vk::DescriptorBufferInfo::default()
@@ -157,6 +192,9 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if let Some(v) = self.texel_view.take() {
+            unsafe { self.device.raw.destroy_buffer_view(v, None) };
+        }
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);
         }

@@ -49,13 +49,20 @@ impl Drop for DescriptorSetLayout {
     }
 }
 
+/// What one binding of a set holds: a buffer range, or a texel view of one.
+#[derive(Clone, Copy)]
+enum Resource {
+    Buffer(vk::DescriptorBufferInfo),
+    Texels(vk::BufferView),
+}
+
 /// The buffers of a descriptor set, by binding, for every layout that
 /// uses a subset of them: each pipeline's layout holds only the bindings
 /// its kernel declares (ComputePipeline::set_layout), and the set made for
 /// a layout, from a small pool of its own, is kept for the next dispatch.
 pub struct DescriptorSet {
     device: Arc<Device>,
-    buffers: Vec<(u32, vk::DescriptorType, vk::DescriptorBufferInfo)>,
+    buffers: Vec<(u32, vk::DescriptorType, Resource)>,
     made: Mutex<
         Vec<(
             vk::DescriptorSetLayout,
@@ -81,7 +88,14 @@ impl DescriptorSet {
                     "descriptor binding {b} has no buffer"
                 )));
             };
-            list.push((b, ty, buffer.descriptor()));
+            let resource = match ty {
+                vk::DescriptorType::UNIFORM_TEXEL_BUFFER
+                | vk::DescriptorType::STORAGE_TEXEL_BUFFER => {
+                    Resource::Texels(buffer.texel_view()?)
+                }
+                _ => Resource::Buffer(buffer.descriptor()),
+            };
+            list.push((b, ty, resource));
         }
         Ok(DescriptorSet {
             device: Arc::clone(device),
@@ -100,7 +114,7 @@ impl DescriptorSet {
         let mut infos = Vec::new();
         for &(b, ty) in &layout.bindings {
             match self.buffers.iter().find(|(x, _, _)| *x == b) {
-                Some(&(_, t, info)) if t == ty => infos.push((b, ty, [info])),
+                Some(&(_, t, info)) if t == ty => infos.push((b, ty, info)),
                 Some(&(_, t, _)) => {
                     return Err(Error::Invalid(format!(
                         "descriptor binding {b} is a {t:?} in the set and a {ty:?} in the pipeline's layout"
@@ -143,14 +157,32 @@ impl DescriptorSet {
                 });
             }
         };
+        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = infos
+            .iter()
+            .map(|(_, _, r)| match r {
+                Resource::Buffer(info) => [*info],
+                Resource::Texels(_) => [vk::DescriptorBufferInfo::default()],
+            })
+            .collect();
+        let views: Vec<[vk::BufferView; 1]> = infos
+            .iter()
+            .map(|(_, _, r)| match r {
+                Resource::Texels(v) => [*v],
+                Resource::Buffer(_) => [vk::BufferView::null()],
+            })
+            .collect();
         let writes: Vec<vk::WriteDescriptorSet> = infos
             .iter()
-            .map(|(b, ty, info)| {
-                vk::WriteDescriptorSet::default()
+            .enumerate()
+            .map(|(i, (b, ty, r))| {
+                let w = vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(*b)
-                    .descriptor_type(*ty)
-                    .buffer_info(info)
+                    .descriptor_type(*ty);
+                match r {
+                    Resource::Buffer(_) => w.buffer_info(&buffer_infos[i]),
+                    Resource::Texels(_) => w.texel_buffer_view(&views[i]),
+                }
             })
             .collect();
         unsafe { raw.update_descriptor_sets(&writes, &[]) };

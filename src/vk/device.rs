@@ -23,6 +23,8 @@ pub struct DeviceInfo {
     pub timestamp_valid_bits: u32,
     pub timestamp_period_ns: f32,
     pub max_storage_buffer_range: u64,
+    /// maxTexelBufferElements: the most texels one texel-buffer view holds.
+    pub max_texel_buffer_elements: u32,
     pub max_memory_allocation_size: u64,
     pub max_compute_work_group_count: [u32; 3],
     pub max_push_constants_size: u32,
@@ -129,6 +131,7 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
             timestamp_valid_bits: family.timestamp_valid_bits,
             timestamp_period_ns: l.timestamp_period,
             max_storage_buffer_range: l.max_storage_buffer_range as u64,
+            max_texel_buffer_elements: l.max_texel_buffer_elements,
             max_memory_allocation_size: {
                 let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
                 let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
@@ -324,6 +327,7 @@ mod tests {
             timestamp_valid_bits: 64,
             timestamp_period_ns: 1.0,
             max_storage_buffer_range: 1 << 27,
+            max_texel_buffer_elements: 1 << 27,
             max_memory_allocation_size: 1 << 30,
             max_compute_work_group_count: [65535; 3],
             max_push_constants_size: 128,

@@ -4,6 +4,7 @@
 
 use ash::vk;
 
+const OP_TYPE_IMAGE: u32 = 25;
 const OP_TYPE_POINTER: u32 = 32;
 const OP_VARIABLE: u32 = 59;
 const OP_DECORATE: u32 = 71;
@@ -12,12 +13,14 @@ const DECORATION_BLOCK: u32 = 2;
 const DECORATION_BUFFER_BLOCK: u32 = 3;
 const DECORATION_BINDING: u32 = 33;
 const DECORATION_DESCRIPTOR_SET: u32 = 34;
+const STORAGE_UNIFORM_CONSTANT: u32 = 0;
 const STORAGE_UNIFORM: u32 = 2;
+const DIM_BUFFER: u32 = 5;
 const STORAGE_STORAGE_BUFFER: u32 = 12;
 
-/// The (binding, descriptor type) of every uniform and storage buffer the
-/// module declares in descriptor set 0, sorted by binding; None when the
-/// words are not SPIR-V.
+/// The (binding, descriptor type) of every uniform and storage buffer and
+/// uniform texel buffer the module declares in descriptor set 0, sorted by
+/// binding; None when the words are not SPIR-V.
 pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> {
     if words.len() < 5 || words[0] != 0x0723_0203 {
         return None;
@@ -26,6 +29,9 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
     let mut set = std::collections::HashMap::new();
     let mut buffer_block = std::collections::HashSet::new();
     let mut pointee = std::collections::HashMap::new();
+    // OpTypeImage results with Dim Buffer, and whether they are storage
+    // (Sampled 2) or sampled texel buffers.
+    let mut texel_images = std::collections::HashMap::new();
     let mut vars = Vec::new();
     let mut i = 5;
     while i < words.len() {
@@ -48,6 +54,10 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
                 DECORATION_BLOCK => {}
                 _ => {}
             },
+            // OpTypeImage result, sampled type, dim, depth, arrayed, ms, sampled.
+            OP_TYPE_IMAGE if ops.len() >= 7 && ops[2] == DIM_BUFFER => {
+                texel_images.insert(ops[0], ops[6] == 2);
+            }
             // OpTypePointer result, storage class, pointee type.
             OP_TYPE_POINTER if ops.len() >= 3 => {
                 pointee.insert(ops[0], ops[2]);
@@ -71,6 +81,10 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
                     vk::DescriptorType::STORAGE_BUFFER
                 }
                 STORAGE_UNIFORM => vk::DescriptorType::UNIFORM_BUFFER,
+                STORAGE_UNIFORM_CONSTANT => match texel_images.get(&block)? {
+                    true => vk::DescriptorType::STORAGE_TEXEL_BUFFER,
+                    false => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                },
                 _ => return None,
             };
             Some((b, kind))

@@ -385,6 +385,19 @@ impl Cli {
         vkwave(&words)
     }
 
+    /// Runs it with the environment variable `key` set to `value`, and
+    /// fails the test unless it succeeds.
+    pub fn ok_with_env(&self, key: &str, value: &str) -> std::process::Output {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkwave"))
+            .args(&self.0)
+            .env_remove("VKWAVE_DEVICE")
+            .env(key, value)
+            .output()
+            .expect("run vkwave");
+        assert!(o.status.success(), "{:?}: {}", self.0, stderr(&o));
+        o
+    }
+
     /// Runs it and fails the test, with what vkwave said, unless it succeeds.
     pub fn ok(&self) -> std::process::Output {
         let words: Vec<&str> = self.0.iter().map(String::as_str).collect();
