@@ -11,15 +11,20 @@
    whole process (start, pipeline creation, upload, render, write).
 2. Traversal: `vkwave bench --traversal-only` writes the very rays it traced
    (camera rays at pixel centres, one diffuse bounce from each camera hit)
-   with its Mrays/s; Embree (Python embreex, which bundles Embree 4, through
-   rtcIntersect1 / rtcOccluded1 per ray) traces the same rays against the same
-   triangles. Spheres (the heavy scene has five) are tessellated for Embree;
-   the hit agreement is printed as a check.
+   with its Mrays/s; native Embree 3 (Debian's libembree-dev, called from
+   the C++ harness embree_native.cpp, which this script compiles: the
+   strongest form of the peer) traces the same rays against the same
+   triangles, with rtcIntersect1 / rtcOccluded1 per ray on 1 and 2 threads
+   and the 8- and 16-wide packet calls on 2. `--embreex` adds Embree 4
+   through Python's embreex (one call per ray from a C loop), which
+   measured 1.2-2x below native. Spheres (the heavy scene has five) are
+   tessellated for Embree; the hit fraction is printed as a check.
 
 Prints Markdown tables and writes bench_peers.json next to this script.
 
     python3 -m venv /tmp/mi && /tmp/mi/bin/pip install mitsuba numpy embreex
     apt-get install libllvm19      # Dr.Jit's LLVM backend needs LLVM >= 16
+    apt-get install g++ libembree-dev
     cargo build --release && /tmp/mi/bin/python tests/reference/bench_peers.py
 """
 import argparse
@@ -103,40 +108,58 @@ def icosphere(center, radius, level=2):
     return [[c + radius * p for p in tri] for tri in tris]
 
 
-def embree_scene(scene):
-    from embreex import rtcore_scene as rtcs
-    from embreex.mesh_construction import TriangleMesh
+def scene_triangles(scene):
+    """The scene's triangles (its spheres tessellated), float32 (n, 3, 3)."""
     tris = [t for m in scene["materials"] for t in m["triangles"]]
     for s in scene["spheres"]:
         tris += icosphere(s["center"], s["radius"])
+    return np.array(tris, dtype=np.float32)
+
+
+def build_native_embree(work):
+    """Compiles embree_native.cpp against libembree3; its path."""
+    exe = os.path.join(work, "embree_native")
+    subprocess.run(["g++", "-O3", "-march=native", "-std=c++17",
+                    os.path.join(HERE, "embree_native.cpp"), "-lembree3", "-lpthread", "-o", exe],
+                   check=True)
+    return exe
+
+
+def native_embree(exe, tris_path, rays_path, query, threads, width, rounds):
+    """Median Mrays/s (and hit fraction) of the native harness."""
+    out = subprocess.run([exe, tris_path, rays_path, query, str(threads), str(width), str(rounds)],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def embreex_trace(tris, rays, query, threads):
+    """One timed pass of Embree 4 through embreex over `rays` on `threads` threads."""
+    from embreex import rtcore_scene as rtcs
+    from embreex.mesh_construction import TriangleMesh
     es = rtcs.EmbreeScene()
-    TriangleMesh(es, np.array(tris, dtype=np.float32))
-    return es, len(tris)
-
-
-def embree_trace(es, rays, query, threads):
-    """Median-free single timing of one pass over `rays` on `threads` threads."""
+    TriangleMesh(es, tris)
     o = np.ascontiguousarray(rays[:, 0:3])
     d = np.ascontiguousarray(rays[:, 4:7])
     parts = np.array_split(np.arange(len(rays)), threads)
-    results = [None] * threads
 
-    def work(k):
-        idx = parts[k]
-        results[k] = es.run(o[idx], d[idx], query=query)
+    def run():
+        def work(k):
+            es.run(o[parts[k]], d[parts[k]], query=query)
+        t0 = time.time()
+        ts = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        return time.time() - t0
 
-    t0 = time.time()
-    ts = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
-    for t in ts:
-        t.start()
-    for t in ts:
-        t.join()
-    dt = time.time() - t0
-    return dt, np.concatenate([np.asarray(r).reshape(-1) for r in results])
+    run()  # Embree builds its BVH on first use
+    return len(rays) / statistics.median(run() for _ in range(3)) / 1e6
 
 
 def traversal(args, work):
     scenes = args.scenes.split(",")
+    exe = build_native_embree(work)
     rounds = []
     for k in range(args.rounds):
         out = os.path.join(work, f"bench{k}")
@@ -149,31 +172,32 @@ def traversal(args, work):
     for name in scenes:
         dump = subprocess.run([args.vkwave, "scenes", "--dump", name], check=True,
                               capture_output=True, text=True).stdout
-        es, ntri = embree_scene(json.loads(dump))
-        for rayset, query, label in [("camera", "INTERSECT", "camera"),
-                                     ("diffuse", "INTERSECT", "diffuse"),
-                                     ("diffuse", "OCCLUDED", "diffuse any-hit")]:
-            out = rounds[-1][0]
-            rays = np.fromfile(os.path.join(out, f"rays-{name}-{rayset}.bin"), dtype=np.float32).reshape(-1, 8)
+        tris = scene_triangles(json.loads(dump))
+        tris_path = os.path.join(work, f"tris-{name}.bin")
+        tris.tofile(tris_path)
+        for rayset, query, label in [("camera", "closest", "camera"),
+                                     ("diffuse", "closest", "diffuse"),
+                                     ("diffuse", "occluded", "diffuse any-hit")]:
+            rays_path = os.path.join(rounds[-1][0], f"rays-{name}-{rayset}.bin")
             vk = [next(t for t in j["traversal"] if t["scene"] == name and t["rays"] == label)
                   for _, j in rounds]
-            embree_trace(es, rays, query, 2)  # warm-up: Embree builds its BVH on first use
-            emb = {}
-            for threads in (1, 2):
-                times = []
-                for _ in range(args.rounds):
-                    dt, res = embree_trace(es, rays, query, threads)
-                    times.append(dt)
-                emb[threads] = len(rays) / statistics.median(times) / 1e6
-            row = {"scene": name, "rays": label, "count": len(rays), "embree_triangles": ntri,
-                   "vkwave_mrays": statistics.median(t["mrays"] for t in vk),
-                   "embree_1t_mrays": emb[1], "embree_2t_mrays": emb[2]}
-            row["ratio"] = row["vkwave_mrays"] / max(emb[1], emb[2])
-            if query == "INTERSECT":
-                row["embree_hit_fraction"] = float(np.mean(res >= 0))
+            row = {"scene": name, "rays": label, "embree_triangles": len(tris),
+                   "vkwave_mrays": statistics.median(t["mrays"] for t in vk)}
+            for threads, width in [(1, 1), (2, 1), (2, 8), (2, 16)]:
+                r = native_embree(exe, tris_path, rays_path, query, threads, width, 5)
+                row[f"embree_{threads}t_w{width}_mrays"] = r["mrays"]
+                row["count"] = r["rays"]
+                row["embree_hit_fraction"] = r["hit_fraction"]
+            row["ratio_rtc1"] = row["vkwave_mrays"] / row["embree_2t_w1_mrays"]
+            row["ratio_best"] = row["vkwave_mrays"] / max(row[f"embree_2t_w{w}_mrays"] for w in (1, 8, 16))
+            if args.embreex:
+                rays = np.fromfile(rays_path, dtype=np.float32).reshape(-1, 8)
+                row["embreex_2t_mrays"] = embreex_trace(tris.reshape(-1, 3, 3), rays,
+                                                        "INTERSECT" if query == "closest" else "OCCLUDED", 2)
             table.append(row)
-            print(f"{name} {label}: vkwave {row['vkwave_mrays']:.2f}, embree 1t {emb[1]:.2f}, "
-                  f"2t {emb[2]:.2f} Mrays/s", file=sys.stderr)
+            print(f"{name} {label}: vkwave {row['vkwave_mrays']:.2f}, native Embree rtcIntersect1 "
+                  f"1t {row['embree_1t_w1_mrays']:.2f}, 2t {row['embree_2t_w1_mrays']:.2f} Mrays/s",
+                  file=sys.stderr)
     return table
 
 
@@ -189,6 +213,8 @@ def main():
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--skip-mitsuba", action="store_true")
     ap.add_argument("--skip-embree", action="store_true")
+    ap.add_argument("--embreex", action="store_true",
+                    help="also time Embree 4 through Python's embreex (the weaker form)")
     args = ap.parse_args()
     info = subprocess.run([args.vkwave, "info"], check=True, capture_output=True, text=True).stdout
     device = next((l for l in info.splitlines() if l.startswith("*")), info.splitlines()[0])
@@ -216,12 +242,19 @@ def main():
         print(f"| vkwave, GPU time | {m['vkwave_gpu']:.2f} | {p['ratio_gpu']:.2f} |")
         print(f"| vkwave, whole process | {m['vkwave_wall']:.2f} | {p['ratio_wall']:.2f} |\n")
     if "traversal" in result:
-        print("Closest / any hit on the same rays (Mrays/s; Embree 4 through embreex, one call per ray):\n")
-        print("| scene | rays | count | vkwave | Embree 1 thread | Embree 2 threads | vkwave / best Embree |")
-        print("|---|---|---:|---:|---:|---:|---:|")
+        print("Closest / any hit on the same rays (Mrays/s): vkwave's trace kernel against native "
+              "Embree 3 (C++; rtcIntersect1 / rtcOccluded1 per ray, then the 8- and 16-wide "
+              "packet calls on consecutive rays):\n")
+        extra = " Embree 4 via embreex, 2 threads |" if args.embreex else ""
+        print("| scene | rays | count | vkwave | rtc1 1 thread | rtc1 2 threads | rtc8 2 threads | "
+              "rtc16 2 threads |" + extra + " vkwave / rtc1 | vkwave / best |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|" + ("---:|" if args.embreex else "") + "---:|---:|")
         for r in result["traversal"]:
+            ex = f" {r['embreex_2t_mrays']:.2f} |" if args.embreex else ""
             print(f"| {r['scene']} | {r['rays']} | {r['count']} | {r['vkwave_mrays']:.2f} | "
-                  f"{r['embree_1t_mrays']:.2f} | {r['embree_2t_mrays']:.2f} | {r['ratio']:.2f} |")
+                  f"{r['embree_1t_w1_mrays']:.2f} | {r['embree_2t_w1_mrays']:.2f} | "
+                  f"{r['embree_2t_w8_mrays']:.2f} | {r['embree_2t_w16_mrays']:.2f} |{ex} "
+                  f"{r['ratio_rtc1']:.2f} | {r['ratio_best']:.2f} |")
 
 
 if __name__ == "__main__":
