@@ -398,10 +398,14 @@ pub struct GpuFrame {
     pub geom_addr: [u32; 4],
     /// of the materials and the triangle extras (uvs, tangents, colours),
     pub shade_addr: [u32; 4],
-    /// of the texture views and texels (zw unused).
+    /// of the texture views and texels, and of the GGX albedo tables,
     pub texture_addr: [u32; 4],
+    /// of the environment map's data (0 without one; zw unused),
+    pub env_addr: [u32; 4],
+    /// of the radiosity display's map and values (0 without one).
+    pub radiosity_addr: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 224);
 
 /// Push constants of every pass.
 #[repr(C)]

@@ -237,6 +237,8 @@ fn struct_field_offsets_agree_with_the_shaders() {
             geom_addr: geom_addr,
             shade_addr: shade_addr,
             texture_addr: texture_addr,
+            env_addr: env_addr,
+            radiosity_addr: radiosity_addr,
         }),
         fields!(GpuPush {
             sample_index: sample_index,
@@ -372,7 +374,9 @@ fn descriptor_bindings_agree_with_the_shaders() {
 /// (vk::spirv::buffer_bindings, against this file's own reflection): the
 /// most storage buffers one kernel binds is what a device must allow per
 /// stage (render::required_storage_buffers). It was 31 for every kernel
-/// when each bound the whole layout; the Vulkan portability goal is 16.
+/// when each bound the whole layout, 19 before the environment map, the
+/// GGX tables and the radiosity display went to device addresses; 16 is
+/// maxPerStageDescriptorStorageBuffers' minimum, what every device allows.
 #[test]
 fn each_kernel_binds_only_its_own_buffers() {
     let mut most = (0, "");
@@ -401,8 +405,8 @@ fn each_kernel_binds_only_its_own_buffers() {
         most.1
     );
     assert!(
-        most.0 <= 19,
-        "{} binds {} storage buffers: more than the 19 of the wavefront's shade kernel, the most so far (the goal is 16)",
+        most.0 <= 16,
+        "{} binds {} storage buffers: more than the 16 that every Vulkan device allows per stage",
         most.1,
         most.0
     );

@@ -79,22 +79,25 @@ layout(set = 0, binding = 25, std430) buffer ProbeBuf { vec4 probe_io[]; };
 // denoiser's variance estimate needs) and a count of guide vertices that
 // were emitters (integrator.glsl: record_aov, film.glsl: film_add).
 layout(set = 0, binding = 26, std430) buffer AovBuf { vec4 aov[]; };
-// The GGX albedo tables of the renderer as half2 words (principled.glsl: ggx_e2).
+// The GGX albedo tables of the renderer as half2 words, written here by
+// ggx_albedo.comp; the kernels read them by address (GGX_WORD).
 layout(set = 0, binding = 27, std430) buffer GgxAlbedoBuf { uint ggx_albedo[]; };
-// The environment map (src/scene/env.rs): width x height rgba texels (4
-// floats each), then its sampling distribution (marginal CDF, conditional
-// CDFs, texel densities).
-layout(set = 0, binding = 28, std430) readonly buffer EnvBuf { float env_data[]; };
+#define GGX_WORD(i) (WordsRef(frame.texture_addr.zw).words[i])
+// The environment map (src/scene/env.rs), by address: width x height rgba
+// texels (4 floats each), then its sampling distribution (marginal CDF,
+// conditional CDFs, texel densities).
+#define ENV_DATA(i) (uintBitsToFloat(WordsRef(frame.env_addr.xy).words[i]))
 // Adaptive sampling (adaptive.comp), per batch of n pixels: a live flag per
 // pixel at [0, n), then the live pixels' indices at [n, n + live count).
 layout(set = 0, binding = 31, std430) buffer AdaptiveBuf { uint adaptive[]; };
-// Radiosity display (integrator.glsl: shade_radiosity; src/radiosity): per
-// scene triangle a uvec4 (subdivision n, first vertex slot, first element
-// slot, 0), then the slot tables: local grid vertex -> row of
-// radiosity_values (a welded vertex), local element -> row (an element's
-// own value). radiosity_values: rgb radiosity B per row.
-layout(set = 0, binding = 32, std430) readonly buffer RadiosityMapBuf { uint radiosity_map[]; };
-layout(set = 0, binding = 33, std430) readonly buffer RadiosityValueBuf { vec4 radiosity_values[]; };
+// Radiosity display (integrator.glsl: shade_radiosity; src/radiosity), by
+// address: the map has per scene triangle a uvec4 (subdivision n, first
+// vertex slot, first element slot, 0), then the slot tables: local grid
+// vertex -> row of the values (a welded vertex), local element -> row (an
+// element's own value); the values are rgb radiosity B per row.
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Vec4Ref { vec4 rows[]; };
+#define RADIOSITY_MAP(i) (WordsRef(frame.radiosity_addr.xy).words[i])
+#define RADIOSITY_VALUE(i) (Vec4Ref(frame.radiosity_addr.zw).rows[i])
 // The radiosity solver (shaders/radiosity): elements, shooting patches, and
 // the state (control block, then RADIOSITY_STATE_ROWS rows per element).
 layout(set = 0, binding = 34, std430) readonly buffer RadiosityElementBuf { GpuRadiosityElement rad_elements[]; };
@@ -125,7 +128,7 @@ layout(constant_id = 7) const bool SCENE_HAS_INSTANCES = false;
 // (src/render/mod.rs: MaterialFeatures): the others are compiled out (each
 // is zero in every material, so that changes no result).
 layout(constant_id = 8) const uint MATERIAL_FEATURES = 127u;
-// An environment map in env_data (--env; frame.env.z says so too): without
+// An environment map at frame.env_addr (--env; frame.env.z says so too): without
 // one, env.glsl's lookups, sampling and densities are compiled out.
 layout(constant_id = 9) const bool SCENE_HAS_ENV_MAP = true;
 // Spheres in the scene (a glTF file has none): without, no sphere test in

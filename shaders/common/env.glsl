@@ -45,11 +45,11 @@ vec3 env_texel(int x, int y) {
     x = wrap_coord(x, w, WRAP_REPEAT);
     y = wrap_coord(y, h, WRAP_CLAMP);
     uint i = 4u * uint(y * w + x);
-    return vec3(env_data[i], env_data[i + 1u], env_data[i + 2u]);
+    return vec3(ENV_DATA(i), ENV_DATA(i + 1u), ENV_DATA(i + 2u));
 }
 
 // Entry k of the sampling distribution, stored after the texels.
-float env_dist(uint k) { return env_data[4u * frame.env.x * frame.env.y + k]; }
+float env_dist(uint k) { return ENV_DATA(4u * frame.env.x * frame.env.y + k); }
 
 // Bilinear between texel centres, wrapping in u and clamped in v.
 vec3 env_radiance(vec3 dir) {

@@ -141,17 +141,17 @@ bool shade_unlit(RayWorkItem r, GpuMaterial m) {
 vec3 radiosity_at(Hit h) {
     if ((h.prim >> PRIM_KIND_SHIFT) != PRIM_TRIANGLE) return vec3(0.0);
     uint base = 4u * (h.prim & PRIM_INDEX_MASK);
-    uvec3 t = uvec3(radiosity_map[base], radiosity_map[base + 1u], radiosity_map[base + 2u]);
+    uvec3 t = uvec3(RADIOSITY_MAP(base), RADIOSITY_MAP(base + 1u), RADIOSITY_MAP(base + 2u));
     if (t.x == 0u) return vec3(0.0);
     uvec3 corners;
     vec3 w;
     uint local = rad_locate(t.x, h.u, h.v, corners, w);
     if ((frame.counts.w & FRAME_RADIOSITY_FLAT) != 0u) {
-        return radiosity_values[radiosity_map[t.z + local]].rgb;
+        return RADIOSITY_VALUE(RADIOSITY_MAP(t.z + local)).rgb;
     }
-    return w.x * radiosity_values[radiosity_map[t.y + corners.x]].rgb
-         + w.y * radiosity_values[radiosity_map[t.y + corners.y]].rgb
-         + w.z * radiosity_values[radiosity_map[t.y + corners.z]].rgb;
+    return w.x * RADIOSITY_VALUE(RADIOSITY_MAP(t.y + corners.x)).rgb
+         + w.y * RADIOSITY_VALUE(RADIOSITY_MAP(t.y + corners.y)).rgb
+         + w.z * RADIOSITY_VALUE(RADIOSITY_MAP(t.y + corners.z)).rgb;
 }
 
 // The ideal specular part of Whitted's shading, shared with the radiosity

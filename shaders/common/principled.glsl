@@ -160,7 +160,7 @@ vec3 schlick3(vec3 f0, vec3 f90, float c) {
 // per corner gives both (lavapipe pays per dword read).
 #define GGX_TABLE_N 32
 
-vec2 ggx_word(uint i) { return unpackHalf2x16(ggx_albedo[i]); }
+vec2 ggx_word(uint i) { return unpackHalf2x16(GGX_WORD(i)); }
 
 // The lower corner of the N x N table cell holding (mu, y) for mu, y in
 // [0, 1] (entry [j * N + i] at node (i, j)), and the weights within it.
@@ -357,7 +357,7 @@ uint ms_row(Principled p) {
     return uint(2 * (GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N)) + j * uint(GGX_TABLE_N);
 }
 
-float ms_cdf(uint at) { return uintBitsToFloat(ggx_albedo[at]); }
+float ms_cdf(uint at) { return uintBitsToFloat(GGX_WORD(at)); }
 
 vec3 ms_sample(Principled p, vec2 u) {
     uint row = ms_row(p);
@@ -431,10 +431,10 @@ float sheen_albedo(Principled p, float mu) {
     uint at = uint(GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + table_cell(mu, p.sh_rough, w);
     float fx = w.x;
     float fy = w.y;
-    float a = uintBitsToFloat(ggx_albedo[at]);
-    float b = uintBitsToFloat(ggx_albedo[at + 1u]);
-    float c = uintBitsToFloat(ggx_albedo[at + uint(GGX_TABLE_N)]);
-    float d = uintBitsToFloat(ggx_albedo[at + uint(GGX_TABLE_N) + 1u]);
+    float a = uintBitsToFloat(GGX_WORD(at));
+    float b = uintBitsToFloat(GGX_WORD(at + 1u));
+    float c = uintBitsToFloat(GGX_WORD(at + uint(GGX_TABLE_N)));
+    float d = uintBitsToFloat(GGX_WORD(at + uint(GGX_TABLE_N) + 1u));
     return mix(mix(a, b, fx), mix(c, d, fx), fy);
 }
 
@@ -443,7 +443,7 @@ float sheen_albedo_avg(Principled p) {
     float y = p.sh_rough * float(GGX_TABLE_N - 1);
     uint y0 = min(uint(y), uint(GGX_TABLE_N - 2));
     uint at = uint(2 * GGX_TABLE_N * GGX_TABLE_N + GGX_TABLE_N) + y0;
-    return mix(uintBitsToFloat(ggx_albedo[at]), uintBitsToFloat(ggx_albedo[at + 1u]), y - float(y0));
+    return mix(uintBitsToFloat(GGX_WORD(at)), uintBitsToFloat(GGX_WORD(at + 1u)), y - float(y0));
 }
 
 // What the sheen lets through to the lobes under it and back towards wi.

@@ -216,7 +216,9 @@ struct GpuFrame {
     // Device addresses (bindings.glsl: TRIANGLE ...), low and high words.
     uvec4 geom_addr;   // triangles (xy), triangle normals (zw)
     uvec4 shade_addr;  // materials (xy), triangle extras (zw)
-    uvec4 texture_addr; // texture views and texels (xy), zw unused
+    uvec4 texture_addr; // texture views and texels (xy), GGX albedo tables (zw)
+    uvec4 env_addr;    // environment map data (xy; 0 without one), zw unused
+    uvec4 radiosity_addr; // radiosity display map (xy) and values (zw); 0 without
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

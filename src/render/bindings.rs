@@ -41,8 +41,11 @@ macro_rules! binding_enum {
 binding_enum! {
     /// The renderer's bindings (shaders/common/bindings.glsl). Numbers 3, 4,
     /// 6, 29 and 30 were the triangles, their normals, the materials, the
-    /// triangle extras and the textures, which the kernels now read through
-    /// device addresses (GpuFrame's geom_addr, shade_addr, texture_addr).
+    /// triangle extras and the textures, 28 the environment map and 32 and
+    /// 33 the radiosity display's map and values, which the kernels now read
+    /// through device addresses (GpuFrame's geom_addr, shade_addr,
+    /// texture_addr, env_addr, radiosity_addr; the GGX tables too, which
+    /// only their own kernel binds, at 27).
     pub enum Binding {
         Frame = 0 => "FrameBlock",
         Nodes = 1 => "NodeBuf",
@@ -69,10 +72,7 @@ binding_enum! {
         Probe = 25 => "ProbeBuf",
         Aov = 26 => "AovBuf",
         GgxAlbedo = 27 => "GgxAlbedoBuf",
-        Env = 28 => "EnvBuf",
         Adaptive = 31 => "AdaptiveBuf",
-        RadiosityMap = 32 => "RadiosityMapBuf",
-        RadiosityValues = 33 => "RadiosityValueBuf",
         RadiosityElements = 34 => "RadiosityElementBuf",
         RadiosityShooters = 35 => "RadiosityShooterBuf",
         RadiosityState = 36 => "RadiosityStateBuf",

@@ -13,8 +13,9 @@ pub(super) struct Common {
     pub(super) stats: Buffer,
     /// Two vec4 per batch pixel when AOVs are recorded.
     pub(super) aov: Option<Buffer>,
-    /// Environment map texels and sampling distribution.
-    pub(super) env: Option<Buffer>,
+    /// Environment map texels and sampling distribution, kept for the
+    /// render: the kernels read it by address (GpuFrame::env_addr).
+    pub(super) _env: Option<Buffer>,
     /// Adaptive sampling's live flags and list (two u32 per batch pixel).
     pub(super) adaptive: Option<Buffer>,
     pub(super) adaptive_opts: Option<AdaptiveOptions>,
@@ -30,9 +31,6 @@ impl Common {
         ];
         if let Some(aov) = &self.aov {
             b.push((Binding::Aov, aov));
-        }
-        if let Some(env) = &self.env {
-            b.push((Binding::Env, env));
         }
         if let Some(a) = &self.adaptive {
             b.push((Binding::Adaptive, a));
@@ -82,7 +80,13 @@ impl Renderer {
         Buffer::storage(&self.device, name, bytes)
     }
 
+    /// The frame uniform, with the renderer's GGX albedo tables' address
+    /// (texture_addr.zw: every kernel that evaluates the BSDF reads them).
     pub(super) fn frame_buffer(&self, frame: &GpuFrame) -> Result<Buffer> {
+        let mut frame = *frame;
+        let ggx = self.ggx_table.device_address();
+        frame.texture_addr[2] = ggx as u32;
+        frame.texture_addr[3] = (ggx >> 32) as u32;
         let mut b = Buffer::new(
             &self.device,
             "frame",
@@ -90,7 +94,7 @@ impl Renderer {
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
-        b.write(bytemuck::bytes_of(frame))?;
+        b.write(bytemuck::bytes_of(&frame))?;
         Ok(b)
     }
 
@@ -104,7 +108,6 @@ impl Renderer {
         for (b, buf) in extra {
             list.push((*b as u32, buf));
         }
-        list.push((Binding::GgxAlbedo as u32, &self.ggx_table));
         for &b in bindings::ALL {
             if !list.iter().any(|(x, _)| *x == b as u32) {
                 list.push((b as u32, &self.dummy));
@@ -178,8 +181,11 @@ impl Renderer {
             }
             None => None,
         };
+        if let Some(e) = &env {
+            frame.env_addr = scene_upload::address_pair(e, e);
+        }
         Ok(Common {
-            env,
+            _env: env,
             frame: self.frame_buffer(&frame)?,
             accum: self.storage("accum", pixels * 16)?,
             stats: self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?,

@@ -600,10 +600,6 @@ impl GpuScene {
             b.push((Binding::NodeTexels as u32, &self.nodes));
             b.push((Binding::LeafTexels as u32, &self.leaf_prims));
         }
-        if let Some(r) = &self.radiosity {
-            b.push((Binding::RadiosityMap as u32, &r.map));
-            b.push((Binding::RadiosityValues as u32, &r.values));
-        }
         b
     }
 
@@ -705,14 +701,20 @@ impl GpuScene {
             env: [0; 4],
             geom_addr: address_pair(&self.triangles, &self.normals),
             shade_addr: address_pair(&self.materials, &self.tri_extra),
+            // The GGX tables' address is the renderer's (frame_buffer).
             texture_addr: address_pair(&self.textures, &self.textures),
+            env_addr: [0; 4],
+            radiosity_addr: match &self.radiosity {
+                Some(r) => address_pair(&r.map, &r.values),
+                None => [0; 4],
+            },
         }
     }
 }
 
 /// The device addresses of `a` and `b` as (low, high) word pairs: a frame's
 /// uvec4 of two buffer references.
-fn address_pair(a: &Buffer, b: &Buffer) -> [u32; 4] {
+pub(super) fn address_pair(a: &Buffer, b: &Buffer) -> [u32; 4] {
     let (a, b) = (a.device_address(), b.device_address());
     [a as u32, (a >> 32) as u32, b as u32, (b >> 32) as u32]
 }
