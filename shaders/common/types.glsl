@@ -201,7 +201,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (192 bytes, std140 uniform).
+// Rust: GpuFrame (224 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
