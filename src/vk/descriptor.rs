@@ -49,11 +49,12 @@ impl Drop for DescriptorSetLayout {
     }
 }
 
-/// What one binding of a set holds: a buffer range, or a texel view of one.
+/// What one binding of a set holds: a buffer range, or a texel view of one
+/// (one-element arrays: what a descriptor write points at).
 #[derive(Clone, Copy)]
 enum Resource {
-    Buffer(vk::DescriptorBufferInfo),
-    Texels(vk::BufferView),
+    Buffer([vk::DescriptorBufferInfo; 1]),
+    Texels([vk::BufferView; 1]),
 }
 
 /// The buffers of a descriptor set, by binding, for every layout that
@@ -91,9 +92,9 @@ impl DescriptorSet {
             let resource = match ty {
                 vk::DescriptorType::UNIFORM_TEXEL_BUFFER
                 | vk::DescriptorType::STORAGE_TEXEL_BUFFER => {
-                    Resource::Texels(buffer.texel_view()?)
+                    Resource::Texels([buffer.texel_view()?])
                 }
-                _ => Resource::Buffer(buffer.descriptor()),
+                _ => Resource::Buffer([buffer.descriptor()]),
             };
             list.push((b, ty, resource));
         }
@@ -157,31 +158,16 @@ impl DescriptorSet {
                 });
             }
         };
-        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = infos
-            .iter()
-            .map(|(_, _, r)| match r {
-                Resource::Buffer(info) => [*info],
-                Resource::Texels(_) => [vk::DescriptorBufferInfo::default()],
-            })
-            .collect();
-        let views: Vec<[vk::BufferView; 1]> = infos
-            .iter()
-            .map(|(_, _, r)| match r {
-                Resource::Texels(v) => [*v],
-                Resource::Buffer(_) => [vk::BufferView::null()],
-            })
-            .collect();
         let writes: Vec<vk::WriteDescriptorSet> = infos
             .iter()
-            .enumerate()
-            .map(|(i, (b, ty, r))| {
+            .map(|(b, ty, r)| {
                 let w = vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(*b)
                     .descriptor_type(*ty);
                 match r {
-                    Resource::Buffer(_) => w.buffer_info(&buffer_infos[i]),
-                    Resource::Texels(_) => w.texel_buffer_view(&views[i]),
+                    Resource::Buffer(info) => w.buffer_info(info),
+                    Resource::Texels(view) => w.texel_buffer_view(view),
                 }
             })
             .collect();
