@@ -115,8 +115,7 @@ fn storage_rows(info: &crate::vk::DeviceInfo, node_bytes: usize, leaf_bytes: usi
     if std::env::var("VKWAVE_TRAVERSAL_ROWS").is_ok_and(|v| v == "storage") {
         return true;
     }
-    let max = info.max_texel_buffer_elements as usize;
-    node_bytes.div_ceil(16) > max || leaf_bytes.div_ceil(16) > max
+    !info.texel_rows_fit(node_bytes as u64) || !info.texel_rows_fit(leaf_bytes as u64)
 }
 
 fn luminance(c: Vec3) -> f32 {

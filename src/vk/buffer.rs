@@ -158,11 +158,10 @@ impl Buffer {
             return Ok(v);
         }
         let texels = self.size / 16;
-        let max = self.device.info.max_texel_buffer_elements as u64;
-        if texels > max {
+        if !self.device.info.texel_rows_fit(self.size) {
             return Err(Error::OverLimits(format!(
-                "buffer '{}' is {texels} texels but {} views at most {max} per texel buffer",
-                self.name, self.device.info.name
+                "buffer '{}' is {texels} texels but {} views at most {} per texel buffer",
+                self.name, self.device.info.name, self.device.info.max_texel_buffer_elements
             )));
         }
         let info = vk::BufferViewCreateInfo::default()

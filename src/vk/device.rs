@@ -73,6 +73,12 @@ impl DeviceInfo {
         self.max_storage_buffer_range
             .min(self.max_memory_allocation_size)
     }
+
+    /// Whether `bytes` of 16-byte rows fit one RGBA32UI texel-buffer view
+    /// (maxTexelBufferElements).
+    pub fn texel_rows_fit(&self, bytes: u64) -> bool {
+        bytes.div_ceil(16) <= self.max_texel_buffer_elements as u64
+    }
 }
 
 /// Lists every physical device that has a compute queue.
@@ -343,6 +349,15 @@ mod tests {
     /// Without --device: the best kind first, and among CPU
     /// implementations lavapipe before SwiftShader whichever the loader
     /// lists first; --device picks by index or by part of the name.
+    #[test]
+    fn texel_rows_fit_the_texel_buffer_limit() {
+        let mut d = device(0, "swiftshader", vk::PhysicalDeviceType::CPU);
+        d.max_texel_buffer_elements = 65536;
+        assert!(d.texel_rows_fit(65536 * 16));
+        assert!(!d.texel_rows_fit(65536 * 16 + 1));
+        assert!(d.texel_rows_fit(0));
+    }
+
     #[test]
     fn the_default_device_is_the_fastest_kind_and_lavapipe_among_cpus() {
         let cpu = vk::PhysicalDeviceType::CPU;
