@@ -300,6 +300,20 @@ pub fn false_colour(t: f32) -> [u8; 3] {
     std::array::from_fn(|c| ((STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f) * 255.0).round() as u8)
 }
 
+/// The traversal-cost heatmap as 8-bit RGB: nodes + primitives per pixel in
+/// false colour, white at the image's 99th percentile (so a few extreme
+/// pixels do not darken the rest); and that scale.
+pub fn cost_rgb8(cost: &[crate::accel::TraceCost]) -> (Vec<u8>, u32) {
+    let mut sums: Vec<u32> = cost.iter().map(|c| c.nodes + c.prims).collect();
+    sums.sort_unstable();
+    let max = sums.get(sums.len() * 99 / 100).copied().unwrap_or(0).max(1);
+    let rgb = cost
+        .iter()
+        .flat_map(|c| false_colour((c.nodes + c.prims) as f32 / max as f32))
+        .collect();
+    (rgb, max)
+}
+
 /// Writes the traversal-cost heatmap of one ray per pixel (see
 /// `cost_paths`): the EXR holds nodes fetched (r), primitives tested (g) and
 /// their sum (b) per pixel; the PNG shows nodes + primitives in false colour,
@@ -317,13 +331,7 @@ pub fn write_cost(
         .map(|c| [c.nodes as f32, c.prims as f32, (c.nodes + c.prims) as f32])
         .collect();
     write_exr_rgb(&exr, width, height, &data)?;
-    let mut sums: Vec<u32> = cost.iter().map(|c| c.nodes + c.prims).collect();
-    sums.sort_unstable();
-    let max = sums.get(sums.len() * 99 / 100).copied().unwrap_or(0).max(1);
-    let rgb: Vec<u8> = cost
-        .iter()
-        .flat_map(|c| false_colour((c.nodes + c.prims) as f32 / max as f32))
-        .collect();
+    let (rgb, max) = cost_rgb8(cost);
     save_atomically(&png, |tmp| {
         image::RgbImage::from_raw(width, height, rgb)
             .ok_or_else(|| "image size mismatch".to_string())?

@@ -19,6 +19,7 @@ mod info;
 mod merge;
 mod render;
 mod scenes;
+mod serve;
 mod stage;
 
 #[derive(Parser)]
@@ -69,6 +70,10 @@ enum Command {
     /// depth 8, the path tracer, traversal alone, the Cornell convergence
     /// run); --full is the whole table. Options override either.
     Bench(bench::BenchArgs),
+    /// Watch a scene render in the browser: serves a page on 127.0.0.1
+    /// that shows the image as samples accumulate, with orbit / pan / zoom,
+    /// the render settings, the AOVs and a save button (docs/serve.md).
+    Serve(serve::ServeArgs),
 }
 
 fn instance_options(dev: &DeviceArgs) -> InstanceOptions {
@@ -82,6 +87,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let input = match &cli.command {
         Command::Render(args) => format!(" rendering '{}'", args.scene.scene),
+        Command::Serve(args) => format!(" serving '{}'", args.scene),
         Command::Scenes(scenes::ScenesArgs { dump: Some(s) }) => format!(" loading '{s}'"),
         _ => String::new(),
     };
@@ -134,6 +140,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Scenes(args) => scenes::run(args),
         Command::Stage(args) => stage::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 

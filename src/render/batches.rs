@@ -60,7 +60,7 @@ pub(super) fn run(
         let mut batch_stats = StatTotals::default();
         for s in 0..opts.spp {
             let push = GpuPush {
-                sample_index: s,
+                sample_index: opts.first_sample.wrapping_add(s),
                 first_row,
                 rows: batch_rows,
                 max_depth: opts.max_depth,

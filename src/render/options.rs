@@ -123,6 +123,11 @@ pub struct RenderOptions {
     /// farm::Tile); the film keeps the whole image's size, its other rows
     /// black. The pixels are those a whole render makes, bit for bit.
     pub tile_rows: Option<(u32, u32)>,
+    /// The sample number of the render's first pass: a progressive viewer
+    /// (`vkwave serve`) renders a pixel's samples in several calls, each
+    /// continuing the sequence where the last one stopped, so that their
+    /// sum is the image one call of all the samples makes.
+    pub first_sample: u32,
 }
 
 impl RenderOptions {
@@ -175,6 +180,7 @@ impl Default for RenderOptions {
             upscale: None,
             guide_only: false,
             tile_rows: None,
+            first_sample: 0,
         }
     }
 }

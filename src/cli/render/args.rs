@@ -138,7 +138,7 @@ pub(in crate::cli) struct SamplingArgs {
 
 /// How rays are traced: integrator, architecture, acceleration structure,
 /// what lights the scene.
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 #[command(next_help_heading = "Integrator")]
 pub(in crate::cli) struct IntegratorArgs {
     /// Integrator. Default: path for glTF files, whitted otherwise.

@@ -3,7 +3,7 @@
 //! the options, then for each frame load, name the outputs, upload, render,
 //! write, summarise.
 
-mod args;
+pub(super) mod args;
 mod radiosity;
 
 use super::*;
@@ -253,7 +253,7 @@ const REACH_RAYS: u32 = 1024;
 /// has no lights at all, or its only lights are emissive surfaces and under
 /// 1% of their power reaches a surface that does not emit (as in a glowing
 /// sign on an unlit wall: a rasterising viewer's environment lights it).
-fn unlit_reason(scene: &Scene) -> Option<String> {
+pub(super) fn unlit_reason(scene: &Scene) -> Option<String> {
     if !scene.has_light() {
         return Some("has no lights".into());
     }
@@ -356,7 +356,7 @@ fn plan_outputs(args: &RenderArgs, plan: &Plan, frame: Option<u32>) -> anyhow::R
 }
 
 /// Opens the device the options name, with the compile progress lines.
-fn open_renderer(dev: &DeviceArgs) -> anyhow::Result<Renderer> {
+pub(super) fn open_renderer(dev: &DeviceArgs) -> anyhow::Result<Renderer> {
     let mut r = vkwave::render::open(dev.device.as_deref(), instance_options(dev))?;
     eprintln!(
         "device: {} ({})",
@@ -370,7 +370,7 @@ fn open_renderer(dev: &DeviceArgs) -> anyhow::Result<Renderer> {
 /// Uploads the scene, or, for a later frame of the same scene, refits the
 /// previous frame's BVH and uploads only what moved (then `true`); prints
 /// the scene line.
-fn upload(
+pub(super) fn upload(
     r: &mut Renderer,
     previous: Option<GpuScene>,
     loaded: &Scene,
@@ -456,6 +456,7 @@ fn render_options(args: &RenderArgs, plan: &Plan, loaded: &Frame, r: &Renderer) 
         upscale: s.upscale,
         guide_only: false,
         tile_rows: plan.tile.map(|t| t.rows(loaded.height)),
+        first_sample: 0,
     }
 }
 

@@ -253,16 +253,10 @@ fn choose_texture_sources(root: &mut Value, warnings: &mut Vec<String>) -> Resul
     Ok(())
 }
 
-/// KHR_materials_variants: with `variant` named (by name, else by index),
-/// each primitive whose mappings list that variant takes the mapped
-/// material; without it the default materials stay, and a warning lists
-/// the variants. An unknown variant is an error listing the file's.
-fn apply_variant(
-    root: &mut Value,
-    variant: Option<&str>,
-    warnings: &mut Vec<String>,
-) -> Result<(), String> {
-    let names: Vec<String> = elements(
+/// The names of a document's KHR_materials_variants variants, in order
+/// (`variant I` for one without a name).
+fn variant_names(root: &Value) -> Vec<String> {
+    elements(
         root.get("extensions")
             .and_then(|e| e.get("KHR_materials_variants"))
             .and_then(|v| v.get("variants")),
@@ -273,7 +267,39 @@ fn apply_variant(
             .and_then(Value::as_str)
             .map_or_else(|| format!("variant {i}"), String::from)
     })
-    .collect();
+    .collect()
+}
+
+/// The cameras (index, name) and material variants of a `.gltf` or `.glb`
+/// file's bytes: what `--camera` and `--variant` can name.
+pub fn choices(bytes: &[u8]) -> Result<super::Choices, String> {
+    let json = if bytes.starts_with(GLB_MAGIC) {
+        split_glb(bytes)?.0
+    } else {
+        bytes
+    };
+    let root: Value =
+        serde_json::from_slice(json).map_err(|e| format!("cannot parse the JSON: {e}"))?;
+    let cameras = elements(root.get("cameras"))
+        .enumerate()
+        .map(|(i, c)| (i, c.get("name").and_then(Value::as_str).map(String::from)))
+        .collect();
+    Ok(super::Choices {
+        cameras,
+        variants: variant_names(&root),
+    })
+}
+
+/// KHR_materials_variants: with `variant` named (by name, else by index),
+/// each primitive whose mappings list that variant takes the mapped
+/// material; without it the default materials stay, and a warning lists
+/// the variants. An unknown variant is an error listing the file's.
+fn apply_variant(
+    root: &mut Value,
+    variant: Option<&str>,
+    warnings: &mut Vec<String>,
+) -> Result<(), String> {
+    let names = variant_names(root);
     let Some(want) = variant else {
         if !names.is_empty() {
             warnings.push(format!(

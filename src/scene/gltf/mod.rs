@@ -281,6 +281,28 @@ fn external_uris(document: &gltf::Document, base: &Path) -> Vec<(String, String,
         .collect()
 }
 
+/// What a viewer can pick in the glTF file at `path`: its cameras and its
+/// material variants (what LoadOptions::camera and ::variant name).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Choices {
+    /// Each camera's index in the file's cameras and its name, if any.
+    pub cameras: Vec<(usize, Option<String>)>,
+    /// The KHR_materials_variants variants' names, in order.
+    pub variants: Vec<String>,
+}
+
+/// Reads [`Choices`] from the file at `path` (its JSON only).
+pub fn choices(path: &Path) -> Result<Choices> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    json::choices(&bytes).map_err(|detail| Error::Gltf {
+        path: path.to_path_buf(),
+        detail,
+    })
+}
+
 /// The files loading the glTF file at `path` reads: the file itself, then
 /// every external buffer and image it names (each once).
 pub fn files(path: &Path) -> Result<Vec<PathBuf>> {
