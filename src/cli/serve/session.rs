@@ -490,6 +490,16 @@ impl Session {
         }
     }
 
+    /// Whether to wait for a command instead of rendering: after an error,
+    /// once --spp samples are taken, and with no page connected (but not
+    /// before the first sample of every pixel, so that a page that opens
+    /// gets a whole picture at once).
+    fn paused(&self) -> bool {
+        self.failed
+            || self.done()
+            || (self.sweep > 0 && self.shared.clients.load(Ordering::SeqCst) == 0)
+    }
+
     /// Whether the samples asked for (--spp) are all taken.
     fn done(&self) -> bool {
         self.args.spp.is_some_and(|cap| self.sweep >= cap)
@@ -513,9 +523,7 @@ impl Session {
     /// an error, and once --spp samples are taken.
     pub fn run(mut self, rx: Receiver<Command>) {
         loop {
-            let paused =
-                self.failed || self.done() || self.shared.clients.load(Ordering::SeqCst) == 0;
-            let first = if paused {
+            let first = if self.paused() {
                 match rx.recv_timeout(IDLE_WAIT) {
                     Ok(c) => Some(c),
                     Err(RecvTimeoutError::Timeout) => continue,
@@ -551,7 +559,7 @@ impl Session {
                     }
                 }
             }
-            if !(self.failed || self.done() || self.shared.clients.load(Ordering::SeqCst) == 0) {
+            if !self.paused() {
                 let rows = self.next_rows();
                 let sweep = self.sweep;
                 if let Err(e) = self.band(rows) {
@@ -567,10 +575,11 @@ impl Session {
                 }
                 show |= sweep == 0 || swept || self.last_frame.elapsed() >= FRAME_EVERY;
             }
+            // The state first: a page that sees a frame finds its camera.
+            self.publish_state();
             if show {
                 self.send_frame();
             }
-            self.publish_state();
         }
         self.slot.close();
     }
@@ -680,6 +689,8 @@ impl Session {
             .fold(0.0f32, f32::max)
             .max(1.0);
         let srgb = |v: f32| (srgb_encode(v) * 255.0 + 0.5) as u8;
+        // Depth: bright at the nearest hit, dark at the farthest.
+        let (near, far) = self.depth_range();
         for i in 0..n {
             let w = self.acc.weight[i];
             if w <= 0.0 && !(self.knobs.view == View::Spp) {
@@ -702,11 +713,7 @@ impl Session {
                 View::Depth => {
                     let g = if self.acc.hits[i] > 0.0 {
                         let d = self.acc.depth[i] / self.acc.hits[i];
-                        // Bright near, dark far, relative to the target's distance.
-                        let scale = (self.gs.camera.eye - self.gs.camera.target)
-                            .length()
-                            .max(1e-6);
-                        (1.0 / (1.0 + d / scale)).clamp(0.0, 1.0)
+                        1.0 - 0.85 * ((d - near) / (far - near).max(1e-6)).clamp(0.0, 1.0)
                     } else {
                         0.0
                     };
@@ -718,6 +725,19 @@ impl Session {
             rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
         }
         rgb
+    }
+
+    /// The nearest and farthest mean first-hit distance over the image.
+    fn depth_range(&self) -> (f32, f32) {
+        let a = &self.acc;
+        a.depth
+            .iter()
+            .zip(&a.hits)
+            .filter(|(_, &h)| h > 0.0)
+            .map(|(d, h)| d / h)
+            .fold((f32::INFINITY, 0.0f32), |(lo, hi), d| {
+                (lo.min(d), hi.max(d))
+            })
     }
 
     /// Hands the current picture and its stats to the encoder.
@@ -751,7 +771,7 @@ impl Session {
             "render_s": self.render_time.as_secs_f64(),
             "view": self.knobs.view,
             "denoised": self.denoised.is_some() && self.knobs.view == View::Beauty,
-            "paused": self.shared.clients.load(Ordering::SeqCst) == 0,
+            "paused": self.paused(),
             "done": self.done(),
         })
     }
