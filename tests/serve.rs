@@ -695,6 +695,12 @@ fn the_page_shows_the_cornell_box_in_a_browser_and_orbits_on_a_drag() {
     let loaded = Instant::now();
     browser.wait_for("return window.vkwave.frames >= 1", Duration::from_secs(60));
     let first_picture = loaded.elapsed();
+    // The goal is 1 s for 512 x 512 (docs/serve.md); a shared CI machine
+    // gets slack, a regression (waiting for a sweep, say) does not.
+    assert!(
+        first_picture < Duration::from_secs(3),
+        "the first picture took {first_picture:?} after the page was opened"
+    );
     browser.wait_for(
         "return window.vkwave.last !== null && window.vkwave.last.spp >= 4",
         Duration::from_secs(120),

@@ -59,7 +59,7 @@ function showStats(f) {
   const state = f.done ? ", done" : f.paused ? ", paused" : "";
   $("stats").textContent =
     `${f.spp} spp${sweep} · ${(f.samples_per_s / 1e6).toFixed(2)} Msamples/s · ` +
-    `${f.mrays_per_s.toFixed(2)} Mrays/s · ${f.elapsed_s.toFixed(1)} s` +
+    `${f.mrays_per_s.toFixed(2)} Mrays/s · ${f.render_s.toFixed(1)} s rendering` +
     (f.denoised ? " · denoised" : "") + state;
 }
 

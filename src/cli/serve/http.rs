@@ -94,6 +94,7 @@ pub async fn serve(
         "{}x{} of '{}' on {}",
         ready.width, ready.height, ready.scene, ready.device
     );
+    let signalled = shutdown_signal()?;
     // The line a script or a test waits for.
     println!("serving http://{local}/");
     use std::io::Write as _;
@@ -102,7 +103,7 @@ pub async fn serve(
         let shared = Arc::clone(&shared);
         let app = app.clone();
         async move {
-            shutdown_signal().await;
+            signalled.await;
             eprintln!("stopping");
             let _ = app.send(Command::Quit);
             let _ = shared.pushes.send(Push::Stop);
@@ -114,25 +115,27 @@ pub async fn serve(
         .map_err(|e| anyhow::anyhow!("serving on {local}: {e}"))
 }
 
-/// Ctrl-C, or SIGTERM where there are signals.
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// Ctrl-C, or SIGTERM where there are signals. The handlers are
+/// installed here, before the address is printed, so that a signal sent as
+/// soon as the server says it is up is not lost (a process started in the
+/// background of a shell inherits SIGINT ignored until then).
+fn shutdown_signal() -> anyhow::Result<impl std::future::Future<Output = ()>> {
     #[cfg(unix)]
     {
-        let mut term =
-            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-                Ok(s) => s,
-                Err(_) => return ctrl_c.await,
-            };
-        tokio::select! {
-            _ = ctrl_c => {},
-            _ = term.recv() => {},
-        }
+        use tokio::signal::unix::{signal, SignalKind};
+        let mut int = signal(SignalKind::interrupt())?;
+        let mut term = signal(SignalKind::terminate())?;
+        Ok(async move {
+            tokio::select! {
+                _ = int.recv() => {},
+                _ = term.recv() => {},
+            }
+        })
     }
     #[cfg(not(unix))]
-    ctrl_c.await;
+    Ok(async {
+        let _ = tokio::signal::ctrl_c().await;
+    })
 }
 
 /// Counts a connected page while its stream lives.
