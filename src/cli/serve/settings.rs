@@ -195,14 +195,45 @@ pub enum CameraMove {
     /// Back to the scene's camera.
     Reset,
     /// An explicit camera.
-    Set {
-        eye: [f32; 3],
-        target: [f32; 3],
-        #[serde(default = "y_up")]
-        up: [f32; 3],
-        /// Vertical field of view, degrees (default: unchanged).
-        yfov_deg: Option<f32>,
-    },
+    Set(SetCamera),
+}
+
+/// An explicit camera from the page (`{"set": {...}}`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetCamera {
+    eye: [f32; 3],
+    target: [f32; 3],
+    #[serde(default = "y_up")]
+    up: [f32; 3],
+    /// Vertical field of view, degrees (default: unchanged).
+    yfov_deg: Option<f32>,
+}
+
+impl SetCamera {
+    fn check(&self) -> Result<(), String> {
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.eye) || !finite(&self.target) || !finite(&self.up) {
+            return Err("set: eye, target and up must be finite".into());
+        }
+        let (e, t, u) = self.vectors();
+        if (t - e).length() < 1e-6 {
+            return Err("set: eye and target are the same point".into());
+        }
+        if u.cross(t - e).length() < 1e-6 * u.length() * (t - e).length() {
+            return Err("set: up is zero or along the view direction".into());
+        }
+        match self.yfov_deg {
+            Some(f) if !(f.is_finite() && f > 0.1 && f < 179.0) => {
+                Err(format!("set: yfov_deg {f} must be in 0.1..179"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn vectors(&self) -> (Vec3, Vec3, Vec3) {
+        (self.eye.into(), self.target.into(), self.up.into())
+    }
 }
 
 fn y_up() -> [f32; 3] {
@@ -227,29 +258,7 @@ impl CameraMove {
             CameraMove::Zoom(f) if !(f.is_finite() && (1e-3..=1e3).contains(f)) => {
                 Err(format!("zoom: {f} must be a factor in 0.001..=1000"))
             }
-            CameraMove::Set {
-                eye,
-                target,
-                up,
-                yfov_deg,
-            } => {
-                if !finite(eye) || !finite(target) || !finite(up) {
-                    return Err("set: eye, target and up must be finite".into());
-                }
-                let (e, t, u) = (Vec3::from(*eye), Vec3::from(*target), Vec3::from(*up));
-                if (t - e).length() < 1e-6 {
-                    return Err("set: eye and target are the same point".into());
-                }
-                if u.cross(t - e).length() < 1e-6 * u.length() * (t - e).length() {
-                    return Err("set: up is zero or along the view direction".into());
-                }
-                match yfov_deg {
-                    Some(f) if !(f.is_finite() && *f > 0.1 && *f < 179.0) => {
-                        Err(format!("set: yfov_deg {f} must be in 0.1..179"))
-                    }
-                    _ => Ok(()),
-                }
-            }
+            CameraMove::Set(set) => set.check(),
             _ => Ok(()),
         }
     }
@@ -302,16 +311,9 @@ pub fn apply(cam: &Camera, home: &Camera, m: &CameraMove) -> Camera {
                 None => c.eye = cam.target + offset * *f,
             };
         }
-        CameraMove::Set {
-            eye,
-            target,
-            up,
-            yfov_deg,
-        } => {
-            c.eye = Vec3::from(*eye);
-            c.target = Vec3::from(*target);
-            c.up = Vec3::from(*up);
-            if let Some(f) = yfov_deg {
+        CameraMove::Set(set) => {
+            (c.eye, c.target, c.up) = set.vectors();
+            if let Some(f) = set.yfov_deg {
                 c.yfov = f.to_radians();
             }
         }
@@ -394,12 +396,12 @@ mod tests {
             (CameraMove::Zoom(0.0), "zoom"),
             (CameraMove::Pan([1e9, 0.0]), "pan"),
             (
-                CameraMove::Set {
+                CameraMove::Set(SetCamera {
                     eye: [0.0; 3],
                     target: [0.0; 3],
                     up: [0.0, 1.0, 0.0],
                     yfov_deg: None,
-                },
+                }),
                 "same point",
             ),
         ] {
@@ -409,6 +411,13 @@ mod tests {
         let m: CameraMove = serde_json::from_str(r#"{"orbit":[0.1,0.2]}"#).unwrap();
         assert_eq!(m, CameraMove::Orbit([0.1, 0.2]));
         assert!(serde_json::from_str::<CameraMove>(r#"{"spin":1}"#).is_err());
+        let m: CameraMove =
+            serde_json::from_str(r#"{"set":{"eye":[0,1,5],"target":[0,1,0],"yfov_deg":30}}"#)
+                .unwrap();
+        m.check().unwrap();
+        let c = apply(&camera(), &camera(), &m);
+        assert_eq!((c.eye, c.up), (Vec3::new(0.0, 1.0, 5.0), Vec3::Y));
+        assert!((c.yfov - 30f32.to_radians()).abs() < 1e-6);
     }
 
     #[test]
