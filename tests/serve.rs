@@ -507,6 +507,117 @@ fn server_streams_frames_follows_the_camera_and_refuses_bad_requests() {
     assert!(server.stderr().contains("stopped"), "{}", server.stderr());
 }
 
+/// tests/scenes/cornell.gltf with a second camera, "high", and a material
+/// variant, "blue", that paints the red wall blue.
+fn cornell_with_cameras_and_variants(dir: &std::path::Path) -> std::path::PathBuf {
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/cornell.gltf");
+    let mut d: Value = json(&std::fs::read_to_string(src).unwrap());
+    let high = serde_json::json!({"name": "high", "type": "perspective",
+        "perspective": {"yfov": 0.9, "aspectRatio": 1.0, "znear": 0.01}});
+    d["cameras"].as_array_mut().unwrap().push(high);
+    let nodes = d["nodes"].as_array_mut().unwrap();
+    nodes.push(serde_json::json!({"name": "high", "camera": 1,
+        "translation": [2.78, 4.6, -5.0], "rotation": [0.0, 0.966, 0.259, 0.0]}));
+    let node = nodes.len() - 1;
+    d["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(node.into());
+    let materials = d["materials"].as_array_mut().unwrap();
+    let red = materials.iter().position(|m| m["name"] == "red").unwrap();
+    materials.push(serde_json::json!({"name": "blue",
+        "pbrMetallicRoughness": {"baseColorFactor": [0.1, 0.15, 0.7, 1.0], "metallicFactor": 0.0}}));
+    let blue = materials.len() - 1;
+    for mesh in d["meshes"].as_array_mut().unwrap() {
+        for prim in mesh["primitives"].as_array_mut().unwrap() {
+            if prim["material"] == red {
+                prim["extensions"] = serde_json::json!({"KHR_materials_variants":
+                    {"mappings": [{"material": blue, "variants": [0]}]}});
+            }
+        }
+    }
+    d["extensionsUsed"] = serde_json::json!(["KHR_materials_variants"]);
+    d["extensions"] =
+        serde_json::json!({"KHR_materials_variants": {"variants": [{"name": "blue"}]}});
+    let path = dir.join("cornell-choices.gltf");
+    std::fs::write(&path, d.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn a_gltf_files_cameras_and_variants_are_offered_and_switch_the_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cornell_with_cameras_and_variants(dir.path());
+    let server = Server::start(&[
+        scene.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "64",
+        "--camera",
+        "high",
+    ]);
+    let (_, state) = request("GET", &server.url("/api/state"), None);
+    let state = json(&state);
+    assert_eq!(
+        state["choices"],
+        serde_json::json!({"cameras": [["0", "camera 0"], ["1", "1: high"]], "variants": ["blue"]})
+    );
+    // --camera by name is the chooser's index.
+    assert_eq!(state["settings"]["camera"], "1");
+    let mut events = Events::open(&server);
+    let high = events.frame_where(Duration::from_secs(120), |f| {
+        f["spp"].as_u64().unwrap() >= 2
+    });
+    let g = high["generation"].as_u64().unwrap();
+    let (code, body) = request(
+        "POST",
+        &server.url("/api/settings"),
+        Some(r#"{"camera":"0"}"#),
+    );
+    assert_eq!(code, 200, "{body}");
+    let front = events.frame_where(Duration::from_secs(120), |f| {
+        f["generation"].as_u64().unwrap() > g && f["spp"].as_u64().unwrap() >= 2
+    });
+    let (high, front_picture) = (picture(&high), picture(&front));
+    let d = difference(&high, &front_picture);
+    assert!(d > 8.0, "the other camera shows the same picture ({d:.2})");
+    assert_cornell(&front_picture, "camera 0");
+    let g = front["generation"].as_u64().unwrap();
+    let (code, body) = request(
+        "POST",
+        &server.url("/api/settings"),
+        Some(r#"{"variant":"blue"}"#),
+    );
+    assert_eq!(code, 200, "{body}");
+    let blue = events.frame_where(Duration::from_secs(120), |f| {
+        f["generation"].as_u64().unwrap() > g && f["spp"].as_u64().unwrap() >= 2
+    });
+    // The albedo view shows the wall's new base colour without the noise.
+    let (code, body) = request(
+        "POST",
+        &server.url("/api/settings"),
+        Some(r#"{"view":"albedo"}"#),
+    );
+    assert_eq!(code, 200, "{body}");
+    let g = blue["generation"].clone();
+    let albedo = events.frame_where(Duration::from_secs(60), |f| {
+        f["view"] == "albedo" && f["generation"] == g
+    });
+    let left = mean_rgb(&picture(&albedo), 0.02, 0.12);
+    assert!(
+        left[2] > 1.5 * left[0] && left[2] > 1.5 * left[1],
+        "the variant did not paint the left wall blue: {left:?}"
+    );
+    let (code, body) = request(
+        "POST",
+        &server.url("/api/settings"),
+        Some(r#"{"variant":"green"}"#),
+    );
+    assert_eq!(code, 400, "{body}");
+    assert!(body.contains("no variant 'green'"), "{body}");
+}
+
 #[test]
 fn serve_refuses_what_it_cannot_do_and_warns_beyond_loopback() {
     for (args, words) in [

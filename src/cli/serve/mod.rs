@@ -126,6 +126,7 @@ fn choices(scene: &str) -> anyhow::Result<Choices> {
     }
     let c = vkwave::scene::gltf::choices(std::path::Path::new(scene))?;
     Ok(Choices {
+        camera_names: c.cameras.iter().map(|(_, n)| n.clone()).collect(),
         cameras: c
             .cameras
             .into_iter()
@@ -149,8 +150,9 @@ pub(super) fn run(args: ServeArgs) -> anyhow::Result<()> {
     }
     // Without --arch, the render thread picks the device's default once
     // the device is open.
-    let knobs = initial_knobs(&args, Arch::Megakernel)?;
-    let shared = Arc::new(Shared::new(knobs.clone(), choices(&args.scene)?));
+    let choices = choices(&args.scene)?;
+    let knobs = choices.canonical(initial_knobs(&args, Arch::Megakernel)?);
+    let shared = Arc::new(Shared::new(knobs.clone(), choices));
     let slot = Arc::new(Slot::default());
     let (tx, rx) = std::sync::mpsc::channel::<Command>();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();

@@ -53,6 +53,29 @@ pub struct Choices {
     /// (value for `camera`, label) of each of the file's cameras.
     pub cameras: Vec<(String, String)>,
     pub variants: Vec<String>,
+    /// Each camera's name in the file, if any (what --camera may give).
+    #[serde(skip)]
+    pub camera_names: Vec<Option<String>>,
+}
+
+impl Choices {
+    /// `k` with its camera as an index and its variant as a name, the
+    /// values the page's choosers use (--camera and --variant take either).
+    pub fn canonical(&self, mut k: Knobs) -> Knobs {
+        if let Some(c) = &k.camera {
+            if let Some(i) = self.camera_names.iter().position(|n| n.as_ref() == Some(c)) {
+                k.camera = Some(i.to_string());
+            }
+        }
+        if let Some(v) = &k.variant {
+            if let Some(name) = v.parse::<usize>().ok().and_then(|i| self.variants.get(i)) {
+                if !self.variants.contains(v) {
+                    k.variant = Some(name.clone());
+                }
+            }
+        }
+        k
+    }
 }
 
 /// A settings message from the page: any subset of the settings, by name.
@@ -426,7 +449,18 @@ mod tests {
         let choices = Choices {
             cameras: vec![("0".into(), "0: front".into())],
             variants: vec!["red".into()],
+            camera_names: vec![Some("front".into())],
         };
+        let named = Knobs {
+            camera: Some("front".into()),
+            variant: Some("0".into()),
+            ..k.clone()
+        };
+        let c = choices.canonical(named);
+        assert_eq!(
+            (c.camera.as_deref(), c.variant.as_deref()),
+            (Some("0"), Some("red"))
+        );
         let p: Patch = serde_json::from_str(r#"{"integrator":"whitted"}"#).unwrap();
         let n = p.apply_to(&k, &choices).unwrap();
         assert_eq!(n.integrator, Integrator::Whitted);
