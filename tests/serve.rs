@@ -551,9 +551,13 @@ fn a_gltf_files_cameras_and_variants_are_offered_and_switch_the_picture() {
     let server = Server::start(&[
         scene.to_str().unwrap(),
         "--width",
-        "64",
+        "128",
         "--height",
-        "64",
+        "128",
+        // A path-traced sweep takes longer than this: restarts show a
+        // low-resolution preview first.
+        "--budget-ms",
+        "10",
         "--camera",
         "high",
     ]);
@@ -576,9 +580,20 @@ fn a_gltf_files_cameras_and_variants_are_offered_and_switch_the_picture() {
         Some(r#"{"camera":"0"}"#),
     );
     assert_eq!(code, 200, "{body}");
+    let mut previews = Vec::new();
     let front = events.frame_where(Duration::from_secs(120), |f| {
-        f["generation"].as_u64().unwrap() > g && f["spp"].as_u64().unwrap() >= 2
+        let new = f["generation"].as_u64().unwrap() > g;
+        if new && f["spp"] == 0 {
+            previews.push(f["preview"].clone());
+        }
+        new && f["spp"].as_u64().unwrap() >= 2
     });
+    // The first frame after the restart is a whole picture at 1/2, 1/4 or
+    // 1/8 of the resolution.
+    assert!(
+        matches!(previews.first().and_then(Value::as_u64), Some(2 | 4 | 8)),
+        "no preview came first: {previews:?}"
+    );
     let (high, front_picture) = (picture(&high), picture(&front));
     let d = difference(&high, &front_picture);
     assert!(d > 8.0, "the other camera shows the same picture ({d:.2})");

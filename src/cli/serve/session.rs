@@ -252,6 +252,9 @@ pub fn encode_frames(slot: &Slot, shared: &Shared) {
     }
 }
 
+/// Reductions of a camera move's preview, the least first.
+const PREVIEW_FACTORS: [u32; 3] = [2, 4, 8];
+
 /// How often a frame goes out at most between completed sweeps.
 const FRAME_EVERY: Duration = Duration::from_millis(250);
 /// How long a paused thread waits for a command before it looks again.
@@ -301,6 +304,9 @@ pub struct Session {
     /// Set by the compile hook: the band that compiled a pipeline does not
     /// measure the render's speed.
     compiled: Arc<std::sync::atomic::AtomicBool>,
+    /// A restart (a camera move, a new setting) waits for its preview: a
+    /// quick low-resolution frame.
+    preview_due: bool,
 }
 
 /// Loads the scene with the settings' camera and variant.
@@ -412,6 +418,7 @@ impl Session {
             last_frame: Instant::now(),
             failed: false,
             compiled,
+            preview_due: false,
             args,
         };
         // The first band compiles every pipeline the render uses, before the
@@ -500,6 +507,59 @@ impl Session {
             || (self.sweep > 0 && self.shared.clients.load(Ordering::SeqCst) == 0)
     }
 
+    /// The reduction of a camera move's preview: none when one band holds
+    /// the whole first sweep anyway; else the least of 2, 4 and 8 whose
+    /// sweep fits the budget (8 where none does). Only the image has one.
+    fn preview_factor(&self) -> Option<u32> {
+        let sweep_ms = self.ms_per_row? * self.height as f64;
+        let budget = self.args.budget_ms as f64;
+        if self.knobs.view != View::Beauty || sweep_ms <= budget * 1.5 {
+            return None;
+        }
+        PREVIEW_FACTORS
+            .into_iter()
+            .find(|&f| sweep_ms / (f * f) as f64 <= budget)
+            .or(Some(PREVIEW_FACTORS[PREVIEW_FACTORS.len() - 1]))
+    }
+
+    /// Renders one sample at 1/f of the width and height and shows it
+    /// enlarged, so that a camera move shows at once; the samples start
+    /// again at full resolution after it (the preview is not summed).
+    fn preview(&mut self, f: u32) -> anyhow::Result<()> {
+        let (w, h) = (self.width.div_ceil(f), self.height.div_ceil(f));
+        let opts = RenderOptions {
+            width: w,
+            height: h,
+            tile_rows: None,
+            first_sample: 0,
+            ..self.options(0, 1)
+        };
+        let report = self.r.render(&self.gs, &opts, &mut |_| {})?;
+        let display = self.display();
+        let mut rgb = Vec::with_capacity(self.shown.len());
+        for y in 0..self.height {
+            let row = &report.film.pixels[(y / f * w) as usize..][..w as usize];
+            for x in 0..self.width {
+                let p = row[(x / f) as usize];
+                for v in &p[..3] {
+                    rgb.push((srgb_encode(display.map(*v)) * 255.0 + 0.5) as u8);
+                }
+            }
+        }
+        self.shown.clone_from(&rgb);
+        self.last_frame = Instant::now();
+        let mut meta = self.stats();
+        meta["preview"] = f.into();
+        self.publish_state();
+        self.slot.put(Job {
+            rgb,
+            width: self.width,
+            height: self.height,
+            meta,
+        });
+        Ok(())
+    }
+
     /// Whether the samples asked for (--spp) are all taken.
     fn done(&self) -> bool {
         self.args.spp.is_some_and(|cap| self.sweep >= cap)
@@ -517,6 +577,7 @@ impl Session {
         self.restarted = Instant::now();
         self.generation += 1;
         self.failed = false;
+        self.preview_due = true;
     }
 
     /// The thread's loop: commands between bands; paused with no page, on
@@ -556,6 +617,19 @@ impl Session {
                     }
                     Command::Save(reply) => {
                         let _ = reply.send(self.save().map_err(|e| crate::cli::error_chain(&e)));
+                    }
+                }
+            }
+            if std::mem::take(&mut self.preview_due) && !self.paused() {
+                if let Some(f) = self.preview_factor() {
+                    match self.preview(f) {
+                        // Moves that came meanwhile get their own preview
+                        // before any full-resolution band.
+                        Ok(()) => continue,
+                        Err(e) => self.shared.push(Push::Error(format!(
+                            "preview: {}",
+                            crate::cli::error_chain(&e)
+                        ))),
                     }
                 }
             }
