@@ -869,6 +869,47 @@ fn the_page_shows_the_cornell_box_in_a_browser_and_orbits_on_a_drag() {
         d > 8.0,
         "the drag did not change the picture (mean difference {d:.2})"
     );
+    // A pinch (two touch points moving apart): a zoom, which moves the eye
+    // towards the target.
+    let before = browser.script("return window.vkwave.last.generation");
+    let eye = |s: &str| json(s)["camera"]["eye"].clone();
+    let eye_before = eye(&request("GET", &server.url("/api/state"), None).1);
+    let finger = |id: &str, x0: i64, x1: i64| {
+        serde_json::json!({
+            "type": "pointer", "id": id, "parameters": { "pointerType": "touch" },
+            "actions": [
+                { "type": "pointerMove", "duration": 0, "origin": "viewport", "x": x0, "y": 130 },
+                { "type": "pointerDown", "button": 0 },
+                { "type": "pointerMove", "duration": 300, "origin": "viewport", "x": x1, "y": 130 },
+                { "type": "pointerUp", "button": 0 }
+            ]
+        })
+    };
+    browser.call(
+        "POST",
+        "/actions",
+        serde_json::json!({ "actions": [finger("f1", 120, 60), finger("f2", 150, 210)] }),
+    );
+    browser.wait_for(
+        &format!("return window.vkwave.last.generation > {before}"),
+        Duration::from_secs(60),
+    );
+    let eye_after = eye(&request("GET", &server.url("/api/state"), None).1);
+    let target = [2.78f64, 2.73, 0.0];
+    let dist = |e: &Value| {
+        let e: Vec<f64> = e
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        ((e[0] - target[0]).powi(2) + (e[1] - target[1]).powi(2) + (e[2] - target[2]).powi(2))
+            .sqrt()
+    };
+    assert!(
+        dist(&eye_after) < 0.9 * dist(&eye_before),
+        "the pinch did not zoom in: eye {eye_before} -> {eye_after}"
+    );
     let errors = browser.script("return window.vkwave.errors");
     assert_eq!(errors, serde_json::json!([]), "the page showed errors");
     eprintln!(
