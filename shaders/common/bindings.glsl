@@ -137,6 +137,11 @@ layout(constant_id = 10) const bool SCENE_HAS_SPHERES = true;
 // The traversal's rows come from node_rows and leaf_rows (storage buffers)
 // instead of node_texels and leaf_texels (see NODE_ROW).
 layout(constant_id = 11) const bool ROWS_IN_STORAGE = false;
+// The render records AOVs (albedo, normal, depth, moments: --aov, the
+// denoiser, adaptive sampling, upscaling): without, their writes are
+// compiled out (a fifth of the megakernel's blocks); frame.counts.w's
+// FRAME_AOV says so at run time too.
+layout(constant_id = 12) const bool RECORD_AOV = true;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

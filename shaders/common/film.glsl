@@ -24,7 +24,7 @@ void film_add(uint batch_pixel, vec3 radiance) {
     float peak = max(radiance.r, max(radiance.g, radiance.b));
     if (limit > 0.0 && peak > limit) radiance *= limit / peak;
     accum[batch_pixel] += vec4(radiance, 1.0);
-    if ((frame.counts.w & FRAME_AOV) != 0u) {
+    if (RECORD_AOV && (frame.counts.w & FRAME_AOV) != 0u) {
         float l = dot(radiance, vec3(0.2126, 0.7152, 0.0722));
         aov[AOV_ROWS * batch_pixel + 2u].xy += vec2(l, l * l);
     }

@@ -112,7 +112,7 @@ vec3 aov_albedo(GpuMaterial m, Surface s, vec3 wo) {
 // AOV_CHAIN_PDF). `children` says whether r may have any (depth limit): if
 // not, r's own hit is the guide vertex.
 bool record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m, bool children) {
-    if ((frame.counts.w & FRAME_AOV) == 0u || !aov_chain(r)) return false;
+    if (!RECORD_AOV || (frame.counts.w & FRAME_AOV) == 0u || !aov_chain(r)) return false;
     if (children && aov_see_through(m)) return true;
     uint base = AOV_ROWS * r.pixel;
     aov[base] += vec4(aov_albedo(m, s, -r.dir) * r.throughput, t);

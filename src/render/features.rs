@@ -8,7 +8,7 @@ use super::*;
 /// specialization constants (SCENE_HAS_SHAPES, SCENE_HAS_PLANES,
 /// INTEGRATOR_PATH, SCENE_HAS_TEXTURES, SCENE_HAS_MASKS, ACCEL_KIND,
 /// INTEGRATOR_RADIOSITY, SCENE_HAS_INSTANCES, MATERIAL_FEATURES,
-/// SCENE_HAS_ENV_MAP, SCENE_HAS_SPHERES, ROWS_IN_STORAGE) of the pipelines, so
+/// SCENE_HAS_ENV_MAP, SCENE_HAS_SPHERES, ROWS_IN_STORAGE, RECORD_AOV) of the pipelines, so
 /// scenes without shapes, planes, textures or cut-outs run without that code
 /// and each integrator is compiled alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -36,6 +36,9 @@ pub struct SceneFeatures {
     pub storage_rows: bool,
     /// The BSDF lobes some material of the scene uses (MATERIAL_FEATURES).
     pub materials: MaterialFeatures,
+    /// The render records AOVs (RECORD_AOV): without, the kernels hold none
+    /// of their writes.
+    pub aov: bool,
 }
 
 /// Which parts of the principled BSDF a scene's materials use: the
@@ -116,7 +119,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 12] = [
+pub const SPEC_CONSTANTS: [&str; 13] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -129,6 +132,7 @@ pub const SPEC_CONSTANTS: [&str; 12] = [
     "SCENE_HAS_ENV_MAP",
     "SCENE_HAS_SPHERES",
     "ROWS_IN_STORAGE",
+    "RECORD_AOV",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -160,6 +164,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.instances, "instances"),
             (self.env_map, "env"),
             (self.storage_rows, "storage-rows"),
+            (self.aov, "aov"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -196,11 +201,12 @@ impl SceneFeatures {
         env_map: true,
         spheres: true,
         storage_rows: false,
+        aov: true,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 12] {
+    pub fn constants(self) -> [u32; 13] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -214,6 +220,7 @@ impl SceneFeatures {
             self.env_map as u32,
             self.spheres as u32,
             self.storage_rows as u32,
+            self.aov as u32,
         ]
     }
 }

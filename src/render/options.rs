@@ -137,8 +137,16 @@ impl RenderOptions {
             path: self.integrator == Integrator::Path,
             radiosity: self.integrator == Integrator::Radiosity,
             env_map: self.env.is_some(),
+            aov: self.records_aov(),
             ..scene.features()
         }
+    }
+
+    /// Whether the render records AOVs: asked for, or read by the
+    /// denoiser, adaptive sampling or upscaling (Renderer::render turns
+    /// `aov` on for them).
+    pub fn records_aov(&self) -> bool {
+        self.aov || self.denoise.is_some() || self.adaptive.is_some() || self.upscale.is_some()
     }
 
     /// Shadow rays one path vertex (or Whitted hit) can make: one per

@@ -675,6 +675,7 @@ impl GpuScene {
             env_map: false,
             spheres: self.sphere_count > 0,
             storage_rows: self.storage_rows,
+            aov: false,
         }
     }
 
