@@ -129,3 +129,121 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
         );
     }
 }
+
+/// lavapipe alone, its vectors `bits` wide (LP_NATIVE_VECTOR_WIDTH): 128
+/// gives subgroups of 4, 256 (the default on AVX2) of 8, 512 of 16.
+fn lavapipe_at(bits: u32, args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_vkwave"))
+        .args(args)
+        .env("VK_ICD_FILENAMES", LAVAPIPE_ICD)
+        .env("LP_NATIVE_VECTOR_WIDTH", bits.to_string())
+        .env_remove("VKWAVE_DEVICE")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{bits} bits, {args:?}: {err}");
+    assert!(
+        !err.contains("VUID") && !err.contains("validation"),
+        "{bits} bits, {args:?}: validation messages: {err}"
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned() + &err
+}
+
+/// Relative RMSE of `a` against `b`, and their means.
+fn compare(a: &[[f32; 3]], b: &[[f32; 3]]) -> (f64, f64, f64) {
+    let n = b.len() as f64 * 3.0;
+    let mean = |im: &[[f32; 3]]| im.iter().flatten().map(|&x| x as f64).sum::<f64>() / n;
+    let se: f64 = a
+        .iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
+        .sum();
+    let (ma, mb) = (mean(a), mean(b));
+    ((se / n).sqrt() / mb, ma, mb)
+}
+
+#[test]
+fn subgroups_of_4_8_and_16_render_the_same_pictures() {
+    // The queues' and counters' subgroup arithmetic (ballots over a uvec4:
+    // up to 128 lanes), the wavefront's compaction and adaptive sampling's
+    // pixel lists, at three subgroup sizes of one implementation. Measured:
+    // the same images to the bit (each pixel's samples are summed in the
+    // same order whatever the lanes).
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cases: [(&str, &[&str], f64); 3] = [
+        (
+            "path-wavefront",
+            &["--integrator", "path", "--arch", "wavefront", "--spp", "8"],
+            0.01,
+        ),
+        (
+            "whitted-megakernel",
+            &[
+                "--integrator",
+                "whitted",
+                "--arch",
+                "megakernel",
+                "--spp",
+                "2",
+            ],
+            1e-5,
+        ),
+        (
+            "path-adaptive",
+            &[
+                "--integrator",
+                "path",
+                "--arch",
+                "wavefront",
+                "--spp",
+                "16",
+                "--adaptive",
+                "0.2",
+            ],
+            1e-3,
+        ),
+    ];
+    let mut images = std::collections::HashMap::new();
+    for bits in [128, 256, 512] {
+        let info = lavapipe_at(bits, &["info"]);
+        let lanes = bits / 32;
+        assert!(
+            info.contains(&format!("subgroup size {lanes},")),
+            "{bits}-bit vectors: subgroups of {lanes}:\n{info}"
+        );
+        for (name, args, _) in &cases {
+            let out = d.join(format!("{name}-{bits}.exr"));
+            let mut all = vec![
+                "render",
+                "cornell",
+                "--width",
+                "48",
+                "--seed",
+                "5",
+                "--validate",
+            ];
+            all.extend_from_slice(args);
+            all.extend(["-o", out.to_str().unwrap()]);
+            lavapipe_at(bits, &all);
+            images.insert((*name, bits), pixels(&out));
+        }
+    }
+    for (name, _, max_rmse) in &cases {
+        let reference = &images[&(*name, 256)];
+        for bits in [128, 512] {
+            let (rmse, a, b) = compare(&images[&(*name, bits)], reference);
+            eprintln!("{name}, {bits}-bit vectors against 256: relative RMSE {rmse:.2e}, means {a:.5} / {b:.5}");
+            assert!(b > 0.05, "{name}: the image is lit ({b})");
+            assert!(
+                (a - b).abs() < 0.01 * b,
+                "{name}, {bits} bits: means {a} / {b}"
+            );
+            assert!(
+                rmse < *max_rmse,
+                "{name}, {bits} bits: relative RMSE {rmse} against 256 bits"
+            );
+        }
+    }
+}
