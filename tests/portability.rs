@@ -111,16 +111,7 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
         }
         // The same seed: the same paths up to float rounding, which sends a
         // few of them elsewhere.
-        let n = images[1].len() as f64 * 3.0;
-        let mean = |im: &[[f32; 3]]| im.iter().flatten().map(|&x| x as f64).sum::<f64>() / n;
-        let (a, b) = (mean(&images[0]), mean(&images[1]));
-        let se = images[0]
-            .iter()
-            .flatten()
-            .zip(images[1].iter().flatten())
-            .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
-            .sum::<f64>();
-        let rmse = (se / n).sqrt() / b;
+        let (rmse, a, b) = compare(&images[0], &images[1]);
         assert!(b > 0.05, "{integrator}: lavapipe's image is lit ({b})");
         assert!((a - b).abs() < 0.01 * b, "{integrator}: means {a} / {b}");
         assert!(
