@@ -7,7 +7,7 @@ mod common;
 use base64::Engine as _;
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Read};
-use std::process::{Child, ChildStdout, Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -61,7 +61,6 @@ impl Server {
             }
             // Keep reading so the server never blocks on a full pipe.
             for _ in lines {}
-            let _: Option<ChildStdout> = None;
         });
         let mut s = Server {
             child: Some(child),

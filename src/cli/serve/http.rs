@@ -15,7 +15,7 @@ use std::convert::Infallible;
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::sync::mpsc::Sender;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use tokio_stream::wrappers::{BroadcastStream, WatchStream};
 use tokio_stream::{Stream, StreamExt as _};
 
@@ -25,14 +25,12 @@ const APP_JS: &str = include_str!("app.js");
 #[derive(Clone)]
 struct App {
     shared: Arc<Shared>,
-    tx: Arc<Mutex<Sender<Command>>>,
+    tx: Sender<Command>,
 }
 
 impl App {
     fn send(&self, c: Command) -> Result<(), Response> {
         self.tx
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
             .send(c)
             .map_err(|_| refuse(StatusCode::SERVICE_UNAVAILABLE, "the renderer has stopped"))
     }
@@ -69,7 +67,7 @@ pub async fn serve(
     }
     let app = App {
         shared: Arc::clone(&shared),
-        tx: Arc::new(Mutex::new(tx)),
+        tx,
     };
     let router = Router::new()
         .route("/", get(|| async { Html(PAGE) }))

@@ -80,7 +80,7 @@ pub(super) struct ServeArgs {
 }
 
 /// The settings the options start with, checked as the page's would be.
-fn initial_knobs(args: &ServeArgs, arch: Arch) -> anyhow::Result<Knobs> {
+fn initial_knobs(args: &ServeArgs) -> anyhow::Result<Knobs> {
     let i = &args.integrator;
     let is_gltf = args.scene.ends_with(".gltf") || args.scene.ends_with(".glb");
     let integrator = i.integrator.unwrap_or(if is_gltf {
@@ -107,7 +107,8 @@ fn initial_knobs(args: &ServeArgs, arch: Arch) -> anyhow::Result<Knobs> {
     }
     Ok(Knobs {
         integrator,
-        arch: i.arch.unwrap_or(arch),
+        // Without --arch, Session::open puts the device's default here.
+        arch: i.arch.unwrap_or(Arch::Megakernel),
         max_depth: i.max_depth,
         accel: i.accel,
         denoise: args.denoise,
@@ -148,10 +149,8 @@ pub(super) fn run(args: ServeArgs) -> anyhow::Result<()> {
     if !args.output_dir.is_dir() {
         anyhow::bail!("--output-dir {}: no such folder", args.output_dir.display());
     }
-    // Without --arch, the render thread picks the device's default once
-    // the device is open.
     let choices = choices(&args.scene)?;
-    let knobs = choices.canonical(initial_knobs(&args, Arch::Megakernel)?);
+    let knobs = choices.canonical(initial_knobs(&args)?);
     let shared = Arc::new(Shared::new(knobs.clone(), choices));
     let slot = Arc::new(Slot::default());
     let (tx, rx) = std::sync::mpsc::channel::<Command>();

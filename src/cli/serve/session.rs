@@ -535,15 +535,13 @@ impl Session {
             ..self.options(0, 1)
         };
         let report = self.r.render(&self.gs, &opts, &mut |_| {})?;
-        let display = self.display();
+        let small = report.film.to_srgb8_with(&self.display());
         let mut rgb = Vec::with_capacity(self.shown.len());
         for y in 0..self.height {
-            let row = &report.film.pixels[(y / f * w) as usize..][..w as usize];
+            let row = &small[(y / f * w * 3) as usize..][..(w * 3) as usize];
             for x in 0..self.width {
-                let p = row[(x / f) as usize];
-                for v in &p[..3] {
-                    rgb.push((srgb_encode(display.map(*v)) * 255.0 + 0.5) as u8);
-                }
+                let at = (x / f * 3) as usize;
+                rgb.extend_from_slice(&row[at..at + 3]);
             }
         }
         self.shown.clone_from(&rgb);
@@ -749,12 +747,13 @@ impl Session {
             }
             return self.cost.clone().unwrap_or_default();
         }
-        let display = self.display();
+        let view = self.knobs.view;
         let mut rgb = self.shown.clone();
-        let denoised = match (&self.denoised, self.knobs.view) {
-            (Some((f, _)), View::Beauty) => Some(f),
-            _ => None,
-        };
+        // The image through the display's tonemap (Film::to_srgb8_with).
+        let beauty = (view == View::Beauty).then(|| match &self.denoised {
+            Some((f, _)) => f.to_srgb8_with(&self.display()),
+            None => self.acc.film(self.height).to_srgb8_with(&self.display()),
+        });
         let most = self
             .acc
             .weight
@@ -764,20 +763,20 @@ impl Session {
             .max(1.0);
         let srgb = |v: f32| (srgb_encode(v) * 255.0 + 0.5) as u8;
         // Depth: bright at the nearest hit, dark at the farthest.
-        let (near, far) = self.depth_range();
+        let (near, far) = match view {
+            View::Depth => self.depth_range(),
+            _ => (0.0, 1.0),
+        };
         for i in 0..n {
             let w = self.acc.weight[i];
-            if w <= 0.0 && !(self.knobs.view == View::Spp) {
+            if w <= 0.0 && view != View::Spp {
                 continue;
             }
             let m = 1.0 / w.max(1e-20);
-            let px: [u8; 3] = match self.knobs.view {
+            let px: [u8; 3] = match view {
                 View::Beauty => {
-                    let p = match denoised {
-                        Some(f) => [f.pixels[i][0], f.pixels[i][1], f.pixels[i][2]],
-                        None => self.acc.sum[i].map(|v| v * m),
-                    };
-                    p.map(|v| srgb(display.map(v)))
+                    let b = beauty.as_deref().unwrap_or_default();
+                    [b[i * 3], b[i * 3 + 1], b[i * 3 + 2]]
                 }
                 View::Albedo => self.acc.albedo[i].map(|v| srgb(v * m)),
                 View::Normal => self.acc.normal[i].map(|v| {
