@@ -404,8 +404,13 @@ pub struct GpuFrame {
     pub env_addr: [u32; 4],
     /// of the radiosity display's map and values (0 without one).
     pub radiosity_addr: [u32; 4],
+    /// The fog (SCENE_HAS_FOG): extinction per unit (rgb), w the
+    /// Henyey-Greenstein g.
+    pub fog: [f32; 4],
+    /// The fog's single-scattering albedo (rgb); w unused.
+    pub fog_albedo: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 224);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 256);
 
 /// Push constants of every pass.
 #[repr(C)]

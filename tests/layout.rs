@@ -239,6 +239,8 @@ fn struct_field_offsets_agree_with_the_shaders() {
             texture_addr: texture_addr,
             env_addr: env_addr,
             radiosity_addr: radiosity_addr,
+            fog: fog,
+            fog_albedo: fog_albedo,
         }),
         fields!(GpuPush {
             sample_index: sample_index,

@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::Path;
-use vkwave::render::RenderOptions;
+use vkwave::render::{Integrator, RenderOptions};
 use vkwave::scene::{Scene, ShapeKind};
 
 fn examples() -> Vec<std::path::PathBuf> {
@@ -33,6 +33,12 @@ fn every_example_scene_loads_and_renders() {
                     width: 24,
                     height: 24,
                     spp: 1,
+                    // Fog scatters in the path tracer only.
+                    integrator: if scene.fog.is_some() {
+                        Integrator::Path
+                    } else {
+                        RenderOptions::default().integrator
+                    },
                     ..Default::default()
                 },
                 &mut |_| {},
@@ -91,6 +97,11 @@ fn examples_contain_what_they_document() {
         .filter(|s| matches!(&s.kind, ShapeKind::Polygon { rings, .. } if rings.len() == 2))
         .count();
     assert_eq!(holes, 1);
+    let fog = load("fog.toml").fog.expect("fog.toml has fog");
+    assert_eq!(fog.sigma_t, glam::Vec3::new(0.06, 0.07, 0.08));
+    assert_eq!(fog.albedo, glam::Vec3::splat(0.9));
+    assert_eq!(fog.g, 0.4);
+    assert!(load("shapes.toml").fog.is_none());
 }
 
 fn err_of(text: &str) -> String {
@@ -121,6 +132,23 @@ fn unknown_keys_are_errors_with_the_line() {
     assert!(e.contains("unknown object type"), "{e}");
     let e = err_of("[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nzoom = 2\n");
     assert!(e.contains("zoom"), "{e}");
+}
+
+#[test]
+fn bad_fog_is_an_error_with_the_line() {
+    let ball = "[[objects]]\ntype = \"sphere\"\nradius = 1.0\n";
+    for (fog, needle) in [
+        ("sigma_t = -0.1", "sigma_t"),
+        ("sigma_t = 0.0", "sigma_t is 0"),
+        ("sigma_t = 0.1\nalbedo = [0.5, 1.2, 0.5]", "albedo"),
+        ("sigma_t = 0.1\ng = -1.0", "g -1"),
+        ("sigma_t = nan", "sigma_t"),
+        ("albedo = 0.5", "sigma_t"),
+        ("sigma_t = 0.1\ndensity = 2", "density"),
+    ] {
+        let e = err_of(&format!("{HEAD}[fog]\n{fog}\n\n{ball}"));
+        assert!(e.contains(needle) && e.contains("bad.toml:"), "{fog}: {e}");
+    }
 }
 
 #[test]

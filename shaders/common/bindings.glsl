@@ -142,6 +142,9 @@ layout(constant_id = 11) const bool ROWS_IN_STORAGE = false;
 // compiled out (a fifth of the megakernel's blocks); frame.counts.w's
 // FRAME_AOV says so at run time too.
 layout(constant_id = 12) const bool RECORD_AOV = true;
+// A homogeneous medium fills the scene (frame.fog; the path tracer): rays
+// scatter in it (integrator.glsl: fog_sample).
+layout(constant_id = 13) const bool SCENE_HAS_FOG = false;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

@@ -12,6 +12,7 @@
 #include "principled.glsl"
 #include "env.glsl"
 #include "radiosity.glsl"
+#include "medium.glsl"
 
 void on_radiance(uint pixel, vec3 value);
 void on_secondary_ray(RayWorkItem item, uint kind);
@@ -265,9 +266,13 @@ Frame shading_frame(Surface s) {
 // (each call site is a whole inlined copy of the BSDF, and in the
 // megakernel each shadow-ray site one of the any-hit traversal). A shadow
 // direction must leave on the side (geometric and shading) its local z
-// says.
+// says. `medium`: the vertex is a scattering point in the fog (s.p and s.ng
+// only; fr's z is wo): the phase function takes the BSDF's place, with no
+// cosine and no side to leave on. With fog, every shadow ray carries the
+// fog's transmittance over its length.
 void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool last, bool chain,
-             inout uint rng) {
+             bool medium, inout uint rng) {
+    bool phase = SCENE_HAS_FOG && medium;
     uint punctual = frame.counts.x;
     uint nee = punctual + 2u;
     bool mis = !last;
@@ -294,80 +299,121 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         } else {
             vec3 u = sample_pick_2d(rng);
             bool eval;
-            if (!principled_pick(p, wo, u, bs, eval)) return;
+            if (phase) {
+                bs.wi = hg_sample(frame.fog.w, u.yz);
+                eval = true;
+            } else if (!principled_pick(p, wo, u, bs, eval)) {
+                return;
+            }
             continued = !eval;
             if (!eval) break;
         }
         if (i < nee) {
             wi = to_local(fr, wi_world);
-            if ((wi.z < 0.0) != (dot(wi_world, s.ng) < 0.0)) continue;
+            if (!phase && (wi.z < 0.0) != (dot(wi_world, s.ng) < 0.0)) continue;
         } else {
             wi = bs.wi;
         }
         float pdf_bsdf;
-        vec3 f = principled_eval(p, wo, wi, pdf_bsdf);
+        vec3 f;
+        if (phase) {
+            pdf_bsdf = hg_phase(wi.z, frame.fog.w);
+            f = vec3(pdf_bsdf);
+        } else {
+            f = principled_eval(p, wo, wi, pdf_bsdf);
+        }
         if (i == nee) {
-            continued = principled_sample_finish(bs, f, pdf_bsdf);
+            if (phase) {
+                // Sampled exactly by its density: weight 1.
+                bs.pdf = pdf_bsdf;
+                bs.weight = vec3(1.0);
+                bs.transmit = bs.wi.z < 0.0;
+                continued = pdf_bsdf > 0.0;
+            } else {
+                continued = principled_sample_finish(bs, f, pdf_bsdf);
+            }
             break;
         }
         if (max3(f) <= 0.0) continue;
         bool below = dot(wi_world, s.ng) < 0.0;
         float w = use_mis ? power_heuristic(pdf_l, pdf_bsdf) : 1.0;
-        vec3 c = r.throughput * f * li * (abs(wi.z) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
-        vec3 o = offset_ray(s.p, below ? -s.ng : s.ng);
+        vec3 c = r.throughput * f * li * ((phase ? 1.0 : abs(wi.z)) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
+        vec3 o = phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng);
+        if (SCENE_HAS_FOG) {
+            c *= fog_transmittance(to_point ? length(target - o) : tmax);
+            if (max3(c) <= 0.0) continue;
+        }
         // One call site: the megakernel inlines a whole any-hit traversal here.
         emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, r.pixel);
     }
     if (!continued) return;
     vec3 wi = to_world(fr, bs.wi);
     bool below = dot(wi, s.ng) < 0.0;
-    if (below != bs.transmit) return;
+    if (!phase && below != bs.transmit) return;
     vec3 weight = bs.weight;
     if (ray_depth(r.id) + 1u >= RR_DEPTH) {
         float survive = min(max3(r.throughput * weight), 1.0);
         if (sample_1d(rng) >= survive) return;
         weight /= survive;
     }
-    spawn(r, offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
+    spawn(r, phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng), wi, weight,
           bs.transmit ? RAY_REFRACT : RAY_REFLECT, chain && bs.pdf == 0.0 ? AOV_CHAIN_PDF : bs.pdf);
 }
 
 void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     bool last = ray_depth(r.id) + 1u >= max_depth;
-    if (h.prim == NO_HIT) {
-        vec3 le = env_radiance(r.dir);
+    uint rng = ray_rng(global_pixel(r.pixel), r.id);
+    // With fog, the ray may scatter before it reaches h: a medium vertex,
+    // which goes through the same scatter() as a surface's (one call site).
+    float t_fog = -1.0;
+    if (SCENE_HAS_FOG && !fog_sample(r, h, rng, t_fog)) return;
+    bool in_fog = SCENE_HAS_FOG && t_fog >= 0.0;
+    Surface s;
+    Principled p;
+    Frame fr;
+    vec3 wo;
+    bool chain = false;
+    if (in_fog) {
+        s.p = r.origin + t_fog * r.dir;
+        s.ng = -r.dir;
+        s.ns = -r.dir;
+        fr = frame_from(-r.dir);
+        wo = vec3(0.0, 0.0, 1.0);
+    } else {
+        if (h.prim == NO_HIT) {
+            vec3 le = env_radiance(r.dir);
+            if (max3(le) > 0.0) {
+                float w = r.pdf > 0.0 ? power_heuristic(r.pdf, env_pdf(r.dir)) : 1.0;
+                on_radiance(r.pixel, r.throughput * le * w);
+            }
+            return;
+        }
+        s = surface_at(h, r.origin, r.dir);
+        GpuMaterial m0 = MATERIAL(s.material);
+        GpuMaterial m = material_at(m0, s.p);
+        apply_textures(s, m);
+        chain = record_aov(r, h.t, s, m, !last);
+        if (shade_unlit(r, m)) return;
+        // A ray that leaves a solid dielectric through its back face
+        // travelled h.t inside it: Beer-Lambert absorption.
+        if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
+            r.throughput *= exp(-m.volume.rgb * h.t);
+        }
+        vec3 le = emitted(m, s.front);
         if (max3(le) > 0.0) {
-            float w = r.pdf > 0.0 ? power_heuristic(r.pdf, env_pdf(r.dir)) : 1.0;
+            float w = 1.0;
+            if (r.pdf > 0.0) {
+                float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
+                if (pl > 0.0) w = power_heuristic(r.pdf, pl);
+            }
             on_radiance(r.pixel, r.throughput * le * w);
         }
-        return;
+        if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
+        fr = shading_frame(s);
+        wo = to_local(fr, -r.dir);
+        p = principled_from(m, s.front, wo, to_local(fr, s.nc));
     }
-    Surface s = surface_at(h, r.origin, r.dir);
-    GpuMaterial m0 = MATERIAL(s.material);
-    GpuMaterial m = material_at(m0, s.p);
-    apply_textures(s, m);
-    bool chain = record_aov(r, h.t, s, m, !last);
-    if (shade_unlit(r, m)) return;
-    // A ray that leaves a solid dielectric through its back face travelled
-    // h.t inside it: Beer-Lambert absorption.
-    if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
-        r.throughput *= exp(-m.volume.rgb * h.t);
-    }
-    vec3 le = emitted(m, s.front);
-    if (max3(le) > 0.0) {
-        float w = 1.0;
-        if (r.pdf > 0.0) {
-            float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
-            if (pl > 0.0) w = power_heuristic(r.pdf, pl);
-        }
-        on_radiance(r.pixel, r.throughput * le * w);
-    }
-    if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
-    uint rng = ray_rng(global_pixel(r.pixel), r.id);
-    Frame fr = shading_frame(s);
-    vec3 wo = to_local(fr, -r.dir);
-    Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));
-    scatter(r, s, p, fr, wo, last, chain, rng);
+    scatter(r, s, p, fr, wo, last, chain, in_fog, rng);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

@@ -201,7 +201,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (224 bytes, std140 uniform).
+// Rust: GpuFrame (256 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
@@ -219,6 +219,8 @@ struct GpuFrame {
     uvec4 texture_addr; // texture views and texels (xy), GGX albedo tables (zw)
     uvec4 env_addr;    // environment map data (xy; 0 without one), zw unused
     uvec4 radiosity_addr; // radiosity display map (xy) and values (zw); 0 without
+    vec4 fog;          // SCENE_HAS_FOG: extinction per unit (rgb), w Henyey-Greenstein g
+    vec4 fog_albedo;   // the fog's single-scattering albedo (rgb)
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

@@ -165,6 +165,21 @@ fn parse_rgb(s: &str) -> Result<glam::Vec3, String> {
     Ok(glam::Vec3::from(v))
 }
 
+/// One number for every channel, or R,G,B (each finite and >= 0).
+fn parse_grey_or_rgb(s: &str) -> Result<glam::Vec3, String> {
+    if s.contains(',') {
+        return parse_rgb(s);
+    }
+    let x: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number or R,G,B"))?;
+    if !x.is_finite() || x < 0.0 {
+        return Err(format!("'{s}' must be finite and >= 0"));
+    }
+    Ok(glam::Vec3::splat(x))
+}
+
 fn check_validation(r: &vkwave::render::Renderer) -> anyhow::Result<()> {
     let n = r.device.instance.sink().len();
     if n > 0 {

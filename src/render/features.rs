@@ -39,6 +39,8 @@ pub struct SceneFeatures {
     /// The render records AOVs (RECORD_AOV): without, the kernels hold none
     /// of their writes.
     pub aov: bool,
+    /// A medium fills the scene (SCENE_HAS_FOG; the path tracer).
+    pub fog: bool,
 }
 
 /// Which parts of the principled BSDF a scene's materials use: the
@@ -119,7 +121,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 13] = [
+pub const SPEC_CONSTANTS: [&str; 14] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -133,6 +135,7 @@ pub const SPEC_CONSTANTS: [&str; 13] = [
     "SCENE_HAS_SPHERES",
     "ROWS_IN_STORAGE",
     "RECORD_AOV",
+    "SCENE_HAS_FOG",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -165,6 +168,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.env_map, "env"),
             (self.storage_rows, "storage-rows"),
             (self.aov, "aov"),
+            (self.fog, "fog"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -202,11 +206,12 @@ impl SceneFeatures {
         spheres: true,
         storage_rows: false,
         aov: true,
+        fog: false,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 13] {
+    pub fn constants(self) -> [u32; 14] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -221,6 +226,7 @@ impl SceneFeatures {
             self.spheres as u32,
             self.storage_rows as u32,
             self.aov as u32,
+            self.fog as u32,
         ]
     }
 }

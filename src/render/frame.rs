@@ -134,6 +134,10 @@ impl Renderer {
             frame.background = [bg.x, bg.y, bg.z, 0.0];
         }
         frame.background[3] = opts.clamp.unwrap_or(0.0);
+        if let Some(f) = opts.fog_for(scene) {
+            frame.fog = [f.sigma_t.x, f.sigma_t.y, f.sigma_t.z, f.g];
+            frame.fog_albedo = [f.albedo.x, f.albedo.y, f.albedo.z, 0.0];
+        }
         let pixels = rows as u64 * opts.width as u64;
         if opts.aov {
             frame.counts[3] |= FRAME_AOV;

@@ -144,6 +144,21 @@ impl Renderer {
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<RenderReport> {
         self.check_options(opts)?;
+        if let Some(fog) = opts.fog_for(scene) {
+            fog.check()
+                .map_err(|e| Error::Invalid(format!("fog: {e}")))?;
+            if opts.integrator != Integrator::Path {
+                return Err(Error::Invalid(format!(
+                    "the fog scatters light in the path tracer only: render with --integrator path, not {}",
+                    opts.integrator.name()
+                )));
+            }
+            if opts.upscale.is_some() {
+                return Err(Error::Invalid(
+                    "--upscale with fog: the guide pass sees surfaces, not the fog in front of them; render at full resolution".into(),
+                ));
+            }
+        }
         self.prepare(&render_pipelines(opts, scene))?;
         if opts.integrator == Integrator::Radiosity && !scene.has_radiosity() {
             return Err(Error::Invalid(

@@ -82,6 +82,9 @@ pub struct RenderOptions {
     pub background: Option<glam::Vec3>,
     /// An environment map (replaces the background radiance).
     pub env: Option<Arc<EnvMap>>,
+    /// Overrides the scene's fog (a homogeneous medium filling the scene;
+    /// the path tracer only).
+    pub fog: Option<crate::scene::Fog>,
     /// Record first-hit AOVs (albedo, shading normal, distance).
     pub aov: bool,
     /// Stop taking samples when this much time has passed (`spp` is then the
@@ -138,8 +141,14 @@ impl RenderOptions {
             radiosity: self.integrator == Integrator::Radiosity,
             env_map: self.env.is_some(),
             aov: self.records_aov(),
+            fog: self.integrator == Integrator::Path && self.fog_for(scene).is_some(),
             ..scene.features()
         }
+    }
+
+    /// The fog this render has: the option's, else the scene's.
+    pub fn fog_for(&self, scene: &GpuScene) -> Option<crate::scene::Fog> {
+        self.fog.or(scene.fog)
     }
 
     /// Whether the render records AOVs: asked for, or read by the
@@ -173,6 +182,7 @@ impl Default for RenderOptions {
             arch: Arch::Megakernel,
             integrator: Integrator::Whitted,
             background: None,
+            fog: None,
             env: None,
             aov: false,
             time_limit: None,

@@ -14,6 +14,8 @@ pub struct GpuScene {
     pub name: String,
     pub camera: Camera,
     pub background: Vec3,
+    /// The scene's fog (RenderOptions::fog overrides it).
+    pub fog: Option<crate::scene::Fog>,
     pub bvh: BvhStats,
     /// The acceleration structure the geometry was uploaded in, and its build.
     pub accel: crate::accel::AccelStats,
@@ -530,6 +532,7 @@ impl GpuScene {
             name: scene.name.clone(),
             camera: scene.camera_or_default(),
             background: scene.background,
+            fog: scene.fog,
             bvh: geometry.stats.clone(),
             accel: geometry.accel_stats.clone(),
             two_level: geometry.two_level.clone(),
@@ -646,6 +649,7 @@ impl GpuScene {
         self.emitter_power = emitter_power;
         self.camera = scene.camera_or_default();
         self.background = scene.background;
+        self.fog = scene.fog;
         self.lens = scene.lens;
         self.accel = geometry.accel_stats.clone();
         self.bvh = geometry.stats.clone();
@@ -676,6 +680,7 @@ impl GpuScene {
             spheres: self.sphere_count > 0,
             storage_rows: self.storage_rows,
             aov: false,
+            fog: false,
         }
     }
 
@@ -708,6 +713,9 @@ impl GpuScene {
                 Some(r) => address_pair(&r.map, &r.values),
                 None => [0; 4],
             },
+            // RenderOptions::fog_for's (frame.rs).
+            fog: [0.0; 4],
+            fog_albedo: [0.0; 4],
         }
     }
 }

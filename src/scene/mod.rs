@@ -166,6 +166,52 @@ impl Default for Lens {
     }
 }
 
+/// A homogeneous participating medium that fills the whole scene (fog,
+/// haze, smoke in a room): rays attenuate and scatter along their whole
+/// length, whatever surfaces they pass. The path tracer samples distances
+/// in it and scatters by the Henyey-Greenstein phase function
+/// (docs/media.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fog {
+    /// Extinction coefficient per scene unit, per channel (absorption plus
+    /// scattering); 1 / sigma_t is the mean free path.
+    pub sigma_t: Vec3,
+    /// Single-scattering albedo sigma_s / sigma_t, per channel, in [0, 1]:
+    /// 1 scatters all it extinguishes, 0 only absorbs.
+    pub albedo: Vec3,
+    /// Henyey-Greenstein asymmetry, in (-1, 1): 0 isotropic, > 0 forward.
+    pub g: f32,
+}
+
+impl Fog {
+    /// What is wrong with these parameters, if anything (naming the
+    /// parameter, not the fog).
+    pub fn check(&self) -> std::result::Result<(), String> {
+        if !self.sigma_t.is_finite() || self.sigma_t.min_element() < 0.0 {
+            return Err(format!(
+                "sigma_t {:?} must be finite and >= 0",
+                self.sigma_t.to_array()
+            ));
+        }
+        if self.sigma_t.max_element() <= 0.0 {
+            return Err("sigma_t is 0 in every channel (no fog: leave it out)".into());
+        }
+        if !self.albedo.is_finite()
+            || self.albedo.min_element() < 0.0
+            || self.albedo.max_element() > 1.0
+        {
+            return Err(format!(
+                "albedo {:?} must be in [0, 1]",
+                self.albedo.to_array()
+            ));
+        }
+        if !self.g.is_finite() || self.g.abs() >= 1.0 {
+            return Err(format!("g {} must be in (-1, 1)", self.g));
+        }
+        Ok(())
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
     Point,
@@ -204,6 +250,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Radiance of rays that leave the scene.
     pub background: Vec3,
+    /// A medium filling the scene (the path tracer only).
+    pub fog: Option<Fog>,
     /// What the loader skipped or replaced (unsupported modes, cameras, ...).
     pub warnings: Vec<String>,
     /// Meshes stored once and placed many times (a two-level BVH); empty
@@ -453,6 +501,7 @@ impl Scene {
             images: self.images.clone(),
             lights: self.lights.clone(),
             background: self.background,
+            fog: self.fog,
             warnings: self.warnings.clone(),
             instancing: self.instancing.clone(),
         }

@@ -17,6 +17,11 @@ impl Scene {
             Scene::validate_geometry,
             Scene::validate_instancing,
             Scene::validate_view_and_lights,
+            |s: &Scene| {
+                s.fog
+                    .as_ref()
+                    .map_or(Ok(()), |f| f.check().map_err(|e| format!("fog: {e}")))
+            },
         ];
         for check in checks {
             check(self).map_err(|detail| Error::Scene {

@@ -24,6 +24,15 @@ noise floor: each 4x more samples should halve it.
     /tmp/mi/bin/python tests/reference/compare_mitsuba.py [--scene cornell-glass]
     /tmp/mi/bin/python tests/reference/compare_mitsuba.py --scene tests/scenes/textured_lambert.toml
 
+Fog (`--fog SIGMA_T [--fog-albedo A] [--fog-g G]`, grey numbers): both
+renderers fill the scene with the same homogeneous medium, vkwave with its
+`--fog` options, Mitsuba with a `homogeneous` medium (Henyey-Greenstein
+phase) attached to the sensor and its `volpath` integrator (surfaces carry
+no media of their own, so every ray stays in it). The reference and the
+JSON then carry `-fog` in their names:
+
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py --fog 0.0015 --fog-albedo 0.8 --fog-g 0.5
+
 Depth: vkwave's --max-depth D traces D path segments and samples a light at
 each vertex, so its longest path has D + 1 segments: Mitsuba's max_depth D + 1.
 """
@@ -64,11 +73,11 @@ def write_ply(path, triangles, uvs=None):
             f.write(f"3 {3 * i} {3 * i + 1} {3 * i + 2}\n")
 
 
-def mitsuba_scene(scene, size, spp, max_depth, workdir):
+def mitsuba_scene(scene, size, spp, max_depth, workdir, fog=None):
     cam = scene["camera"]
     d = {
         "type": "scene",
-        "integrator": {"type": "path", "max_depth": max_depth + 1},
+        "integrator": {"type": "volpath" if fog else "path", "max_depth": max_depth + 1},
         "sensor": {
             "type": "perspective",
             "fov_axis": "y",
@@ -80,6 +89,13 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir):
             "sampler": {"type": "independent", "sample_count": spp},
         },
     }
+    if fog:
+        d["sensor"]["medium"] = {
+            "type": "homogeneous",
+            "sigma_t": fog["sigma_t"],
+            "albedo": {"type": "rgb", "value": [fog["albedo"]] * 3},
+            "phase": {"type": "hg", "g": fog["g"]},
+        }
     if any(scene["background"]):
         d["env"] = {"type": "constant", "radiance": {"type": "rgb", "value": scene["background"]}}
     bsdfs = [bsdf(m, scene["images"], workdir) for m in scene["materials"]]
@@ -172,7 +188,15 @@ def main():
     ap.add_argument("--arch", default="wavefront")
     ap.add_argument("--variant", default="scalar_rgb",
                     help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb is faster where its LLVM works)")
+    ap.add_argument("--fog", type=float, help="fill the scene with a homogeneous medium of this extinction per unit")
+    ap.add_argument("--fog-albedo", type=float, default=1.0)
+    ap.add_argument("--fog-g", type=float, default=0.0)
     args = ap.parse_args()
+    fog = None
+    fog_args = []
+    if args.fog is not None:
+        fog = {"sigma_t": args.fog, "albedo": args.fog_albedo, "g": args.fog_g}
+        fog_args = ["--fog", str(args.fog), "--fog-albedo", str(args.fog_albedo), "--fog-g", str(args.fog_g)]
 
     mi.set_variant(args.variant)
     print(f"mitsuba {mi.__version__}, variant {mi.variant()}", file=sys.stderr)
@@ -180,7 +204,7 @@ def main():
     dump = subprocess.run([args.vkwave, "scenes", "--dump", args.scene], check=True,
                           capture_output=True, text=True).stdout
     scene = json.loads(dump)
-    stem = os.path.splitext(os.path.basename(args.scene))[0]
+    stem = os.path.splitext(os.path.basename(args.scene))[0] + ("-fog" if fog else "")
     ref_path = os.path.join(HERE, f"{stem}_mitsuba_{args.size}.exr")
     with tempfile.TemporaryDirectory() as work:
         if not os.path.exists(ref_path):
@@ -189,7 +213,7 @@ def main():
             chunk = min(args.ref_spp, 1024)
             acc = None
             for k in range(args.ref_spp // chunk):
-                d = mitsuba_scene(scene, args.size, chunk, args.max_depth, work)
+                d = mitsuba_scene(scene, args.size, chunk, args.max_depth, work, fog)
                 d["sensor"]["sampler"]["seed"] = k
                 img = np.array(mi.render(mi.load_dict(d), spp=chunk, seed=k), dtype=np.float64)
                 acc = img if acc is None else acc + img
@@ -204,7 +228,7 @@ def main():
             t0 = time.time()
             subprocess.run([args.vkwave, "render", args.scene, "--integrator", "path", "--arch", args.arch,
                             "--spp", str(spp), "--width", str(args.size), "--height", str(args.size),
-                            "--max-depth", str(args.max_depth), "--seed", "1", "-o", out],
+                            "--max-depth", str(args.max_depth), "--seed", "1", "-o", out] + fog_args,
                            check=True, capture_output=True)
             img = read_exr(out)
             e = rel_rmse(img, ref)
@@ -217,9 +241,10 @@ def main():
                       "size": args.size, "mean": ref.mean(axis=(0, 1)).tolist()},
         "max_depth": args.max_depth,
         "arch": args.arch,
+        "fog": fog,
         "rows": rows,
     }
-    name = "compare_mitsuba.json" if args.scene == "cornell" else f"compare_mitsuba_{stem}.json"
+    name = "compare_mitsuba.json" if stem == "cornell" else f"compare_mitsuba_{stem}.json"
     with open(os.path.join(HERE, name), "w") as f:
         json.dump(result, f, indent=2)
     print("| spp | relative RMSE | ratio to previous | tonemapped relative RMSE |\n|---:|---:|---:|---:|")

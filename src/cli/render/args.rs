@@ -1,7 +1,7 @@
 //! `vkwave render`'s options, grouped by concern (each group its own
 //! heading in `--help`).
 
-use super::super::{parse_rgb, DeviceArgs};
+use super::super::{parse_grey_or_rgb, parse_rgb, DeviceArgs};
 use super::radiosity::RadiosityArgs;
 use std::path::PathBuf;
 use vkwave::accel::AccelKind;
@@ -161,6 +161,26 @@ pub(in crate::cli) struct IntegratorArgs {
     /// light.
     #[arg(long, value_parser = parse_rgb)]
     pub background: Option<glam::Vec3>,
+    /// Fill the scene with a homogeneous medium (fog, haze, smoke): its
+    /// extinction per scene unit, one number or R,G,B (1 / SIGMA_T is the
+    /// mean free path; overrides a scene file's [fog]). The path tracer
+    /// scatters in it (docs/media.md); the default integrator with it.
+    #[arg(long, value_name = "SIGMA_T", value_parser = parse_grey_or_rgb, allow_negative_numbers = true)]
+    pub fog: Option<glam::Vec3>,
+    /// With --fog: its single-scattering albedo, one number or R,G,B in
+    /// [0, 1] (1: it scatters all it extinguishes, 0: it only absorbs).
+    #[arg(long, value_name = "ALBEDO", value_parser = parse_grey_or_rgb, requires = "fog", default_value = "1", allow_negative_numbers = true)]
+    pub fog_albedo: glam::Vec3,
+    /// With --fog: the Henyey-Greenstein asymmetry g in (-1, 1) (0:
+    /// isotropic; > 0: forward scattering, as haze).
+    #[arg(
+        long,
+        value_name = "G",
+        requires = "fog",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub fog_g: f32,
     /// Equirectangular environment map (.hdr or .exr, linear radiance,
     /// +y up, centre column looking down -z); the path tracer
     /// importance-samples it.
@@ -210,4 +230,15 @@ pub(in crate::cli) struct FarmArgs {
     /// variable (JOB_COMPLETION_INDEX, SLURM_ARRAY_TASK_ID).
     #[arg(long, value_name = "VAR", requires = "tiles")]
     pub tile_index_env: Option<String>,
+}
+
+impl IntegratorArgs {
+    /// The fog --fog asks for (checked by the renderer).
+    pub fn fog(&self) -> Option<vkwave::scene::Fog> {
+        self.fog.map(|sigma_t| vkwave::scene::Fog {
+            sigma_t,
+            albedo: self.fog_albedo,
+            g: self.fog_g,
+        })
+    }
 }

@@ -16,14 +16,19 @@ use vkwave::scene::env::EnvMap;
 
 /// `vkwave render`: plan, then for each frame load, render, write, report.
 pub(super) fn run(args: RenderArgs) -> anyhow::Result<()> {
-    let plan = Plan::new(&args)?;
+    let mut plan = Plan::new(&args)?;
     let mut renderer: Option<Renderer> = None;
     let mut previous: Option<GpuScene> = None;
     let sequence = Instant::now();
     let mut first_frame = None;
-    for &frame in &plan.frames {
+    for frame in plan.frames.clone() {
         let t0 = Instant::now();
         let loaded = load_frame(&args, &plan, frame)?;
+        // A scene file's fog scatters in the path tracer only: it is the
+        // default integrator for such a scene, as for glTF files.
+        if args.integrator.integrator.is_none() && loaded.scene.fog.is_some() {
+            plan.integrator = Integrator::Path;
+        }
         let out = plan_outputs(&args, &plan, frame)?;
         let r = match &mut renderer {
             Some(r) => r,
@@ -112,11 +117,14 @@ impl Plan {
             );
         }
         let is_gltf = s.scene.ends_with(".gltf") || s.scene.ends_with(".glb");
-        let integrator = args.integrator.integrator.unwrap_or(if is_gltf {
-            Integrator::Path
-        } else {
-            Integrator::Whitted
-        });
+        let integrator =
+            args.integrator
+                .integrator
+                .unwrap_or(if is_gltf || args.integrator.fog.is_some() {
+                    Integrator::Path
+                } else {
+                    Integrator::Whitted
+                });
         if integrator != Integrator::Radiosity && args.radiosity.given() {
             anyhow::bail!(
                 "the radiosity options (--patch-size, --radiosity-*) need --integrator radiosity"
@@ -441,6 +449,7 @@ fn render_options(args: &RenderArgs, plan: &Plan, loaded: &Frame, r: &Renderer) 
             .unwrap_or_else(|| Arch::default_for(&r.device.info, plan.integrator)),
         integrator: plan.integrator,
         background: i.background,
+        fog: i.fog(),
         env: loaded.env.clone(),
         aov: args.output.aov,
         time_limit: plan.time_limit,

@@ -25,6 +25,7 @@ mod objects;
 struct File {
     camera: Option<Spanned<CameraDef>>,
     background: Option<[f32; 3]>,
+    fog: Option<Spanned<FogDef>>,
     #[serde(default)]
     materials: BTreeMap<String, Spanned<MaterialDef>>,
     #[serde(default)]
@@ -44,6 +45,35 @@ struct CameraDef {
     /// Lens diameter (0: pinhole).
     aperture: Option<f32>,
     focus_distance: Option<f32>,
+}
+
+/// A homogeneous medium filling the scene (Scene::fog).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FogDef {
+    /// Extinction per scene unit, one value or per channel.
+    sigma_t: Rgb,
+    /// Single-scattering albedo (default 1: no absorption).
+    albedo: Option<Rgb>,
+    /// Henyey-Greenstein asymmetry (default 0: isotropic).
+    g: Option<f32>,
+}
+
+/// One number for every channel, or three.
+#[derive(Deserialize, Clone, Copy)]
+#[serde(untagged)]
+enum Rgb {
+    Grey(f32),
+    Channels([f32; 3]),
+}
+
+impl Rgb {
+    fn vec3(self) -> Vec3 {
+        match self {
+            Rgb::Grey(x) => Vec3::splat(x),
+            Rgb::Channels(c) => Vec3::from_array(c),
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -342,6 +372,17 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
     };
     if !b.scene.background.is_finite() {
         return Err(ctx.err(0, "background", "not finite"));
+    }
+    if let Some(f) = &file.fog {
+        let d = f.get_ref();
+        let fog = super::Fog {
+            sigma_t: d.sigma_t.vec3(),
+            albedo: d.albedo.map_or(Vec3::ONE, Rgb::vec3),
+            g: d.g.unwrap_or(0.0),
+        };
+        fog.check()
+            .map_err(|e| ctx.err(f.span().start, "fog", &e))?;
+        b.scene.fog = Some(fog);
     }
     if let Some(c) = &file.camera {
         let (camera, lens) = camera(&ctx, c)?;

@@ -1,0 +1,358 @@
+//! The fog (a homogeneous medium filling the scene) against answers known
+//! in closed form, in both architectures: a furnace (a box that emits 1
+//! inward, filled with a medium that scatters all it extinguishes: every
+//! ray sees 1, whatever the phase function and the extinction), Beer-Lambert
+//! attenuation through a pure absorber, and the errors of what the fog
+//! cannot do.
+
+mod common;
+
+use common::{render_both_archs, with_gpu};
+use glam::Vec3;
+use vkwave::render::{Arch, Integrator, RenderOptions};
+use vkwave::scene::{Camera, Fog, Material, Scene, Triangle};
+
+/// A square of side 2 at distance 1 from the origin, facing it, on the
+/// side of axis `axis` given by `sign` (the triangles' normals point to
+/// the origin).
+fn wall(axis: usize, sign: f32, material: u32) -> [Triangle; 2] {
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+    let corner = |a: f32, b: f32| {
+        let mut p = [0.0f32; 3];
+        p[axis] = sign;
+        p[u] = a;
+        p[v] = b;
+        Vec3::from_array(p)
+    };
+    let (p00, p10, p11, p01) = (
+        corner(-1.0, -1.0),
+        corner(1.0, -1.0),
+        corner(1.0, 1.0),
+        corner(-1.0, 1.0),
+    );
+    let t = |a, b, c| Triangle::flat([a, b, c], material);
+    // Counter-clockwise seen from the origin when sign < 0.
+    if sign < 0.0 {
+        [t(p00, p10, p11), t(p00, p11, p01)]
+    } else {
+        [t(p00, p11, p10), t(p00, p01, p11)]
+    }
+}
+
+/// The furnace: a closed box [-1, 1]^3 of black walls that emit radiance 1
+/// inward, the camera near its centre.
+fn furnace(fog: Fog) -> Scene {
+    let mut triangles = Vec::new();
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            triangles.extend(wall(axis, sign, 0));
+        }
+    }
+    let mut glow = Material::emissive("glow", Vec3::ZERO, Vec3::ONE);
+    glow.double_sided = true;
+    // No specular layer: black walls that reflect nothing.
+    glow.specular = 0.0;
+    Scene {
+        name: "fog furnace".into(),
+        camera: Some(Camera {
+            eye: Vec3::new(0.1, -0.2, 0.05),
+            target: Vec3::new(0.5, 0.3, -1.0),
+            up: Vec3::Y,
+            yfov: 70f32.to_radians(),
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles,
+        materials: vec![glow],
+        fog: Some(fog),
+        ..Default::default()
+    }
+}
+
+fn path(size: u32, spp: u32, max_depth: u32) -> RenderOptions {
+    RenderOptions {
+        width: size,
+        height: size,
+        spp,
+        seed: 3,
+        integrator: Integrator::Path,
+        max_depth,
+        ..Default::default()
+    }
+}
+
+fn mean_rgb(r: &vkwave::render::RenderReport) -> Vec3 {
+    let (w, h) = (r.film.width, r.film.height);
+    let mut sum = glam::DVec3::ZERO;
+    for y in 0..h {
+        for x in 0..w {
+            sum += r.film.radiance(x, y).as_dvec3();
+        }
+    }
+    (sum / (w * h) as f64).as_vec3()
+}
+
+/// With any g, extinction and colour of the fog, the furnace shows 1
+/// everywhere: the distance sampling's weights, the phase function's
+/// sampling and density, next-event estimation through the fog (the walls
+/// are emitters it samples) and their MIS all have to be right. (The fogs
+/// are thin enough that paths longer than the depth limit of 16 lose under
+/// 0.3 %; at an extinction of 2, isotropic, they lose 1.3 %, and at depth 8
+/// 16 %.) One channel of the last fog is clear: distances drawn by it
+/// pass every ray.
+#[test]
+fn a_furnace_full_of_scattering_fog_shows_its_walls_radiance() {
+    with_gpu(|gpu| {
+        for (sigma_t, g) in [
+            (Vec3::splat(1.5), 0.0),
+            (Vec3::new(0.3, 0.9, 2.0), 0.6),
+            (Vec3::new(0.8, 0.0, 0.4), -0.4),
+        ] {
+            let fog = Fog {
+                sigma_t,
+                albedo: Vec3::ONE,
+                g,
+            };
+            let gs = gpu.upload(&furnace(fog)).unwrap();
+            let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
+            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+                let m = mean_rgb(r);
+                assert!(
+                    (m - Vec3::ONE).abs().max_element() < 0.01,
+                    "{arch}, sigma_t {sigma_t}, g {g}: mean {m}, expected 1"
+                );
+                assert_eq!(r.nan_samples, 0, "{arch}: NaN samples");
+            }
+        }
+    });
+}
+
+/// A pure absorber (albedo 0) in front of a lamp: each pixel sees the
+/// lamp's radiance times exp(-sigma_t d), d the length of its ray to the
+/// lamp, per channel.
+#[test]
+fn an_absorbing_fog_attenuates_by_beer_lambert() {
+    let sigma_t = Vec3::new(0.1, 0.25, 0.5);
+    let fog = Fog {
+        sigma_t,
+        albedo: Vec3::ZERO,
+        g: 0.0,
+    };
+    // A lamp at z = -4 facing +z, much wider than the view; the eye at
+    // z = 0 looking down -z.
+    let lamp = Material::emissive("lamp", Vec3::ZERO, Vec3::ONE);
+    let (a, b, c, d) = (
+        Vec3::new(-10.0, -10.0, -4.0),
+        Vec3::new(10.0, -10.0, -4.0),
+        Vec3::new(10.0, 10.0, -4.0),
+        Vec3::new(-10.0, 10.0, -4.0),
+    );
+    let yfov = 40f32.to_radians();
+    let scene = Scene {
+        name: "lamp in absorbing fog".into(),
+        camera: Some(Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::new(0.0, 0.0, -1.0),
+            up: Vec3::Y,
+            yfov,
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles: vec![Triangle::flat([a, b, c], 0), Triangle::flat([a, c, d], 0)],
+        materials: vec![lamp],
+        fog: Some(fog),
+        ..Default::default()
+    };
+    let size = 16u32;
+    // The expected image mean: exp(-sigma_t 4 / cos) at each pixel's centre
+    // direction.
+    let tan = (yfov / 2.0).tan();
+    let mut expected = Vec3::ZERO;
+    for y in 0..size {
+        for x in 0..size {
+            let px = ((x as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
+            let py = ((y as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
+            let len = 4.0 * (1.0 + px * px + py * py).sqrt();
+            expected += (-sigma_t * len).exp();
+        }
+    }
+    expected /= (size * size) as f32;
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 4));
+        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+            let m = mean_rgb(r);
+            let rel = (m - expected).abs() / expected;
+            assert!(
+                rel.max_element() < 0.02,
+                "{arch}: mean {m}, expected {expected}"
+            );
+        }
+    });
+}
+
+/// The Cornell box in a forward-scattering haze: the two architectures
+/// trace the same paths with the same numbers.
+#[test]
+fn both_architectures_render_the_same_fog() {
+    let mut scene = vkwave::scene::builtin::cornell();
+    scene.fog = Some(Fog {
+        sigma_t: Vec3::new(0.0015, 0.002, 0.0025),
+        albedo: Vec3::splat(0.9),
+        g: 0.4,
+    });
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(32, 8, 8));
+        let (a, b) = (mean_rgb(&mk), mean_rgb(&wf));
+        assert!(a.min_element() > 0.0, "a lit image: {a}");
+        assert!(
+            ((a - b).abs() / a).max_element() < 1e-3,
+            "megakernel {a}, wavefront {b}"
+        );
+        let no_fog = vkwave::scene::builtin::cornell();
+        let plain = gpu.upload(&no_fog).unwrap();
+        let clear = gpu.render(&plain, &path(32, 8, 8), &mut |_| {}).unwrap();
+        // The haze veils the room: pixel by pixel the image differs from
+        // the clear one far beyond 8 spp of noise.
+        let (mut diff, mut sum) = (0.0f64, 0.0f64);
+        for y in 0..32 {
+            for x in 0..32 {
+                let (f, c) = (mk.film.radiance(x, y), clear.film.radiance(x, y));
+                diff += (f - c).length_squared() as f64;
+                sum += c.length() as f64;
+            }
+        }
+        let rel = (diff / 1024.0).sqrt() / (sum / 1024.0);
+        assert!(
+            rel > 0.3,
+            "the haze changes the image: relative RMS difference {rel}"
+        );
+    });
+}
+
+#[test]
+fn fog_needs_the_path_tracer_and_sane_parameters() {
+    let fog = Fog {
+        sigma_t: Vec3::splat(0.002),
+        albedo: Vec3::ONE,
+        g: 0.0,
+    };
+    with_gpu(|gpu| {
+        let mut scene = vkwave::scene::builtin::cornell();
+        scene.fog = Some(fog);
+        let gs = gpu.upload(&scene).unwrap();
+        let whitted = RenderOptions {
+            integrator: Integrator::Whitted,
+            arch: Arch::Megakernel,
+            ..path(8, 1, 4)
+        };
+        let e = gpu.render(&gs, &whitted, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("path tracer only"), "{e}");
+        let up = RenderOptions {
+            upscale: Some(2),
+            ..path(8, 1, 4)
+        };
+        let e = gpu.render(&gs, &up, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("--upscale"), "{e}");
+        for (bad, needle) in [
+            (Fog { g: 1.0, ..fog }, "g 1"),
+            (
+                Fog {
+                    albedo: Vec3::splat(1.5),
+                    ..fog
+                },
+                "albedo",
+            ),
+            (
+                Fog {
+                    sigma_t: Vec3::new(f32::NAN, 0.0, 0.0),
+                    ..fog
+                },
+                "sigma_t",
+            ),
+            (
+                Fog {
+                    sigma_t: Vec3::ZERO,
+                    ..fog
+                },
+                "sigma_t",
+            ),
+        ] {
+            let opts = RenderOptions {
+                fog: Some(bad),
+                ..path(8, 1, 4)
+            };
+            let e = gpu.render(&gs, &opts, &mut |_| {}).unwrap_err();
+            assert!(e.to_string().contains(needle), "{bad:?}: {e}");
+            scene.fog = Some(bad);
+            let e = gpu.upload(&scene).err().expect("refused at upload");
+            assert!(e.to_string().contains(needle), "{bad:?}: {e}");
+        }
+    });
+}
+
+/// The command line: `--fog` makes the path tracer the default and renders
+/// a haze; a scene file's [fog] does the same; what the fog cannot do is
+/// an error naming it, with no output file.
+#[test]
+fn the_command_line_renders_fog_and_refuses_what_it_cannot_do() {
+    use common::{assert_fails_cleanly, Cli};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fog.exr");
+    let o = Cli::render("cornell", &out)
+        .opt("--fog", "0.0015,0.002,0.0025")
+        .opt("--fog-albedo", "0.9")
+        .opt("--fog-g", "0.4")
+        .opt("--width", 16)
+        .opt("--spp", 2)
+        .arg("--validate")
+        .ok();
+    let said = common::stderr(&o);
+    assert!(said.contains("path"), "the path tracer by default: {said}");
+    assert!(out.exists());
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/fog.toml");
+    let beam = dir.path().join("beam.exr");
+    let o = Cli::render(scene, &beam)
+        .opt("--width", 16)
+        .opt("--spp", 1)
+        .ok();
+    assert!(
+        common::stderr(&o).contains("path"),
+        "{}",
+        common::stderr(&o)
+    );
+    let bad = dir.path().join("bad.png");
+    let b = bad.to_str().unwrap();
+    assert_fails_cleanly(
+        &[
+            "render",
+            "cornell",
+            "--fog",
+            "0.01",
+            "--integrator",
+            "whitted",
+            "-o",
+            b,
+        ],
+        &bad,
+        "path tracer only",
+    );
+    assert_fails_cleanly(
+        &[
+            "render", "cornell", "--fog", "0.01", "--fog-g", "1.5", "-o", b,
+        ],
+        &bad,
+        "g 1.5",
+    );
+    assert_fails_cleanly(
+        &["render", "cornell", "--fog", "-0.01", "-o", b],
+        &bad,
+        "--fog",
+    );
+    assert_fails_cleanly(
+        &["render", "cornell", "--fog-g", "0.5", "-o", b],
+        &bad,
+        "--fog",
+    );
+}
