@@ -356,3 +356,141 @@ fn the_command_line_renders_fog_and_refuses_what_it_cannot_do() {
         "--fog",
     );
 }
+
+/// Henyey-Greenstein, as medium.glsl has it: cos_theta = dot(wo, wi), wo
+/// pointing back along the arriving ray.
+fn hg(cos_theta: f64, g: f64) -> f64 {
+    let denom = 1.0 + g * g + 2.0 * g * cos_theta;
+    (1.0 - g * g) / (4.0 * std::f64::consts::PI * denom * denom.sqrt())
+}
+
+/// Single scattering from a point light in an unbounded fog, the camera's
+/// rays leaving to infinity (`--max-depth 1`: the camera rays' segments
+/// only, each lit through one equiangular sample per light): every pixel
+/// against the integral over its centre ray, by Simpson's rule in the angle
+/// the light sees the ray at. Then a spot light whose cone the rays cross,
+/// whose samples are kept inside the cone.
+#[test]
+fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
+    use vkwave::scene::{Light, LightKind};
+    let (sigma_t, albedo, g) = (0.4f64, 0.7f64, 0.3f64);
+    let fog = Fog {
+        sigma_t: Vec3::splat(sigma_t as f32),
+        albedo: Vec3::splat(albedo as f32),
+        g: g as f32,
+    };
+    let yfov = 30f64.to_radians();
+    // Geometry the camera does not see (a scene needs some).
+    let black = Material::lambert("black", Vec3::ZERO);
+    let behind = Triangle::flat(
+        [
+            Vec3::new(0.0, 0.0, 50.0),
+            Vec3::new(1.0, 0.0, 50.0),
+            Vec3::new(0.0, 1.0, 50.0),
+        ],
+        0,
+    );
+    let point = Light {
+        kind: LightKind::Point,
+        position: Vec3::new(0.6, 0.3, -3.0),
+        direction: Vec3::NEG_Z,
+        intensity: Vec3::splat(5.0),
+        range: None,
+    };
+    // A spot above the view shining down across it, 15 degrees wide: the
+    // camera rays cross its cone.
+    let spot = Light {
+        kind: LightKind::Spot {
+            inner: 14f32.to_radians(),
+            outer: 15f32.to_radians(),
+        },
+        position: Vec3::new(-0.2, 3.0, -4.0),
+        direction: Vec3::NEG_Y,
+        intensity: Vec3::splat(40.0),
+        range: None,
+    };
+    let size = 12u32;
+    for light in [point, spot] {
+        let scene = Scene {
+            name: "a light in the fog".into(),
+            camera: Some(Camera {
+                eye: Vec3::ZERO,
+                target: Vec3::NEG_Z,
+                up: Vec3::Y,
+                yfov: yfov as f32,
+                aspect: Some(1.0),
+                ortho: None,
+            }),
+            triangles: vec![behind],
+            materials: vec![black.clone()],
+            lights: vec![light],
+            fog: Some(fog),
+            ..Default::default()
+        };
+        let c = light.position.as_dvec3();
+        let axis = light.direction.as_dvec3();
+        let cone = |x: glam::DVec3| -> f64 {
+            match light.kind {
+                LightKind::Spot { inner, outer } => {
+                    let cd = (x - c).normalize().dot(axis);
+                    let (ci, co) = ((inner as f64).cos(), (outer as f64).cos());
+                    let s = ((cd - co) / (ci - co)).clamp(0.0, 1.0);
+                    s * s * (3.0 - 2.0 * s)
+                }
+                _ => 1.0,
+            }
+        };
+        let tan = (yfov / 2.0).tan();
+        let mut expected = 0.0f64;
+        for y in 0..size {
+            for x in 0..size {
+                let px = ((x as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
+                let py = ((y as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
+                let w = glam::DVec3::new(px, py, -1.0).normalize();
+                let delta = c.dot(w);
+                let d = (c - delta * w).length();
+                let (a, b) = ((-delta / d).atan(), std::f64::consts::FRAC_PI_2 - 1e-9);
+                let n = 4000;
+                let h = (b - a) / n as f64;
+                let mut sum = 0.0;
+                for k in 0..=n {
+                    let th = a + k as f64 * h;
+                    let t = delta + d * th.tan();
+                    let p = t * w;
+                    let to = c - p;
+                    let dist = to.length();
+                    let f = (-sigma_t * (t + dist)).exp()
+                        * sigma_t
+                        * albedo
+                        * hg((-w).dot(to / dist), g)
+                        * cone(p)
+                        * light.intensity.x as f64
+                        / d;
+                    let weight = if k == 0 || k == n {
+                        1.0
+                    } else if k % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    sum += weight * f;
+                }
+                expected += sum * h / 3.0;
+            }
+        }
+        expected /= (size * size) as f64;
+        with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 1024, 1));
+            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+                let m = mean_rgb(r).x as f64;
+                eprintln!("{arch}, {:?}: mean {m}, expected {expected}", light.kind);
+                assert!(
+                    (m - expected).abs() < 0.02 * expected,
+                    "{arch}, {:?}: mean {m}, expected {expected}",
+                    light.kind
+                );
+            }
+        });
+    }
+}

@@ -270,20 +270,47 @@ Frame shading_frame(Surface s) {
 // only; fr's z is wo): the phase function takes the BSDF's place, with no
 // cosine and no side to leave on. With fog, every shadow ray carries the
 // fog's transmittance over its length.
+//
+// With fog, the light that the fog along r's segment (origin to its hit,
+// length seg_len; seg_tp the throughput r entered it with) scatters from
+// the punctual lights is estimated here by one equiangular sample per light
+// (fog_equiangular), at every segment, in place of next-event estimation to
+// them from the scattering points that distance sampling picks (those skip
+// the punctual lights). `segment_only`: r ended (a miss, an unlit surface)
+// and only its segment's samples are taken.
 void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool last, bool chain,
-             bool medium, inout uint rng) {
+             bool medium, bool segment_only, vec3 seg_tp, float seg_len, inout uint rng) {
     bool phase = SCENE_HAS_FOG && medium;
     uint punctual = frame.counts.x;
     uint nee = punctual + 2u;
+    // The equiangular samples' iterations, then the continuation's.
+    uint cont = SCENE_HAS_FOG ? nee + punctual : nee;
     bool mis = !last;
     BsdfSample bs;
     bool continued = false;
-    for (uint i = 0u; i < nee + (last ? 0u : 1u); ++i) {
+    for (uint i = 0u; i < cont + (last || segment_only ? 0u : 1u); ++i) {
         vec3 wi_world, li, wi, target = vec3(0.0);
         float tmax = 1e30, pdf_l = 0.0;
         bool to_point = false, use_mis = false;
-        if (i < punctual) {
-            if (!punctual_light(i, s.p, wi_world, tmax, li)) continue;
+        // A medium vertex leaves the punctual lights to the segments' samples;
+        // a segment-only call takes nothing but those.
+        if (SCENE_HAS_FOG && (segment_only ? i < nee : phase && i < punctual)) continue;
+        // An equiangular sample of the segment's fog towards punctual light
+        // i - nee: the same light evaluation as a vertex's, from the point
+        // drawn on the segment, through the phase function.
+        bool eq = SCENE_HAS_FOG && i >= nee && i < cont;
+        vec3 from = s.p;
+        vec3 base = r.throughput;
+        if (eq) {
+            float t, pdf_t;
+            float u = sample_1d(rng);
+            if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t)) continue;
+            from = r.origin + t * r.dir;
+            base = seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * fog_transmittance(t);
+            pdf_l = pdf_t;
+        }
+        if (i < punctual || eq) {
+            if (!punctual_light(eq ? i - nee : i, from, wi_world, tmax, li)) continue;
         } else if (i == punctual) {
             if (frame.counts.y == 0u) continue;
             vec3 u = sample_pick_2d(rng);
@@ -308,21 +335,24 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             continued = !eval;
             if (!eval) break;
         }
-        if (i < nee) {
+        bool by_phase = phase || eq;
+        if (i < cont) {
             wi = to_local(fr, wi_world);
-            if (!phase && (wi.z < 0.0) != (dot(wi_world, s.ng) < 0.0)) continue;
+            if (!by_phase && (wi.z < 0.0) != (dot(wi_world, s.ng) < 0.0)) continue;
         } else {
             wi = bs.wi;
         }
         float pdf_bsdf;
         vec3 f;
-        if (phase) {
-            pdf_bsdf = hg_phase(wi.z, frame.fog.w);
+        if (by_phase) {
+            // cos = dot(wo, wi) with wo = -r.dir (a medium vertex's frame
+            // has z = wo).
+            pdf_bsdf = hg_phase(i < cont ? dot(-r.dir, wi_world) : wi.z, frame.fog.w);
             f = vec3(pdf_bsdf);
         } else {
             f = principled_eval(p, wo, wi, pdf_bsdf);
         }
-        if (i == nee) {
+        if (i == cont) {
             if (phase) {
                 // Sampled exactly by its density: weight 1.
                 bs.pdf = pdf_bsdf;
@@ -337,8 +367,8 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         if (max3(f) <= 0.0) continue;
         bool below = dot(wi_world, s.ng) < 0.0;
         float w = use_mis ? power_heuristic(pdf_l, pdf_bsdf) : 1.0;
-        vec3 c = r.throughput * f * li * ((phase ? 1.0 : abs(wi.z)) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
-        vec3 o = phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng);
+        vec3 c = base * f * li * ((by_phase ? 1.0 : abs(wi.z)) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
+        vec3 o = eq ? from : (phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng));
         if (SCENE_HAS_FOG) {
             c *= fog_transmittance(to_point ? length(target - o) : tmax);
             if (max3(c) <= 0.0) continue;
@@ -365,9 +395,15 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     uint rng = ray_rng(global_pixel(r.pixel), r.id);
     // With fog, the ray may scatter before it reaches h: a medium vertex,
     // which goes through the same scatter() as a surface's (one call site).
+    // Whatever r does, its segment's in-scattering from the punctual lights
+    // is sampled there too (segment_only where r goes no further).
+    vec3 seg_tp = r.throughput;
+    float seg_len = h.prim == NO_HIT ? 1e30 : h.t;
     float t_fog = -1.0;
     if (SCENE_HAS_FOG && !fog_sample(r, h, rng, t_fog)) return;
     bool in_fog = SCENE_HAS_FOG && t_fog >= 0.0;
+    bool fog_lights = SCENE_HAS_FOG && frame.counts.x > 0u;
+    bool segment_only = false;
     Surface s;
     Principled p;
     Frame fr;
@@ -379,41 +415,45 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         s.ns = -r.dir;
         fr = frame_from(-r.dir);
         wo = vec3(0.0, 0.0, 1.0);
-    } else {
-        if (h.prim == NO_HIT) {
-            vec3 le = env_radiance(r.dir);
-            if (max3(le) > 0.0) {
-                float w = r.pdf > 0.0 ? power_heuristic(r.pdf, env_pdf(r.dir)) : 1.0;
-                on_radiance(r.pixel, r.throughput * le * w);
-            }
-            return;
+    } else if (h.prim == NO_HIT) {
+        vec3 le = env_radiance(r.dir);
+        if (max3(le) > 0.0) {
+            float w = r.pdf > 0.0 ? power_heuristic(r.pdf, env_pdf(r.dir)) : 1.0;
+            on_radiance(r.pixel, r.throughput * le * w);
         }
+        if (!fog_lights) return;
+        segment_only = true;
+    } else {
         s = surface_at(h, r.origin, r.dir);
         GpuMaterial m0 = MATERIAL(s.material);
         GpuMaterial m = material_at(m0, s.p);
         apply_textures(s, m);
         chain = record_aov(r, h.t, s, m, !last);
-        if (shade_unlit(r, m)) return;
-        // A ray that leaves a solid dielectric through its back face
-        // travelled h.t inside it: Beer-Lambert absorption.
-        if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
-            r.throughput *= exp(-m.volume.rgb * h.t);
-        }
-        vec3 le = emitted(m, s.front);
-        if (max3(le) > 0.0) {
-            float w = 1.0;
-            if (r.pdf > 0.0) {
-                float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
-                if (pl > 0.0) w = power_heuristic(r.pdf, pl);
+        if (shade_unlit(r, m)) {
+            if (!fog_lights) return;
+            segment_only = true;
+        } else {
+            // A ray that leaves a solid dielectric through its back face
+            // travelled h.t inside it: Beer-Lambert absorption.
+            if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
+                r.throughput *= exp(-m.volume.rgb * h.t);
             }
-            on_radiance(r.pixel, r.throughput * le * w);
+            vec3 le = emitted(m, s.front);
+            if (max3(le) > 0.0) {
+                float w = 1.0;
+                if (r.pdf > 0.0) {
+                    float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
+                    if (pl > 0.0) w = power_heuristic(r.pdf, pl);
+                }
+                on_radiance(r.pixel, r.throughput * le * w);
+            }
+            if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
+            fr = shading_frame(s);
+            wo = to_local(fr, -r.dir);
+            p = principled_from(m, s.front, wo, to_local(fr, s.nc));
         }
-        if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
-        fr = shading_frame(s);
-        wo = to_local(fr, -r.dir);
-        p = principled_from(m, s.front, wo, to_local(fr, s.nc));
     }
-    scatter(r, s, p, fr, wo, last, chain, in_fog, rng);
+    scatter(r, s, p, fr, wo, last, chain, in_fog, segment_only, seg_tp, seg_len, rng);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

@@ -39,6 +39,89 @@ vec3 fog_transmittance(float d) {
     return exp(-frame.fog.rgb * d);
 }
 
+// The part [t0, t1] of the segment origin + t dir, t in [0, len), that is
+// inside the cone of spot light l (its apex, the axis it shines along, the
+// cosine of its outer angle); false when none is. Inside the forward nappe
+// of the cone, (dot(v, a))^2 >= cos^2 |v|^2 with dot(v, a) >= 0 for
+// v = origin + t dir - apex: a quadratic in t, and, the cone being convex
+// (its half-angle is under 90 degrees), one interval of the line.
+bool spot_clip(uint l, vec3 origin, vec3 dir, inout float t0, inout float t1) {
+    vec3 ax = lights[l].direction.xyz;
+    float c2 = lights[l].direction.w * lights[l].direction.w;
+    vec3 v = origin - lights[l].position.xyz;
+    float da = dot(dir, ax), va = dot(v, ax);
+    float qa = da * da - c2 * dot(dir, dir);
+    float qb = 2.0 * (da * va - c2 * dot(dir, v));
+    float qc = va * va - c2 * dot(v, v);
+    // The forward half-space of the apex.
+    if (abs(da) < 1e-12) {
+        if (va < 0.0) return false;
+    } else if (da > 0.0) {
+        t0 = max(t0, -va / da);
+    } else {
+        t1 = min(t1, -va / da);
+    }
+    float disc = qb * qb - 4.0 * qa * qc;
+    if (abs(qa) < 1e-12) {
+        // The line is parallel to the cone's surface: one root.
+        if (abs(qb) < 1e-30) return qc >= 0.0 && t1 > t0;
+        float r = -qc / qb;
+        if (qb > 0.0) t0 = max(t0, r); else t1 = min(t1, r);
+        return t1 > t0;
+    }
+    if (disc < 0.0) return qa > 0.0 && t1 > t0;
+    float sq = sqrt(disc);
+    float q = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));
+    float r1 = q / qa, r2 = abs(q) > 0.0 ? qc / q : r1;
+    if (r1 > r2) { float x = r1; r1 = r2; r2 = x; }
+    if (qa < 0.0) {
+        // Inside between the roots.
+        t0 = max(t0, r1);
+        t1 = min(t1, r2);
+        return t1 > t0;
+    }
+    // Inside outside the roots: one side is the backward nappe, cut by the
+    // half-space above; keep the side that is left.
+    float a0 = t0, a1 = min(t1, r1), b0 = max(t0, r2), b1 = t1;
+    if (a1 > a0 && !(b1 > b0)) { t1 = a1; return true; }
+    if (b1 > b0 && !(a1 > a0)) { t0 = b0; return true; }
+    if (a1 > a0 && b1 > b0) {
+        // Both (rounding at the apex): the longer.
+        if (a1 - a0 >= b1 - b0) t1 = a1; else t0 = b0;
+        return true;
+    }
+    return false;
+}
+
+// Equiangular sampling (Kulla and Fajardo 2012) of a point on the segment
+// origin + t dir, t in [0, len), for the light scattered towards the
+// punctual light l: t with density proportional to 1 / (its distance to
+// the light)^2, uniform in the angle the light sees it at, so the points
+// near the light, whose 1 / d^2 distance sampling finds too rarely (the
+// fireflies of a spot light in haze), come with their density. For a spot
+// light only the part of the segment inside its cone is sampled. False for
+// a directional light (no point of the fog sees it through an unbounded
+// medium) or when the segment, or its part in the cone, is empty.
+bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out float t, out float pdf) {
+    t = 0.0;
+    pdf = 0.0;
+    uint kind = lights[l].kind.x;
+    if (kind == LIGHT_DIRECTIONAL) return false;
+    float t0 = 0.0, t1 = len;
+    if (kind == LIGHT_SPOT && !spot_clip(l, origin, dir, t0, t1)) return false;
+    vec3 to_light = lights[l].position.xyz - origin;
+    float delta = dot(to_light, dir);
+    float d = length(to_light - delta * dir);
+    if (!(d > 1e-7)) return false;
+    float a = atan((t0 - delta) / d);
+    float b = atan((t1 - delta) / d);
+    if (!(b > a)) return false;
+    float y = d * tan(mix(a, b, u));
+    t = delta + y;
+    pdf = d / ((b - a) * (d * d + y * y));
+    return t > 0.0 && t < len && pdf > 0.0;
+}
+
 // Distance sampling along ray r up to its closest hit h (on a miss, to
 // infinity). A channel is picked uniformly and the distance drawn from its
 // exponential; the weight is the one-sample balance heuristic over the

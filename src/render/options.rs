@@ -165,7 +165,10 @@ impl RenderOptions {
         let env_nee = self.integrator == Integrator::Path
             && (self.env.is_some()
                 || self.background.unwrap_or(scene.background).max_element() > 0.0);
-        scene.light_count + (scene.emitter_count > 0) as u32 + env_nee as u32
+        // With fog, each segment also takes one equiangular sample per
+        // punctual light (medium.glsl).
+        let fog = self.integrator == Integrator::Path && self.fog_for(scene).is_some();
+        scene.light_count * (1 + fog as u32) + (scene.emitter_count > 0) as u32 + env_nee as u32
     }
 }
 
