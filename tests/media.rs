@@ -357,6 +357,87 @@ fn the_command_line_renders_fog_and_refuses_what_it_cannot_do() {
     );
 }
 
+/// A point light in front of the eye.
+fn point_light() -> vkwave::scene::Light {
+    vkwave::scene::Light {
+        kind: vkwave::scene::LightKind::Point,
+        position: Vec3::new(0.6, 0.3, -3.0),
+        direction: Vec3::NEG_Z,
+        intensity: Vec3::splat(5.0),
+        range: None,
+    }
+}
+
+/// `light` in an unbounded fog, the eye at the origin looking down -z
+/// (`yfov` radians) at nothing but the fog.
+fn light_in_fog(light: vkwave::scene::Light, fog: Fog, yfov: f32) -> Scene {
+    // Geometry the camera does not see (a scene needs some).
+    let behind = Triangle::flat(
+        [
+            Vec3::new(0.0, 0.0, 50.0),
+            Vec3::new(1.0, 0.0, 50.0),
+            Vec3::new(0.0, 1.0, 50.0),
+        ],
+        0,
+    );
+    Scene {
+        name: "a light in the fog".into(),
+        camera: Some(Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::NEG_Z,
+            up: Vec3::Y,
+            yfov,
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles: vec![behind],
+        materials: vec![Material::lambert("black", Vec3::ZERO)],
+        lights: vec![light],
+        fog: Some(fog),
+        ..Default::default()
+    }
+}
+
+/// The denoisers filter the fog: a sample that scatters in it records the
+/// scattering point as its guide vertex (AOVs), so a pixel that sees
+/// nothing but fog is filtered, not kept raw as background is.
+#[test]
+fn the_denoisers_filter_what_the_fog_scatters() {
+    let fog = Fog {
+        sigma_t: Vec3::splat(0.3),
+        albedo: Vec3::splat(0.9),
+        g: 0.2,
+    };
+    let scene = light_in_fog(point_light(), fog, 60f32.to_radians());
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let opts = RenderOptions {
+            denoise: Some(vkwave::render::DenoiseOptions::default()),
+            ..path(32, 4, 4)
+        };
+        let r = gpu.render(&gs, &opts, &mut |_| {}).unwrap();
+        let denoised = r.denoised.as_ref().expect("a denoised film");
+        // Roughness: the mean absolute difference of horizontal neighbours,
+        // relative to the mean, away from the light's glow.
+        let rough = |f: &vkwave::film::Film| {
+            let (mut d, mut m) = (0.0f64, 0.0f64);
+            for y in 0..32 {
+                for x in 0..12 {
+                    let (a, b) = (f.radiance(x, y).x as f64, f.radiance(x + 1, y).x as f64);
+                    d += (a - b).abs();
+                    m += a;
+                }
+            }
+            d / m
+        };
+        let (raw, smooth) = (rough(&r.film), rough(denoised));
+        assert!(
+            smooth < 0.5 * raw,
+            "denoised roughness {smooth} against raw {raw}"
+        );
+    });
+}
+
 /// Henyey-Greenstein, as medium.glsl has it: cos_theta = dot(wo, wi), wo
 /// pointing back along the arriving ray.
 fn hg(cos_theta: f64, g: f64) -> f64 {
@@ -380,23 +461,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
         g: g as f32,
     };
     let yfov = 30f64.to_radians();
-    // Geometry the camera does not see (a scene needs some).
-    let black = Material::lambert("black", Vec3::ZERO);
-    let behind = Triangle::flat(
-        [
-            Vec3::new(0.0, 0.0, 50.0),
-            Vec3::new(1.0, 0.0, 50.0),
-            Vec3::new(0.0, 1.0, 50.0),
-        ],
-        0,
-    );
-    let point = Light {
-        kind: LightKind::Point,
-        position: Vec3::new(0.6, 0.3, -3.0),
-        direction: Vec3::NEG_Z,
-        intensity: Vec3::splat(5.0),
-        range: None,
-    };
+    let point = point_light();
     // A spot above the view shining down across it, 15 degrees wide: the
     // camera rays cross its cone.
     let spot = Light {
@@ -411,22 +476,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
     };
     let size = 12u32;
     for light in [point, spot] {
-        let scene = Scene {
-            name: "a light in the fog".into(),
-            camera: Some(Camera {
-                eye: Vec3::ZERO,
-                target: Vec3::NEG_Z,
-                up: Vec3::Y,
-                yfov: yfov as f32,
-                aspect: Some(1.0),
-                ortho: None,
-            }),
-            triangles: vec![behind],
-            materials: vec![black.clone()],
-            lights: vec![light],
-            fog: Some(fog),
-            ..Default::default()
-        };
+        let scene = light_in_fog(light, fog, yfov as f32);
         let c = light.position.as_dvec3();
         let axis = light.direction.as_dvec3();
         let cone = |x: glam::DVec3| -> f64 {

@@ -415,6 +415,15 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         s.ns = -r.dir;
         fr = frame_from(-r.dir);
         wo = vec3(0.0, 0.0, 1.0);
+        // The guide vertex of a sample that scatters in the fog is the
+        // scattering point: the fog's albedo, a normal facing the eye, its
+        // distance (so the denoisers filter the fog as they filter a
+        // surface, instead of keeping it as background).
+        if (RECORD_AOV && (frame.counts.w & FRAME_AOV) != 0u && aov_chain(r)) {
+            uint base = AOV_ROWS * r.pixel;
+            aov[base] += vec4(frame.fog_albedo.rgb * seg_tp, t_fog);
+            aov[base + 1u] += vec4(-r.dir, 1.0);
+        }
     } else if (h.prim == NO_HIT) {
         vec3 le = env_radiance(r.dir);
         if (max3(le) > 0.0) {
