@@ -662,6 +662,43 @@ fn serve_refuses_what_it_cannot_do_and_warns_beyond_loopback() {
     assert!(status.success(), "{status}: {}", server.stderr());
 }
 
+/// Fog reaches the viewer: `--fog`, or a scene file's [fog], makes the path
+/// tracer the default, and the frames are rendered with it (a haze the
+/// clear room does not have).
+#[test]
+fn serve_renders_fog_with_the_path_tracer() {
+    let fog_toml = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/fog.toml");
+    let mut server = Server::start(&[fog_toml, "--width", "32"]);
+    let (_, state) = request("GET", &server.url("/api/state"), None);
+    assert_eq!(json(&state)["settings"]["integrator"], "path");
+    let status = server.stop("TERM");
+    assert!(status.success(), "{status}: {}", server.stderr());
+    let mut pictures = Vec::new();
+    for fog in [None, Some("0.004")] {
+        let mut args = vec![
+            "cornell",
+            "--width",
+            "32",
+            "--integrator",
+            "path",
+            "--spp",
+            "4",
+        ];
+        if let Some(f) = fog {
+            args.extend(["--fog", f]);
+        }
+        let mut server = Server::start(&args);
+        let mut events = Events::open(&server);
+        let f = events.frame_where(Duration::from_secs(120), |f| f["spp"] == 4);
+        pictures.push(picture(&f));
+        let status = server.stop("TERM");
+        assert!(status.success(), "{status}: {}", server.stderr());
+    }
+    let d = difference(&pictures[0], &pictures[1]);
+    // Mean absolute difference per channel, of 255.
+    assert!(d > 5.0, "the fog changes the picture: difference {d}");
+}
+
 /// A WebDriver session of headless Chromium through ChromeDriver.
 struct Browser {
     driver: Child,

@@ -445,6 +445,7 @@ impl Session {
             arch: k.arch,
             integrator: k.integrator,
             background: a.integrator.background,
+            fog: a.integrator.fog(),
             env: self.env.clone(),
             aov: true,
             max_depth: k.max_depth,
