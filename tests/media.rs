@@ -127,6 +127,33 @@ fn a_furnace_full_of_scattering_fog_shows_its_walls_radiance() {
     });
 }
 
+/// Phase functions at the edge of the allowed range (|g| = 0.9999, as
+/// peaked as a phase function gets) stay finite: no sample is NaN or
+/// infinite (the plain form of Henyey-Greenstein's denominator cancels to
+/// zero at the peak in single precision), and the furnace still shows 1.
+#[test]
+fn nearly_singular_phase_functions_stay_finite() {
+    with_gpu(|gpu| {
+        for g in [0.9999, -0.9999] {
+            let fog = Fog {
+                sigma_t: Vec3::splat(1.0),
+                albedo: Vec3::ONE,
+                g,
+            };
+            let gs = gpu.upload(&furnace(fog)).unwrap();
+            let (mk, wf) = render_both_archs(gpu, &gs, &path(16, 64, 16));
+            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+                assert_eq!(r.nan_samples, 0, "{arch}, g {g}: NaN or infinite samples");
+                let m = mean_rgb(r);
+                assert!(
+                    (m - Vec3::ONE).abs().max_element() < 0.03,
+                    "{arch}, g {g}: mean {m}, expected 1"
+                );
+            }
+        }
+    });
+}
+
 /// A pure absorber (albedo 0) in front of a lamp: each pixel sees the
 /// lamp's radiance times exp(-sigma_t d), d the length of its ray to the
 /// lamp, per channel.

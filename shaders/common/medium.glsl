@@ -12,8 +12,12 @@
 // pointing back along the ray that arrived (pbrt's convention): g > 0
 // scatters forward, towards wi = -wo.
 float hg_phase(float cos_theta, float g) {
-    float denom = 1.0 + g * g + 2.0 * g * cos_theta;
-    return 0.07957747154594767 * (1.0 - g * g) / (denom * sqrt(max(denom, 1e-12)));
+    // 1 + g^2 + 2 g cos, written as a sum of terms of one sign: near
+    // |g| = 1 the plain form cancels to 0 at the peak (an infinite sample).
+    float denom = g >= 0.0 ? (1.0 - g) * (1.0 - g) + 2.0 * g * (1.0 + cos_theta)
+                           : (1.0 + g) * (1.0 + g) - 2.0 * g * (1.0 - cos_theta);
+    denom = max(denom, 1e-20);
+    return 0.07957747154594767 * (1.0 - g * g) / (denom * sqrt(denom));
 }
 
 // A direction drawn with density hg_phase, in a frame whose z is wo; u in
