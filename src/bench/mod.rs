@@ -233,7 +233,11 @@ fn bench_scene(
         .copied()
         .filter(|v| o.naive || !v.2)
         .collect();
-    if o.integrators.contains(&Integrator::Whitted) {
+    if o.integrators.contains(&Integrator::Whitted) && gs.fog.is_some() {
+        log(&format!(
+            "{name}: whitted skipped (the scene's fog scatters in the path tracer only)"
+        ));
+    } else if o.integrators.contains(&Integrator::Whitted) {
         for &depth in &o.depths {
             log(&format!("{name}: whitted, max depth {depth}"));
             let m = measure_depth(r, &gs, o, Integrator::Whitted, &variants, depth)?;
