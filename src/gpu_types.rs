@@ -409,8 +409,12 @@ pub struct GpuFrame {
     pub fog: [f32; 4],
     /// The fog's single-scattering albedo (rgb); w unused.
     pub fog_albedo: [f32; 4],
+    /// The box the fog fills: min corner (w 1 when bounded, 0: all of
+    /// space) and max corner.
+    pub fog_min: [f32; 4],
+    pub fog_max: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 256);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 288);
 
 /// Push constants of every pass.
 #[repr(C)]

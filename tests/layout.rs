@@ -241,6 +241,8 @@ fn struct_field_offsets_agree_with_the_shaders() {
             radiosity_addr: radiosity_addr,
             fog: fog,
             fog_albedo: fog_albedo,
+            fog_min: fog_min,
+            fog_max: fog_max,
         }),
         fields!(GpuPush {
             sample_index: sample_index,

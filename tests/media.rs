@@ -112,6 +112,7 @@ fn a_furnace_full_of_scattering_fog_shows_its_walls_radiance() {
                 sigma_t,
                 albedo: Vec3::ONE,
                 g,
+                bounds: None,
             };
             let gs = gpu.upload(&furnace(fog)).unwrap();
             let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
@@ -139,6 +140,7 @@ fn nearly_singular_phase_functions_stay_finite() {
                 sigma_t: Vec3::splat(1.0),
                 albedo: Vec3::ONE,
                 g,
+                bounds: None,
             };
             let gs = gpu.upload(&furnace(fog)).unwrap();
             let (mk, wf) = render_both_archs(gpu, &gs, &path(16, 64, 16));
@@ -164,6 +166,7 @@ fn an_absorbing_fog_attenuates_by_beer_lambert() {
         sigma_t,
         albedo: Vec3::ZERO,
         g: 0.0,
+        bounds: None,
     };
     // A lamp at z = -4 facing +z, much wider than the view; the eye at
     // z = 0 looking down -z.
@@ -227,6 +230,7 @@ fn both_architectures_render_the_same_fog() {
         sigma_t: Vec3::new(0.0015, 0.002, 0.0025),
         albedo: Vec3::splat(0.9),
         g: 0.4,
+        bounds: None,
     });
     with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
@@ -264,6 +268,7 @@ fn fog_needs_the_path_tracer_and_sane_parameters() {
         sigma_t: Vec3::splat(0.002),
         albedo: Vec3::ONE,
         g: 0.0,
+        bounds: None,
     };
     with_gpu(|gpu| {
         let mut scene = vkwave::scene::builtin::cornell();
@@ -434,6 +439,7 @@ fn the_denoisers_filter_what_the_fog_scatters() {
         sigma_t: Vec3::splat(0.3),
         albedo: Vec3::splat(0.9),
         g: 0.2,
+        bounds: None,
     };
     let scene = light_in_fog(point_light(), fog, 60f32.to_radians());
     with_gpu(|gpu| {
@@ -486,6 +492,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
         sigma_t: Vec3::splat(sigma_t as f32),
         albedo: Vec3::splat(albedo as f32),
         g: g as f32,
+        bounds: None,
     };
     let yfov = 30f64.to_radians();
     let point = point_light();
@@ -570,4 +577,165 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
             }
         });
     }
+}
+
+/// A fog in a box: a pure absorber filling the slab -3 < z < -1 between the
+/// eye and a lamp at z = -4 attenuates by exp(-sigma_t 2 / cos) per pixel;
+/// the rest of space is clear.
+#[test]
+fn a_bounded_fog_attenuates_only_inside_its_box() {
+    let sigma_t = Vec3::new(0.2, 0.4, 0.8);
+    let fog = Fog {
+        sigma_t,
+        albedo: Vec3::ZERO,
+        g: 0.0,
+        bounds: Some((
+            Vec3::new(-100.0, -100.0, -3.0),
+            Vec3::new(100.0, 100.0, -1.0),
+        )),
+    };
+    let lamp = Material::emissive("lamp", Vec3::ZERO, Vec3::ONE);
+    let (a, b, c, d) = (
+        Vec3::new(-10.0, -10.0, -4.0),
+        Vec3::new(10.0, -10.0, -4.0),
+        Vec3::new(10.0, 10.0, -4.0),
+        Vec3::new(-10.0, 10.0, -4.0),
+    );
+    let yfov = 40f32.to_radians();
+    let scene = Scene {
+        name: "lamp behind a slab of fog".into(),
+        camera: Some(Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::new(0.0, 0.0, -1.0),
+            up: Vec3::Y,
+            yfov,
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles: vec![Triangle::flat([a, b, c], 0), Triangle::flat([a, c, d], 0)],
+        materials: vec![lamp],
+        fog: Some(fog),
+        ..Default::default()
+    };
+    let size = 16u32;
+    let tan = (yfov / 2.0).tan();
+    let mut expected = Vec3::ZERO;
+    for y in 0..size {
+        for x in 0..size {
+            let px = ((x as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
+            let py = ((y as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
+            expected += (-sigma_t * 2.0 * (1.0 + px * px + py * py).sqrt()).exp();
+        }
+    }
+    expected /= (size * size) as f32;
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 64, 4));
+        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+            let m = mean_rgb(r);
+            let rel = (m - expected).abs() / expected;
+            assert!(
+                rel.max_element() < 0.02,
+                "{arch}: mean {m}, expected {expected}"
+            );
+        }
+    });
+}
+
+/// Sunlight in a box of fog: a directional light (which an unbounded fog
+/// would blot out) scattered once towards the eye, which looks at the box
+/// from outside; every pixel against the integral along its centre ray
+/// through the box (Simpson's rule), the light attenuated on its way in
+/// from the box's boundary.
+#[test]
+fn a_directional_light_lights_a_bounded_fog() {
+    use glam::DVec3;
+    use vkwave::scene::{Light, LightKind};
+    let (sigma_t, albedo, g) = (0.6f64, 0.8f64, 0.3f64);
+    let (lo, hi) = (DVec3::splat(-1.0), DVec3::splat(1.0));
+    let fog = Fog {
+        sigma_t: Vec3::splat(sigma_t as f32),
+        albedo: Vec3::splat(albedo as f32),
+        g: g as f32,
+        bounds: Some((lo.as_vec3(), hi.as_vec3())),
+    };
+    let travels = DVec3::new(0.3, -1.0, 0.2).normalize();
+    let sun = Light {
+        kind: LightKind::Directional,
+        position: Vec3::ZERO,
+        direction: travels.as_vec3(),
+        intensity: Vec3::splat(2.0),
+        range: None,
+    };
+    let yfov = 50f64.to_radians();
+    let eye = DVec3::new(0.2, 0.3, 4.0);
+    let mut scene = light_in_fog(sun, fog, yfov as f32);
+    scene.camera = Some(Camera {
+        eye: eye.as_vec3(),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        yfov: yfov as f32,
+        aspect: Some(1.0),
+        ortho: None,
+    });
+    // The part of o + t d (d a unit vector), t >= 0, inside the box.
+    let span = |o: DVec3, d: DVec3| -> (f64, f64) {
+        let (a, b) = ((lo - o) / d, (hi - o) / d);
+        let (n, f) = (a.min(b), a.max(b));
+        (n.max_element().max(0.0), f.min_element())
+    };
+    // The camera's basis, as Camera::frame has it.
+    let w = (DVec3::ZERO - eye).normalize();
+    let right = w.cross(DVec3::Y).normalize();
+    let up = right.cross(w);
+    let size = 12u32;
+    let tan = (yfov / 2.0).tan();
+    let mut expected = 0.0f64;
+    for y in 0..size {
+        for x in 0..size {
+            let px = ((x as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
+            let py = ((y as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
+            let dir = (w + px * right + py * up).normalize();
+            let (t0, t1) = span(eye, dir);
+            if t1 <= t0 {
+                continue;
+            }
+            let n = 2000;
+            let h = (t1 - t0) / n as f64;
+            let mut sum = 0.0;
+            for k in 0..=n {
+                let t = t0 + k as f64 * h;
+                let p = eye + t * dir;
+                let (_, out) = span(p, -travels);
+                let f = (-sigma_t * (t - t0)).exp()
+                    * sigma_t
+                    * albedo
+                    * hg((-dir).dot(-travels), g)
+                    * 2.0
+                    * (-sigma_t * out).exp();
+                let weight = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                sum += weight * f;
+            }
+            expected += sum * h / 3.0;
+        }
+    }
+    expected /= (size * size) as f64;
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 1024, 1));
+        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+            let m = mean_rgb(r).x as f64;
+            eprintln!("{arch}: mean {m}, expected {expected}");
+            assert!(
+                (m - expected).abs() < 0.03 * expected,
+                "{arch}: mean {m}, expected {expected}"
+            );
+        }
+    });
 }

@@ -145,6 +145,11 @@ fn bad_fog_is_an_error_with_the_line() {
         ("sigma_t = nan", "sigma_t"),
         ("albedo = 0.5", "sigma_t"),
         ("sigma_t = 0.1\ndensity = 2", "density"),
+        ("sigma_t = 0.1\nmin = [0.0, 0.0, 0.0]", "both min and max"),
+        (
+            "sigma_t = 0.1\nmin = [1.0, 0.0, 0.0]\nmax = [0.0, 1.0, 1.0]",
+            "min below its max",
+        ),
     ] {
         let e = err_of(&format!("{HEAD}[fog]\n{fog}\n\n{ball}"));
         assert!(e.contains(needle) && e.contains("bad.toml:"), "{fog}: {e}");

@@ -294,7 +294,11 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         bool to_point = false, use_mis = false;
         // A medium vertex leaves the punctual lights to the segments' samples;
         // a segment-only call takes nothing but those.
-        if (SCENE_HAS_FOG && (segment_only ? i < nee : phase && i < punctual)) continue;
+        // (Directional lights have no equiangular samples: a medium vertex
+        // takes them, through a fog with bounds.)
+        if (SCENE_HAS_FOG
+            && (segment_only ? i < nee
+                             : phase && i < punctual && lights[i].kind.x != LIGHT_DIRECTIONAL)) continue;
         // An equiangular sample of the segment's fog towards punctual light
         // i - nee: the same light evaluation as a vertex's, from the point
         // drawn on the segment, through the phase function.
@@ -302,11 +306,11 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         vec3 from = s.p;
         vec3 base = r.throughput;
         if (eq) {
-            float t, pdf_t;
+            float t, pdf_t, travelled;
             float u = sample_1d(rng);
-            if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t)) continue;
+            if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t, travelled)) continue;
             from = r.origin + t * r.dir;
-            base = seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * fog_transmittance(t);
+            base = seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * exp(-frame.fog.rgb * travelled);
             pdf_l = pdf_t;
         }
         if (i < punctual || eq) {
@@ -370,7 +374,8 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         vec3 c = base * f * li * ((by_phase ? 1.0 : abs(wi.z)) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
         vec3 o = eq ? from : (phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng));
         if (SCENE_HAS_FOG) {
-            c *= fog_transmittance(to_point ? length(target - o) : tmax);
+            float dist = to_point ? length(target - o) : tmax;
+            c *= fog_transmittance(o, to_point ? (target - o) / dist : wi_world, dist);
             if (max3(c) <= 0.0) continue;
         }
         // One call site: the megakernel inlines a whole any-hit traversal here.

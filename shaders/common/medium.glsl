@@ -37,10 +37,24 @@ vec3 hg_sample(float g, vec2 u) {
     return vec3(sin_t * cos(phi), sin_t * sin(phi), c);
 }
 
-// The fog's transmittance over distance d (0 for d = 1e30, the distance
-// to a directional light or the environment, where sigma_t > 0).
-vec3 fog_transmittance(float d) {
-    return exp(-frame.fog.rgb * d);
+// The part [x, y] of the ray o + t d, t in [0, tmax], inside the box the
+// fog fills (all of it for a fog that fills all of space); empty when
+// y <= x. t is in units of d.
+vec2 fog_span(vec3 o, vec3 d, float tmax) {
+    if (frame.fog_min.w == 0.0) return vec2(0.0, tmax);
+    vec3 safe = mix(d, vec3(1e-30), lessThan(abs(d), vec3(1e-30)));
+    vec3 ta = (frame.fog_min.xyz - o) / safe;
+    vec3 tb = (frame.fog_max.xyz - o) / safe;
+    vec3 lo = min(ta, tb), hi = max(ta, tb);
+    return vec2(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(min(hi.x, hi.y), min(hi.z, tmax)));
+}
+
+// The fog's transmittance along o + t dir (dir a unit vector) for t in
+// [0, dist]: 0 for dist = 1e30 (a directional light, the environment)
+// through a fog that fills all of space.
+vec3 fog_transmittance(vec3 o, vec3 dir, float dist) {
+    vec2 s = fog_span(o, dir, dist);
+    return exp(-frame.fog.rgb * max(s.y - s.x, 0.0));
 }
 
 // The part [t0, t1] of the segment origin + t dir, t in [0, len), that is
@@ -106,12 +120,17 @@ bool spot_clip(uint l, vec3 origin, vec3 dir, inout float t0, inout float t1) {
 // light only the part of the segment inside its cone is sampled. False for
 // a directional light (no point of the fog sees it through an unbounded
 // medium) or when the segment, or its part in the cone, is empty.
-bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out float t, out float pdf) {
+// `travelled`: how far the ray went in the fog before t.
+bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out float t, out float pdf,
+                     out float travelled) {
     t = 0.0;
     pdf = 0.0;
+    travelled = 0.0;
     uint kind = lights[l].kind.x;
     if (kind == LIGHT_DIRECTIONAL) return false;
-    float t0 = 0.0, t1 = len;
+    vec2 span = fog_span(origin, dir, len);
+    float t0 = span.x, t1 = span.y;
+    if (!(t1 > t0)) return false;
     if (kind == LIGHT_SPOT && !spot_clip(l, origin, dir, t0, t1)) return false;
     vec3 to_light = lights[l].position.xyz - origin;
     float delta = dot(to_light, dir);
@@ -123,6 +142,7 @@ bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out floa
     float y = d * tan(mix(a, b, u));
     t = delta + y;
     pdf = d / ((b - a) * (d * d + y * y));
+    travelled = t - span.x;
     return t > 0.0 && t < len && pdf > 0.0;
 }
 
@@ -135,17 +155,20 @@ bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out floa
 // False when nothing more can come of r.
 bool fog_sample(inout RayWorkItem r, Hit h, inout uint rng, out float t_scatter) {
     vec3 st = frame.fog.rgb;
-    float seg = h.prim == NO_HIT ? 1e30 : h.t;
+    // The part of the segment in the fog's box.
+    vec2 span = fog_span(r.origin, r.dir, h.prim == NO_HIT ? 1e30 : h.t);
     vec2 u = sample_2d(rng);
+    t_scatter = -1.0;
+    if (!(span.y > span.x)) return true;
     float sc = u.x < (1.0 / 3.0) ? st.r : (u.x < (2.0 / 3.0) ? st.g : st.b);
     float t = sc > 0.0 ? -log(1.0 - u.y) / sc : 1e30;
-    t_scatter = -1.0;
+    float seg = span.y - span.x;
     if (t < seg) {
         vec3 tr = exp(-st * t);
         float pdf = dot(st * tr, vec3(1.0 / 3.0));
         if (!(pdf > 0.0)) return false;
         r.throughput *= frame.fog_albedo.rgb * st * tr / pdf;
-        t_scatter = t;
+        t_scatter = span.x + t;
         return max(r.throughput.r, max(r.throughput.g, r.throughput.b)) > 0.0;
     }
     vec3 tr = exp(-st * seg);

@@ -201,7 +201,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (256 bytes, std140 uniform).
+// Rust: GpuFrame (288 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
@@ -221,6 +221,8 @@ struct GpuFrame {
     uvec4 radiosity_addr; // radiosity display map (xy) and values (zw); 0 without
     vec4 fog;          // SCENE_HAS_FOG: extinction per unit (rgb), w Henyey-Greenstein g
     vec4 fog_albedo;   // the fog's single-scattering albedo (rgb)
+    vec4 fog_min;      // the box the fog fills: min corner, w 1 when bounded (0: all of space)
+    vec4 fog_max;      // its max corner
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

@@ -137,6 +137,10 @@ impl Renderer {
         if let Some(f) = opts.fog_for(scene) {
             frame.fog = [f.sigma_t.x, f.sigma_t.y, f.sigma_t.z, f.g];
             frame.fog_albedo = [f.albedo.x, f.albedo.y, f.albedo.z, 0.0];
+            if let Some((lo, hi)) = f.bounds {
+                frame.fog_min = [lo.x, lo.y, lo.z, 1.0];
+                frame.fog_max = [hi.x, hi.y, hi.z, 0.0];
+            }
         }
         let pixels = rows as u64 * opts.width as u64;
         if opts.aov {

@@ -716,6 +716,8 @@ impl GpuScene {
             // RenderOptions::fog_for's (frame.rs).
             fog: [0.0; 4],
             fog_albedo: [0.0; 4],
+            fog_min: [0.0; 4],
+            fog_max: [0.0; 4],
         }
     }
 }

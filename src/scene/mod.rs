@@ -181,6 +181,9 @@ pub struct Fog {
     pub albedo: Vec3,
     /// Henyey-Greenstein asymmetry, in (-1, 1): 0 isotropic, > 0 forward.
     pub g: f32,
+    /// The box (min, max corners) the fog fills; None: all of space. A
+    /// bounded fog lets directional lights and the environment in.
+    pub bounds: Option<(Vec3, Vec3)>,
 }
 
 impl Fog {
@@ -207,6 +210,15 @@ impl Fog {
         }
         if !self.g.is_finite() || self.g.abs() >= 1.0 {
             return Err(format!("g {} must be in (-1, 1)", self.g));
+        }
+        if let Some((lo, hi)) = self.bounds {
+            if !lo.is_finite() || !hi.is_finite() || lo.cmpge(hi).any() {
+                return Err(format!(
+                    "bounds min {:?} max {:?} must be finite, each min below its max",
+                    lo.to_array(),
+                    hi.to_array()
+                ));
+            }
         }
         Ok(())
     }

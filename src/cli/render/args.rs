@@ -181,6 +181,11 @@ pub(in crate::cli) struct IntegratorArgs {
         allow_negative_numbers = true
     )]
     pub fog_g: f32,
+    /// With --fog: the box it fills, MIN_X,MIN_Y,MIN_Z,MAX_X,MAX_Y,MAX_Z
+    /// (default: all of space, where directional lights and the
+    /// environment are dark).
+    #[arg(long, value_name = "BOX", requires = "fog", value_parser = parse_box, allow_negative_numbers = true)]
+    pub fog_bounds: Option<(glam::Vec3, glam::Vec3)>,
     /// Equirectangular environment map (.hdr or .exr, linear radiance,
     /// +y up, centre column looking down -z); the path tracer
     /// importance-samples it.
@@ -232,6 +237,27 @@ pub(in crate::cli) struct FarmArgs {
     pub tile_index_env: Option<String>,
 }
 
+/// Six comma-separated numbers: a box's min and max corners.
+fn parse_box(s: &str) -> Result<(glam::Vec3, glam::Vec3), String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("'{p}' in '{s}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if v.len() != 6 {
+        return Err(format!(
+            "'{s}' is not MIN_X,MIN_Y,MIN_Z,MAX_X,MAX_Y,MAX_Z (six numbers)"
+        ));
+    }
+    Ok((
+        glam::Vec3::new(v[0], v[1], v[2]),
+        glam::Vec3::new(v[3], v[4], v[5]),
+    ))
+}
+
 impl IntegratorArgs {
     /// The fog --fog asks for (checked by the renderer).
     pub fn fog(&self) -> Option<vkwave::scene::Fog> {
@@ -239,6 +265,7 @@ impl IntegratorArgs {
             sigma_t,
             albedo: self.fog_albedo,
             g: self.fog_g,
+            bounds: self.fog_bounds,
         })
     }
 }

@@ -57,6 +57,9 @@ struct FogDef {
     albedo: Option<Rgb>,
     /// Henyey-Greenstein asymmetry (default 0: isotropic).
     g: Option<f32>,
+    /// The box it fills (both or neither; default: all of space).
+    min: Option<[f32; 3]>,
+    max: Option<[f32; 3]>,
 }
 
 /// One number for every channel, or three.
@@ -379,6 +382,13 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
             sigma_t: d.sigma_t.vec3(),
             albedo: d.albedo.map_or(Vec3::ONE, Rgb::vec3),
             g: d.g.unwrap_or(0.0),
+            bounds: match (d.min, d.max) {
+                (Some(lo), Some(hi)) => Some((v3(lo), v3(hi))),
+                (None, None) => None,
+                _ => {
+                    return Err(ctx.err(f.span().start, "fog", "give both min and max, or neither"))
+                }
+            },
         };
         fog.check()
             .map_err(|e| ctx.err(f.span().start, "fog", &e))?;
