@@ -48,7 +48,7 @@ struct DeviceArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Render a built-in scene, a glTF file or a TOML scene to PNG (sRGB) or EXR (linear).
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// Assemble tiles (`render --tile`) into the image, or average sample
     /// passes of the same pixels made with different seeds (--average).
     /// Refuses a missing, repeated or mismatched input, and names it.
@@ -133,7 +133,7 @@ fn error_chain(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Render(args) => render::run(args),
+        Command::Render(args) => render::run(*args),
         Command::Merge(args) => merge::run(args),
         Command::Warmup(args) => info::warmup(args),
         Command::Info(args) => info::info(&args.dev),
