@@ -156,20 +156,39 @@ fn nearly_singular_phase_functions_stay_finite() {
     });
 }
 
-/// A pure absorber (albedo 0) in front of a lamp: each pixel sees the
-/// lamp's radiance times exp(-sigma_t d), d the length of its ray to the
-/// lamp, per channel.
-#[test]
-fn an_absorbing_fog_attenuates_by_beer_lambert() {
-    let sigma_t = Vec3::new(0.1, 0.25, 0.5);
-    let fog = Fog {
-        sigma_t,
-        albedo: Vec3::ZERO,
-        g: 0.0,
-        bounds: None,
-    };
-    // A lamp at z = -4 facing +z, much wider than the view; the eye at
-    // z = 0 looking down -z.
+/// The pixel centres of a square `size` view with tan(half fov) `tan`, as
+/// the image-plane offsets of their rays: (x, y) for a ray (x, y, -1) in
+/// the camera's frame.
+fn pixel_offsets(size: u32, tan: f64) -> impl Iterator<Item = (f64, f64)> {
+    let at = move |i: u32| ((i as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
+    (0..size).flat_map(move |y| (0..size).map(move |x| (at(x), at(y))))
+}
+
+/// Simpson's rule for f over [a, b] with n (even) intervals.
+fn simpson(a: f64, b: f64, n: u32, f: impl Fn(f64) -> f64) -> f64 {
+    let h = (b - a) / n as f64;
+    let sum: f64 = (0..=n)
+        .map(|k| {
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * f(a + k as f64 * h)
+        })
+        .sum();
+    sum * h / 3.0
+}
+
+/// A pure absorber (albedo 0) in front of a lamp at z = -4 facing +z, much
+/// wider than the view, the eye at the origin looking down -z: each pixel
+/// sees the lamp's radiance times exp(-sigma_t d), d the length of its ray
+/// inside the fog (`thickness` along the axis, so thickness / cos), per
+/// channel. Both architectures, the image mean against the mean over the
+/// pixel centres, within 2 %.
+fn check_beer_lambert(fog: Fog, thickness: f32, spp: u32) {
     let lamp = Material::emissive("lamp", Vec3::ZERO, Vec3::ONE);
     let (a, b, c, d) = (
         Vec3::new(-10.0, -10.0, -4.0),
@@ -194,31 +213,35 @@ fn an_absorbing_fog_attenuates_by_beer_lambert() {
         ..Default::default()
     };
     let size = 16u32;
-    // The expected image mean: exp(-sigma_t 4 / cos) at each pixel's centre
-    // direction.
-    let tan = (yfov / 2.0).tan();
     let mut expected = Vec3::ZERO;
-    for y in 0..size {
-        for x in 0..size {
-            let px = ((x as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
-            let py = ((y as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
-            let len = 4.0 * (1.0 + px * px + py * py).sqrt();
-            expected += (-sigma_t * len).exp();
-        }
+    for (px, py) in pixel_offsets(size, (yfov as f64 / 2.0).tan()) {
+        let len = thickness * (1.0 + px * px + py * py).sqrt() as f32;
+        expected += (-fog.sigma_t * len).exp();
     }
     expected /= (size * size) as f32;
     with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
-        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 4));
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, spp, 4));
         for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
             let m = mean_rgb(r);
             let rel = (m - expected).abs() / expected;
             assert!(
                 rel.max_element() < 0.02,
-                "{arch}: mean {m}, expected {expected}"
+                "{arch}, {fog:?}: mean {m}, expected {expected}"
             );
         }
     });
+}
+
+#[test]
+fn an_absorbing_fog_attenuates_by_beer_lambert() {
+    let fog = Fog {
+        sigma_t: Vec3::new(0.1, 0.25, 0.5),
+        albedo: Vec3::ZERO,
+        g: 0.0,
+        bounds: None,
+    };
+    check_beer_lambert(fog, 4.0, 256);
 }
 
 /// The Cornell box in a forward-scattering haze: the two architectures
@@ -524,43 +547,25 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
                 _ => 1.0,
             }
         };
-        let tan = (yfov / 2.0).tan();
         let mut expected = 0.0f64;
-        for y in 0..size {
-            for x in 0..size {
-                let px = ((x as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
-                let py = ((y as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
-                let w = glam::DVec3::new(px, py, -1.0).normalize();
-                let delta = c.dot(w);
-                let d = (c - delta * w).length();
-                let (a, b) = ((-delta / d).atan(), std::f64::consts::FRAC_PI_2 - 1e-9);
-                let n = 4000;
-                let h = (b - a) / n as f64;
-                let mut sum = 0.0;
-                for k in 0..=n {
-                    let th = a + k as f64 * h;
-                    let t = delta + d * th.tan();
-                    let p = t * w;
-                    let to = c - p;
-                    let dist = to.length();
-                    let f = (-sigma_t * (t + dist)).exp()
-                        * sigma_t
-                        * albedo
-                        * hg((-w).dot(to / dist), g)
-                        * cone(p)
-                        * light.intensity.x as f64
-                        / d;
-                    let weight = if k == 0 || k == n {
-                        1.0
-                    } else if k % 2 == 1 {
-                        4.0
-                    } else {
-                        2.0
-                    };
-                    sum += weight * f;
-                }
-                expected += sum * h / 3.0;
-            }
+        for (px, py) in pixel_offsets(size, (yfov / 2.0).tan()) {
+            let w = glam::DVec3::new(px, py, -1.0).normalize();
+            let delta = c.dot(w);
+            let d = (c - delta * w).length();
+            let a = (-delta / d).atan();
+            expected += simpson(a, std::f64::consts::FRAC_PI_2 - 1e-9, 4000, |th| {
+                let t = delta + d * th.tan();
+                let p = t * w;
+                let to = c - p;
+                let dist = to.length();
+                (-sigma_t * (t + dist)).exp()
+                    * sigma_t
+                    * albedo
+                    * hg((-w).dot(to / dist), g)
+                    * cone(p)
+                    * light.intensity.x as f64
+                    / d
+            });
         }
         expected /= (size * size) as f64;
         with_gpu(|gpu| {
@@ -580,13 +585,12 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
 }
 
 /// A fog in a box: a pure absorber filling the slab -3 < z < -1 between the
-/// eye and a lamp at z = -4 attenuates by exp(-sigma_t 2 / cos) per pixel;
-/// the rest of space is clear.
+/// eye and the lamp attenuates by exp(-sigma_t 2 / cos) per pixel; the rest
+/// of space is clear.
 #[test]
 fn a_bounded_fog_attenuates_only_inside_its_box() {
-    let sigma_t = Vec3::new(0.2, 0.4, 0.8);
     let fog = Fog {
-        sigma_t,
+        sigma_t: Vec3::new(0.2, 0.4, 0.8),
         albedo: Vec3::ZERO,
         g: 0.0,
         bounds: Some((
@@ -594,52 +598,7 @@ fn a_bounded_fog_attenuates_only_inside_its_box() {
             Vec3::new(100.0, 100.0, -1.0),
         )),
     };
-    let lamp = Material::emissive("lamp", Vec3::ZERO, Vec3::ONE);
-    let (a, b, c, d) = (
-        Vec3::new(-10.0, -10.0, -4.0),
-        Vec3::new(10.0, -10.0, -4.0),
-        Vec3::new(10.0, 10.0, -4.0),
-        Vec3::new(-10.0, 10.0, -4.0),
-    );
-    let yfov = 40f32.to_radians();
-    let scene = Scene {
-        name: "lamp behind a slab of fog".into(),
-        camera: Some(Camera {
-            eye: Vec3::ZERO,
-            target: Vec3::new(0.0, 0.0, -1.0),
-            up: Vec3::Y,
-            yfov,
-            aspect: Some(1.0),
-            ortho: None,
-        }),
-        triangles: vec![Triangle::flat([a, b, c], 0), Triangle::flat([a, c, d], 0)],
-        materials: vec![lamp],
-        fog: Some(fog),
-        ..Default::default()
-    };
-    let size = 16u32;
-    let tan = (yfov / 2.0).tan();
-    let mut expected = Vec3::ZERO;
-    for y in 0..size {
-        for x in 0..size {
-            let px = ((x as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
-            let py = ((y as f32 + 0.5) / size as f32 * 2.0 - 1.0) * tan;
-            expected += (-sigma_t * 2.0 * (1.0 + px * px + py * py).sqrt()).exp();
-        }
-    }
-    expected /= (size * size) as f32;
-    with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 64, 4));
-        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-            let m = mean_rgb(r);
-            let rel = (m - expected).abs() / expected;
-            assert!(
-                rel.max_element() < 0.02,
-                "{arch}: mean {m}, expected {expected}"
-            );
-        }
-    });
+    check_beer_lambert(fog, 2.0, 64);
 }
 
 /// Sunlight in a box of fog: a directional light (which an unbounded fog
@@ -689,41 +648,22 @@ fn a_directional_light_lights_a_bounded_fog() {
     let right = w.cross(DVec3::Y).normalize();
     let up = right.cross(w);
     let size = 12u32;
-    let tan = (yfov / 2.0).tan();
     let mut expected = 0.0f64;
-    for y in 0..size {
-        for x in 0..size {
-            let px = ((x as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
-            let py = ((y as f64 + 0.5) / size as f64 * 2.0 - 1.0) * tan;
-            let dir = (w + px * right + py * up).normalize();
-            let (t0, t1) = span(eye, dir);
-            if t1 <= t0 {
-                continue;
-            }
-            let n = 2000;
-            let h = (t1 - t0) / n as f64;
-            let mut sum = 0.0;
-            for k in 0..=n {
-                let t = t0 + k as f64 * h;
-                let p = eye + t * dir;
-                let (_, out) = span(p, -travels);
-                let f = (-sigma_t * (t - t0)).exp()
-                    * sigma_t
-                    * albedo
-                    * hg((-dir).dot(-travels), g)
-                    * 2.0
-                    * (-sigma_t * out).exp();
-                let weight = if k == 0 || k == n {
-                    1.0
-                } else if k % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                sum += weight * f;
-            }
-            expected += sum * h / 3.0;
+    for (px, py) in pixel_offsets(size, (yfov / 2.0).tan()) {
+        let dir = (w + px * right + py * up).normalize();
+        let (t0, t1) = span(eye, dir);
+        if t1 <= t0 {
+            continue;
         }
+        expected += simpson(t0, t1, 2000, |t| {
+            let (_, out) = span(eye + t * dir, -travels);
+            (-sigma_t * (t - t0)).exp()
+                * sigma_t
+                * albedo
+                * hg((-dir).dot(-travels), g)
+                * 2.0
+                * (-sigma_t * out).exp()
+        });
     }
     expected /= (size * size) as f64;
     with_gpu(|gpu| {
