@@ -112,12 +112,24 @@ vec3 aov_albedo(GpuMaterial m, Surface s, vec3 wo) {
 // True when r's children continue the AOV chain (their pdf is to be
 // AOV_CHAIN_PDF). `children` says whether r may have any (depth limit): if
 // not, r's own hit is the guide vertex.
+// Whether ray r is to record AOVs.
+bool aov_wanted(RayWorkItem r) {
+    return RECORD_AOV && (frame.counts.w & FRAME_AOV) != 0u && aov_chain(r);
+}
+
+// Adds a guide vertex to pixel's AOVs: its albedo (times the chain's
+// throughput), distance and shading normal, and a hit.
+void aov_add_vertex(uint pixel, vec3 albedo, float t, vec3 n) {
+    uint base = AOV_ROWS * pixel;
+    aov[base] += vec4(albedo, t);
+    aov[base + 1u] += vec4(n, 1.0);
+}
+
 bool record_aov(RayWorkItem r, float t, Surface s, GpuMaterial m, bool children) {
-    if (!RECORD_AOV || (frame.counts.w & FRAME_AOV) == 0u || !aov_chain(r)) return false;
+    if (!aov_wanted(r)) return false;
     if (children && aov_see_through(m)) return true;
     uint base = AOV_ROWS * r.pixel;
-    aov[base] += vec4(aov_albedo(m, s, -r.dir) * r.throughput, t);
-    aov[base + 1u] += vec4(s.ns, 1.0);
+    aov_add_vertex(r.pixel, aov_albedo(m, s, -r.dir) * r.throughput, t, s.ns);
     if (max3(emitted(m, s.front)) > 0.0) aov[base + 2u].z += 1.0;
     return false;
 }
@@ -424,11 +436,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         // scattering point: the fog's albedo, a normal facing the eye, its
         // distance (so the denoisers filter the fog as they filter a
         // surface, instead of keeping it as background).
-        if (RECORD_AOV && (frame.counts.w & FRAME_AOV) != 0u && aov_chain(r)) {
-            uint base = AOV_ROWS * r.pixel;
-            aov[base] += vec4(frame.fog_albedo.rgb * seg_tp, t_fog);
-            aov[base + 1u] += vec4(-r.dir, 1.0);
-        }
+        if (aov_wanted(r)) aov_add_vertex(r.pixel, frame.fog_albedo.rgb * seg_tp, t_fog, -r.dir);
     } else if (h.prim == NO_HIT) {
         vec3 le = env_radiance(r.dir);
         if (max3(le) > 0.0) {
