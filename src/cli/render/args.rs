@@ -259,6 +259,24 @@ fn parse_box(s: &str) -> Result<(glam::Vec3, glam::Vec3), String> {
 }
 
 impl IntegratorArgs {
+    /// The integrator for `scene`: --integrator, else the path tracer for
+    /// glTF files and for fog (--fog, or a TOML scene's [fog] table: the
+    /// fog scatters in the path tracer only), else Whitted.
+    pub fn integrator_for(&self, scene: &str) -> Integrator {
+        let gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
+        let fog = self.fog.is_some()
+            || (scene.ends_with(".toml")
+                && std::fs::read_to_string(scene)
+                    .ok()
+                    .and_then(|t| t.parse::<toml::Table>().ok())
+                    .is_some_and(|t| t.contains_key("fog")));
+        self.integrator.unwrap_or(if gltf || fog {
+            Integrator::Path
+        } else {
+            Integrator::Whitted
+        })
+    }
+
     /// The fog --fog asks for (checked by the renderer).
     pub fn fog(&self) -> Option<vkwave::scene::Fog> {
         self.fog.map(|sigma_t| vkwave::scene::Fog {

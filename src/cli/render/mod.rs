@@ -16,19 +16,14 @@ use vkwave::scene::env::EnvMap;
 
 /// `vkwave render`: plan, then for each frame load, render, write, report.
 pub(super) fn run(args: RenderArgs) -> anyhow::Result<()> {
-    let mut plan = Plan::new(&args)?;
+    let plan = Plan::new(&args)?;
     let mut renderer: Option<Renderer> = None;
     let mut previous: Option<GpuScene> = None;
     let sequence = Instant::now();
     let mut first_frame = None;
-    for frame in plan.frames.clone() {
+    for &frame in &plan.frames {
         let t0 = Instant::now();
         let loaded = load_frame(&args, &plan, frame)?;
-        // A scene file's fog scatters in the path tracer only: it is the
-        // default integrator for such a scene, as for glTF files.
-        if args.integrator.integrator.is_none() && loaded.scene.fog.is_some() {
-            plan.integrator = Integrator::Path;
-        }
         let out = plan_outputs(&args, &plan, frame)?;
         let r = match &mut renderer {
             Some(r) => r,
@@ -116,15 +111,7 @@ impl Plan {
                 "--frames writes one image per frame: give -o a #### pattern (e.g. -o shot_####.png)"
             );
         }
-        let is_gltf = s.scene.ends_with(".gltf") || s.scene.ends_with(".glb");
-        let integrator =
-            args.integrator
-                .integrator
-                .unwrap_or(if is_gltf || args.integrator.fog.is_some() {
-                    Integrator::Path
-                } else {
-                    Integrator::Whitted
-                });
+        let integrator = args.integrator.integrator_for(&s.scene);
         if integrator != Integrator::Radiosity && args.radiosity.given() {
             anyhow::bail!(
                 "the radiosity options (--patch-size, --radiosity-*) need --integrator radiosity"

@@ -82,20 +82,7 @@ pub(super) struct ServeArgs {
 /// The settings the options start with, checked as the page's would be.
 fn initial_knobs(args: &ServeArgs) -> anyhow::Result<Knobs> {
     let i = &args.integrator;
-    let is_gltf = args.scene.ends_with(".gltf") || args.scene.ends_with(".glb");
-    // Fog (--fog, or a scene file's [fog] table) scatters in the path
-    // tracer only: the default with it, as for glTF files.
-    let fog = i.fog.is_some()
-        || (args.scene.ends_with(".toml")
-            && std::fs::read_to_string(&args.scene)
-                .ok()
-                .and_then(|t| t.parse::<toml::Table>().ok())
-                .is_some_and(|t| t.contains_key("fog")));
-    let integrator = i.integrator.unwrap_or(if is_gltf || fog {
-        Integrator::Path
-    } else {
-        Integrator::Whitted
-    });
+    let integrator = i.integrator_for(&args.scene);
     if integrator == Integrator::Radiosity {
         anyhow::bail!(
             "vkwave serve renders progressively; radiosity solves the scene once first: use `vkwave render --integrator radiosity`"
