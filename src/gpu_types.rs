@@ -413,8 +413,21 @@ pub struct GpuFrame {
     /// space) and max corner.
     pub fog_min: [f32; 4],
     pub fog_max: [f32; 4],
+    /// Caustic photons (SCENE_HAS_CAUSTICS, shaders/common/photons.glsl):
+    /// the device addresses of the photon records and of the hash grid's
+    /// cell heads,
+    pub photon_addr: [u32; 4],
+    /// the photons traced per sample pass, the records held, the hash
+    /// mask (heads - 1), 0;
+    pub photon_counts: [u32; 4],
+    /// x: the first pass's squared gather radius; y: the lights' photon
+    /// power W (GpuScene::photon_power); zw unused.
+    pub photon: [f32; 4],
+    /// The scene's bounding sphere (centre, radius): where directional
+    /// lights' photons start.
+    pub scene_sphere: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 288);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 352);
 
 /// Push constants of every pass.
 #[repr(C)]
@@ -582,7 +595,10 @@ pub struct GpuStats {
     pub ray_stack_overflows: u32,
     /// Pixels that took this pass's sample (adaptive sampling's live list).
     pub live_pixels: u32,
-    pub pad: [u32; 3],
+    /// Caustic photons stored this pass, with those past the records'
+    /// capacity (lost).
+    pub photons: u32,
+    pub pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 48);
 

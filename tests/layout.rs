@@ -243,6 +243,10 @@ fn struct_field_offsets_agree_with_the_shaders() {
             fog_albedo: fog_albedo,
             fog_min: fog_min,
             fog_max: fog_max,
+            photon_addr: photon_addr,
+            photon_counts: photon_counts,
+            photon: photon,
+            scene_sphere: scene_sphere,
         }),
         fields!(GpuPush {
             sample_index: sample_index,
@@ -539,6 +543,7 @@ fn glsl_defines_agree_with_the_rust_constants() {
             stat(offset_of!(GpuStats, ray_stack_overflows)),
         ),
         ("STAT_LIVE_PIXELS", stat(offset_of!(GpuStats, live_pixels))),
+        ("STAT_PHOTONS", stat(offset_of!(GpuStats, photons))),
     ];
     for (name, rust) in pairs {
         assert_eq!(define(name), rust, "{name}: GLSL and Rust differ");

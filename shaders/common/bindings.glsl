@@ -145,6 +145,9 @@ layout(constant_id = 12) const bool RECORD_AOV = true;
 // A homogeneous medium fills the scene (frame.fog; the path tracer): rays
 // scatter in it (integrator.glsl: fog_sample).
 layout(constant_id = 13) const bool SCENE_HAS_FOG = false;
+// Caustic photons (--caustics; photons.glsl): the path tracer gathers them
+// and leaves the paths they stand for alone.
+layout(constant_id = 14) const bool SCENE_HAS_CAUSTICS = false;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

@@ -13,13 +13,19 @@
 #include "env.glsl"
 #include "radiosity.glsl"
 #include "medium.glsl"
+#include "photons.glsl"
 
 void on_radiance(uint pixel, vec3 value);
 void on_secondary_ray(RayWorkItem item, uint kind);
 
-uint ray_depth(uint id) { return uint(findMSB(id)); }
+// The ray's place in the tree without the caustic flags (types.glsl:
+// RAY_TREE_MASK; without caustics there are none).
+uint ray_tree(uint id) { return SCENE_HAS_CAUSTICS ? id & RAY_TREE_MASK : id; }
+
+uint ray_depth(uint id) { return uint(findMSB(ray_tree(id))); }
 
 uint ray_kind(uint id) {
+    id = ray_tree(id);
     return id == 1u ? RAY_PRIMARY : ((id & 1u) == 0u ? RAY_REFLECT : RAY_REFRACT);
 }
 
@@ -28,7 +34,8 @@ uint ray_kind(uint id) {
 // point. Both architectures draw the same numbers for the same ray, so they
 // make the same image.
 uint ray_rng(uint global_pixel, uint id) {
-    return pcg_hash(rng_init(global_pixel, 0x2545f491u, frame.film.w) ^ pcg_hash(id + 0x9e3779b9u));
+    return pcg_hash(rng_init(global_pixel, 0x2545f491u, frame.film.w)
+                    ^ pcg_hash(ray_tree(id) + 0x9e3779b9u));
 }
 
 // Image pixel index of a pixel of the current batch of rows.
@@ -52,13 +59,14 @@ RayWorkItem camera_ray(uint batch_pixel) {
 
 // Queues the child of `parent` in direction dir, its throughput scaled by
 // `weight`; pdf is the density dir was sampled with (0: delta or Whitted).
+// The child keeps the parent's flags (the bits above RAY_TREE_MASK).
 void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 weight, uint kind, float pdf) {
     if (max(weight.r, max(weight.g, weight.b)) <= 0.0) return;
     RayWorkItem c;
     c.origin = origin;
     c.pixel = parent.pixel;
     c.dir = dir;
-    c.id = parent.id * 2u + (kind == RAY_REFRACT ? 1u : 0u);
+    c.id = (ray_tree(parent.id) * 2u + (kind == RAY_REFRACT ? 1u : 0u)) | (parent.id ^ ray_tree(parent.id));
     c.throughput = parent.throughput * weight;
     c.pdf = pdf;
     on_secondary_ray(c, kind);
@@ -81,7 +89,7 @@ void spawn(RayWorkItem parent, vec3 origin, vec3 dir, vec3 weight, uint kind, fl
 // negative, so the MIS tests, which ask for pdf > 0, read it as delta).
 #define AOV_CHAIN_PDF -1.0
 
-bool aov_chain(RayWorkItem r) { return r.id == 1u || r.pdf < 0.0; }
+bool aov_chain(RayWorkItem r) { return ray_tree(r.id) == 1u || r.pdf < 0.0; }
 
 // Scattering that is all ideal reflection or transmission, for the integrator
 // at hand: the path tracer's delta mirror or glass; Whitted's mirror (its
@@ -290,8 +298,15 @@ Frame shading_frame(Surface s) {
 // them from the scattering points that distance sampling picks (those skip
 // the punctual lights). `segment_only`: r ended (a miss, an unlit surface)
 // and only its segment's samples are taken.
+//
+// With caustic photons (SCENE_HAS_CAUSTICS), `caustic_bounces` > 0 at a
+// vertex that gathers them (photons.glsl; those of at most that many delta
+// scatterings): the photons found come first, one iteration each through the
+// same BSDF evaluation, their sum added once. A non-delta continuation
+// marks the path RAY_DIFFUSED.
 void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool last, bool chain,
-             bool medium, bool segment_only, vec3 seg_tp, float seg_len, inout uint rng) {
+             bool medium, bool segment_only, vec3 seg_tp, float seg_len, uint caustic_bounces,
+             inout uint rng) {
     bool phase = SCENE_HAS_FOG && medium;
     uint punctual = frame.counts.x;
     uint nee = punctual + 2u;
@@ -300,10 +315,22 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
     bool mis = !last;
     BsdfSample bs;
     bool continued = false;
-    for (uint i = 0u; i < cont + (last || segment_only ? 0u : 1u); ++i) {
+    bool gathering = SCENE_HAS_CAUSTICS && caustic_bounces > 0u;
+    PhotonQuery q;
+    if (gathering) q = photon_query(s.p, s.ng, caustic_bounces);
+    vec3 gathered = vec3(0.0);
+    // Photon iterations so far: iteration k is light sample k - g after them.
+    uint g = 0u;
+    for (uint k = 0u; k < cont + (last || segment_only ? 0u : 1u) + g; ++k) {
         vec3 wi_world, li, wi, target = vec3(0.0);
         float tmax = 1e30, pdf_l = 0.0;
         bool to_point = false, use_mis = false;
+        bool photon = false;
+        if (SCENE_HAS_CAUSTICS && gathering) {
+            photon = photon_next(q, wi_world, li);
+            if (photon) g++; else gathering = false;
+        }
+        uint i = photon ? 0u : k - g;
         // A medium vertex leaves the punctual lights to the segments' samples;
         // a segment-only call takes nothing but those.
         // (Directional lights have no equiangular samples: a medium vertex
@@ -317,7 +344,9 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         bool eq = SCENE_HAS_FOG && i >= nee && i < cont;
         vec3 from = s.p;
         vec3 base = r.throughput;
-        if (eq) {
+        if (photon) {
+            // (wi_world and li from photon_next.)
+        } else if (eq) {
             float t, pdf_t, travelled;
             float u = sample_1d(rng);
             if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t, travelled)) continue;
@@ -325,7 +354,8 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             base = seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * exp(-frame.fog.rgb * travelled);
             pdf_l = pdf_t;
         }
-        if (i < punctual || eq) {
+        if (photon) {
+        } else if (i < punctual || eq) {
             if (!punctual_light(eq ? i - nee : i, from, wi_world, tmax, li)) continue;
         } else if (i == punctual) {
             if (frame.counts.y == 0u) continue;
@@ -346,7 +376,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
                 bs.wi = hg_sample(frame.fog.w, u.yz);
                 eval = true;
             } else if (!principled_pick(p, wo, u, bs, eval)) {
-                return;
+                break;
             }
             continued = !eval;
             if (!eval) break;
@@ -381,6 +411,11 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             break;
         }
         if (max3(f) <= 0.0) continue;
+        if (photon) {
+            // A photon's power already holds its cosine at the surface.
+            gathered += f * li;
+            continue;
+        }
         bool below = dot(wi_world, s.ng) < 0.0;
         float w = use_mis ? power_heuristic(pdf_l, pdf_bsdf) : 1.0;
         vec3 c = base * f * li * ((by_phase ? 1.0 : abs(wi.z)) * w / (pdf_l > 0.0 ? pdf_l : 1.0));
@@ -393,10 +428,17 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         // One call site: the megakernel inlines a whole any-hit traversal here.
         emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, r.pixel);
     }
+    if (SCENE_HAS_CAUSTICS && g > 0u) {
+        // The density estimate: sum f beta over the disc's area, times the
+        // lights' photon power over the photons traced.
+        float scale = frame.photon.y / (float(frame.photon_counts.x) * PI * q.r2);
+        on_radiance(r.pixel, r.throughput * gathered * scale);
+    }
     if (!continued) return;
     vec3 wi = to_world(fr, bs.wi);
     bool below = dot(wi, s.ng) < 0.0;
     if (!phase && below != bs.transmit) return;
+    if (SCENE_HAS_CAUSTICS && bs.pdf > 0.0) r.id |= RAY_DIFFUSED;
     vec3 weight = bs.weight;
     if (ray_depth(r.id) + 1u >= RR_DEPTH) {
         float survive = min(max3(r.throughput * weight), 1.0);
@@ -426,6 +468,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     Frame fr;
     vec3 wo;
     bool chain = false;
+    uint caustic_bounces = 0u;
     if (in_fog) {
         s.p = r.origin + t_fog * r.dir;
         s.ng = -r.dir;
@@ -461,6 +504,10 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
                 r.throughput *= exp(-m.volume.rgb * h.t);
             }
             vec3 le = emitted(m, s.front);
+            // A delta ray after a non-delta scattering: the light it reaches
+            // is a caustic (the last non-delta vertex, delta ones, the
+            // light), which the photons gathered at that vertex count.
+            if (SCENE_HAS_CAUSTICS && (r.id & RAY_DIFFUSED) != 0u && r.pdf <= 0.0) le = vec3(0.0);
             if (max3(le) > 0.0) {
                 float w = 1.0;
                 if (r.pdf > 0.0) {
@@ -473,9 +520,16 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             fr = shading_frame(s);
             wo = to_local(fr, -r.dir);
             p = principled_from(m, s.front, wo, to_local(fr, s.nc));
+            // Caustic photons are gathered at every vertex with a non-delta
+            // lobe: those whose caustic path (this vertex, k delta ones, the
+            // light) fits in max_depth.
+            uint depth = ray_depth(r.id);
+            if (SCENE_HAS_CAUSTICS && depth + 3u <= max_depth && !principled_all_delta(p)) {
+                caustic_bounces = max_depth - 2u - depth;
+            }
         }
     }
-    scatter(r, s, p, fr, wo, last, chain, in_fog, segment_only, seg_tp, seg_len, rng);
+    scatter(r, s, p, fr, wo, last, chain, in_fog, segment_only, seg_tp, seg_len, caustic_bounces, rng);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

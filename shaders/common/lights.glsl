@@ -69,22 +69,18 @@ bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
     return max(li.r, max(li.g, li.b)) > 0.0;
 }
 
-// A point on the emissive triangles and spheres, picked by power (u.x) and
-// uniformly by area (u.yz), seen from p: direction wi, the emitted radiance le
-// towards p, the solid-angle density, and `target`, the point just off the
-// emitter that the shadow ray ends at. False when it adds nothing.
-bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_solid, out vec3 target) {
-    GpuEmitter e = emitters[pick_emitter(u.x, frame.counts.y)];
-    vec3 lp, nl;
-    uint light_material;
+// A point on emitter e, uniform by area (u): its position, the geometric
+// normal (a triangle's front side, a sphere's outside), the emissive
+// texture's scale there and the emitter's material.
+void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex, out uint light_material) {
     uint eindex = e.prim & PRIM_INDEX_MASK;
-    vec3 tex = vec3(1.0);
+    tex = vec3(1.0);
     // (Emitters are triangles and spheres: without spheres, triangles only.)
     if (!SCENE_HAS_SPHERES || (e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
         GpuTriangle tri = TRIANGLE(eindex);
-        float su = sqrt(u.y);
-        float b1 = su * (1.0 - u.z);
-        float b2 = su * u.z;
+        float su = sqrt(u.x);
+        float b1 = su * (1.0 - u.y);
+        float b2 = su * u.y;
         lp = tri.v0 + tri.e1.xyz * b1 + tri.e2.xyz * b2;
         nl = normalize(cross(tri.e1.xyz, tri.e2.xyz));
         light_material = tri.material;
@@ -94,13 +90,24 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     } else {
         // Uniform point on the sphere's surface (area measure).
         GpuSphere sp = spheres[eindex];
-        float z = 1.0 - 2.0 * u.y;
+        float z = 1.0 - 2.0 * u.x;
         float rxy = sqrt(max(0.0, 1.0 - z * z));
-        float phi = 2.0 * PI * u.z;
+        float phi = 2.0 * PI * u.y;
         nl = vec3(rxy * cos(phi), rxy * sin(phi), z);
         lp = sp.center + sp.radius * nl;
         light_material = sp.material;
     }
+}
+
+// A point on the emissive triangles and spheres, picked by power (u.x) and
+// uniformly by area (u.yz), seen from p: direction wi, the emitted radiance le
+// towards p, the solid-angle density, and `target`, the point just off the
+// emitter that the shadow ray ends at. False when it adds nothing.
+bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_solid, out vec3 target) {
+    GpuEmitter e = emitters[pick_emitter(u.x, frame.counts.y)];
+    vec3 lp, nl, tex;
+    uint light_material;
+    emitter_point(e, u.yz, lp, nl, tex, light_material);
     vec3 to_light = lp - p;
     float dist2 = dot(to_light, to_light);
     wi = to_light * inversesqrt(dist2);

@@ -412,6 +412,14 @@ vec3 layer_base_scale(Principled p, vec3 wi) {
 
 bool principled_delta(Principled p) { return p.alpha < ALPHA_DELTA; }
 
+// Every lobe of the material is a delta (a smooth mirror, smooth glass,
+// with no diffuse base, sheen or rough coat): principled_eval is zero for
+// every pair of directions (photons.glsl: nothing to gather there).
+bool principled_all_delta(Principled p) {
+    return principled_delta(p) && p.w_plastic <= 0.0 && p.sh_e_o <= 0.0
+        && (p.cc <= 0.0 || p.cc_alpha < ALPHA_DELTA);
+}
+
 // The Charlie sheen lobe f(wo, wi) / colour (no cosine) of roughness r:
 // D = (2 + 1/a) sin(theta_h)^(1/a) / (2 pi), a = r^2 (at least 0.01, where
 // the distribution is already a grazing spike), with the glTF spec's

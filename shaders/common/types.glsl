@@ -69,11 +69,21 @@
 #define STAT_RAY_STACK_OVERFLOW 7
 // Pixels that take this pass's sample (adaptive.comp; the live-list length).
 #define STAT_LIVE_PIXELS 8
+// Caustic photons stored this pass, with those past the records' capacity
+// (photon.comp: those are lost, and the render says so).
+#define STAT_PHOTONS 9
 
 // Ray kinds of the ray tree (src/gpu_types.rs: RAY_*).
 #define RAY_PRIMARY 0u
 #define RAY_REFLECT 1u
 #define RAY_REFRACT 2u
+// The path tracer's ray id (integrator.glsl) is the ray's place in the tree
+// (depth = its highest bit, MAX_DEPTH_LIMIT at most) in the low bits, and a
+// flag of the caustic photons (SCENE_HAS_CAUSTICS) above: the path made a
+// non-delta scattering (so an emitter a delta ray of it reaches ends a
+// caustic path, the photons' to count).
+#define RAY_TREE_MASK 0x3FFFFFFFu
+#define RAY_DIFFUSED 0x40000000u
 // Deepest ray tree either architecture traces (--max-depth); the megakernel's
 // per-invocation stack of pending rays holds MAX_DEPTH_LIMIT + 1 entries.
 #define MAX_DEPTH_LIMIT 16
@@ -223,6 +233,12 @@ struct GpuFrame {
     vec4 fog_albedo;   // the fog's single-scattering albedo (rgb)
     vec4 fog_min;      // the box the fog fills: min corner, w 1 when bounded (0: all of space)
     vec4 fog_max;      // its max corner
+    // SCENE_HAS_CAUSTICS (photons.glsl): the photon records (xy) and the
+    // hash grid's cell heads (zw) by address;
+    uvec4 photon_addr;
+    uvec4 photon_counts; // photons traced per pass, records held, hash mask, 0
+    vec4 photon;       // x first pass's squared radius, y the lights' photon power W
+    vec4 scene_sphere; // bounding sphere of the scene (centre, radius): directional photons
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

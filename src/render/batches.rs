@@ -75,6 +75,9 @@ pub(super) fn run(
                 let step = a.step(s, opts.spp);
                 record_adaptive(&r.pipelines, &mut rec, arch.set(), &push, step, w);
             }
+            if let Some(p) = &c.photons {
+                record_photons(&r.pipelines, &mut rec, arch.set(), &push, p);
+            }
             arch.record(&r.pipelines, &mut rec, &push, s == 0);
             times.extend(rec.submit_and_wait()?);
             // Counters are read between submissions only, never between passes.
@@ -117,6 +120,32 @@ pub(super) fn run(
         report.batches += 1;
     }
     Ok(())
+}
+
+/// The photon pass before a sample pass (shaders/photon.comp): the hash
+/// grid cleared, this pass's photons traced and stored. Every batch traces
+/// the same photons for the same sample index, so batches and tiles of an
+/// image make the pixels one whole render makes.
+fn record_photons(
+    pipelines: &Pipelines,
+    rec: &mut Recorder<'_>,
+    set: &DescriptorSet,
+    push: &GpuPush,
+    p: &super::frame::Photons,
+) {
+    rec.fill_zero(&p.heads);
+    rec.compute_barrier();
+    rec.dispatch(
+        Kernel::Photon.name(),
+        pipe(pipelines, p.variant.0, p.variant.1),
+        set,
+        bytemuck::bytes_of(&GpuPush {
+            count: p.count,
+            ..*push
+        }),
+        [p.count.div_ceil(64), 1, 1],
+    );
+    rec.compute_barrier();
 }
 
 /// The adaptive pass before a sample pass (shaders/adaptive.comp): lists the

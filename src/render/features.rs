@@ -41,6 +41,9 @@ pub struct SceneFeatures {
     pub aov: bool,
     /// A medium fills the scene (SCENE_HAS_FOG; the path tracer).
     pub fog: bool,
+    /// Caustic photons (SCENE_HAS_CAUSTICS; the path tracer): the kernels
+    /// gather them and leave the paths they stand for alone.
+    pub caustics: bool,
 }
 
 /// Which parts of the principled BSDF a scene's materials use: the
@@ -121,7 +124,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 14] = [
+pub const SPEC_CONSTANTS: [&str; 15] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -136,6 +139,7 @@ pub const SPEC_CONSTANTS: [&str; 14] = [
     "ROWS_IN_STORAGE",
     "RECORD_AOV",
     "SCENE_HAS_FOG",
+    "SCENE_HAS_CAUSTICS",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -169,6 +173,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.storage_rows, "storage-rows"),
             (self.aov, "aov"),
             (self.fog, "fog"),
+            (self.caustics, "caustics"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -207,11 +212,12 @@ impl SceneFeatures {
         storage_rows: false,
         aov: true,
         fog: false,
+        caustics: false,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 14] {
+    pub fn constants(self) -> [u32; 15] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -227,6 +233,7 @@ impl SceneFeatures {
             self.storage_rows as u32,
             self.aov as u32,
             self.fog as u32,
+            self.caustics as u32,
         ]
     }
 }
@@ -259,7 +266,11 @@ pub fn arch_kernels(arch: Arch, naive_appends: bool, features: SceneFeatures) ->
 /// kernels, then adaptive sampling, denoising and upscaling where `opts`
 /// asks for them (those do not depend on the scene).
 pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> {
-    let mut list = arch_kernels(opts.arch, opts.naive_appends, opts.features(scene));
+    let features = opts.features(scene);
+    let mut list = arch_kernels(opts.arch, opts.naive_appends, features);
+    if features.caustics {
+        list.push(photon_variant(features));
+    }
     let plain = SceneFeatures::default();
     if opts.adaptive.is_some() {
         list.push((Kernel::Adaptive, plain));
@@ -277,6 +288,22 @@ pub fn render_pipelines(opts: &RenderOptions, scene: &GpuScene) -> Vec<Variant> 
         list.push((Kernel::Upscale, plain));
     }
     list
+}
+
+/// The photon pass's name (timestamps, reports).
+pub const PHOTON_PASS: &str = "photons";
+
+/// The photon pass of a render with `features`: the same specialization
+/// (geometry, structure, materials) without the AOV writes it never makes,
+/// so a render with and without AOVs shares it.
+pub(crate) fn photon_variant(features: SceneFeatures) -> Variant {
+    (
+        Kernel::Photon,
+        SceneFeatures {
+            aov: false,
+            ..features
+        },
+    )
 }
 
 /// The neural denoiser's kernels.

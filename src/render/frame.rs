@@ -19,7 +19,21 @@ pub(super) struct Common {
     /// Adaptive sampling's live flags and list (two u32 per batch pixel).
     pub(super) adaptive: Option<Buffer>,
     pub(super) adaptive_opts: Option<AdaptiveOptions>,
+    /// Caustic photons: the records, the hash grid's heads (cleared every
+    /// pass), and the photon pass's pipeline variant.
+    pub(super) photons: Option<Photons>,
 }
+
+pub(super) struct Photons {
+    pub(super) _records: Buffer,
+    pub(super) heads: Buffer,
+    pub(super) count: u32,
+    pub(super) variant: Variant,
+}
+
+/// Records per photon traced: a photon is stored where it lands after a
+/// delta scattering, and most end at their first (diffuse) hit.
+const PHOTON_RECORDS_PER_PHOTON: u64 = 2;
 
 impl Common {
     /// The per-render bindings both architectures use.
@@ -192,7 +206,39 @@ impl Renderer {
         if let Some(e) = &env {
             frame.env_addr = scene_upload::address_pair(e, e);
         }
+        let features = opts.features(scene);
+        let photons = match opts.caustics.filter(|_| features.caustics) {
+            Some(c) => {
+                let records = c.photons as u64 * PHOTON_RECORDS_PER_PHOTON;
+                let heads = (records.next_power_of_two()).max(1024);
+                let limit = self.device.info.max_buffer_bytes();
+                if records * 32 > limit || heads * 4 > limit {
+                    return Err(Error::OverLimits(format!(
+                        "--caustics {}: the photon records need {} MiB, over the device's {} MiB per buffer",
+                        c.photons,
+                        (records * 32) >> 20,
+                        limit >> 20
+                    )));
+                }
+                let records_buf = self.storage("photon records", records * 32)?;
+                let heads_buf = self.storage("photon grid", heads * 4)?;
+                frame.photon_addr = scene_upload::address_pair(&records_buf, &heads_buf);
+                frame.photon_counts = [c.photons, records as u32, heads as u32 - 1, 0];
+                let r = c
+                    .radius
+                    .unwrap_or(Caustics::DEFAULT_RADIUS_FRACTION * scene.bounding_sphere[3]);
+                frame.photon[0] = r * r;
+                Some(Photons {
+                    _records: records_buf,
+                    heads: heads_buf,
+                    count: c.photons,
+                    variant: photon_variant(features),
+                })
+            }
+            None => None,
+        };
         Ok(Common {
+            photons,
             _env: env,
             frame: self.frame_buffer(&frame)?,
             accum: self.storage("accum", pixels * 16)?,
@@ -224,6 +270,9 @@ impl Renderer {
     ) -> Result<bool> {
         check_faults(st, pass.name)?;
         batch_stats.add(st);
+        if let Some(p) = &c.photons {
+            batch_stats.add_photons(st.photons, p.count * PHOTON_RECORDS_PER_PHOTON as u32);
+        }
         let rays = report.total_rays() + batch_stats.rays();
         let snapshot = pacer.checkpoint_due(pass.samples, pass.spp);
         if snapshot {
@@ -293,6 +342,8 @@ impl Renderer {
         report.reflect_rays += totals.reflect;
         report.refract_rays += totals.refract;
         report.nan_samples += totals.nan;
+        report.photons_stored += totals.photons;
+        report.photons_lost += totals.photons_lost;
         Ok(())
     }
 

@@ -37,6 +37,8 @@ kernel_table! {
     BsdfProbe => BSDF_PROBE, "probe/bsdf.comp", [], "bsdf probe", 3, Render;
     /// The GGX albedo tables of the BSDF's energy compensation.
     GgxAlbedo => GGX_ALBEDO, "ggx_albedo.comp", [], "ggx albedo table", 0, Render;
+    /// Caustic photons: traced from the lights, stored in the hash grid.
+    Photon => PHOTON, "photon.comp", [], PHOTON_PASS, 3, Render;
     /// Adaptive sampling: which pixels go on taking samples.
     Adaptive => ADAPTIVE, "adaptive.comp", [], "adaptive", 0, Render;
     /// Guided upscaling of the illumination.

@@ -159,6 +159,9 @@ impl Renderer {
                 ));
             }
         }
+        if let Some(c) = &opts.caustics {
+            self.check_caustics(scene, opts, c)?;
+        }
         self.prepare(&render_pipelines(opts, scene))?;
         if opts.integrator == Integrator::Radiosity && !scene.has_radiosity() {
             return Err(Error::Invalid(
@@ -199,6 +202,45 @@ impl Renderer {
             report.aov = None;
         }
         Ok(report)
+    }
+}
+
+impl Renderer {
+    /// Refuses a caustic-photon render that cannot be one, naming why.
+    fn check_caustics(&self, scene: &GpuScene, opts: &RenderOptions, c: &Caustics) -> Result<()> {
+        c.check().map_err(Error::Invalid)?;
+        let refuse = |why: String| Err(Error::Invalid(format!("--caustics: {why}")));
+        if opts.integrator != Integrator::Path {
+            return refuse(format!(
+                "the photons replace light paths of the path tracer: render with --integrator path, not {}",
+                opts.integrator.name()
+            ));
+        }
+        if opts.fog_for(scene).is_some() {
+            return refuse(
+                "photons are not traced through fog yet; render the fog without them".into(),
+            );
+        }
+        if opts.upscale.is_some() {
+            return refuse("not with --upscale yet (its guide pass is not measured with photons); render at full resolution".into());
+        }
+        if opts.max_depth < 3 {
+            return refuse(format!(
+                "a caustic path is camera, surface, specular surface, light: it needs --max-depth 3 or more (got {})",
+                opts.max_depth
+            ));
+        }
+        if !(scene.photon_power > 0.0 && scene.photon_power.is_finite()) {
+            return refuse("the scene has no light that casts photons (emissive surfaces and punctual lights do; the background and environment do not)".into());
+        }
+        let groups = c.photons.div_ceil(64);
+        if groups > self.device.info.max_compute_work_group_count[0] {
+            return refuse(format!(
+                "{} photons per pass is more than {} x 64, the device's dispatch limit",
+                c.photons, self.device.info.max_compute_work_group_count[0]
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -67,6 +67,53 @@ impl Integrator {
     }
 }
 
+/// Caustic photons (shaders/common/photons.glsl): every sample pass traces
+/// `photons` photons from the lights through delta scatterings, and the path
+/// tracer gathers the ones that land near its vertices (radius r_1 at the
+/// first pass, shrinking as r_n^2 = r_1^2 n^(-1/3)) instead of sampling
+/// those light paths itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Caustics {
+    /// Photons traced per sample pass.
+    pub photons: u32,
+    /// The first pass's gather radius in scene units (None: a fraction of
+    /// the scene's size, Caustics::DEFAULT_RADIUS_FRACTION of its bounding
+    /// sphere's radius).
+    pub radius: Option<f32>,
+}
+
+impl Caustics {
+    /// The default first-pass radius, as a fraction of the radius of the
+    /// scene's bounding sphere.
+    pub const DEFAULT_RADIUS_FRACTION: f32 = 0.02;
+    /// The most photons a pass may trace.
+    pub const MAX_PHOTONS: u32 = 1 << 21;
+
+    /// The default photon count of a pass for an image of `pixels`.
+    pub fn default_photons(pixels: u64) -> u32 {
+        pixels.clamp(1 << 16, Self::MAX_PHOTONS as u64) as u32
+    }
+
+    /// A message naming what is wrong, if anything.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        if self.photons == 0 || self.photons > Self::MAX_PHOTONS {
+            return Err(format!(
+                "--caustics {}: photons per pass must be in 1..={}",
+                self.photons,
+                Self::MAX_PHOTONS
+            ));
+        }
+        if let Some(r) = self.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(format!(
+                    "--caustic-radius {r}: the gather radius must be a positive number"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The default ray tree depth limit.
 pub const DEFAULT_MAX_DEPTH: u32 = 8;
 
@@ -85,6 +132,8 @@ pub struct RenderOptions {
     /// Overrides the scene's fog (a homogeneous medium filling the scene;
     /// the path tracer only).
     pub fog: Option<crate::scene::Fog>,
+    /// Caustic photons for the path tracer (docs/caustics.md).
+    pub caustics: Option<Caustics>,
     /// Record first-hit AOVs (albedo, shading normal, distance).
     pub aov: bool,
     /// Stop taking samples when this much time has passed (`spp` is then the
@@ -142,6 +191,7 @@ impl RenderOptions {
             env_map: self.env.is_some(),
             aov: self.records_aov(),
             fog: self.integrator == Integrator::Path && self.fog_for(scene).is_some(),
+            caustics: self.integrator == Integrator::Path && self.caustics.is_some(),
             ..scene.features()
         }
     }
@@ -186,6 +236,7 @@ impl Default for RenderOptions {
             integrator: Integrator::Whitted,
             background: None,
             fog: None,
+            caustics: None,
             env: None,
             aov: false,
             time_limit: None,

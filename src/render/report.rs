@@ -122,6 +122,10 @@ pub struct RenderReport {
     pub reflect_rays: u64,
     pub refract_rays: u64,
     pub nan_samples: u64,
+    /// Caustic photons stored over all passes, and those that found the
+    /// records full (lost: the render is darker in their caustics).
+    pub photons_stored: u64,
+    pub photons_lost: u64,
     pub batches: u32,
     pub rows_per_batch: u32,
     /// Wavefront: batches re-run at half the rows because a queue overflowed.
@@ -194,6 +198,8 @@ pub(super) struct StatTotals {
     pub(super) reflect: u64,
     pub(super) refract: u64,
     pub(super) nan: u64,
+    pub(super) photons: u64,
+    pub(super) photons_lost: u64,
 }
 
 impl StatTotals {
@@ -203,6 +209,12 @@ impl StatTotals {
         self.reflect += st.reflect_rays as u64;
         self.refract += st.refract_rays as u64;
         self.nan += st.nan_samples as u64;
+    }
+
+    /// A pass's photons, of which those past `capacity` records were lost.
+    pub(super) fn add_photons(&mut self, stored: u32, capacity: u32) {
+        self.photons += stored.min(capacity) as u64;
+        self.photons_lost += stored.saturating_sub(capacity) as u64;
     }
 
     pub(super) fn rays(&self) -> u64 {
@@ -222,6 +234,8 @@ impl RenderReport {
             reflect_rays: 0,
             refract_rays: 0,
             nan_samples: 0,
+            photons_stored: 0,
+            photons_lost: 0,
             batches: 0,
             rows_per_batch: rows,
             splits: 0,

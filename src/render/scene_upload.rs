@@ -27,6 +27,10 @@ pub struct GpuScene {
     pub emitter_count: u32,
     /// Sum of the emitters' luminance x area x sides.
     pub emitter_power: f32,
+    /// The lights' photon power W (photon_power), and the scene's bounding
+    /// sphere (centre, radius; infinite planes not counted).
+    pub photon_power: f32,
+    pub bounding_sphere: [f32; 4],
     /// Bytes uploaded for this scene.
     pub bytes: u64,
     pub upload_time: Duration,
@@ -541,6 +545,8 @@ impl GpuScene {
             light_count: lights.len() as u32,
             emitter_count: emitters.len() as u32,
             emitter_power,
+            bounding_sphere: bounding_sphere(scene),
+            photon_power: photon_power(&lights, emitter_power, bounding_sphere(scene)[3]),
             bytes,
             nodes: up(ctx, "acceleration structure", geometry.node_bytes())?,
             leaf_prims: up(
@@ -647,6 +653,8 @@ impl GpuScene {
         self.lights = up(ctx, "lights", bytemuck::cast_slice(&lights))?;
         self.emitters = up(ctx, "emitters", bytemuck::cast_slice(&emitters))?;
         self.emitter_power = emitter_power;
+        self.bounding_sphere = bounding_sphere(scene);
+        self.photon_power = photon_power(&lights, emitter_power, self.bounding_sphere[3]);
         self.camera = scene.camera_or_default();
         self.background = scene.background;
         self.fog = scene.fog;
@@ -681,6 +689,7 @@ impl GpuScene {
             storage_rows: self.storage_rows,
             aov: false,
             fog: false,
+            caustics: false,
         }
     }
 
@@ -718,8 +727,42 @@ impl GpuScene {
             fog_albedo: [0.0; 4],
             fog_min: [0.0; 4],
             fog_max: [0.0; 4],
+            // Renderer::common's, with --caustics.
+            photon_addr: [0; 4],
+            photon_counts: [0; 4],
+            photon: [0.0, self.photon_power, 0.0, 0.0],
+            scene_sphere: self.bounding_sphere,
         }
     }
+}
+
+/// The sphere about the scene's bounding box (its planes not counted; a
+/// unit sphere about the origin for a scene of planes only).
+fn bounding_sphere(scene: &Scene) -> [f32; 4] {
+    let b = scene.bounds();
+    if !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all()) {
+        return [0.0, 0.0, 0.0, 1.0];
+    }
+    let c = 0.5 * (b.min + b.max);
+    [c.x, c.y, c.z, (0.5 * (b.max - b.min).length()).max(1e-6)]
+}
+
+/// The lights' photon power W, as shaders/photon.comp weighs them when it
+/// picks one: pi x the emitters' luminance x area x sides, and each
+/// punctual light's emitted luminance (a spot's up to its outer cone, a
+/// directional light's through the disc of the bounding sphere, radius r).
+fn photon_power(lights: &[GpuLight], emitter_power: f32, r: f32) -> f32 {
+    use std::f32::consts::PI;
+    let lum = |c: [f32; 4]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let punctual: f32 = lights
+        .iter()
+        .map(|l| match l.kind[0] {
+            LIGHT_DIRECTIONAL => lum(l.intensity) * PI * r * r,
+            LIGHT_SPOT => lum(l.intensity) * 2.0 * PI * (1.0 - l.direction[3]),
+            _ => lum(l.intensity) * 4.0 * PI,
+        })
+        .sum();
+    PI * emitter_power + punctual
 }
 
 /// The device addresses of `a` and `b` as (low, high) word pairs: a frame's

@@ -33,6 +33,12 @@ JSON then carry `-fog` in their names:
 
     /tmp/mi/bin/python tests/reference/compare_mitsuba.py --fog 0.0015 --fog-albedo 0.8 --fog-g 0.5
 
+Caustic photons (`--caustics PHOTONS`): vkwave renders with that many
+photons a pass (docs/caustics.md); the reference is the same path-traced
+one, and the JSON's name ends in `-caustics`:
+
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py --scene cornell-glass --caustics 8192
+
 Depth: vkwave's --max-depth D traces D path segments and samples a light at
 each vertex, so its longest path has D + 1 segments: Mitsuba's max_depth D + 1.
 """
@@ -191,12 +197,15 @@ def main():
     ap.add_argument("--fog", type=float, help="fill the scene with a homogeneous medium of this extinction per unit")
     ap.add_argument("--fog-albedo", type=float, default=1.0)
     ap.add_argument("--fog-g", type=float, default=0.0)
+    ap.add_argument("--caustics", type=int, metavar="PHOTONS",
+                    help="vkwave renders with caustic photons (--caustics PHOTONS); the reference is the same")
     args = ap.parse_args()
     fog = None
     fog_args = []
     if args.fog is not None:
         fog = {"sigma_t": args.fog, "albedo": args.fog_albedo, "g": args.fog_g}
         fog_args = ["--fog", str(args.fog), "--fog-albedo", str(args.fog_albedo), "--fog-g", str(args.fog_g)]
+    photon_args = ["--caustics", str(args.caustics)] if args.caustics else []
 
     mi.set_variant(args.variant)
     print(f"mitsuba {mi.__version__}, variant {mi.variant()}", file=sys.stderr)
@@ -228,7 +237,7 @@ def main():
             t0 = time.time()
             subprocess.run([args.vkwave, "render", args.scene, "--integrator", "path", "--arch", args.arch,
                             "--spp", str(spp), "--width", str(args.size), "--height", str(args.size),
-                            "--max-depth", str(args.max_depth), "--seed", "1", "-o", out] + fog_args,
+                            "--max-depth", str(args.max_depth), "--seed", "1", "-o", out] + fog_args + photon_args,
                            check=True, capture_output=True)
             img = read_exr(out)
             e = rel_rmse(img, ref)
@@ -242,9 +251,14 @@ def main():
         "max_depth": args.max_depth,
         "arch": args.arch,
         "fog": fog,
+        "caustics": args.caustics,
         "rows": rows,
     }
     name = "compare_mitsuba.json" if stem == "cornell" else f"compare_mitsuba_{stem}.json"
+    if args.size != 128:
+        name = name.replace(".json", f"_{args.size}.json")
+    if args.caustics:
+        name = name.replace(".json", "-caustics.json")
     with open(os.path.join(HERE, name), "w") as f:
         json.dump(result, f, indent=2)
     print("| spp | relative RMSE | ratio to previous | tonemapped relative RMSE |\n|---:|---:|---:|---:|")

@@ -186,6 +186,18 @@ pub(in crate::cli) struct IntegratorArgs {
     /// environment are dark).
     #[arg(long, value_name = "BOX", requires = "fog", value_parser = parse_box, allow_negative_numbers = true)]
     pub fog_bounds: Option<(glam::Vec3, glam::Vec3)>,
+    /// Caustic photons for the path tracer: every sample pass traces
+    /// PHOTONS photons from the lights through smooth mirrors and glass and
+    /// gathers those that land near the path's vertices, in place of the
+    /// light paths the path tracer finds by chance (docs/caustics.md).
+    /// Without a number: one per pixel, at least 65536.
+    #[arg(long, value_name = "PHOTONS", num_args = 0..=1)]
+    pub caustics: Option<Option<u32>>,
+    /// With --caustics: the first pass's gather radius in scene units
+    /// (default: 2% of the radius of the scene's bounding sphere); it
+    /// shrinks as n^(-1/6) over the passes.
+    #[arg(long, value_name = "R", requires = "caustics")]
+    pub caustic_radius: Option<f32>,
     /// Equirectangular environment map (.hdr or .exr, linear radiance,
     /// +y up, centre column looking down -z); the path tracer
     /// importance-samples it.
@@ -260,8 +272,8 @@ fn parse_box(s: &str) -> Result<(glam::Vec3, glam::Vec3), String> {
 
 impl IntegratorArgs {
     /// The integrator for `scene`: --integrator, else the path tracer for
-    /// glTF files and for fog (--fog, or a TOML scene's [fog] table: the
-    /// fog scatters in the path tracer only), else Whitted.
+    /// glTF files, for fog (--fog, or a TOML scene's [fog] table: the fog
+    /// scatters in the path tracer only) and for --caustics, else Whitted.
     pub fn integrator_for(&self, scene: &str) -> Integrator {
         let gltf = scene.ends_with(".gltf") || scene.ends_with(".glb");
         let fog = self.fog.is_some()
@@ -270,10 +282,20 @@ impl IntegratorArgs {
                     .ok()
                     .and_then(|t| t.parse::<toml::Table>().ok())
                     .is_some_and(|t| t.contains_key("fog")));
-        self.integrator.unwrap_or(if gltf || fog {
-            Integrator::Path
-        } else {
-            Integrator::Whitted
+        self.integrator
+            .unwrap_or(if gltf || fog || self.caustics.is_some() {
+                Integrator::Path
+            } else {
+                Integrator::Whitted
+            })
+    }
+
+    /// The caustic photons --caustics asks for, for an image of `pixels`
+    /// (checked by the renderer).
+    pub fn caustics(&self, pixels: u64) -> Option<vkwave::render::Caustics> {
+        self.caustics.map(|n| vkwave::render::Caustics {
+            photons: n.unwrap_or_else(|| vkwave::render::Caustics::default_photons(pixels)),
+            radius: self.caustic_radius,
         })
     }
 

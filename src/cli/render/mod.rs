@@ -437,6 +437,7 @@ fn render_options(args: &RenderArgs, plan: &Plan, loaded: &Frame, r: &Renderer) 
         integrator: plan.integrator,
         background: i.background,
         fog: i.fog(),
+        caustics: i.caustics(s.width as u64 * loaded.height as u64),
         env: loaded.env.clone(),
         aov: args.output.aov,
         time_limit: plan.time_limit,
@@ -691,6 +692,22 @@ fn summarise(
             a.min_spp(plan.spp),
             mean,
             100.0 * mean / base.max(1) as f64
+        );
+    }
+    if let Some(c) = &opts.caustics {
+        eprintln!(
+            "caustic photons: {} a pass, {} stored in all{}; GPU {:.1} ms of the total to trace them",
+            c.photons,
+            report.photons_stored,
+            if report.photons_lost > 0 {
+                format!(
+                    ", {} LOST (the records were full: their caustics are darker)",
+                    report.photons_lost
+                )
+            } else {
+                String::new()
+            },
+            report.gpu_ns(&[vkwave::render::PHOTON_PASS]) / 1e6
         );
     }
     if let Some(f) = opts.upscale {

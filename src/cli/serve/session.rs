@@ -446,6 +446,11 @@ impl Session {
             integrator: k.integrator,
             background: a.integrator.background,
             fog: a.integrator.fog(),
+            // (The path tracer's: the viewer may switch to another.)
+            caustics: a
+                .integrator
+                .caustics(self.width as u64 * self.height as u64)
+                .filter(|_| k.integrator == vkwave::render::Integrator::Path),
             env: self.env.clone(),
             aov: true,
             max_depth: k.max_depth,
