@@ -76,6 +76,11 @@ pub struct BenchOptions {
     /// forest patches of these sides (side^2 instances), both ways, then
     /// the full forest two-level only (empty: skipped).
     pub instancing_sides: Vec<usize>,
+    /// The path tracer with and without caustic photons on the glass
+    /// Cornell box against its Mitsuba reference (`--caustics`): these
+    /// sample counts (empty: skipped), `caustic_photons` a pass.
+    pub caustics_spp: Vec<u32>,
+    pub caustic_photons: u32,
 }
 
 impl Default for BenchOptions {
@@ -100,6 +105,8 @@ impl Default for BenchOptions {
             denoise_reference_spp: 1024,
             adaptive_thresholds: Vec::new(),
             instancing_sides: Vec::new(),
+            caustics_spp: Vec::new(),
+            caustic_photons: crate::render::Caustics::default_photons(128 * 128),
         }
     }
 }
@@ -161,6 +168,7 @@ pub fn run(r: &mut Renderer, o: &BenchOptions, log: &mut dyn FnMut(&str)) -> Res
         denoise_tests: Vec::new(),
         adaptive_tests: Vec::new(),
         radiosity_tests: Vec::new(),
+        caustics_tests: Vec::new(),
         ray_sets: Vec::new(),
     };
     for name in &o.scenes {
@@ -292,6 +300,10 @@ fn studies(
     }
     if !o.instancing_sides.is_empty() {
         report.instancing_tests = instancing_tests(r, o, log)?;
+    }
+    if !o.caustics_spp.is_empty() {
+        log("cornell-glass: the path tracer with and without caustic photons against Mitsuba 3");
+        report.caustics_tests = caustics_quality(r, &o.caustics_spp, o.caustic_photons, o.runs)?;
     }
     if o.integrators.contains(&Integrator::Radiosity) && !o.traversal_only {
         log("cornell: radiosity against the path tracer");

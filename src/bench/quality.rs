@@ -549,3 +549,79 @@ pub(super) fn converge(r: &mut Renderer, target: f64) -> Result<Vec<Convergence>
     }
     Ok(out)
 }
+
+/// The glass-and-mirror Cornell box (128 x 128, wavefront, max depth 8,
+/// seed 7) at each of `spp`, by the path tracer alone and with `photons`
+/// caustic photons a pass, against the Mitsuba 3 reference: error, mean,
+/// median GPU time of `runs` renders (each the same image), and the path
+/// tracer's error at the photon render's time, from a fit of its rows
+/// (RMSE = a / sqrt(GPU time): the geometric mean of RMSE x sqrt(time)).
+pub(super) fn caustics_quality(
+    r: &mut Renderer,
+    spp: &[u32],
+    photons: u32,
+    runs: usize,
+) -> Result<Vec<CausticsTest>> {
+    let (size, reference) = exr_reference(CORNELL_GLASS_REFERENCE, "cornell-glass")?;
+    let gs = r.upload(&crate::scene::builtin::cornell_glass())?;
+    let ref_mean =
+        reference.iter().flatten().map(|&v| v as f64).sum::<f64>() / (3 * reference.len()) as f64;
+    let mut out = Vec::new();
+    for with in [false, true] {
+        for &n in spp {
+            let opts = RenderOptions {
+                width: size,
+                height: size,
+                spp: n,
+                seed: 7,
+                arch: Arch::Wavefront,
+                integrator: Integrator::Path,
+                max_depth: 8,
+                caustics: with.then_some(crate::render::Caustics {
+                    photons,
+                    radius: None,
+                }),
+                ..Default::default()
+            };
+            let mut times = Vec::new();
+            let mut photon_times = Vec::new();
+            let mut last = None;
+            for _ in 0..runs.max(1) {
+                let rep = r.render(&gs, &opts, &mut |_| {})?;
+                times.push(rep.gpu_ns_all() / 1e6);
+                photon_times.push(rep.gpu_ns(&[crate::render::PHOTON_PASS]) / 1e6);
+                last = Some(rep);
+            }
+            let rep = last.expect("at least one run");
+            let mean = rep
+                .film
+                .pixels
+                .iter()
+                .map(|p| (p[0] + p[1] + p[2]) as f64)
+                .sum::<f64>()
+                / (3 * rep.film.pixels.len()) as f64;
+            out.push(CausticsTest {
+                spp: n,
+                photons: if with { photons } else { 0 },
+                rel_rmse: crate::quality::relative_rmse(&rep.film, &reference, None),
+                rel_rmse_tonemapped: crate::quality::relative_rmse_tonemapped(
+                    &rep.film, &reference, None,
+                ),
+                mean_ratio: mean / ref_mean,
+                gpu_ms: median(&mut times),
+                photon_ms: median(&mut photon_times),
+                path_rmse_same_time: 0.0,
+            });
+        }
+    }
+    let plain: Vec<&CausticsTest> = out.iter().filter(|t| t.photons == 0).collect();
+    let log_a = plain
+        .iter()
+        .map(|t| (t.rel_rmse * t.gpu_ms.sqrt()).ln())
+        .sum::<f64>()
+        / plain.len().max(1) as f64;
+    for t in out.iter_mut().filter(|t| t.photons > 0) {
+        t.path_rmse_same_time = log_a.exp() / t.gpu_ms.sqrt();
+    }
+    Ok(out)
+}

@@ -59,6 +59,7 @@ impl BenchReport {
             Self::denoise_md,
             Self::adaptive_md,
             Self::radiosity_md,
+            Self::caustics_md,
             Self::sphere_md,
             Self::pipelines_md,
         ] {
@@ -422,6 +423,45 @@ impl BenchReport {
                     t.best_fraction.unwrap_or(f64::NAN)
                 );
             }
+        }
+    }
+
+    /// `--caustics`: the path tracer with and without photons.
+    fn caustics_md(&self, s: &mut String) {
+        if self.caustics_tests.is_empty() {
+            return;
+        }
+        let _ = writeln!(s, "\nCaustic photons against the path tracer alone (the built-in cornell-glass, 128x128, wavefront, max depth 8, seed 7, against its Mitsuba 3 reference; relative RMSE over all pixels, and after Reinhard's x / (1 + x); median GPU ms of the render and of its photon passes; \"path tracer, same time\": the path tracer's rows fitted as RMSE = a / sqrt(GPU time), at the photon render's time):\n");
+        let _ = writeln!(s, "| spp | photons a pass | rel. RMSE | rel. RMSE tonemapped | mean vs reference | GPU ms | photon pass ms | path tracer, same time | lower by |");
+        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for t in &self.caustics_tests {
+            let (same, by) = if t.photons > 0 {
+                (
+                    format!("{:.4}", t.path_rmse_same_time),
+                    format!("{:.2}x", t.path_rmse_same_time / t.rel_rmse.max(1e-12)),
+                )
+            } else {
+                ("-".into(), "-".into())
+            };
+            let photons = if t.photons > 0 {
+                t.photons.to_string()
+            } else {
+                "none".into()
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {photons} | {:.4} | {:.4} | {:.4} | {:.0} | {} | {same} | {by} |",
+                t.spp,
+                t.rel_rmse,
+                t.rel_rmse_tonemapped,
+                t.mean_ratio,
+                t.gpu_ms,
+                if t.photons > 0 {
+                    format!("{:.0}", t.photon_ms)
+                } else {
+                    "-".into()
+                }
+            );
         }
     }
 

@@ -110,6 +110,26 @@ pub struct InstancingTest {
     pub diffuse_prims_per_ray: f64,
 }
 
+/// One render of the caustic-photon comparison (`--caustics`): the
+/// glass-and-mirror Cornell box (128 x 128, max depth 8, wavefront) by the
+/// path tracer alone or with photons, against the Mitsuba 3 reference.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CausticsTest {
+    pub spp: u32,
+    /// Photons a pass (0: the path tracer alone).
+    pub photons: u32,
+    pub rel_rmse: f64,
+    pub rel_rmse_tonemapped: f64,
+    /// Mean over the reference's mean (all pixels and channels).
+    pub mean_ratio: f64,
+    /// Median GPU ms of the render, and of its photon passes alone.
+    pub gpu_ms: f64,
+    pub photon_ms: f64,
+    /// The path tracer's relative RMSE at this GPU time (its rows fitted
+    /// as RMSE = a / sqrt(time)); 0 on the path tracer's own rows.
+    pub path_rmse_same_time: f64,
+}
+
 /// How long one architecture's path tracer takes to bring the Cornell box
 /// (128 x 128, max depth 8) within `target` relative RMSE of the Mitsuba 3
 /// reference: samples per pixel doubled until it does.
@@ -245,6 +265,8 @@ pub struct BenchReport {
     pub adaptive_tests: Vec<AdaptiveTest>,
     /// `--integrators radiosity`: the solver against the path tracer.
     pub radiosity_tests: Vec<RadiosityTest>,
+    /// `--caustics`: the path tracer with and without caustic photons.
+    pub caustics_tests: Vec<CausticsTest>,
     /// The ray sets of `traversal`, for peers to trace the very same rays
     /// (written by [`BenchReport::write`] as `rays-<scene>-<set>.bin`).
     #[serde(skip)]

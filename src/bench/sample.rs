@@ -202,12 +202,25 @@ pub(super) fn sample_report() -> BenchReport {
                 ms_to_mean: 12.0,
             })
             .collect(),
+        caustics_tests: [(64, 0, 0.0), (64, 8192, 0.25)]
+            .iter()
+            .map(|&(spp, photons, same)| CausticsTest {
+                spp,
+                photons,
+                rel_rmse: if photons > 0 { 0.1 } else { 0.3 },
+                rel_rmse_tonemapped: 0.08,
+                mean_ratio: 0.996,
+                gpu_ms: 1500.0,
+                photon_ms: 120.0,
+                path_rmse_same_time: same,
+            })
+            .collect(),
         ray_sets: Vec::new(),
     }
 }
 
 /// Every table's introduction (a phrase of it) and a row of it.
-const SECTIONS: [(&str, &str); 14] = [
+const SECTIONS: [(&str, &str); 15] = [
     ("Device: llvmpipe", "| cornell | 36 | 0 | 71 | 9 | 12.2 |"),
     (
         "Traversal alone",
@@ -253,6 +266,10 @@ const SECTIONS: [(&str, &str); 14] = [
         "Radiosity against the path tracer",
         "| 0.050 | 0.01 | 4000 | 250 | 300 | 900 | 1500 |",
     ),
+    (
+        "Caustic photons against the path tracer alone",
+        "| 64 | 8192 | 0.1000 | 0.0800 | 0.9960 | 1500 | 120 | 0.2500 | 2.50x |",
+    ),
     ("Ray-sphere test", "| spheres | 7 | 10.00 | 11.00 | 1.10 |"),
     ("Pipeline creation", "trace 812 ms, shade 3140 ms."),
 ];
@@ -285,6 +302,7 @@ fn an_empty_report_has_only_its_header_and_pipeline_line() {
     r.denoise_tests.clear();
     r.adaptive_tests.clear();
     r.radiosity_tests.clear();
+    r.caustics_tests.clear();
     let md = r.markdown();
     for (intro, _) in &SECTIONS[1..] {
         let always = [

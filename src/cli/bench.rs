@@ -60,6 +60,15 @@ pub(super) struct BenchArgs {
     /// separated; docs/denoising.md uses 4,16,64,256).
     #[arg(long, value_delimiter = ',')]
     denoise: Option<Vec<u32>>,
+    /// The path tracer with and without caustic photons on the glass
+    /// Cornell box against its Mitsuba reference, at these sample counts
+    /// (comma separated; docs/caustics.md uses 16,64,256).
+    #[arg(long, value_delimiter = ',', value_name = "SPP")]
+    caustics: Option<Vec<u32>>,
+    /// With --caustics: photons a pass (default: the render's default
+    /// for 128 x 128).
+    #[arg(long, requires = "caustics")]
+    caustic_photons: Option<u32>,
     /// With --denoise: the same scenes also at these sizes (square,
     /// comma separated), raw, a-trous and neural, against renders of
     /// vkwave's own at --denoise-reference-spp (the Mitsuba references
@@ -110,6 +119,10 @@ impl From<&BenchArgs> for vkwave::bench::BenchOptions {
             denoise_reference_spp: a.denoise_reference_spp,
             adaptive_thresholds: a.adaptive.clone().unwrap_or_default(),
             instancing_sides: a.instancing.clone().unwrap_or_default(),
+            caustics_spp: a.caustics.clone().unwrap_or_default(),
+            caustic_photons: a
+                .caustic_photons
+                .unwrap_or(vkwave::render::Caustics::default_photons(128 * 128)),
         }
     }
 }

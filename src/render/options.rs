@@ -89,9 +89,12 @@ impl Caustics {
     /// The most photons a pass may trace.
     pub const MAX_PHOTONS: u32 = 1 << 21;
 
-    /// The default photon count of a pass for an image of `pixels`.
+    /// The default photon count of a pass for an image of `pixels`: one
+    /// for every two pixels, at least 4096 (docs/caustics.md: on the
+    /// glass Cornell box at 128 x 128, 4x fewer photons lose 10-20 % in
+    /// error, 4x more gain 2-6 % for up to 1.4x the time).
     pub fn default_photons(pixels: u64) -> u32 {
-        pixels.clamp(1 << 16, Self::MAX_PHOTONS as u64) as u32
+        (pixels / 2).clamp(4096, Self::MAX_PHOTONS as u64) as u32
     }
 
     /// A message naming what is wrong, if anything.

@@ -190,7 +190,7 @@ pub(in crate::cli) struct IntegratorArgs {
     /// PHOTONS photons from the lights through smooth mirrors and glass and
     /// gathers those that land near the path's vertices, in place of the
     /// light paths the path tracer finds by chance (docs/caustics.md).
-    /// Without a number: one per pixel, at least 65536.
+    /// Without a number: one for every two pixels, at least 4096.
     #[arg(long, value_name = "PHOTONS", num_args = 0..=1)]
     pub caustics: Option<Option<u32>>,
     /// With --caustics: the first pass's gather radius in scene units
