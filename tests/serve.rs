@@ -645,6 +645,16 @@ fn serve_refuses_what_it_cannot_do_and_warns_beyond_loopback() {
             "no such folder",
         ),
         (vec!["serve", "no-such-scene.gltf"], "no-such-scene.gltf"),
+        (
+            vec![
+                "serve",
+                "cornell-glass",
+                "--integrator",
+                "whitted",
+                "--caustics",
+            ],
+            "--caustics",
+        ),
     ] {
         let o = common::vkwave(&args);
         assert!(!o.status.success(), "{args:?} succeeded");
@@ -697,6 +707,20 @@ fn serve_renders_fog_with_the_path_tracer() {
     let d = difference(&pictures[0], &pictures[1]);
     // Mean absolute difference per channel, of 255.
     assert!(d > 5.0, "the fog changes the picture: difference {d}");
+}
+
+/// Caustic photons reach the viewer: with --caustics the path tracer is the
+/// default and its frames come (the render thread would stop at the first
+/// error, e.g. photons it was not told about).
+#[test]
+fn serve_renders_caustics_with_the_path_tracer() {
+    let mut server = Server::start(&["cornell-glass", "--width", "32", "--caustics", "2048"]);
+    let (_, state) = request("GET", &server.url("/api/state"), None);
+    assert_eq!(json(&state)["settings"]["integrator"], "path");
+    let mut events = Events::open(&server);
+    events.frame_where(Duration::from_secs(120), |f| f["spp"] == 2);
+    let status = server.stop("TERM");
+    assert!(status.success(), "{status}: {}", server.stderr());
 }
 
 /// A WebDriver session of headless Chromium through ChromeDriver.

@@ -88,6 +88,12 @@ fn initial_knobs(args: &ServeArgs) -> anyhow::Result<Knobs> {
             "vkwave serve renders progressively; radiosity solves the scene once first: use `vkwave render --integrator radiosity`"
         );
     }
+    if i.caustics.is_some() && integrator != Integrator::Path {
+        anyhow::bail!(
+            "--caustics: the photons replace light paths of the path tracer: serve with --integrator path, not {} (the viewer's other integrators then render without them)",
+            integrator.name()
+        );
+    }
     if !(args.exposure.is_finite() && args.exposure.abs() <= settings::MAX_EXPOSURE) {
         anyhow::bail!(
             "--exposure {} must be a number of stops in -20..=20",
