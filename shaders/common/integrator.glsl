@@ -318,7 +318,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
     bool gathering = SCENE_HAS_CAUSTICS && caustic_bounces > 0u;
     PhotonQuery q;
     if (gathering) q = photon_query(s.p, s.ng, caustic_bounces);
-    vec3 gathered = vec3(0.0);
+    PhotonSum gathered = photon_sum_zero();
     // Photon iterations so far: iteration k is light sample k - g after them.
     uint g = 0u;
     for (uint k = 0u; k < cont + (last || segment_only ? 0u : 1u) + g; ++k) {
@@ -413,7 +413,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         if (max3(f) <= 0.0) continue;
         if (photon) {
             // A photon's power already holds its cosine at the surface.
-            gathered += f * li;
+            photon_sum_add(gathered, f * li);
             continue;
         }
         bool below = dot(wi_world, s.ng) < 0.0;
@@ -432,7 +432,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         // The density estimate: sum f beta over the disc's area, times the
         // lights' photon power over the photons traced.
         float scale = frame.photon.y / (float(frame.photon_counts.x) * PI * q.r2);
-        on_radiance(r.pixel, r.throughput * gathered * scale);
+        on_radiance(r.pixel, r.throughput * photon_sum_value(gathered) * scale);
     }
     if (!continued) return;
     vec3 wi = to_world(fr, bs.wi);

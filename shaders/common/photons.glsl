@@ -130,4 +130,42 @@ bool photon_next(inout PhotonQuery q, out vec3 wi, out vec3 beta) {
     return false;
 }
 
+// A sum of a gather's terms that does not depend on their order: the order
+// of a cell's list is the order the photons were stored in, which the
+// scheduling of the photon pass decides, and float additions in another
+// order round differently. In 32.32 fixed point per channel (as the
+// wavefront's radiance_add: terms clamped to [0, 2^31]), so a render, its
+// batches and its farm tiles are the same bits however the passes ran; a
+// non-finite term makes the sum NaN.
+struct PhotonSum {
+    uvec3 lo;
+    uvec3 hi;
+    bool bad;
+};
+
+PhotonSum photon_sum_zero() {
+    PhotonSum s;
+    s.lo = uvec3(0u);
+    s.hi = uvec3(0u);
+    s.bad = false;
+    return s;
+}
+
+void photon_sum_add(inout PhotonSum s, vec3 v) {
+    if (any(isnan(v)) || any(isinf(v))) s.bad = true;
+    for (uint c = 0u; c < 3u; ++c) {
+        float x = clamp(v[c], 0.0, 2147483648.0);
+        float whole = floor(x);
+        uint lo = uint((x - whole) * 4294967296.0);
+        uint sum = s.lo[c] + lo;
+        s.hi[c] += uint(whole) + (sum < s.lo[c] ? 1u : 0u);
+        s.lo[c] = sum;
+    }
+}
+
+vec3 photon_sum_value(PhotonSum s) {
+    if (s.bad) return vec3(uintBitsToFloat(0x7fc00000u));
+    return vec3(s.hi) + vec3(s.lo) * (1.0 / 4294967296.0);
+}
+
 #endif
