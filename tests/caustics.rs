@@ -30,14 +30,31 @@ fn path(size: u32, spp: u32, max_depth: u32, photons: Option<u32>) -> RenderOpti
 }
 
 fn mean_rgb(r: &RenderReport) -> [f64; 3] {
-    let n = r.film.pixels.len() as f64;
+    mean_of(&rgb(r))
+}
+
+fn mean_of(pixels: &[[f32; 3]]) -> [f64; 3] {
+    let n = pixels.len() as f64;
     let mut m = [0.0; 3];
-    for p in &r.film.pixels {
+    for p in pixels {
         for c in 0..3 {
             m[c] += p[c] as f64 / n;
         }
     }
     m
+}
+
+/// Fails unless each channel of `got` is within `tol` (relative) of `want`.
+fn assert_means_close(what: &str, got: [f64; 3], want: [f64; 3], tol: f64) {
+    for c in 0..3 {
+        let rel = (got[c] - want[c]).abs() / want[c];
+        assert!(
+            rel < tol,
+            "{what}: channel {c} mean {} against {}",
+            got[c],
+            want[c]
+        );
+    }
 }
 
 /// Relative RMSE of `a` against `b` over all pixels and channels.
@@ -141,15 +158,7 @@ fn photons_make_the_mirror_caustic_the_path_tracer_converges_to() {
             assert_eq!(r.photons_lost, 0, "{arch}: photon records full");
             assert!(r.photons_stored > 0, "{arch}: photons stored");
             let got = mean_rgb(r);
-            for c in 0..3 {
-                let rel = (got[c] - want[c]).abs() / want[c];
-                assert!(
-                    rel < 0.03,
-                    "{arch}: channel {c} mean {} against the path tracer's {}",
-                    got[c],
-                    want[c]
-                );
-            }
+            assert_means_close(arch, got, want, 0.03);
             let err = rel_rmse(r, &reference);
             eprintln!(
                 "{arch}: mean {got:.4?} against {want:.4?}; relative RMSE: photons {err:.4}, path tracer {plain_err:.4} at 256 spp"
@@ -179,12 +188,7 @@ fn photons_agree_with_mitsuba_on_the_glass_cornell_box() {
     );
     let reference = image::open(&path_).unwrap().to_rgb32f();
     let reference: Vec<[f32; 3]> = reference.pixels().map(|p| p.0).collect();
-    let mut want = [0.0f64; 3];
-    for p in &reference {
-        for c in 0..3 {
-            want[c] += p[c] as f64 / reference.len() as f64;
-        }
-    }
+    let want = mean_of(&reference);
     with_gpu(|gpu| {
         let gs = gpu
             .upload(&vkwave::scene::builtin::cornell_glass())
@@ -199,16 +203,7 @@ fn photons_agree_with_mitsuba_on_the_glass_cornell_box() {
                 &mut |_| {},
             )
             .unwrap();
-        let got = mean_rgb(&r);
-        for c in 0..3 {
-            let rel = (got[c] - want[c]).abs() / want[c];
-            assert!(
-                rel < 0.01,
-                "channel {c}: mean {} against {}",
-                got[c],
-                want[c]
-            );
-        }
+        assert_means_close("cornell-glass", mean_rgb(&r), want, 0.01);
         let err = rel_rmse(&r, &reference);
         eprintln!("cornell-glass, 64 spp with photons: relative RMSE {err:.4}");
         let path_tracer_64 = 0.3177;
