@@ -226,7 +226,7 @@ impl Renderer {
                 frame.photon_counts = [c.photons, records as u32, heads as u32 - 1, 0];
                 let r = c
                     .radius
-                    .unwrap_or(Caustics::DEFAULT_RADIUS_FRACTION * scene.bounding_sphere[3]);
+                    .unwrap_or_else(|| c.default_radius(scene.bounding_sphere[3]));
                 frame.photon[0] = r * r;
                 Some(Photons {
                     _records: records_buf,

@@ -76,16 +76,29 @@ impl Integrator {
 pub struct Caustics {
     /// Photons traced per sample pass.
     pub photons: u32,
-    /// The first pass's gather radius in scene units (None: a fraction of
-    /// the scene's size, Caustics::DEFAULT_RADIUS_FRACTION of its bounding
-    /// sphere's radius).
+    /// The first pass's gather radius in scene units (None:
+    /// Caustics::default_radius).
     pub radius: Option<f32>,
 }
 
 impl Caustics {
-    /// The default first-pass radius, as a fraction of the radius of the
-    /// scene's bounding sphere.
+    /// The default first-pass radius at DEFAULT_RADIUS_PHOTONS photons a
+    /// pass, as a fraction of the radius of the scene's bounding sphere.
     pub const DEFAULT_RADIUS_FRACTION: f32 = 0.02;
+    pub const DEFAULT_RADIUS_PHOTONS: u32 = 8192;
+
+    /// The first pass's radius without --caustic-radius, for a scene whose
+    /// bounding sphere has radius `scene_radius`: DEFAULT_RADIUS_FRACTION of
+    /// it at DEFAULT_RADIUS_PHOTONS photons, and as 1 / sqrt(photons)
+    /// otherwise, so that a gather finds about as many photons whatever the
+    /// count (with the default count, one per two pixels, a radius of the
+    /// same size in pixels at every resolution, and the same time per
+    /// gather).
+    pub fn default_radius(&self, scene_radius: f32) -> f32 {
+        Self::DEFAULT_RADIUS_FRACTION
+            * scene_radius
+            * (Self::DEFAULT_RADIUS_PHOTONS as f32 / self.photons.max(1) as f32).sqrt()
+    }
     /// The most photons a pass may trace.
     pub const MAX_PHOTONS: u32 = 1 << 21;
 

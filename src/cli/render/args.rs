@@ -194,8 +194,9 @@ pub(in crate::cli) struct IntegratorArgs {
     #[arg(long, value_name = "PHOTONS", num_args = 0..=1)]
     pub caustics: Option<Option<u32>>,
     /// With --caustics: the first pass's gather radius in scene units
-    /// (default: 2% of the radius of the scene's bounding sphere); it
-    /// shrinks as n^(-1/6) over the passes.
+    /// (default: 2% of the radius of the scene's bounding sphere at 8192
+    /// photons a pass, as 1 / sqrt(photons) otherwise); it shrinks as
+    /// n^(-1/6) over the passes.
     #[arg(long, value_name = "R", requires = "caustics")]
     pub caustic_radius: Option<f32>,
     /// Equirectangular environment map (.hdr or .exr, linear radiance,
