@@ -211,7 +211,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (288 bytes, std140 uniform).
+// Rust: GpuFrame (352 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
