@@ -178,6 +178,31 @@ fn scenes_and_info_list_what_is_there() {
     );
 }
 
+/// `vkwave warmup` compiles what the first renders use: the path tracer's
+/// kernels as a plain render uses them, and as `vkwave serve` and denoised
+/// renders do (recording AOVs, then the a-trous filter), each listed with
+/// its compile time.
+#[test]
+fn warmup_compiles_the_plain_and_the_viewer_variants() {
+    let o = vkwave_ok(&[
+        "warmup",
+        "cornell",
+        "--integrator",
+        "path",
+        "--arch",
+        "wavefront",
+    ]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    for line in [
+        "shade                    path[lambert]/bvh",
+        "shade                    path+aov[lambert]/bvh",
+        "denoise a-trous          any scene",
+    ] {
+        assert!(s.contains(line), "no '{line}' in:\n{s}");
+    }
+    assert!(s.contains("17 pipelines"), "{s}");
+}
+
 /// The path tracer with a time budget writes checkpoints and the final image,
 /// and the AOVs beside it: albedo of the Cornell walls, unit normals, finite
 /// distances inside the box.

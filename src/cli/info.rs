@@ -29,8 +29,9 @@ pub(super) struct WarmupArgs {
     dev: DeviceArgs,
 }
 
-/// `vkwave warmup`: compiles the pipelines renders of the scenes use, on an
-/// empty cache with --cold.
+/// `vkwave warmup`: compiles the pipelines renders of the scenes use (the
+/// path tracer's also as `vkwave serve` and denoised renders use them,
+/// recording AOVs, with the a-trous filter), on an empty cache with --cold.
 pub(super) fn warmup(args: WarmupArgs) -> anyhow::Result<()> {
     maybe_cold(args.cold, || {
         compile_pipelines(&args.scenes, args.integrator, args.arch, &args.dev)
@@ -72,6 +73,16 @@ fn compile_pipelines(
                     ..RenderOptions::default()
                 };
                 list.extend(vkwave::render::render_pipelines(&opts, &gs));
+                // What `vkwave serve` and `--denoise` add: the path
+                // tracer's variants that record AOVs, and the filter.
+                if integrator == Integrator::Path {
+                    let viewer = RenderOptions {
+                        aov: true,
+                        denoise: Some(vkwave::render::DenoiseOptions::default()),
+                        ..opts
+                    };
+                    list.extend(vkwave::render::render_pipelines(&viewer, &gs));
+                }
             }
         }
     }
