@@ -663,11 +663,14 @@ fn serve_refuses_what_it_cannot_do_and_warns_beyond_loopback() {
         assert!(!e.contains("panicked"), "{args:?}: {e}");
     }
     let mut server = Server::start(&["cornell", "--width", "32", "--bind", "0.0.0.0"]);
-    assert!(
-        server.stderr().contains("warning: listening on 0.0.0.0"),
-        "{}",
-        server.stderr()
-    );
+    // The warning goes to stderr before the address goes to stdout, but the
+    // two pipes are read by different threads: give stderr's a moment.
+    let warned = || server.stderr().contains("warning: listening on 0.0.0.0");
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while !warned() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(warned(), "{}", server.stderr());
     let status = server.stop("TERM");
     assert!(status.success(), "{status}: {}", server.stderr());
 }
