@@ -568,19 +568,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
             });
         }
         expected /= (size * size) as f64;
-        with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
-            let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 1024, 1));
-            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-                let m = mean_rgb(r).x as f64;
-                eprintln!("{arch}, {:?}: mean {m}, expected {expected}", light.kind);
-                assert!(
-                    (m - expected).abs() < 0.02 * expected,
-                    "{arch}, {:?}: mean {m}, expected {expected}",
-                    light.kind
-                );
-            }
-        });
+        single_scattering_mean_is(&scene, size, expected, 0.02, &format!("{:?}", light.kind));
     }
 }
 
@@ -666,15 +654,22 @@ fn a_directional_light_lights_a_bounded_fog() {
         });
     }
     expected /= (size * size) as f64;
+    single_scattering_mean_is(&scene, size, expected, 0.03, "directional");
+}
+
+/// Renders `scene` (size x size, 1024 spp, max depth 1: single scattering)
+/// in both architectures and checks the red channel's mean is within `tol`
+/// (relative) of `expected`.
+fn single_scattering_mean_is(scene: &Scene, size: u32, expected: f64, tol: f64, what: &str) {
     with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
+        let gs = gpu.upload(scene).unwrap();
         let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 1024, 1));
         for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
             let m = mean_rgb(r).x as f64;
-            eprintln!("{arch}: mean {m}, expected {expected}");
+            eprintln!("{arch}, {what}: mean {m}, expected {expected}");
             assert!(
-                (m - expected).abs() < 0.03 * expected,
-                "{arch}: mean {m}, expected {expected}"
+                (m - expected).abs() < tol * expected,
+                "{arch}, {what}: mean {m}, expected {expected}"
             );
         }
     });
