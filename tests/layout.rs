@@ -446,6 +446,70 @@ fn specialization_constants_agree_with_the_shaders() {
     );
 }
 
+/// Every kernel freezes (vk::spirv::freeze_specialization: the pipelines
+/// are made from the frozen module, with no specialization info): no spec
+/// constant or SpecId is left, the function bodies are the same words, and
+/// a constant of the globals takes the value given (or its default).
+#[test]
+fn every_kernel_freezes_its_specialization() {
+    use vkwave::render::SceneFeatures;
+    const SPEC_OPS: [u32; 5] = [48, 49, 50, 51, 52];
+    let bodies = |w: &[u32]| {
+        let mut i = 5;
+        while i < w.len() && w[i] & 0xffff != 54 {
+            i += (w[i] >> 16) as usize;
+        }
+        w[i..].to_vec()
+    };
+    let plain = SceneFeatures::default().constants();
+    let path = SceneFeatures {
+        path: true,
+        spheres: false,
+        shapes: false,
+        materials: vkwave::render::MaterialFeatures(5),
+        shadow_slots: 8,
+        ..SceneFeatures::default()
+    }
+    .constants();
+    for kernel in Kernel::ALL {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(kernel.spirv())).unwrap();
+        let r = reflect(kernel.spirv());
+        for values in [&[][..], &plain[..], &path[..]] {
+            let frozen = vkwave::vk::spirv::freeze_specialization(&words, values)
+                .unwrap_or_else(|e| panic!("{}: {e}", kernel.name()));
+            assert_eq!(bodies(&frozen), bodies(&words), "{}", kernel.name());
+            let mut i = 5;
+            while i < frozen.len() && frozen[i] & 0xffff != 54 {
+                let (op, n) = (frozen[i] & 0xffff, (frozen[i] >> 16) as usize);
+                assert!(
+                    !SPEC_OPS.contains(&op),
+                    "{}: opcode {op} left",
+                    kernel.name()
+                );
+                assert!(
+                    !(op == 71 && frozen[i + 2] == 1),
+                    "{}: a SpecId decoration left",
+                    kernel.name()
+                );
+                // A frozen bool constant: its value is the one asked for.
+                if (op == 41 || op == 42) && r.spec_ids.contains_key(&frozen[i + 2]) {
+                    let id = r.spec_ids[&frozen[i + 2]] as usize;
+                    if let Some(&v) = values.get(id) {
+                        assert_eq!(
+                            op == 41,
+                            v != 0,
+                            "{}: {}",
+                            kernel.name(),
+                            SPEC_CONSTANTS[id]
+                        );
+                    }
+                }
+                i += n;
+            }
+        }
+    }
+}
+
 #[test]
 fn glsl_defines_agree_with_the_rust_constants() {
     let glsl = include_str!("../shaders/common/types.glsl");

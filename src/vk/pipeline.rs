@@ -34,6 +34,10 @@ impl ComputePipeline {
         let bindings = crate::vk::spirv::buffer_bindings(&words)
             .ok_or_else(|| Error::Invalid(format!("SPIR-V of '{name}' is malformed")))?;
         let set_layout = DescriptorSetLayout::new(device, &bindings)?;
+        // The variant's constants are frozen into the module (vk::spirv says
+        // why); no specialization info is passed.
+        let words = crate::vk::spirv::freeze_specialization(&words, specialization)
+            .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}': {e}")))?;
         let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
         let raw_dev = &device.raw;
         let module = unsafe { raw_dev.create_shader_module(&module_info, None) }
@@ -57,26 +61,10 @@ impl ComputePipeline {
                 });
             }
         };
-        // Specialization constant i (4 bytes each) is specialization[i].
-        let entries: Vec<vk::SpecializationMapEntry> = (0..specialization.len() as u32)
-            .map(|i| {
-                vk::SpecializationMapEntry::default()
-                    .constant_id(i)
-                    .offset(i * 4)
-                    .size(4)
-            })
-            .collect();
-        let spec_bytes: &[u8] = bytemuck::cast_slice(specialization);
-        let spec_info = vk::SpecializationInfo::default()
-            .map_entries(&entries)
-            .data(spec_bytes);
-        let mut stage = vk::PipelineShaderStageCreateInfo::default()
+        let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
-        if !specialization.is_empty() {
-            stage = stage.specialization_info(&spec_info);
-        }
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout)];

@@ -1,6 +1,9 @@
 //! What a SPIR-V module binds: its descriptor set 0 bindings and their
 //! types, read from the module (glslang drops the blocks a shader does not
 //! use), so that each pipeline's layout holds only what its kernel reads.
+//! And the module with its specialization constants frozen into constants
+//! (`freeze_specialization`), so that every driver prunes a variant's dead
+//! code before it inlines, not only those that fold spec constants early.
 
 use ash::vk;
 
@@ -18,13 +21,30 @@ const STORAGE_UNIFORM: u32 = 2;
 const DIM_BUFFER: u32 = 5;
 const STORAGE_STORAGE_BUFFER: u32 = 12;
 
+/// The module's instructions after its 5-word header, each as (opcode,
+/// operand words); None when the words are not SPIR-V or an instruction's
+/// word count runs past the end.
+fn instructions(words: &[u32]) -> Option<Vec<(u32, &[u32])>> {
+    if words.len() < 5 || words[0] != 0x0723_0203 {
+        return None;
+    }
+    let mut out = Vec::new();
+    let mut i = 5;
+    while i < words.len() {
+        let (op, n) = (words[i] & 0xffff, (words[i] >> 16) as usize);
+        if n == 0 || i + n > words.len() {
+            return None;
+        }
+        out.push((op, &words[i + 1..i + n]));
+        i += n;
+    }
+    Some(out)
+}
+
 /// The (binding, descriptor type) of every uniform and storage buffer and
 /// uniform texel buffer the module declares in descriptor set 0, sorted by
 /// binding; None when the words are not SPIR-V.
 pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> {
-    if words.len() < 5 || words[0] != 0x0723_0203 {
-        return None;
-    }
     let mut binding = std::collections::HashMap::new();
     let mut set = std::collections::HashMap::new();
     let mut buffer_block = std::collections::HashSet::new();
@@ -33,13 +53,7 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
     // (Sampled 2) or sampled texel buffers.
     let mut texel_images = std::collections::HashMap::new();
     let mut vars = Vec::new();
-    let mut i = 5;
-    while i < words.len() {
-        let (op, n) = (words[i] & 0xffff, (words[i] >> 16) as usize);
-        if n == 0 || i + n > words.len() {
-            return None;
-        }
-        let ops = &words[i + 1..i + n];
+    for (op, ops) in instructions(words)? {
         match op {
             OP_DECORATE if ops.len() >= 2 => match ops[1] {
                 DECORATION_BINDING if ops.len() >= 3 => {
@@ -67,7 +81,6 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
             OP_FUNCTION => break,
             _ => {}
         }
-        i += n;
     }
     let mut out: Vec<(u32, vk::DescriptorType)> = vars
         .into_iter()
@@ -92,4 +105,278 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
         .collect();
     out.sort_by_key(|&(b, _)| b);
     Some(out)
+}
+
+const OP_TYPE_BOOL: u32 = 20;
+const OP_TYPE_INT: u32 = 21;
+const OP_CONSTANT_TRUE: u32 = 41;
+const OP_CONSTANT_FALSE: u32 = 42;
+const OP_CONSTANT: u32 = 43;
+const OP_SPEC_CONSTANT_TRUE: u32 = 48;
+const OP_SPEC_CONSTANT_FALSE: u32 = 49;
+const OP_SPEC_CONSTANT: u32 = 50;
+const OP_SPEC_CONSTANT_COMPOSITE: u32 = 51;
+const OP_SPEC_CONSTANT_OP: u32 = 52;
+const DECORATION_SPEC_ID: u32 = 1;
+
+/// `words` with every specialization constant replaced by a constant:
+/// constant_id i takes `values[i]` (a bool is true when non-zero; an id past
+/// the end keeps its default), and each OpSpecConstantOp is evaluated from
+/// them. The pipeline is then made without specialization info.
+///
+/// Why: SwiftShader runs spirv-opt's performance passes on the module, in
+/// which dead-branch elimination (before the exhaustive inlining) only
+/// folds OpConstantTrue / OpConstantFalse conditions; with spec constants
+/// left as such, it inlined and compiled every integrator and every
+/// feature of the megakernel (no Whitted Cornell megakernel in 15 minutes
+/// and 11 GiB, 32 s with one traversal fewer). Frozen, each driver sees a
+/// variant's own code. An OpSpecConstantOp whose operation is not
+/// evaluated here is an error naming it, never left half-frozen.
+pub fn freeze_specialization(words: &[u32], values: &[u32]) -> Result<Vec<u32>, String> {
+    let insts = instructions(words).ok_or("not SPIR-V")?;
+    let mut spec_id = std::collections::HashMap::new();
+    for &(op, ops) in &insts {
+        if op == OP_DECORATE && ops.len() >= 3 && ops[1] == DECORATION_SPEC_ID {
+            spec_id.insert(ops[0], ops[2]);
+        }
+        if op == OP_FUNCTION {
+            break;
+        }
+    }
+    let mut bools = std::collections::HashSet::new();
+    let mut int32 = std::collections::HashSet::new();
+    // The value of each scalar constant so far (bools as 0 / 1).
+    let mut known: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+    let mut out = words[..5].to_vec();
+    let mut emit = |op: u32, ops: &[u32]| {
+        out.push(((ops.len() as u32 + 1) << 16) | op);
+        out.extend_from_slice(ops);
+    };
+    let mut in_functions = false;
+    for &(op, ops) in &insts {
+        in_functions |= op == OP_FUNCTION;
+        if in_functions {
+            emit(op, ops);
+            continue;
+        }
+        match op {
+            OP_DECORATE if ops.len() >= 2 && ops[1] == DECORATION_SPEC_ID => {}
+            OP_TYPE_BOOL if !ops.is_empty() => {
+                bools.insert(ops[0]);
+                emit(op, ops);
+            }
+            OP_TYPE_INT if ops.len() >= 2 => {
+                if ops[1] == 32 {
+                    int32.insert(ops[0]);
+                }
+                emit(op, ops);
+            }
+            OP_CONSTANT_TRUE | OP_CONSTANT_FALSE if ops.len() >= 2 => {
+                known.insert(ops[1], u32::from(op == OP_CONSTANT_TRUE));
+                emit(op, ops);
+            }
+            OP_CONSTANT if ops.len() == 3 => {
+                known.insert(ops[1], ops[2]);
+                emit(op, ops);
+            }
+            OP_SPEC_CONSTANT_TRUE | OP_SPEC_CONSTANT_FALSE if ops.len() >= 2 => {
+                let default = u32::from(op == OP_SPEC_CONSTANT_TRUE);
+                let v = spec_value(&spec_id, values, ops[1], default) != 0;
+                known.insert(ops[1], u32::from(v));
+                emit(bool_op(v), &ops[..2]);
+            }
+            OP_SPEC_CONSTANT if ops.len() == 3 => {
+                let v = spec_value(&spec_id, values, ops[1], ops[2]);
+                known.insert(ops[1], v);
+                emit(OP_CONSTANT, &[ops[0], ops[1], v]);
+            }
+            OP_SPEC_CONSTANT if ops.len() >= 3 => {
+                return Err(format!("spec constant %{} is wider than 32 bits", ops[1]));
+            }
+            OP_SPEC_CONSTANT_COMPOSITE => {
+                return Err("OpSpecConstantComposite is not frozen here".to_string());
+            }
+            OP_SPEC_CONSTANT_OP if ops.len() >= 3 => {
+                let (ty, id, inner) = (ops[0], ops[1], ops[2]);
+                let args: Vec<u32> = ops[3..]
+                    .iter()
+                    .map(|a| {
+                        known
+                            .get(a)
+                            .copied()
+                            .ok_or(format!("operand %{a} of %{id} is not a scalar constant"))
+                    })
+                    .collect::<Result<_, _>>()?;
+                let v = eval_spec_op(inner, &args).ok_or(format!(
+                    "OpSpecConstantOp %{id}: operation {inner} is not evaluated here"
+                ))?;
+                if bools.contains(&ty) {
+                    known.insert(id, u32::from(v != 0));
+                    emit(bool_op(v != 0), &[ty, id]);
+                } else if int32.contains(&ty) {
+                    known.insert(id, v);
+                    emit(OP_CONSTANT, &[ty, id, v]);
+                } else {
+                    return Err(format!(
+                        "OpSpecConstantOp %{id} is neither a bool nor a 32-bit integer"
+                    ));
+                }
+            }
+            _ => emit(op, ops),
+        }
+    }
+    Ok(out)
+}
+
+fn bool_op(v: bool) -> u32 {
+    if v {
+        OP_CONSTANT_TRUE
+    } else {
+        OP_CONSTANT_FALSE
+    }
+}
+
+fn spec_value(
+    spec_id: &std::collections::HashMap<u32, u32>,
+    values: &[u32],
+    id: u32,
+    default: u32,
+) -> u32 {
+    spec_id
+        .get(&id)
+        .and_then(|&c| values.get(c as usize))
+        .copied()
+        .unwrap_or(default)
+}
+
+/// One OpSpecConstantOp operation on 32-bit integers and bools (0 / 1), as
+/// the SPIR-V spec defines it; None for an operation not listed here.
+fn eval_spec_op(op: u32, a: &[u32]) -> Option<u32> {
+    let s = |i: usize| a[i] as i32;
+    let b = |v: bool| Some(u32::from(v));
+    match (op, a.len()) {
+        (126, 1) => Some(s(0).wrapping_neg() as u32), // SNegate
+        (128, 2) => Some(a[0].wrapping_add(a[1])),    // IAdd
+        (130, 2) => Some(a[0].wrapping_sub(a[1])),    // ISub
+        (132, 2) => Some(a[0].wrapping_mul(a[1])),    // IMul
+        (164, 2) => b(a[0] == a[1]),                  // LogicalEqual
+        (165, 2) => b(a[0] != a[1]),                  // LogicalNotEqual
+        (166, 2) => b(a[0] != 0 || a[1] != 0),        // LogicalOr
+        (167, 2) => b(a[0] != 0 && a[1] != 0),        // LogicalAnd
+        (168, 1) => b(a[0] == 0),                     // LogicalNot
+        (169, 3) => Some(if a[0] != 0 { a[1] } else { a[2] }), // Select
+        (170, 2) => b(a[0] == a[1]),                  // IEqual
+        (171, 2) => b(a[0] != a[1]),                  // INotEqual
+        (172, 2) => b(a[0] > a[1]),                   // UGreaterThan
+        (173, 2) => b(s(0) > s(1)),                   // SGreaterThan
+        (174, 2) => b(a[0] >= a[1]),                  // UGreaterThanEqual
+        (175, 2) => b(s(0) >= s(1)),                  // SGreaterThanEqual
+        (176, 2) => b(a[0] < a[1]),                   // ULessThan
+        (177, 2) => b(s(0) < s(1)),                   // SLessThan
+        (178, 2) => b(a[0] <= a[1]),                  // ULessThanEqual
+        (179, 2) => b(s(0) <= s(1)),                  // SLessThanEqual
+        (194, 2) => Some(a[0].checked_shr(a[1]).unwrap_or(0)), // ShiftRightLogical
+        (195, 2) => Some((s(0) >> a[1].min(31)) as u32), // ShiftRightArithmetic
+        (196, 2) => Some(a[0].checked_shl(a[1]).unwrap_or(0)), // ShiftLeftLogical
+        (197, 2) => Some(a[0] | a[1]),                // BitwiseOr
+        (198, 2) => Some(a[0] ^ a[1]),                // BitwiseXor
+        (199, 2) => Some(a[0] & a[1]),                // BitwiseAnd
+        (200, 1) => Some(!a[0]),                      // Not
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inst(op: u32, ops: &[u32]) -> Vec<u32> {
+        let mut v = vec![((ops.len() as u32 + 1) << 16) | op];
+        v.extend_from_slice(ops);
+        v
+    }
+
+    /// %1 bool, %2 uint; %3 = spec true (id 0), %4 = spec uint 127 (id 1),
+    /// %5 = uint 8, %6 = uint 0, %7 = %4 & %5, %8 = %7 != %6, %9 = !%3,
+    /// %10 = spec false (id 7: past the values, keeps its default).
+    fn module() -> Vec<u32> {
+        let mut w = vec![0x0723_0203, 0x0001_0500, 0, 11, 0];
+        w.extend(inst(OP_DECORATE, &[3, DECORATION_SPEC_ID, 0]));
+        w.extend(inst(OP_DECORATE, &[4, DECORATION_SPEC_ID, 1]));
+        w.extend(inst(OP_DECORATE, &[10, DECORATION_SPEC_ID, 7]));
+        w.extend(inst(OP_TYPE_BOOL, &[1]));
+        w.extend(inst(OP_TYPE_INT, &[2, 32, 0]));
+        w.extend(inst(OP_SPEC_CONSTANT_TRUE, &[1, 3]));
+        w.extend(inst(OP_SPEC_CONSTANT, &[2, 4, 127]));
+        w.extend(inst(OP_CONSTANT, &[2, 5, 8]));
+        w.extend(inst(OP_CONSTANT, &[2, 6, 0]));
+        w.extend(inst(OP_SPEC_CONSTANT_OP, &[2, 7, 199, 4, 5]));
+        w.extend(inst(OP_SPEC_CONSTANT_OP, &[1, 8, 171, 7, 6]));
+        w.extend(inst(OP_SPEC_CONSTANT_OP, &[1, 9, 168, 3]));
+        w.extend(inst(OP_SPEC_CONSTANT_FALSE, &[1, 10]));
+        w.extend(inst(OP_FUNCTION, &[1, 11, 0, 2]));
+        w
+    }
+
+    fn frozen(values: &[u32]) -> Vec<(u32, Vec<u32>)> {
+        let out = freeze_specialization(&module(), values).unwrap();
+        instructions(&out)
+            .unwrap()
+            .into_iter()
+            .map(|(op, ops)| (op, ops.to_vec()))
+            .collect()
+    }
+
+    #[test]
+    fn spec_constants_and_their_operations_become_constants() {
+        let got = frozen(&[0, 12]);
+        assert!(got
+            .iter()
+            .all(|(op, ops)| *op != OP_DECORATE || ops[1] != DECORATION_SPEC_ID));
+        assert!(got.contains(&(OP_CONSTANT_FALSE, vec![1, 3])));
+        assert!(got.contains(&(OP_CONSTANT, vec![2, 4, 12])));
+        assert!(got.contains(&(OP_CONSTANT, vec![2, 7, 8])));
+        assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 8])));
+        assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 9])));
+        assert!(got.contains(&(OP_CONSTANT_FALSE, vec![1, 10])));
+        // The function and everything after the globals pass through.
+        assert_eq!(got.last().unwrap(), &(OP_FUNCTION, vec![1, 11, 0, 2]));
+
+        let got = frozen(&[1, 7]);
+        assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 3])));
+        assert!(got.contains(&(OP_CONSTANT, vec![2, 7, 0])));
+        assert!(got.contains(&(OP_CONSTANT_FALSE, vec![1, 8])));
+        assert!(got.contains(&(OP_CONSTANT_FALSE, vec![1, 9])));
+        // No values: every constant keeps its default.
+        let got = frozen(&[]);
+        assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 3])));
+        assert!(got.contains(&(OP_CONSTANT, vec![2, 4, 127])));
+        assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 8])));
+    }
+
+    #[test]
+    fn an_operation_not_evaluated_is_an_error_naming_it() {
+        let mut w = module();
+        // FAdd (129) on the uint spec constant.
+        let f = w.iter().position(|&x| x & 0xffff == OP_FUNCTION).unwrap();
+        w.splice(f..f, inst(OP_SPEC_CONSTANT_OP, &[2, 12, 129, 4, 5]));
+        let err = freeze_specialization(&w, &[]).unwrap_err();
+        assert!(err.contains("operation 129"), "{err}");
+        assert!(freeze_specialization(&[1, 2, 3], &[]).is_err());
+    }
+
+    #[test]
+    fn spec_operations_follow_the_spirv_definitions() {
+        assert_eq!(
+            eval_spec_op(195, &[(-8i32) as u32, 1]),
+            Some((-4i32) as u32)
+        );
+        assert_eq!(eval_spec_op(194, &[0x8000_0000, 31]), Some(1));
+        assert_eq!(eval_spec_op(173, &[(-1i32) as u32, 0]), Some(0));
+        assert_eq!(eval_spec_op(172, &[(-1i32) as u32, 0]), Some(1));
+        assert_eq!(eval_spec_op(169, &[0, 5, 6]), Some(6));
+        assert_eq!(eval_spec_op(126, &[3]), Some((-3i32) as u32));
+        assert_eq!(eval_spec_op(200, &[0]), Some(u32::MAX));
+        assert_eq!(eval_spec_op(129, &[1, 2]), None);
+    }
 }
