@@ -552,6 +552,63 @@ fn wavefront_batches_fit_the_memory_budget() {
     assert_same_image(&mk, &wf, "budgeted batches");
 }
 
+/// The megakernel traces a hit's shadow rays from its main loop, from
+/// SHADOW_SLOTS slots sized for the most one hit makes (a power of two up
+/// to 64), and inline where they are made past that. Both ways, the
+/// Whitted image and ray counts are the wavefront's: 3 point lights
+/// (4 slots) and 70 (inline).
+#[test]
+fn the_megakernel_traces_every_shadow_ray_with_few_and_many_lights() {
+    use vkwave::render::{megakernel_shadow_slots, MAX_SHADOW_SLOTS};
+    assert_eq!(MAX_SHADOW_SLOTS, 64);
+    for (per_hit, slots) in [
+        (0, 1),
+        (1, 1),
+        (3, 4),
+        (4, 4),
+        (5, 8),
+        (64, 64),
+        (65, 0),
+        (200, 0),
+    ] {
+        assert_eq!(megakernel_shadow_slots(per_hit), slots, "{per_hit} a hit");
+    }
+    for (lights, slots) in [(3u32, 4u32), (70, 0)] {
+        let mut scene = builtin::materials();
+        scene.lights.clear();
+        for i in 0..lights {
+            let a = i as f32 * 2.399;
+            scene.lights.push(Light {
+                kind: LightKind::Point,
+                position: Vec3::new(3.0 * a.cos(), 4.0 + (i % 5) as f32 * 0.3, 3.0 * a.sin()),
+                direction: Vec3::ZERO,
+                intensity: Vec3::splat(24.0 / lights as f32),
+                range: None,
+            });
+        }
+        let opts = RenderOptions {
+            width: 32,
+            height: 24,
+            ..small_opts(Arch::Megakernel)
+        };
+        let (a, b) = with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            assert_eq!(opts.features(&gs).shadow_slots, slots, "{lights} lights");
+            common::render_both_archs(gpu, &gs, &opts)
+        });
+        let what = format!("{lights} point lights");
+        assert_same_image(&a, &b, &what);
+        assert!(
+            a.shadow_rays >= lights as u64 * 32 * 24,
+            "{what}: a shadow ray per light at every hit ({})",
+            a.shadow_rays
+        );
+        let mean: f32 =
+            a.film.pixels.iter().map(|p| p[1]).sum::<f32>() / a.film.pixels.len() as f32;
+        assert!(mean > 0.01, "{what}: lit ({mean})");
+    }
+}
+
 #[test]
 fn overflowing_queues_split_the_batch_and_lose_nothing() {
     // The shadow queue holds one item per pixel of the full batch, but the

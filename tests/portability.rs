@@ -1,9 +1,10 @@
 //! A second Vulkan implementation: Google's SwiftShader (Chromium's, Debian
 //! package `chromium`; `.ci/install` installs it), listed before lavapipe.
 //! vkwave still picks lavapipe by default, and on SwiftShader (subgroups of
-//! 4, 30 storage buffers per stage: the kernels bind at most 19) the
-//! wavefront path tracer (raw and denoised) and Whitted's wavefront render
-//! the Cornell box as lavapipe does, under the validation layers.
+//! 4, 30 storage buffers per stage: the kernels bind at most 15) the path
+//! tracer (raw and denoised) and Whitted in both architectures, and
+//! radiosity (its solve and its display megakernel), render the Cornell box
+//! as lavapipe does, under the validation layers.
 
 mod common;
 
@@ -70,16 +71,25 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
         d.join("default.exr").to_str().unwrap(),
     ]);
     assert!(err.contains("device: llvmpipe"), "{err}");
-    // Measured: path 4.6e-4 (a few paths sent elsewhere by rounding),
-    // Whitted 1.0e-7, the path tracer denoised (a-trous) 3.4e-4.
-    for (integrator, spp, denoise, max_rmse) in [
-        ("path", "8", false, 0.01),
-        ("whitted", "2", false, 1e-5),
-        ("path", "4", true, 0.01),
+    // Measured (relative RMSE between the two): wavefront path 4.6e-4 (a
+    // few paths sent elsewhere by rounding), megakernel path 4.6e-4,
+    // Whitted 1.0e-7 / 5.7e-8, the path tracer denoised (a-trous) 3.4e-4,
+    // radiosity 1.5e-5.
+    for (integrator, arch, spp, denoise, max_rmse) in [
+        ("path", "wavefront", "8", false, 0.01),
+        ("whitted", "wavefront", "2", false, 1e-5),
+        ("path", "wavefront", "4", true, 0.01),
+        ("path", "megakernel", "8", false, 0.01),
+        ("whitted", "megakernel", "2", false, 1e-5),
+        ("radiosity", "megakernel", "2", false, 1e-3),
     ] {
+        let what = format!(
+            "{integrator} {arch}{}",
+            if denoise { " denoised" } else { "" }
+        );
         let mut images = Vec::new();
         for device in ["swiftshader", "llvmpipe"] {
-            let out = d.join(format!("{integrator}-{denoise}-{device}.exr"));
+            let out = d.join(format!("{integrator}-{arch}-{denoise}-{device}.exr"));
             let mut args = vec![
                 "render",
                 "cornell",
@@ -88,7 +98,7 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
                 "--integrator",
                 integrator,
                 "--arch",
-                "wavefront",
+                arch,
                 "--width",
                 "48",
                 "--spp",
@@ -107,16 +117,33 @@ fn lavapipe_is_the_default_and_swiftshader_renders_the_same_pictures() {
                 err.to_lowercase().contains(&format!("device: {device}")),
                 "{err}"
             );
+            // No kernel near a minute to compile on either (SwiftShader's
+            // megakernel took over 15 before its spec constants were
+            // frozen and its shadow rays traced from the main loop; 2 s
+            // now). A regression guard, not a speed figure.
+            let compiled: Vec<&str> = err.lines().filter(|l| l.starts_with("compiled ")).collect();
+            assert!(
+                device == "llvmpipe" || !compiled.is_empty(),
+                "{what}: SwiftShader (no disk cache) compiles every pipeline: {err}"
+            );
+            for line in compiled {
+                let secs: f64 = line
+                    .rsplit(" in ")
+                    .next()
+                    .and_then(|t| t.trim_end_matches(" s").parse().ok())
+                    .unwrap_or_else(|| panic!("{what}: unreadable '{line}'"));
+                assert!(secs < 60.0, "{what} on {device}: {line}");
+            }
             images.push(pixels(&out));
         }
         // The same seed: the same paths up to float rounding, which sends a
         // few of them elsewhere.
         let (rmse, a, b) = compare(&images[0], &images[1]);
-        assert!(b > 0.05, "{integrator}: lavapipe's image is lit ({b})");
-        assert!((a - b).abs() < 0.01 * b, "{integrator}: means {a} / {b}");
+        assert!(b > 0.05, "{what}: lavapipe's image is lit ({b})");
+        assert!((a - b).abs() < 0.01 * b, "{what}: means {a} / {b}");
         assert!(
             rmse < max_rmse,
-            "{integrator}: relative RMSE {rmse} between the two"
+            "{what}: relative RMSE {rmse} between the two"
         );
     }
 }

@@ -148,6 +148,10 @@ layout(constant_id = 13) const bool SCENE_HAS_FOG = false;
 // Caustic photons (--caustics; photons.glsl): the path tracer gathers them
 // and leaves the paths they stand for alone.
 layout(constant_id = 14) const bool SCENE_HAS_CAUSTICS = false;
+// The megakernel's shadow rays per hit that wait for their trace in its main
+// loop (megakernel.comp; a power of two at least the most one hit makes), or
+// 0: each is traced where it is made.
+layout(constant_id = 15) const uint SHADOW_SLOTS = 0u;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

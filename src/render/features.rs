@@ -44,6 +44,27 @@ pub struct SceneFeatures {
     /// Caustic photons (SCENE_HAS_CAUSTICS; the path tracer): the kernels
     /// gather them and leave the paths they stand for alone.
     pub caustics: bool,
+    /// The megakernel's shadow-ray slots per hit (SHADOW_SLOTS; 0 in every
+    /// other kernel): see [`megakernel_shadow_slots`].
+    pub shadow_slots: u32,
+}
+
+/// The most shadow rays one megakernel hit may hold for the main loop's
+/// trace (48 bytes each, per invocation).
+pub const MAX_SHADOW_SLOTS: u32 = 64;
+
+/// The megakernel's SHADOW_SLOTS for hits that make at most `per_hit`
+/// shadow rays: a power of two (so that scenes with a few lights more or
+/// less share a pipeline), or 0 past [`MAX_SHADOW_SLOTS`], where each
+/// shadow ray is traced inside shade() as it is made (megakernel.comp says
+/// what that costs).
+pub fn megakernel_shadow_slots(per_hit: u32) -> u32 {
+    let n = per_hit.max(1).next_power_of_two();
+    if n <= MAX_SHADOW_SLOTS {
+        n
+    } else {
+        0
+    }
 }
 
 /// Which parts of the principled BSDF a scene's materials use: the
@@ -124,7 +145,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 15] = [
+pub const SPEC_CONSTANTS: [&str; 16] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -140,6 +161,7 @@ pub const SPEC_CONSTANTS: [&str; 15] = [
     "RECORD_AOV",
     "SCENE_HAS_FOG",
     "SCENE_HAS_CAUSTICS",
+    "SHADOW_SLOTS",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -213,11 +235,12 @@ impl SceneFeatures {
         aov: true,
         fog: false,
         caustics: false,
+        shadow_slots: 0,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 15] {
+    pub fn constants(self) -> [u32; 16] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -234,6 +257,7 @@ impl SceneFeatures {
             self.aov as u32,
             self.fog as u32,
             self.caustics as u32,
+            self.shadow_slots,
         ]
     }
 }
@@ -301,6 +325,7 @@ pub(crate) fn photon_variant(features: SceneFeatures) -> Variant {
         Kernel::Photon,
         SceneFeatures {
             aov: false,
+            shadow_slots: 0,
             ..features
         },
     )

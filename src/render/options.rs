@@ -208,6 +208,11 @@ impl RenderOptions {
             aov: self.records_aov(),
             fog: self.integrator == Integrator::Path && self.fog_for(scene).is_some(),
             caustics: self.integrator == Integrator::Path && self.caustics.is_some(),
+            shadow_slots: match (self.arch, self.integrator) {
+                (Arch::Megakernel, Integrator::Radiosity) => 1,
+                (Arch::Megakernel, _) => megakernel_shadow_slots(self.shadow_rays_per_hit(scene)),
+                (Arch::Wavefront, _) => 0,
+            },
             ..scene.features()
         }
     }

@@ -262,7 +262,7 @@ pub(super) fn check_faults(st: &GpuStats, passes: &str) -> Result<()> {
         return Err(Error::GpuFault {
             pass: passes.into(),
             detail: format!(
-                "the pending-ray stack overflowed {} times",
+                "the pending-ray stack or the megakernel's shadow-ray slots overflowed {} times",
                 st.ray_stack_overflows
             ),
         });

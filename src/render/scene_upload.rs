@@ -690,6 +690,7 @@ impl GpuScene {
             aov: false,
             fog: false,
             caustics: false,
+            shadow_slots: 0,
         }
     }
 
