@@ -510,6 +510,48 @@ fn every_kernel_freezes_its_specialization() {
     }
 }
 
+/// Every kernel's workgroup is within what Vulkan guarantees on every
+/// device (maxComputeWorkGroupSize 128 x 128 x 64, 128 invocations, 16 KiB
+/// of shared memory), so none needs a fallback; the pipelines check the
+/// device's own limits too (DeviceInfo::check_workgroup). Radiosity's
+/// select pass ran 256 invocations before.
+#[test]
+fn every_workgroup_fits_the_limits_every_device_has() {
+    let mut shared = 0;
+    for kernel in Kernel::ALL {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(kernel.spirv())).unwrap();
+        let frozen = vkwave::vk::spirv::freeze_specialization(&words, &[]).unwrap();
+        let needs = vkwave::vk::spirv::workgroup_needs(&frozen).unwrap_or_else(|| {
+            panic!(
+                "{}: no LocalSize or an unsized shared variable",
+                kernel.name()
+            )
+        });
+        let [x, y, z] = needs.size;
+        assert!(
+            x <= 128 && y <= 128 && z <= 64,
+            "{}: {:?}",
+            kernel.name(),
+            needs
+        );
+        assert!(
+            x * y * z <= 128,
+            "{}: {} invocations",
+            kernel.name(),
+            x * y * z
+        );
+        assert!(
+            needs.shared_bytes <= 16384,
+            "{}: {:?}",
+            kernel.name(),
+            needs
+        );
+        shared = shared.max(needs.shared_bytes);
+    }
+    // Radiosity select's three arrays of 128: floats, uints, vec3s (as 16).
+    assert_eq!(shared, 128 * (4 + 4 + 16));
+}
+
 #[test]
 fn glsl_defines_agree_with_the_rust_constants() {
     let glsl = include_str!("../shaders/common/types.glsl");

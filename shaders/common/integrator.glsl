@@ -425,7 +425,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             c *= fog_transmittance(o, to_point ? (target - o) / dist : wi_world, dist);
             if (max3(c) <= 0.0) continue;
         }
-        // One call site: the megakernel inlines a whole any-hit traversal here.
+        // One call site (the megakernel's on_shadow_ray only stores the item).
         emit_shadow_ray(o, to_point ? target - o : wi_world, to_point ? 1.0 - 1e-4 : tmax, c, r.pixel);
     }
     if (SCENE_HAS_CAUSTICS && g > 0u) {

@@ -30,7 +30,8 @@ uint pick_emitter(float u, uint count) {
 }
 
 // Called once per candidate light sample; defined by each entry file (the
-// megakernel traces it at once, the wavefront appends it to the shadow queue).
+// megakernel keeps it for its main loop's trace, the wavefront appends it to
+// the shadow queue).
 void on_shadow_ray(ShadowRayWorkItem item);
 
 void emit_shadow_ray(vec3 origin, vec3 dir, float tmax, vec3 contribution, uint pixel) {
@@ -126,7 +127,7 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
     vec3 o = offset_ray(s.p, s.ng);
     uint light_count = frame.counts.x;
     // One loop over the punctual lights and then the emitter sample, with
-    // one emit_shadow_ray call: the megakernel inlines a traversal there.
+    // one emit_shadow_ray call (one inlined copy of what it calls).
     uint samples = light_count + (frame.counts.y > 0u ? 1u : 0u);
     for (uint i = 0u; i < samples; ++i) {
         vec3 wi, li, dir;

@@ -9,8 +9,13 @@
 // can end early on the device.
 #extension GL_GOOGLE_include_directive : require
 
-#define WG 256u
-layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
+// 256 partial sums, each over the shooters s = v (mod 256), in a workgroup
+// of 128 (Vulkan's guaranteed maxComputeWorkGroupSize.x): invocation i takes
+// partials i and i + 128 and makes the tree's first step (stride 128) itself,
+// so the sums and the pick are the same as 256 invocations made them.
+#define PARTIALS 256u
+#define WG 128u
+layout(local_size_x = 128, local_size_y = 1, local_size_z = 1) in;
 
 #include "radiosity.glsl"
 
@@ -20,13 +25,12 @@ shared vec3 s_total[WG];
 
 float lum(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
-void main() {
-    uint lane = gl_LocalInvocationID.x;
-    uint shooters = pc.count;
-    float best = -1.0;
-    uint index = RADIOSITY_NO_SHOOTER;
-    vec3 total = vec3(0.0);
-    for (uint s = lane; s < shooters; s += WG) {
+// Partial v's power, and its brightest shooter (first on ties).
+void partial(uint v, uint shooters, out float best, out uint index, out vec3 total) {
+    best = -1.0;
+    index = RADIOSITY_NO_SHOOTER;
+    total = vec3(0.0);
+    for (uint s = v; s < shooters; s += PARTIALS) {
         GpuRadiosityShooter sh = rad_shooters[s];
         vec3 p = vec3(0.0);
         for (uint k = 0u; k < sh.element_count; ++k) {
@@ -40,6 +44,21 @@ void main() {
             index = s;
         }
     }
+}
+
+void main() {
+    uint lane = gl_LocalInvocationID.x;
+    uint shooters = pc.count;
+    float best, best_hi;
+    uint index, index_hi;
+    vec3 total, total_hi;
+    partial(lane, shooters, best, index, total);
+    partial(lane + WG, shooters, best_hi, index_hi, total_hi);
+    if (best_hi > best) {
+        best = best_hi;
+        index = index_hi;
+    }
+    total += total_hi;
     s_best[lane] = best;
     s_index[lane] = index;
     s_total[lane] = total;

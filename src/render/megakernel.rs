@@ -1,6 +1,7 @@
 //! The megakernel architecture: one dispatch per sample pass; each invocation
 //! walks its pixel's ray tree depth first with a stack of pending
-//! `RayWorkItem`s and traces shadow rays the moment they are made
+//! `RayWorkItem`s and traces each hit's shadow rays right after its shading,
+//! from the main loop (SHADOW_SLOTS: SceneFeatures::shadow_slots)
 //! (shaders/megakernel.comp, over the same shaders/common as the wavefront).
 
 use super::batches::SamplePass;

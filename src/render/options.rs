@@ -9,7 +9,7 @@ use super::*;
 #[serde(rename_all = "lowercase")]
 pub enum Arch {
     /// One dispatch per sample pass: each invocation walks its pixel's ray
-    /// tree with a small stack, tracing shadow rays inline.
+    /// tree with a small stack, tracing each hit's shadow rays after it.
     Megakernel,
     /// Passes per depth (generate, extend, shade, shadow) over GPU queues of
     /// shadow, reflected and refracted rays, with indirect dispatches.

@@ -27,6 +27,12 @@ pub struct DeviceInfo {
     pub max_texel_buffer_elements: u32,
     pub max_memory_allocation_size: u64,
     pub max_compute_work_group_count: [u32; 3],
+    /// maxComputeWorkGroupSize, maxComputeWorkGroupInvocations and
+    /// maxComputeSharedMemorySize: each pipeline's workgroup is checked
+    /// against them when it is made (vk::spirv::workgroup_needs).
+    pub max_compute_work_group_size: [u32; 3],
+    pub max_compute_work_group_invocations: u32,
+    pub max_compute_shared_memory_size: u32,
     pub max_push_constants_size: u32,
     pub max_per_stage_storage_buffers: u32,
     pub subgroup_size: u32,
@@ -41,6 +47,39 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// Whether kernel `name`'s workgroup (`needs`) fits this device: its
+    /// size per axis, its invocations and its shared memory; an error
+    /// naming the kernel and the limit otherwise (Vulkan guarantees only
+    /// 128 x 128 x 64, 128 invocations and 16 KiB).
+    pub fn check_workgroup(
+        &self,
+        name: &str,
+        needs: crate::vk::spirv::WorkgroupNeeds,
+    ) -> Result<(), String> {
+        let [x, y, z] = needs.size;
+        let max = self.max_compute_work_group_size;
+        if x > max[0] || y > max[1] || z > max[2] {
+            return Err(format!(
+                "kernel '{name}' runs workgroups of {x} x {y} x {z}, over {}'s maxComputeWorkGroupSize {} x {} x {}",
+                self.name, max[0], max[1], max[2]
+            ));
+        }
+        let invocations = x as u64 * y as u64 * z as u64;
+        if invocations > self.max_compute_work_group_invocations as u64 {
+            return Err(format!(
+                "kernel '{name}' runs {invocations} invocations a workgroup, over {}'s maxComputeWorkGroupInvocations {}",
+                self.name, self.max_compute_work_group_invocations
+            ));
+        }
+        if needs.shared_bytes > self.max_compute_shared_memory_size {
+            return Err(format!(
+                "kernel '{name}' needs {} bytes of shared memory, over {}'s maxComputeSharedMemorySize {}",
+                needs.shared_bytes, self.name, self.max_compute_shared_memory_size
+            ));
+        }
+        Ok(())
+    }
+
     pub fn type_name(&self) -> &'static str {
         match self.device_type {
             vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
@@ -53,7 +92,7 @@ impl DeviceInfo {
 
     /// Preference order when nothing is asked for: discrete, integrated,
     /// virtual, CPU; among CPU implementations lavapipe (llvmpipe) before
-    /// the others (SwiftShader ran vkwave's passes about 44x slower).
+    /// the others (SwiftShader runs vkwave's passes 3-20x slower).
     fn rank(&self) -> (u32, u32) {
         let kind = match self.device_type {
             vk::PhysicalDeviceType::DISCRETE_GPU => 0,
@@ -145,6 +184,9 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
                 m3.max_memory_allocation_size
             },
             max_compute_work_group_count: l.max_compute_work_group_count,
+            max_compute_work_group_size: l.max_compute_work_group_size,
+            max_compute_work_group_invocations: l.max_compute_work_group_invocations,
+            max_compute_shared_memory_size: l.max_compute_shared_memory_size,
             max_push_constants_size: l.max_push_constants_size,
             max_per_stage_storage_buffers: l.max_per_stage_descriptor_storage_buffers,
             subgroup_size: subgroup.subgroup_size,
@@ -336,6 +378,9 @@ mod tests {
             max_texel_buffer_elements: 1 << 27,
             max_memory_allocation_size: 1 << 30,
             max_compute_work_group_count: [65535; 3],
+            max_compute_work_group_size: [1024, 1024, 64],
+            max_compute_work_group_invocations: 1024,
+            max_compute_shared_memory_size: 32768,
             max_push_constants_size: 128,
             max_per_stage_storage_buffers: 32,
             subgroup_size: 8,
@@ -356,6 +401,38 @@ mod tests {
         assert!(d.texel_rows_fit(65536 * 16));
         assert!(!d.texel_rows_fit(65536 * 16 + 1));
         assert!(d.texel_rows_fit(0));
+    }
+
+    #[test]
+    fn a_workgroup_over_a_limit_is_refused_naming_the_kernel_and_the_limit() {
+        use crate::vk::spirv::WorkgroupNeeds;
+        // Vulkan's guaranteed minimums.
+        let mut d = device(0, "small", vk::PhysicalDeviceType::INTEGRATED_GPU);
+        d.max_compute_work_group_size = [128, 128, 64];
+        d.max_compute_work_group_invocations = 128;
+        d.max_compute_shared_memory_size = 16384;
+        let needs = |size, shared_bytes| WorkgroupNeeds { size, shared_bytes };
+        assert!(d.check_workgroup("k", needs([128, 1, 1], 16384)).is_ok());
+        assert!(d.check_workgroup("k", needs([8, 16, 1], 0)).is_ok());
+        let e = d
+            .check_workgroup("select", needs([256, 1, 1], 0))
+            .unwrap_err();
+        assert!(
+            e.contains("'select'") && e.contains("maxComputeWorkGroupSize 128"),
+            "{e}"
+        );
+        let e = d.check_workgroup("k", needs([16, 16, 1], 0)).unwrap_err();
+        assert!(
+            e.contains("256 invocations") && e.contains("maxComputeWorkGroupInvocations 128"),
+            "{e}"
+        );
+        let e = d
+            .check_workgroup("k", needs([64, 1, 1], 16385))
+            .unwrap_err();
+        assert!(
+            e.contains("16385 bytes") && e.contains("maxComputeSharedMemorySize 16384"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -38,6 +38,12 @@ impl ComputePipeline {
         // why); no specialization info is passed.
         let words = crate::vk::spirv::freeze_specialization(&words, specialization)
             .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}': {e}")))?;
+        let needs = crate::vk::spirv::workgroup_needs(&words)
+            .ok_or_else(|| Error::Invalid(format!("SPIR-V of '{name}' has no LocalSize")))?;
+        device
+            .info
+            .check_workgroup(name, needs)
+            .map_err(Error::OverLimits)?;
         let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
         let raw_dev = &device.raw;
         let module = unsafe { raw_dev.create_shader_module(&module_info, None) }

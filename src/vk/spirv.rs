@@ -109,6 +109,16 @@ pub fn buffer_bindings(words: &[u32]) -> Option<Vec<(u32, vk::DescriptorType)>> 
 
 const OP_TYPE_BOOL: u32 = 20;
 const OP_TYPE_INT: u32 = 21;
+const OP_TYPE_FLOAT: u32 = 22;
+const OP_TYPE_VECTOR: u32 = 23;
+const OP_TYPE_MATRIX: u32 = 24;
+const OP_TYPE_ARRAY: u32 = 28;
+const OP_TYPE_STRUCT: u32 = 30;
+const OP_EXECUTION_MODE: u32 = 16;
+const OP_EXECUTION_MODE_ID: u32 = 331;
+const MODE_LOCAL_SIZE: u32 = 17;
+const MODE_LOCAL_SIZE_ID: u32 = 38;
+const STORAGE_WORKGROUP: u32 = 4;
 const OP_CONSTANT_TRUE: u32 = 41;
 const OP_CONSTANT_FALSE: u32 = 42;
 const OP_CONSTANT: u32 = 43;
@@ -284,6 +294,93 @@ fn eval_spec_op(op: u32, a: &[u32]) -> Option<u32> {
         (200, 1) => Some(!a[0]),                      // Not
         _ => None,
     }
+}
+
+/// What a compute module asks of the device's workgroup limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WorkgroupNeeds {
+    /// Its LocalSize (x, y, z).
+    pub size: [u32; 3],
+    /// Its workgroup (shared) variables' bytes, each vector of 3 counted
+    /// as 4 and no packing assumed: at least what the driver allocates.
+    pub shared_bytes: u32,
+}
+
+/// The workgroup size and shared memory of a (frozen) compute module; None
+/// when it is not SPIR-V or declares no LocalSize.
+pub fn workgroup_needs(words: &[u32]) -> Option<WorkgroupNeeds> {
+    let insts = instructions(words)?;
+    let mut constants = std::collections::HashMap::new();
+    let mut bytes: std::collections::HashMap<u32, u64> = std::collections::HashMap::new();
+    let mut pointee = std::collections::HashMap::new();
+    let mut size = None;
+    let mut size_ids = None;
+    let mut shared = 0u64;
+    for &(op, ops) in &insts {
+        match op {
+            OP_EXECUTION_MODE if ops.len() >= 5 && ops[1] == MODE_LOCAL_SIZE => {
+                size = Some([ops[2], ops[3], ops[4]]);
+            }
+            OP_EXECUTION_MODE_ID if ops.len() >= 5 && ops[1] == MODE_LOCAL_SIZE_ID => {
+                size_ids = Some([ops[2], ops[3], ops[4]]);
+            }
+            OP_CONSTANT if ops.len() == 3 => {
+                constants.insert(ops[1], ops[2] as u64);
+            }
+            OP_TYPE_BOOL if !ops.is_empty() => {
+                bytes.insert(ops[0], 4);
+            }
+            OP_TYPE_INT | OP_TYPE_FLOAT if ops.len() >= 2 => {
+                bytes.insert(ops[0], ops[1] as u64 / 8);
+            }
+            OP_TYPE_VECTOR | OP_TYPE_MATRIX if ops.len() >= 3 => {
+                let n = if op == OP_TYPE_VECTOR && ops[2] == 3 {
+                    4
+                } else {
+                    ops[2] as u64
+                };
+                if let Some(&each) = bytes.get(&ops[1]) {
+                    bytes.insert(ops[0], each * n);
+                }
+            }
+            OP_TYPE_ARRAY if ops.len() >= 3 => {
+                if let (Some(&each), Some(&n)) = (bytes.get(&ops[1]), constants.get(&ops[2])) {
+                    bytes.insert(ops[0], each * n);
+                }
+            }
+            OP_TYPE_STRUCT if !ops.is_empty() => {
+                let sum = ops[1..]
+                    .iter()
+                    .map(|m| bytes.get(m).copied())
+                    .sum::<Option<u64>>();
+                if let Some(sum) = sum {
+                    bytes.insert(ops[0], sum);
+                }
+            }
+            OP_TYPE_POINTER if ops.len() >= 3 => {
+                pointee.insert(ops[0], ops[2]);
+            }
+            // (A workgroup variable of a type sized here: scalars, vectors,
+            // matrices, arrays and structs of them; None for any other.)
+            OP_VARIABLE if ops.len() >= 3 && ops[2] == STORAGE_WORKGROUP => {
+                shared += *bytes.get(pointee.get(&ops[0])?)?;
+            }
+            OP_FUNCTION => break,
+            _ => {}
+        }
+    }
+    let size = match (size, size_ids) {
+        (Some(s), _) => s,
+        (None, Some(ids)) => {
+            let v = |id: u32| constants.get(&id).map(|&c| c as u32);
+            [v(ids[0])?, v(ids[1])?, v(ids[2])?]
+        }
+        (None, None) => return None,
+    };
+    Some(WorkgroupNeeds {
+        size,
+        shared_bytes: shared.min(u32::MAX as u64) as u32,
+    })
 }
 
 #[cfg(test)]
