@@ -154,10 +154,32 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
             .device_name_as_c_str()
             .map(|c| c.to_string_lossy().into_owned())
             .unwrap_or_else(|_| "unnamed".into());
-        let driver_name = driver
-            .driver_info_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        // driverInfo (Mesa's "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)"), else
+        // driverName and driverVersion (SwiftShader leaves driverInfo empty).
+        let text = |c: std::result::Result<&std::ffi::CStr, _>| {
+            c.map(|c: &std::ffi::CStr| c.to_string_lossy().trim().to_string())
+                .unwrap_or_default()
+        };
+        let driver_name = match (
+            text(driver.driver_info_as_c_str()),
+            text(driver.driver_name_as_c_str()),
+        ) {
+            (info, _) if !info.is_empty() => info,
+            (_, name) => {
+                let v = props.driver_version;
+                let version = format!(
+                    "{}.{}.{}",
+                    vk::api_version_major(v),
+                    vk::api_version_minor(v),
+                    vk::api_version_patch(v)
+                );
+                if name.is_empty() {
+                    version
+                } else {
+                    format!("{name} {version}")
+                }
+            }
+        };
         let l = &props.limits;
         let buffer_device_address = props.api_version >= vk::API_VERSION_1_2 && {
             let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
