@@ -552,6 +552,49 @@ fn every_workgroup_fits_the_limits_every_device_has() {
     assert_eq!(shared, 128 * (4 + 4 + 16));
 }
 
+/// No kernel declares a capability that vkwave does not check the device
+/// for: no 64-bit or 16-bit / 8-bit arithmetic or storage, no float atomics
+/// (the counters are 32-bit integer atomics; radiance sums are 32.32 fixed
+/// point in two uints). A kernel that wants one must add the device check
+/// (DeviceInfo) with it, and this list.
+#[test]
+fn no_kernel_needs_an_unchecked_capability() {
+    const UNCHECKED: [(u32, &str); 13] = [
+        (8, "Float16Buffer"),
+        (9, "Float16"),
+        (10, "Float64"),
+        (11, "Int64"),
+        (12, "Int64Atomics"),
+        (22, "Int16"),
+        (39, "Int8"),
+        (4433, "StorageBuffer16BitAccess"),
+        (4448, "StorageBuffer8BitAccess"),
+        (5612, "AtomicFloat32MinMaxEXT"),
+        (6033, "AtomicFloat32AddEXT"),
+        (6034, "AtomicFloat64AddEXT"),
+        (6095, "AtomicFloat16AddEXT"),
+    ];
+    let mut seen = 0;
+    for kernel in Kernel::ALL {
+        let w = ash::util::read_spv(&mut std::io::Cursor::new(kernel.spirv())).unwrap();
+        let mut i = 5;
+        while i < w.len() {
+            let (op, n) = (w[i] & 0xffff, (w[i] >> 16) as usize);
+            if op == 17 {
+                seen += 1;
+                if let Some((_, name)) = UNCHECKED.iter().find(|(c, _)| *c == w[i + 1]) {
+                    panic!("{} declares capability {name}", kernel.name());
+                }
+            }
+            i += n.max(1);
+        }
+    }
+    assert!(
+        seen >= Kernel::ALL.len(),
+        "every module declares Shader at least"
+    );
+}
+
 #[test]
 fn glsl_defines_agree_with_the_rust_constants() {
     let glsl = include_str!("../shaders/common/types.glsl");
