@@ -552,11 +552,12 @@ fn wavefront_batches_fit_the_memory_budget() {
     assert_same_image(&mk, &wf, "budgeted batches");
 }
 
-/// The megakernel traces a hit's shadow rays from its main loop, from
+/// Where it defers them (every device but lavapipe; here forced), the
+/// megakernel traces a hit's shadow rays from its main loop, from
 /// SHADOW_SLOTS slots sized for the most one hit makes (a power of two up
-/// to 64), and inline where they are made past that. Both ways, the
-/// Whitted image and ray counts are the wavefront's: 3 point lights
-/// (4 slots) and 70 (inline).
+/// to 64), and inline where they are made past that. Both ways, and
+/// lavapipe's default (inline), the Whitted image and ray counts are the
+/// wavefront's: 3 point lights (4 slots) and 70 (inline).
 #[test]
 fn the_megakernel_traces_every_shadow_ray_with_few_and_many_lights() {
     use vkwave::render::{megakernel_shadow_slots, MAX_SHADOW_SLOTS};
@@ -573,7 +574,7 @@ fn the_megakernel_traces_every_shadow_ray_with_few_and_many_lights() {
     ] {
         assert_eq!(megakernel_shadow_slots(per_hit), slots, "{per_hit} a hit");
     }
-    for (lights, slots) in [(3u32, 4u32), (70, 0)] {
+    for (lights, deferred, slots) in [(3u32, true, 4u32), (70, true, 0), (3, false, 0)] {
         let mut scene = builtin::materials();
         scene.lights.clear();
         for i in 0..lights {
@@ -592,11 +593,16 @@ fn the_megakernel_traces_every_shadow_ray_with_few_and_many_lights() {
             ..small_opts(Arch::Megakernel)
         };
         let (a, b) = with_gpu(|gpu| {
-            let gs = gpu.upload(&scene).unwrap();
+            let mut gs = gpu.upload(&scene).unwrap();
+            assert!(
+                !gs.deferred_shadows(),
+                "lavapipe traces them inline by default"
+            );
+            gs.set_deferred_shadows(deferred);
             assert_eq!(opts.features(&gs).shadow_slots, slots, "{lights} lights");
             common::render_both_archs(gpu, &gs, &opts)
         });
-        let what = format!("{lights} point lights");
+        let what = format!("{lights} point lights, {slots} slots");
         assert_same_image(&a, &b, &what);
         assert!(
             a.shadow_rays >= lights as u64 * 32 * 24,

@@ -209,6 +209,7 @@ impl RenderOptions {
             fog: self.integrator == Integrator::Path && self.fog_for(scene).is_some(),
             caustics: self.integrator == Integrator::Path && self.caustics.is_some(),
             shadow_slots: match (self.arch, self.integrator) {
+                (Arch::Megakernel, _) if !scene.deferred_shadows() => 0,
                 (Arch::Megakernel, Integrator::Radiosity) => 1,
                 (Arch::Megakernel, _) => megakernel_shadow_slots(self.shadow_rays_per_hit(scene)),
                 (Arch::Wavefront, _) => 0,

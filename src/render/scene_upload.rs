@@ -53,6 +53,10 @@ pub struct GpuScene {
     /// are more texels than the device's texel buffers hold (or
     /// VKWAVE_TRAVERSAL_ROWS=storage asks for it; SceneFeatures::storage_rows).
     storage_rows: bool,
+    /// The megakernel traces a hit's shadow rays from its main loop
+    /// (SceneFeatures::shadow_slots) instead of where they are made: see
+    /// [`deferred_shadows`].
+    deferred_shadows: bool,
     /// The BSDF parts its materials use (the MATERIAL_FEATURES constant).
     material_features: super::MaterialFeatures,
     pub plane_count: u32,
@@ -122,6 +126,22 @@ fn storage_rows(info: &crate::vk::DeviceInfo, node_bytes: usize, leaf_bytes: usi
         return true;
     }
     !info.texel_rows_fit(node_bytes as u64) || !info.texel_rows_fit(leaf_bytes as u64)
+}
+
+/// Whether the megakernel keeps a hit's shadow rays for its main loop's
+/// trace (SHADOW_SLOTS) on `info`: on every device but lavapipe, or as
+/// VKWAVE_MEGAKERNEL_SHADOWS=main-loop / inline says (to measure both on
+/// one device). SwiftShader needs it (its Subzero JIT took 64 s on the
+/// Whitted Cornell megakernel with the traversal inside the shading's light
+/// loop, 2 s without); lavapipe's LLVM compiles the main-loop form 10-30 %
+/// slower (docs/cold-start.md) at the same frame times, so it keeps the
+/// inline one. GPUs take the main-loop form, untested on one.
+fn deferred_shadows(info: &crate::vk::DeviceInfo) -> bool {
+    match std::env::var("VKWAVE_MEGAKERNEL_SHADOWS").as_deref() {
+        Ok("main-loop") => true,
+        Ok("inline") => false,
+        _ => !info.is_lavapipe(),
+    }
 }
 
 fn luminance(c: Vec3) -> f32 {
@@ -526,6 +546,7 @@ impl GpuScene {
                 info.device_local_bytes
             )));
         }
+        let deferred_shadows = deferred_shadows(info);
         let storage_rows = storage_rows(
             info,
             geometry.node_bytes().len(),
@@ -579,6 +600,7 @@ impl GpuScene {
                 .iter()
                 .any(|m| m.alpha_cutoff.is_some() || m.alpha_blend),
             storage_rows,
+            deferred_shadows,
             material_features: super::MaterialFeatures::of(&materials),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
@@ -670,6 +692,18 @@ impl GpuScene {
     /// needs one).
     pub fn has_radiosity(&self) -> bool {
         self.radiosity.is_some()
+    }
+
+    /// Whether the megakernel traces this scene's shadow rays from its main
+    /// loop (see `deferred_shadows`; RenderOptions::features picks the slots).
+    pub fn deferred_shadows(&self) -> bool {
+        self.deferred_shadows
+    }
+
+    /// Makes the megakernel trace shadow rays from its main loop or where
+    /// they are made, whatever the device's default (tests of both ways).
+    pub fn set_deferred_shadows(&mut self, on: bool) {
+        self.deferred_shadows = on;
     }
 
     /// The optional geometry present, for pipeline specialization.

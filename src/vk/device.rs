@@ -47,6 +47,11 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// Mesa's lavapipe (its device is named "llvmpipe (LLVM ...)").
+    pub fn is_lavapipe(&self) -> bool {
+        self.name.to_lowercase().contains("llvmpipe")
+    }
+
     /// Whether kernel `name`'s workgroup (`needs`) fits this device: its
     /// size per axis, its invocations and its shared memory; an error
     /// naming the kernel and the limit otherwise (Vulkan guarantees only
@@ -101,10 +106,7 @@ impl DeviceInfo {
             vk::PhysicalDeviceType::CPU => 3,
             _ => 4,
         };
-        (
-            kind,
-            u32::from(!self.name.to_lowercase().contains("llvmpipe")),
-        )
+        (kind, u32::from(!self.is_lavapipe()))
     }
 
     /// The largest buffer vkwave binds as one storage buffer on this device.
