@@ -11,10 +11,12 @@
 // for with spills, and SwiftShader's Subzero with minutes and gigabytes (the
 // Whitted Cornell megakernel: 64 s there that way, 1 s without the inner
 // traversal). From the main loop, only the ray stack is live across either
-// traversal. The radiance adds in the same order (shade() makes its
+// traversal. lavapipe keeps the inline form (SHADOW_SLOTS 0: its compile
+// times could not tell the two apart; GpuScene::deferred_shadows). The radiance adds in the same order (shade() makes its
 // emission's before its shadow rays'), but for the caustic photons' sum,
-// which comes after them in scatter(). SHADOW_SLOTS 0 (a scene with more
-// lights than the slots the Rust side allows) keeps the inline trace.
+// which comes after them in scatter(). SHADOW_SLOTS 0 (lavapipe, or a scene
+// with more lights than the slots the Rust side allows) keeps the inline
+// trace.
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
@@ -45,9 +47,7 @@ void on_shadow_ray(ShadowRayWorkItem item) {
     if (SHADOW_SLOTS == 0u) {
         trace_shadow(item);
     } else if (g_ns < SHADOW_SLOTS) {
-        // (One slot, the path tracer's without punctual lights: no index.)
-        g_shadow[SHADOW_SLOTS == 1u ? 0u : g_ns] = item;
-        g_ns++;
+        g_shadow[g_ns++] = item;
     } else {
         // (Never, with the slots the Rust side picks; counted if it were.)
         atomicAdd(stats[STAT_RAY_STACK_OVERFLOW], 1u);
@@ -80,11 +80,7 @@ void main() {
             Hit h = trace(r.origin, r.dir, 0.0, 1e30, false);
             shade(r, h, pc.max_depth);
             if (SHADOW_SLOTS > 0u) {
-                if (SHADOW_SLOTS == 1u) {
-                    if (g_ns > 0u) trace_shadow(g_shadow[0]);
-                } else {
-                    for (uint k = 0u; k < g_ns; ++k) trace_shadow(g_shadow[k]);
-                }
+                for (uint k = 0u; k < g_ns; ++k) trace_shadow(g_shadow[k]);
                 g_ns = 0u;
             }
             if (g_sp == 0u) break;
