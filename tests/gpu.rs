@@ -127,9 +127,15 @@ fn gpu_two_level_bvh_matches_its_cpu_twin() {
 fn two_level_bvh_makes_the_flattened_image() {
     // The same scene through its two-level BVH and with every instance's
     // triangles copied into world space (and through the grid, which takes
-    // the copies): the same image in both architectures, for Whitted and
-    // the path tracer, up to the rounding of object- against world-space
-    // intersection (a ray that grazes an edge may go either way).
+    // the copies): the same image, for Whitted and the path tracer, up to
+    // the rounding of object- against world-space intersection (a ray that
+    // grazes an edge may go either way). The wavefront runs both
+    // integrators; the megakernel, whose two-level traversal is the same
+    // function at its own call sites, Whitted only (its default): the path
+    // megakernel of this scene of every primitive kind is three more
+    // variants of 6-8 s each to compile cold, and the path megakernel's
+    // instances are compared with the wavefront's on the forest
+    // (`architectures_make_the_same_image_on_every_builtin_scene`).
     let mut scene = common::instanced_scene(31);
     scene.camera = Some(Camera {
         eye: Vec3::new(0.0, 4.0, 16.0),
@@ -150,6 +156,9 @@ fn two_level_bvh_makes_the_flattened_image() {
     let flat = scene.flattened().unwrap();
     for integrator in [Integrator::Whitted, Integrator::Path] {
         for arch in [Arch::Megakernel, Arch::Wavefront] {
+            if arch == Arch::Megakernel && integrator == Integrator::Path {
+                continue;
+            }
             let opts = RenderOptions {
                 integrator,
                 width: 64,
@@ -400,12 +409,15 @@ fn every_acceleration_structure_makes_the_bvh_image() {
     // structure, minutes on lavapipe) on the mirrors-and-glass scene and
     // the scene with every kind of primitive. Each
     // scene is uploaded once per structure. The wavefront renders every
-    // scene; the megakernel, whose traversal is the same function at its
-    // own call sites, the scene with every kind of primitive (triangles,
-    // spheres, shapes, planes), with Whitted only (its closest-hit and
-    // any-hit sites are the path tracer's too): each megakernel variant is
-    // seconds to compile cold (the path ones with a grid, octree or kd-tree
-    // 7-9 s), and the other scenes would add twelve.
+    // scene through every structure. The megakernel, whose traversal is
+    // the same function at its own call sites, renders the scene with every
+    // kind of primitive (triangles, spheres, shapes, planes) with Whitted
+    // only (its closest-hit and any-hit sites are the path tracer's too),
+    // through the BVH and the kd-tree, the structure with the most
+    // per-ray state (three stack arrays beside the megakernel's ray
+    // stack): each megakernel variant here is 6-9 s to compile cold, and
+    // the grid's and the octree's added 15 s to the suite for code the
+    // wavefront's kernels already run.
     for name in builtin::NAMES {
         let scene = builtin::by_name(name).unwrap();
         if *name == "forest" {
@@ -451,17 +463,24 @@ fn every_acceleration_structure_makes_the_bvh_image() {
                         height: size.1,
                         ..small_opts(arch)
                     };
-                    let images = uploaded
-                        .each_ref()
-                        .map(|gs| gpu.render(gs, &opts, &mut |_| {}).unwrap());
-                    for (accel, img) in AccelKind::ALL.iter().zip(&images).skip(1) {
+                    let images: Vec<_> = AccelKind::ALL
+                        .iter()
+                        .zip(&uploaded)
+                        .filter(|(accel, _)| {
+                            arch == Arch::Wavefront
+                                || matches!(accel, AccelKind::Bvh | AccelKind::Kdtree)
+                        })
+                        .map(|(accel, gs)| (*accel, gpu.render(gs, &opts, &mut |_| {}).unwrap()))
+                        .collect();
+                    assert_eq!(images[0].0, AccelKind::Bvh);
+                    for (accel, img) in &images[1..] {
                         let what = format!(
                             "{name} ({}, {}): {} against bvh",
                             integrator.name(),
                             arch.name(),
                             accel.name()
                         );
-                        assert_same_image(&images[0], img, &what);
+                        assert_same_image(&images[0].1, img, &what);
                     }
                 }
             }

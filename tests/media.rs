@@ -467,8 +467,12 @@ fn the_denoisers_filter_what_the_fog_scatters() {
     let scene = light_in_fog(point_light(), fog, 60f32.to_radians());
     with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
+        // The wavefront records the same AOVs (tests/path.rs compares the
+        // architectures'); its fog kernels are shared with the tests above,
+        // where this megakernel variant was 10 s of its own to compile.
         let opts = RenderOptions {
             denoise: Some(vkwave::render::DenoiseOptions::default()),
+            arch: Arch::Wavefront,
             ..path(32, 4, 4)
         };
         let r = gpu.render(&gs, &opts, &mut |_| {}).unwrap();

@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::Path;
-use vkwave::render::{Integrator, RenderOptions};
+use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::{Scene, ShapeKind};
 
 fn examples() -> Vec<std::path::PathBuf> {
@@ -33,6 +33,12 @@ fn every_example_scene_loads_and_renders() {
                     width: 24,
                     height: 24,
                     spp: 1,
+                    // Loading and rendering is the subject, not an
+                    // architecture: the wavefront's kernels for these
+                    // scenes compile cold in about half the megakernel's
+                    // time (57 s of megakernel variants in all, the fog
+                    // scene's 8-13 s), and share most with other tests.
+                    arch: Arch::Wavefront,
                     // Fog scatters in the path tracer only.
                     integrator: if scene.fog.is_some() {
                         Integrator::Path
