@@ -298,8 +298,12 @@ pub struct GpuMaterial {
     /// min, max) in nm, the views of its factor (red) and thickness (green)
     /// textures.
     pub irid: [u32; 4],
+    /// KHR_materials_diffuse_transmission: half2 (factor, r), half2 (g, b)
+    /// of the colour, the views of its factor (alpha) and colour (sRGB)
+    /// textures.
+    pub dtrans: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 192);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 208);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;

@@ -11,7 +11,9 @@ use rand::{Rng, SeedableRng};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f32::consts::PI;
 use vkwave::gpu_types::GpuBsdfProbe;
-use vkwave::scene::{Anisotropy, Clearcoat, Iridescence, Material, Scene, Sheen, Triangle};
+use vkwave::scene::{
+    Anisotropy, Clearcoat, DiffuseTransmission, Iridescence, Material, Scene, Sheen, Triangle,
+};
 
 fn scene_with(materials: Vec<Material>) -> Scene {
     Scene {
@@ -174,8 +176,29 @@ fn iridescent(base: Material) -> Material {
         ..base
     }
 }
+/// KHR_materials_diffuse_transmission: `factor` of the diffuse base's
+/// light through to the far side, in `color`.
+fn translucent(base: Material, factor: f32, color: Vec3) -> Material {
+    Material {
+        name: format!("translucent {}", base.name),
+        diffuse_transmission: DiffuseTransmission {
+            factor,
+            color,
+            ..Default::default()
+        },
+        ..base
+    }
+}
+/// A translucent rough plastic (a leaf, a lamp shade) and one under a
+/// coat and a sheen (all the layers the transmission passes).
+fn translucent_plastic() -> Material {
+    translucent(rough_plastic(), 0.6, Vec3::new(0.3, 0.9, 0.4))
+}
+fn translucent_layered() -> Material {
+    translucent(sheen_coated(), 0.4, Vec3::new(0.9, 0.8, 0.2))
+}
 /// The rough (non-delta) materials the per-sample tests run over.
-fn rough_materials() -> [Material; 13] {
+fn rough_materials() -> [Material; 15] {
     [
         rough_plastic(),
         rough_metal(),
@@ -190,6 +213,8 @@ fn rough_materials() -> [Material; 13] {
         brushed_glass(),
         iridescent(rough_plastic()),
         iridescent(rough_metal()),
+        translucent_plastic(),
+        translucent_layered(),
     ]
 }
 fn lambert() -> Material {
@@ -318,6 +343,9 @@ fn sampling_matches_the_pdf_chi_square() {
         (brushed_glass(), 40.0, true),
         (brushed_glass(), 30.0, false),
         (iridescent(rough_metal()), 50.0, true),
+        (translucent_plastic(), 30.0, true),
+        (translucent_plastic(), 75.0, false),
+        (translucent_layered(), 50.0, true),
     ];
     for (m, deg, front) in cases {
         let p = chi_square(&m, wo_at(deg), front);
@@ -383,7 +411,8 @@ fn reflection_is_reciprocal_and_transmission_scales_by_eta_squared() {
         let mut kinds = Vec::new();
         for _ in 0..2000 {
             let wo = dir(rng.random_range(0.05..1.5), rng.random_range(-PI..PI));
-            let transmit = m.transmission > 0.0 && rng.random_bool(0.5);
+            let transmit = (m.transmission > 0.0 || m.diffuse_transmission.factor > 0.0)
+                && rng.random_bool(0.5);
             let front = rng.random_bool(0.5);
             let mut wi = dir(rng.random_range(0.05..1.5), rng.random_range(-PI..PI));
             if transmit {
@@ -401,8 +430,9 @@ fn reflection_is_reciprocal_and_transmission_scales_by_eta_squared() {
         let b = probe(&mats, i, &back);
         for ((x, y), (transmit, front)) in a.iter().zip(&b).zip(&kinds) {
             let (fx, fy) = (v3(x.f_pdf), v3(y.f_pdf));
-            // f_t(wi -> wo) = (eta_wi / eta_wo)^2 f_t(wo -> wi) for solids.
-            let scale = if *transmit && !m.thin {
+            // f_t(wi -> wo) = (eta_wi / eta_wo)^2 f_t(wo -> wi) for solids
+            // (the refraction; the diffuse transmission does not bend).
+            let scale = if *transmit && !m.thin && m.transmission > 0.0 {
                 let eta = if *front { m.ior } else { 1.0 / m.ior };
                 eta * eta
             } else {
@@ -671,4 +701,94 @@ fn ggx_albedo_table_is_sane() {
     );
     // Rougher reflects less at normal incidence.
     assert!(t[(n - 1) * n + n - 1] < t[(n / 2) * n + n - 1]);
+}
+
+/// KHR_materials_diffuse_transmission: a white base with a white
+/// transmission colour scatters all the light, the share `factor` of it
+/// to the far side (all of it with no specular layer; under the layer and
+/// under a coat, the share of what the layer lets in), from both sides of
+/// the surface; coloured, the far side gets the transmission colour.
+#[test]
+fn diffuse_transmission_conserves_energy_and_splits_by_its_factor() {
+    // (reflected, transmitted) mean sample weights for wo.
+    let split = |m: &Material, wo: Vec3, front: bool| -> (Vec3, Vec3) {
+        let mut rng = StdRng::seed_from_u64(5);
+        let n = 100_000;
+        let q: Vec<GpuBsdfProbe> = (0..n)
+            .map(|_| query(wo, Vec3::Z, rng.random(), front))
+            .collect();
+        let out = probe(std::slice::from_ref(m), 0, &q);
+        let (mut r, mut t) = (Vec3::ZERO, Vec3::ZERO);
+        for s in out.iter().filter(|s| s.sample_wi_pdf[3] >= 0.0) {
+            assert_eq!(s.sample_weight[3] == 1.0, s.sample_wi_pdf[2] < 0.0);
+            if s.sample_weight[3] == 1.0 {
+                t += v3(s.sample_weight);
+            } else {
+                r += v3(s.sample_weight);
+            }
+        }
+        (r / n as f32, t / n as f32)
+    };
+    for factor in [0.3f32, 1.0] {
+        let bare = translucent(lambert(), factor, Vec3::ONE);
+        let layered = translucent(named("white plastic", Vec3::ONE, |_| {}), factor, Vec3::ONE);
+        let coated = Material {
+            clearcoat: Clearcoat {
+                weight: 1.0,
+                roughness: 0.2,
+                ..Default::default()
+            },
+            ..layered.clone()
+        };
+        for deg in [10.0, 45.0, 80.0] {
+            for front in [true, false] {
+                let (r, t) = split(&bare, wo_at(deg), front);
+                eprintln!(
+                    "{} at {deg} (front {front}): reflected {r}, transmitted {t}",
+                    bare.name
+                );
+                assert!(
+                    (r + t - Vec3::ONE).abs().max_element() < 0.01
+                        && (t - Vec3::splat(factor)).abs().max_element() < 0.01,
+                    "{} (factor {factor}) at {deg}, front {front}: reflected {r}, transmitted {t}",
+                    bare.name
+                );
+                for m in [&layered, &coated] {
+                    let (r, t) = split(m, wo_at(deg), front);
+                    eprintln!(
+                        "{} at {deg} (front {front}): reflected {r}, transmitted {t}",
+                        m.name
+                    );
+                    // What the layers reflect at wo comes first; the rest
+                    // goes into the base and splits by the factor.
+                    assert!(
+                        (r + t - Vec3::ONE).abs().max_element() < 0.015,
+                        "{} at {deg}, front {front}: scatters {}, not all",
+                        m.name,
+                        r + t
+                    );
+                    assert!(
+                        t.min_element() > 0.4 * factor && t.max_element() <= factor + 0.01,
+                        "{} at {deg}: transmitted {t} (factor {factor})",
+                        m.name
+                    );
+                }
+            }
+        }
+    }
+    // Coloured: the far side takes the transmission colour, the near side
+    // the base colour, in proportion to the factor.
+    let m = translucent(
+        named("red lambert", Vec3::new(0.8, 0.2, 0.2), |m| {
+            m.specular = 0.0
+        }),
+        0.5,
+        Vec3::new(0.1, 0.9, 0.3),
+    );
+    let (r, t) = split(&m, wo_at(40.0), true);
+    assert!(
+        (r - Vec3::new(0.4, 0.1, 0.1)).abs().max_element() < 0.01
+            && (t - Vec3::new(0.05, 0.45, 0.15)).abs().max_element() < 0.01,
+        "coloured translucent lambert: reflected {r}, transmitted {t}"
+    );
 }

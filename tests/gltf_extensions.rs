@@ -1,7 +1,7 @@
 //! Tier 1: glTF beyond plain meshes, from small files the tests write:
 //! morph targets, skins, animation pointers; material extensions
 //! (specular-glossiness, clearcoat, sheen, anisotropy, iridescence,
-//! variants), extension texture slots and their uv sets; compressed
+//! diffuse transmission, variants), extension texture slots and their uv sets; compressed
 //! geometry (EXT_meshopt_compression, KHR_draco_mesh_compression).
 
 use glam::Vec3;
@@ -238,6 +238,50 @@ fn sheen_materials_load_their_factors_and_textures() {
     assert_eq!(m.sheen.color, Vec3::new(0.9, 0.5, 0.1));
     assert_eq!(m.sheen.roughness, 0.4);
     assert!(m.sheen.color_texture.is_some() && m.sheen.roughness_texture.is_some());
+}
+
+/// KHR_materials_diffuse_transmission: factor, colour and their textures
+/// (the colour's sRGB, the factor's linear); the defaults are 0 and white,
+/// and a factor over 1 is clamped, as the extension's range says.
+#[test]
+fn diffuse_transmission_materials_load_their_factors_and_textures() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 128]);
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [
+                {"extensions": {"KHR_materials_diffuse_transmission": {
+                    "diffuseTransmissionFactor": 0.7,
+                    "diffuseTransmissionColorFactor": [0.9, 0.5, 0.1],
+                    "diffuseTransmissionTexture": {"index": 0},
+                    "diffuseTransmissionColorTexture": {"index": 0}}}},
+                {"extensions": {"KHR_materials_diffuse_transmission": {}}},
+                {"extensions": {"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 3.0}}}
+            ],
+            "textures": [{"source": 0}],
+            "images": [{"uri": img}],
+            "extensionsUsed": ["KHR_materials_diffuse_transmission"]
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), "dt.gltf", &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let dt = &s.materials[0].diffuse_transmission;
+    assert_eq!(dt.factor, 0.7);
+    assert_eq!(dt.color, Vec3::new(0.9, 0.5, 0.1));
+    assert!(dt.texture.is_some() && dt.color_texture.is_some());
+    let srgb: Vec<bool> = s.materials[0]
+        .texture_slots()
+        .iter()
+        .filter(|(t, _)| t.is_some())
+        .map(|(_, srgb)| *srgb)
+        .collect();
+    assert_eq!(srgb, [false, true], "factor linear, colour sRGB");
+    let plain = &s.materials[1].diffuse_transmission;
+    assert_eq!((plain.factor, plain.color), (0.0, Vec3::ONE));
+    assert_eq!(s.materials[2].diffuse_transmission.factor, 1.0);
 }
 
 /// KHR_draco_mesh_compression (Blender's and glTF-Transform's Draco
@@ -700,7 +744,9 @@ fn every_texture_slot_keeps_its_own_transform_and_uv_set() {
             "KHR_materials_transmission": {"transmissionFactor": 0.5, "transmissionTexture": info(10)},
             "KHR_materials_anisotropy": {"anisotropyStrength": 0.5, "anisotropyTexture": info(12)},
             "KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceTexture": info(13),
-                "iridescenceThicknessTexture": info(14)}
+                "iridescenceThicknessTexture": info(14)},
+            "KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.5,
+                "diffuseTransmissionTexture": info(15), "diffuseTransmissionColorTexture": info(16)}
         }
     });
     let mut d = quad_doc(
@@ -711,7 +757,7 @@ fn every_texture_slot_keeps_its_own_transform_and_uv_set() {
             "images": [{"uri": img}],
             "extensionsUsed": ["KHR_texture_transform", "KHR_materials_clearcoat", "KHR_materials_sheen",
                 "KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_anisotropy",
-                "KHR_materials_iridescence"]
+                "KHR_materials_iridescence", "KHR_materials_diffuse_transmission"]
         }),
     );
     with_two_uv_sets(&mut d, &mut p);

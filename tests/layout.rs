@@ -211,6 +211,7 @@ fn struct_field_offsets_agree_with_the_shaders() {
             ext_textures: ext_textures,
             aniso: aniso,
             irid: irid,
+            dtrans: dtrans,
         }),
         fields!(GpuLight {
             position: position,

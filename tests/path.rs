@@ -6,7 +6,9 @@ mod common;
 use common::render;
 use glam::Vec3;
 use vkwave::render::{Arch, Integrator, RenderOptions};
-use vkwave::scene::{Camera, Clearcoat, Material, Scene, Sphere, Triangle};
+use vkwave::scene::{
+    Camera, Clearcoat, DiffuseTransmission, Light, LightKind, Material, Scene, Sphere, Triangle,
+};
 
 fn path_opts(arch: Arch, size: u32, spp: u32) -> RenderOptions {
     RenderOptions {
@@ -221,6 +223,93 @@ fn emission_follows_sidedness() {
             (centre - expect).abs().max_element() < 1e-4,
             "double_sided {double_sided}, front {front}: {centre} (expected {expect})"
         );
+    }
+}
+
+/// KHR_materials_diffuse_transmission: a translucent sheet (no specular
+/// layer) between the camera and a point light lets through dt / pi times
+/// its transmission colour of the irradiance from behind, and reflects
+/// (1 - dt) / pi times its base colour of the light in front: every pixel
+/// against the closed form I cos / d^2 at its point (an orthographic camera,
+/// direct light only), in both architectures; Whitted's direct light lets
+/// the light from behind through as well, in its diffuse weight (0.96 of
+/// the path tracer's: its Phong highlight keeps F0 = 0.04).
+#[test]
+fn a_translucent_sheet_lets_the_light_behind_it_through() {
+    let (dt, base, color) = (0.6f32, Vec3::new(0.8, 0.3, 0.2), Vec3::new(0.2, 0.9, 0.5));
+    let intensity = Vec3::splat(2.0);
+    let sheet = Material {
+        diffuse_transmission: DiffuseTransmission {
+            factor: dt,
+            color,
+            ..Default::default()
+        },
+        ..Material::lambert("leaf", base)
+    };
+    let size = 16u32;
+    let half = 0.8f32;
+    for light_z in [-1.0f32, 1.0] {
+        let scene = Scene {
+            name: "translucent sheet".into(),
+            camera: Some(Camera {
+                ortho: Some(half),
+                ..camera_on_z(30.0)
+            }),
+            triangles: facing_quad(0.0, true, 0),
+            materials: vec![sheet.clone()],
+            lights: vec![Light {
+                kind: LightKind::Point,
+                position: Vec3::new(0.0, 0.0, light_z),
+                direction: Vec3::NEG_Z,
+                intensity,
+                range: None,
+            }],
+            ..Default::default()
+        };
+        let behind = light_z < 0.0;
+        let opts = RenderOptions {
+            max_depth: 1,
+            ..path_opts(Arch::Megakernel, size, 16)
+        };
+        let (mk, wf) = common::with_gpu(|gpu| {
+            let gs = gpu.upload(&scene).unwrap();
+            common::render_both_archs(gpu, &gs, &opts)
+        });
+        let mut runs = vec![("path megakernel", mk, 1.0), ("path wavefront", wf, 1.0)];
+        if behind {
+            let whitted = RenderOptions {
+                integrator: Integrator::Whitted,
+                ..opts.clone()
+            };
+            runs.push(("whitted", render(&scene, &whitted), 0.96));
+        }
+        let f = if behind {
+            color * (dt / std::f32::consts::PI)
+        } else {
+            base * ((1.0 - dt) / std::f32::consts::PI)
+        };
+        for (what, r, scale) in &runs {
+            let mut checked = 0;
+            for y in 0..size {
+                for x in 0..size {
+                    let px = (2.0 * (x as f32 + 0.5) / size as f32 - 1.0) * half;
+                    let py = (1.0 - 2.0 * (y as f32 + 0.5) / size as f32) * half;
+                    if px * px + py * py > 0.36 {
+                        continue;
+                    }
+                    let d = (px * px + py * py + 1.0).sqrt();
+                    let expect = f * intensity * (*scale / (d * d * d));
+                    let got = r.film.radiance(x, y);
+                    assert!(
+                        (got - expect).abs().max_element() <= 0.02 * expect.max_element(),
+                        "{what}, light {}: pixel ({x}, {y}) {got}, expected {expect}",
+                        if behind { "behind" } else { "in front" }
+                    );
+                    checked += 1;
+                }
+            }
+            assert!(checked > 50);
+        }
     }
 }
 

@@ -776,6 +776,24 @@ fn extension_textures_multiply_their_factors() {
             1e-5,
         ),
         (
+            "diffuse transmission 0",
+            with(json!({"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.0}})),
+            with(
+                json!({"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 1.0, "diffuseTransmissionTexture": tex(black)}}),
+            ),
+            1e-5,
+        ),
+        (
+            "diffuse transmission colour black",
+            with(
+                json!({"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.5, "diffuseTransmissionColorFactor": [0.0, 0.0, 0.0]}}),
+            ),
+            with(
+                json!({"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.5, "diffuseTransmissionColorTexture": tex(black)}}),
+            ),
+            1e-5,
+        ),
+        (
             "flat coat normal",
             with(
                 json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2}}),
@@ -807,6 +825,7 @@ fn extension_textures_multiply_their_factors() {
         ("anisotropy on", metal, brushed, 0.05),
     ];
     let n = cases.len();
+    assert!(n <= GRID_COLS * GRID_ROWS, "{n} cases for the grid");
     let materials: Vec<Value> = cases
         .iter()
         .map(|c| c.1.clone())
@@ -820,8 +839,8 @@ fn extension_textures_multiply_their_factors() {
         let scene = Scene::load(write(dir.path(), name, &d, &bin).to_str().unwrap()).unwrap();
         assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
         let opts = RenderOptions {
-            width: 3 * SIZE,
-            height: 3 * SIZE,
+            width: GRID_COLS as u32 * SIZE,
+            height: GRID_ROWS as u32 * SIZE,
             spp: 8,
             integrator: Integrator::Path,
             env: Some(studio.clone()),
@@ -858,22 +877,26 @@ fn extension_textures_multiply_their_factors() {
     }
 }
 
-/// The cell of quad grid_cell's grid (quad_grid_doc, rendered at 3 SIZE
+/// The grid of quad_grid_doc: columns and rows.
+const GRID_COLS: usize = 4;
+const GRID_ROWS: usize = 3;
+
+/// The cell of quad grid_cell's grid (quad_grid_doc, rendered at GRID_COLS x GRID_ROWS SIZE
 /// square) that quad `k` covers, less a margin of background: SIZE - 8
 /// pixels square, row by row.
 fn grid_cell(pixels: &[[f32; 4]], k: usize) -> Vec<[f32; 4]> {
-    let (w, s) = (3 * SIZE as usize, SIZE as usize);
-    let (x0, y0) = ((k % 3) * s, (k / 3) * s);
+    let (w, s) = (GRID_COLS * SIZE as usize, SIZE as usize);
+    let (x0, y0) = ((k % GRID_COLS) * s, (k / GRID_COLS) * s);
     (y0 + 4..y0 + s - 4)
         .flat_map(|y| (x0 + 4..x0 + s - 4).map(move |x| pixels[y * w + x]))
         .collect()
 }
 
-/// Up to nine quads like quad_doc's (2 x 2, facing +z, tangents +x) in a 3 x
-/// 3 grid of 2.4-unit cells, row by row from the top left, quad k with
-/// material `first + k` of `materials` (all of which the file holds), and a
-/// camera on +z that sees exactly the grid, so at 3 SIZE square each cell
-/// is SIZE pixels.
+/// Up to twelve quads like quad_doc's (2 x 2, facing +z, tangents +x) in a
+/// GRID_COLS x GRID_ROWS grid of 2.4-unit cells, row by row from the top
+/// left, quad k with material `first + k` of `materials` (all of which the
+/// file holds), and a camera on +z that sees exactly the grid, so at
+/// GRID_COLS SIZE x GRID_ROWS SIZE each cell is SIZE pixels.
 fn quad_grid_doc(
     materials: &[Value],
     first: usize,
@@ -888,7 +911,10 @@ fn quad_grid_doc(
     let idx = p.indices(&[0, 3, 2, 0, 2, 1]);
     let meshes: Vec<Value> = (0..count)
         .map(|k| {
-            let (cx, cy) = ((k % 3) as f32 * 2.4 - 2.4, 2.4 - (k / 3) as f32 * 2.4);
+            let (cx, cy) = (
+                (k % GRID_COLS) as f32 * 2.4 - 1.2 * (GRID_COLS - 1) as f32,
+                1.2 * (GRID_ROWS - 1) as f32 - (k / GRID_COLS) as f32 * 2.4,
+            );
             let pos = p.vec3(&[
                 [cx - 1.0, cy + 1.0, 0.0],
                 [cx + 1.0, cy + 1.0, 0.0],
@@ -901,12 +927,13 @@ fn quad_grid_doc(
         })
         .collect();
     let yfov = 30f32.to_radians();
-    let distance = 3.6 / (yfov / 2.0).tan();
+    let distance = 1.2 * GRID_ROWS as f32 / (yfov / 2.0).tan();
     let mut nodes: Vec<Value> = (0..count).map(|k| json!({"mesh": k})).collect();
     nodes.push(json!({"camera": 0, "translation": [0.0, 0.0, distance]}));
     let extra = json!({
         "scenes": [{"nodes": (0..=count).collect::<Vec<_>>()}],
-        "cameras": [{"type": "perspective", "perspective": {"yfov": yfov, "znear": 0.1, "aspectRatio": 1.0}}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": yfov, "znear": 0.1,
+            "aspectRatio": GRID_COLS as f32 / GRID_ROWS as f32}}],
         "materials": materials,
         "images": images.iter().map(|(w, h, px)| json!({"uri": png_data_uri(*w, *h, px)})).collect::<Vec<_>>(),
         "samplers": [sampler],

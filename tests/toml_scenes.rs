@@ -96,6 +96,9 @@ fn examples_contain_what_they_document() {
     assert_eq!(by_name("glass").attenuation_distance, 1.0);
     assert_eq!(by_name("floor").specular, 0.0);
     assert_eq!(by_name("floor").alpha_cutoff, Some(0.5));
+    let paper = &by_name("paper").diffuse_transmission;
+    assert_eq!(paper.factor, 0.7);
+    assert_eq!(paper.color, glam::Vec3::new(0.7, 1.0, 0.7));
     let polys = load("polygons.toml");
     let holes = polys
         .shapes
@@ -208,6 +211,16 @@ fn invalid_values_name_the_object_and_line() {
             "alpha_cutoff",
             "-0.5",
             "alpha_cutoff = -0.5 is outside [0, 1]",
+        ),
+        (
+            "diffuse_transmission",
+            "1.2",
+            "diffuse_transmission = 1.2 is outside [0, 1]",
+        ),
+        (
+            "diffuse_transmission_color",
+            "[0.5, 1.5, 0.5]",
+            "diffuse_transmission_color components must be in [0, 1]",
         ),
     ] {
         let e = err_of(&format!(

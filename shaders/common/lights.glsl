@@ -122,9 +122,21 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
 
 // Whitted direct light reflected towards wo at s, weighted by `weight`: one
 // shadow ray per punctual light, plus one power-sampled point on the emissive
-// triangles and spheres, with the Blinn-Phong BRDF.
+// triangles and spheres, with the Blinn-Phong BRDF. A material with diffuse
+// transmission (KHR_materials_diffuse_transmission, factor dt) also lets
+// the light from behind through, Lambertian, its diffuse part split as the
+// path tracer's is: (1 - dt) reflected, dt transmitted in its own colour.
 void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, inout uint rng) {
-    vec3 o = offset_ray(s.p, s.ng);
+    float dt = 0.0;
+    vec3 kt = vec3(0.0);
+    if (MAT_DIFFTRANS) {
+        vec2 fr = unpackHalf2x16(m.dtrans.x);
+        dt = clamp(fr.x, 0.0, 1.0);
+        vec3 color = clamp(vec3(fr.y, unpackHalf2x16(m.dtrans.y)), vec3(0.0), vec3(1.0));
+        // phong_eval's diffuse weight, on the far side.
+        kt = color * (dt * (1.0 - clamp(m.params.x, 0.0, 1.0)) * (1.0 - 0.04) * INV_PI);
+    }
+    vec3 o_front = offset_ray(s.p, s.ng);
     uint light_count = frame.counts.x;
     // One loop over the punctual lights and then the emitter sample, with
     // one emit_shadow_ray call (one inlined copy of what it calls).
@@ -134,20 +146,29 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
         float tmax;
         bool emitter = i >= light_count;
         float pdf_solid = 1.0;
+        vec3 target = vec3(0.0);
         if (!emitter) {
             if (!punctual_light(i, s.p, wi, tmax, li)) continue;
             dir = wi;
         } else {
             vec3 u = sample_pick_2d(rng);
-            vec3 target;
             if (!sample_emitter(s.p, u, wi, li, pdf_solid, target)) continue;
+        }
+        float cos_s = dot(s.ns, wi);
+        bool back = MAT_DIFFTRANS && dt > 0.0 && cos_s < 0.0 && dot(s.ng, wi) < 0.0;
+        if (!back && (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0)) continue;
+        vec3 o = back ? offset_ray(s.p, -s.ng) : o_front;
+        if (emitter) {
             // Shadow ray to just short of the sampled point (parameter 1 - eps of target - o).
             dir = target - o;
             tmax = 1.0 - 1e-4;
         }
-        float cos_s = dot(s.ns, wi);
-        if (cos_s <= 0.0 || dot(s.ng, wi) <= 0.0) continue;
-        vec3 c = weight * phong_eval(m, s.ns, wo, wi) * li * cos_s;
+        vec3 f = back ? kt : phong_eval(m, s.ns, wo, wi);
+        if (MAT_DIFFTRANS && !back && dt > 0.0) {
+            // The reflected diffuse part keeps 1 - dt of its weight.
+            f -= dt * (m.base_color.rgb * ((1.0 - clamp(m.params.x, 0.0, 1.0)) * (1.0 - 0.04) * INV_PI));
+        }
+        vec3 c = weight * f * li * abs(cos_s);
         if (emitter) c = c / pdf_solid;
         emit_shadow_ray(o, dir, tmax, c, pixel);
     }

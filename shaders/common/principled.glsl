@@ -10,7 +10,12 @@
 //                layer does not reflect: (1 - E_l(mu_o)) (1 - E_l(mu_i)) /
 //                (1 - E_l,avg), with E_l the layer's directional albedo
 //                (albedo scaling, as Kulla & Conty 2017, Cycles' Principled
-//                BSDF and OpenPBR do), so base 1 reflects exactly 1
+//                BSDF and OpenPBR do), so base 1 reflects exactly 1;
+//                KHR_materials_diffuse_transmission sends the share dt of it
+//                to the other side instead, a Lambertian transmission of its
+//                own colour, scaled by the layer in the same way (the layer
+//                on both faces of a thin translucent sheet), so a white
+//                base and a white transmission colour scatter exactly 1
 //   transmission rough dielectric (Walter et al. 2007) for solids, or a thin
 //                sheet that lets light through unbent (glTF thin-walled)
 //   sheen        KHR_materials_sheen: a Charlie lobe (Estevez & Kulla 2017)
@@ -231,6 +236,9 @@ struct Principled {
     float irid_nm;       // and thickness
     Frame cc_fr;         // the coat's shading frame, in the base's local frame
     vec3 cc_wo;          // wo in it
+    float dt;            // KHR_materials_diffuse_transmission factor (0: none)
+    vec3 dt_color;       // its colour
+    float dt_p;          // probability that a diffuse sample transmits
 };
 
 float coat_albedo(Principled p, float mu);
@@ -273,6 +281,18 @@ Principled principled_from(GpuMaterial m, bool front, vec3 wo, vec3 nc) {
         p.irid = clamp(irid.x, 0.0, 1.0);
         p.irid_ior = max(irid.y, 1.0);
         p.irid_nm = max(unpackHalf2x16(m.irid.y).y, 0.0);
+    }
+    p.dt = 0.0;
+    p.dt_color = vec3(0.0);
+    p.dt_p = 0.0;
+    if (MAT_DIFFTRANS) {
+        vec2 fr = unpackHalf2x16(m.dtrans.x);
+        p.dt = clamp(fr.x, 0.0, 1.0);
+        p.dt_color = clamp(vec3(fr.y, unpackHalf2x16(m.dtrans.y)), vec3(0.0), vec3(1.0));
+        // The diffuse lobe's two sides in proportion to what each scatters.
+        float back = p.dt * luminance(p.dt_color);
+        float front = (1.0 - p.dt) * luminance(p.base);
+        p.dt_p = back > 0.0 ? back / (back + front) : 0.0;
     }
     p.w_metal = metallic;
     p.w_glass = (1.0 - metallic) * transmission;
@@ -551,7 +571,8 @@ vec3 thin_film(Principled p, float c, vec3 f0) {
 // the general code below reduces to base / pi with cosine sampling, so eval
 // and sample take that branch and skip the GGX terms whose weights are zero.
 bool principled_lambert(Principled p) {
-    return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0 && p.cc <= 0.0 && p.sh_e_o <= 0.0;
+    return p.w_plastic >= 1.0 && p.layer_f90 <= 0.0 && p.cc <= 0.0 && p.sh_e_o <= 0.0
+        && p.dt <= 0.0;
 }
 
 // Fresnel of the glass interface (exact; a thin sheet reflects like its surface).
@@ -590,7 +611,8 @@ vec4 lobe_probs(Principled p, vec3 wo) {
     float e_metal = p.w_metal > 0.0 && p.alpha >= ALPHA_DELTA ? ggx_e(c, p.alpha) : 1.0;
     float pr = p.w_metal * max(luminance(schlick3(p.base, vec3(1.0), c)) * e_metal, 0.02)
              + p.w_plastic * fl + p.w_glass * max(fg, 0.02);
-    float pd = p.w_plastic * (1.0 - fl) * luminance(p.base);
+    float pd = p.w_plastic * (1.0 - fl)
+             * ((1.0 - p.dt) * luminance(p.base) + p.dt * luminance(p.dt_color));
     float pt = p.w_glass * (1.0 - fg) * luminance(p.base);
     float pm = p.alpha < ALPHA_DELTA ? 0.0
              : p.w_metal * (1.0 - e_metal) * max(luminance(p.ms_fresnel), 0.02);
@@ -630,8 +652,9 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
         vec3 h = normalize(wo + wi);
         float c = dot(wo, h);
         if (p.w_plastic > 0.0) {
-            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi) * p.base * INV_PI;
-            pdf += probs.y * wi.z * INV_PI;
+            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi) * p.base
+                 * ((1.0 - p.dt) * INV_PI);
+            pdf += probs.y * (1.0 - p.dt_p) * wi.z * INV_PI;
         }
         if (probs.w > 0.0) {
             f += metal_ms(p, wo, wi);
@@ -641,7 +664,14 @@ vec3 layers_eval(Principled p, vec3 wo, vec3 wi, out float pdf) {
             f += reflect_fresnel(p, c) * (ggx_d(h, a2) * ggx_g2(wo, wi, a2) / (4.0 * wo.z * wi.z));
             pdf += probs.x * ggx_reflect_pdf(wo, h, a2);
         }
-    } else if (!delta && p.w_glass > 0.0) {
+    } else {
+        if (MAT_DIFFTRANS && p.w_plastic > 0.0 && p.dt > 0.0) {
+            // The diffuse transmission, out of the far side.
+            f += p.w_plastic * p.cc_norm * p.sh_norm * layer_base_scale(p, wi) * p.dt_color
+                 * (p.dt * INV_PI);
+            pdf += probs.y * p.dt_p * -wi.z * INV_PI;
+        }
+        if (delta || !(p.w_glass > 0.0)) return f;
         if (p.thin) {
             vec3 wr = vec3(wi.xy, -wi.z);
             vec3 h = normalize(wo + wr);
@@ -769,8 +799,10 @@ bool principled_pick(Principled p, vec3 wo, vec3 u, out BsdfSample s, out bool e
             wi = reflect(-wo, h);
             if (wi.z <= 0.0) return false;
         } else if (u.x < probs.x + probs.y) {
-            // The diffuse base: cosine.
+            // The diffuse base: cosine, on the far side for its transmitted
+            // share (u.x within the lobe's interval picks the side).
             wi = cosine_hemisphere(u.yz);
+            if (MAT_DIFFTRANS && (u.x - probs.x) < p.dt_p * probs.y) wi.z = -wi.z;
         } else if (u.x >= probs.x + probs.y + probs.z) {
             // The metal's multiple scattering.
             wi = ms_sample(p, u.yz);

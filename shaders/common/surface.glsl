@@ -135,7 +135,7 @@ void turn_frame(GpuTextureView view, inout vec3 t, inout vec3 b) {
 
 // The texture view of value slot `slot` of m (apply_textures), NO_TEXTURE
 // when it has none or the scene's materials never use what it scales.
-#define TEXTURE_SLOTS 12u
+#define TEXTURE_SLOTS 14u
 uint texture_slot(GpuMaterial m, uint slot) {
     switch (slot) {
     case 0u: return m.textures.x;                      // base colour
@@ -148,6 +148,8 @@ uint texture_slot(GpuMaterial m, uint slot) {
     case 7u: return MAT_SPECULAR ? m.ext_textures.x : NO_TEXTURE;  // specular strength
     case 8u: return MAT_SPECULAR ? m.ext_textures.y : NO_TEXTURE;  // specular colour
     case 9u: return MAT_GLASS ? m.ext_textures.z : NO_TEXTURE;     // transmission
+    case 12u: return MAT_DIFFTRANS ? m.dtrans.z : NO_TEXTURE;      // diffuse transmission
+    case 13u: return MAT_DIFFTRANS ? m.dtrans.w : NO_TEXTURE;      // its colour
     default:
         // KHR_materials_iridescence's factor (10) and thickness (11).
         if (!MAT_IRIDESCENCE || (m.flags.w & MATERIAL_IRIDESCENT) == 0u) return NO_TEXTURE;
@@ -190,6 +192,20 @@ void apply_texel(inout GpuMaterial m, uint slot, vec4 t) {
     case 10u: {
         vec2 fi = unpackHalf2x16(m.irid.x);
         m.irid.x = packHalf2x16(vec2(fi.x * t.r, fi.y));
+        break;
+    }
+    // KHR_materials_diffuse_transmission: factor x alpha, colour x rgb
+    // (sRGB view).
+    case 12u: {
+        vec2 fr = unpackHalf2x16(m.dtrans.x);
+        m.dtrans.x = packHalf2x16(vec2(fr.x * t.a, fr.y));
+        break;
+    }
+    case 13u: {
+        vec2 fr = unpackHalf2x16(m.dtrans.x);
+        vec2 gb = unpackHalf2x16(m.dtrans.y) * t.gb;
+        m.dtrans.x = packHalf2x16(vec2(fr.x, fr.y * t.r));
+        m.dtrans.y = packHalf2x16(gb);
         break;
     }
     default: {

@@ -113,7 +113,7 @@ pub fn default_patch_size(scene: &Scene) -> f32 {
 }
 
 /// The diffuse reflectance radiosity gives each material: the base colour
-/// under what the metal and transmissive parts take away, below 1 so that
+/// under what the metal, transmissive and translucent parts take away, below 1 so that
 /// every shot loses power. Names what it had to simplify.
 fn reflectances(scene: &Scene, warnings: &mut Vec<String>) -> Vec<Vec3> {
     let mut glossy = Vec::new();
@@ -127,13 +127,19 @@ fn reflectances(scene: &Scene, warnings: &mut Vec<String>) -> Vec<Vec3> {
                 || m.specular > 0.0
                 || m.clearcoat.weight > 0.0
                 || m.sheen.color.max_element() > 0.0
+                || m.diffuse_transmission.factor > 0.0
             {
                 glossy.push(m.name.clone());
             }
             if m.base_color_texture.is_some() || m.emissive_texture.is_some() {
                 textured.push(m.name.clone());
             }
-            let base = m.base_color.truncate() * (1.0 - m.metallic) * (1.0 - m.transmission);
+            // (A translucent material's transmitted share is light the
+            // solver does not carry through the surface.)
+            let base = m.base_color.truncate()
+                * (1.0 - m.metallic)
+                * (1.0 - m.transmission)
+                * (1.0 - m.diffuse_transmission.factor.clamp(0.0, 1.0));
             base.clamp(Vec3::ZERO, Vec3::splat(0.999))
         })
         .collect();

@@ -93,8 +93,10 @@ impl MaterialFeatures {
     pub const IRIDESCENCE: u32 = 32;
     /// KHR_materials_anisotropy.
     pub const ANISOTROPY: u32 = 64;
-    pub const ALL: MaterialFeatures = MaterialFeatures(127);
-    const NAMES: [(u32, &'static str); 7] = [
+    /// KHR_materials_diffuse_transmission.
+    pub const DIFFUSE_TRANSMISSION: u32 = 128;
+    pub const ALL: MaterialFeatures = MaterialFeatures(255);
+    const NAMES: [(u32, &'static str); 8] = [
         (Self::METAL, "metal"),
         (Self::GLASS, "glass"),
         (Self::SPECULAR, "specular"),
@@ -102,6 +104,7 @@ impl MaterialFeatures {
         (Self::SHEEN, "sheen"),
         (Self::IRIDESCENCE, "iridescence"),
         (Self::ANISOTROPY, "anisotropy"),
+        (Self::DIFFUSE_TRANSMISSION, "translucent"),
     ];
 
     /// The parts `materials` use (as the device reads them).
@@ -118,6 +121,10 @@ impl MaterialFeatures {
                 (rg[0] > 0.0 || rg[1] > 0.0 || ba[0] > 0.0, Self::SHEEN),
                 (m.flags[3] & MATERIAL_IRIDESCENT != 0, Self::IRIDESCENCE),
                 (m.flags[3] & MATERIAL_ANISOTROPIC != 0, Self::ANISOTROPY),
+                (
+                    unpack_half2(m.dtrans[0])[0] > 0.0,
+                    Self::DIFFUSE_TRANSMISSION,
+                ),
             ] {
                 if on {
                     bits |= bit;

@@ -409,6 +409,16 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> 
                         v[14],
                     ]
                 },
+                dtrans: {
+                    let dt = &m.diffuse_transmission;
+                    let c = dt.color.clamp(Vec3::ZERO, Vec3::ONE);
+                    [
+                        half2(dt.factor.clamp(0.0, 1.0), c.x),
+                        half2(c.y, c.z),
+                        v[15],
+                        v[16],
+                    ]
+                },
             }
         })
         .collect()

@@ -46,6 +46,8 @@ pub fn to_json(scene: &Scene) -> Value {
                 "ior": m.ior,
                 "transmission": m.transmission,
                 "specular": m.specular,
+                "diffuse_transmission": m.diffuse_transmission.factor,
+                "diffuse_transmission_color": v3(m.diffuse_transmission.color),
                 "double_sided": m.double_sided,
                 "triangles": tris,
                 "uvs": uvs,

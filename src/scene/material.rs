@@ -1,6 +1,7 @@
 //! Materials: the principled BSDF's parameters with every glTF extension
 //! vkwave reads (clearcoat, sheen, anisotropy, iridescence, specular,
-//! transmission, volume), texture references, images, procedural marble.
+//! transmission, diffuse transmission, volume), texture references,
+//! images, procedural marble.
 
 use super::*;
 
@@ -64,6 +65,8 @@ pub struct Material {
     pub anisotropy: Anisotropy,
     /// KHR_materials_iridescence (factor 0: none).
     pub iridescence: Iridescence,
+    /// KHR_materials_diffuse_transmission (factor 0: none).
+    pub diffuse_transmission: DiffuseTransmission,
     /// Emits and is shaded from both sides.
     pub double_sided: bool,
     /// Procedural modulation of the base colour, evaluated per shading point.
@@ -137,8 +140,34 @@ impl Default for Iridescence {
     }
 }
 
+/// KHR_materials_diffuse_transmission: the share `factor` of the light
+/// that the dielectric base scatters diffusely leaves through the surface
+/// to the other side instead of back (a Lambertian transmission lobe of
+/// colour `color`, the reflected one keeping the base colour): leaves,
+/// paper, lamp shades, wax. The texture's alpha multiplies the factor, the
+/// colour texture's rgb (sRGB) the colour. Metal and specular transmission
+/// take their shares first, as the extension says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DiffuseTransmission {
+    pub factor: f32,
+    pub color: Vec3,
+    pub texture: Option<TextureRef>,
+    pub color_texture: Option<TextureRef>,
+}
+
+impl Default for DiffuseTransmission {
+    fn default() -> DiffuseTransmission {
+        DiffuseTransmission {
+            factor: 0.0,
+            color: Vec3::ONE,
+            texture: None,
+            color_texture: None,
+        }
+    }
+}
+
 /// How many texture slots a material has (Material::texture_slots).
-pub const MATERIAL_TEXTURE_SLOTS: usize = 15;
+pub const MATERIAL_TEXTURE_SLOTS: usize = 17;
 
 /// A material's texture fields, borrowed with `&` or `&mut`, in slot order.
 macro_rules! texture_fields {
@@ -159,15 +188,17 @@ macro_rules! texture_fields {
             $($borrow)+ $m.anisotropy.texture,
             $($borrow)+ $m.iridescence.texture,
             $($borrow)+ $m.iridescence.thickness_texture,
+            $($borrow)+ $m.diffuse_transmission.texture,
+            $($borrow)+ $m.diffuse_transmission.color_texture,
         ]
     };
 }
 
 /// Which slots hold sRGB colour (base colour, emissive, sheen colour,
-/// specular colour); the rest are linear.
+/// specular colour, diffuse transmission colour); the rest are linear.
 const SLOT_SRGB: [bool; MATERIAL_TEXTURE_SLOTS] = [
     true, false, false, true, false, false, true, false, false, true, false, false, false, false,
-    false,
+    false, false, true,
 ];
 
 /// KHR_materials_sheen: the colour (linear rgb) and roughness of a Charlie
@@ -282,6 +313,7 @@ impl Material {
             sheen: Sheen::default(),
             anisotropy: Anisotropy::default(),
             iridescence: Iridescence::default(),
+            diffuse_transmission: DiffuseTransmission::default(),
             double_sided: true,
             procedural: Procedural::None,
         }

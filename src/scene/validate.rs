@@ -72,12 +72,14 @@ impl Scene {
                 m.iridescence.ior,
                 m.iridescence.thickness_min,
                 m.iridescence.thickness_max,
+                m.diffuse_transmission.factor,
             ];
             if !numbers.iter().all(|x| x.is_finite())
                 || !finite3(m.emission)
                 || !finite3(m.specular_color)
                 || !finite3(m.attenuation_color)
                 || !finite3(m.sheen.color)
+                || !finite3(m.diffuse_transmission.color)
             {
                 return Err(format!("material '{}' has a non-finite value", m.name));
             }

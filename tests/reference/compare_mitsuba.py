@@ -159,7 +159,7 @@ def bsdf(m, images, workdir):
         return {"type": "conductor", "material": "none"}
     if m["transmission"] == 1 and m["roughness"] == 0 and white and not m["metallic"]:
         return {"type": "dielectric", "int_ior": m["ior"], "ext_ior": 1.0}
-    if m["metallic"] or m["transmission"] or m["specular"]:
+    if m["metallic"] or m["transmission"] or m["specular"] or m.get("diffuse_transmission"):
         sys.exit(f"material '{m['name']}' is neither Lambertian, a white perfect mirror nor clear glass")
     if m["base_color_texture"]:
         if any(abs(c - 1.0) > 1e-6 for c in m["base_color"]):

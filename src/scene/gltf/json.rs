@@ -50,6 +50,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
+    "KHR_materials_diffuse_transmission",
     // Decoded with meshoptimizer (compression.rs: decode_meshopt).
     "EXT_meshopt_compression",
     // Decoded with draco-core (draco.rs).

@@ -235,6 +235,36 @@ pub(super) fn apply_anisotropy_iridescence(
     }
 }
 
+/// KHR_materials_diffuse_transmission, read from its JSON: the factor
+/// (times the texture's alpha) and the colour (times the colour texture's
+/// rgb), defaults 0 and white.
+pub(super) fn apply_diffuse_transmission(
+    mat: &mut Material,
+    m: &gltf::Material<'_>,
+    doc: &gltf::Document,
+) {
+    let Some(dt) = m.extension_value("KHR_materials_diffuse_transmission") else {
+        return;
+    };
+    let d = crate::scene::DiffuseTransmission::default();
+    let c = |i: usize| {
+        dt.get("diffuseTransmissionColorFactor")
+            .and_then(|v| v.get(i))
+            .and_then(|x| x.as_f64())
+            .map_or(d.color[i], |x| x as f32)
+    };
+    mat.diffuse_transmission = crate::scene::DiffuseTransmission {
+        factor: dt
+            .get("diffuseTransmissionFactor")
+            .and_then(|x| x.as_f64())
+            .map_or(d.factor, |x| x as f32)
+            .clamp(0.0, 1.0),
+        color: Vec3::new(c(0), c(1), c(2)),
+        texture: json_texture_ref(doc, dt.get("diffuseTransmissionTexture")),
+        color_texture: json_texture_ref(doc, dt.get("diffuseTransmissionColorTexture")),
+    };
+}
+
 pub(super) fn convert_material(
     m: &gltf::Material<'_>,
     doc: &gltf::Document,
@@ -322,8 +352,10 @@ pub(super) fn convert_material(
         sheen: Default::default(),
         anisotropy: Default::default(),
         iridescence: Default::default(),
+        diffuse_transmission: Default::default(),
     };
     apply_clearcoat(&mut mat, m, doc);
+    apply_diffuse_transmission(&mut mat, m, doc);
     apply_anisotropy_iridescence(&mut mat, m, doc);
     if let Some(sh) = m.extension_value("KHR_materials_sheen") {
         let c = |i: usize| {

@@ -7,8 +7,8 @@
 //! vertices or off their plane are errors naming the object and its line.
 
 use super::{
-    Camera, Lens, Light, LightKind, Material, Plane, Procedural, Scene, Shape, ShapeKind, Sphere,
-    Triangle,
+    Camera, DiffuseTransmission, Lens, Light, LightKind, Material, Plane, Procedural, Scene, Shape,
+    ShapeKind, Sphere, Triangle,
 };
 use crate::error::{Error, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
@@ -94,6 +94,10 @@ struct MaterialDef {
     specular: Option<f32>,
     /// A transmissive sheet without volume (no bending), not a solid.
     thin: Option<bool>,
+    /// The share of the diffuse base's scattering that leaves through the
+    /// surface (KHR_materials_diffuse_transmission), and its colour.
+    diffuse_transmission: Option<f32>,
+    diffuse_transmission_color: Option<[f32; 3]>,
     /// Beer-Lambert absorption inside a solid dielectric: the colour white
     /// light has after `attenuation_distance` scene units.
     attenuation_color: Option<[f32; 3]>,
@@ -505,6 +509,17 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
     let roughness = unit(m.roughness, 1.0, "roughness")?;
     let transmission = unit(m.transmission, 0.0, "transmission")?;
     let specular = unit(m.specular, 1.0, "specular")?;
+    let diffuse_transmission = DiffuseTransmission {
+        factor: unit(m.diffuse_transmission, 0.0, "diffuse_transmission")?,
+        color: m.diffuse_transmission_color.map(v3).unwrap_or(Vec3::ONE),
+        ..Default::default()
+    };
+    let dtc = diffuse_transmission.color;
+    if dtc.min_element() < 0.0 || dtc.max_element() > 1.0 {
+        return Err(err(
+            "diffuse_transmission_color components must be in [0, 1]".into(),
+        ));
+    }
     let attenuation_color = m.attenuation_color.map(v3).unwrap_or(Vec3::ONE);
     if attenuation_color.min_element() <= 0.0 || attenuation_color.max_element() > 1.0 {
         return Err(err("attenuation_color components must be in (0, 1]".into()));
@@ -539,6 +554,7 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
         double_sided: m.double_sided.unwrap_or(true),
         procedural,
         specular_color: Vec3::ONE,
+        diffuse_transmission,
         ..Material::diffuse(name, base)
     })
 }
