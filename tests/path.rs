@@ -313,6 +313,74 @@ fn a_translucent_sheet_lets_the_light_behind_it_through() {
     }
 }
 
+/// KHR_materials_volume under diffuse transmission: a translucent slab
+/// (its front and back faces) absorbs along what its diffusely transmitted
+/// rays travel inside it, so a red-absorbing volume turns the light that
+/// comes through cyan, and a clear one lets every channel through alike.
+#[test]
+fn a_translucent_solid_absorbs_inside() {
+    let slab = |attenuation_color: Vec3| {
+        let m = Material {
+            diffuse_transmission: DiffuseTransmission {
+                factor: 1.0,
+                ..Default::default()
+            },
+            attenuation_color,
+            attenuation_distance: 0.25,
+            ..Material::lambert("wax", Vec3::ONE)
+        };
+        let mut triangles = facing_quad(0.0, true, 0);
+        triangles.extend(facing_quad(-0.5, false, 0));
+        Scene {
+            name: "translucent slab".into(),
+            camera: Some(Camera {
+                ortho: Some(0.5),
+                ..camera_on_z(30.0)
+            }),
+            triangles,
+            materials: vec![m],
+            lights: vec![Light {
+                kind: LightKind::Point,
+                position: Vec3::new(0.0, 0.0, -1.5),
+                direction: Vec3::NEG_Z,
+                intensity: Vec3::splat(4.0),
+                range: None,
+            }],
+            ..Default::default()
+        }
+    };
+    let opts = RenderOptions {
+        max_depth: 3,
+        ..path_opts(Arch::Wavefront, 8, 64)
+    };
+    let mean = |r: &vkwave::render::RenderReport| {
+        r.film
+            .pixels
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .sum::<Vec3>()
+            / r.film.pixels.len() as f32
+    };
+    let clear = mean(&render(&slab(Vec3::ONE), &opts));
+    let red_absorbed = mean(&render(&slab(Vec3::new(0.2, 1.0, 1.0)), &opts));
+    assert!(
+        clear.min_element() > 0.01,
+        "the slab lets light through: {clear}"
+    );
+    assert!(
+        (clear.x - clear.y).abs() < 1e-5 * clear.y && (clear.y - clear.z).abs() < 1e-5 * clear.y,
+        "clear: {clear}"
+    );
+    // Green and blue as before; red through at least 0.5 / 0.25 = 2
+    // attenuation lengths: at most 0.2^2 of it.
+    assert!(
+        (red_absorbed.y - clear.y).abs() < 1e-5 * clear.y
+            && red_absorbed.x < 0.04 * clear.x
+            && red_absorbed.x > 0.0,
+        "red-absorbing: {red_absorbed} against clear {clear}"
+    );
+}
+
 /// Beer-Lambert: a clear slab of thickness d with absorption colour c at
 /// distance d transmits c (times the two interfaces' Fresnel transmittance).
 #[test]

@@ -499,8 +499,11 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             segment_only = true;
         } else {
             // A ray that leaves a solid dielectric through its back face
-            // travelled h.t inside it: Beer-Lambert absorption.
-            if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
+            // travelled h.t inside it: Beer-Lambert absorption. (A
+            // translucent solid's diffusely transmitted rays as well.)
+            bool inside_solid = m.params.w > 0.0
+                || (MAT_DIFFTRANS && unpackHalf2x16(m.dtrans.x).x > 0.0);
+            if (!s.front && inside_solid && (m.flags.w & MATERIAL_THIN) == 0u) {
                 r.throughput *= exp(-m.volume.rgb * h.t);
             }
             vec3 le = emitted(m, s.front);
