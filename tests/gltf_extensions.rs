@@ -214,26 +214,34 @@ fn meshopt_compressed_buffers_decode() {
     );
 }
 
+/// Loads quad_doc with `extra` (its materials and extensions), one 1 x 1
+/// image of `texel` as texture 0 and material 0 on the quad, which must load
+/// without warnings.
+fn load_textured_quad(name: &str, texel: [u8; 4], mut extra: Value) -> Scene {
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    extra["textures"] = json!([{"source": 0}]);
+    extra["images"] = json!([{"uri": common::gltf_builder::png_data_uri(1, 1, &texel)}]);
+    let mut d = quad_doc(&mut p, extra);
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), name, &d, &p.bin);
+    assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
+    s
+}
+
 /// KHR_materials_sheen: colour, roughness and their textures.
 #[test]
 fn sheen_materials_load_their_factors_and_textures() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut p = Parts::new();
-    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 128]);
-    let mut d = quad_doc(
-        &mut p,
+    let s = load_textured_quad(
+        "sheen.gltf",
+        [255, 255, 255, 128],
         json!({
             "materials": [{"extensions": {"KHR_materials_sheen": {
                 "sheenColorFactor": [0.9, 0.5, 0.1], "sheenRoughnessFactor": 0.4,
                 "sheenColorTexture": {"index": 0}, "sheenRoughnessTexture": {"index": 0}}}}],
-            "textures": [{"source": 0}],
-            "images": [{"uri": img}],
             "extensionsUsed": ["KHR_materials_sheen"]
         }),
     );
-    d["meshes"][0]["primitives"][0]["material"] = json!(0);
-    let s = load_ok(dir.path(), "sheen.gltf", &d, &p.bin);
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let m = &s.materials[0];
     assert_eq!(m.sheen.color, Vec3::new(0.9, 0.5, 0.1));
     assert_eq!(m.sheen.roughness, 0.4);
@@ -245,11 +253,9 @@ fn sheen_materials_load_their_factors_and_textures() {
 /// and a factor over 1 is clamped, as the extension's range says.
 #[test]
 fn diffuse_transmission_materials_load_their_factors_and_textures() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut p = Parts::new();
-    let img = common::gltf_builder::png_data_uri(1, 1, &[255, 255, 255, 128]);
-    let mut d = quad_doc(
-        &mut p,
+    let s = load_textured_quad(
+        "dt.gltf",
+        [255, 255, 255, 128],
         json!({
             "materials": [
                 {"extensions": {"KHR_materials_diffuse_transmission": {
@@ -260,14 +266,9 @@ fn diffuse_transmission_materials_load_their_factors_and_textures() {
                 {"extensions": {"KHR_materials_diffuse_transmission": {}}},
                 {"extensions": {"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 3.0}}}
             ],
-            "textures": [{"source": 0}],
-            "images": [{"uri": img}],
             "extensionsUsed": ["KHR_materials_diffuse_transmission"]
         }),
     );
-    d["meshes"][0]["primitives"][0]["material"] = json!(0);
-    let s = load_ok(dir.path(), "dt.gltf", &d, &p.bin);
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let dt = &s.materials[0].diffuse_transmission;
     assert_eq!(dt.factor, 0.7);
     assert_eq!(dt.color, Vec3::new(0.9, 0.5, 0.1));
