@@ -326,3 +326,54 @@ fn infinite_plane_outside_the_bvh() {
     let rays = rays_at_origin(&mut r, 4000, 2.0);
     gpu_matches_cpu(&scene, &rays, Kernel::TraceClosest, SphereMethod::Algebraic);
 }
+
+/// Cylinders and cones seen from afar: the hit lies on the surface to well
+/// within the distance offset_ray moves a ray off it (a few 1e-6 of the
+/// coordinates), so a ray leaving the hit inwards (diffuse transmission
+/// towards a light inside) does not hit the wall it leaves. The quadratic
+/// is solved from the ray's closest approach to the axis; solved from the
+/// distant origin, the near root was off by up to 1.5e-5 here, and 1.4% of
+/// the rays of a paper lantern lit from inside found their light occluded.
+#[test]
+fn distant_rays_hit_cylinders_and_cones_on_their_surface() {
+    let m = Mat4::from_scale_rotation_translation(
+        Vec3::new(0.45, 0.6, 0.45),
+        Quat::IDENTITY,
+        Vec3::new(-1.3, 1.1, 0.0),
+    );
+    let inv = m.as_dmat4().inverse();
+    let eye = Vec3::new(0.0, 1.6, 6.5);
+    let mut r = common::rng(5);
+    for kind in [ShapeKind::Cylinder, ShapeKind::Cone] {
+        let scene = one_shape(kind.clone(), m);
+        let (mut worst, mut hits) = (0.0f64, 0);
+        for _ in 0..4000 {
+            // Towards a random point of the shape's bounding box.
+            let target = m.transform_point3(Vec3::new(
+                r.random_range(-1.0..1.0),
+                r.random_range(-0.9..0.9),
+                r.random_range(-1.0..1.0),
+            ));
+            let d = (target - eye).normalize();
+            let Some((t, _)) = cpu_hit(&scene, eye, d) else {
+                continue;
+            };
+            let p = inv.transform_point3(eye.as_dvec3() + t as f64 * d.as_dvec3());
+            if p.y.abs() > 0.999 {
+                continue; // a cap
+            }
+            let radius = if kind == ShapeKind::Cone {
+                0.5 * (1.0 - p.y)
+            } else {
+                1.0
+            };
+            // Off the side, in world units (the side's scale is 0.45).
+            let off = ((p.x * p.x + p.z * p.z).sqrt() - radius).abs() * 0.45;
+            worst = worst.max(off);
+            hits += 1;
+        }
+        eprintln!("{kind:?}: {hits} side hits, farthest {worst:.2e} off the surface");
+        assert!(hits > 1000, "{kind:?}: {hits} hits");
+        assert!(worst < 2e-6, "{kind:?}: a hit {worst:.2e} off the surface");
+    }
+}

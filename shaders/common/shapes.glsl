@@ -98,25 +98,36 @@ bool intersect_shape(GpuShape s, vec3 wo, vec3 wd, float tmin, float tbest, out 
         return polygon_inside(s, p.xz);
     }
     // Cylinder and cone: side quadric plus caps, nearest valid candidate.
+    // The quadratic is solved from the ray's closest approach to the axis
+    // (the origin moved there along d by t0): from a distant origin its c is
+    // a difference of large squares, and the near root's rounding (a few
+    // 1e-6 of the distance) put some hits outside the surface by more than
+    // offset_ray moves a ray off it, so that a shadow ray towards a light
+    // inside (diffuse transmission) hit the wall it left.
     float best = tbest;
     bool found = false;
+    float a_xz = d.x * d.x + d.z * d.z;
+    // (Not for a ray within about half a degree of the axis, whose closest
+    // approach is far along it or nowhere: the old origin is as good.)
+    float t0 = a_xz > 1e-4 * dot(d, d) ? -(o.x * d.x + o.z * d.z) / a_xz : 0.0;
+    vec3 oc = o + t0 * d;
     float a, b, c;
     if (kind == SHAPE_CYLINDER) {
-        a = d.x * d.x + d.z * d.z;
-        b = o.x * d.x + o.z * d.z;
-        c = o.x * o.x + o.z * o.z - 1.0;
+        a = a_xz;
+        b = oc.x * d.x + oc.z * d.z;
+        c = oc.x * oc.x + oc.z * oc.z - 1.0;
     } else {
         // x^2 + z^2 = k^2 (1 - y)^2, k = 1/2
         float k2 = 0.25;
-        float w = 1.0 - o.y;
-        a = d.x * d.x + d.z * d.z - k2 * d.y * d.y;
-        b = o.x * d.x + o.z * d.z + k2 * w * d.y;
-        c = o.x * o.x + o.z * o.z - k2 * w * w;
+        float w = 1.0 - oc.y;
+        a = a_xz - k2 * d.y * d.y;
+        b = oc.x * d.x + oc.z * d.z + k2 * w * d.y;
+        c = oc.x * oc.x + oc.z * oc.z - k2 * w * w;
     }
     float r0, r1;
     if (quadratic_roots(a, b, c, r0, r1)) {
         for (int i = 0; i < 2; ++i) {
-            float tc = i == 0 ? r0 : r1;
+            float tc = t0 + (i == 0 ? r0 : r1);
             float y = o.y + tc * d.y;
             if (tc > tmin && tc < best && y >= -1.0 && y <= 1.0) { best = tc; found = true; }
         }

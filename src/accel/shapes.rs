@@ -103,25 +103,35 @@ pub fn intersect_shape(
             inside.then_some(t)
         }
         kind => {
+            // Solved from the ray's closest approach to the axis, as
+            // shapes.glsl does (a distant origin's c is a difference of
+            // large squares).
+            let a_xz = d.x * d.x + d.z * d.z;
+            let t0 = if a_xz > 1e-4 * d.dot(d) {
+                -(o.x * d.x + o.z * d.z) / a_xz
+            } else {
+                0.0
+            };
+            let oc = o + t0 * d;
             let (a, b, c) = if kind == SHAPE_CYLINDER {
                 (
-                    d.x * d.x + d.z * d.z,
-                    o.x * d.x + o.z * d.z,
-                    o.x * o.x + o.z * o.z - 1.0,
+                    a_xz,
+                    oc.x * d.x + oc.z * d.z,
+                    oc.x * oc.x + oc.z * oc.z - 1.0,
                 )
             } else {
                 let k2 = 0.25;
-                let w = 1.0 - o.y;
+                let w = 1.0 - oc.y;
                 (
-                    d.x * d.x + d.z * d.z - k2 * d.y * d.y,
-                    o.x * d.x + o.z * d.z + k2 * w * d.y,
-                    o.x * o.x + o.z * o.z - k2 * w * w,
+                    a_xz - k2 * d.y * d.y,
+                    oc.x * d.x + oc.z * d.z + k2 * w * d.y,
+                    oc.x * oc.x + oc.z * oc.z - k2 * w * w,
                 )
             };
             let mut best = tbest;
             let mut found = false;
             if let Some((r0, r1)) = quadratic_roots(a, b, c) {
-                for tc in [r0, r1] {
+                for tc in [t0 + r0, t0 + r1] {
                     let y = o.y + tc * d.y;
                     if tc > tmin && tc < best && (-1.0..=1.0).contains(&y) {
                         best = tc;
