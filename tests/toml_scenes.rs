@@ -268,3 +268,81 @@ fn the_documented_example_is_a_valid_scene() {
     assert_eq!(scene.planes.len(), 1);
     assert!(scene.lens.radius > 0.0);
 }
+
+/// An emissive `disk` object is a light: next-event estimation samples it
+/// by area (with MIS against the BSDF's hits), as it does the 64 triangles
+/// of a `[[lights]]` disk of the same size, so both light a floor the same
+/// (within the polygon's 0.16% less area and the noise), in the path tracer
+/// and in Whitted, which sees no light it cannot sample; and the disk
+/// object's image is as smooth as the triangles' (only BSDF sampling found
+/// it before: 0.22 relative error at 256 spp against 0.010 now).
+#[test]
+fn an_emissive_disk_object_is_sampled_as_a_light() {
+    let head = "background = [0.0, 0.0, 0.0]\n\
+        [camera]\nposition = [0.0, 1.5, 4.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 45\n\
+        [materials.grey]\nbase_color = [0.6, 0.6, 0.6]\nspecular = 0.0\n\
+        [materials.lamp]\nbase_color = [0.0, 0.0, 0.0]\nemission = [5.0, 5.0, 5.0]\ndouble_sided = false\n\
+        [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"grey\"\n";
+    let disk = "center = [-0.5, 2.0, 0.0]\nnormal = [0.0, -1.0, 0.0]\nradius = 0.5\n";
+    let dir = tempfile::tempdir().unwrap();
+    let load = |name: &str, text: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        Scene::load(p.to_str().unwrap()).unwrap()
+    };
+    let shape = load(
+        "shape.toml",
+        format!("{head}[[objects]]\ntype = \"disk\"\n{disk}material = \"lamp\"\n"),
+    );
+    let tris = load(
+        "tris.toml",
+        format!("{head}[[lights]]\ntype = \"disk\"\n{disk}radiance = [5.0, 5.0, 5.0]\n"),
+    );
+    assert!(shape.triangles.is_empty() && !shape.shapes.is_empty());
+    for (integrator, arch, spp) in [
+        (Integrator::Path, Arch::Wavefront, 64),
+        (Integrator::Whitted, Arch::Megakernel, 16),
+    ] {
+        let opts = RenderOptions {
+            width: 48,
+            height: 48,
+            spp,
+            integrator,
+            arch,
+            ..Default::default()
+        };
+        let (a, b) = common::with_gpu(|gpu| {
+            let gs = gpu.upload(&shape).unwrap();
+            let a = gpu.render(&gs, &opts, &mut |_| {}).unwrap().film;
+            let gt = gpu.upload(&tris).unwrap();
+            (a, gpu.render(&gt, &opts, &mut |_| {}).unwrap().film)
+        });
+        // The floor and the lit background below the lamp (rows 10 on).
+        let rows = |f: &vkwave::film::Film| -> Vec<f32> {
+            (10..48)
+                .flat_map(|y| (0..48).map(move |x| (x, y)))
+                .map(|(x, y)| f.radiance(x, y).x)
+                .collect()
+        };
+        let (a, b) = (rows(&a), rows(&b));
+        let mean = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
+        let (ma, mb) = (mean(&a), mean(&b));
+        let rmse = (a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| ((x - y) as f64).powi(2))
+            .sum::<f64>()
+            / a.len() as f64)
+            .sqrt()
+            / mb;
+        eprintln!(
+            "{integrator:?}: disk object {ma:.5}, triangle disk {mb:.5}, relative RMSE {rmse:.4}"
+        );
+        assert!(mb > 0.01, "{integrator:?}: the floor is lit ({mb})");
+        assert!(
+            (ma / mb - 1.0).abs() < 0.01,
+            "{integrator:?}: disk object {ma} against triangle disk {mb}"
+        );
+        assert!(rmse < 0.1, "{integrator:?}: the images differ by {rmse}");
+    }
+}

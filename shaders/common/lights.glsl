@@ -71,13 +71,27 @@ bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
 }
 
 // A point on emitter e, uniform by area (u): its position, the geometric
-// normal (a triangle's front side, a sphere's outside), the emissive
-// texture's scale there and the emitter's material.
+// normal (a triangle's front side, a sphere's outside, a disk's +y), the
+// emissive texture's scale there and the emitter's material.
 void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex, out uint light_material) {
     uint eindex = e.prim & PRIM_INDEX_MASK;
+    uint ekind = e.prim >> PRIM_KIND_SHIFT;
     tex = vec3(1.0);
-    // (Emitters are triangles and spheres: without spheres, triangles only.)
-    if (!SCENE_HAS_SPHERES || (e.prim >> PRIM_KIND_SHIFT) == PRIM_TRIANGLE) {
+    // (Emitters are triangles, spheres and disk shapes: without spheres and
+    // shapes, triangles only.)
+    if (SCENE_HAS_SHAPES && ekind == PRIM_SHAPE) {
+        // Uniform on the unit disk (with its hole) in object space, which
+        // the affine object-to-world map keeps uniform by area.
+        GpuShape sh = shapes[eindex];
+        float inner = sh.params.x;
+        float r = sqrt(mix(inner * inner, 1.0, u.x));
+        float phi = 2.0 * PI * u.y;
+        vec3 po = vec3(r * cos(phi), 0.0, r * sin(phi));
+        mat3 w2o = transpose(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz));
+        lp = inverse(w2o) * (po - vec3(sh.w2o0.w, sh.w2o1.w, sh.w2o2.w));
+        nl = shape_normal_to_world(sh, vec3(0.0, 1.0, 0.0));
+        light_material = sh.info.y;
+    } else if (!SCENE_HAS_SPHERES || ekind == PRIM_TRIANGLE) {
         GpuTriangle tri = TRIANGLE(eindex);
         float su = sqrt(u.x);
         float b1 = su * (1.0 - u.y);
@@ -100,7 +114,7 @@ void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex,
     }
 }
 
-// A point on the emissive triangles and spheres, picked by power (u.x) and
+// A point on the emissive triangles, spheres and disks, picked by power (u.x) and
 // uniformly by area (u.yz), seen from p: direction wi, the emitted radiance le
 // towards p, the solid-angle density, and `target`, the point just off the
 // emitter that the shadow ray ends at. False when it adds nothing.
@@ -122,7 +136,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
 
 // Whitted direct light reflected towards wo at s, weighted by `weight`: one
 // shadow ray per punctual light, plus one power-sampled point on the emissive
-// triangles and spheres, with the Blinn-Phong BRDF. A material with diffuse
+// triangles, spheres and disks, with the Blinn-Phong BRDF. A material with diffuse
 // transmission (KHR_materials_diffuse_transmission, factor dt) also lets
 // the light from behind through, Lambertian, its diffuse part split as the
 // path tracer's is: (1 - dt) reflected, dt transmitted in its own colour.

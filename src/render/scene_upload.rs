@@ -5,7 +5,7 @@ use super::bindings::Binding;
 use crate::accel::{BvhStats, GpuGeometry};
 use crate::error::{Error, Result};
 use crate::gpu_types::*;
-use crate::scene::{Camera, LightKind, Procedural, Scene, Wrap, MATERIAL_TEXTURE_SLOTS};
+use crate::scene::{Camera, LightKind, Procedural, Scene, ShapeKind, Wrap, MATERIAL_TEXTURE_SLOTS};
 use crate::vk::{Buffer, CommandContext, DeviceInfo};
 use glam::Vec3;
 use std::time::Duration;
@@ -148,9 +148,11 @@ fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// Emissive triangles and spheres, picked with probability proportional to
-/// their power, and the total power (luminance x area x sides) the GPU needs
-/// to find a hit emitter's pick probability (integrator.glsl: emitter_hit_pdf).
+/// Emissive triangles, spheres and disk shapes (lights.glsl: emitter_point
+/// samples those by area; other emissive shapes are found by BSDF sampling
+/// only), picked with probability proportional to their power, and the
+/// total power (luminance x area x sides) the GPU needs to find a hit
+/// emitter's pick probability (integrator.glsl: emitter_hit_pdf).
 pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
     let emitter = |prim: u32, material: u32, area: f32| {
         let m = &scene.materials[material as usize];
@@ -172,6 +174,20 @@ pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
     list.extend(scene.spheres.iter().enumerate().filter_map(|(i, s)| {
         let area = 4.0 * std::f32::consts::PI * s.radius * s.radius;
         emitter(prim_ref(PRIM_SPHERE, i as u32), s.material, area)
+    }));
+    list.extend(scene.shapes.iter().enumerate().filter_map(|(i, s)| {
+        let ShapeKind::Disk { inner } = s.kind else {
+            return None;
+        };
+        // The unit disk's area, times what the transform does to areas in
+        // its plane (y = 0).
+        let m = s.object_to_world;
+        let scale = m
+            .transform_vector3(Vec3::X)
+            .cross(m.transform_vector3(Vec3::Z))
+            .length();
+        let area = std::f32::consts::PI * (1.0 - inner * inner) * scale;
+        emitter(prim_ref(PRIM_SHAPE, i as u32), s.material, area)
     }));
     let total: f32 = list.iter().map(|e| e.pdf).sum();
     let mut acc = 0.0;
