@@ -269,36 +269,10 @@ fn the_documented_example_is_a_valid_scene() {
     assert!(scene.lens.radius > 0.0);
 }
 
-/// An emissive `disk` object is a light: next-event estimation samples it
-/// by area (with MIS against the BSDF's hits), as it does the 64 triangles
-/// of a `[[lights]]` disk of the same size, so both light a floor the same
-/// (within the polygon's 0.16% less area and the noise), in the path tracer
-/// and in Whitted, which sees no light it cannot sample; and the disk
-/// object's image is as smooth as the triangles' (only BSDF sampling found
-/// it before: 0.22 relative error at 256 spp against 0.010 now).
-#[test]
-fn an_emissive_disk_object_is_sampled_as_a_light() {
-    let head = "background = [0.0, 0.0, 0.0]\n\
-        [camera]\nposition = [0.0, 1.5, 4.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 45\n\
-        [materials.grey]\nbase_color = [0.6, 0.6, 0.6]\nspecular = 0.0\n\
-        [materials.lamp]\nbase_color = [0.0, 0.0, 0.0]\nemission = [5.0, 5.0, 5.0]\ndouble_sided = false\n\
-        [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"grey\"\n";
-    let disk = "center = [-0.5, 2.0, 0.0]\nnormal = [0.0, -1.0, 0.0]\nradius = 0.5\n";
-    let dir = tempfile::tempdir().unwrap();
-    let load = |name: &str, text: String| {
-        let p = dir.path().join(name);
-        std::fs::write(&p, text).unwrap();
-        Scene::load(p.to_str().unwrap()).unwrap()
-    };
-    let shape = load(
-        "shape.toml",
-        format!("{head}[[objects]]\ntype = \"disk\"\n{disk}material = \"lamp\"\n"),
-    );
-    let tris = load(
-        "tris.toml",
-        format!("{head}[[lights]]\ntype = \"disk\"\n{disk}radiance = [5.0, 5.0, 5.0]\n"),
-    );
-    assert!(shape.triangles.is_empty() && !shape.shapes.is_empty());
+/// The floor rows (10 on) of `a` and `b` at 48 x 48, red channel, rendered
+/// by the path tracer (wavefront) and Whitted (megakernel): the same mean
+/// within 1% and images within 0.1 relative RMSE (Whitted: 0.25).
+fn assert_lit_alike(a: &Scene, b: &Scene, what: &str) {
     for (integrator, arch, spp) in [
         (Integrator::Path, Arch::Wavefront, 64),
         (Integrator::Whitted, Arch::Megakernel, 16),
@@ -311,38 +285,123 @@ fn an_emissive_disk_object_is_sampled_as_a_light() {
             arch,
             ..Default::default()
         };
-        let (a, b) = common::with_gpu(|gpu| {
-            let gs = gpu.upload(&shape).unwrap();
-            let a = gpu.render(&gs, &opts, &mut |_| {}).unwrap().film;
-            let gt = gpu.upload(&tris).unwrap();
-            (a, gpu.render(&gt, &opts, &mut |_| {}).unwrap().film)
+        let (fa, fb) = common::with_gpu(|gpu| {
+            let ga = gpu.upload(a).unwrap();
+            let fa = gpu.render(&ga, &opts, &mut |_| {}).unwrap().film;
+            let gb = gpu.upload(b).unwrap();
+            (fa, gpu.render(&gb, &opts, &mut |_| {}).unwrap().film)
         });
-        // The floor and the lit background below the lamp (rows 10 on).
         let rows = |f: &vkwave::film::Film| -> Vec<f32> {
             (10..48)
                 .flat_map(|y| (0..48).map(move |x| (x, y)))
                 .map(|(x, y)| f.radiance(x, y).x)
                 .collect()
         };
-        let (a, b) = (rows(&a), rows(&b));
+        let (ra, rb) = (rows(&fa), rows(&fb));
         let mean = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
-        let (ma, mb) = (mean(&a), mean(&b));
-        let rmse = (a
+        let (ma, mb) = (mean(&ra), mean(&rb));
+        let rmse = (ra
             .iter()
-            .zip(&b)
+            .zip(&rb)
             .map(|(x, y)| ((x - y) as f64).powi(2))
             .sum::<f64>()
-            / a.len() as f64)
+            / ra.len() as f64)
             .sqrt()
             / mb;
-        eprintln!(
-            "{integrator:?}: disk object {ma:.5}, triangle disk {mb:.5}, relative RMSE {rmse:.4}"
-        );
-        assert!(mb > 0.01, "{integrator:?}: the floor is lit ({mb})");
+        eprintln!("{what}, {integrator:?}: {ma:.5} against {mb:.5}, relative RMSE {rmse:.4}");
+        assert!(mb > 0.01, "{what}, {integrator:?}: the floor is lit ({mb})");
         assert!(
             (ma / mb - 1.0).abs() < 0.01,
-            "{integrator:?}: disk object {ma} against triangle disk {mb}"
+            "{what}, {integrator:?}: {ma} against {mb}"
         );
-        assert!(rmse < 0.1, "{integrator:?}: the images differ by {rmse}");
+        // (Whitted takes one emitter sample per hit: at 16 spp two ways of
+        // sampling one lamp differ by their noise, about 0.13.)
+        let limit = if integrator == Integrator::Path {
+            0.1
+        } else {
+            0.25
+        };
+        assert!(
+            rmse < limit,
+            "{what}, {integrator:?}: the images differ by {rmse}"
+        );
     }
+}
+
+/// A floor under an emissive lamp (`lamp`, a TOML object or light).
+fn lamp_scene(dir: &Path, name: &str, lamp: &str) -> Scene {
+    let text = format!(
+        "background = [0.0, 0.0, 0.0]\n\
+        [camera]\nposition = [0.0, 1.5, 4.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 45\n\
+        [materials.grey]\nbase_color = [0.6, 0.6, 0.6]\nspecular = 0.0\n\
+        [materials.lamp]\nbase_color = [0.0, 0.0, 0.0]\nemission = [5.0, 5.0, 5.0]\ndouble_sided = false\n\
+        [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"grey\"\n{lamp}"
+    );
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    Scene::load(p.to_str().unwrap()).unwrap()
+}
+
+/// An emissive `disk` object is a light: next-event estimation samples it
+/// by area (with MIS against the BSDF's hits), as it does the 64 triangles
+/// of a `[[lights]]` disk of the same size, so both light a floor the same
+/// (within the polygon's 0.16% less area and the noise), in the path tracer
+/// and in Whitted, which sees no light it cannot sample; and the disk
+/// object's image is as smooth as the triangles' (only BSDF sampling found
+/// it before: 0.22 relative error at 256 spp against 0.010 now).
+#[test]
+fn an_emissive_disk_object_is_sampled_as_a_light() {
+    let disk = "center = [-0.5, 2.0, 0.0]\nnormal = [0.0, -1.0, 0.0]\nradius = 0.5\n";
+    let dir = tempfile::tempdir().unwrap();
+    let shape = lamp_scene(
+        dir.path(),
+        "shape.toml",
+        &format!("[[objects]]\ntype = \"disk\"\n{disk}material = \"lamp\"\n"),
+    );
+    let tris = lamp_scene(
+        dir.path(),
+        "tris.toml",
+        &format!("[[lights]]\ntype = \"disk\"\n{disk}radiance = [5.0, 5.0, 5.0]\n"),
+    );
+    assert!(shape.triangles.is_empty() && !shape.shapes.is_empty());
+    assert_lit_alike(&shape, &tris, "disk object against triangle disk");
+}
+
+/// An emissive `box` object is a light too, each face picked by its area:
+/// it lights a floor as its twelve triangles do.
+#[test]
+fn an_emissive_box_object_is_sampled_as_a_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let shape = lamp_scene(
+        dir.path(),
+        "box.toml",
+        "[[objects]]\ntype = \"box\"\ncenter = [-0.5, 1.6, 0.0]\nsize = [0.8, 0.2, 0.5]\nrotate = [0.0, 30.0, 10.0]\nmaterial = \"lamp\"\n",
+    );
+    let mut tris = shape.clone();
+    let b = tris.shapes.pop().unwrap();
+    assert!(matches!(b.kind, ShapeKind::Box));
+    let c = |x: f32, y: f32, z: f32| b.object_to_world.transform_point3(glam::Vec3::new(x, y, z));
+    // Two triangles per face, emitting outwards (the lamp is one-sided).
+    for axis in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let at = |u: f32, v: f32| {
+                let mut p = [0.0; 3];
+                p[axis] = side;
+                p[(axis + 1) % 3] = u;
+                p[(axis + 2) % 3] = v;
+                c(p[0], p[1], p[2])
+            };
+            let (q0, q1, q2, q3) = (at(-1.0, -1.0), at(1.0, -1.0), at(1.0, 1.0), at(-1.0, 1.0));
+            let tri = |a, b2, c2| {
+                if side > 0.0 {
+                    vkwave::scene::Triangle::flat([a, b2, c2], b.material)
+                } else {
+                    vkwave::scene::Triangle::flat([a, c2, b2], b.material)
+                }
+            };
+            tris.triangles.push(tri(q0, q1, q2));
+            tris.triangles.push(tri(q0, q2, q3));
+        }
+    }
+    assert_lit_alike(&shape, &tris, "box object against its triangles");
 }

@@ -256,10 +256,10 @@ float power_heuristic(float a, float b) {
 // src/render/scene_upload.rs: emitters. 0 for primitives that are not emitters.
 float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l) {
     uint kind = prim >> PRIM_KIND_SHIFT;
-    // (Of the shapes, disks are emitters: src/render/scene_upload.rs.)
-    bool disk = SCENE_HAS_SHAPES && kind == PRIM_SHAPE
-        && shapes[prim & PRIM_INDEX_MASK].info.x == SHAPE_DISK;
-    if ((kind != PRIM_TRIANGLE && kind != PRIM_SPHERE && !disk) || frame.lens.z <= 0.0) return 0.0;
+    // (Of the shapes, disks and boxes are emitters: src/render/scene_upload.rs.)
+    uint shape_kind = SCENE_HAS_SHAPES && kind == PRIM_SHAPE ? shapes[prim & PRIM_INDEX_MASK].info.x : ~0u;
+    bool sampled_shape = shape_kind == SHAPE_DISK || shape_kind == SHAPE_BOX;
+    if ((kind != PRIM_TRIANGLE && kind != PRIM_SPHERE && !sampled_shape) || frame.lens.z <= 0.0) return 0.0;
     float sides = m.flags.x != 0u ? 2.0 : 1.0;
     float pick_per_area = luminance(m.emission.rgb) * sides / frame.lens.z;
     return pick_per_area * t * t / max(cos_l, 1e-30);

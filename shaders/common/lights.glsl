@@ -71,25 +71,45 @@ bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
 }
 
 // A point on emitter e, uniform by area (u): its position, the geometric
-// normal (a triangle's front side, a sphere's outside, a disk's +y), the
+// normal (a triangle's front side, a sphere's or a box's outside, a disk's +y), the
 // emissive texture's scale there and the emitter's material.
 void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex, out uint light_material) {
     uint eindex = e.prim & PRIM_INDEX_MASK;
     uint ekind = e.prim >> PRIM_KIND_SHIFT;
     tex = vec3(1.0);
-    // (Emitters are triangles, spheres and disk shapes: without spheres and
-    // shapes, triangles only.)
+    // (Emitters are triangles, spheres and disk and box shapes: without
+    // spheres and shapes, triangles only.)
     if (SCENE_HAS_SHAPES && ekind == PRIM_SHAPE) {
-        // Uniform on the unit disk (with its hole) in object space, which
-        // the affine object-to-world map keeps uniform by area.
+        // A disk or a box: uniform in object space, which the affine
+        // object-to-world map keeps uniform by area (within a plane: the
+        // box's faces are picked by their world areas).
         GpuShape sh = shapes[eindex];
-        float inner = sh.params.x;
-        float r = sqrt(mix(inner * inner, 1.0, u.x));
-        float phi = 2.0 * PI * u.y;
-        vec3 po = vec3(r * cos(phi), 0.0, r * sin(phi));
-        mat3 w2o = transpose(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz));
-        lp = inverse(w2o) * (po - vec3(sh.w2o0.w, sh.w2o1.w, sh.w2o2.w));
-        nl = shape_normal_to_world(sh, vec3(0.0, 1.0, 0.0));
+        mat3 o2w = inverse(transpose(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz)));
+        vec3 po, no;
+        if (sh.info.x == SHAPE_DISK) {
+            // The unit disk with its hole.
+            float inner = sh.params.x;
+            float r = sqrt(mix(inner * inner, 1.0, u.x));
+            float phi = 2.0 * PI * u.y;
+            po = vec3(r * cos(phi), 0.0, r * sin(phi));
+            no = vec3(0.0, 1.0, 0.0);
+        } else {
+            // [-1, 1]^3: the pair of faces across axis k by their areas,
+            // then the side and the point within it, from u.x's rest.
+            vec3 w = vec3(length(cross(o2w[1], o2w[2])), length(cross(o2w[2], o2w[0])),
+                          length(cross(o2w[0], o2w[1])));
+            float t = u.x * (w.x + w.y + w.z);
+            uint k = t < w.x ? 0u : (t < w.x + w.y ? 1u : 2u);
+            float lo = k == 0u ? 0.0 : (k == 1u ? w.x : w.x + w.y);
+            float f = clamp((t - lo) / w[k], 0.0, 0.99999994) * 2.0;
+            float side = f < 1.0 ? -1.0 : 1.0;
+            float a = fract(f) * 2.0 - 1.0;
+            float b = u.y * 2.0 - 1.0;
+            po = k == 0u ? vec3(side, a, b) : (k == 1u ? vec3(b, side, a) : vec3(a, b, side));
+            no = k == 0u ? vec3(side, 0.0, 0.0) : (k == 1u ? vec3(0.0, side, 0.0) : vec3(0.0, 0.0, side));
+        }
+        lp = o2w * (po - vec3(sh.w2o0.w, sh.w2o1.w, sh.w2o2.w));
+        nl = shape_normal_to_world(sh, no);
         light_material = sh.info.y;
     } else if (!SCENE_HAS_SPHERES || ekind == PRIM_TRIANGLE) {
         GpuTriangle tri = TRIANGLE(eindex);
@@ -114,7 +134,7 @@ void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex,
     }
 }
 
-// A point on the emissive triangles, spheres and disks, picked by power (u.x) and
+// A point on the emissive triangles, spheres, disks and boxes, picked by power (u.x) and
 // uniformly by area (u.yz), seen from p: direction wi, the emitted radiance le
 // towards p, the solid-angle density, and `target`, the point just off the
 // emitter that the shadow ray ends at. False when it adds nothing.
@@ -136,7 +156,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
 
 // Whitted direct light reflected towards wo at s, weighted by `weight`: one
 // shadow ray per punctual light, plus one power-sampled point on the emissive
-// triangles, spheres and disks, with the Blinn-Phong BRDF. A material with diffuse
+// triangles, spheres, disks and boxes, with the Blinn-Phong BRDF. A material with diffuse
 // transmission (KHR_materials_diffuse_transmission, factor dt) also lets
 // the light from behind through, Lambertian, its diffuse part split as the
 // path tracer's is: (1 - dt) reflected, dt transmitted in its own colour.

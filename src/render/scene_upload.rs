@@ -148,7 +148,7 @@ fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// Emissive triangles, spheres and disk shapes (lights.glsl: emitter_point
+/// Emissive triangles, spheres and disk and box shapes (lights.glsl: emitter_point
 /// samples those by area; other emissive shapes are found by BSDF sampling
 /// only), picked with probability proportional to their power, and the
 /// total power (luminance x area x sides) the GPU needs to find a hit
@@ -176,17 +176,20 @@ pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
         emitter(prim_ref(PRIM_SPHERE, i as u32), s.material, area)
     }));
     list.extend(scene.shapes.iter().enumerate().filter_map(|(i, s)| {
-        let ShapeKind::Disk { inner } = s.kind else {
-            return None;
-        };
-        // The unit disk's area, times what the transform does to areas in
-        // its plane (y = 0).
+        // The canonical shape's area, times what the transform does to
+        // areas in each of its planes.
         let m = s.object_to_world;
-        let scale = m
-            .transform_vector3(Vec3::X)
-            .cross(m.transform_vector3(Vec3::Z))
-            .length();
-        let area = std::f32::consts::PI * (1.0 - inner * inner) * scale;
+        let [ex, ey, ez] = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| m.transform_vector3(a));
+        let area = match s.kind {
+            ShapeKind::Disk { inner } => {
+                std::f32::consts::PI * (1.0 - inner * inner) * ex.cross(ez).length()
+            }
+            // Two 2 x 2 faces across each axis.
+            ShapeKind::Box => {
+                8.0 * (ey.cross(ez).length() + ez.cross(ex).length() + ex.cross(ey).length())
+            }
+            _ => return None,
+        };
         emitter(prim_ref(PRIM_SHAPE, i as u32), s.material, area)
     }));
     let total: f32 = list.iter().map(|e| e.pdf).sum();
