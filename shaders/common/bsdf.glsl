@@ -15,13 +15,20 @@ float blinn_phong_exponent(float roughness) {
     return clamp(2.0 / (a * a) - 2.0, 0.0, 1.0e4);
 }
 
-// The Whitted tracer's BRDF f(wo, wi) for unit vectors on the side of n.
+// The Whitted tracer's diffuse albedo for colour c: what the metal and
+// the 0.04 highlight leave of it.
+vec3 phong_kd(GpuMaterial m, vec3 c) {
+    return c * (1.0 - clamp(m.params.x, 0.0, 1.0)) * (1.0 - 0.04);
+}
+
+// The Whitted tracer's BRDF f(wo, wi) for unit vectors on the side of n,
+// its diffuse term scaled by `diffuse` (1 - the diffuse transmission).
 // Cosine not included. (The path tracer uses principled.glsl instead.)
-vec3 phong_eval(GpuMaterial m, vec3 n, vec3 wo, vec3 wi) {
+vec3 phong_eval(GpuMaterial m, vec3 n, vec3 wo, vec3 wi, float diffuse) {
     float metallic = clamp(m.params.x, 0.0, 1.0);
     vec3 base = m.base_color.rgb;
     vec3 ks = mix(vec3(0.04), base, metallic);
-    vec3 kd = base * (1.0 - metallic) * (1.0 - 0.04);
+    vec3 kd = phong_kd(m, base) * diffuse;
     float shininess = blinn_phong_exponent(m.params.y);
     vec3 h = normalize(wo + wi);
     float nh = max(dot(n, h), 0.0);

@@ -167,8 +167,8 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
         vec2 fr = unpackHalf2x16(m.dtrans.x);
         dt = clamp(fr.x, 0.0, 1.0);
         vec3 color = clamp(vec3(fr.y, unpackHalf2x16(m.dtrans.y)), vec3(0.0), vec3(1.0));
-        // phong_eval's diffuse weight, on the far side.
-        kt = color * (dt * (1.0 - clamp(m.params.x, 0.0, 1.0)) * (1.0 - 0.04) * INV_PI);
+        // phong_eval's diffuse term, on the far side.
+        kt = phong_kd(m, color) * (dt * INV_PI);
     }
     vec3 o_front = offset_ray(s.p, s.ng);
     uint light_count = frame.counts.x;
@@ -197,11 +197,7 @@ void direct_light(Surface s, GpuMaterial m, vec3 wo, vec3 weight, uint pixel, in
             dir = target - o;
             tmax = 1.0 - 1e-4;
         }
-        vec3 f = back ? kt : phong_eval(m, s.ns, wo, wi);
-        if (MAT_DIFFTRANS && !back && dt > 0.0) {
-            // The reflected diffuse part keeps 1 - dt of its weight.
-            f -= dt * (m.base_color.rgb * ((1.0 - clamp(m.params.x, 0.0, 1.0)) * (1.0 - 0.04) * INV_PI));
-        }
+        vec3 f = back ? kt : phong_eval(m, s.ns, wo, wi, 1.0 - dt);
         vec3 c = weight * f * li * abs(cos_s);
         if (emitter) c = c / pdf_solid;
         emit_shadow_ray(o, dir, tmax, c, pixel);
