@@ -19,7 +19,7 @@
 // trace.
 #extension GL_GOOGLE_include_directive : require
 
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 #include "integrator.glsl"
 #include "film.glsl"
@@ -62,31 +62,56 @@ void on_secondary_ray(RayWorkItem item, uint kind) {
     }
 }
 
+// Persistent lanes (Aila & Laine 2009's dynamic fetch): the dispatch has
+// fewer invocations than the batch has pixels (MEGAKERNEL_PIXELS_PER_LANE in
+// src/render/megakernel.rs), and a lane whose path (or ray tree) has ended
+// takes the batch's next pixel from the STAT_NEXT_PIXEL counter, one atomic
+// per subgroup. The lanes of a subgroup so stay busy until the batch runs
+// out, instead of waiting, as one pixel a lane would, for the subgroup's
+// longest path. Each pixel is still shaded once a pass with the same
+// random numbers, so the image is the one-pixel-a-lane image bit for bit.
 void main() {
-    uvec2 gid = gl_GlobalInvocationID.xy;
-    // A converged pixel (adaptive sampling) exits at once.
-    bool in_batch = gid.x < frame.film.x && gid.y < pc.rows
-        && pixel_takes_sample(gid.y * frame.film.x + gid.x);
+    uint pixels = frame.film.x * pc.rows;
     uint rays_by_kind[3] = uint[3](0u, 0u, 0u);
     g_shadow_rays = 0u;
-    if (in_batch) {
-        uint batch_pixel = gid.y * frame.film.x + gid.x;
-        g_radiance = vec3(0.0);
-        g_sp = 0u;
-        g_ns = 0u;
-        RayWorkItem r = camera_ray(batch_pixel);
-        while (true) {
-            rays_by_kind[ray_kind(r.id)] += 1u;
-            Hit h = trace(r.origin, r.dir, 0.0, 1e30, false);
-            shade(r, h, pc.max_depth);
-            if (SHADOW_SLOTS > 0u) {
-                for (uint k = 0u; k < g_ns; ++k) trace_shadow(g_shadow[k]);
-                g_ns = 0u;
-            }
-            if (g_sp == 0u) break;
+    uint batch_pixel = 0u;
+    bool live = false;
+    RayWorkItem r;
+    while (true) {
+        // Idle lanes wait until three quarters of the subgroup's are, then
+        // take consecutive pixels together. (lavapipe, 8 lanes: a lane taking
+        // one as soon as its path ended was as fast or up to 10% slower for
+        // the path tracer, 10-15% slower for Whitted, whose camera rays then
+        // went beside other pixels' reflections instead of beside each other.)
+        uint idle = subgroupBallotBitCount(subgroupBallot(!live));
+        uint lanes = subgroupBallotBitCount(subgroupBallot(true));
+        bool want = !live && 4u * idle >= 3u * lanes;
+        uint next = stats_take(STAT_NEXT_PIXEL, want);
+        if (!live && !want) continue;
+        if (!live) {
+            if (next >= pixels) break;
+            // A converged pixel (adaptive sampling) takes no sample.
+            if (!pixel_takes_sample(next)) continue;
+            batch_pixel = next;
+            g_radiance = vec3(0.0);
+            g_sp = 0u;
+            g_ns = 0u;
+            r = camera_ray(batch_pixel);
+            live = true;
+        }
+        rays_by_kind[ray_kind(r.id)] += 1u;
+        Hit h = trace(r.origin, r.dir, 0.0, 1e30, false);
+        shade(r, h, pc.max_depth);
+        if (SHADOW_SLOTS > 0u) {
+            for (uint k = 0u; k < g_ns; ++k) trace_shadow(g_shadow[k]);
+            g_ns = 0u;
+        }
+        if (g_sp == 0u) {
+            film_add(batch_pixel, g_radiance);
+            live = false;
+        } else {
             r = g_stack[--g_sp];
         }
-        film_add(batch_pixel, g_radiance);
     }
     count_add(STAT_PRIMARY_RAYS, rays_by_kind[RAY_PRIMARY]);
     count_add(STAT_REFLECT_RAYS, rays_by_kind[RAY_REFLECT]);

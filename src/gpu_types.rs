@@ -602,7 +602,10 @@ pub struct GpuStats {
     /// Caustic photons stored this pass, with those past the records'
     /// capacity (lost).
     pub photons: u32,
-    pub pad: [u32; 2],
+    /// Batch pixels the megakernel's persistent lanes took this pass (the
+    /// batch's pixels, plus one for each lane that found none left).
+    pub next_pixels: u32,
+    pub pad: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuStats>() == 48);
 

@@ -72,6 +72,8 @@
 // Caustic photons stored this pass, with those past the records' capacity
 // (photon.comp: those are lost, and the render says so).
 #define STAT_PHOTONS 9
+// The megakernel's persistent lanes: batch pixels handed out this pass.
+#define STAT_NEXT_PIXEL 10
 
 // Ray kinds of the ray tree (src/gpu_types.rs: RAY_*).
 #define RAY_PRIMARY 0u

@@ -1,18 +1,36 @@
 //! The megakernel architecture: one dispatch per sample pass; each invocation
-//! walks its pixel's ray tree depth first with a stack of pending
+//! walks a pixel's ray tree depth first with a stack of pending
 //! `RayWorkItem`s and traces each hit's shadow rays right after its shading,
-//! from the main loop (SHADOW_SLOTS: SceneFeatures::shadow_slots)
+//! from the main loop (SHADOW_SLOTS: SceneFeatures::shadow_slots), then takes
+//! the batch's next pixel (persistent lanes: MEGAKERNEL_PIXELS_PER_LANE)
 //! (shaders/megakernel.comp, over the same shaders/common as the wavefront).
 
 use super::batches::SamplePass;
 use super::*;
 use crate::vk::Recorder;
 
+/// Batch pixels per invocation of the dispatch, on average: the lanes take
+/// pixels from a counter until the batch runs out, so a subgroup's lanes stay
+/// busy while their paths end at different depths. (Any number of lanes
+/// makes the same image; fewer than the device runs at once leave it idle.)
+const MEGAKERNEL_PIXELS_PER_LANE: u32 = 4;
+
+/// Invocations of the megakernel's local size (shaders/megakernel.comp).
+const MEGAKERNEL_GROUP: u32 = 64;
+
 struct Megakernel {
     set: DescriptorSet,
     features: SceneFeatures,
     width: u32,
     rows: u32,
+    max_groups: u32,
+}
+
+/// Workgroups of persistent lanes for a batch of `pixels`.
+fn lane_groups(pixels: u32, max_groups: u32) -> u32 {
+    pixels
+        .div_ceil(MEGAKERNEL_PIXELS_PER_LANE * MEGAKERNEL_GROUP)
+        .clamp(1, max_groups.max(1))
 }
 
 impl SamplePass for Megakernel {
@@ -35,7 +53,7 @@ impl SamplePass for Megakernel {
             pipe(pipelines, Kernel::Megakernel, self.features),
             &self.set,
             bytemuck::bytes_of(push),
-            [self.width.div_ceil(8), push.rows.div_ceil(8), 1],
+            [lane_groups(self.width * push.rows, self.max_groups), 1, 1],
         );
         rec.compute_barrier();
     }
@@ -55,8 +73,10 @@ pub(super) fn render(
     // The film is 16 bytes a pixel, the AOVs 48: no buffer may pass the range.
     let per_pixel = if opts.aov { AOV_BYTES } else { 16 };
     let max_rows_by_buffer = info.max_buffer_bytes() / (w as u64 * per_pixel);
-    let max_rows_by_groups = info.max_compute_work_group_count[1] as u64 * 8;
-    let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_groups) as u32;
+    // A batch's pixel index and the lanes' counter past it are u32s.
+    let max_rows_by_index = (u32::MAX / 2) as u64 / w as u64;
+    let mut rows = (h as u64).min(max_rows_by_buffer).min(max_rows_by_index) as u32;
+    let max_groups = info.max_compute_work_group_count[0];
     if let Some(cap) = opts.max_batch_rows {
         rows = rows.min(cap.max(1));
     }
@@ -66,6 +86,7 @@ pub(super) fn render(
         features,
         width: w,
         rows,
+        max_groups,
     };
     let mut report = RenderReport::new(w, h, rows, opts.aov);
     batches::run(r, &c, &arch, opts, &mut report, progress)?;
