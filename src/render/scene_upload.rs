@@ -122,12 +122,12 @@ impl Fixed {
 /// branch per lane and per dword, a texel fetch one 16-byte load per lane
 /// without branches (docs/benchmark.md).
 ///
-/// lavapipe at other than 8 lanes (LP_NATIVE_VECTOR_WIDTH=128 or 512 on
-/// this AVX2 host) reads storage rows too: Mesa 25.0.7's texel fetch there,
-/// inside the persistent-lane megakernel's loop, returned empty rows at 16
-/// lanes (every ray missed) and crashed at 4 (an aligned 32-byte store to
-/// a 16-byte-aligned frame); the storage loads render the same image as at
-/// 8 lanes (tests/portability.rs).
+/// lavapipe at other than 8 lanes (LP_NATIVE_VECTOR_WIDTH=128 or 512)
+/// reads storage rows too: Mesa 25.0.7's texel fetch there, inside the
+/// persistent-lane megakernel's loop, returned empty rows at 16 lanes on an
+/// AVX-512 host (every ray missed) and crashed at 4 on an AVX one (an
+/// aligned 32-byte store to a 16-byte-aligned frame); the storage loads
+/// render the same image as at 8 lanes (tests/portability.rs, docs/devices.md).
 fn storage_rows(info: &crate::vk::DeviceInfo, node_bytes: usize, leaf_bytes: usize) -> bool {
     if std::env::var("VKWAVE_TRAVERSAL_ROWS").is_ok_and(|v| v == "storage") {
         return true;
