@@ -76,7 +76,6 @@ void main() {
     g_shadow_rays = 0u;
     uint batch_pixel = 0u;
     bool live = false;
-    RayWorkItem r;
     while (true) {
         // Idle lanes wait until three quarters of the subgroup's are, then
         // take consecutive pixels together. (lavapipe, 8 lanes: a lane taking
@@ -94,11 +93,15 @@ void main() {
             if (!pixel_takes_sample(next)) continue;
             batch_pixel = next;
             g_radiance = vec3(0.0);
-            g_sp = 0u;
             g_ns = 0u;
-            r = camera_ray(batch_pixel);
+            // The camera ray goes on the stack too, so that every ray the
+            // loop traces comes from one place and none is carried around
+            // the loop (the same speed; the cold compile 0-10% shorter).
+            g_stack[0] = camera_ray(batch_pixel);
+            g_sp = 1u;
             live = true;
         }
+        RayWorkItem r = g_stack[--g_sp];
         rays_by_kind[ray_kind(r.id)] += 1u;
         Hit h = trace(r.origin, r.dir, 0.0, 1e30, false);
         shade(r, h, pc.max_depth);
@@ -109,8 +112,6 @@ void main() {
         if (g_sp == 0u) {
             film_add(batch_pixel, g_radiance);
             live = false;
-        } else {
-            r = g_stack[--g_sp];
         }
     }
     count_add(STAT_PRIMARY_RAYS, rays_by_kind[RAY_PRIMARY]);
