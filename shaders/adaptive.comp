@@ -1,8 +1,8 @@
 #version 460
 // Adaptive sampling pass "adaptive" (--adaptive), recorded before every sample
 // pass of a batch: decides which batch pixels take this pass's sample and
-// lists them, so the wavefront generates camera rays for those pixels only
-// and the megakernel's other invocations exit at once.
+// lists them, so both architectures trace camera rays for those pixels only
+// (film.glsl: sampled_pixels, sampled_pixel).
 //   pc.count == 0 (the batch's first pass): every pixel is live;
 //   pc.count == 1: the live set stays as it is;
 //   pc.count == 2 (a convergence check): a live pixel stays live while it or
@@ -16,12 +16,10 @@
 // The live pixels' indices go to adaptive[n ..], their count to
 // stats[STAT_LIVE_PIXELS] (the host reads it to end a batch early).
 #extension GL_GOOGLE_include_directive : require
-#extension GL_KHR_shader_subgroup_basic : require
-#extension GL_KHR_shader_subgroup_ballot : require
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
-#include "bindings.glsl"
+#include "counters.glsl"
 
 #define ADAPTIVE_MIN_LUMINANCE 1e-3
 
@@ -67,10 +65,6 @@ void main() {
         adaptive[i] = live ? 1u : 0u;
     }
     // One atomic per subgroup; within a subgroup the list keeps pixel order.
-    uvec4 ballot = subgroupBallot(live);
-    uint total = subgroupBallotBitCount(ballot);
-    uint base = 0u;
-    if (subgroupElect() && total > 0u) base = atomicAdd(stats[STAT_LIVE_PIXELS], total);
-    base = subgroupBroadcastFirst(base);
-    if (live) adaptive[n + base + subgroupBallotExclusiveBitCount(ballot)] = i;
+    uint at = stats_take(STAT_LIVE_PIXELS, live);
+    if (live) adaptive[n + at] = i;
 }

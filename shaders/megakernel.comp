@@ -68,10 +68,12 @@ void on_secondary_ray(RayWorkItem item, uint kind) {
 // takes the batch's next pixel from the STAT_NEXT_PIXEL counter, one atomic
 // per subgroup. The lanes of a subgroup so stay busy until the batch runs
 // out, instead of waiting, as one pixel a lane would, for the subgroup's
-// longest path. Each pixel is still shaded once a pass with the same
-// random numbers, so the image is the one-pixel-a-lane image bit for bit.
+// longest path. The pixels are those taking this pass's sample (with
+// --adaptive, only the live ones: film.glsl's sampled_pixel). Each is still
+// shaded once a pass with the same random numbers, so the image is the
+// one-pixel-a-lane image bit for bit.
 void main() {
-    uint pixels = frame.film.x * pc.rows;
+    uint pixels = sampled_pixels();
     uint rays_by_kind[3] = uint[3](0u, 0u, 0u);
     g_shadow_rays = 0u;
     uint batch_pixel = 0u;
@@ -89,9 +91,7 @@ void main() {
         if (!live && !want) continue;
         if (!live) {
             if (next >= pixels) break;
-            // A converged pixel (adaptive sampling) takes no sample.
-            if (!pixel_takes_sample(next)) continue;
-            batch_pixel = next;
+            batch_pixel = sampled_pixel(next);
             g_radiance = vec3(0.0);
             g_ns = 0u;
             // The camera ray goes on the stack too, so that every ray the

@@ -14,15 +14,21 @@ void count_add(int slot, uint n) {
     }
 }
 
-// Takes one item of the work counted by stats[slot] for every active
-// invocation with want (one atomic per subgroup); the others get 0.
-uint stats_take(int slot, bool want) {
-    uvec4 ballot = subgroupBallot(want);
-    uint total = subgroupBallotBitCount(ballot);
-    uint base = 0u;
-    if (subgroupElect() && total > 0u) base = atomicAdd(stats[slot], total);
-    base = subgroupBroadcastFirst(base);
-    return want ? base + subgroupBallotExclusiveBitCount(ballot) : 0u;
-}
+// One atomic per subgroup for a count in BUF[slot]: NAME(slot, want)
+// adds the number of active invocations with want and gives each of them
+// its own value of the count before (in lane order), the others 0. For
+// work handed out (stats_take) and queue and list slots (queue.glsl,
+// adaptive.comp).
+#define DEFINE_SUBGROUP_TAKE(NAME, BUF) \
+    uint NAME(uint slot, bool want) { \
+        uvec4 ballot = subgroupBallot(want); \
+        uint total = subgroupBallotBitCount(ballot); \
+        uint base = 0u; \
+        if (subgroupElect() && total > 0u) base = atomicAdd(BUF[slot], total); \
+        base = subgroupBroadcastFirst(base); \
+        return want ? base + subgroupBallotExclusiveBitCount(ballot) : 0u; \
+    }
+
+DEFINE_SUBGROUP_TAKE(stats_take, stats)
 
 #endif

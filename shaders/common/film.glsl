@@ -9,6 +9,19 @@ bool pixel_takes_sample(uint batch_pixel) {
     return (frame.counts.w & FRAME_ADAPTIVE) == 0u || adaptive[batch_pixel] != 0u;
 }
 
+// The batch pixels that take this pass's sample: all of them, or with
+// --adaptive adaptive.comp's list of the live ones (its k-th is
+// sampled_pixel(k)), so converged pixels cost no invocation.
+uint sampled_pixels() {
+    bool listed = (frame.counts.w & FRAME_ADAPTIVE) != 0u;
+    return listed ? stats[STAT_LIVE_PIXELS] : pc.rows * frame.film.x;
+}
+
+uint sampled_pixel(uint k) {
+    bool listed = (frame.counts.w & FRAME_ADAPTIVE) != 0u;
+    return listed ? adaptive[pc.rows * frame.film.x + k] : k;
+}
+
 // Adds one sample; a NaN or infinite sample is dropped and counted. With
 // AOVs on, the sample's luminance and its square are summed too (the first
 // and second moments behind a per-pixel variance). A dropped sample counts

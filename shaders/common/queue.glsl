@@ -5,11 +5,13 @@
 #define VKWAVE_QUEUE_GLSL
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_ballot : require
-#include "bindings.glsl"
+#include "counters.glsl"
 
 #ifndef QUEUE_APPEND_NAIVE
 #define QUEUE_APPEND_NAIVE 0
 #endif
+
+DEFINE_SUBGROUP_TAKE(counters_take, counters)
 
 // Slot for one item in the queue counted by counters[slot]; all active
 // invocations call it, those with want == false take no slot.
@@ -17,12 +19,7 @@ uint queue_append(uint slot, bool want) {
 #if QUEUE_APPEND_NAIVE
     return want ? atomicAdd(counters[slot], 1u) : 0u;
 #else
-    uvec4 ballot = subgroupBallot(want);
-    uint total = subgroupBallotBitCount(ballot);
-    uint base = 0u;
-    if (subgroupElect() && total > 0u) base = atomicAdd(counters[slot], total);
-    base = subgroupBroadcastFirst(base);
-    return base + subgroupBallotExclusiveBitCount(ballot);
+    return counters_take(slot, want);
 #endif
 }
 

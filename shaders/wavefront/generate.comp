@@ -8,6 +8,7 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 #include "queue.glsl"
 #include "integrator.glsl"
+#include "film.glsl"
 
 // Unused hooks of the shared integrator (this pass only makes camera rays).
 void on_radiance(uint pixel, vec3 value) {}
@@ -16,12 +17,6 @@ void on_secondary_ray(RayWorkItem item, uint kind) {}
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if ((frame.counts.w & FRAME_ADAPTIVE) != 0u) {
-        uint n = pc.rows * frame.film.x;
-        if (i >= stats[STAT_LIVE_PIXELS]) return;
-        queue_in_a_store(i, pc.capacity, camera_ray(adaptive[n + i]));
-        return;
-    }
-    if (i >= pc.rows * frame.film.x) return;
-    queue_in_a_store(i, pc.capacity, camera_ray(i));
+    if (i >= sampled_pixels()) return;
+    queue_in_a_store(i, pc.capacity, camera_ray(sampled_pixel(i)));
 }
