@@ -17,20 +17,21 @@ pub enum Arch {
 }
 
 impl Arch {
-    /// The default for an integrator on a device, from the benchmark on
-    /// lavapipe (docs/benchmark.md): the path tracer's paths diverge from the first
-    /// bounce, and the wavefront's compaction makes it 20-34% faster on every
-    /// scene; Whitted's shallow, coherent ray trees gain little from it, and
-    /// on a CPU device the queue traffic between passes costs about what the
-    /// traversal does, so the megakernel is faster there on small scenes
-    /// (0.95-1.6x). No GPU has been measured yet, so every device gets the
-    /// measured winner.
+    /// The default for an integrator on a device, from the benchmark
+    /// (docs/benchmark.md): the megakernel for every integrator. Whitted's
+    /// shallow, coherent ray trees gain little from the wavefront's
+    /// compaction, whose queue traffic on a CPU device costs about what the
+    /// traversal does; and since the megakernel's lanes take new pixels as
+    /// their paths end (persistent lanes), the path tracer's lanes stay busy
+    /// without the queues too: on lavapipe 25.0.7 at 256 and 512 pixels,
+    /// 8 spp, wavefront / megakernel GPU time 0.96-1.20 on cornell,
+    /// 1.01-1.04 with glass, 1.5-1.75 on spheres, 1.4-2.3 on the textured
+    /// and shape scenes (12 scenes, none slower than 0.96); SwiftShader's
+    /// megakernel was faster too. No GPU has been measured yet, so every
+    /// device gets the measured winner.
     pub fn default_for(info: &crate::vk::DeviceInfo, integrator: Integrator) -> Arch {
-        let _ = info;
-        match integrator {
-            Integrator::Path => Arch::Wavefront,
-            Integrator::Whitted | Integrator::Radiosity => Arch::Megakernel,
-        }
+        let _ = (info, integrator);
+        Arch::Megakernel
     }
 
     pub fn name(self) -> &'static str {
