@@ -114,6 +114,9 @@ void main() {
     vec3 o, d, beta;
     float range;
     if (!emit_photon(rng, o, d, beta, range)) return;
+    // The photon's wavelength once a dispersive dielectric gave it one
+    // (spectral.glsl: in the bits of a ray id).
+    uint spectral_id = 0u;
     // A photon stored after k delta scatterings serves a path-tracer vertex
     // whose caustic path (that vertex, k delta vertices, the light) fits in
     // --max-depth: k <= max_depth - 2.
@@ -129,6 +132,7 @@ void main() {
         if (!s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u) {
             beta *= exp(-m.volume.rgb * h.t);
         }
+        if (MAT_DISPERSION) disperse(spectral_id, beta, m, rng);
         Frame fr = shading_frame(s);
         vec3 wo = to_local(fr, -d);
         Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));

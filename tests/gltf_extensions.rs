@@ -112,6 +112,7 @@ fn material_variants_pick_mapped_materials() {
     d["meshes"][0]["primitives"][0]["extensions"] = json!({"KHR_materials_variants": {"mappings": [
         {"material": 1, "variants": [0]}, {"material": 2, "variants": [1]}]}});
     d["materials"][2]["extensions"] = json!({"KHR_materials_dispersion": {"dispersion": 0.5}});
+    d["materials"][1]["extensions"] = json!({"KHR_materials_dispersion": {"dispersion": -1.0}});
     let path = write(dir.path(), "variants.gltf", &d, &p.bin);
     let load = |variant: Option<&str>| {
         Scene::load_with(
@@ -130,13 +131,24 @@ fn material_variants_pick_mapped_materials() {
         "{:?}",
         s.warnings
     );
-    assert_eq!(material_of(&load(Some("Red")).unwrap()), "red");
+    let red = load(Some("Red")).unwrap();
+    assert_eq!(material_of(&red), "red");
+    assert!(
+        red.warnings
+            .iter()
+            .any(|w| w.contains("material 'red'") && w.contains("dispersion -1")),
+        "{:?}",
+        red.warnings
+    );
     let blue = load(Some("1")).unwrap();
     assert_eq!(material_of(&blue), "blue");
+    // KHR_materials_dispersion is read (and rendered by the path tracer).
+    assert_eq!(
+        blue.materials[blue.triangles[0].material as usize].dispersion,
+        0.5
+    );
     assert!(
-        blue.warnings
-            .iter()
-            .any(|w| w.contains("KHR_materials_dispersion is not rendered")),
+        !blue.warnings.iter().any(|w| w.contains("material 'blue'")),
         "{:?}",
         blue.warnings
     );

@@ -99,6 +99,10 @@ fn examples_contain_what_they_document() {
     let paper = &by_name("paper").diffuse_transmission;
     assert_eq!(paper.factor, 0.7);
     assert_eq!(paper.color, glam::Vec3::new(0.7, 1.0, 0.7));
+    let prism = load("prism.toml");
+    let flint = prism.materials.iter().find(|m| m.name == "flint").unwrap();
+    assert_eq!((flint.ior, flint.dispersion), (1.62, 0.8));
+    assert_eq!(prism.shapes.len(), 5, "the prism's five faces");
     let polys = load("polygons.toml");
     let holes = polys
         .shapes
@@ -222,6 +226,7 @@ fn invalid_values_name_the_object_and_line() {
             "[0.5, 1.5, 0.5]",
             "diffuse_transmission_color components must be in [0, 1]",
         ),
+        ("dispersion", "-0.1", "dispersion = -0.1 must be >= 0"),
     ] {
         let e = err_of(&format!(
             "{HEAD}[materials.m]\n{key} = {value}\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\n"

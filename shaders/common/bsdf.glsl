@@ -96,7 +96,7 @@ float fbm(vec3 p, uint octaves) {
 // The material at a shading point: procedural patterns modulate base colour.
 GpuMaterial material_at(GpuMaterial m, vec3 p) {
     if (m.flags.y == 1u) {
-        float n = fbm(p * 2.0, m.flags.z);
+        float n = fbm(p * 2.0, m.flags.z & 0xFFFFu);
         float veins = 0.5 + 0.5 * sin(6.0 * (p.x + p.y) + 12.0 * n);
         m.base_color.rgb = mix(m.base_color.rgb * 0.12, m.base_color.rgb, veins);
     }

@@ -14,13 +14,14 @@
 #include "radiosity.glsl"
 #include "medium.glsl"
 #include "photons.glsl"
+#include "spectral.glsl"
 
 void on_radiance(uint pixel, vec3 value);
 void on_secondary_ray(RayWorkItem item, uint kind);
 
-// The ray's place in the tree without the caustic flags (types.glsl:
-// RAY_TREE_MASK; without caustics there are none).
-uint ray_tree(uint id) { return SCENE_HAS_CAUSTICS ? id & RAY_TREE_MASK : id; }
+// The ray's place in the tree without the caustic flag and the wavelength
+// (types.glsl: RAY_TREE_MASK; without caustics and dispersion there are none).
+uint ray_tree(uint id) { return (SCENE_HAS_CAUSTICS || MAT_DISPERSION) ? id & RAY_TREE_MASK : id; }
 
 uint ray_depth(uint id) { return uint(findMSB(ray_tree(id))); }
 
@@ -523,6 +524,8 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
                 on_radiance(r.pixel, r.throughput * le * w);
             }
             if ((frame.counts.w & FRAME_GUIDE_ONLY) != 0u && !chain) return;
+            // (After the emission, which the path's wavelength does not weight.)
+            if (MAT_DISPERSION) disperse(r.id, r.throughput, m, rng);
             fr = shading_frame(s);
             wo = to_local(fr, -r.dir);
             p = principled_from(m, s.front, wo, to_local(fr, s.nc));

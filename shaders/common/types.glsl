@@ -80,11 +80,12 @@
 #define RAY_REFLECT 1u
 #define RAY_REFRACT 2u
 // The path tracer's ray id (integrator.glsl) is the ray's place in the tree
-// (depth = its highest bit, MAX_DEPTH_LIMIT at most) in the low bits, and a
+// (depth = its highest bit, MAX_DEPTH_LIMIT at most) in the low 17 bits,
+// the path's wavelength above them (MAT_DISPERSION; spectral.glsl), and a
 // flag of the caustic photons (SCENE_HAS_CAUSTICS) above: the path made a
 // non-delta scattering (so an emitter a delta ray of it reaches ends a
 // caustic path, the photons' to count).
-#define RAY_TREE_MASK 0x3FFFFFFFu
+#define RAY_TREE_MASK 0x1FFFFu
 #define RAY_DIFFUSED 0x40000000u
 // Deepest ray tree either architecture traces (--max-depth); the megakernel's
 // per-invocation stack of pending rays holds MAX_DEPTH_LIMIT + 1 entries.

@@ -95,8 +95,11 @@ impl MaterialFeatures {
     pub const ANISOTROPY: u32 = 64;
     /// KHR_materials_diffuse_transmission.
     pub const DIFFUSE_TRANSMISSION: u32 = 128;
-    pub const ALL: MaterialFeatures = MaterialFeatures(255);
-    const NAMES: [(u32, &'static str); 8] = [
+    /// KHR_materials_dispersion on a solid dielectric (the path tracer's
+    /// paths take a wavelength there: spectral.glsl).
+    pub const DISPERSION: u32 = 256;
+    pub const ALL: MaterialFeatures = MaterialFeatures(511);
+    const NAMES: [(u32, &'static str); 9] = [
         (Self::METAL, "metal"),
         (Self::GLASS, "glass"),
         (Self::SPECULAR, "specular"),
@@ -105,6 +108,7 @@ impl MaterialFeatures {
         (Self::IRIDESCENCE, "iridescence"),
         (Self::ANISOTROPY, "anisotropy"),
         (Self::DIFFUSE_TRANSMISSION, "translucent"),
+        (Self::DISPERSION, "dispersive"),
     ];
 
     /// The parts `materials` use (as the device reads them).
@@ -125,6 +129,7 @@ impl MaterialFeatures {
                     unpack_half2(m.dtrans[0])[0] > 0.0,
                     Self::DIFFUSE_TRANSMISSION,
                 ),
+                (unpack_half2(m.flags[2])[1] > 0.0, Self::DISPERSION),
             ] {
                 if on {
                     bits |= bit;

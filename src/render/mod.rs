@@ -20,6 +20,7 @@ mod probes;
 mod radiosity;
 mod report;
 mod scene_upload;
+pub mod spectral;
 mod upscale;
 mod wavefront;
 

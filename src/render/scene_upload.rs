@@ -379,7 +379,16 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> 
                 flags: [
                     m.double_sided as u32,
                     pattern,
-                    octaves,
+                    // The marble's octaves (64 at most) and, above them,
+                    // the dispersion as a half (spectral.glsl) of a solid
+                    // dielectric (a thin sheet's parallel faces do not
+                    // split the colours).
+                    octaves
+                        | if m.thin || m.transmission <= 0.0 {
+                            0
+                        } else {
+                            half2(0.0, m.dispersion.max(0.0)) & 0xFFFF_0000
+                        },
                     (if m.thin { MATERIAL_THIN } else { 0 })
                         | if m.unlit { MATERIAL_UNLIT } else { 0 }
                         | if m.alpha_blend { MATERIAL_BLEND } else { 0 }

@@ -44,6 +44,7 @@ pub fn to_json(scene: &Scene) -> Value {
                 "metallic": m.metallic,
                 "roughness": m.roughness,
                 "ior": m.ior,
+                "dispersion": m.dispersion,
                 "transmission": m.transmission,
                 "specular": m.specular,
                 "diffuse_transmission": m.diffuse_transmission.factor,

@@ -16,6 +16,11 @@ pub struct Material {
     pub metallic: f32,
     pub roughness: f32,
     pub ior: f32,
+    /// KHR_materials_dispersion: 20 / the Abbe number V_d (0: the IOR is
+    /// the same at every wavelength). The path tracer refracts each path at
+    /// one wavelength, with n(lambda) = ior + (ior - 1) dispersion / 20
+    /// (523655 / lambda^2 - 1.5168), lambda in nm (shaders/common/spectral.glsl).
+    pub dispersion: f32,
     pub transmission: f32,
     /// KHR_materials_specular: strength of the dielectric specular layer
     /// (0 makes a pure Lambert surface) and its colour (linear rgb).
@@ -291,6 +296,7 @@ impl Material {
             metallic: 0.0,
             roughness: 1.0,
             ior: 1.5,
+            dispersion: 0.0,
             transmission: 0.0,
             specular: 1.0,
             specular_color: Vec3::ONE,

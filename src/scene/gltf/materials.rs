@@ -316,6 +316,7 @@ pub(super) fn convert_material(
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         ior: m.ior().unwrap_or(1.5),
+        dispersion: 0.0,
         transmission: m
             .transmission()
             .map(|t| t.transmission_factor())
@@ -372,11 +373,16 @@ pub(super) fn convert_material(
         mat.sheen.color_texture = json_texture_ref(doc, sh.get("sheenColorTexture"));
         mat.sheen.roughness_texture = json_texture_ref(doc, sh.get("sheenRoughnessTexture"));
     }
-    if m.extension_value("KHR_materials_dispersion").is_some() {
-        warnings.push(format!(
-            "material '{}': KHR_materials_dispersion is not rendered (no spectral transport); its IOR, at 587.6 nm, is used for every wavelength",
-            mat.name
-        ));
+    if let Some(d) = m.extension_value("KHR_materials_dispersion") {
+        let dispersion = d.get("dispersion").and_then(|x| x.as_f64()).unwrap_or(0.0) as f32;
+        if dispersion.is_finite() && dispersion >= 0.0 {
+            mat.dispersion = dispersion;
+        } else {
+            warnings.push(format!(
+                "material '{}': KHR_materials_dispersion's dispersion {dispersion} is not a finite number >= 0; not dispersive",
+                mat.name
+            ));
+        }
     }
     mat
 }

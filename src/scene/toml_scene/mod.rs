@@ -90,6 +90,9 @@ struct MaterialDef {
     emission_strength: Option<f32>,
     transmission: Option<f32>,
     ior: Option<f32>,
+    /// KHR_materials_dispersion's 20 / Abbe number (0: none; flint glass
+    /// about 0.5, crown glass 0.3).
+    dispersion: Option<f32>,
     /// Strength of the dielectric specular layer (0: pure Lambert).
     specular: Option<f32>,
     /// A transmissive sheet without volume (no bending), not a solid.
@@ -504,6 +507,10 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
     if ior < 1.0 {
         return Err(err(format!("ior = {ior} must be >= 1")));
     }
+    let dispersion = m.dispersion.unwrap_or(0.0);
+    if dispersion < 0.0 {
+        return Err(err(format!("dispersion = {dispersion} must be >= 0")));
+    }
     let base_color = base.extend(unit(m.alpha, 1.0, "alpha")?);
     let metallic = unit(m.metallic, 0.0, "metallic")?;
     let roughness = unit(m.roughness, 1.0, "roughness")?;
@@ -545,6 +552,7 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
         metallic,
         roughness,
         ior,
+        dispersion,
         transmission,
         specular,
         thin: m.thin.unwrap_or(false),
