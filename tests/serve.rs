@@ -553,10 +553,10 @@ fn a_gltf_files_cameras_and_variants_are_offered_and_switch_the_picture() {
         "128",
         "--height",
         "128",
-        // A path-traced sweep takes longer than this: restarts show a
-        // low-resolution preview first.
-        "--budget-ms",
-        "10",
+        // Restarts show a low-resolution preview first (however fast the
+        // device sweeps the image).
+        "--preview",
+        "always",
         "--camera",
         "high",
     ]);

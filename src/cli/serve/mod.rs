@@ -20,6 +20,14 @@ use std::sync::Arc;
 use vkwave::film::Tonemap;
 use vkwave::render::{Arch, DenoiseMethod, Integrator};
 
+/// When `vkwave serve` shows a restart's preview (ServeArgs::preview).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum Preview {
+    Auto,
+    Always,
+    Never,
+}
+
 /// Options of `vkwave serve`.
 #[derive(clap::Args, Clone)]
 pub(super) struct ServeArgs {
@@ -35,6 +43,11 @@ pub(super) struct ServeArgs {
     /// Render time per submission, ms: how soon a camera move shows.
     #[arg(long, default_value_t = 100)]
     pub budget_ms: u32,
+    /// A restart's low-resolution preview (one sample at 1/2, 1/4 or 1/8 of
+    /// the width and height): when a full sweep would take longer than
+    /// the budget (auto), after every restart, or never.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub preview: Preview,
     /// Folder the page's "save" writes PNG and EXR files to.
     #[arg(long, default_value = ".")]
     pub output_dir: PathBuf,

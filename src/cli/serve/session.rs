@@ -516,11 +516,19 @@ impl Session {
     /// The reduction of a camera move's preview: none when one band holds
     /// the whole first sweep anyway; else the least of 2, 4 and 8 whose
     /// sweep fits the budget (8 where none does). Only the image has one.
+    /// With `--preview always`, 2 at least; `never`, none.
     fn preview_factor(&self) -> Option<u32> {
-        let sweep_ms = self.ms_per_row? * self.height as f64;
-        let budget = self.args.budget_ms as f64;
-        if self.knobs.view != View::Beauty || sweep_ms <= budget * 1.5 {
+        let always = self.args.preview == super::Preview::Always;
+        if self.knobs.view != View::Beauty || self.args.preview == super::Preview::Never {
             return None;
+        }
+        let Some(ms_per_row) = self.ms_per_row else {
+            return always.then_some(PREVIEW_FACTORS[0]);
+        };
+        let sweep_ms = ms_per_row * self.height as f64;
+        let budget = self.args.budget_ms as f64;
+        if sweep_ms <= budget * 1.5 {
+            return always.then_some(PREVIEW_FACTORS[0]);
         }
         PREVIEW_FACTORS
             .into_iter()
