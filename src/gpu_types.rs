@@ -302,8 +302,12 @@ pub struct GpuMaterial {
     /// of the colour, the views of its factor (alpha) and colour (sRGB)
     /// textures.
     pub dtrans: [u32; 4],
+    /// The medium inside a scattering solid (Material::scatters_inside;
+    /// its extinction is `volume`'s rgb): half2 (albedo r, g), half2
+    /// (albedo b, Henyey-Greenstein g); zw unused. All 0: it only absorbs.
+    pub medium: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 208);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 224);
 
 /// GpuFrame.counts.w: camera-ray hits record AOVs (types.glsl: FRAME_AOV).
 pub const FRAME_AOV: u32 = 1;

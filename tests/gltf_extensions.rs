@@ -297,6 +297,53 @@ fn diffuse_transmission_materials_load_their_factors_and_textures() {
     assert_eq!(s.materials[2].diffuse_transmission.factor, 1.0);
 }
 
+/// KHR_materials_volume_scatter on a solid (transmission + volume): the
+/// multiscatter colour becomes the single-scattering albedo (higher: the
+/// medium's multiple scattering darkens it), the anisotropy is kept; on a
+/// thin sheet (no volume) it is a warning naming the material, and nothing
+/// scatters.
+#[test]
+fn volume_scatter_materials_load_their_albedo_and_anisotropy() {
+    let solid = json!({
+        "KHR_materials_transmission": {"transmissionFactor": 1.0},
+        "KHR_materials_volume": {"thicknessFactor": 1.0, "attenuationDistance": 0.5,
+                                 "attenuationColor": [0.5, 0.8, 0.6]},
+        "KHR_materials_volume_scatter": {"multiscatterColor": [0.2, 0.5, 0.8], "scatterAnisotropy": 0.4}
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let mut p = Parts::new();
+    let mut d = quad_doc(
+        &mut p,
+        json!({
+            "materials": [
+                {"name": "jade", "extensions": solid},
+                {"name": "sheet", "extensions": {
+                    "KHR_materials_transmission": {"transmissionFactor": 1.0},
+                    "KHR_materials_volume_scatter": {"multiscatterColor": [0.5, 0.5, 0.5]}}}
+            ],
+            "extensionsUsed": ["KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_volume_scatter"]
+        }),
+    );
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let s = load_ok(dir.path(), "vs.gltf", &d, &p.bin);
+    let jade = &s.materials[0];
+    assert!(jade.scatters_inside());
+    assert_eq!(jade.scatter_anisotropy, 0.4);
+    let a = jade.scatter_albedo;
+    assert!(
+        a.x > 0.2 && a.y > 0.5 && a.z > 0.8 && a.z < 1.0 && a.x < a.y && a.y < a.z,
+        "{a}"
+    );
+    assert!(!s.materials[1].scatters_inside());
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("material 'sheet'") && w.contains("needs a volume")),
+        "{:?}",
+        s.warnings
+    );
+}
+
 /// KHR_draco_mesh_compression (Blender's and glTF-Transform's Draco
 /// export): the primitive's accessors have no buffer view, the geometry is
 /// a Draco stream in a view; it decodes to the same triangles (Draco may

@@ -212,6 +212,7 @@ fn struct_field_offsets_agree_with_the_shaders() {
             aniso: aniso,
             irid: irid,
             dtrans: dtrans,
+            medium: medium,
         }),
         fields!(GpuLight {
             position: position,

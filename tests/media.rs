@@ -678,3 +678,109 @@ fn single_scattering_mean_is(scene: &Scene, size: u32, expected: f64, tol: f64, 
         }
     });
 }
+
+/// A unit sphere of material `m` at the origin in a uniform white
+/// environment, seen from z = 3.
+fn sphere_in_white(m: Material) -> Scene {
+    Scene {
+        name: format!("{} in white", m.name),
+        camera: Some(Camera {
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            yfov: 45f32.to_radians(),
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        spheres: vec![vkwave::scene::Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            material: 0,
+        }],
+        materials: vec![m],
+        background: Vec3::ONE,
+        ..Default::default()
+    }
+}
+
+/// A smooth dielectric sphere holding a medium that scatters all it
+/// extinguishes (scatter_albedo 1), in a white furnace (uniform background
+/// 1, the camera outside looking at it): the light that comes out is the
+/// furnace's, 1 in every channel, at any extinction and asymmetry. The
+/// boundary is index-matched (IOR 1, a smooth dielectric all the same):
+/// behind an IOR of 1.5 the light scattered inside is trapped by total
+/// internal reflection (a whispering gallery) for longer than the depth
+/// limit allows, and the furnace shows 0.921, 0.960, 0.969 and 0.976 at
+/// depths 4, 8, 12 and 16 for an extinction of 0.2; the Mitsuba comparison
+/// (docs/media.md) checks that case at equal depth.
+/// The medium's distance sampling and its coloured extinction's one-sample
+/// MIS, the phase function, the medium vertices' continuations (which see
+/// no light samples: their shadow rays would end on the sphere) and the
+/// dielectric around them all have to be right; both architectures make
+/// the same image.
+#[test]
+fn a_glass_sphere_full_of_a_white_medium_vanishes_in_a_furnace() {
+    with_gpu(|gpu| {
+        for (ior, sigma_t, g) in [
+            (1.0f32, Vec3::splat(1.5), 0.0f32),
+            (1.0, Vec3::new(0.4, 1.0, 2.0), 0.6),
+            (1.0, Vec3::new(1.2, 0.0, 0.5), -0.3),
+        ] {
+            let m = Material {
+                transmission: 1.0,
+                roughness: 0.0,
+                ior,
+                attenuation_color: (-sigma_t).exp(),
+                attenuation_distance: 1.0,
+                scatter_albedo: Vec3::ONE,
+                scatter_anisotropy: g,
+                ..Material::diffuse("white medium in glass", Vec3::ONE)
+            };
+            assert!(m.scatters_inside());
+            let scene = sphere_in_white(m);
+            let gs = gpu.upload(&scene).unwrap();
+            assert!(gs.has_scattering_solids());
+            let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
+            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+                assert_eq!(r.nan_samples, 0);
+                let m = mean_rgb(r);
+                eprintln!("ior {ior}, sigma_t {sigma_t}, g {g}, {arch}: mean {m}");
+                assert!(
+                    (m - Vec3::ONE).abs().max_element() < 0.01,
+                    "ior {ior}, sigma_t {sigma_t}, g {g}, {arch}: mean {m} in a furnace of 1"
+                );
+            }
+            let worst = common::max_pixel_difference(&mk, &wf);
+            assert!(worst < 1e-4, "architectures differ by {worst}");
+        }
+    });
+}
+
+/// The medium absorbs what it does not scatter: with albedo a the sphere
+/// in the furnace is darker than 1 and brighter than the same sphere with
+/// albedo 0 (tinted glass, KHR_materials_volume's Beer-Lambert), which is
+/// what it was before media scattered (the same variant without
+/// MAT_SCATTERING).
+#[test]
+fn a_scattering_medium_lies_between_clear_and_absorbing() {
+    let scene_with = |albedo: f32| {
+        let m = Material {
+            transmission: 1.0,
+            roughness: 0.0,
+            attenuation_color: Vec3::splat((-1.0f32).exp()),
+            attenuation_distance: 1.0,
+            scatter_albedo: Vec3::splat(albedo),
+            ..Material::diffuse("medium", Vec3::ONE)
+        };
+        sphere_in_white(m)
+    };
+    let means: Vec<f32> = [0.0f32, 0.5]
+        .iter()
+        .map(|&a| {
+            let r = common::render(&scene_with(a), &path(24, 64, 16));
+            mean_rgb(&r).x
+        })
+        .collect();
+    eprintln!("absorbing {}, half-scattering {}", means[0], means[1]);
+    assert!(means[0] < means[1] && means[1] < 0.99, "{means:?}");
+}

@@ -778,9 +778,7 @@ fn white_furnace_dispersive_glass_sphere() {
         (mean - Vec3::ONE).abs().max_element() < 0.02,
         "mean radiance {mean} in a furnace of 1"
     );
-    let worst = (mk.film.pixels.iter().zip(&wf.film.pixels))
-        .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0f32, f32::max))
-        .fold(0.0f32, f32::max);
+    let worst = common::max_pixel_difference(&mk, &wf);
     assert!(worst < 1e-4, "architectures differ by {worst}");
 }
 

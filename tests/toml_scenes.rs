@@ -99,6 +99,9 @@ fn examples_contain_what_they_document() {
     let paper = &by_name("paper").diffuse_transmission;
     assert_eq!(paper.factor, 0.7);
     assert_eq!(paper.color, glam::Vec3::new(0.7, 1.0, 0.7));
+    let jade = load("jade.toml");
+    let stone = jade.materials.iter().find(|m| m.name == "jade").unwrap();
+    assert!(stone.scatters_inside() && stone.scatter_anisotropy == 0.3);
     let prism = load("prism.toml");
     let flint = prism.materials.iter().find(|m| m.name == "flint").unwrap();
     assert_eq!((flint.ior, flint.dispersion), (1.62, 0.8));
@@ -227,6 +230,22 @@ fn invalid_values_name_the_object_and_line() {
             "diffuse_transmission_color components must be in [0, 1]",
         ),
         ("dispersion", "-0.1", "dispersion = -0.1 must be >= 0"),
+        (
+            "scatter_albedo",
+            "[0.5, 1.5, 0.5]",
+            "scatter_albedo components must be in [0, 1]",
+        ),
+        (
+            "scatter_anisotropy",
+            "1.0",
+            "scatter_anisotropy = 1 must be inside (-1, 1)",
+        ),
+        // (Without transmission and an attenuation there is no inside.)
+        (
+            "scatter_albedo",
+            "[0.5, 0.5, 0.5]",
+            "scatter_albedo needs a solid",
+        ),
     ] {
         let e = err_of(&format!(
             "{HEAD}[materials.m]\n{key} = {value}\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\n"

@@ -127,7 +127,7 @@ layout(constant_id = 7) const bool SCENE_HAS_INSTANCES = false;
 // The principled BSDF's parts that some material of the scene uses
 // (src/render/mod.rs: MaterialFeatures): the others are compiled out (each
 // is zero in every material, so that changes no result).
-layout(constant_id = 8) const uint MATERIAL_FEATURES = 511u;
+layout(constant_id = 8) const uint MATERIAL_FEATURES = 1023u;
 // An environment map at frame.env_addr (--env; frame.env.z says so too): without
 // one, env.glsl's lookups, sampling and densities are compiled out.
 layout(constant_id = 9) const bool SCENE_HAS_ENV_MAP = true;
@@ -161,5 +161,6 @@ layout(constant_id = 15) const uint SHADOW_SLOTS = 0u;
 #define MAT_ANISOTROPY ((MATERIAL_FEATURES & 64u) != 0u)
 #define MAT_DIFFTRANS ((MATERIAL_FEATURES & 128u) != 0u)
 #define MAT_DISPERSION ((MATERIAL_FEATURES & 256u) != 0u)
+#define MAT_SCATTERING ((MATERIAL_FEATURES & 512u) != 0u)
 
 #endif

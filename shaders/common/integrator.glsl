@@ -309,9 +309,14 @@ Frame shading_frame(Surface s) {
 // same BSDF evaluation, their sum added once. A non-delta continuation
 // marks the path RAY_DIFFUSED.
 void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool last, bool chain,
-             bool medium, bool segment_only, vec3 seg_tp, float seg_len, uint caustic_bounces,
-             inout uint rng) {
-    bool phase = SCENE_HAS_FOG && medium;
+             bool medium, float phase_g, bool enclosed, bool segment_only, vec3 seg_tp, float seg_len,
+             uint caustic_bounces, inout uint rng) {
+    bool phase = (SCENE_HAS_FOG || MAT_SCATTERING) && medium;
+    // A medium vertex inside a scattering solid (`enclosed`) samples no
+    // light: every shadow ray would end on the solid's own boundary. Its
+    // continuation then counts what it reaches fully (pdf 0, as a delta
+    // ray's), which keeps the estimate whole.
+    bool no_nee = MAT_SCATTERING && enclosed;
     uint punctual = frame.counts.x;
     uint nee = punctual + 2u;
     // The equiangular samples' iterations, then the continuation's.
@@ -335,6 +340,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             if (photon) g++; else gathering = false;
         }
         uint i = photon ? 0u : k - g;
+        if (no_nee && i < cont) continue;
         // A medium vertex leaves the punctual lights to the segments' samples;
         // a segment-only call takes nothing but those.
         // (Directional lights have no equiangular samples: a medium vertex
@@ -377,7 +383,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             vec3 u = sample_pick_2d(rng);
             bool eval;
             if (phase) {
-                bs.wi = hg_sample(frame.fog.w, u.yz);
+                bs.wi = hg_sample(phase_g, u.yz);
                 eval = true;
             } else if (!principled_pick(p, wo, u, bs, eval)) {
                 break;
@@ -397,7 +403,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         if (by_phase) {
             // cos = dot(wo, wi) with wo = -r.dir (a medium vertex's frame
             // has z = wo).
-            pdf_bsdf = hg_phase(i < cont ? dot(-r.dir, wi_world) : wi.z, frame.fog.w);
+            pdf_bsdf = hg_phase(i < cont ? dot(-r.dir, wi_world) : wi.z, phase_g);
             f = vec3(pdf_bsdf);
         } else {
             f = principled_eval(p, wo, wi, pdf_bsdf);
@@ -405,7 +411,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         if (i == cont) {
             if (phase) {
                 // Sampled exactly by its density: weight 1.
-                bs.pdf = pdf_bsdf;
+                bs.pdf = no_nee ? 0.0 : pdf_bsdf;
                 bs.weight = vec3(1.0);
                 bs.transmit = bs.wi.z < 0.0;
                 continued = pdf_bsdf > 0.0;
@@ -473,6 +479,9 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     vec3 wo;
     bool chain = false;
     uint caustic_bounces = 0u;
+    // A medium vertex inside a scattering solid, and its phase function.
+    bool enclosed = false;
+    float phase_g = SCENE_HAS_FOG ? frame.fog.w : 0.0;
     if (in_fog) {
         s.p = r.origin + t_fog * r.dir;
         s.ng = -r.dir;
@@ -497,8 +506,32 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
         GpuMaterial m0 = MATERIAL(s.material);
         GpuMaterial m = material_at(m0, s.p);
         apply_textures(s, m);
-        chain = record_aov(r, h.t, s, m, !last);
-        if (shade_unlit(r, m)) {
+        // A ray that reaches a scattering solid's back face travelled inside
+        // its medium: it may scatter there first (a medium vertex, as the
+        // fog's), else it passes with the medium's transmittance in place
+        // of the Beer-Lambert absorption below.
+        bool passed = false;
+        if (MAT_SCATTERING && !s.front && m.params.w > 0.0 && (m.flags.w & MATERIAL_THIN) == 0u
+            && (m.medium.x | m.medium.y) != 0u) {
+            vec4 med = vec4(unpackHalf2x16(m.medium.x), unpackHalf2x16(m.medium.y));
+            float t_med;
+            if (!medium_distance(r.throughput, m.volume.rgb, med.rgb, h.t, sample_2d(rng), t_med)) return;
+            enclosed = t_med >= 0.0;
+            passed = !enclosed;
+            if (enclosed) {
+                phase_g = med.w;
+                s.p = r.origin + t_med * r.dir;
+                s.ng = -r.dir;
+                s.ns = -r.dir;
+                fr = frame_from(-r.dir);
+                wo = vec3(0.0, 0.0, 1.0);
+                if (aov_wanted(r)) aov_add_vertex(r.pixel, med.rgb * seg_tp, t_med, -r.dir);
+            }
+        }
+        if (!enclosed) chain = record_aov(r, h.t, s, m, !last);
+        if (enclosed) {
+            // (The medium vertex above.)
+        } else if (shade_unlit(r, m)) {
             if (!fog_lights) return;
             segment_only = true;
         } else {
@@ -507,7 +540,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             // translucent solid's diffusely transmitted rays as well.)
             bool inside_solid = m.params.w > 0.0
                 || (MAT_DIFFTRANS && unpackHalf2x16(m.dtrans.x).x > 0.0);
-            if (!s.front && inside_solid && (m.flags.w & MATERIAL_THIN) == 0u) {
+            if (!s.front && inside_solid && (m.flags.w & MATERIAL_THIN) == 0u && !passed) {
                 r.throughput *= exp(-m.volume.rgb * h.t);
             }
             vec3 le = emitted(m, s.front);
@@ -538,7 +571,8 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             }
         }
     }
-    scatter(r, s, p, fr, wo, last, chain, in_fog, segment_only, seg_tp, seg_len, caustic_bounces, rng);
+    scatter(r, s, p, fr, wo, last, chain, in_fog || enclosed, phase_g, enclosed, segment_only, seg_tp,
+            seg_len, caustic_bounces, rng);
 }
 
 void shade(RayWorkItem r, Hit h, uint max_depth) {

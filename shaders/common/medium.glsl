@@ -3,7 +3,9 @@
 // Henyey-Greenstein g in w; frame.fog_albedo: sigma_s / sigma_t). Surfaces
 // do not change the medium a ray is in: the fog is inside glass as well as
 // outside it (as Mitsuba 3 has a medium attached to the sensor and shapes
-// with no media of their own).
+// with no media of their own). And the media inside scattering solids
+// (MAT_SCATTERING; GpuMaterial.medium), whose back face ends a ray that
+// travelled inside (integrator.glsl: shade_path).
 #ifndef VKWAVE_MEDIUM_GLSL
 #define VKWAVE_MEDIUM_GLSL
 #include "sampler.glsl"
@@ -146,35 +148,43 @@ bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out floa
     return t > 0.0 && t < len && pdf > 0.0;
 }
 
-// Distance sampling along ray r up to its closest hit h (on a miss, to
-// infinity). A channel is picked uniformly and the distance drawn from its
-// exponential; the weight is the one-sample balance heuristic over the
-// three channels' densities, so a coloured fog stays unbiased in every
-// channel. Scattered (t_scatter >= 0): r's throughput takes
-// sigma_s Tr / pdf; passed through to the hit (t_scatter < 0): Tr / P(pass).
-// False when nothing more can come of r.
+// Distance sampling over a segment of length `seg` in a homogeneous medium
+// of extinction st and single-scattering albedo `albedo`, u in [0, 1)^2. A
+// channel is picked uniformly and the distance drawn from its exponential;
+// the weight is the one-sample balance heuristic over the three channels'
+// densities, so a coloured medium stays unbiased in every channel.
+// Scattered (t >= 0): the throughput takes albedo sigma_t Tr / pdf; passed
+// through (t < 0): Tr / P(pass). False when nothing more can come of it.
+bool medium_distance(inout vec3 throughput, vec3 st, vec3 albedo, float seg, vec2 u, out float t) {
+    float sc = u.x < (1.0 / 3.0) ? st.r : (u.x < (2.0 / 3.0) ? st.g : st.b);
+    t = sc > 0.0 ? -log(1.0 - u.y) / sc : 1e30;
+    if (t < seg) {
+        vec3 tr = exp(-st * t);
+        float pdf = dot(st * tr, vec3(1.0 / 3.0));
+        if (!(pdf > 0.0)) return false;
+        throughput *= albedo * st * tr / pdf;
+        return max(throughput.r, max(throughput.g, throughput.b)) > 0.0;
+    }
+    t = -1.0;
+    vec3 tr = exp(-st * seg);
+    float pass = dot(tr, vec3(1.0 / 3.0));
+    if (!(pass > 0.0)) return false;
+    throughput *= tr / pass;
+    return true;
+}
+
+// Distance sampling in the fog along ray r up to its closest hit h (on a
+// miss, to infinity): medium_distance over the part of the segment in the
+// fog's box. t_scatter >= 0 where it scattered.
 bool fog_sample(inout RayWorkItem r, Hit h, inout uint rng, out float t_scatter) {
-    vec3 st = frame.fog.rgb;
     // The part of the segment in the fog's box.
     vec2 span = fog_span(r.origin, r.dir, h.prim == NO_HIT ? 1e30 : h.t);
     vec2 u = sample_2d(rng);
     t_scatter = -1.0;
     if (!(span.y > span.x)) return true;
-    float sc = u.x < (1.0 / 3.0) ? st.r : (u.x < (2.0 / 3.0) ? st.g : st.b);
-    float t = sc > 0.0 ? -log(1.0 - u.y) / sc : 1e30;
-    float seg = span.y - span.x;
-    if (t < seg) {
-        vec3 tr = exp(-st * t);
-        float pdf = dot(st * tr, vec3(1.0 / 3.0));
-        if (!(pdf > 0.0)) return false;
-        r.throughput *= frame.fog_albedo.rgb * st * tr / pdf;
-        t_scatter = span.x + t;
-        return max(r.throughput.r, max(r.throughput.g, r.throughput.b)) > 0.0;
-    }
-    vec3 tr = exp(-st * seg);
-    float pass = dot(tr, vec3(1.0 / 3.0));
-    if (!(pass > 0.0)) return false;
-    r.throughput *= tr / pass;
+    float t;
+    if (!medium_distance(r.throughput, frame.fog.rgb, frame.fog_albedo.rgb, span.y - span.x, u, t)) return false;
+    if (t >= 0.0) t_scatter = span.x + t;
     return true;
 }
 

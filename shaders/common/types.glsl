@@ -175,7 +175,7 @@ struct GpuPlane {
     uvec4 info;        // x material
 };
 
-// Rust: GpuMaterial (208 bytes).
+// Rust: GpuMaterial (224 bytes).
 struct GpuMaterial {
     vec4 base_color;   // linear rgb, a = alpha
     vec4 emission;     // linear rgb radiance (factor x strength), w normal map scale
@@ -190,6 +190,7 @@ struct GpuMaterial {
     uvec4 aniso;       // KHR_materials_anisotropy: x strength (f32 bits), y half2 (cos, sin) rotation, z view; w clearcoat normal scale (f32 bits)
     uvec4 irid;        // KHR_materials_iridescence: half2 (factor, ior), half2 (thickness min, max) nm, z factor view (r), w thickness view (g)
     uvec4 dtrans;      // KHR_materials_diffuse_transmission: half2 (factor, r), half2 (g, b) colour, z factor view (a), w colour view (sRGB)
+    uvec4 medium;      // scattering inside a solid: half2 (albedo r, g), half2 (albedo b, HG g); zw unused (0: absorbs only)
 };
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u

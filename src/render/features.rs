@@ -98,8 +98,11 @@ impl MaterialFeatures {
     /// KHR_materials_dispersion on a solid dielectric (the path tracer's
     /// paths take a wavelength there: spectral.glsl).
     pub const DISPERSION: u32 = 256;
-    pub const ALL: MaterialFeatures = MaterialFeatures(511);
-    const NAMES: [(u32, &'static str); 9] = [
+    /// A medium that scatters inside a solid dielectric (the path tracer's
+    /// medium vertices: medium.glsl).
+    pub const SCATTERING: u32 = 512;
+    pub const ALL: MaterialFeatures = MaterialFeatures(1023);
+    const NAMES: [(u32, &'static str); 10] = [
         (Self::METAL, "metal"),
         (Self::GLASS, "glass"),
         (Self::SPECULAR, "specular"),
@@ -109,6 +112,7 @@ impl MaterialFeatures {
         (Self::ANISOTROPY, "anisotropy"),
         (Self::DIFFUSE_TRANSMISSION, "translucent"),
         (Self::DISPERSION, "dispersive"),
+        (Self::SCATTERING, "scattering"),
     ];
 
     /// The parts `materials` use (as the device reads them).
@@ -130,6 +134,10 @@ impl MaterialFeatures {
                     Self::DIFFUSE_TRANSMISSION,
                 ),
                 (unpack_half2(m.flags[2])[1] > 0.0, Self::DISPERSION),
+                (
+                    unpack_half2(m.medium[0]) != [0.0; 2] || unpack_half2(m.medium[1])[0] > 0.0,
+                    Self::SCATTERING,
+                ),
             ] {
                 if on {
                     bits |= bit;

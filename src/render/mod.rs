@@ -159,6 +159,11 @@ impl Renderer {
                     "--upscale with fog: the guide pass sees surfaces, not the fog in front of them; render at full resolution".into(),
                 ));
             }
+            if opts.integrator == Integrator::Path && scene.has_scattering_solids() {
+                return Err(Error::Invalid(
+                    "fog with solids that scatter inside (scatter_albedo / KHR_materials_volume_scatter): a ray in both media is not traced yet; render the one or the other".into(),
+                ));
+            }
         }
         if let Some(c) = &opts.caustics {
             self.check_caustics(scene, opts, c)?;
@@ -221,6 +226,9 @@ impl Renderer {
             return refuse(
                 "photons are not traced through fog yet; render the fog without them".into(),
             );
+        }
+        if scene.has_scattering_solids() {
+            return refuse("photons are not traced through the media of solids that scatter inside (scatter_albedo / KHR_materials_volume_scatter) yet; render them without photons".into());
         }
         if opts.upscale.is_some() {
             return refuse("not with --upscale yet (its guide pass is not measured with photons); render at full resolution".into());

@@ -447,6 +447,17 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> 
                         v[14],
                     ]
                 },
+                medium: if m.scatters_inside() {
+                    let a = m.scatter_albedo.clamp(Vec3::ZERO, Vec3::ONE);
+                    [
+                        half2(a.x, a.y),
+                        half2(a.z, m.scatter_anisotropy.clamp(-0.99, 0.99)),
+                        0,
+                        0,
+                    ]
+                } else {
+                    [0; 4]
+                },
                 dtrans: {
                     let dt = &m.diffuse_transmission;
                     let c = dt.color.clamp(Vec3::ZERO, Vec3::ONE);
@@ -755,6 +766,12 @@ impl GpuScene {
     }
 
     /// The optional geometry present, for pipeline specialization.
+    /// Whether a material of the scene scatters inside its solid
+    /// (Material::scatters_inside).
+    pub fn has_scattering_solids(&self) -> bool {
+        self.material_features.0 & super::MaterialFeatures::SCATTERING != 0
+    }
+
     pub fn features(&self) -> super::SceneFeatures {
         super::SceneFeatures {
             shapes: self.shape_count > 0,

@@ -45,6 +45,17 @@ pub fn to_json(scene: &Scene) -> Value {
                 "roughness": m.roughness,
                 "ior": m.ior,
                 "dispersion": m.dispersion,
+                "thin": m.thin,
+                // The medium inside a solid (None: clear): its extinction
+                // per unit and single-scattering albedo.
+                "medium": (!m.thin && m.transmission > 0.0 && m.attenuation_distance.is_finite()).then(|| {
+                    let c = m.attenuation_color.max(glam::Vec3::splat(1e-6));
+                    json!({
+                        "sigma_t": v3(-c.map(f32::ln) / m.attenuation_distance),
+                        "albedo": v3(if m.scatters_inside() { m.scatter_albedo } else { glam::Vec3::ZERO }),
+                        "g": m.scatter_anisotropy,
+                    })
+                }),
                 "transmission": m.transmission,
                 "specular": m.specular,
                 "diffuse_transmission": m.diffuse_transmission.factor,

@@ -41,6 +41,15 @@ pub struct Material {
     /// dielectric, the colour white light has after `attenuation_distance`.
     pub attenuation_color: Vec3,
     pub attenuation_distance: f32,
+    /// Scattering inside a solid dielectric: the single-scattering albedo
+    /// of its medium (0: the attenuation only absorbs, as
+    /// KHR_materials_volume has it; above 0 that share of the extinction
+    /// the attenuation gives scatters instead, with a Henyey-Greenstein
+    /// phase function of asymmetry `scatter_anisotropy`). glTF:
+    /// KHR_materials_volume_scatter (its multiscatter colour converted);
+    /// the path tracer scatters, the other integrators absorb.
+    pub scatter_albedo: Vec3,
+    pub scatter_anisotropy: f32,
     /// glTF alphaMode MASK: surfaces where alpha < cutoff are cut out.
     pub alpha_cutoff: Option<f32>,
     /// The glTF TEXCOORD_n sets the triangles' two uv slots carry for this
@@ -305,6 +314,8 @@ impl Material {
             alpha_blend: false,
             attenuation_color: Vec3::ONE,
             attenuation_distance: f32::INFINITY,
+            scatter_albedo: Vec3::ZERO,
+            scatter_anisotropy: 0.0,
             alpha_cutoff: None,
             base_color_texture: None,
             metallic_roughness_texture: None,
@@ -340,6 +351,15 @@ impl Material {
             double_sided: false,
             ..Material::diffuse(name, rgb)
         }
+    }
+
+    /// Whether light scatters inside this material's volume (a solid
+    /// dielectric with attenuation and a scattering albedo).
+    pub fn scatters_inside(&self) -> bool {
+        self.transmission > 0.0
+            && !self.thin
+            && self.attenuation_distance.is_finite()
+            && self.scatter_albedo.max_element() > 0.0
     }
 
     pub fn is_emissive(&self) -> bool {

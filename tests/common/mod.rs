@@ -317,6 +317,17 @@ pub fn render_both_archs(
     (run(Arch::Megakernel), run(Arch::Wavefront))
 }
 
+/// The largest difference of any channel of any pixel between two renders
+/// (the architecture-agreement tests' measure).
+pub fn max_pixel_difference(
+    a: &vkwave::render::RenderReport,
+    b: &vkwave::render::RenderReport,
+) -> f32 {
+    (a.film.pixels.iter().zip(&b.film.pixels))
+        .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0f32, f32::max))
+        .fold(0.0f32, f32::max)
+}
+
 /// Runs the vkwave binary with `args` (on the default device: VKWAVE_DEVICE
 /// is cleared).
 pub fn vkwave(args: &[&str]) -> std::process::Output {

@@ -83,7 +83,8 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir, fog=None):
     cam = scene["camera"]
     d = {
         "type": "scene",
-        "integrator": {"type": "volpath" if fog else "path", "max_depth": max_depth + 1},
+        "integrator": {"type": "volpath" if fog or any(m.get("medium") for m in scene["materials"])
+                       else "path", "max_depth": max_depth + 1},
         "sensor": {
             "type": "perspective",
             "fov_axis": "y",
@@ -111,6 +112,8 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir, fog=None):
         path = os.path.join(workdir, f"m{i}.ply")
         write_ply(path, m["triangles"], m["uvs"] if m["base_color_texture"] else None)
         shape = {"type": "ply", "filename": path, "face_normals": True, "bsdf": bsdfs[i]}
+        if m.get("medium"):
+            sys.exit(f"material '{m['name']}': a mesh with a medium inside is not exported (spheres are)")
         if any(m["emission"]):
             if m["double_sided"]:
                 sys.exit("double-sided emitters are not exported")
@@ -122,6 +125,18 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir, fog=None):
             sys.exit("emissive spheres are not exported")
         d[f"sphere{k}"] = {"type": "sphere", "center": sp["center"], "radius": sp["radius"],
                            "bsdf": bsdfs[sp["material"]]}
+        if m.get("medium"):
+            # A solid dielectric's interior: absorbing (albedo 0) or scattering.
+            med = m["medium"]
+            # (Mitsuba's rgb values are in [0, 1]: the largest goes to scale.)
+            top = max(max(med["sigma_t"]), 1e-12)
+            d[f"sphere{k}"]["interior"] = {
+                "type": "homogeneous",
+                "scale": top,
+                "sigma_t": {"type": "rgb", "value": [c / top for c in med["sigma_t"]]},
+                "albedo": {"type": "rgb", "value": med["albedo"]},
+                "phase": {"type": "hg", "g": med["g"]},
+            }
     for k, l in enumerate(scene["lights"]):
         if l["type"] != "point":
             sys.exit("only point lights are exported")

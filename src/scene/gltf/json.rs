@@ -51,6 +51,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
     "KHR_materials_diffuse_transmission",
+    "KHR_materials_volume_scatter",
     // Decoded with meshoptimizer (compression.rs: decode_meshopt).
     "EXT_meshopt_compression",
     // Decoded with draco-core (draco.rs).

@@ -339,6 +339,8 @@ pub(super) fn convert_material(
             .volume()
             .map(|v| v.attenuation_distance())
             .unwrap_or(f32::INFINITY),
+        scatter_albedo: Vec3::ZERO,
+        scatter_anisotropy: 0.0,
         alpha_cutoff: match m.alpha_mode() {
             gltf::material::AlphaMode::Mask => Some(m.alpha_cutoff().unwrap_or(0.5)),
             _ => None,
@@ -372,6 +374,34 @@ pub(super) fn convert_material(
             .unwrap_or(0.0) as f32;
         mat.sheen.color_texture = json_texture_ref(doc, sh.get("sheenColorTexture"));
         mat.sheen.roughness_texture = json_texture_ref(doc, sh.get("sheenRoughnessTexture"));
+    }
+    if let Some(v) = m.extension_value("KHR_materials_volume_scatter") {
+        let g = v
+            .get("scatterAnisotropy")
+            .and_then(|x| x.as_f64())
+            .unwrap_or(0.0) as f32;
+        let c = |i: usize| {
+            v.get("multiscatterColor")
+                .and_then(|a| a.get(i))
+                .and_then(|x| x.as_f64())
+                .unwrap_or(0.0) as f32
+        };
+        let ms = Vec3::new(c(0), c(1), c(2));
+        if !(ms.is_finite() && g.is_finite()) {
+            warnings.push(format!(
+                "material '{}': KHR_materials_volume_scatter has a non-finite value; not scattering",
+                mat.name
+            ));
+        } else {
+            mat.scatter_anisotropy = g.clamp(-0.99, 0.99);
+            mat.scatter_albedo = ms.map(|a| single_scatter_albedo(a, mat.scatter_anisotropy));
+            if mat.thin || !mat.attenuation_distance.is_finite() || mat.transmission <= 0.0 {
+                warnings.push(format!(
+                    "material '{}': KHR_materials_volume_scatter needs a volume (transmission, KHR_materials_volume's thickness and attenuation distance); not scattering",
+                    mat.name
+                ));
+            }
+        }
     }
     if let Some(d) = m.extension_value("KHR_materials_dispersion") {
         let dispersion = d.get("dispersion").and_then(|x| x.as_f64()).unwrap_or(0.0) as f32;
@@ -410,5 +440,46 @@ impl<'a> Loader<'a> {
             let m = self.material_index(&p.material());
             self.scene.materials[m as usize].is_emissive()
         })
+    }
+}
+
+/// The single-scattering albedo whose medium's multiple scattering gives the
+/// colour `multiscatter` (KHR_materials_volume_scatter, OpenPBR's
+/// approximation): the multiscatter albedo is (1 - s)(1 - 0.139 s) /
+/// (1 + 1.17 s) with s^2 = (1 - albedo) / (1 - g albedo); this solves the
+/// quadratic for s, then for the albedo.
+pub(crate) fn single_scatter_albedo(multiscatter: f32, g: f32) -> f32 {
+    let a = multiscatter.clamp(0.0, 1.0);
+    // 0.139 s^2 - (1.139 + 1.17 a) s + (1 - a) = 0, the root in [0, 1].
+    let b = 1.139 + 1.17 * a;
+    let s = (b - (b * b - 4.0 * 0.139 * (1.0 - a)).max(0.0).sqrt()) / (2.0 * 0.139);
+    let s2 = s * s;
+    ((1.0 - s2) / (1.0 - g * s2)).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::single_scatter_albedo;
+
+    /// The inverse of OpenPBR's multiple-scattering albedo, checked against
+    /// the forward formula at several albedos and asymmetries.
+    #[test]
+    fn the_single_scatter_albedo_inverts_the_multiscatter_colour() {
+        for g in [-0.5f32, 0.0, 0.3, 0.8] {
+            assert_eq!(single_scatter_albedo(0.0, g), 0.0);
+            assert!((single_scatter_albedo(1.0, g) - 1.0).abs() < 1e-6);
+            for a in [0.05f32, 0.3, 0.6, 0.9, 0.99] {
+                let s = ((1.0 - a) / (1.0 - g * a)).sqrt();
+                let ms = (1.0 - s) * (1.0 - 0.139 * s) / (1.0 + 1.17 * s);
+                let back = single_scatter_albedo(ms, g);
+                assert!(
+                    (back - a).abs() < 1e-4,
+                    "g {g}, albedo {a}: multiscatter {ms}, back {back}"
+                );
+                // Multiple scattering darkens: the single-scattering albedo
+                // is the higher.
+                assert!(back >= ms);
+            }
+        }
     }
 }

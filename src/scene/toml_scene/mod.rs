@@ -90,6 +90,11 @@ struct MaterialDef {
     emission_strength: Option<f32>,
     transmission: Option<f32>,
     ior: Option<f32>,
+    /// Scattering inside a solid dielectric: its medium's single-scattering
+    /// albedo (the share of the attenuation that scatters) and
+    /// Henyey-Greenstein asymmetry.
+    scatter_albedo: Option<[f32; 3]>,
+    scatter_anisotropy: Option<f32>,
     /// KHR_materials_dispersion's 20 / Abbe number (0: none; flint glass
     /// about 0.5, crown glass 0.3).
     dispersion: Option<f32>,
@@ -536,6 +541,23 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
         Some(d) => d,
         None => f32::INFINITY,
     };
+    let scatter_albedo = m.scatter_albedo.map(v3).unwrap_or(Vec3::ZERO);
+    if scatter_albedo.min_element() < 0.0 || scatter_albedo.max_element() > 1.0 {
+        return Err(err("scatter_albedo components must be in [0, 1]".into()));
+    }
+    let scatter_anisotropy = m.scatter_anisotropy.unwrap_or(0.0);
+    if scatter_anisotropy.abs() >= 1.0 {
+        return Err(err(format!(
+            "scatter_anisotropy = {scatter_anisotropy} must be inside (-1, 1)"
+        )));
+    }
+    if scatter_albedo.max_element() > 0.0
+        && (transmission <= 0.0 || m.thin.unwrap_or(false) || !attenuation_distance.is_finite())
+    {
+        return Err(err(
+            "scatter_albedo needs a solid that light enters: transmission > 0, not thin, and an attenuation_distance (the medium's extinction)".into(),
+        ));
+    }
     let alpha_cutoff = m
         .alpha_cutoff
         .map(|c| unit(Some(c), 0.5, "alpha_cutoff"))
@@ -558,6 +580,8 @@ fn material(ctx: &Ctx<'_>, at: usize, name: &str, m: &MaterialDef) -> Result<Mat
         thin: m.thin.unwrap_or(false),
         attenuation_color,
         attenuation_distance,
+        scatter_albedo,
+        scatter_anisotropy,
         alpha_cutoff,
         double_sided: m.double_sided.unwrap_or(true),
         procedural,
