@@ -57,7 +57,8 @@ bool emit_photon(inout uint rng, out vec3 o, out vec3 d, out vec3 beta, out floa
         GpuEmitter e = emitters[pick_emitter(pick / w_em, frame.counts.y)];
         vec3 lp, nl, tex;
         uint mat;
-        emitter_point(e, u.yz, lp, nl, tex, mat);
+        float area;
+        emitter_point(e, u.yz, lp, nl, tex, mat, area);
         GpuMaterial m = MATERIAL(mat);
         float sides = 1.0;
         if (m.flags.x != 0u) {
@@ -67,7 +68,7 @@ bool emit_photon(inout uint rng, out vec3 o, out vec3 d, out vec3 beta, out floa
         d = around(nl, sqrt(ud.x), ud.y);
         o = offset_ray(lp, nl);
         // Le cos / (P(light) P(e) / area * cos / pi / sides)
-        beta = m.emission.rgb * tex * (PI * e.area * sides * total / (w_em * e.pdf));
+        beta = m.emission.rgb * tex * (PI * area * sides * total / (w_em * e.pdf));
     } else {
         pick -= w_em;
         uint j = 0u;

@@ -297,9 +297,15 @@ fn the_documented_example_is_a_valid_scene() {
 /// by the path tracer (wavefront) and Whitted (megakernel): the same mean
 /// within 1% and images within 0.1 relative RMSE (Whitted: 0.25).
 fn assert_lit_alike(a: &Scene, b: &Scene, what: &str) {
+    assert_lit_alike_scaled(a, b, 1.0, [64, 16], what)
+}
+
+/// [`assert_lit_alike`] where `a`'s lamp gives `scale` times `b`'s light,
+/// the path tracer and Whitted at `spp`.
+fn assert_lit_alike_scaled(a: &Scene, b: &Scene, scale: f64, spp: [u32; 2], what: &str) {
     for (integrator, arch, spp) in [
-        (Integrator::Path, Arch::Wavefront, 64),
-        (Integrator::Whitted, Arch::Megakernel, 16),
+        (Integrator::Path, Arch::Wavefront, spp[0]),
+        (Integrator::Whitted, Arch::Megakernel, spp[1]),
     ] {
         let opts = RenderOptions {
             width: 48,
@@ -323,11 +329,11 @@ fn assert_lit_alike(a: &Scene, b: &Scene, what: &str) {
         };
         let (ra, rb) = (rows(&fa), rows(&fb));
         let mean = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
-        let (ma, mb) = (mean(&ra), mean(&rb));
+        let (ma, mb) = (mean(&ra), mean(&rb) * scale);
         let rmse = (ra
             .iter()
             .zip(&rb)
-            .map(|(x, y)| ((x - y) as f64).powi(2))
+            .map(|(&x, &y)| (x as f64 - y as f64 * scale).powi(2))
             .sum::<f64>()
             / ra.len() as f64)
             .sqrt()
@@ -428,4 +434,99 @@ fn an_emissive_box_object_is_sampled_as_a_light() {
         }
     }
     assert_lit_alike(&shape, &tris, "box object against its triangles");
+}
+
+/// The area of shape `s` (its canonical surface, stretched by its
+/// transform), by a fine midpoint rule over the canonical parameters: the
+/// reference the emitter test scales its tessellation's light by.
+fn curved_shape_area(s: &vkwave::scene::Shape) -> f64 {
+    use std::f64::consts::PI;
+    let m = glam::Mat3::from_mat4(s.object_to_world).as_dmat3();
+    let (det, inv_t) = (m.determinant().abs(), m.inverse().transpose());
+    // dA_world = |det M| |M^-T n| dA_object.
+    let stretch = |n: glam::DVec3| det * (inv_t * n.normalize()).length();
+    let n = 400;
+    let mut area = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            let phi = 2.0 * PI * b;
+            let (c, sn) = (phi.cos(), phi.sin());
+            let d = 2.0 * PI / (n * n) as f64;
+            area += match s.kind {
+                ShapeKind::Ellipsoid => {
+                    let theta = PI * a;
+                    let n = glam::DVec3::new(theta.sin() * c, theta.cos(), theta.sin() * sn);
+                    stretch(n) * theta.sin() * PI * d
+                }
+                // Side (height 2), then the two caps (r dr).
+                ShapeKind::Cylinder => {
+                    stretch(glam::DVec3::new(c, 0.0, sn)) * 2.0 * d
+                        + 2.0 * stretch(glam::DVec3::Y) * a * d
+                }
+                // Side (slant sqrt 5, s ds), then the base.
+                ShapeKind::Cone => {
+                    stretch(glam::DVec3::new(2.0 * c, 1.0, 2.0 * sn)) * 5f64.sqrt() * a * d
+                        + stretch(glam::DVec3::Y) * a * d
+                }
+                _ => unreachable!(),
+            };
+        }
+    }
+    area
+}
+
+/// Emissive ellipsoids, cylinders and cones are lights too: next-event
+/// estimation samples them uniformly on their canonical surface and takes
+/// how their transform stretches areas at each point into the density
+/// (here under uneven scales and a rotation, where that stretch varies over
+/// the surface), with MIS against BSDF hits. Each lights a floor as its
+/// tessellation (radiosity's triangles) does, times the ratio of their
+/// areas, in the path tracer and in Whitted, which saw no light at all from
+/// them before (BSDF sampling only found them in the path tracer).
+#[test]
+fn emissive_ellipsoids_cylinders_and_cones_are_sampled_as_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    for (kind, keys) in [
+        (
+            "ellipsoid",
+            "radii = [0.5, 0.2, 0.3]\nrotate = [20.0, 30.0, 0.0]",
+        ),
+        (
+            "cylinder",
+            "radius = 0.2\nheight = 0.3\nscale = [1.0, 1.0, 2.5]\nrotate = [0.0, 30.0, 60.0]",
+        ),
+        // (Upside down: its base faces up, its side down to the floor.)
+        (
+            "cone",
+            "radius = 0.35\nheight = 0.5\nscale = [2.0, 1.0, 1.0]\nrotate = [180.0, 0.0, 20.0]",
+        ),
+    ] {
+        // Rotated and scaled about the origin, then moved above the floor.
+        let keys = format!("center = [0.0, 0.0, 0.0]\n{keys}\ntranslate = [-0.3, 1.5, 0.0]");
+        let shape = lamp_scene(
+            dir.path(),
+            &format!("{kind}.toml"),
+            &format!("[[objects]]\ntype = \"{kind}\"\n{keys}\nmaterial = \"lamp\"\n"),
+        );
+        let tris = vkwave::radiosity::prepare(&shape);
+        assert!(tris.shapes.is_empty() && !tris.triangles.is_empty());
+        let tri_area: f64 = tris
+            .triangles
+            .iter()
+            .map(|t| 0.5 * (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).length() as f64)
+            .sum();
+        let ratio = curved_shape_area(&shape.shapes[0]) / tri_area;
+        eprintln!("{kind}: area / tessellation's {ratio:.5}");
+        // (One emitter sample a hit, weighted by the stretch at the point:
+        // at 16 spp Whitted's floor under the cylinder is 0.40 from its
+        // tessellation's, per pixel; 128 and 64 spp.)
+        assert_lit_alike_scaled(
+            &shape,
+            &tris,
+            ratio,
+            [128, 64],
+            &format!("{kind} object against its tessellation"),
+        );
+    }
 }

@@ -255,14 +255,28 @@ float power_heuristic(float a, float b) {
 // from the previous vertex hit emissive primitive `prim` (solid angle, at
 // distance t, cosine cos_l at the emitter): the same power-times-area pick as
 // src/render/scene_upload.rs: emitters. 0 for primitives that are not emitters.
-float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l) {
+// n_l: the emitter's world normal there (the curved shapes' density
+// varies with it).
+float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l, vec3 n_l) {
     uint kind = prim >> PRIM_KIND_SHIFT;
-    // (Of the shapes, disks and boxes are emitters: src/render/scene_upload.rs.)
-    uint shape_kind = SCENE_HAS_SHAPES && kind == PRIM_SHAPE ? shapes[prim & PRIM_INDEX_MASK].info.x : ~0u;
-    bool sampled_shape = shape_kind == SHAPE_DISK || shape_kind == SHAPE_BOX;
+    // (Every shape but polygons is an emitter: src/render/scene_upload.rs.)
+    GpuShape sh;
+    uint shape_kind = ~0u;
+    if (SCENE_HAS_SHAPES && kind == PRIM_SHAPE) {
+        sh = shapes[prim & PRIM_INDEX_MASK];
+        shape_kind = sh.info.x;
+    }
+    bool sampled_shape = shape_kind != ~0u && shape_kind != SHAPE_POLYGON;
     if ((kind != PRIM_TRIANGLE && kind != PRIM_SPHERE && !sampled_shape) || frame.lens.z <= 0.0) return 0.0;
     float sides = m.flags.x != 0u ? 2.0 : 1.0;
     float pick_per_area = luminance(m.emission.rgb) * sides / frame.lens.z;
+    if (shape_kind == SHAPE_ELLIPSOID || shape_kind == SHAPE_CYLINDER || shape_kind == SHAPE_CONE) {
+        // Picked with the canonical area times |det M|^(2/3) for its area
+        // (scene_upload.rs: emitters) and sampled uniformly in object
+        // space: per world area, |det M|^(2/3) over the stretch here.
+        float det = 1.0 / abs(determinant(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz)));
+        pick_per_area *= pow(det, 2.0 / 3.0) / shape_area_scale_world(sh, n_l);
+    }
     return pick_per_area * t * t / max(cos_l, 1e-30);
 }
 
@@ -551,7 +565,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             if (max3(le) > 0.0) {
                 float w = 1.0;
                 if (r.pdf > 0.0) {
-                    float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)));
+                    float pl = emitter_hit_pdf(h.prim, m0, h.t, abs(dot(s.ng, r.dir)), s.ng);
                     if (pl > 0.0) w = power_heuristic(r.pdf, pl);
                 }
                 on_radiance(r.pixel, r.throughput * le * w);

@@ -70,23 +70,91 @@ bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
     return max(li.r, max(li.g, li.b)) > 0.0;
 }
 
+// The canonical ellipsoid's, cylinder's and cone's surface areas (shapes.glsl:
+// the unit sphere; radius 1, y in [-1, 1] with both caps; apex at y = 1,
+// base radius 1 at y = -1 with its cap, slant sqrt(5)).
+float curved_shape_area(uint kind) {
+    return kind == SHAPE_ELLIPSOID ? 4.0 * PI : (kind == SHAPE_CYLINDER ? 6.0 * PI : PI * (1.0 + sqrt(5.0)));
+}
+
+// How much shape sh's object-to-world map stretches areas at a point whose
+// object-space unit normal is n_obj: |det M| |M^-T n_obj|, with M^-T the
+// world-to-object rows' transpose.
+float shape_area_scale(GpuShape sh, vec3 n_obj) {
+    mat3 rows_t = mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz);
+    return length(rows_t * n_obj) / abs(determinant(rows_t));
+}
+
+// The same from the world normal n_world at the point: |det M| / |M^T n_world|.
+float shape_area_scale_world(GpuShape sh, vec3 n_world) {
+    mat3 rows_t = mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz);
+    return 1.0 / (abs(determinant(rows_t)) * length(inverse(rows_t) * n_world));
+}
+
 // A point on emitter e, uniform by area (u): its position, the geometric
-// normal (a triangle's front side, a sphere's or a box's outside, a disk's +y), the
-// emissive texture's scale there and the emitter's material.
-void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex, out uint light_material) {
+// normal (a triangle's front side, a sphere's or a box's outside, a disk's
+// +y), the emissive texture's scale there, the emitter's material and
+// `area`: the emitter's pick probability over the point's density per unit
+// area is e.pdf / area (e.area, but for an ellipsoid, cylinder or cone,
+// whose transform stretches their areas unevenly: they are sampled
+// uniformly in object space, and area is the canonical area times the
+// stretch at the point).
+void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex, out uint light_material,
+                   out float area) {
     uint eindex = e.prim & PRIM_INDEX_MASK;
     uint ekind = e.prim >> PRIM_KIND_SHIFT;
     tex = vec3(1.0);
-    // (Emitters are triangles, spheres and disk and box shapes: without
-    // spheres and shapes, triangles only.)
+    area = e.area;
+    // (Emitters are triangles, spheres and every shape but polygons:
+    // without spheres and shapes, triangles only.)
     if (SCENE_HAS_SHAPES && ekind == PRIM_SHAPE) {
-        // A disk or a box: uniform in object space, which the affine
-        // object-to-world map keeps uniform by area (within a plane: the
-        // box's faces are picked by their world areas).
+        // Uniform in object space, which the affine object-to-world map
+        // keeps uniform by area within a plane (a disk; the box's faces are
+        // picked by their world areas); curved shapes take their stretch
+        // at the point into `area`.
         GpuShape sh = shapes[eindex];
         mat3 o2w = inverse(transpose(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz)));
         vec3 po, no;
-        if (sh.info.x == SHAPE_DISK) {
+        uint kind = sh.info.x;
+        if (kind == SHAPE_ELLIPSOID || kind == SHAPE_CYLINDER || kind == SHAPE_CONE) {
+            float total = curved_shape_area(kind);
+            float t = u.x * total;
+            float phi = 2.0 * PI * u.y;
+            vec2 cs = vec2(cos(phi), sin(phi));
+            if (kind == SHAPE_ELLIPSOID) {
+                float z = 1.0 - 2.0 * u.x;
+                float rxy = sqrt(max(0.0, 1.0 - z * z));
+                no = vec3(rxy * cs.x, z, rxy * cs.y);
+                po = no;
+            } else if (kind == SHAPE_CYLINDER) {
+                // The side (4 pi), then the caps (pi each), by u.x.
+                if (t < 4.0 * PI) {
+                    no = vec3(cs.x, 0.0, cs.y);
+                    po = vec3(cs.x, t / (2.0 * PI) - 1.0, cs.y);
+                } else {
+                    float f = (t - 4.0 * PI) / PI;
+                    float side = f < 1.0 ? -1.0 : 1.0;
+                    float r = sqrt(clamp(fract(f), 0.0, 1.0));
+                    no = vec3(0.0, side, 0.0);
+                    po = vec3(r * cs.x, side, r * cs.y);
+                }
+            } else {
+                // The side (pi sqrt 5: uniform by area, the radius grows
+                // with the distance from the apex as sqrt of the share),
+                // then the base (pi).
+                float side_area = PI * sqrt(5.0);
+                if (t < side_area) {
+                    float s = sqrt(t / side_area);
+                    po = vec3(s * cs.x, 1.0 - 2.0 * s, s * cs.y);
+                    no = normalize(vec3(2.0 * cs.x, 1.0, 2.0 * cs.y));
+                } else {
+                    float r = sqrt(clamp((t - side_area) / PI, 0.0, 1.0));
+                    po = vec3(r * cs.x, -1.0, r * cs.y);
+                    no = vec3(0.0, -1.0, 0.0);
+                }
+            }
+            area = total * shape_area_scale(sh, no);
+        } else if (kind == SHAPE_DISK) {
             // The unit disk with its hole.
             float inner = sh.params.x;
             float r = sqrt(mix(inner * inner, 1.0, u.x));
@@ -142,7 +210,8 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     GpuEmitter e = emitters[pick_emitter(u.x, frame.counts.y)];
     vec3 lp, nl, tex;
     uint light_material;
-    emitter_point(e, u.yz, lp, nl, tex, light_material);
+    float area;
+    emitter_point(e, u.yz, lp, nl, tex, light_material, area);
     vec3 to_light = lp - p;
     float dist2 = dot(to_light, to_light);
     wi = to_light * inversesqrt(dist2);
@@ -150,7 +219,7 @@ bool sample_emitter(vec3 p, vec3 u, out vec3 wi, out vec3 le, out float pdf_soli
     le = emitted(MATERIAL(light_material), cos_l > 0.0) * tex;
     target = offset_ray(lp, cos_l > 0.0 ? nl : -nl);
     cos_l = abs(cos_l);
-    pdf_solid = e.pdf / e.area * dist2 / max(cos_l, 1e-30);
+    pdf_solid = e.pdf / area * dist2 / max(cos_l, 1e-30);
     return cos_l > 1e-7 && max(le.r, max(le.g, le.b)) > 0.0;
 }
 

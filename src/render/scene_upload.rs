@@ -158,9 +158,10 @@ fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// Emissive triangles, spheres and disk and box shapes (lights.glsl: emitter_point
-/// samples those by area; other emissive shapes are found by BSDF sampling
-/// only), picked with probability proportional to their power, and the
+/// Emissive triangles, spheres and shapes but polygons (lights.glsl:
+/// emitter_point samples those by area; emissive polygons are found by
+/// BSDF sampling only), picked with probability proportional to their
+/// power (for curved shapes under an uneven scale, nearly), and the
 /// total power (luminance x area x sides) the GPU needs to find a hit
 /// emitter's pick probability (integrator.glsl: emitter_hit_pdf).
 pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
@@ -198,7 +199,20 @@ pub fn emitters(scene: &Scene) -> (Vec<GpuEmitter>, f32) {
             ShapeKind::Box => {
                 8.0 * (ey.cross(ez).length() + ez.cross(ex).length() + ex.cross(ey).length())
             }
-            _ => return None,
+            // Sampled uniformly on the canonical surface (lights.glsl:
+            // emitter_point), whose areas the transform stretches unevenly:
+            // picked as if it stretched them by |det|^(2/3) everywhere (exact
+            // for a uniform scale), which the density at each point
+            // corrects (integrator.glsl: emitter_hit_pdf).
+            ShapeKind::Ellipsoid | ShapeKind::Cylinder | ShapeKind::Cone => {
+                let canonical = match s.kind {
+                    ShapeKind::Ellipsoid => 4.0 * std::f32::consts::PI,
+                    ShapeKind::Cylinder => 6.0 * std::f32::consts::PI,
+                    _ => std::f32::consts::PI * (1.0 + 5f32.sqrt()),
+                };
+                canonical * glam::Mat3::from_mat4(m).determinant().abs().powf(2.0 / 3.0)
+            }
+            ShapeKind::Polygon { .. } => return None,
         };
         emitter(prim_ref(PRIM_SHAPE, i as u32), s.material, area)
     }));
