@@ -152,6 +152,9 @@ layout(constant_id = 14) const bool SCENE_HAS_CAUSTICS = false;
 // loop (megakernel.comp; a power of two at least the most one hit makes), or
 // 0: each is traced where it is made.
 layout(constant_id = 15) const uint SHADOW_SLOTS = 0u;
+// An emitter is an ellipsoid, cylinder or cone (lights.glsl: emitter_point
+// samples their surfaces; without, the kernels hold none of that code).
+layout(constant_id = 16) const bool SCENE_HAS_CURVED_EMITTERS = true;
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

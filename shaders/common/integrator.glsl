@@ -270,7 +270,8 @@ float emitter_hit_pdf(uint prim, GpuMaterial m, float t, float cos_l, vec3 n_l) 
     if ((kind != PRIM_TRIANGLE && kind != PRIM_SPHERE && !sampled_shape) || frame.lens.z <= 0.0) return 0.0;
     float sides = m.flags.x != 0u ? 2.0 : 1.0;
     float pick_per_area = luminance(m.emission.rgb) * sides / frame.lens.z;
-    if (shape_kind == SHAPE_ELLIPSOID || shape_kind == SHAPE_CYLINDER || shape_kind == SHAPE_CONE) {
+    if (SCENE_HAS_CURVED_EMITTERS
+        && (shape_kind == SHAPE_ELLIPSOID || shape_kind == SHAPE_CYLINDER || shape_kind == SHAPE_CONE)) {
         // Picked with the canonical area times |det M|^(2/3) for its area
         // (scene_upload.rs: emitters) and sampled uniformly in object
         // space: per world area, |det M|^(2/3) over the stretch here.

@@ -116,7 +116,7 @@ void emitter_point(GpuEmitter e, vec2 u, out vec3 lp, out vec3 nl, out vec3 tex,
         mat3 o2w = inverse(transpose(mat3(sh.w2o0.xyz, sh.w2o1.xyz, sh.w2o2.xyz)));
         vec3 po, no;
         uint kind = sh.info.x;
-        if (kind == SHAPE_ELLIPSOID || kind == SHAPE_CYLINDER || kind == SHAPE_CONE) {
+        if (SCENE_HAS_CURVED_EMITTERS && (kind == SHAPE_ELLIPSOID || kind == SHAPE_CYLINDER || kind == SHAPE_CONE)) {
             float total = curved_shape_area(kind);
             float t = u.x * total;
             float phi = 2.0 * PI * u.y;

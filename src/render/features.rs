@@ -44,6 +44,10 @@ pub struct SceneFeatures {
     /// Caustic photons (SCENE_HAS_CAUSTICS; the path tracer): the kernels
     /// gather them and leave the paths they stand for alone.
     pub caustics: bool,
+    /// An emitter is an ellipsoid, cylinder or cone
+    /// (SCENE_HAS_CURVED_EMITTERS): the kernels sample their surfaces
+    /// (lights.glsl: emitter_point); without, they hold none of that code.
+    pub curved_emitters: bool,
     /// The megakernel's shadow-ray slots per hit (SHADOW_SLOTS; 0 in every
     /// other kernel): see [`megakernel_shadow_slots`].
     pub shadow_slots: u32,
@@ -165,7 +169,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 16] = [
+pub const SPEC_CONSTANTS: [&str; 17] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -182,6 +186,7 @@ pub const SPEC_CONSTANTS: [&str; 16] = [
     "SCENE_HAS_FOG",
     "SCENE_HAS_CAUSTICS",
     "SHADOW_SLOTS",
+    "SCENE_HAS_CURVED_EMITTERS",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -216,6 +221,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.aov, "aov"),
             (self.fog, "fog"),
             (self.caustics, "caustics"),
+            (self.curved_emitters, "curved-lights"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -256,11 +262,12 @@ impl SceneFeatures {
         fog: false,
         caustics: false,
         shadow_slots: 0,
+        curved_emitters: true,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 16] {
+    pub fn constants(self) -> [u32; 17] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -278,6 +285,7 @@ impl SceneFeatures {
             self.fog as u32,
             self.caustics as u32,
             self.shadow_slots,
+            self.curved_emitters as u32,
         ]
     }
 }

@@ -59,6 +59,9 @@ pub struct GpuScene {
     deferred_shadows: bool,
     /// The BSDF parts its materials use (the MATERIAL_FEATURES constant).
     material_features: super::MaterialFeatures,
+    /// An emitter is an ellipsoid, cylinder or cone
+    /// (SceneFeatures::curved_emitters).
+    curved_emitters: bool,
     pub plane_count: u32,
     pub shape_count: usize,
     lens: crate::scene::Lens,
@@ -675,6 +678,13 @@ impl GpuScene {
             storage_rows,
             deferred_shadows,
             material_features: super::MaterialFeatures::of(&materials),
+            curved_emitters: emitters.iter().any(|e| {
+                e.prim >> PRIM_KIND_SHIFT == PRIM_SHAPE
+                    && matches!(
+                        scene.shapes[(e.prim & PRIM_INDEX_MASK) as usize].kind,
+                        ShapeKind::Ellipsoid | ShapeKind::Cylinder | ShapeKind::Cone
+                    )
+            }),
             plane_count: geometry.planes.len() as u32,
             shape_count: geometry.shapes.len(),
             refit_bvh: geometry.bvh.take(),
@@ -804,6 +814,7 @@ impl GpuScene {
             fog: false,
             caustics: false,
             shadow_slots: 0,
+            curved_emitters: self.curved_emitters,
         }
     }
 
