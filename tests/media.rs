@@ -679,30 +679,6 @@ fn single_scattering_mean_is(scene: &Scene, size: u32, expected: f64, tol: f64, 
     });
 }
 
-/// A unit sphere of material `m` at the origin in a uniform white
-/// environment, seen from z = 3.
-fn sphere_in_white(m: Material) -> Scene {
-    Scene {
-        name: format!("{} in white", m.name),
-        camera: Some(Camera {
-            eye: Vec3::new(0.0, 0.0, 3.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            yfov: 45f32.to_radians(),
-            aspect: Some(1.0),
-            ortho: None,
-        }),
-        spheres: vec![vkwave::scene::Sphere {
-            center: Vec3::ZERO,
-            radius: 1.0,
-            material: 0,
-        }],
-        materials: vec![m],
-        background: Vec3::ONE,
-        ..Default::default()
-    }
-}
-
 /// A smooth dielectric sphere holding a medium that scatters all it
 /// extinguishes (scatter_albedo 1), in a white furnace (uniform background
 /// 1, the camera outside looking at it): the light that comes out is the
@@ -737,7 +713,7 @@ fn a_glass_sphere_full_of_a_white_medium_vanishes_in_a_furnace() {
                 ..Material::diffuse("white medium in glass", Vec3::ONE)
             };
             assert!(m.scatters_inside());
-            let scene = sphere_in_white(m);
+            let scene = common::sphere_in_furnace(m);
             let gs = gpu.upload(&scene).unwrap();
             assert!(gs.has_scattering_solids());
             let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
@@ -772,7 +748,7 @@ fn a_scattering_medium_lies_between_clear_and_absorbing() {
             scatter_albedo: Vec3::splat(albedo),
             ..Material::diffuse("medium", Vec3::ONE)
         };
-        sphere_in_white(m)
+        common::sphere_in_furnace(m)
     };
     let means: Vec<f32> = [0.0f32, 0.5]
         .iter()

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::render;
+use common::{render, sphere_in_furnace};
 use glam::Vec3;
 use vkwave::render::{Arch, Integrator, RenderOptions};
 use vkwave::scene::{
@@ -31,21 +31,6 @@ fn camera_on_z(yfov: f32) -> Camera {
         yfov: yfov.to_radians(),
         aspect: Some(1.0),
         ortho: None,
-    }
-}
-
-fn sphere_in_furnace(m: Material) -> Scene {
-    Scene {
-        name: format!("furnace: {}", m.name),
-        camera: Some(camera_on_z(45.0)),
-        spheres: vec![Sphere {
-            center: Vec3::ZERO,
-            radius: 1.0,
-            material: 0,
-        }],
-        materials: vec![m],
-        background: Vec3::ONE,
-        ..Default::default()
     }
 }
 

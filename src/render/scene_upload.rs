@@ -376,11 +376,7 @@ pub fn gpu_materials(scene: &Scene, views: &[[u32; MATERIAL_TEXTURE_SLOTS]]) -> 
         .enumerate()
         .map(|(i, m)| {
             // Beer-Lambert: exp(-sigma d) = colour after the attenuation distance.
-            let sigma = if m.attenuation_distance.is_finite() {
-                -m.attenuation_color.max(Vec3::splat(1e-6)).map(f32::ln) / m.attenuation_distance
-            } else {
-                Vec3::ZERO
-            };
+            let sigma = m.extinction();
             let v = views
                 .get(i)
                 .copied()

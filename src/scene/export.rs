@@ -49,9 +49,8 @@ pub fn to_json(scene: &Scene) -> Value {
                 // The medium inside a solid (None: clear): its extinction
                 // per unit and single-scattering albedo.
                 "medium": (!m.thin && m.transmission > 0.0 && m.attenuation_distance.is_finite()).then(|| {
-                    let c = m.attenuation_color.max(glam::Vec3::splat(1e-6));
                     json!({
-                        "sigma_t": v3(-c.map(f32::ln) / m.attenuation_distance),
+                        "sigma_t": v3(m.extinction()),
                         "albedo": v3(if m.scatters_inside() { m.scatter_albedo } else { glam::Vec3::ZERO }),
                         "g": m.scatter_anisotropy,
                     })

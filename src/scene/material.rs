@@ -353,6 +353,18 @@ impl Material {
         }
     }
 
+    /// The extinction per unit length inside the material's volume
+    /// (KHR_materials_volume: exp(-sigma d) is the attenuation colour at the
+    /// attenuation distance); 0 without an attenuation. Beer-Lambert
+    /// absorption, or the scattering medium's sigma_t.
+    pub fn extinction(&self) -> Vec3 {
+        if self.attenuation_distance.is_finite() {
+            -self.attenuation_color.max(Vec3::splat(1e-6)).map(f32::ln) / self.attenuation_distance
+        } else {
+            Vec3::ZERO
+        }
+    }
+
     /// Whether light scatters inside this material's volume (a solid
     /// dielectric with attenuation and a scattering albedo).
     pub fn scatters_inside(&self) -> bool {

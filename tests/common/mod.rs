@@ -317,6 +317,32 @@ pub fn render_both_archs(
     (run(Arch::Megakernel), run(Arch::Wavefront))
 }
 
+/// A unit sphere of material `m` at the origin in a uniform white
+/// environment (radiance 1), seen from z = 3 with a 45-degree square
+/// camera: the furnace tests' scene.
+pub fn sphere_in_furnace(m: vkwave::scene::Material) -> vkwave::scene::Scene {
+    use glam::Vec3;
+    vkwave::scene::Scene {
+        name: format!("furnace: {}", m.name),
+        camera: Some(vkwave::scene::Camera {
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            yfov: 45f32.to_radians(),
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        spheres: vec![vkwave::scene::Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            material: 0,
+        }],
+        materials: vec![m],
+        background: Vec3::ONE,
+        ..Default::default()
+    }
+}
+
 /// The largest difference of any channel of any pixel between two renders
 /// (the architecture-agreement tests' measure).
 pub fn max_pixel_difference(
