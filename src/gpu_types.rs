@@ -415,7 +415,8 @@ pub struct GpuFrame {
     /// The fog (SCENE_HAS_FOG): extinction per unit (rgb), w the
     /// Henyey-Greenstein g.
     pub fog: [f32; 4],
-    /// The fog's single-scattering albedo (rgb); w unused.
+    /// The fog's single-scattering albedo (rgb); w the majorant, the bound
+    /// on its extinction in any channel anywhere (Fog::majorant).
     pub fog_albedo: [f32; 4],
     /// The box the fog fills: min corner (w 1 when bounded, 0: all of
     /// space) and max corner.
@@ -434,8 +435,13 @@ pub struct GpuFrame {
     /// The scene's bounding sphere (centre, radius): where directional
     /// lights' photons start.
     pub scene_sphere: [f32; 4],
+    /// The fog's density grid (SCENE_HAS_FOG_GRID): its values' device
+    /// address (low, high words; zw unused),
+    pub fog_grid_addr: [u32; 4],
+    /// and its cells along x, y and z (w unused).
+    pub fog_grid_size: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 352);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 384);
 
 /// Push constants of every pass.
 #[repr(C)]

@@ -251,6 +251,7 @@ fn photons_refuse_what_they_cannot_do() {
             albedo: Vec3::ONE,
             g: 0.0,
             bounds: None,
+            density: None,
         };
         for (opts, needle) in [
             (

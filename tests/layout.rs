@@ -249,6 +249,8 @@ fn struct_field_offsets_agree_with_the_shaders() {
             photon_counts: photon_counts,
             photon: photon,
             scene_sphere: scene_sphere,
+            fog_grid_addr: fog_grid_addr,
+            fog_grid_size: fog_grid_size,
         }),
         fields!(GpuPush {
             sample_index: sample_index,

@@ -10,6 +10,7 @@ mod common;
 use common::{render_both_archs, with_gpu};
 use glam::Vec3;
 use vkwave::render::{Arch, Integrator, RenderOptions};
+use vkwave::scene::grid::DensityGrid;
 use vkwave::scene::{Camera, Fog, Material, Scene, Triangle};
 
 /// A square of side 2 at distance 1 from the origin, facing it, on the
@@ -113,6 +114,7 @@ fn a_furnace_full_of_scattering_fog_shows_its_walls_radiance() {
                 albedo: Vec3::ONE,
                 g,
                 bounds: None,
+                density: None,
             };
             let gs = gpu.upload(&furnace(fog)).unwrap();
             let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
@@ -141,6 +143,7 @@ fn nearly_singular_phase_functions_stay_finite() {
                 albedo: Vec3::ONE,
                 g,
                 bounds: None,
+                density: None,
             };
             let gs = gpu.upload(&furnace(fog)).unwrap();
             let (mk, wf) = render_both_archs(gpu, &gs, &path(16, 64, 16));
@@ -209,7 +212,7 @@ fn check_beer_lambert(fog: Fog, thickness: f32, spp: u32) {
         }),
         triangles: vec![Triangle::flat([a, b, c], 0), Triangle::flat([a, c, d], 0)],
         materials: vec![lamp],
-        fog: Some(fog),
+        fog: Some(fog.clone()),
         ..Default::default()
     };
     let size = 16u32;
@@ -240,6 +243,7 @@ fn an_absorbing_fog_attenuates_by_beer_lambert() {
         albedo: Vec3::ZERO,
         g: 0.0,
         bounds: None,
+        density: None,
     };
     check_beer_lambert(fog, 4.0, 256);
 }
@@ -254,6 +258,7 @@ fn both_architectures_render_the_same_fog() {
         albedo: Vec3::splat(0.9),
         g: 0.4,
         bounds: None,
+        density: None,
     });
     with_gpu(|gpu| {
         let gs = gpu.upload(&scene).unwrap();
@@ -292,10 +297,11 @@ fn fog_needs_the_path_tracer_and_sane_parameters() {
         albedo: Vec3::ONE,
         g: 0.0,
         bounds: None,
+        density: None,
     };
     with_gpu(|gpu| {
         let mut scene = vkwave::scene::builtin::cornell();
-        scene.fog = Some(fog);
+        scene.fog = Some(fog.clone());
         let gs = gpu.upload(&scene).unwrap();
         let whitted = RenderOptions {
             integrator: Integrator::Whitted,
@@ -311,36 +317,42 @@ fn fog_needs_the_path_tracer_and_sane_parameters() {
         let e = gpu.render(&gs, &up, &mut |_| {}).unwrap_err();
         assert!(e.to_string().contains("--upscale"), "{e}");
         for (bad, needle) in [
-            (Fog { g: 1.0, ..fog }, "g 1"),
+            (
+                Fog {
+                    g: 1.0,
+                    ..fog.clone()
+                },
+                "g 1",
+            ),
             (
                 Fog {
                     albedo: Vec3::splat(1.5),
-                    ..fog
+                    ..fog.clone()
                 },
                 "albedo",
             ),
             (
                 Fog {
                     sigma_t: Vec3::new(f32::NAN, 0.0, 0.0),
-                    ..fog
+                    ..fog.clone()
                 },
                 "sigma_t",
             ),
             (
                 Fog {
                     sigma_t: Vec3::ZERO,
-                    ..fog
+                    ..fog.clone()
                 },
                 "sigma_t",
             ),
         ] {
             let opts = RenderOptions {
-                fog: Some(bad),
+                fog: Some(bad.clone()),
                 ..path(8, 1, 4)
             };
             let e = gpu.render(&gs, &opts, &mut |_| {}).unwrap_err();
             assert!(e.to_string().contains(needle), "{bad:?}: {e}");
-            scene.fog = Some(bad);
+            scene.fog = Some(bad.clone());
             let e = gpu.upload(&scene).err().expect("refused at upload");
             assert!(e.to_string().contains(needle), "{bad:?}: {e}");
         }
@@ -463,6 +475,7 @@ fn the_denoisers_filter_what_the_fog_scatters() {
         albedo: Vec3::splat(0.9),
         g: 0.2,
         bounds: None,
+        density: None,
     };
     let scene = light_in_fog(point_light(), fog, 60f32.to_radians());
     with_gpu(|gpu| {
@@ -520,6 +533,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
         albedo: Vec3::splat(albedo as f32),
         g: g as f32,
         bounds: None,
+        density: None,
     };
     let yfov = 30f64.to_radians();
     let point = point_light();
@@ -537,7 +551,7 @@ fn single_scattering_from_point_and_spot_lights_matches_the_integral() {
     };
     let size = 12u32;
     for light in [point, spot] {
-        let scene = light_in_fog(light, fog, yfov as f32);
+        let scene = light_in_fog(light, fog.clone(), yfov as f32);
         let c = light.position.as_dvec3();
         let axis = light.direction.as_dvec3();
         let cone = |x: glam::DVec3| -> f64 {
@@ -589,6 +603,7 @@ fn a_bounded_fog_attenuates_only_inside_its_box() {
             Vec3::new(-100.0, -100.0, -3.0),
             Vec3::new(100.0, 100.0, -1.0),
         )),
+        density: None,
     };
     check_beer_lambert(fog, 2.0, 64);
 }
@@ -609,6 +624,7 @@ fn a_directional_light_lights_a_bounded_fog() {
         albedo: Vec3::splat(albedo as f32),
         g: g as f32,
         bounds: Some((lo.as_vec3(), hi.as_vec3())),
+        density: None,
     };
     let travels = DVec3::new(0.3, -1.0, 0.2).normalize();
     let sun = Light {
@@ -759,4 +775,253 @@ fn a_scattering_medium_lies_between_clear_and_absorbing() {
         .collect();
     eprintln!("absorbing {}, half-scattering {}", means[0], means[1]);
     assert!(means[0] < means[1] && means[1] < 0.99, "{means:?}");
+}
+
+/// A density grid of `size` cells holding pseudo-random values in
+/// [lo, hi] (a hash of the cell index: the same grid on every run).
+fn random_grid(size: [u32; 3], lo: f32, hi: f32) -> std::sync::Arc<DensityGrid> {
+    let cells = size.iter().product::<u32>();
+    let data = (0..cells)
+        .map(|i| {
+            let h = i
+                .wrapping_mul(2654435761)
+                .rotate_left(13)
+                .wrapping_mul(0x85eb_ca6b);
+            lo + (hi - lo) * (h >> 8) as f32 / (1u32 << 24) as f32
+        })
+        .collect();
+    std::sync::Arc::new(DensityGrid::new(size, data).unwrap())
+}
+
+/// The furnace filled with a heterogeneous medium (a density grid over the
+/// whole box, values 0.05 to 1.2, so the extinction varies by 24x from
+/// cell to cell) that scatters all it extinguishes: still 1 everywhere.
+/// Delta tracking's real and null collisions and their weights (with a
+/// coloured extinction, the spectral tracking's history-aware
+/// probabilities), ratio tracking on the shadow rays and the equiangular
+/// samples' transmittance all have to be unbiased for that. Both
+/// architectures, no NaN. (A furnace cannot tell where rays scatter, since
+/// its medium loses nothing: the absorber below checks the distances.)
+/// Leaving the null collisions' weight out makes the coloured case (0.63,
+/// 0.91, 1.47); shadow rays that see sigma_t without the grid make the grey
+/// one 0.919.
+#[test]
+fn a_furnace_full_of_a_density_grid_shows_its_walls_radiance() {
+    let grid = random_grid([7, 5, 6], 0.05, 1.2);
+    with_gpu(|gpu| {
+        for (sigma_t, g) in [(Vec3::splat(1.2), 0.0), (Vec3::new(0.3, 0.9, 1.6), 0.5)] {
+            let fog = Fog {
+                sigma_t,
+                albedo: Vec3::ONE,
+                g,
+                bounds: Some((Vec3::splat(-1.0), Vec3::splat(1.0))),
+                density: Some(grid.clone()),
+            };
+            let gs = gpu.upload(&furnace(fog)).unwrap();
+            let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
+            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+                let m = mean_rgb(r);
+                eprintln!("{arch}, sigma_t {sigma_t}, g {g}: mean {m}");
+                assert!(
+                    (m - Vec3::ONE).abs().max_element() < 0.01,
+                    "{arch}, sigma_t {sigma_t}, g {g}: mean {m}, expected 1"
+                );
+                assert_eq!(r.nan_samples, 0, "{arch}: NaN samples");
+            }
+        }
+    });
+}
+
+/// A pure absorber whose density a grid gives, between the eye and a lamp:
+/// each pixel sees the lamp's radiance times exp(-sigma_t times the
+/// integral of the density along its ray), the integral taken along each
+/// pixel's centre ray by Simpson's rule over the grid's own interpolation
+/// (DensityGrid::lookup, the shaders' twin). The grid varies along x and
+/// along the rays (z) by up to 10x; the box is narrower than the view, so
+/// some rays pass beside it. Ratio tracking is not what the camera rays
+/// use (delta tracking is, with albedo 0 every real collision ends the
+/// path): both must agree with the closed form. Both architectures, the
+/// image mean against the mean over the pixel centres, within 2 %.
+#[test]
+fn a_density_grid_absorbs_by_its_integral_along_each_ray() {
+    use glam::DVec3;
+    let grid = random_grid([5, 2, 4], 0.1, 1.0);
+    let (lo, hi) = (Vec3::new(-0.6, -2.0, -3.0), Vec3::new(1.0, 2.0, -1.0));
+    let fog = Fog {
+        sigma_t: Vec3::new(0.3, 0.6, 1.2),
+        albedo: Vec3::ZERO,
+        g: 0.0,
+        bounds: Some((lo, hi)),
+        density: Some(grid.clone()),
+    };
+    // The furnace's black glowing walls, as a far lamp (one material and
+    // variant with the furnace test's).
+    let mut scene = furnace(fog.clone());
+    scene.name = "lamp behind a density grid".into();
+    let far = 4.0f32;
+    scene.triangles = wall(2, -1.0, 0)
+        .into_iter()
+        .map(|t| {
+            let p = t.p.map(|p| p * Vec3::new(10.0, 10.0, far));
+            Triangle::flat(p, 0)
+        })
+        .collect();
+    let yfov = 40f64.to_radians();
+    scene.camera = Some(Camera {
+        eye: Vec3::ZERO,
+        target: Vec3::new(0.0, 0.0, -1.0),
+        up: Vec3::Y,
+        yfov: yfov as f32,
+        aspect: Some(1.0),
+        ortho: None,
+    });
+    let (lo_d, hi_d) = (lo.as_dvec3(), hi.as_dvec3());
+    let size = 16u32;
+    let mut expected = glam::DVec3::ZERO;
+    for (px, py) in pixel_offsets(size, (yfov / 2.0).tan()) {
+        let dir = DVec3::new(px, py, -1.0).normalize();
+        let (a, b) = ((lo_d - DVec3::ZERO) / dir, (hi_d - DVec3::ZERO) / dir);
+        let (t0, t1) = (a.min(b).max_element().max(0.0), a.max(b).min_element());
+        let optical = if t1 > t0 {
+            simpson(t0, t1, 4000, |t| {
+                let u = (t * dir - lo_d) / (hi_d - lo_d);
+                grid.lookup(u.as_vec3()) as f64
+            })
+        } else {
+            0.0
+        };
+        expected += (-fog.sigma_t.as_dvec3() * optical).exp();
+    }
+    let expected = (expected / (size * size) as f64).as_vec3();
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 4));
+        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+            let m = mean_rgb(r);
+            eprintln!("{arch}: mean {m}, expected {expected}");
+            let rel = (m - expected).abs() / expected;
+            assert!(
+                rel.max_element() < 0.02,
+                "{arch}: mean {m}, expected {expected}"
+            );
+        }
+    });
+}
+
+/// A density grid with no box to fill, or one that is not a grid, is an
+/// error naming what is wrong, from the library, the scene file (with the
+/// file and line) and the command line (no output file).
+#[test]
+fn density_grids_that_cannot_be_used_are_errors() {
+    use common::assert_fails_cleanly;
+    let grid = random_grid([2, 2, 2], 0.0, 1.0);
+    let unboxed = Fog {
+        density: Some(grid.clone()),
+        ..Fog::homogeneous(Vec3::ONE, Vec3::ONE, 0.0)
+    };
+    let e = unboxed.check().unwrap_err();
+    assert!(e.contains("needs the box"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let toml = |grid_line: &str| {
+        let p = dir.path().join("smoke.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\n\
+                 [fog]\nsigma_t = 1.0\n{grid_line}\n\n\
+                 [[objects]]\ntype = \"plane\"\nnormal = [0.0, 1.0, 0.0]\n"
+            ),
+        )
+        .unwrap();
+        Scene::load(p.to_str().unwrap())
+    };
+    let e = toml("grid = \"missing.vol\"").unwrap_err().to_string();
+    assert!(
+        e.contains("smoke.toml:5") && e.contains("missing.vol"),
+        "{e}"
+    );
+    let bad = dir.path().join("bad.vol");
+    let mut bytes = grid.to_vol((Vec3::ZERO, Vec3::ONE));
+    bytes.truncate(bytes.len() - 3);
+    std::fs::write(&bad, &bytes).unwrap();
+    let e = toml("grid = \"bad.vol\"").unwrap_err().to_string();
+    assert!(e.contains("bad.vol") && e.contains("truncated"), "{e}");
+    // The file's own box places the grid where the scene gives none.
+    let good = dir.path().join("good.vol");
+    let (lo, hi) = (Vec3::new(-1.0, 0.0, -2.0), Vec3::new(1.0, 3.0, 2.0));
+    std::fs::write(&good, grid.to_vol((lo, hi))).unwrap();
+    let s = toml("grid = \"good.vol\"").unwrap_or_else(|e| panic!("{e}"));
+    let fog = s.fog.unwrap();
+    assert_eq!(fog.bounds, Some((lo, hi)));
+    assert_eq!(fog.density.unwrap().size, [2, 2, 2]);
+    let out = dir.path().join("out.png");
+    let o = out.to_str().unwrap();
+    assert_fails_cleanly(
+        &[
+            "render",
+            "cornell",
+            "--fog",
+            "1",
+            "--fog-grid",
+            bad.to_str().unwrap(),
+            "-o",
+            o,
+        ],
+        &out,
+        "truncated",
+    );
+    assert_fails_cleanly(
+        &[
+            "render",
+            "cornell",
+            "--fog-grid",
+            good.to_str().unwrap(),
+            "-o",
+            o,
+        ],
+        &out,
+        "--fog",
+    );
+}
+
+/// The example scene with a smoke grid renders from the command line, and
+/// `--fog-grid` puts the same grid in a scene from the command line.
+#[test]
+fn the_command_line_renders_a_smoke_grid() {
+    use common::Cli;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/smoke.toml");
+    let vol = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/smoke.vol");
+    for (what, cli) in [
+        ("scene file", Cli::render(scene, &dir.path().join("a.exr"))),
+        (
+            "--fog-grid",
+            Cli::render(scene, &dir.path().join("b.exr"))
+                .opt("--fog", 12)
+                .opt("--fog-albedo", 0.9)
+                .opt("--fog-g", 0.3)
+                .opt("--fog-grid", vol)
+                .arg("--fog-bounds=-1,0,-1,1,2,1"),
+        ),
+    ] {
+        // The wavefront's kernels, which every_example_scene_loads_and_renders
+        // (tests/toml_scenes.rs) compiles for this scene too.
+        let o = cli
+            .opt("--arch", "wavefront")
+            .opt("--width", 24)
+            .opt("--height", 24)
+            .opt("--spp", 1)
+            .ok();
+        assert!(
+            common::stderr(&o).contains("fog-grid"),
+            "{what}: {}",
+            common::stderr(&o)
+        );
+    }
+    let a = vkwave::farm::read_exr(&dir.path().join("a.exr")).unwrap();
+    let b = vkwave::farm::read_exr(&dir.path().join("b.exr")).unwrap();
+    assert!(
+        a.pixels == b.pixels,
+        "the scene file's grid and --fog-grid's render alike"
+    );
 }

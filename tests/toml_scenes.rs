@@ -118,6 +118,15 @@ fn examples_contain_what_they_document() {
     assert_eq!(fog.albedo, glam::Vec3::splat(0.9));
     assert_eq!(fog.g, 0.4);
     assert!(load("shapes.toml").fog.is_none());
+    let smoke = load("smoke.toml").fog.expect("smoke.toml has fog");
+    assert_eq!(smoke.density.as_ref().map(|d| d.size), Some([48; 3]));
+    assert_eq!(
+        smoke.bounds,
+        Some((
+            glam::Vec3::new(-1.0, 0.0, -1.0),
+            glam::Vec3::new(1.0, 2.0, 1.0)
+        ))
+    );
 }
 
 fn err_of(text: &str) -> String {

@@ -155,6 +155,10 @@ layout(constant_id = 15) const uint SHADOW_SLOTS = 0u;
 // An emitter is an ellipsoid, cylinder or cone (lights.glsl: emitter_point
 // samples their surfaces; without, the kernels hold none of that code).
 layout(constant_id = 16) const bool SCENE_HAS_CURVED_EMITTERS = true;
+// The fog's extinction varies by a density grid (frame.fog_grid_addr;
+// medium.glsl: delta and ratio tracking); without, the fog is homogeneous.
+layout(constant_id = 17) const bool SCENE_HAS_FOG_GRID = false;
+#define FOG_GRID (SCENE_HAS_FOG && SCENE_HAS_FOG_GRID)
 #define MAT_METAL ((MATERIAL_FEATURES & 1u) != 0u)
 #define MAT_GLASS ((MATERIAL_FEATURES & 2u) != 0u)
 #define MAT_SPECULAR ((MATERIAL_FEATURES & 4u) != 0u)

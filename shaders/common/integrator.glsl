@@ -376,7 +376,11 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
             float u = sample_1d(rng);
             if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t, travelled)) continue;
             from = r.origin + t * r.dir;
-            base = seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * exp(-frame.fog.rgb * travelled);
+            // sigma_s there and the transmittance up to it (through a
+            // density grid, the value there and ratio tracking).
+            base = FOG_GRID ? seg_tp * frame.fog_albedo.rgb * fog_sigma_t(from)
+                                  * fog_transmittance(r.origin, r.dir, t, rng)
+                            : seg_tp * frame.fog_albedo.rgb * frame.fog.rgb * exp(-frame.fog.rgb * travelled);
             pdf_l = pdf_t;
         }
         if (photon) {
@@ -447,7 +451,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         vec3 o = eq ? from : (phase ? s.p : offset_ray(s.p, below ? -s.ng : s.ng));
         if (SCENE_HAS_FOG) {
             float dist = to_point ? length(target - o) : tmax;
-            c *= fog_transmittance(o, to_point ? (target - o) / dist : wi_world, dist);
+            c *= fog_transmittance(o, to_point ? (target - o) / dist : wi_world, dist, rng);
             if (max3(c) <= 0.0) continue;
         }
         // One call site (the megakernel's on_shadow_ray only stores the item).

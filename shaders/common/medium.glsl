@@ -1,6 +1,9 @@
 // Participating media: the fog, a homogeneous medium filling the scene
 // (SCENE_HAS_FOG; frame.fog: extinction sigma_t per unit in rgb, the
-// Henyey-Greenstein g in w; frame.fog_albedo: sigma_s / sigma_t). Surfaces
+// Henyey-Greenstein g in w; frame.fog_albedo: sigma_s / sigma_t), or a
+// heterogeneous one in a box, its extinction sigma_t times a density grid
+// (FOG_GRID: fog_density; rays tracked through it by delta and ratio
+// tracking against the majorant frame.fog_albedo.w). Surfaces
 // do not change the medium a ray is in: the fog is inside glass as well as
 // outside it (as Mitsuba 3 has a medium attached to the sensor and shapes
 // with no media of their own). And the media inside scattering solids
@@ -51,12 +54,67 @@ vec2 fog_span(vec3 o, vec3 d, float tmax) {
     return vec2(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(min(hi.x, hi.y), min(hi.z, tmax)));
 }
 
+// The most tentative collisions one tracking loop takes through the
+// density grid (a ray that would take more is ended: its light is lost,
+// which no scene within the documented limits of docs/media.md comes near).
+#define FOG_MAX_STEPS 4096u
+
+#define FOG_GRID_VALUE(i) (uintBitsToFloat(WordsRef(frame.fog_grid_addr.xy).words[i]))
+
+// The density grid's value at world point p (FOG_GRID): the grid spans the
+// fog's box, a value at each cell's centre, interpolated trilinearly and
+// clamped to the edge cells (src/scene/grid.rs: DensityGrid::lookup, and
+// Mitsuba 3's gridvolume).
+float fog_density(vec3 p) {
+    uvec3 n = frame.fog_grid_size.xyz;
+    vec3 x = (p - frame.fog_min.xyz) / (frame.fog_max.xyz - frame.fog_min.xyz) * vec3(n) - 0.5;
+    vec3 f = floor(x);
+    vec3 w = x - f;
+    ivec3 top = ivec3(n) - 1;
+    uvec3 a = uvec3(clamp(ivec3(f), ivec3(0), top));
+    uvec3 b = uvec3(clamp(ivec3(f) + 1, ivec3(0), top));
+    uint z0 = a.z * n.x * n.y, z1 = b.z * n.x * n.y, y0 = a.y * n.x, y1 = b.y * n.x;
+    float c00 = mix(FOG_GRID_VALUE(z0 + y0 + a.x), FOG_GRID_VALUE(z0 + y0 + b.x), w.x);
+    float c10 = mix(FOG_GRID_VALUE(z0 + y1 + a.x), FOG_GRID_VALUE(z0 + y1 + b.x), w.x);
+    float c01 = mix(FOG_GRID_VALUE(z1 + y0 + a.x), FOG_GRID_VALUE(z1 + y0 + b.x), w.x);
+    float c11 = mix(FOG_GRID_VALUE(z1 + y1 + a.x), FOG_GRID_VALUE(z1 + y1 + b.x), w.x);
+    return mix(mix(c00, c10, w.y), mix(c01, c11, w.y), w.z);
+}
+
+// The fog's extinction at p (per channel).
+vec3 fog_sigma_t(vec3 p) {
+    return FOG_GRID ? frame.fog.rgb * fog_density(p) : frame.fog.rgb;
+}
+
+// A stream of uniform numbers for one tracking loop (rng_next), seeded by
+// one draw of the path's sampler and by the sample pass: the loop takes as
+// many numbers as it has tentative collisions, which no fixed set of
+// sampler dimensions holds.
+uint tracking_stream(inout uint rng) {
+    return pcg_hash(sampler_draw_seed(rng) ^ pcg_hash(pc.sample_index ^ 0x5bd1e995u));
+}
+
 // The fog's transmittance along o + t dir (dir a unit vector) for t in
 // [0, dist]: 0 for dist = 1e30 (a directional light, the environment)
-// through a fog that fills all of space.
-vec3 fog_transmittance(vec3 o, vec3 dir, float dist) {
+// through a fog that fills all of space. Through a density grid, an
+// unbiased estimate by ratio tracking (Novak et al. 2014): tentative
+// collisions drawn against the majorant, each keeping 1 - sigma_t(x) /
+// majorant of the light per channel.
+vec3 fog_transmittance(vec3 o, vec3 dir, float dist, inout uint rng) {
     vec2 s = fog_span(o, dir, dist);
-    return exp(-frame.fog.rgb * max(s.y - s.x, 0.0));
+    if (!FOG_GRID) return exp(-frame.fog.rgb * max(s.y - s.x, 0.0));
+    vec3 tr = vec3(1.0);
+    if (!(s.y > s.x)) return tr;
+    float mj = frame.fog_albedo.w;
+    uint stream = tracking_stream(rng);
+    float t = s.x;
+    for (uint k = 0u; k < FOG_MAX_STEPS; ++k) {
+        t -= log(1.0 - rng_next(stream)) / mj;
+        if (t >= s.y) return tr;
+        tr *= max(vec3(1.0) - fog_sigma_t(o + t * dir) / mj, vec3(0.0));
+        if (max(tr.r, max(tr.g, tr.b)) <= 0.0) return tr;
+    }
+    return vec3(0.0);
 }
 
 // The part [t0, t1] of the segment origin + t dir, t in [0, len), that is
@@ -173,12 +231,50 @@ bool medium_distance(inout vec3 throughput, vec3 st, vec3 albedo, float seg, vec
     return true;
 }
 
+// Distance sampling through the density grid over [t0, t1] of ray r: delta
+// tracking against the majorant with the history-aware probabilities of
+// Kutz et al. 2017's spectral tracking, so a coloured extinction stays
+// unbiased in every channel. At each tentative collision the real one is
+// taken with probability P = <thr, sigma_t> / <thr, majorant> (thr the
+// throughput; P = sigma_t / majorant for a grey one), its weight
+// sigma_s / (majorant P), else the null one with sigma_n / (majorant
+// (1 - P)), sigma_n = majorant - sigma_t: both 1 and the albedo for a grey
+// extinction. t_scatter >= 0 where a real collision scatters; false when
+// nothing more can come of the ray.
+bool fog_track(inout RayWorkItem r, float t0, float t1, inout uint rng, out float t_scatter) {
+    t_scatter = -1.0;
+    float mj = frame.fog_albedo.w;
+    uint stream = tracking_stream(rng);
+    float t = t0;
+    for (uint k = 0u; k < FOG_MAX_STEPS; ++k) {
+        t -= log(1.0 - rng_next(stream)) / mj;
+        if (t >= t1) return true;
+        vec3 st = fog_sigma_t(r.origin + t * r.dir);
+        float real = dot(r.throughput, st);
+        float all = dot(r.throughput, vec3(mj));
+        if (!(all > 0.0)) return false;
+        float p = real / all;
+        if (rng_next(stream) < p) {
+            r.throughput *= frame.fog_albedo.rgb * st / (mj * p);
+            t_scatter = t;
+            return max(r.throughput.r, max(r.throughput.g, r.throughput.b)) > 0.0;
+        }
+        r.throughput *= (vec3(mj) - st) / (mj * (1.0 - p));
+    }
+    return false;
+}
+
 // Distance sampling in the fog along ray r up to its closest hit h (on a
 // miss, to infinity): medium_distance over the part of the segment in the
-// fog's box. t_scatter >= 0 where it scattered.
+// fog's box (fog_track through a density grid). t_scatter >= 0 where it
+// scattered.
 bool fog_sample(inout RayWorkItem r, Hit h, inout uint rng, out float t_scatter) {
     // The part of the segment in the fog's box.
     vec2 span = fog_span(r.origin, r.dir, h.prim == NO_HIT ? 1e30 : h.t);
+    if (FOG_GRID) {
+        t_scatter = -1.0;
+        return span.y > span.x ? fog_track(r, span.x, span.y, rng, t_scatter) : true;
+    }
     vec2 u = sample_2d(rng);
     t_scatter = -1.0;
     if (!(span.y > span.x)) return true;

@@ -216,7 +216,7 @@ struct GpuEmitter {
     float pdf;
 };
 
-// Rust: GpuFrame (352 bytes, std140 uniform).
+// Rust: GpuFrame (384 bytes, std140 uniform).
 struct GpuFrame {
     vec4 eye;          // w unused
     vec4 towards;      // unit; w = tan(vertical half-angle)
@@ -235,7 +235,7 @@ struct GpuFrame {
     uvec4 env_addr;    // environment map data (xy; 0 without one), zw unused
     uvec4 radiosity_addr; // radiosity display map (xy) and values (zw); 0 without
     vec4 fog;          // SCENE_HAS_FOG: extinction per unit (rgb), w Henyey-Greenstein g
-    vec4 fog_albedo;   // the fog's single-scattering albedo (rgb)
+    vec4 fog_albedo;   // the fog's single-scattering albedo (rgb), w its majorant (the bound on its extinction)
     vec4 fog_min;      // the box the fog fills: min corner, w 1 when bounded (0: all of space)
     vec4 fog_max;      // its max corner
     // SCENE_HAS_CAUSTICS (photons.glsl): the photon records (xy) and the
@@ -244,6 +244,8 @@ struct GpuFrame {
     uvec4 photon_counts; // photons traced per pass, records held, hash mask, 0
     vec4 photon;       // x first pass's squared radius, y the lights' photon power W
     vec4 scene_sphere; // bounding sphere of the scene (centre, radius): directional photons
+    uvec4 fog_grid_addr; // SCENE_HAS_FOG_GRID: the density grid's values (xy; f32, x fastest)
+    uvec4 fog_grid_size; // its cells along x, y, z
 };
 
 // Rust: GpuPush (32 bytes), push constants per dispatch.

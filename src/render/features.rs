@@ -48,6 +48,8 @@ pub struct SceneFeatures {
     /// (SCENE_HAS_CURVED_EMITTERS): the kernels sample their surfaces
     /// (lights.glsl: emitter_point); without, they hold none of that code.
     pub curved_emitters: bool,
+    /// The fog's density varies by a grid (SCENE_HAS_FOG_GRID; with fog).
+    pub fog_grid: bool,
     /// The megakernel's shadow-ray slots per hit (SHADOW_SLOTS; 0 in every
     /// other kernel): see [`megakernel_shadow_slots`].
     pub shadow_slots: u32,
@@ -169,7 +171,7 @@ pub(super) fn unpack_half2(w: u32) -> [f32; 2] {
 /// The name of each specialization constant in the shaders
 /// (bindings.glsl), at its constant_id: SceneFeatures::constants gives
 /// their values in this order (tests/layout.rs checks the SPIR-V's SpecIds).
-pub const SPEC_CONSTANTS: [&str; 17] = [
+pub const SPEC_CONSTANTS: [&str; 18] = [
     "SCENE_HAS_SHAPES",
     "SCENE_HAS_PLANES",
     "INTEGRATOR_PATH",
@@ -187,6 +189,7 @@ pub const SPEC_CONSTANTS: [&str; 17] = [
     "SCENE_HAS_CAUSTICS",
     "SHADOW_SLOTS",
     "SCENE_HAS_CURVED_EMITTERS",
+    "SCENE_HAS_FOG_GRID",
 ];
 
 /// The pipelines made so far, by kernel and specialization.
@@ -222,6 +225,7 @@ impl std::fmt::Display for SceneFeatures {
             (self.fog, "fog"),
             (self.caustics, "caustics"),
             (self.curved_emitters, "curved-lights"),
+            (self.fog_grid, "fog-grid"),
         ] {
             if on {
                 write!(f, "+{name}")?;
@@ -263,11 +267,12 @@ impl SceneFeatures {
         caustics: false,
         shadow_slots: 0,
         curved_emitters: true,
+        fog_grid: false,
     };
 
     /// The specialization constants, by constant_id: the values of
     /// [`SPEC_CONSTANTS`] in that order.
-    pub fn constants(self) -> [u32; 17] {
+    pub fn constants(self) -> [u32; 18] {
         [
             self.shapes as u32,
             self.planes as u32,
@@ -286,6 +291,7 @@ impl SceneFeatures {
             self.caustics as u32,
             self.shadow_slots,
             self.curved_emitters as u32,
+            self.fog_grid as u32,
         ]
     }
 }

@@ -16,6 +16,9 @@ pub(super) struct Common {
     /// Environment map texels and sampling distribution, kept for the
     /// render: the kernels read it by address (GpuFrame::env_addr).
     pub(super) _env: Option<Buffer>,
+    /// The fog's density grid, kept for the render: the kernels read it by
+    /// address (GpuFrame::fog_grid_addr).
+    pub(super) _fog_grid: Option<Buffer>,
     /// Adaptive sampling's live flags and list (two u32 per batch pixel).
     pub(super) adaptive: Option<Buffer>,
     pub(super) adaptive_opts: Option<AdaptiveOptions>,
@@ -148,12 +151,33 @@ impl Renderer {
             frame.background = [bg.x, bg.y, bg.z, 0.0];
         }
         frame.background[3] = opts.clamp.unwrap_or(0.0);
+        let mut fog_grid = None;
         if let Some(f) = opts.fog_for(scene) {
             frame.fog = [f.sigma_t.x, f.sigma_t.y, f.sigma_t.z, f.g];
             frame.fog_albedo = [f.albedo.x, f.albedo.y, f.albedo.z, 0.0];
             if let Some((lo, hi)) = f.bounds {
                 frame.fog_min = [lo.x, lo.y, lo.z, 1.0];
                 frame.fog_max = [hi.x, hi.y, hi.z, 0.0];
+            }
+            if let Some(grid) = f.density.as_ref().filter(|_| opts.features(scene).fog_grid) {
+                let bytes = grid.data.len() as u64 * 4;
+                if bytes > self.device.info.max_buffer_bytes() {
+                    return Err(Error::Invalid(format!(
+                        "fog: the density grid ({} x {} x {}, {} MiB) is over this device's {} MiB buffer limit",
+                        grid.size[0],
+                        grid.size[1],
+                        grid.size[2],
+                        bytes >> 20,
+                        self.device.info.max_buffer_bytes() >> 20
+                    )));
+                }
+                frame.fog_albedo[3] = f.majorant();
+                let b = self
+                    .ctx
+                    .upload("fog density grid", bytemuck::cast_slice(&grid.data))?;
+                frame.fog_grid_addr = scene_upload::address_pair(&b, &b);
+                frame.fog_grid_size = [grid.size[0], grid.size[1], grid.size[2], 0];
+                fog_grid = Some(b);
             }
         }
         let pixels = rows as u64 * opts.width as u64;
@@ -240,6 +264,7 @@ impl Renderer {
         Ok(Common {
             photons,
             _env: env,
+            _fog_grid: fog_grid,
             frame: self.frame_buffer(&frame)?,
             accum: self.storage("accum", pixels * 16)?,
             stats: self.storage("stats", std::mem::size_of::<GpuStats>() as u64)?,

@@ -208,6 +208,8 @@ impl RenderOptions {
             env_map: self.env.is_some(),
             aov: self.records_aov(),
             fog: self.integrator == Integrator::Path && self.fog_for(scene).is_some(),
+            fog_grid: self.integrator == Integrator::Path
+                && self.fog_for(scene).is_some_and(|f| f.density.is_some()),
             caustics: self.integrator == Integrator::Path && self.caustics.is_some(),
             shadow_slots: match (self.arch, self.integrator) {
                 (Arch::Megakernel, _) if !scene.deferred_shadows() => 0,
@@ -221,7 +223,7 @@ impl RenderOptions {
 
     /// The fog this render has: the option's, else the scene's.
     pub fn fog_for(&self, scene: &GpuScene) -> Option<crate::scene::Fog> {
-        self.fog.or(scene.fog)
+        self.fog.clone().or_else(|| scene.fog.clone())
     }
 
     /// Whether the render records AOVs: asked for, or read by the

@@ -629,7 +629,7 @@ impl GpuScene {
             name: scene.name.clone(),
             camera: scene.camera_or_default(),
             background: scene.background,
-            fog: scene.fog,
+            fog: scene.fog.clone(),
             bvh: geometry.stats.clone(),
             accel: geometry.accel_stats.clone(),
             two_level: geometry.two_level.clone(),
@@ -758,7 +758,7 @@ impl GpuScene {
         self.photon_power = photon_power(&lights, emitter_power, self.bounding_sphere[3]);
         self.camera = scene.camera_or_default();
         self.background = scene.background;
-        self.fog = scene.fog;
+        self.fog = scene.fog.clone();
         self.lens = scene.lens;
         self.accel = geometry.accel_stats.clone();
         self.bvh = geometry.stats.clone();
@@ -811,6 +811,7 @@ impl GpuScene {
             caustics: false,
             shadow_slots: 0,
             curved_emitters: self.curved_emitters,
+            fog_grid: false,
         }
     }
 
@@ -848,6 +849,8 @@ impl GpuScene {
             fog_albedo: [0.0; 4],
             fog_min: [0.0; 4],
             fog_max: [0.0; 4],
+            fog_grid_addr: [0; 4],
+            fog_grid_size: [0; 4],
             // Renderer::common's, with --caustics.
             photon_addr: [0; 4],
             photon_counts: [0; 4],

@@ -7,6 +7,7 @@ pub mod env;
 pub mod export;
 pub mod forest;
 pub mod gltf;
+pub mod grid;
 mod material;
 pub mod toml_scene;
 mod validate;
@@ -170,8 +171,10 @@ impl Default for Lens {
 /// haze, smoke in a room): rays attenuate and scatter along their whole
 /// length, whatever surfaces they pass. The path tracer samples distances
 /// in it and scatters by the Henyey-Greenstein phase function
-/// (docs/media.md).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// (docs/media.md). With a density grid the medium is heterogeneous: the
+/// extinction at a point is sigma_t times the grid's value there, the
+/// grid stretched over `bounds`.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Fog {
     /// Extinction coefficient per scene unit, per channel (absorption plus
     /// scattering); 1 / sigma_t is the mean free path.
@@ -184,9 +187,30 @@ pub struct Fog {
     /// The box (min, max corners) the fog fills; None: all of space. A
     /// bounded fog lets directional lights and the environment in.
     pub bounds: Option<(Vec3, Vec3)>,
+    /// A density grid over `bounds` (which it needs) that scales sigma_t
+    /// point by point: smoke, clouds, a plume (medium.glsl tracks rays
+    /// through it by delta and ratio tracking).
+    pub density: Option<std::sync::Arc<grid::DensityGrid>>,
 }
 
 impl Fog {
+    /// A homogeneous fog filling all of space.
+    pub fn homogeneous(sigma_t: Vec3, albedo: Vec3, g: f32) -> Fog {
+        Fog {
+            sigma_t,
+            albedo,
+            g,
+            bounds: None,
+            density: None,
+        }
+    }
+
+    /// The bound on the extinction in any channel anywhere: sigma_t's
+    /// largest channel times the grid's largest value (1 without a grid).
+    pub fn majorant(&self) -> f32 {
+        self.sigma_t.max_element() * self.density.as_ref().map_or(1.0, |d| d.max())
+    }
+
     /// What is wrong with these parameters, if anything (naming the
     /// parameter, not the fog).
     pub fn check(&self) -> std::result::Result<(), String> {
@@ -219,6 +243,12 @@ impl Fog {
                     hi.to_array()
                 ));
             }
+        }
+        if let Some(d) = &self.density {
+            if self.bounds.is_none() {
+                return Err("a density grid needs the box it fills (min and max)".into());
+            }
+            d.check().map_err(|e| format!("density grid: {e}"))?;
         }
         Ok(())
     }
@@ -513,7 +543,7 @@ impl Scene {
             images: self.images.clone(),
             lights: self.lights.clone(),
             background: self.background,
-            fog: self.fog,
+            fog: self.fog.clone(),
             warnings: self.warnings.clone(),
             instancing: self.instancing.clone(),
         }

@@ -186,6 +186,11 @@ pub(in crate::cli) struct IntegratorArgs {
     /// environment are dark).
     #[arg(long, value_name = "BOX", requires = "fog", value_parser = parse_box, allow_negative_numbers = true)]
     pub fog_bounds: Option<(glam::Vec3, glam::Vec3)>,
+    /// With --fog: a density grid (a Mitsuba .vol file, docs/media.md) that
+    /// scales SIGMA_T point by point over the fog's box (--fog-bounds, else
+    /// the file's own box): smoke, a cloud, a plume.
+    #[arg(long, value_name = "FILE.vol", requires = "fog", value_parser = parse_grid)]
+    pub fog_grid: Option<std::sync::Arc<vkwave::scene::grid::DensityGrid>>,
     /// Caustic photons for the path tracer: every sample pass traces
     /// PHOTONS photons from the lights through smooth mirrors and glass and
     /// gathers those that land near the path's vertices, in place of the
@@ -250,6 +255,11 @@ pub(in crate::cli) struct FarmArgs {
     pub tile_index_env: Option<String>,
 }
 
+/// A density grid file, read and checked.
+fn parse_grid(s: &str) -> Result<std::sync::Arc<vkwave::scene::grid::DensityGrid>, String> {
+    vkwave::scene::grid::DensityGrid::read_vol(std::path::Path::new(s)).map(std::sync::Arc::new)
+}
+
 /// Six comma-separated numbers: a box's min and max corners.
 fn parse_box(s: &str) -> Result<(glam::Vec3, glam::Vec3), String> {
     let v: Vec<f32> = s
@@ -306,7 +316,10 @@ impl IntegratorArgs {
             sigma_t,
             albedo: self.fog_albedo,
             g: self.fog_g,
-            bounds: self.fog_bounds,
+            bounds: self
+                .fog_bounds
+                .or_else(|| self.fog_grid.as_ref().and_then(|g| g.file_bounds)),
+            density: self.fog_grid.clone(),
         })
     }
 }

@@ -57,9 +57,13 @@ struct FogDef {
     albedo: Option<Rgb>,
     /// Henyey-Greenstein asymmetry (default 0: isotropic).
     g: Option<f32>,
-    /// The box it fills (both or neither; default: all of space).
+    /// The box it fills (both or neither; default: all of space, or the
+    /// grid file's box).
     min: Option<[f32; 3]>,
     max: Option<[f32; 3]>,
+    /// A density grid (a Mitsuba .vol file, relative to the scene file)
+    /// that scales sigma_t over the box.
+    grid: Option<String>,
 }
 
 /// One number for every channel, or three.
@@ -346,6 +350,9 @@ pub fn files(path: &Path) -> Result<Vec<PathBuf>> {
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut out = vec![path.to_path_buf()];
+    if let Some(rel) = file.fog.as_ref().and_then(|f| f.get_ref().grid.as_ref()) {
+        out.push(base.join(rel));
+    }
     for o in &file.objects {
         if let (Some(rel), "gltf") = (o.get_ref().path.as_ref(), o.get_ref().kind.as_str()) {
             for f in super::gltf::files(&base.join(rel))? {
@@ -401,7 +408,18 @@ pub fn from_str(source: &str, path: &Path) -> Result<Scene> {
                     return Err(ctx.err(f.span().start, "fog", "give both min and max, or neither"))
                 }
             },
+            density: None,
         };
+        let mut fog = fog;
+        if let Some(rel) = &d.grid {
+            let base = path.parent().unwrap_or(Path::new("."));
+            let grid = super::grid::DensityGrid::read_vol(&base.join(rel))
+                .map_err(|e| ctx.err(f.span().start, "fog: grid", e))?;
+            if fog.bounds.is_none() {
+                fog.bounds = grid.file_bounds;
+            }
+            fog.density = Some(std::sync::Arc::new(grid));
+        }
         fog.check()
             .map_err(|e| ctx.err(f.span().start, "fog", &e))?;
         b.scene.fog = Some(fog);
