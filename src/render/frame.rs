@@ -159,7 +159,13 @@ impl Renderer {
                 frame.fog_min = [lo.x, lo.y, lo.z, 1.0];
                 frame.fog_max = [hi.x, hi.y, hi.z, 0.0];
             }
-            if let Some(grid) = f.density.as_ref().filter(|_| opts.features(scene).fog_grid) {
+            if let Some(whole) = f.density.as_ref().filter(|_| opts.features(scene).fog_grid) {
+                // Only the part of the grid that holds the medium (the
+                // same field): rays track through that box alone.
+                let bounds = f.bounds.expect("Fog::check: a grid has bounds");
+                let (grid, (lo, hi)) = whole.crop_to_support(bounds);
+                frame.fog_min = [lo.x, lo.y, lo.z, 1.0];
+                frame.fog_max = [hi.x, hi.y, hi.z, 0.0];
                 let bytes = grid.data.len() as u64 * 4;
                 if bytes > self.device.info.max_buffer_bytes() {
                     return Err(Error::Invalid(format!(

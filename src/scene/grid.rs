@@ -112,6 +112,52 @@ impl DensityGrid {
         lerp(plane(i0.z), plane(i1.z), w.z)
     }
 
+    /// The part of the grid that holds its non-zero values, with one cell
+    /// of zeros around it where the grid has them, and the part of
+    /// `bounds` (the box the whole grid fills) it covers: the same field,
+    /// since trilinear lookups inside the part read only its cells and
+    /// the field outside it is 0. Rays then track only through that box
+    /// (the smoke of tests/scenes/smoke.vol fills a sixth of its grid).
+    pub fn crop_to_support(&self, bounds: (Vec3, Vec3)) -> (DensityGrid, (Vec3, Vec3)) {
+        let [nx, ny, nz] = self.size;
+        let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    if self.data[((z * ny + y) * nx + x) as usize] > 0.0 {
+                        for (k, c) in [x, y, z].into_iter().enumerate() {
+                            lo[k] = lo[k].min(c);
+                            hi[k] = hi[k].max(c);
+                        }
+                    }
+                }
+            }
+        }
+        // (check() holds a positive value, so lo <= hi.)
+        let lo = [0, 1, 2].map(|k| lo[k].saturating_sub(1));
+        let hi = [0, 1, 2].map(|k| (hi[k] + 1).min(self.size[k] - 1));
+        let size = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
+        let mut data = Vec::with_capacity(size.iter().product::<u32>() as usize);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                let row = ((z * ny + y) * nx) as usize;
+                data.extend_from_slice(&self.data[row + lo[0] as usize..=row + hi[0] as usize]);
+            }
+        }
+        let n = glam::UVec3::from_array(self.size).as_vec3();
+        let cell = (bounds.1 - bounds.0) / n;
+        let part = (
+            bounds.0 + cell * glam::UVec3::from_array(lo).as_vec3(),
+            bounds.0 + cell * (glam::UVec3::from_array(hi).as_vec3() + 1.0),
+        );
+        let g = DensityGrid {
+            size,
+            data,
+            file_bounds: None,
+        };
+        (g, part)
+    }
+
     /// Reads a Mitsuba `.vol` file: "VOL", version 3, encoding 1 (f32),
     /// the three sizes and the channel count (1) as little-endian i32, the
     /// bounding box as six f32, then the values, x fastest.
@@ -233,6 +279,40 @@ mod tests {
             assert!((v - want).abs() < 1e-6, "x {x}: {v}, expected {want}");
         }
         assert_eq!(g.lookup(Vec3::new(1.01, 0.5, 0.5)), 0.0);
+    }
+
+    #[test]
+    fn cropping_to_the_support_keeps_the_field() {
+        // Zeros around a few values, with a zero margin on some sides and
+        // none on others.
+        let (nx, ny, nz) = (9u32, 6u32, 5u32);
+        let data = (0..nx * ny * nz)
+            .map(|i| {
+                let (x, y, z) = (i % nx, i / nx % ny, i / (nx * ny));
+                if (3..6).contains(&x) && y >= 2 && z <= 2 {
+                    1.0 + (i % 7) as f32
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let g = DensityGrid::new([nx, ny, nz], data).unwrap();
+        let bounds = (Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.5, 1.5, 4.0));
+        let (c, part) = g.crop_to_support(bounds);
+        assert_eq!(c.size, [5, 5, 4]);
+        c.check().unwrap();
+        for i in 0..4000u32 {
+            let f = |k: u32| {
+                (i.wrapping_mul(2654435761u32).rotate_left(k) >> 8) as f32 / (1u32 << 24) as f32
+            };
+            let p = bounds.0 + (bounds.1 - bounds.0) * Vec3::new(f(3), f(11), f(19));
+            let whole = g.lookup((p - bounds.0) / (bounds.1 - bounds.0));
+            let cropped = c.lookup((p - part.0) / (part.1 - part.0));
+            assert!(
+                (whole - cropped).abs() < 1e-5,
+                "{p}: {whole} against {cropped}"
+            );
+        }
     }
 
     #[test]
