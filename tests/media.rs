@@ -1025,3 +1025,104 @@ fn the_command_line_renders_a_smoke_grid() {
         "the scene file's grid and --fog-grid's render alike"
     );
 }
+
+/// A floor lit by a point light through an absorbing density grid that the
+/// camera rays do not cross: each pixel sees the floor's direct light times
+/// the shadow ray's transmittance, exp(-sigma_t times the integral of the
+/// density along it), the integral by Simpson's rule over the grid's
+/// interpolation. Only ratio tracking (the shadow rays') stands between the
+/// two: the absorber above checks delta tracking. Both architectures, the
+/// image mean against the mean over the pixel centres, within 1.5 %.
+#[test]
+fn shadow_rays_through_a_density_grid_carry_its_transmittance() {
+    use glam::DVec3;
+    let grid = random_grid([6, 3, 5], 0.0, 1.0);
+    let (lo, hi) = (Vec3::new(-2.0, 1.0, -2.0), Vec3::new(2.0, 3.0, 2.0));
+    let fog = Fog {
+        sigma_t: Vec3::new(0.4, 0.8, 1.6),
+        albedo: Vec3::ZERO,
+        g: 0.0,
+        bounds: Some((lo, hi)),
+        density: Some(grid.clone()),
+    };
+    let light = DVec3::new(0.3, 4.0, -0.2);
+    let intensity = 6.0f64;
+    let rho = 0.5f64;
+    let mut floor = Material::diffuse("floor", Vec3::splat(rho as f32));
+    floor.specular = 0.0;
+    let (a, b, c, d) = (
+        Vec3::new(-20.0, 0.0, -20.0),
+        Vec3::new(-20.0, 0.0, 20.0),
+        Vec3::new(20.0, 0.0, 20.0),
+        Vec3::new(20.0, 0.0, -20.0),
+    );
+    let (eye, target) = (DVec3::new(0.0, 0.8, 3.0), DVec3::new(0.0, 0.0, 1.2));
+    let yfov = 40f64.to_radians();
+    let scene = Scene {
+        name: "a floor in a density grid's shadow".into(),
+        camera: Some(Camera {
+            eye: eye.as_vec3(),
+            target: target.as_vec3(),
+            up: Vec3::Y,
+            yfov: yfov as f32,
+            aspect: Some(1.0),
+            ortho: None,
+        }),
+        triangles: vec![Triangle::flat([a, b, c], 0), Triangle::flat([a, c, d], 0)],
+        materials: vec![floor],
+        lights: vec![vkwave::scene::Light {
+            kind: vkwave::scene::LightKind::Point,
+            position: light.as_vec3(),
+            direction: Vec3::NEG_Y,
+            intensity: Vec3::splat(intensity as f32),
+            range: None,
+        }],
+        fog: Some(fog.clone()),
+        ..Default::default()
+    };
+    let (lo_d, hi_d) = (lo.as_dvec3(), hi.as_dvec3());
+    let w = (target - eye).normalize();
+    let right = w.cross(DVec3::Y).normalize();
+    let up = right.cross(w);
+    let size = 16u32;
+    let mut expected = DVec3::ZERO;
+    for (px, py) in pixel_offsets(size, (yfov / 2.0).tan()) {
+        let dir = (w + px * right + py * up).normalize();
+        assert!(dir.y < 0.0, "every pixel sees the floor");
+        let p = eye + dir * (-eye.y / dir.y);
+        let to = light - p;
+        let dist = to.length();
+        let l = to / dist;
+        let (s0, s1) = {
+            let (a, b) = ((lo_d - p) / l, (hi_d - p) / l);
+            (
+                a.min(b).max_element().max(0.0),
+                a.max(b).min_element().min(dist),
+            )
+        };
+        let optical = if s1 > s0 {
+            simpson(s0, s1, 2000, |t| {
+                let u = (p + t * l - lo_d) / (hi_d - lo_d);
+                grid.lookup(u.as_vec3()) as f64
+            })
+        } else {
+            0.0
+        };
+        let direct = rho / std::f64::consts::PI * intensity * l.y / (dist * dist);
+        expected += direct * (-fog.sigma_t.as_dvec3() * optical).exp();
+    }
+    let expected = (expected / (size * size) as f64).as_vec3();
+    with_gpu(|gpu| {
+        let gs = gpu.upload(&scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 1));
+        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+            let m = mean_rgb(r);
+            eprintln!("{arch}: mean {m}, expected {expected}");
+            let rel = (m - expected).abs() / expected;
+            assert!(
+                rel.max_element() < 0.015,
+                "{arch}: mean {m}, expected {expected}"
+            );
+        }
+    });
+}

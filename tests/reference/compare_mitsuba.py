@@ -33,6 +33,18 @@ JSON then carry `-fog` in their names:
 
     /tmp/mi/bin/python tests/reference/compare_mitsuba.py --fog 0.0015 --fog-albedo 0.8 --fog-g 0.5
 
+A fog in a box (`--fog-bounds X0,Y0,Z0,X1,Y1,Z1`), homogeneous or with a
+density grid (`--fog-grid FILE.vol`, which scales SIGMA_T over the box):
+Mitsuba gets a cube of that box with a `null` BSDF and the medium inside
+(`homogeneous`, or `heterogeneous` with a `gridvolume` of the same file
+stretched over the box), the camera outside it. The names carry `-fogbox`
+or `-<grid file's stem>`:
+
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py --fog 1.5 --fog-albedo 0.8 --fog-g 0.3 \
+        --fog-bounds 1.2,0.3,1.5,4.2,3.3,4.5
+    /tmp/mi/bin/python tests/reference/compare_mitsuba.py --fog 8 --fog-albedo 0.9 --fog-g 0.3 \
+        --fog-bounds 1.0,0.05,1.0,4.5,3.55,4.5 --fog-grid tests/scenes/smoke.vol
+
 Caustic photons (`--caustics PHOTONS`): vkwave renders with that many
 photons a pass (docs/caustics.md); the reference is the same path-traced
 one, and the JSON's name ends in `-caustics`:
@@ -96,7 +108,39 @@ def mitsuba_scene(scene, size, spp, max_depth, workdir, fog=None):
             "sampler": {"type": "independent", "sample_count": spp},
         },
     }
-    if fog:
+    if fog and fog.get("bounds"):
+        lo, hi = np.array(fog["bounds"][:3]), np.array(fog["bounds"][3:])
+        if np.all(np.array(cam["eye"]) > lo) and np.all(np.array(cam["eye"]) < hi):
+            sys.exit("a camera inside the fog's box is not exported")
+        medium = {
+            "type": "homogeneous",
+            "sigma_t": fog["sigma_t"],
+            "albedo": {"type": "rgb", "value": [fog["albedo"]] * 3},
+            "phase": {"type": "hg", "g": fog["g"]},
+        }
+        if fog.get("grid"):
+            # The grid's unit cube stretched over the box, as vkwave has it.
+            medium["type"] = "heterogeneous"
+            medium["sigma_t"] = {
+                "type": "gridvolume", "filename": fog["grid"],
+                "to_world": mi.ScalarTransform4f().translate(lo.tolist()).scale((hi - lo).tolist()),
+            }
+            medium["scale"] = fog["sigma_t"]
+        # Mitsuba 3.9.1's volpath loses light in its next-event estimation
+        # from a medium inside a null-BSDF shape: the built-in Cornell box
+        # with this cube of haze (sigma_t 1.5, albedo 0.8) under its light
+        # renders 0.1688 with the medium's emitter sampling and 0.1859
+        # without (64 x 64, 2048 spp, depth 8; volpathmis 0.1699 and
+        # 0.1859), and with black walls at depth 1 (single scattering
+        # alone) 0.1008 against 0.1043, where an independent numerical
+        # integral gives 0.1032. So the reference samples no emitters from
+        # the medium (unbiased, noisier): phase-sampled paths find the light.
+        medium["sample_emitters"] = False
+        d["fogbox"] = {
+            "type": "cube", "bsdf": {"type": "null"}, "interior": medium,
+            "to_world": mi.ScalarTransform4f().translate(((lo + hi) / 2).tolist()).scale(((hi - lo) / 2).tolist()),
+        }
+    elif fog:
         d["sensor"]["medium"] = {
             "type": "homogeneous",
             "sigma_t": fog["sigma_t"],
@@ -212,6 +256,8 @@ def main():
     ap.add_argument("--fog", type=float, help="fill the scene with a homogeneous medium of this extinction per unit")
     ap.add_argument("--fog-albedo", type=float, default=1.0)
     ap.add_argument("--fog-g", type=float, default=0.0)
+    ap.add_argument("--fog-bounds", help="with --fog: the box it fills, X0,Y0,Z0,X1,Y1,Z1")
+    ap.add_argument("--fog-grid", help="with --fog and --fog-bounds: a density grid (.vol) over the box")
     ap.add_argument("--caustics", type=int, metavar="PHOTONS",
                     help="vkwave renders with caustic photons (--caustics PHOTONS); the reference is the same")
     args = ap.parse_args()
@@ -220,6 +266,16 @@ def main():
     if args.fog is not None:
         fog = {"sigma_t": args.fog, "albedo": args.fog_albedo, "g": args.fog_g}
         fog_args = ["--fog", str(args.fog), "--fog-albedo", str(args.fog_albedo), "--fog-g", str(args.fog_g)]
+        if args.fog_bounds:
+            fog["bounds"] = [float(v) for v in args.fog_bounds.split(",")]
+            fog_args.append(f"--fog-bounds={args.fog_bounds}")
+        if args.fog_grid:
+            if not args.fog_bounds:
+                sys.exit("--fog-grid needs --fog-bounds")
+            fog["grid"] = os.path.abspath(args.fog_grid)
+            fog_args += ["--fog-grid", fog["grid"]]
+    elif args.fog_bounds or args.fog_grid:
+        sys.exit("--fog-bounds and --fog-grid need --fog")
     photon_args = ["--caustics", str(args.caustics)] if args.caustics else []
 
     mi.set_variant(args.variant)
@@ -228,7 +284,13 @@ def main():
     dump = subprocess.run([args.vkwave, "scenes", "--dump", args.scene], check=True,
                           capture_output=True, text=True).stdout
     scene = json.loads(dump)
-    stem = os.path.splitext(os.path.basename(args.scene))[0] + ("-fog" if fog else "")
+    stem = os.path.splitext(os.path.basename(args.scene))[0]
+    if fog and fog.get("grid"):
+        stem += "-" + os.path.splitext(os.path.basename(fog["grid"]))[0]
+    elif fog and fog.get("bounds"):
+        stem += "-fogbox"
+    elif fog:
+        stem += "-fog"
     ref_path = os.path.join(HERE, f"{stem}_mitsuba_{args.size}.exr")
     with tempfile.TemporaryDirectory() as work:
         if not os.path.exists(ref_path):
@@ -265,7 +327,7 @@ def main():
                       "size": args.size, "mean": ref.mean(axis=(0, 1)).tolist()},
         "max_depth": args.max_depth,
         "arch": args.arch,
-        "fog": fog,
+        "fog": dict(fog, grid=os.path.relpath(fog["grid"], ROOT)) if fog and fog.get("grid") else fog,
         "caustics": args.caustics,
         "rows": rows,
     }
