@@ -116,18 +116,32 @@ fn a_furnace_full_of_scattering_fog_shows_its_walls_radiance() {
                 bounds: None,
                 density: None,
             };
-            let gs = gpu.upload(&furnace(fog)).unwrap();
-            let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
-            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-                let m = mean_rgb(r);
-                assert!(
-                    (m - Vec3::ONE).abs().max_element() < 0.01,
-                    "{arch}, sigma_t {sigma_t}, g {g}: mean {m}, expected 1"
-                );
-                assert_eq!(r.nan_samples, 0, "{arch}: NaN samples");
-            }
+            furnace_shows_one(gpu, fog);
         }
     });
+}
+
+/// The furnace full of `fog` (which scatters all it extinguishes), in both
+/// architectures at 128 spp, depth 16: the image mean within 1 % of 1 in
+/// every channel, and no NaN sample.
+fn furnace_shows_one(gpu: &mut common::Gpu, fog: Fog) {
+    let what = format!(
+        "sigma_t {}, g {}, grid {}",
+        fog.sigma_t,
+        fog.g,
+        fog.density.is_some()
+    );
+    let gs = gpu.upload(&furnace(fog)).unwrap();
+    let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
+    for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
+        let m = mean_rgb(r);
+        eprintln!("{arch}, {what}: mean {m}");
+        assert!(
+            (m - Vec3::ONE).abs().max_element() < 0.01,
+            "{arch}, {what}: mean {m}, expected 1"
+        );
+        assert_eq!(r.nan_samples, 0, "{arch}: NaN samples");
+    }
 }
 
 /// Phase functions at the edge of the allowed range (|g| = 0.9999, as
@@ -817,17 +831,7 @@ fn a_furnace_full_of_a_density_grid_shows_its_walls_radiance() {
                 bounds: Some((Vec3::splat(-1.0), Vec3::splat(1.0))),
                 density: Some(grid.clone()),
             };
-            let gs = gpu.upload(&furnace(fog)).unwrap();
-            let (mk, wf) = render_both_archs(gpu, &gs, &path(24, 128, 16));
-            for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-                let m = mean_rgb(r);
-                eprintln!("{arch}, sigma_t {sigma_t}, g {g}: mean {m}");
-                assert!(
-                    (m - Vec3::ONE).abs().max_element() < 0.01,
-                    "{arch}, sigma_t {sigma_t}, g {g}: mean {m}, expected 1"
-                );
-                assert_eq!(r.nan_samples, 0, "{arch}: NaN samples");
-            }
+            furnace_shows_one(gpu, fog);
         }
     });
 }
