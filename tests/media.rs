@@ -236,15 +236,28 @@ fn check_beer_lambert(fog: Fog, thickness: f32, spp: u32) {
         expected += (-fog.sigma_t * len).exp();
     }
     expected /= (size * size) as f32;
+    mean_is_near(
+        &scene,
+        path(size, spp, 4),
+        expected,
+        0.02,
+        &format!("{fog:?}"),
+    );
+}
+
+/// Renders `scene` with `opts` in both architectures and checks the image
+/// mean is within `tol` (relative, per channel) of `expected`.
+fn mean_is_near(scene: &Scene, opts: RenderOptions, expected: Vec3, tol: f32, what: &str) {
     with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, spp, 4));
+        let gs = gpu.upload(scene).unwrap();
+        let (mk, wf) = render_both_archs(gpu, &gs, &opts);
         for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
             let m = mean_rgb(r);
+            eprintln!("{arch}, {what}: mean {m}, expected {expected}");
             let rel = (m - expected).abs() / expected;
             assert!(
-                rel.max_element() < 0.02,
-                "{arch}, {fog:?}: mean {m}, expected {expected}"
+                rel.max_element() < tol,
+                "{arch}, {what}: mean {m}, expected {expected}"
             );
         }
     });
@@ -897,19 +910,7 @@ fn a_density_grid_absorbs_by_its_integral_along_each_ray() {
         expected += (-fog.sigma_t.as_dvec3() * optical).exp();
     }
     let expected = (expected / (size * size) as f64).as_vec3();
-    with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 4));
-        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-            let m = mean_rgb(r);
-            eprintln!("{arch}: mean {m}, expected {expected}");
-            let rel = (m - expected).abs() / expected;
-            assert!(
-                rel.max_element() < 0.02,
-                "{arch}: mean {m}, expected {expected}"
-            );
-        }
-    });
+    mean_is_near(&scene, path(size, 256, 4), expected, 0.02, "absorbing grid");
 }
 
 /// A density grid with no box to fill, or one that is not a grid, is an
@@ -1116,17 +1117,5 @@ fn shadow_rays_through_a_density_grid_carry_its_transmittance() {
         expected += direct * (-fog.sigma_t.as_dvec3() * optical).exp();
     }
     let expected = (expected / (size * size) as f64).as_vec3();
-    with_gpu(|gpu| {
-        let gs = gpu.upload(&scene).unwrap();
-        let (mk, wf) = render_both_archs(gpu, &gs, &path(size, 256, 1));
-        for (arch, r) in [("megakernel", &mk), ("wavefront", &wf)] {
-            let m = mean_rgb(r);
-            eprintln!("{arch}: mean {m}, expected {expected}");
-            let rel = (m - expected).abs() / expected;
-            assert!(
-                rel.max_element() < 0.015,
-                "{arch}: mean {m}, expected {expected}"
-            );
-        }
-    });
+    mean_is_near(&scene, path(size, 256, 1), expected, 0.015, "grid's shadow");
 }
