@@ -162,7 +162,11 @@ impl Renderer {
             if let Some(whole) = f.density.as_ref().filter(|_| opts.features(scene).fog_grid) {
                 // Only the part of the grid that holds the medium (the
                 // same field): rays track through that box alone.
-                let bounds = f.bounds.expect("Fog::check: a grid has bounds");
+                let bounds = f.bounds.ok_or_else(|| {
+                    Error::Invalid(
+                        "fog: a density grid needs the box it fills (min and max)".into(),
+                    )
+                })?;
                 let (grid, (lo, hi)) = whole.crop_to_support(bounds);
                 frame.fog_min = [lo.x, lo.y, lo.z, 1.0];
                 frame.fog_max = [hi.x, hi.y, hi.z, 0.0];
