@@ -514,6 +514,81 @@ fn every_kernel_freezes_its_specialization() {
     }
 }
 
+/// A kernel's frozen module leaves out the constants its code does not
+/// read, so variants that differ only in those are the same words and
+/// share one pipeline (Renderer::ensure): the wavefront's shade kernel
+/// traces no ray, so the structure and the shadow slots are not in it; its
+/// generate kernel reads no scene feature at all. What a kernel does read
+/// still makes a module of its own.
+#[test]
+fn variants_that_differ_in_what_a_kernel_does_not_read_are_one_module() {
+    use vkwave::accel::AccelKind;
+    use vkwave::render::{frozen_module, MaterialFeatures, SceneFeatures};
+    let base = SceneFeatures {
+        path: true,
+        shapes: true,
+        ..SceneFeatures::default()
+    };
+    let module = |k: Kernel, f: SceneFeatures| frozen_module(k, f).unwrap();
+    let other_structure = SceneFeatures {
+        accel: AccelKind::Kdtree,
+        shadow_slots: 8,
+        ..base
+    };
+    assert_eq!(
+        module(Kernel::WfShade, base),
+        module(Kernel::WfShade, other_structure)
+    );
+    assert_ne!(
+        module(Kernel::WfExtend, base),
+        module(Kernel::WfExtend, other_structure)
+    );
+    assert_ne!(
+        module(Kernel::Megakernel, base),
+        module(Kernel::Megakernel, other_structure)
+    );
+    let whitted_lambert = SceneFeatures {
+        path: false,
+        fog: true,
+        materials: MaterialFeatures(0),
+        ..other_structure
+    };
+    assert_eq!(
+        module(Kernel::WfGenerate, base),
+        module(Kernel::WfGenerate, whitted_lambert)
+    );
+    assert_eq!(
+        module(Kernel::WfShadow, base),
+        module(
+            Kernel::WfShadow,
+            SceneFeatures {
+                path: false,
+                ..base
+            }
+        )
+    );
+    assert_ne!(
+        module(Kernel::WfShade, base),
+        module(
+            Kernel::WfShade,
+            SceneFeatures {
+                path: false,
+                ..base
+            }
+        )
+    );
+    assert_ne!(
+        module(Kernel::WfShadow, base),
+        module(
+            Kernel::WfShadow,
+            SceneFeatures {
+                shapes: false,
+                ..base
+            }
+        )
+    );
+}
+
 /// Every kernel's workgroup is within what Vulkan guarantees on every
 /// device (maxComputeWorkGroupSize 128 x 128 x 64, 128 invocations, 16 KiB
 /// of shared memory), so none needs a fallback; the pipelines check the

@@ -193,7 +193,12 @@ pub const SPEC_CONSTANTS: [&str; 18] = [
 ];
 
 /// The pipelines made so far, by kernel and specialization.
-pub(crate) type Pipelines = std::collections::HashMap<Variant, ComputePipeline>;
+pub(crate) type Pipelines = std::collections::HashMap<Variant, std::sync::Arc<ComputePipeline>>;
+
+/// The pipelines made so far, by kernel and module (pipelines::module_hash):
+/// variants whose frozen modules are the same words share one.
+pub(crate) type Modules =
+    std::collections::HashMap<(Kernel, (u64, u64)), std::sync::Arc<ComputePipeline>>;
 
 impl std::fmt::Display for SceneFeatures {
     /// The integrator, the optional geometry, the material parts and the

@@ -76,6 +76,9 @@ pub struct Renderer {
     /// One descriptor set layout per bindings::LayoutKind, in its order.
     layouts: Vec<DescriptorSetLayout>,
     pipelines: Pipelines,
+    /// The same pipelines by module: variants that freeze to the same
+    /// words share one (Renderer::ensure).
+    modules: Modules,
     /// Every pipeline created so far, in creation order, with its time
     /// (vkCreateComputePipelines plus the first dispatch: the driver's
     /// shader compile).
@@ -102,6 +105,7 @@ impl Renderer {
             ctx,
             layouts,
             pipelines: Pipelines::new(),
+            modules: Modules::new(),
             created: Vec::new(),
             compile_hook: None,
             dummy,

@@ -134,12 +134,20 @@ impl Renderer {
     /// `create_time` includes that.
     pub fn ensure(&mut self, kernel: Kernel, features: SceneFeatures) -> Result<&ComputePipeline> {
         if !self.pipelines.contains_key(&(kernel, features)) {
+            let words = frozen_module(kernel, features)?;
+            let key = (kernel, module_hash(&words));
+            // Another variant froze to the same module: the constants that
+            // tell them apart are ones this kernel does not read.
+            if let Some(p) = self.modules.get(&key) {
+                let p = Arc::clone(p);
+                self.pipelines.insert((kernel, features), p);
+                return Ok(&*self.pipelines[&(kernel, features)]);
+            }
             let mut p = ComputePipeline::new(
                 &self.device,
                 kernel.name(),
-                kernel.spirv(),
+                &words,
                 kernel.layout().push_bytes() as u32,
-                &features.constants(),
             )?;
             let start = Instant::now();
             let frame = self.frame_buffer(&GpuFrame::default())?;
@@ -165,9 +173,11 @@ impl Renderer {
             p.create_time += start.elapsed();
             self.created.push((kernel, features, p.create_time));
             log_pipeline(kernel, features, p.create_time);
+            let p = Arc::new(p);
+            self.modules.insert(key, Arc::clone(&p));
             self.pipelines.insert((kernel, features), p);
         }
-        Ok(&self.pipelines[&(kernel, features)])
+        Ok(&*self.pipelines[&(kernel, features)])
     }
 
     /// Whether the pipeline of `kernel` for `features` exists already.
@@ -192,9 +202,18 @@ impl Renderer {
     /// Helpers only ever save time: one that fails leaves its share to
     /// this thread.
     pub fn prepare(&mut self, list: &[Variant]) -> Result<()> {
+        // One of each module: variants that freeze to the same words share
+        // a pipeline (ensure), so compiling both would compile it twice.
         let mut todo: Vec<Variant> = Vec::new();
+        let mut keys = std::collections::HashSet::new();
         for &(k, f) in list {
-            if !self.has_pipeline(k, f) && !todo.contains(&(k, f)) {
+            if self.has_pipeline(k, f) {
+                continue;
+            }
+            let key = (k, module_hash(&frozen_module(k, f)?));
+            if self.modules.contains_key(&key) {
+                self.ensure(k, f)?;
+            } else if keys.insert(key) {
                 todo.push((k, f));
             }
         }
@@ -247,9 +266,11 @@ impl Renderer {
             }
             Ok::<(), Error>(())
         });
-        // The helpers' share, from the disk cache now that they are closed.
+        // The helpers' share, from the disk cache now that they are closed,
+        // and the variants that share their module with one of `todo`.
         let finished = result.and_then(|()| {
             todo.iter()
+                .chain(list)
                 .try_for_each(|&(k, f)| self.ensure(k, f).map(|_| ()))
         });
         if finished.is_ok() {
@@ -309,4 +330,29 @@ pub(super) fn pipe(
     pipelines
         .get(&(kernel, features))
         .expect("pipeline created by ensure()")
+        .as_ref()
+}
+
+/// The module a pipeline of `kernel` for `features` is made from: the
+/// kernel's SPIR-V with the variant's constants frozen in, and those the
+/// kernel does not read left out (vk::spirv).
+pub fn frozen_module(kernel: Kernel, features: SceneFeatures) -> Result<Vec<u32>> {
+    let name = kernel.name();
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(kernel.spirv()))
+        .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}' is malformed: {e}")))?;
+    crate::vk::spirv::freeze_specialization(&words, &features.constants())
+        .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}': {e}")))
+}
+
+/// 128 bits of the module's words (two SipHash passes under different
+/// prefixes): the key under which variants share a pipeline.
+pub(super) fn module_hash(words: &[u32]) -> (u64, u64) {
+    use std::hash::{Hash, Hasher};
+    let pass = |prefix: u64| {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        prefix.hash(&mut h);
+        words.hash(&mut h);
+        h.finish()
+    };
+    (pass(0x766b_7761_7665), pass(0x6d6f_6475_6c65))
 }

@@ -22,29 +22,25 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
+    /// The pipeline of a compute module whose specialization constants are
+    /// already frozen into it (`vk::spirv::freeze_specialization` says
+    /// why): no specialization info is passed.
     pub fn new(
         device: &Arc<Device>,
         name: &str,
-        spirv: &[u8],
+        words: &[u32],
         push_constant_bytes: u32,
-        specialization: &[u32],
     ) -> Result<ComputePipeline> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-            .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}' is malformed: {e}")))?;
-        let bindings = crate::vk::spirv::buffer_bindings(&words)
+        let bindings = crate::vk::spirv::buffer_bindings(words)
             .ok_or_else(|| Error::Invalid(format!("SPIR-V of '{name}' is malformed")))?;
         let set_layout = DescriptorSetLayout::new(device, &bindings)?;
-        // The variant's constants are frozen into the module (vk::spirv says
-        // why); no specialization info is passed.
-        let words = crate::vk::spirv::freeze_specialization(&words, specialization)
-            .map_err(|e| Error::Invalid(format!("SPIR-V of '{name}': {e}")))?;
-        let needs = crate::vk::spirv::workgroup_needs(&words)
+        let needs = crate::vk::spirv::workgroup_needs(words)
             .ok_or_else(|| Error::Invalid(format!("SPIR-V of '{name}' has no LocalSize")))?;
         device
             .info
             .check_workgroup(name, needs)
             .map_err(Error::OverLimits)?;
-        let module_info = vk::ShaderModuleCreateInfo::default().code(&words);
+        let module_info = vk::ShaderModuleCreateInfo::default().code(words);
         let raw_dev = &device.raw;
         let module = unsafe { raw_dev.create_shader_module(&module_info, None) }
             .vk("vkCreateShaderModule")?;

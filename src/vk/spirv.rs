@@ -3,7 +3,9 @@
 //! use), so that each pipeline's layout holds only what its kernel reads.
 //! And the module with its specialization constants frozen into constants
 //! (`freeze_specialization`), so that every driver prunes a variant's dead
-//! code before it inlines, not only those that fold spec constants early.
+//! code before it inlines, not only those that fold spec constants early,
+//! and variants that differ only in constants a kernel does not read are
+//! the same module.
 
 use ash::vk;
 
@@ -141,7 +143,8 @@ const DECORATION_SPEC_ID: u32 = 1;
 /// feature of the megakernel (no Whitted Cornell megakernel in 15 minutes
 /// and 11 GiB, 32 s with one traversal fewer). Frozen, each driver sees a
 /// variant's own code. An OpSpecConstantOp whose operation is not
-/// evaluated here is an error naming it, never left half-frozen.
+/// evaluated here is an error naming it, never left half-frozen. Frozen
+/// constants that nothing reads are left out (`without_unused_constants`).
 pub fn freeze_specialization(words: &[u32], values: &[u32]) -> Result<Vec<u32>, String> {
     let insts = instructions(words).ok_or("not SPIR-V")?;
     let mut spec_id = std::collections::HashMap::new();
@@ -162,9 +165,23 @@ pub fn freeze_specialization(words: &[u32], values: &[u32]) -> Result<Vec<u32>, 
         out.push(((ops.len() as u32 + 1) << 16) | op);
         out.extend_from_slice(ops);
     };
+    // The result ids of the constants frozen here.
+    let mut frozen = std::collections::HashSet::new();
     let mut in_functions = false;
     for &(op, ops) in &insts {
         in_functions |= op == OP_FUNCTION;
+        if !in_functions
+            && matches!(
+                op,
+                OP_SPEC_CONSTANT_TRUE
+                    | OP_SPEC_CONSTANT_FALSE
+                    | OP_SPEC_CONSTANT
+                    | OP_SPEC_CONSTANT_OP
+            )
+            && ops.len() >= 2
+        {
+            frozen.insert(ops[1]);
+        }
         if in_functions {
             emit(op, ops);
             continue;
@@ -235,7 +252,59 @@ pub fn freeze_specialization(words: &[u32], values: &[u32]) -> Result<Vec<u32>, 
             _ => emit(op, ops),
         }
     }
-    Ok(out)
+    Ok(without_unused_constants(&out, &frozen))
+}
+
+const OP_NAME: u32 = 5;
+const OP_DECORATE_ID: u32 = 332;
+
+/// `words` without the constants of `candidates` that nothing refers to
+/// (their OpName and decorations go with them).
+///
+/// Why: a kernel reads only some of the specialization constants (the
+/// extend kernel no material part, the shade kernel no structure). Frozen
+/// and kept, an unread constant still made each of its values a module of
+/// its own, which the driver compiled again from scratch (its shader cache
+/// is keyed by the module); without them, variants that differ only in
+/// what a kernel does not read are the same words, so the renderer makes
+/// one pipeline for them (`Renderer::ensure`) and the driver's cache hits
+/// across processes. Any word equal to an id counts as a reference, so a
+/// literal that happens to match keeps a constant, never the reverse.
+fn without_unused_constants(
+    words: &[u32],
+    candidates: &std::collections::HashSet<u32>,
+) -> Vec<u32> {
+    let Some(insts) = instructions(words) else {
+        return words.to_vec();
+    };
+    let defines = |op: u32, ops: &[u32]| {
+        matches!(op, OP_CONSTANT_TRUE | OP_CONSTANT_FALSE | OP_CONSTANT)
+            && ops.len() >= 2
+            && candidates.contains(&ops[1])
+    };
+    let mut referenced: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    for &(op, ops) in &insts {
+        let uses: &[u32] = match op {
+            OP_NAME | OP_DECORATE => &[],
+            OP_DECORATE_ID => ops.get(1..).unwrap_or(&[]),
+            _ if defines(op, ops) => &ops[..1],
+            _ => ops,
+        };
+        referenced.extend(uses.iter().copied().filter(|w| candidates.contains(w)));
+    }
+    let unused = |id: u32| candidates.contains(&id) && !referenced.contains(&id);
+    let mut out = words[..5].to_vec();
+    for &(op, ops) in &insts {
+        let drop = match op {
+            OP_NAME | OP_DECORATE | OP_DECORATE_ID => ops.first().is_some_and(|&t| unused(t)),
+            _ => defines(op, ops) && unused(ops[1]),
+        };
+        if !drop {
+            out.push(((ops.len() as u32 + 1) << 16) | op);
+            out.extend_from_slice(ops);
+        }
+    }
+    out
 }
 
 fn bool_op(v: bool) -> u32 {
@@ -393,11 +462,22 @@ mod tests {
         v
     }
 
+    /// OpCompositeConstruct: a function-body instruction that reads ids.
+    const OP_COMPOSITE_CONSTRUCT: u32 = 80;
+
     /// %1 bool, %2 uint; %3 = spec true (id 0), %4 = spec uint 127 (id 1),
     /// %5 = uint 8, %6 = uint 0, %7 = %4 & %5, %8 = %7 != %6, %9 = !%3,
-    /// %10 = spec false (id 7: past the values, keeps its default).
+    /// %10 = spec false (id 7: past the values, keeps its default); the
+    /// function body reads all of them.
     fn module() -> Vec<u32> {
-        let mut w = vec![0x0723_0203, 0x0001_0500, 0, 11, 0];
+        module_reading(&[3, 4, 7, 8, 9, 10])
+    }
+
+    /// The same module, its body reading only `ids`; %3 and %8 are named.
+    fn module_reading(ids: &[u32]) -> Vec<u32> {
+        let mut w = vec![0x0723_0203, 0x0001_0500, 0, 13, 0];
+        w.extend(inst(OP_NAME, &[3, u32::from_le_bytes(*b"A\0\0\0")]));
+        w.extend(inst(OP_NAME, &[8, u32::from_le_bytes(*b"B\0\0\0")]));
         w.extend(inst(OP_DECORATE, &[3, DECORATION_SPEC_ID, 0]));
         w.extend(inst(OP_DECORATE, &[4, DECORATION_SPEC_ID, 1]));
         w.extend(inst(OP_DECORATE, &[10, DECORATION_SPEC_ID, 7]));
@@ -412,6 +492,9 @@ mod tests {
         w.extend(inst(OP_SPEC_CONSTANT_OP, &[1, 9, 168, 3]));
         w.extend(inst(OP_SPEC_CONSTANT_FALSE, &[1, 10]));
         w.extend(inst(OP_FUNCTION, &[1, 11, 0, 2]));
+        let mut reads = vec![2, 12];
+        reads.extend_from_slice(ids);
+        w.extend(inst(OP_COMPOSITE_CONSTRUCT, &reads));
         w
     }
 
@@ -437,7 +520,7 @@ mod tests {
         assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 9])));
         assert!(got.contains(&(OP_CONSTANT_FALSE, vec![1, 10])));
         // The function and everything after the globals pass through.
-        assert_eq!(got.last().unwrap(), &(OP_FUNCTION, vec![1, 11, 0, 2]));
+        assert_eq!(got[got.len() - 2], (OP_FUNCTION, vec![1, 11, 0, 2]));
 
         let got = frozen(&[1, 7]);
         assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 3])));
@@ -449,6 +532,43 @@ mod tests {
         assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 3])));
         assert!(got.contains(&(OP_CONSTANT, vec![2, 4, 127])));
         assert!(got.contains(&(OP_CONSTANT_TRUE, vec![1, 8])));
+    }
+
+    #[test]
+    fn frozen_constants_nothing_reads_are_left_out_with_their_names() {
+        let frozen_reading = |ids: &[u32], values: &[u32]| {
+            freeze_specialization(&module_reading(ids), values).unwrap()
+        };
+        // The body reads %8 (from %4 through %7) and %9 (from %3).
+        let got = frozen_reading(&[8, 9], &[1, 12]);
+        let defined: Vec<u32> = instructions(&got)
+            .unwrap()
+            .iter()
+            .filter(|(op, _)| [OP_CONSTANT, OP_CONSTANT_TRUE, OP_CONSTANT_FALSE].contains(op))
+            .map(|(_, ops)| ops[1])
+            .collect();
+        // Plain constants stay; of the frozen ones only %8 and %9.
+        assert_eq!(defined, vec![5, 6, 8, 9]);
+        let named: Vec<u32> = instructions(&got)
+            .unwrap()
+            .iter()
+            .filter(|(op, _)| *op == OP_NAME)
+            .map(|(_, ops)| ops[0])
+            .collect();
+        assert_eq!(named, vec![8]);
+        // So values of %3 and %4 that give %8 and %9 the same values give
+        // the same module (127 & 8 and 12 & 8 are both non-zero) ...
+        assert_eq!(got, frozen_reading(&[8, 9], &[1, 127]));
+        assert_eq!(got, frozen_reading(&[8, 9], &[1, 12, 5, 5, 5, 5, 5, 1]));
+        // ... and values that change what the body reads do not.
+        assert_ne!(got, frozen_reading(&[8, 9], &[1, 7]));
+        assert_ne!(got, frozen_reading(&[8, 9], &[0, 12]));
+        // A module that reads %4 itself keeps it, with its value.
+        let got = frozen_reading(&[4], &[1, 12]);
+        assert!(instructions(&got)
+            .unwrap()
+            .contains(&(OP_CONSTANT, &[2, 4, 12][..])));
+        assert_ne!(got, frozen_reading(&[4], &[1, 13]));
     }
 
     #[test]
