@@ -337,7 +337,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
     // The equiangular samples' iterations, then the continuation's.
     uint cont = SCENE_HAS_FOG ? nee + punctual : nee;
     bool mis = !last;
-    BsdfSample bs;
+    BsdfSample bs = BsdfSample(vec3(0.0), vec3(0.0), 0.0, false);
     bool continued = false;
     bool gathering = SCENE_HAS_CAUSTICS && caustic_bounces > 0u;
     PhotonQuery q;
@@ -492,10 +492,18 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     bool in_fog = SCENE_HAS_FOG && t_fog >= 0.0;
     bool fog_lights = SCENE_HAS_FOG && frame.counts.x > 0u;
     bool segment_only = false;
-    Surface s;
-    Principled p;
-    Frame fr;
-    vec3 wo;
+    // Every path defines s, fr, wo and the material, and one principled_from
+    // call below makes p from them on all of them. (Left undefined on the
+    // paths that do not use them, they were carried over from the previous
+    // ray of the megakernel's loop: then the BSDF's fields that a variant's
+    // material parts fold to constants (no iridescence, no glass, ...) were
+    // phis in NIR, and every lobe was compiled into the fog's kernels, 2.3x
+    // the megakernel's IR.)
+    Surface s = surface_none(r.origin, -r.dir);
+    Frame fr = frame_from(-r.dir);
+    vec3 wo = vec3(0.0, 0.0, 1.0);
+    GpuMaterial m = material_none();
+    bool lit = false;
     bool chain = false;
     uint caustic_bounces = 0u;
     // A medium vertex inside a scattering solid, and its phase function.
@@ -503,10 +511,6 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     float phase_g = SCENE_HAS_FOG ? frame.fog.w : 0.0;
     if (in_fog) {
         s.p = r.origin + t_fog * r.dir;
-        s.ng = -r.dir;
-        s.ns = -r.dir;
-        fr = frame_from(-r.dir);
-        wo = vec3(0.0, 0.0, 1.0);
         // The guide vertex of a sample that scatters in the fog is the
         // scattering point: the fog's albedo, a normal facing the eye, its
         // distance (so the denoisers filter the fog as they filter a
@@ -523,7 +527,7 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
     } else {
         s = surface_at(h, r.origin, r.dir);
         GpuMaterial m0 = MATERIAL(s.material);
-        GpuMaterial m = material_at(m0, s.p);
+        m = material_at(m0, s.p);
         apply_textures(s, m);
         // A ray that reaches a scattering solid's back face travelled inside
         // its medium: it may scatter there first (a medium vertex, as the
@@ -542,8 +546,6 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
                 s.p = r.origin + t_med * r.dir;
                 s.ng = -r.dir;
                 s.ns = -r.dir;
-                fr = frame_from(-r.dir);
-                wo = vec3(0.0, 0.0, 1.0);
                 if (aov_wanted(r)) aov_add_vertex(r.pixel, med.rgb * seg_tp, t_med, -r.dir);
             }
         }
@@ -580,15 +582,16 @@ void shade_path(RayWorkItem r, Hit h, uint max_depth) {
             if (MAT_DISPERSION) disperse(r.id, r.throughput, m, rng);
             fr = shading_frame(s);
             wo = to_local(fr, -r.dir);
-            p = principled_from(m, s.front, wo, to_local(fr, s.nc));
-            // Caustic photons are gathered at every vertex with a non-delta
-            // lobe: those whose caustic path (this vertex, k delta ones, the
-            // light) fits in max_depth.
-            uint depth = ray_depth(r.id);
-            if (SCENE_HAS_CAUSTICS && depth + 3u <= max_depth && !principled_all_delta(p)) {
-                caustic_bounces = max_depth - 2u - depth;
-            }
+            lit = true;
         }
+    }
+    Principled p = principled_from(m, s.front, wo, to_local(fr, s.nc));
+    // Caustic photons are gathered at every vertex with a non-delta lobe:
+    // those whose caustic path (this vertex, k delta ones, the light) fits
+    // in max_depth.
+    uint depth = ray_depth(r.id);
+    if (SCENE_HAS_CAUSTICS && lit && depth + 3u <= max_depth && !principled_all_delta(p)) {
+        caustic_bounces = max_depth - 2u - depth;
     }
     scatter(r, s, p, fr, wo, last, chain, in_fog || enclosed, phase_g, enclosed, segment_only, seg_tp,
             seg_len, caustic_bounces, rng);

@@ -20,6 +20,12 @@ struct Surface {
                     // given, any tangent will do)
 };
 
+// A point with no surface (a scattering point in a medium, a miss): at p,
+// both normals n, nothing else.
+Surface surface_none(vec3 p, vec3 n) {
+    return Surface(p, n, n, 0u, true, vec4(0.0), vec4(0.0), vec4(1.0), n, n, vec3(0.0));
+}
+
 Surface surface_at(Hit h, vec3 o, vec3 d) {
     Surface s;
     uint kind = h.prim >> PRIM_KIND_SHIFT;

@@ -192,6 +192,13 @@ struct GpuMaterial {
     uvec4 dtrans;      // KHR_materials_diffuse_transmission: half2 (factor, r), half2 (g, b) colour, z factor view (a), w colour view (sRGB)
     uvec4 medium;      // scattering inside a solid: half2 (albedo r, g), half2 (albedo b, HG g); zw unused (0: absorbs only)
 };
+
+// A black, opaque, plain material: where a path vertex has none.
+GpuMaterial material_none() {
+    return GpuMaterial(vec4(0.0), vec4(0.0), vec4(0.0, 1.0, 1.5, 0.0), uvec4(0u), vec4(0.0),
+                       vec4(0.0, 0.0, 0.0, -1.0), uvec4(0u), uvec4(0u), uvec4(0u), uvec4(0u),
+                       uvec4(0u), uvec4(0u), uvec4(0u), uvec4(0u));
+}
 #define MATERIAL_THIN 1u
 #define MATERIAL_UNLIT 2u
 #define MATERIAL_BLEND 4u
