@@ -367,6 +367,10 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         // i - nee: the same light evaluation as a vertex's, from the point
         // drawn on the segment, through the phase function.
         bool eq = SCENE_HAS_FOG && i >= nee && i < cont;
+        // The punctual light of a light sample or an equiangular one, read
+        // once for both uses.
+        GpuLight light = GpuLight(vec4(0.0), vec4(0.0), vec4(0.0), uvec4(0u));
+        if (!photon && (i < punctual || eq)) light = lights[eq ? i - nee : i];
         vec3 from = s.p;
         vec3 base = r.throughput;
         if (photon) {
@@ -374,7 +378,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         } else if (eq) {
             float t, pdf_t, travelled;
             float u = sample_1d(rng);
-            if (!fog_equiangular(i - nee, r.origin, r.dir, seg_len, u, t, pdf_t, travelled)) continue;
+            if (!fog_equiangular(light, r.origin, r.dir, seg_len, u, t, pdf_t, travelled)) continue;
             from = r.origin + t * r.dir;
             // sigma_s there and the transmittance up to it (through a
             // density grid, the value there and ratio tracking).
@@ -385,7 +389,7 @@ void scatter(RayWorkItem r, Surface s, Principled p, Frame fr, vec3 wo, bool las
         }
         if (photon) {
         } else if (i < punctual || eq) {
-            if (!punctual_light(eq ? i - nee : i, from, wi_world, tmax, li)) continue;
+            if (!punctual_light_of(light, from, wi_world, tmax, li)) continue;
         } else if (i == punctual) {
             if (frame.counts.y == 0u) continue;
             vec3 u = sample_pick_2d(rng);

@@ -49,8 +49,7 @@ void emit_shadow_ray(vec3 origin, vec3 dir, float tmax, vec3 contribution, uint 
 // ray's tmax, and the radiance-like term li (intensity / distance^2 with the
 // range window and spot cone, or a directional light's irradiance). False
 // when it adds nothing.
-bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
-    GpuLight l = lights[i];
+bool punctual_light_of(GpuLight l, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
     li = l.intensity.rgb;
     if (l.kind.x == LIGHT_DIRECTIONAL) {
         wi = -l.direction.xyz;
@@ -68,6 +67,12 @@ bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
         }
     }
     return max(li.r, max(li.g, li.b)) > 0.0;
+}
+
+// The same for lights[i] (the caller that has the light already passes it:
+// every storage-buffer read site is a loop over the lanes on lavapipe).
+bool punctual_light(uint i, vec3 p, out vec3 wi, out float tmax, out vec3 li) {
+    return punctual_light_of(lights[i], p, wi, tmax, li);
 }
 
 // The canonical ellipsoid's, cylinder's and cone's surface areas (shapes.glsl:

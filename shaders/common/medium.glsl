@@ -118,15 +118,15 @@ vec3 fog_transmittance(vec3 o, vec3 dir, float dist, inout uint rng) {
 }
 
 // The part [t0, t1] of the segment origin + t dir, t in [0, len), that is
-// inside the cone of spot light l (its apex, the axis it shines along, the
+// inside the cone of spot light `light` (its apex, the axis it shines along, the
 // cosine of its outer angle); false when none is. Inside the forward nappe
 // of the cone, (dot(v, a))^2 >= cos^2 |v|^2 with dot(v, a) >= 0 for
 // v = origin + t dir - apex: a quadratic in t, and, the cone being convex
 // (its half-angle is under 90 degrees), one interval of the line.
-bool spot_clip(uint l, vec3 origin, vec3 dir, inout float t0, inout float t1) {
-    vec3 ax = lights[l].direction.xyz;
-    float c2 = lights[l].direction.w * lights[l].direction.w;
-    vec3 v = origin - lights[l].position.xyz;
+bool spot_clip(GpuLight light, vec3 origin, vec3 dir, inout float t0, inout float t1) {
+    vec3 ax = light.direction.xyz;
+    float c2 = light.direction.w * light.direction.w;
+    vec3 v = origin - light.position.xyz;
     float da = dot(dir, ax), va = dot(v, ax);
     float qa = da * da - c2 * dot(dir, dir);
     float qb = 2.0 * (da * va - c2 * dot(dir, v));
@@ -173,7 +173,7 @@ bool spot_clip(uint l, vec3 origin, vec3 dir, inout float t0, inout float t1) {
 
 // Equiangular sampling (Kulla and Fajardo 2012) of a point on the segment
 // origin + t dir, t in [0, len), for the light scattered towards the
-// punctual light l: t with density proportional to 1 / (its distance to
+// punctual light `light`: t with density proportional to 1 / (its distance to
 // the light)^2, uniform in the angle the light sees it at, so the points
 // near the light, whose 1 / d^2 distance sampling finds too rarely (the
 // fireflies of a spot light in haze), come with their density. For a spot
@@ -181,18 +181,18 @@ bool spot_clip(uint l, vec3 origin, vec3 dir, inout float t0, inout float t1) {
 // a directional light (no point of the fog sees it through an unbounded
 // medium) or when the segment, or its part in the cone, is empty.
 // `travelled`: how far the ray went in the fog before t.
-bool fog_equiangular(uint l, vec3 origin, vec3 dir, float len, float u, out float t, out float pdf,
+bool fog_equiangular(GpuLight light, vec3 origin, vec3 dir, float len, float u, out float t, out float pdf,
                      out float travelled) {
     t = 0.0;
     pdf = 0.0;
     travelled = 0.0;
-    uint kind = lights[l].kind.x;
+    uint kind = light.kind.x;
     if (kind == LIGHT_DIRECTIONAL) return false;
     vec2 span = fog_span(origin, dir, len);
     float t0 = span.x, t1 = span.y;
     if (!(t1 > t0)) return false;
-    if (kind == LIGHT_SPOT && !spot_clip(l, origin, dir, t0, t1)) return false;
-    vec3 to_light = lights[l].position.xyz - origin;
+    if (kind == LIGHT_SPOT && !spot_clip(light, origin, dir, t0, t1)) return false;
+    vec3 to_light = light.position.xyz - origin;
     float delta = dot(to_light, dir);
     float d = length(to_light - delta * dir);
     if (!(d > 1e-7)) return false;
