@@ -181,7 +181,10 @@ fn scenes_and_info_list_what_is_there() {
 /// `vkwave warmup` compiles what the first renders use: the path tracer's
 /// kernels as a plain render uses them, and as `vkwave serve` and denoised
 /// renders do (recording AOVs, then the a-trous filter), each listed with
-/// its compile time.
+/// its compile time. The kernels that do not read the AOV constant
+/// (extend, shadow, generate, indirect args) are one pipeline for both:
+/// six wavefront kernels, two of them twice, the GGX table and four of
+/// the filter.
 #[test]
 fn warmup_compiles_the_plain_and_the_viewer_variants() {
     let o = vkwave_ok(&[
@@ -200,7 +203,16 @@ fn warmup_compiles_the_plain_and_the_viewer_variants() {
     ] {
         assert!(s.contains(line), "no '{line}' in:\n{s}");
     }
-    assert!(s.contains("17 pipelines"), "{s}");
+    for (kernel, n) in [
+        ("extend ", 1),
+        ("generate ", 1),
+        ("accumulate ", 2),
+        ("shade ", 2),
+    ] {
+        let found = s.lines().filter(|l| l.starts_with(kernel)).count();
+        assert_eq!(found, n, "{kernel}in:\n{s}");
+    }
+    assert!(s.contains("13 pipelines"), "{s}");
 }
 
 /// The path tracer with a time budget writes checkpoints and the final image,
