@@ -135,15 +135,16 @@ fn record_photons(
 ) {
     rec.fill_zero(&p.heads);
     rec.compute_barrier();
+    let kernel = pipe(pipelines, p.variant.0, p.variant.1);
     rec.dispatch(
         Kernel::Photon.name(),
-        pipe(pipelines, p.variant.0, p.variant.1),
+        kernel,
         set,
         bytemuck::bytes_of(&GpuPush {
             count: p.count,
             ..*push
         }),
-        [p.count.div_ceil(64), 1, 1],
+        [kernel.groups_for(p.count), 1, 1],
     );
     rec.compute_barrier();
 }
@@ -163,11 +164,12 @@ fn record_adaptive(
         ..*push
     };
     rec.compute_barrier();
+    let kernel = pipe(pipelines, Kernel::Adaptive, SceneFeatures::default());
     rec.dispatch(
         Kernel::Adaptive.name(),
-        pipe(pipelines, Kernel::Adaptive, SceneFeatures::default()),
+        kernel,
         set,
         bytemuck::bytes_of(&push),
-        [(push.rows * width).div_ceil(64), 1, 1],
+        [kernel.groups_for(push.rows * width), 1, 1],
     );
 }

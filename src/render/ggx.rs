@@ -86,12 +86,13 @@ impl Renderer {
         let frame = self.frame_buffer(&GpuFrame::default())?;
         let set = self.set_with(&[(Binding::Frame, &frame), (Binding::GgxAlbedo, &table)])?;
         let mut rec = self.ctx.record()?;
+        let kernel = pipe(&self.pipelines, Kernel::GgxAlbedo, SceneFeatures::default());
         rec.dispatch(
             Kernel::GgxAlbedo.name(),
-            pipe(&self.pipelines, Kernel::GgxAlbedo, SceneFeatures::default()),
+            kernel,
             &set,
             &[0u8; std::mem::size_of::<GpuPush>()],
-            [(n * n).div_ceil(64) as u32, 1, 1],
+            [kernel.groups_for((n * n) as u32), 1, 1],
         );
         rec.submit_and_wait()?;
         let bytes = self.ctx.download(&table, (3 * n * n * 4) as u64)?;

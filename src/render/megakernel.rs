@@ -15,9 +15,6 @@ use crate::vk::Recorder;
 /// makes the same image; fewer than the device runs at once leave it idle.)
 const MEGAKERNEL_PIXELS_PER_LANE: u32 = 4;
 
-/// Invocations of the megakernel's local size (shaders/megakernel.comp).
-const MEGAKERNEL_GROUP: u32 = 64;
-
 struct Megakernel {
     set: DescriptorSet,
     features: SceneFeatures,
@@ -26,10 +23,11 @@ struct Megakernel {
     max_groups: u32,
 }
 
-/// Workgroups of persistent lanes for a batch of `pixels`.
-fn lane_groups(pixels: u32, max_groups: u32) -> u32 {
-    pixels
-        .div_ceil(MEGAKERNEL_PIXELS_PER_LANE * MEGAKERNEL_GROUP)
+/// Workgroups of persistent lanes for a batch of `pixels`, in the
+/// megakernel's workgroups (`kernel`'s local size).
+fn lane_groups(kernel: &ComputePipeline, pixels: u32, max_groups: u32) -> u32 {
+    kernel
+        .groups_for(pixels.div_ceil(MEGAKERNEL_PIXELS_PER_LANE))
         .clamp(1, max_groups.max(1))
 }
 
@@ -48,12 +46,17 @@ impl SamplePass for Megakernel {
 
     fn record(&self, pipelines: &Pipelines, rec: &mut Recorder<'_>, push: &GpuPush, _first: bool) {
         rec.compute_barrier();
+        let kernel = pipe(pipelines, Kernel::Megakernel, self.features);
         rec.dispatch(
             Kernel::Megakernel.name(),
-            pipe(pipelines, Kernel::Megakernel, self.features),
+            kernel,
             &self.set,
             bytemuck::bytes_of(push),
-            [lane_groups(self.width * push.rows, self.max_groups), 1, 1],
+            [
+                lane_groups(kernel, self.width * push.rows, self.max_groups),
+                1,
+                1,
+            ],
         );
         rec.compute_barrier();
     }

@@ -88,12 +88,13 @@ impl Renderer {
             let mut rec = self.ctx.record()?;
             rec.fill_zero(&stats);
             rec.compute_barrier();
+            let p = pipe(&self.pipelines, kernel, features);
             rec.dispatch(
                 kernel.name(),
-                pipe(&self.pipelines, kernel, features),
+                p,
                 &set,
                 bytemuck::bytes_of(&push),
-                [(chunk.len() as u32).div_ceil(64), 1, 1],
+                [p.groups_for(chunk.len() as u32), 1, 1],
             );
             let times = rec.submit_and_wait()?;
             out.gpu_ns += times
@@ -157,12 +158,13 @@ impl Renderer {
                 ..Default::default()
             };
             let mut rec = self.ctx.record()?;
+            let p = pipe(&self.pipelines, Kernel::BsdfProbe, features);
             rec.dispatch(
                 Kernel::BsdfProbe.name(),
-                pipe(&self.pipelines, Kernel::BsdfProbe, features),
+                p,
                 &set,
                 bytemuck::bytes_of(&push),
-                [(chunk.len() as u32).div_ceil(64), 1, 1],
+                [p.groups_for(chunk.len() as u32), 1, 1],
             );
             rec.submit_and_wait()?;
             let back = self.ctx.download(&io, bytes)?;

@@ -279,12 +279,13 @@ impl Solve {
     /// One shoot pass (from the punctual lights, or from the control
     /// block's shooter) and the barrier after it.
     fn shoot(&self, pipelines: &Pipelines, rec: &mut crate::vk::Recorder<'_>, lights: bool) {
+        let kernel = pipe(pipelines, Kernel::RadiosityShoot, self.features);
         rec.dispatch(
             SHOOT_PASS,
-            pipe(pipelines, Kernel::RadiosityShoot, self.features),
+            kernel,
             &self.set,
             bytemuck::bytes_of(&radiosity_push(self.n as u32, lights)),
-            [(self.n as u32).div_ceil(64), 1, 1],
+            [kernel.groups_for(self.n as u32), 1, 1],
         );
         rec.compute_barrier();
     }

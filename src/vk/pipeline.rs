@@ -19,6 +19,8 @@ pub struct ComputePipeline {
     pub set_layout: DescriptorSetLayout,
     /// Wall time of vkCreateComputePipelines (shader compilation in the driver).
     pub create_time: Duration,
+    /// The module's LocalSize: what a dispatch's group count is counted in.
+    pub local_size: [u32; 3],
 }
 
 impl ComputePipeline {
@@ -93,7 +95,14 @@ impl ComputePipeline {
             layout,
             set_layout,
             create_time,
+            local_size: needs.size,
         })
+    }
+
+    /// Workgroups for `invocations` along x (the module's local size, read
+    /// from its SPIR-V, so a dispatch follows the shader's layout line).
+    pub fn groups_for(&self, invocations: u32) -> u32 {
+        invocations.div_ceil(self.local_size[0].max(1))
     }
 }
 
