@@ -607,6 +607,8 @@ fn every_workgroup_fits_the_limits_every_device_has() {
             )
         });
         let [x, y, z] = needs.size;
+        // What dispatches and limit checks count groups in.
+        assert_eq!(kernel.local_size_x(), x, "{}", kernel.name());
         assert!(
             x <= 128 && y <= 128 && z <= 64,
             "{}: {:?}",

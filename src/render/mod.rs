@@ -246,10 +246,10 @@ impl Renderer {
         if !(scene.photon_power > 0.0 && scene.photon_power.is_finite()) {
             return refuse("the scene has no light that casts photons (emissive surfaces and punctual lights do; the background and environment do not)".into());
         }
-        let groups = c.photons.div_ceil(64);
-        if groups > self.device.info.max_compute_work_group_count[0] {
+        let width = Kernel::Photon.local_size_x();
+        if c.photons.div_ceil(width) > self.device.info.max_compute_work_group_count[0] {
             return refuse(format!(
-                "{} photons per pass is more than {} x 64, the device's dispatch limit",
+                "{} photons per pass is more than {} x {width}, the device's dispatch limit",
                 c.photons, self.device.info.max_compute_work_group_count[0]
             ));
         }

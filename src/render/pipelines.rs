@@ -47,6 +47,15 @@ macro_rules! kernel_table {
                 }
             }
 
+            /// The kernel's workgroup width (its SPIR-V's LocalSize x; 1 if
+            /// the module cannot be read, which creating it reports).
+            pub fn local_size_x(self) -> u32 {
+                ash::util::read_spv(&mut std::io::Cursor::new(self.spirv()))
+                    .ok()
+                    .and_then(|w| crate::vk::spirv::workgroup_needs(&w))
+                    .map_or(1, |n| n.size[0].max(1))
+            }
+
             /// A rough rank of cold compile cost, for starting the longest
             /// compiles first.
             pub(super) fn compile_weight(self) -> u32 {
