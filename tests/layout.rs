@@ -529,64 +529,40 @@ fn variants_that_differ_in_what_a_kernel_does_not_read_are_one_module() {
         shapes: true,
         ..SceneFeatures::default()
     };
-    let module = |k: Kernel, f: SceneFeatures| frozen_module(k, f).unwrap();
     let other_structure = SceneFeatures {
         accel: AccelKind::Kdtree,
         shadow_slots: 8,
         ..base
     };
-    assert_eq!(
-        module(Kernel::WfShade, base),
-        module(Kernel::WfShade, other_structure)
-    );
-    assert_ne!(
-        module(Kernel::WfExtend, base),
-        module(Kernel::WfExtend, other_structure)
-    );
-    assert_ne!(
-        module(Kernel::Megakernel, base),
-        module(Kernel::Megakernel, other_structure)
-    );
     let whitted_lambert = SceneFeatures {
         path: false,
         fog: true,
         materials: MaterialFeatures(0),
         ..other_structure
     };
-    assert_eq!(
-        module(Kernel::WfGenerate, base),
-        module(Kernel::WfGenerate, whitted_lambert)
-    );
-    assert_eq!(
-        module(Kernel::WfShadow, base),
-        module(
-            Kernel::WfShadow,
-            SceneFeatures {
-                path: false,
-                ..base
-            }
-        )
-    );
-    assert_ne!(
-        module(Kernel::WfShade, base),
-        module(
-            Kernel::WfShade,
-            SceneFeatures {
-                path: false,
-                ..base
-            }
-        )
-    );
-    assert_ne!(
-        module(Kernel::WfShadow, base),
-        module(
-            Kernel::WfShadow,
-            SceneFeatures {
-                shapes: false,
-                ..base
-            }
-        )
-    );
+    let whitted = SceneFeatures {
+        path: false,
+        ..base
+    };
+    let no_shapes = SceneFeatures {
+        shapes: false,
+        ..base
+    };
+    // (kernel, the variant against `base`, whether the two are one module)
+    let cases = [
+        (Kernel::WfShade, other_structure, true),
+        (Kernel::WfExtend, other_structure, false),
+        (Kernel::Megakernel, other_structure, false),
+        (Kernel::WfGenerate, whitted_lambert, true),
+        (Kernel::WfShadow, whitted, true),
+        (Kernel::WfShade, whitted, false),
+        (Kernel::WfShadow, no_shapes, false),
+    ];
+    for (kernel, other, same) in cases {
+        let a = frozen_module(kernel, base).unwrap();
+        let b = frozen_module(kernel, other).unwrap();
+        assert_eq!(a == b, same, "{}: {base} against {other}", kernel.name());
+    }
 }
 
 /// Every kernel's workgroup is within what Vulkan guarantees on every

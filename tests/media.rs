@@ -864,13 +864,7 @@ fn a_density_grid_absorbs_by_its_integral_along_each_ray() {
     use glam::DVec3;
     let grid = random_grid([5, 2, 4], 0.1, 1.0);
     let (lo, hi) = (Vec3::new(-0.6, -2.0, -3.0), Vec3::new(1.0, 2.0, -1.0));
-    let fog = Fog {
-        sigma_t: Vec3::new(0.3, 0.6, 1.2),
-        albedo: Vec3::ZERO,
-        g: 0.0,
-        bounds: Some((lo, hi)),
-        density: Some(grid.clone()),
-    };
+    let fog = absorbing_grid(&grid, Vec3::new(0.3, 0.6, 1.2), lo, hi);
     // The furnace's black glowing walls, as a far lamp (one material and
     // variant with the furnace test's).
     let mut scene = furnace(fog.clone());
@@ -911,6 +905,17 @@ fn a_density_grid_absorbs_by_its_integral_along_each_ray() {
     }
     let expected = (expected / (size * size) as f64).as_vec3();
     mean_is_near(&scene, path(size, 256, 4), expected, 0.02, "absorbing grid");
+}
+
+/// A fog that only absorbs, `sigma_t` scaled by `grid` over the box lo..hi.
+fn absorbing_grid(grid: &std::sync::Arc<DensityGrid>, sigma_t: Vec3, lo: Vec3, hi: Vec3) -> Fog {
+    Fog {
+        sigma_t,
+        albedo: Vec3::ZERO,
+        g: 0.0,
+        bounds: Some((lo, hi)),
+        density: Some(grid.clone()),
+    }
 }
 
 /// A density grid with no box to fill, or one that is not a grid, is an
@@ -1043,13 +1048,7 @@ fn shadow_rays_through_a_density_grid_carry_its_transmittance() {
     use glam::DVec3;
     let grid = random_grid([6, 3, 5], 0.0, 1.0);
     let (lo, hi) = (Vec3::new(-2.0, 1.0, -2.0), Vec3::new(2.0, 3.0, 2.0));
-    let fog = Fog {
-        sigma_t: Vec3::new(0.4, 0.8, 1.6),
-        albedo: Vec3::ZERO,
-        g: 0.0,
-        bounds: Some((lo, hi)),
-        density: Some(grid.clone()),
-    };
+    let fog = absorbing_grid(&grid, Vec3::new(0.4, 0.8, 1.6), lo, hi);
     let light = DVec3::new(0.3, 4.0, -0.2);
     let intensity = 6.0f64;
     let rho = 0.5f64;
